@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.22)
+project(vsfix VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Vision-guided virtual fixtures: perception, registration, fixtures, servoing")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(VSFIX_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(VSFIX_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_program(VSFIX_CCACHE ccache)
+if(VSFIX_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${VSFIX_CCACHE})
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(VsfixDependencies)   # every third-party package, found in one place
+include(VsfixModule)         # vsfix_add_module()
+
+# Modules, bottom to top (DESIGN.md section 1). Each links only what it may include.
+add_subdirectory(core)
+add_subdirectory(fixtures)
+add_subdirectory(registration)
+add_subdirectory(perception)
+add_subdirectory(servo)
+add_subdirectory(sim)
+add_subdirectory(datasets)
+add_subdirectory(apps)
+
+if(VSFIX_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VSFIX_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,7 @@
+# vsfix_add_bench(NAME SOURCES ... LIBS ...)
+function(vsfix_add_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} benchmark::benchmark)
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+endfunction()

@@ -1,0 +1,40 @@
+# All third-party packages of vsfix, found in one place. Debian 12 (bookworm) package names are in
+# scripts/setup.sh. Targets defined here are the only way modules reach third-party code.
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Ceres REQUIRED)
+
+# ViSP's config exports its libraries as variables; wrap them in one imported target.
+find_package(VISP REQUIRED COMPONENTS core vision detection)
+if(NOT TARGET vsfix_thirdparty_visp)
+  add_library(vsfix_thirdparty_visp INTERFACE)
+  target_include_directories(vsfix_thirdparty_visp SYSTEM INTERFACE ${VISP_INCLUDE_DIRS})
+  target_link_libraries(vsfix_thirdparty_visp INTERFACE ${VISP_LIBRARIES})
+  add_library(vsfix::thirdparty::visp ALIAS vsfix_thirdparty_visp)
+endif()
+
+# The AprilTag library (Debian libapriltag-dev ships a CMake config exporting apriltag::apriltag).
+find_package(apriltag REQUIRED)
+
+# Debian 12: PCL's config pulls VTK (and through it MPI) unless VTK is disabled; vsfix needs no PCL
+# visualisation.
+set(CMAKE_DISABLE_FIND_PACKAGE_VTK TRUE)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io kdtree search registration)
+if(NOT TARGET vsfix_thirdparty_pcl)
+  add_library(vsfix_thirdparty_pcl INTERFACE)
+  target_include_directories(vsfix_thirdparty_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(vsfix_thirdparty_pcl INTERFACE ${PCL_LIBRARIES})
+  target_compile_definitions(vsfix_thirdparty_pcl INTERFACE ${PCL_DEFINITIONS})
+  add_library(vsfix::thirdparty::pcl ALIAS vsfix_thirdparty_pcl)
+endif()
+
+if(VSFIX_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(VSFIX_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()

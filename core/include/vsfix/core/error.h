@@ -1,0 +1,21 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace vsfix::core {
+
+/// Bad input at a boundary (file, config, CLI flag, dataset, wiring of a graph). The message is one
+/// line that names where (file and line or field) and what was expected, e.g.
+/// `scenarios/a.yaml:12: fixtures.stiffness_n_per_m must be > 0, got -3`.
+/// Caught only in `main` (which prints it and exits non-zero) and in tests.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Formats "<where>: <what>" with where omitted when empty.
+std::string Located(const std::string& where, const std::string& what);
+
+}  // namespace vsfix::core

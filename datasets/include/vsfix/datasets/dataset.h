@@ -1,0 +1,97 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "vsfix/core/messages.h"
+#include "vsfix/core/stamp.h"
+#include "vsfix/core/transform.h"
+
+// The recorded-dataset format v1 (DESIGN.md section 4) in memory. A Dataset is either a folder on
+// disk (FolderDataset) or an adapter over a public dataset (e.g. ViSP's AprilTag benchmark); both
+// expose the same API, so replay and accuracy tests read ground truth the same way.
+
+namespace vsfix::datasets {
+
+inline constexpr int kFormatVersion = 1;
+
+/// A camera's calibration. Intrinsics K are in pixels; distortion is OpenCV's
+/// (k1 k2 p1 p2 [k3 ...]), empty for none.
+struct CameraInfo {
+  std::string name = "left";
+  int width_px = 0;
+  int height_px = 0;
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  std::vector<double> distortion;
+  bool stereo = false;
+  std::optional<core::Isometry3d> X_LR;  ///< right camera in left camera, for stereo
+  std::optional<core::Isometry3d> X_TC;  ///< camera C in robot tool T, for an in-hand camera
+};
+
+/// An object of the scene with its nominal (digital-twin) pose X_WO in the world and free-form
+/// numeric parameters in SI units (e.g. `size_m`).
+struct ObjectInfo {
+  std::string name;
+  core::Isometry3d X_WO_nominal = core::Isometry3d::Identity();
+  std::map<std::string, double> params;
+};
+
+/// The content of dataset.yaml.
+struct DatasetInfo {
+  int format_version = kFormatVersion;
+  std::string name;
+  std::string scenario;
+  std::uint64_t seed = 0;
+  std::vector<CameraInfo> cameras;
+  std::map<std::string, double> rates_hz;  ///< e.g. camera, robot, ground_truth
+  std::vector<ObjectInfo> objects;
+};
+
+/// One row of frames.csv. Image paths are relative to the dataset folder.
+struct FrameRecord {
+  std::int64_t index = 0;
+  core::Stamp stamp;
+  std::string left_path;
+  std::string right_path;  ///< empty for mono
+};
+
+/// One row of robot.csv.
+struct RobotSample {
+  core::Stamp stamp;
+  core::Isometry3d X_WT = core::Isometry3d::Identity();
+  core::JointVector q;                    ///< empty when not recorded
+  std::optional<core::Vector6d> w_T;      ///< wrench [tau; f] in T, when recorded
+};
+
+/// One row of ground_truth.csv: the true pose of `object` expressed in frame `frame` ("world", or a
+/// camera name such as "left" for a camera-frame pose like ViSP's cMo).
+struct GroundTruthSample {
+  core::Stamp stamp;
+  std::string object;
+  std::string frame = "world";
+  core::Isometry3d X_FO = core::Isometry3d::Identity();
+};
+
+/// Read-only access to a dataset. Metadata and the CSV tables are held in memory; images are loaded
+/// one frame at a time on request, never all at once.
+class Dataset {
+ public:
+  virtual ~Dataset() = default;
+  virtual const DatasetInfo& info() const = 0;
+  virtual const std::vector<FrameRecord>& frames() const = 0;
+  virtual const std::vector<RobotSample>& robot() const = 0;
+  virtual const std::vector<GroundTruthSample>& ground_truth() const = 0;
+  /// Decodes the images of frame i (0 <= i < frames().size()).
+  /// Throws core::InputError naming the image file when it is missing or unreadable.
+  virtual core::ImageFrame LoadFrame(std::size_t i) const = 0;
+};
+
+}  // namespace vsfix::datasets

@@ -1,0 +1,2 @@
+# Teleoperation coupling, ViSP servo laws, time synchronisation, rate transitions, estimation.
+vsfix_add_module(servo PUBLIC_DEPS vsfix::core vsfix::fixtures)
