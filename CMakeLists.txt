@@ -21,6 +21,8 @@ endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(VsfixDependencies)   # every third-party package, found in one place
 include(VsfixModule)         # vsfix_add_module()
+# Some package configs (PCL's) set CMAKE_CXX_STANDARD themselves; ours wins.
+set(CMAKE_CXX_STANDARD 20)
 
 # Modules, bottom to top (DESIGN.md section 1). Each links only what it may include.
 add_subdirectory(core)
