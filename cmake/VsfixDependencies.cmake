@@ -1,6 +1,7 @@
 # All third-party packages of vsfix, found in one place. Debian 12 (bookworm) package names are in
 # scripts/setup.sh. Targets defined here are the only way modules reach third-party code.
 
+find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(yaml-cpp REQUIRED)
