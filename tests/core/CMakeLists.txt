@@ -1,1 +1,2 @@
 # tests of the core module
+vsfix_add_test(core_transform_test SOURCES transform_test.cpp LIBS vsfix::core LABEL unit)
