@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "vsfix/core/config.h"
 
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
 #include <set>
 #include <sstream>
-
-#include <yaml-cpp/yaml.h>
 
 #include "vsfix/core/error.h"
 
@@ -113,8 +113,8 @@ void Config::ApplyOverride(const std::string& dotted_key, const std::string& yam
     YAML::Node child = node[parts[i]];
     if (!child.IsDefined() || child.IsNull()) {
       if (!allow_new) {
-        throw InputError("--set " + full + ": " + state_->source + " has no section '" +
-                         parts[i] + "'");
+        throw InputError("--set " + full + ": " + state_->source + " has no section '" + parts[i] +
+                         "'");
       }
       node[parts[i]] = YAML::Node(YAML::NodeType::Map);
       child = node[parts[i]];
@@ -179,7 +179,8 @@ namespace {
 template <class T>
 T ReadScalar(const Config& cfg, const YAML::Node& node, const std::string& key,
              const char* expected) {
-  if (!node.IsScalar()) cfg.Fail(key, std::string("must be ") + expected + ", got " + Describe(node));
+  if (!node.IsScalar())
+    cfg.Fail(key, std::string("must be ") + expected + ", got " + Describe(node));
   try {
     return node.as<T>();
   } catch (const YAML::Exception&) {
@@ -189,16 +190,16 @@ T ReadScalar(const Config& cfg, const YAML::Node& node, const std::string& key,
 
 }  // namespace
 
-#define VSFIX_CONFIG_GETTER(Type, Name, expected)                                 \
-  Type Config::Name(const std::string& key) const {                              \
-    const YAML::Node node = Find(state_->root, Join(path_, key));                \
-    if (!node.IsDefined()) Fail(key, "is missing (expected " expected ")");      \
-    state_->used.insert(Join(path_, key));                                       \
-    return ReadScalar<Type>(*this, node, key, expected);                         \
-  }                                                                              \
-  Type Config::Name(const std::string& key, Type fallback) const {               \
-    if (!Has(key)) return fallback;                                              \
-    return Name(key);                                                            \
+#define VSFIX_CONFIG_GETTER(Type, Name, expected)                           \
+  Type Config::Name(const std::string& key) const {                         \
+    const YAML::Node node = Find(state_->root, Join(path_, key));           \
+    if (!node.IsDefined()) Fail(key, "is missing (expected " expected ")"); \
+    state_->used.insert(Join(path_, key));                                  \
+    return ReadScalar<Type>(*this, node, key, expected);                    \
+  }                                                                         \
+  Type Config::Name(const std::string& key, Type fallback) const {          \
+    if (!Has(key)) return fallback;                                         \
+    return Name(key);                                                       \
   }
 
 VSFIX_CONFIG_GETTER(std::int64_t, GetInt, "an integer")

@@ -84,7 +84,8 @@ void Node::RunOnInput(InputPortBase& trigger) {
 
 void Node::SetModelledLatency(Duration min, Duration max, std::uint64_t seed) {
   if (min < Duration{0} || max < min) {
-    throw InputError("graph: node '" + name_ + "' latency range must satisfy 0 <= min <= max, got [" +
+    throw InputError("graph: node '" + name_ +
+                     "' latency range must satisfy 0 <= min <= max, got [" +
                      std::to_string(min.count()) + ", " + std::to_string(max.count()) + "] ns");
   }
   latency_min_ = min;
@@ -142,8 +143,8 @@ void GraphBuilder::ConnectPorts(OutputPortBase& from, InputPortBase& to, Duratio
   }
   if (from.type() != to.type()) {
     throw InputError("graph: cannot connect '" + from.FullName() + "' to '" + to.FullName() +
-                     "': message types differ (" + from.type().name() + " vs " +
-                     to.type().name() + ")");
+                     "': message types differ (" + from.type().name() + " vs " + to.type().name() +
+                     ")");
   }
   if (to.connected()) {
     throw InputError("graph: input '" + to.FullName() + "' is already connected");
@@ -172,9 +173,11 @@ void GraphBuilder::Connect(const std::string& from, const std::string& to, Durat
   auto [from_node, from_port] = split(from, "output");
   auto [to_node, to_port] = split(to, "input");
   OutputPortBase* out = from_node->FindOutput(from_port);
-  if (out == nullptr) throw InputError("graph: node '" + from_node->name() + "' has no output '" + from_port + "'");
+  if (out == nullptr)
+    throw InputError("graph: node '" + from_node->name() + "' has no output '" + from_port + "'");
   InputPortBase* in = to_node->FindInput(to_port);
-  if (in == nullptr) throw InputError("graph: node '" + to_node->name() + "' has no input '" + to_port + "'");
+  if (in == nullptr)
+    throw InputError("graph: node '" + to_node->name() + "' has no input '" + to_port + "'");
   ConnectPorts(*out, *in, delay);
 }
 

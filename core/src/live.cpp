@@ -224,9 +224,9 @@ LiveReport LiveScheduler::Report() const {
       for (const auto& in : n.inputs()) st.dropped += in->dropped();
       if (final) {  // percentiles read the sample windows, which only the stopped threads write
         const auto window = [](const std::vector<std::int64_t>& v, std::uint64_t count) {
-          return std::vector<std::int64_t>(v.begin(),
-                                           v.begin() + static_cast<std::ptrdiff_t>(
-                                                           std::min<std::uint64_t>(count, v.size())));
+          return std::vector<std::int64_t>(
+              v.begin(),
+              v.begin() + static_cast<std::ptrdiff_t>(std::min<std::uint64_t>(count, v.size())));
         };
         const auto errors = window(s.period_error_ns, s.error_count);
         const auto process = window(s.process_ns, st.runs);

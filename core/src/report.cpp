@@ -2,7 +2,6 @@
 #include "vsfix/core/report.h"
 
 #include <cmath>
-
 #include <nlohmann/json.hpp>
 
 #include "vsfix/core/error.h"
@@ -42,7 +41,8 @@ std::string Figures::ToJson() const {
                 (*node)[part] = std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr;
               } else if constexpr (std::is_same_v<V, std::vector<double>>) {
                 nlohmann::ordered_json arr = nlohmann::ordered_json::array();
-                for (double d : v) arr.push_back(std::isfinite(d) ? nlohmann::ordered_json(d) : nullptr);
+                for (double d : v)
+                  arr.push_back(std::isfinite(d) ? nlohmann::ordered_json(d) : nullptr);
                 (*node)[part] = arr;
               } else {
                 (*node)[part] = v;
@@ -58,6 +58,8 @@ std::string Figures::ToJson() const {
   return root.dump(2) + "\n";
 }
 
-void Figures::WriteJson(const std::filesystem::path& path) const { WriteFileAtomic(path, ToJson()); }
+void Figures::WriteJson(const std::filesystem::path& path) const {
+  WriteFileAtomic(path, ToJson());
+}
 
 }  // namespace vsfix::core

@@ -1,2 +1,3 @@
 # tests of the core module
 vsfix_add_test(core_transform_test SOURCES transform_test.cpp LIBS vsfix::core LABEL unit)
+vsfix_add_test(core_graph_test SOURCES graph_test.cpp LIBS vsfix::core LABEL unit)

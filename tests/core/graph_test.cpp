@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/core/graph.h"
+
 #include <gtest/gtest.h>
 
 #include <random>
 #include <string>
 #include <vector>
 
-#include "vsfix/core/graph.h"
 #include "vsfix/core/rate_transition.h"
 #include "vsfix/core/replay.h"
 
@@ -61,8 +62,8 @@ class Probe final : public Node {
 // A triggered node that forwards its input (a detector stand-in, with modelled latency).
 class Relay final : public Node {
  public:
-  explicit Relay(std::string name) : Node(std::move(name)), in(DeclareInput<Sample>("in")),
-                                     out(DeclareOutput<Sample>("out")) {
+  explicit Relay(std::string name)
+      : Node(std::move(name)), in(DeclareInput<Sample>("in")), out(DeclareOutput<Sample>("out")) {
     RunOnInput(in);
   }
   using Node::SetModelledLatency;
@@ -198,7 +199,8 @@ TEST(ReplayScheduler, EdgeDelayAddsToNodeLatency) {
 }
 
 TEST(ReplayScheduler, PeriodicConsumerSeesSameTimeProducerOutput) {
-  // Both at 1 kHz: the graph order puts the producer first, so the consumer reads this tick's value.
+  // Both at 1 kHz: the graph order puts the producer first, so the consumer reads this tick's
+  // value.
   std::vector<Seen> log;
   GraphBuilder b;
   auto& sampler = b.Add<Sampler>("control", milliseconds(1), log);  // added first on purpose
@@ -324,9 +326,10 @@ TEST(GraphBuilder, RejectsCycleWithoutDelayAndAcceptsOneWithDelay) {
 }
 
 TEST(LowPassNode, ConvergesToAStepWithTheDeclaredTimeConstant) {
-  // Step from nothing to 1.0 at t = 0: after one time constant the output is 1 - 1/e.
+  // A step 0 -> 1 arrives at t = 10 ms and the 1 kHz filter applies it from that tick on: after
+  // tau / dt = 50 updates (the tick at 10 ms + tau - 1 ms) the output is exactly 1 - exp(-1).
   constexpr double kTau = 0.05;
-  constexpr double kTol = 2e-3;  // one 1 ms step of discretisation
+  constexpr double kTol = 1e-12;
   class Step final : public Node {
    public:
     Step() : Node("step"), out(DeclareOutput<double>("out")) { RunPeriodically(milliseconds(10)); }
@@ -355,7 +358,7 @@ TEST(LowPassNode, ConvergesToAStepWithTheDeclaredTimeConstant) {
   replay.RunUntil(Stamp::FromSeconds(0.5));
   double at_tau = -1.0;
   for (const auto& [t, y] : log) {
-    if (t == Stamp::FromSeconds(0.01 + kTau)) at_tau = y;
+    if (t == Stamp::FromSeconds(0.01 + kTau - 0.001)) at_tau = y;
     EXPECT_GE(y, 0.0);
     EXPECT_LE(y, 1.0);
   }

@@ -1,20 +1,20 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <string>
 
-#include <Eigen/Geometry>
-#include <gtest/gtest.h>
-
 namespace vsfix::test {
 
 /// Compares two matrices entry by entry and names every entry that differs by more than tol.
 template <class A, class B>
-::testing::AssertionResult MatricesNear(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b,
-                                        double tol) {
+::testing::AssertionResult MatricesNear(const Eigen::MatrixBase<A>& a,
+                                        const Eigen::MatrixBase<B>& b, double tol) {
   if (a.rows() != b.rows() || a.cols() != b.cols()) {
     return ::testing::AssertionFailure() << "sizes differ: " << a.rows() << "x" << a.cols()
                                          << " vs " << b.rows() << "x" << b.cols();
@@ -32,8 +32,8 @@ template <class A, class B>
     }
   }
   if (bad == 0) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << bad << " entries differ by more than " << tol << ":"
-                                       << diff.str();
+  return ::testing::AssertionFailure()
+         << bad << " entries differ by more than " << tol << ":" << diff.str();
 }
 
 /// Compares two poses as 4x4 matrices, naming the entries that differ.

@@ -35,8 +35,8 @@ class SteadyClock final : public Clock {
  public:
   SteadyClock() : epoch_(std::chrono::steady_clock::now()) {}
   Stamp Now() const override {
-    return Stamp{std::chrono::duration_cast<Duration>(std::chrono::steady_clock::now() - epoch_)
-                     .count()};
+    return Stamp{
+        std::chrono::duration_cast<Duration>(std::chrono::steady_clock::now() - epoch_).count()};
   }
   /// The steady_clock time point corresponding to a stamp of this clock (for sleep_until).
   std::chrono::steady_clock::time_point ToTimePoint(Stamp t) const {

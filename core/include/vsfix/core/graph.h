@@ -23,8 +23,8 @@
 //
 // Message semantics: Send() on an output delivers a copy of the message to every connected input at
 // (time of the run) + (the node's modelled latency) + (the edge's delay). An input holds the latest
-// delivered value; a node reads it with value(). A triggered node runs once per message delivered to
-// its trigger input, seeing that message as the trigger's value().
+// delivered value; a node reads it with value(). A triggered node runs once per message delivered
+// to its trigger input, seeing that message as the trigger's value().
 
 namespace vsfix::core {
 

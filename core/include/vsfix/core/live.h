@@ -30,16 +30,16 @@ struct LiveOptions {
 struct LiveNodeStats {
   std::string node;
   std::uint64_t runs = 0;
-  double period_s = 0.0;             ///< declared period (periodic nodes), 0 for triggered
-  double achieved_rate_hz = 0.0;     ///< runs / elapsed
-  std::uint64_t overruns = 0;        ///< periodic ticks skipped because the group fell behind
-  double period_error_p50_s = 0.0;   ///< |actual start - scheduled start| (periodic nodes)
+  double period_s = 0.0;            ///< declared period (periodic nodes), 0 for triggered
+  double achieved_rate_hz = 0.0;    ///< runs / elapsed
+  std::uint64_t overruns = 0;       ///< periodic ticks skipped because the group fell behind
+  double period_error_p50_s = 0.0;  ///< |actual start - scheduled start| (periodic nodes)
   double period_error_p99_s = 0.0;
   double period_error_max_s = 0.0;
-  double process_p50_s = 0.0;        ///< wall time spent in Process()
+  double process_p50_s = 0.0;  ///< wall time spent in Process()
   double process_p99_s = 0.0;
   double process_max_s = 0.0;
-  std::uint64_t dropped = 0;         ///< messages dropped on this node's inputs
+  std::uint64_t dropped = 0;  ///< messages dropped on this node's inputs
 };
 
 struct LiveReport {

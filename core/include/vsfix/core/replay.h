@@ -55,13 +55,13 @@ class ReplayScheduler final : private internal::Dispatcher {
   SimulatedClock clock_;
   std::priority_queue<Event, std::vector<Event>, Later> queue_;
   std::vector<std::uint64_t> runs_;
-  std::vector<std::int64_t> next_tick_;       // per node: k of the next periodic run
-  std::vector<Stamp> last_delivery_;          // per node: newest delivery time (keeps FIFO)
+  std::vector<std::int64_t> next_tick_;  // per node: k of the next periodic run
+  std::vector<Stamp> last_delivery_;     // per node: newest delivery time (keeps FIFO)
   std::vector<std::vector<const internal::Edge*>> edges_from_;  // per output (dense index)
   std::unordered_map<const OutputPortBase*, std::size_t> output_index_;
   std::unordered_map<const Node*, std::size_t> node_index_;
   Stamp start_;
-  Stamp current_;                             // time of the event being processed
+  Stamp current_;  // time of the event being processed
   std::uint64_t send_seq_ = 0;
   std::uint64_t events_ = 0;
 };
