@@ -16,8 +16,8 @@ using Matrix6d = Eigen::Matrix<double, 6, 6>;
 /// `X_AC = X_AB * X_BC`. We use Eigen::Isometry3d directly.
 using Isometry3d = Eigen::Isometry3d;
 
-/// so(3) logarithm: the rotation vector (axis * angle, angle in [0, pi]) of a rotation matrix.
-/// Accurate near 0 and near pi.
+/// so(3) logarithm: the rotation vector (axis * angle, angle in [0, pi]) of a rotation matrix
+/// (assumed orthonormal). Accurate near 0 and near pi; at exactly pi the axis sign is arbitrary.
 Eigen::Vector3d LogSO3(const Eigen::Matrix3d& R);
 /// so(3) exponential of a rotation vector (Rodrigues, with a series near 0).
 Eigen::Matrix3d ExpSO3(const Eigen::Vector3d& w);
@@ -32,8 +32,9 @@ Isometry3d Exp(const Vector6d& xi);
 /// s outside [0, 1] extrapolates the same way.
 Isometry3d Interpolate(const Isometry3d& X_A0, const Isometry3d& X_A1, double s);
 
-/// The pose at stamp t between X_A0 taken at t0 and X_A1 taken at t1 (t0 < t1; a t outside
-/// [t0, t1] extrapolates). With t0 == t1 it returns X_A0.
+/// The pose at stamp t between X_A0 taken at t0 and X_A1 taken at t1, with s = (t - t0) / (t1 - t0)
+/// passed to Interpolate (a t outside [t0, t1] extrapolates). With t0 == t1 it returns X_A0.
+/// Lerp + slerp, not the SE(3) geodesic Exp(s Log(X_A0^-1 X_A1)): the translation moves straight.
 Isometry3d InterpolateAt(Stamp t0, const Isometry3d& X_A0, Stamp t1, const Isometry3d& X_A1,
                          Stamp t);
 
@@ -53,7 +54,8 @@ double RotationDistance(const Isometry3d& X_A0, const Isometry3d& X_A1);
 double TranslationDistance(const Isometry3d& X_A0, const Isometry3d& X_A1);
 
 /// Pose from translation and a unit quaternion (x y z w order as in the dataset files). Does not
-/// normalise: callers that read files validate |q| first (see IsUnitQuaternion).
+/// normalise: the result is a rigid transform only when |q| = 1, so callers that read files check
+/// IsUnitQuaternion first (Eigen's Isometry3d assumes an orthonormal rotation, e.g. in inverse()).
 Isometry3d PoseFromXyzQuat(double x, double y, double z, double qx, double qy, double qz,
                            double qw);
 /// True when |(qx, qy, qz, qw)| is within tol of 1 and all entries are finite.
