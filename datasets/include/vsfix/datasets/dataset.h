@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -8,8 +9,6 @@
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "vsfix/core/messages.h"
 #include "vsfix/core/stamp.h"
@@ -67,8 +66,8 @@ struct FrameRecord {
 struct RobotSample {
   core::Stamp stamp;
   core::Isometry3d X_WT = core::Isometry3d::Identity();
-  core::JointVector q;                    ///< empty when not recorded
-  std::optional<core::Vector6d> w_T;      ///< wrench [tau; f] in T, when recorded
+  core::JointVector q;                ///< empty when not recorded
+  std::optional<core::Vector6d> w_T;  ///< wrench [tau; f] in T, when recorded
 };
 
 /// One row of ground_truth.csv: the true pose of `object` expressed in frame `frame` ("world", or a
@@ -80,6 +79,18 @@ struct GroundTruthSample {
   core::Isometry3d X_FO = core::Isometry3d::Identity();
 };
 
+/// One row of keypoints.csv: a ground-truth image point of `object` seen by camera `camera`, e.g.
+/// corner `index` (0-3) of an AprilTag, in pixels (u right, v down, origin at the centre of the
+/// top-left pixel as in OpenCV).
+struct KeypointSample {
+  core::Stamp stamp;
+  std::string object;
+  std::string camera;
+  int index = 0;
+  double u_px = 0.0;
+  double v_px = 0.0;
+};
+
 /// Read-only access to a dataset. Metadata and the CSV tables are held in memory; images are loaded
 /// one frame at a time on request, never all at once.
 class Dataset {
@@ -89,6 +100,7 @@ class Dataset {
   virtual const std::vector<FrameRecord>& frames() const = 0;
   virtual const std::vector<RobotSample>& robot() const = 0;
   virtual const std::vector<GroundTruthSample>& ground_truth() const = 0;
+  virtual const std::vector<KeypointSample>& keypoints() const = 0;
   /// Decodes the images of frame i (0 <= i < frames().size()).
   /// Throws core::InputError naming the image file when it is missing or unreadable.
   virtual core::ImageFrame LoadFrame(std::size_t i) const = 0;

@@ -1,0 +1,83 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/datasets/reader.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "folder_parse.h"
+#include "vsfix/core/error.h"
+#include "vsfix/datasets/validate.h"
+
+namespace vsfix::datasets {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A validated dataset folder: tables in memory, images read on demand.
+class FolderDataset final : public Dataset {
+ public:
+  FolderDataset(fs::path dir, internal::ParsedFolder parsed)
+      : dir_(std::move(dir)), data_(std::move(parsed)) {}
+
+  const DatasetInfo& info() const override { return data_.info; }
+  const std::vector<FrameRecord>& frames() const override { return data_.frames; }
+  const std::vector<RobotSample>& robot() const override { return data_.robot; }
+  const std::vector<GroundTruthSample>& ground_truth() const override { return data_.ground_truth; }
+  const std::vector<KeypointSample>& keypoints() const override { return data_.keypoints; }
+
+  core::ImageFrame LoadFrame(std::size_t i) const override {
+    if (i >= data_.frames.size()) {
+      throw core::InputError(core::Located(
+          dir_.string(), "frame " + std::to_string(i) + " requested, the dataset has " +
+                             std::to_string(data_.frames.size()) + " frames"));
+    }
+    const FrameRecord& record = data_.frames[i];
+    core::ImageFrame frame;
+    frame.stamp = record.stamp;
+    frame.index = record.index;
+    frame.camera = 0;
+    frame.left = Load(record.left_path);
+    if (!record.right_path.empty()) frame.right = Load(record.right_path);
+    return frame;
+  }
+
+ private:
+  cv::Mat Load(const std::string& rel) const {
+    const std::string path = (dir_ / rel).string();
+    // The folder may have changed since it was validated: check what we decoded.
+    cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
+    if (image.empty()) {
+      throw core::InputError(
+          core::Located(path, "cannot read image (missing, or not a valid PNG)"));
+    }
+    if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+      throw core::InputError(core::Located(path, "expected an 8-bit gray or BGR image"));
+    }
+    const CameraInfo& camera = data_.info.cameras.front();
+    if (image.cols != camera.width_px || image.rows != camera.height_px) {
+      throw core::InputError(core::Located(
+          path, "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                    " px, camera '" + camera.name + "' is " + std::to_string(camera.width_px) +
+                    "x" + std::to_string(camera.height_px)));
+    }
+    return image;
+  }
+
+  fs::path dir_;
+  internal::ParsedFolder data_;
+};
+
+}  // namespace
+
+std::unique_ptr<Dataset> OpenDataset(const std::filesystem::path& dir) {
+  internal::ParsedFolder parsed =
+      internal::ParseFolder(dir, ValidateOptions{.decode_images = false});
+  if (!parsed.problems.empty()) {
+    const std::size_t n = parsed.problems.size();
+    throw core::InputError(FormatProblem(parsed.problems.front()) + " (" + std::to_string(n) +
+                           (n == 1 ? " problem" : " problems") + "; run `vsfix validate " +
+                           dir.string() + "`)");
+  }
+  return std::make_unique<FolderDataset>(dir, std::move(parsed));
+}
+
+}  // namespace vsfix::datasets

@@ -1,0 +1,420 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/datasets/writer.h"
+
+#include <fcntl.h>
+#include <stdio.h>  // renameat2, RENAME_EXCHANGE (glibc >= 2.28)
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <system_error>
+
+#include "info_yaml.h"
+#include "pose_local.h"
+#include "posix_file.h"
+#include "tables.h"
+#include "vsfix/core/error.h"
+#include "vsfix/datasets/validate.h"
+
+namespace vsfix::datasets {
+namespace {
+
+namespace fs = std::filesystem;
+using internal::AppendFile;
+
+constexpr std::size_t kRobotFlushBytes = 64 * 1024;
+
+std::string Quoted(const std::string& s) { return "'" + s + "'"; }
+
+std::string ImageName(std::int64_t index) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%06lld.png", static_cast<long long>(index));
+  return buf;
+}
+
+// Throws InputError unless X is a finite pose with an orthonormal rotation.
+void CheckPose(const core::Isometry3d& X, const std::string& where, const std::string& what) {
+  if (!X.matrix().allFinite()) {
+    throw core::InputError(core::Located(where, what + " has a non-finite entry"));
+  }
+  if (!internal::LocalIsRotation(X.linear(), internal::kRotationTol)) {
+    throw core::InputError(core::Located(
+        where, what + " rotation is not orthonormal with det +1 (max |R^T R - I| = " +
+                   std::to_string(internal::LocalOrthonormalityError(X.linear())) + ")"));
+  }
+}
+
+void CheckFinite(double v, const std::string& where, const std::string& what) {
+  if (!std::isfinite(v)) throw core::InputError(core::Located(where, what + " is not finite"));
+}
+
+}  // namespace
+
+struct DatasetWriter::Impl {
+  fs::path dir;
+  DatasetInfo info;
+  std::set<std::string> cameras;
+  std::set<std::string> objects;
+  AppendFile frames;
+  AppendFile robot;
+  AppendFile ground_truth;
+  AppendFile keypoints;
+  std::string robot_buffer;
+  std::optional<int> robot_joints;  // fixed by the first sample
+  bool robot_wrench = false;
+  std::optional<std::int64_t> last_frame_index;
+  std::optional<core::Stamp> last_frame_stamp;
+  std::optional<core::Stamp> last_robot_stamp;
+  std::optional<core::Stamp> last_ground_truth_stamp;
+  std::optional<core::Stamp> last_keypoint_stamp;
+  std::size_t frames_written = 0;
+  bool closed = false;
+
+  std::string File(const char* name) const { return (dir / name).string(); }
+
+  void CheckOpen(const char* call) const {
+    if (closed) throw std::logic_error(std::string("DatasetWriter::") + call + " after Close");
+  }
+
+  void CheckImage(const cv::Mat& image, const char* which, std::int64_t index) const {
+    const CameraInfo& camera = info.cameras.front();
+    const std::string where = File("frames.csv");
+    const std::string what = "frame " + std::to_string(index) + " " + which + " image";
+    if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+      throw core::InputError(core::Located(where, what + " must be 8-bit with 1 or 3 channels"));
+    }
+    if (image.cols != camera.width_px || image.rows != camera.height_px) {
+      throw core::InputError(core::Located(
+          where, what + " is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                     " px, camera " + Quoted(camera.name) + " is " +
+                     std::to_string(camera.width_px) + "x" + std::to_string(camera.height_px)));
+    }
+  }
+
+  // Encodes to "<final>.tmp-<pid>" and renames, so the final name is always a complete PNG.
+  std::string WriteImage(const cv::Mat& image, const char* which, std::int64_t index) const {
+    const std::string rel = std::string("images/") + which + "/" + ImageName(index);
+    std::vector<uchar> png;
+    if (!cv::imencode(".png", image, png)) {
+      throw std::runtime_error((dir / rel).string() + ": PNG encoding failed");
+    }
+    internal::WriteFileAtomically(
+        (dir / rel).string(),
+        std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+    return rel;
+  }
+
+  void FlushRobot() {
+    if (robot_buffer.empty()) return;
+    if (!robot.is_open()) {
+      // Created on the first flush: the header depends on the first sample's joints and wrench.
+      robot.Create(File("robot.csv"),
+                   internal::RobotHeader(*robot_joints, robot_wrench) + "\n" + robot_buffer);
+    } else {
+      robot.Append(robot_buffer);
+    }
+    robot_buffer.clear();
+  }
+};
+
+DatasetWriter::DatasetWriter(const fs::path& dir, const DatasetInfo& info)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& d = *impl_;
+  d.dir = dir;
+  d.info = info;
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec)) {
+      throw core::InputError(core::Located(dir.string(), "exists and is not a folder"));
+    }
+    if (!fs::is_empty(dir, ec)) {
+      throw core::InputError(
+          core::Located(dir.string(),
+                        "exists and is not empty (a dataset is written into a new or empty "
+                        "folder)"));
+    }
+  }
+  if (info.format_version != kFormatVersion) {
+    throw core::InputError(core::Located((dir / "dataset.yaml").string(),
+                                         "format_version " + std::to_string(info.format_version) +
+                                             ": this writer writes " +
+                                             std::to_string(kFormatVersion)));
+  }
+  // Check the metadata with the validator's own rules, so that we never write a dataset.yaml that
+  // the reader refuses.
+  const std::string yaml = internal::EmitInfoYaml(info);
+  {
+    std::vector<Problem> problems;
+    internal::FileProblems file((dir / "dataset.yaml").string(), problems);
+    internal::ParseInfoYaml(yaml, file);
+    if (!problems.empty()) {
+      throw core::InputError(core::Located(problems.front().file, problems.front().message));
+    }
+  }
+  for (const CameraInfo& c : info.cameras) d.cameras.insert(c.name);
+  for (const ObjectInfo& o : info.objects) d.objects.insert(o.name);
+
+  fs::create_directories(dir / "images" / "left");
+  if (info.cameras.front().stereo) fs::create_directories(dir / "images" / "right");
+  internal::WriteFileAtomically(d.File("dataset.yaml"), yaml);
+  d.frames.Create(d.File("frames.csv"), std::string(internal::kFramesHeader) + "\n");
+  d.ground_truth.Create(d.File("ground_truth.csv"),
+                        std::string(internal::kGroundTruthHeader) + "\n");
+  d.keypoints.Create(d.File("keypoints.csv"), std::string(internal::kKeypointsHeader) + "\n");
+}
+
+DatasetWriter::~DatasetWriter() {
+  if (!impl_ || impl_->closed) return;
+  try {
+    impl_->FlushRobot();
+  } catch (...) {
+    // A destructor must not throw; the rows lost are the buffered robot rows only.
+  }
+}
+
+void DatasetWriter::AddFrame(const core::ImageFrame& frame) {
+  Impl& d = *impl_;
+  d.CheckOpen("AddFrame");
+  const std::string where = d.File("frames.csv");
+  const CameraInfo& camera = d.info.cameras.front();
+  if (frame.camera != 0) {
+    throw core::InputError(
+        core::Located(where, "frame.camera is " + std::to_string(frame.camera) +
+                                 "; format v1 records the images of the first camera (0) only"));
+  }
+  if (frame.index < 0 || (d.last_frame_index && frame.index <= *d.last_frame_index)) {
+    throw core::InputError(core::Located(
+        where, "frame index " + std::to_string(frame.index) + " must be >= 0 and increase" +
+                   (d.last_frame_index ? " (previous " + std::to_string(*d.last_frame_index) + ")"
+                                       : std::string())));
+  }
+  if (d.last_frame_stamp && frame.stamp <= *d.last_frame_stamp) {
+    throw core::InputError(core::Located(where, "stamp_ns " + std::to_string(frame.stamp.ns) +
+                                                    " does not increase (previous " +
+                                                    std::to_string(d.last_frame_stamp->ns) + ")"));
+  }
+  if (frame.left.empty()) {
+    throw core::InputError(
+        core::Located(where, "frame " + std::to_string(frame.index) + " has no left image"));
+  }
+  d.CheckImage(frame.left, "left", frame.index);
+  if (camera.stereo != !frame.right.empty()) {
+    throw core::InputError(core::Located(
+        where,
+        "frame " + std::to_string(frame.index) +
+            (camera.stereo ? " has no right image but camera " + Quoted(camera.name) + " is stereo"
+                           : " has a right image but camera " + Quoted(camera.name) + " is mono")));
+  }
+  if (camera.stereo) d.CheckImage(frame.right, "right", frame.index);
+
+  // Images first, each complete under its final name, then the row that refers to them.
+  FrameRecord record;
+  record.index = frame.index;
+  record.stamp = frame.stamp;
+  record.left_path = d.WriteImage(frame.left, "left", frame.index);
+  if (camera.stereo) record.right_path = d.WriteImage(frame.right, "right", frame.index);
+  d.FlushRobot();
+  d.frames.Append(internal::FormatFrameRow(record));
+  d.last_frame_index = frame.index;
+  d.last_frame_stamp = frame.stamp;
+  ++d.frames_written;
+}
+
+void DatasetWriter::AddRobot(const RobotSample& sample) {
+  Impl& d = *impl_;
+  d.CheckOpen("AddRobot");
+  const std::string where = d.File("robot.csv");
+  const std::string what = "robot sample at stamp_ns " + std::to_string(sample.stamp.ns);
+  if (d.last_robot_stamp && sample.stamp <= *d.last_robot_stamp) {
+    throw core::InputError(core::Located(where, "stamp_ns " + std::to_string(sample.stamp.ns) +
+                                                    " does not increase (previous " +
+                                                    std::to_string(d.last_robot_stamp->ns) + ")"));
+  }
+  CheckPose(sample.X_WT, where, what + ": X_WT");
+  const int joints = static_cast<int>(sample.q.size());
+  if (d.robot_joints && (joints != *d.robot_joints || sample.w_T.has_value() != d.robot_wrench)) {
+    throw core::InputError(core::Located(where, what + " has " + std::to_string(joints) +
+                                                    " joints and " + (sample.w_T ? "a" : "no") +
+                                                    " wrench; the first sample had " +
+                                                    std::to_string(*d.robot_joints) + " and " +
+                                                    (d.robot_wrench ? "a" : "no") + " wrench"));
+  }
+  for (int j = 0; j < joints; ++j)
+    CheckFinite(sample.q[j], where, what + ": q" + std::to_string(j));
+  if (sample.w_T) {
+    for (int k = 0; k < 6; ++k) CheckFinite((*sample.w_T)[k], where, what + ": wrench");
+  }
+  if (!d.robot_joints) {
+    d.robot_joints = joints;
+    d.robot_wrench = sample.w_T.has_value();
+  }
+  d.robot_buffer += internal::FormatRobotRow(sample);
+  d.last_robot_stamp = sample.stamp;
+  if (d.robot_buffer.size() >= kRobotFlushBytes) d.FlushRobot();
+}
+
+void DatasetWriter::AddGroundTruth(const GroundTruthSample& sample) {
+  Impl& d = *impl_;
+  d.CheckOpen("AddGroundTruth");
+  const std::string where = d.File("ground_truth.csv");
+  const std::string what = "ground truth of " + Quoted(sample.object) + " at stamp_ns " +
+                           std::to_string(sample.stamp.ns);
+  if (d.last_ground_truth_stamp && sample.stamp < *d.last_ground_truth_stamp) {
+    throw core::InputError(core::Located(
+        where, "stamp_ns " + std::to_string(sample.stamp.ns) + " decreases (previous " +
+                   std::to_string(d.last_ground_truth_stamp->ns) + ")"));
+  }
+  if (d.objects.count(sample.object) == 0) {
+    throw core::InputError(core::Located(
+        where, "object " + Quoted(sample.object) + " is not in DatasetInfo::objects"));
+  }
+  if (sample.frame != "world" && d.cameras.count(sample.frame) == 0) {
+    throw core::InputError(core::Located(
+        where, "frame " + Quoted(sample.frame) + " is neither 'world' nor a camera name"));
+  }
+  CheckPose(sample.X_FO, where, what + ": X_FO");
+  d.ground_truth.Append(internal::FormatGroundTruthRow(sample));
+  d.last_ground_truth_stamp = sample.stamp;
+}
+
+void DatasetWriter::AddKeypoint(const KeypointSample& sample) {
+  Impl& d = *impl_;
+  d.CheckOpen("AddKeypoint");
+  const std::string where = d.File("keypoints.csv");
+  if (d.last_keypoint_stamp && sample.stamp < *d.last_keypoint_stamp) {
+    throw core::InputError(core::Located(
+        where, "stamp_ns " + std::to_string(sample.stamp.ns) + " decreases (previous " +
+                   std::to_string(d.last_keypoint_stamp->ns) + ")"));
+  }
+  if (d.objects.count(sample.object) == 0) {
+    throw core::InputError(core::Located(
+        where, "object " + Quoted(sample.object) + " is not in DatasetInfo::objects"));
+  }
+  if (d.cameras.count(sample.camera) == 0) {
+    throw core::InputError(
+        core::Located(where, "camera " + Quoted(sample.camera) + " is not a camera name"));
+  }
+  if (sample.index < 0) {
+    throw core::InputError(
+        core::Located(where, "keypoint index " + std::to_string(sample.index) + " must be >= 0"));
+  }
+  CheckFinite(sample.u_px, where, "keypoint u_px");
+  CheckFinite(sample.v_px, where, "keypoint v_px");
+  d.keypoints.Append(internal::FormatKeypointRow(sample));
+  d.last_keypoint_stamp = sample.stamp;
+}
+
+void DatasetWriter::Close() {
+  Impl& d = *impl_;
+  if (d.closed) return;
+  d.FlushRobot();
+  for (AppendFile* f : {&d.frames, &d.robot, &d.ground_truth, &d.keypoints}) {
+    f->Sync();
+    f->Close();
+  }
+  internal::SyncDirectory(d.dir.string());
+  d.closed = true;
+}
+
+std::size_t DatasetWriter::frames_written() const { return impl_->frames_written; }
+const fs::path& DatasetWriter::dir() const { return impl_->dir; }
+
+namespace {
+
+// Removes the staging folder unless disarmed.
+class StagingGuard {
+ public:
+  explicit StagingGuard(fs::path dir) : dir_(std::move(dir)) {}
+  ~StagingGuard() {
+    if (armed_) {
+      std::error_code ec;
+      fs::remove_all(dir_, ec);
+    }
+  }
+  StagingGuard(const StagingGuard&) = delete;
+  StagingGuard& operator=(const StagingGuard&) = delete;
+  void Disarm() { armed_ = false; }
+
+ private:
+  fs::path dir_;
+  bool armed_ = true;
+};
+
+// `dir` without a trailing separator, so that its file name is the folder's name.
+fs::path WithoutTrailingSlash(const fs::path& dir) {
+  fs::path p = dir.lexically_normal();
+  if (!p.has_filename() && p.has_parent_path()) p = p.parent_path();
+  return p;
+}
+
+}  // namespace
+
+void WriteDataset(const Dataset& src, const fs::path& dir_in, bool overwrite,
+                  std::function<void(std::size_t done, std::size_t total)> progress) {
+  const fs::path dir = WithoutTrailingSlash(dir_in);
+  std::error_code ec;
+  const bool dir_exists = fs::exists(dir, ec);
+  if (dir_exists && !fs::is_directory(dir, ec)) {
+    throw core::InputError(core::Located(dir.string(), "exists and is not a folder"));
+  }
+  const bool dir_has_content = dir_exists && !fs::is_empty(dir, ec);
+  if (dir_has_content && !overwrite) {
+    throw core::InputError(
+        core::Located(dir.string(), "exists and is not empty; pass overwrite to replace it"));
+  }
+  const fs::path staging =
+      dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
+  fs::remove_all(staging);  // a leftover of an earlier attempt by a process with our pid
+  StagingGuard guard(staging);
+  {
+    DatasetWriter writer(staging, src.info());
+    for (const RobotSample& s : src.robot()) writer.AddRobot(s);
+    for (const GroundTruthSample& s : src.ground_truth()) writer.AddGroundTruth(s);
+    for (const KeypointSample& s : src.keypoints()) writer.AddKeypoint(s);
+    const std::vector<FrameRecord>& frames = src.frames();
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      core::ImageFrame frame = src.LoadFrame(i);
+      frame.index = frames[i].index;
+      frame.stamp = frames[i].stamp;
+      frame.camera = 0;
+      writer.AddFrame(frame);
+      if (progress) progress(i + 1, frames.size());
+    }
+    writer.Close();
+  }
+  // The staging folder is complete: put it in place.
+  if (dir_exists) {
+    // Swap atomically, so that DIR is at every instant either the old or the new dataset.
+    if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
+      fs::remove_all(staging);  // now holds the old dataset
+      guard.Disarm();
+      return;
+    }
+    if (errno != EINVAL && errno != ENOSYS && errno != ENOTSUP) {
+      throw std::system_error(errno, std::generic_category(),
+                              dir.string() + ": cannot exchange with " + staging.string());
+    }
+    // No RENAME_EXCHANGE on this file system: move the old one aside first.
+    const fs::path old =
+        dir.parent_path() / (dir.filename().string() + ".old-" + std::to_string(::getpid()));
+    fs::remove_all(old);
+    fs::rename(dir, old);
+    try {
+      fs::rename(staging, dir);
+    } catch (...) {
+      fs::rename(old, dir);
+      throw;
+    }
+    fs::remove_all(old);
+  } else {
+    fs::rename(staging, dir);
+  }
+  guard.Disarm();
+}
+
+}  // namespace vsfix::datasets
