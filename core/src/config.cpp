@@ -15,7 +15,8 @@ namespace internal {
 struct ConfigState {
   YAML::Node root;
   std::string source;
-  std::set<std::string> used;  // dotted paths that were read (a section read marks nothing)
+  std::set<std::string> used;        // dotted paths that were read (a section read marks nothing)
+  std::set<std::string> overridden;  // dotted paths replaced by ApplyOverride (no file line)
 };
 
 }  // namespace internal
@@ -128,6 +129,7 @@ void Config::ApplyOverride(const std::string& dotted_key, const std::string& yam
     throw InputError("--set " + full + ": unknown key (not in " + state_->source + ")");
   }
   node[parts.back()] = value;
+  state_->overridden.insert(full);
 }
 
 void Config::ApplyOverrides(const std::vector<std::string>& assignments) {
@@ -163,7 +165,16 @@ std::string Config::Where(const std::string& key) const {
   const std::string full = Join(path_, key);
   const YAML::Node node = Find(state_->root, full);
   std::string where = state_->source;
-  if (node.IsDefined() && node.Mark().line >= 0) {
+  // A value set from the command line (or lying inside one) carries the marks of the --set text,
+  // not of the file, so it gets no line.
+  bool overridden = false;
+  for (std::size_t end = 0; end != std::string::npos && !overridden;) {
+    end = full.find('.', end + 1);
+    overridden = state_->overridden.count(full.substr(0, end)) > 0;
+  }
+  if (overridden) {
+    where += " (--set)";
+  } else if (node.IsDefined() && node.Mark().line >= 0) {
     where += ":" + std::to_string(node.Mark().line + 1);
   }
   return where + ": " + full;
@@ -265,7 +276,7 @@ void Config::RejectUnknownKeys() const {
   // Depth-first over maps: a leaf (or list) is known when its path was read; a map is known when
   // any key below it was read or it is empty.
   auto visit = [&](auto&& self, const YAML::Node& node, const std::string& path) -> void {
-    if (node.IsMap() && node.size() > 0) {
+    if (node.IsMap()) {
       for (const auto& kv : node) self(self, kv.second, Join(path, kv.first.as<std::string>()));
       return;
     }

@@ -1,3 +1,4 @@
 # tests of the core module
 vsfix_add_test(core_transform_test SOURCES transform_test.cpp LIBS vsfix::core LABEL unit)
 vsfix_add_test(core_graph_test SOURCES graph_test.cpp LIBS vsfix::core LABEL unit)
+vsfix_add_test(core_config_test SOURCES config_test.cpp LIBS vsfix::core LABEL unit)

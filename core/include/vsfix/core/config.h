@@ -61,7 +61,8 @@ class Config {
   /// first and counting the others (call after all reads).
   void RejectUnknownKeys() const;
 
-  /// `FILE:LINE: KEY` for a key at this level (LINE of the key when known), for messages.
+  /// `FILE:LINE: KEY` for a key at this level (LINE of the key's value when known; `FILE (--set):
+  /// KEY` for a value set by ApplyOverride), for messages.
   std::string Where(const std::string& key) const;
   /// Throws InputError `FILE:LINE: KEY what`.
   [[noreturn]] void Fail(const std::string& key, const std::string& what) const;
