@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
+#include <concepts>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -22,10 +23,16 @@ class Figures {
   /// Sets a figure. Throws InputError when `dotted_key` is empty, has an empty part, or would turn
   /// an existing figure into a section (or the reverse).
   void Set(const std::string& dotted_key, Value value);
-  void Set(const std::string& dotted_key, int value) {
-    Set(dotted_key, Value(std::in_place_type<std::int64_t>, value));
+  // One exact overload per kind, so Set(key, 2.5) stores a double, Set(key, true) a bool and any
+  // integer type an int64 (the bool overload, not a template, wins for bool).
+  void Set(const std::string& dotted_key, double value) {
+    Set(dotted_key, Value(std::in_place_type<double>, value));
   }
-  void Set(const std::string& dotted_key, std::size_t value) {
+  void Set(const std::string& dotted_key, bool value) {
+    Set(dotted_key, Value(std::in_place_type<bool>, value));
+  }
+  template <std::integral Integer>
+  void Set(const std::string& dotted_key, Integer value) {
     Set(dotted_key, Value(std::in_place_type<std::int64_t>, static_cast<std::int64_t>(value)));
   }
   void Set(const std::string& dotted_key, const char* value) {
