@@ -197,7 +197,8 @@ void LiveScheduler::RunTriggered(Group& group) {
       group.signalled = false;
     }
     if (!running_.load()) break;
-    while (n.trigger()->PopQueued()) {
+    // Checks running_ per message: Stop() waits for the current run only, not the whole queue.
+    while (running_.load(std::memory_order_relaxed) && n.trigger()->PopQueued()) {
       LatchInputs(n);
       const Stamp t0 = clock_.Now();
       n.Process(TickContext{t0});
