@@ -1,4 +1,4 @@
-add_executable(vsfix main.cpp)
+add_executable(vsfix main.cpp dataset_commands.cpp)
 target_link_libraries(vsfix PRIVATE vsfix::core vsfix::datasets CLI11::CLI11)
 target_compile_options(vsfix PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(vsfix PRIVATE VSFIX_VERSION="${PROJECT_VERSION}")

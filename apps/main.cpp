@@ -1,2 +1,70 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-int main() { return 0; }
+// The vsfix command-line tool: parses flags and dispatches to apps/commands.h. Nothing else here.
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "commands.h"
+#include "vsfix/core/error.h"
+
+int main(int argc, char** argv) {
+  using namespace vsfix::apps;
+  CLI::App app{"vsfix: vision-guided virtual fixtures (perception, registration, fixtures, servo)",
+               "vsfix"};
+  app.set_version_flag("--version", std::string("vsfix ") + VSFIX_VERSION);
+  app.require_subcommand(0, 1);
+
+  InfoOptions info;
+  auto* info_cmd = app.add_subcommand(
+      "info", "Summarise a dataset (default: the ViSP AprilTag benchmark, read in place)");
+  info_cmd->add_option("DIR", info.dataset, "dataset folder (format v1)");
+  info_cmd->add_option("--json", info.json, "also write the figures to this JSON file");
+
+  ValidateOptions validate;
+  auto* validate_cmd =
+      app.add_subcommand("validate", "Check a dataset and list every problem with file and line");
+  validate_cmd->add_option("DIR", validate.dataset, "dataset folder (format v1)")->required();
+  validate_cmd->add_flag("--shallow", validate.shallow,
+                         "check PNG signatures and sizes only instead of decoding every image");
+  validate_cmd->add_option("--json", validate.json, "also write the result to this JSON file");
+
+  ImportOptions import;
+  auto* import_cmd =
+      app.add_subcommand("import", "Convert a public dataset into a v1 dataset (atomically)");
+  import_cmd->add_option("KIND", import.source_kind, "source kind")
+      ->required()
+      ->check(CLI::IsMember({"visp-apriltag"}));
+  import_cmd->add_option("SRC", import.source,
+                         "source folder (default: the visp-images-data package's benchmark)");
+  import_cmd->add_option("--out", import.out, "output dataset folder")->required();
+  import_cmd->add_flag("--overwrite", import.overwrite, "replace --out if it exists");
+  import_cmd->add_option("--json", import.json, "also write the figures to this JSON file");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "vsfix: " << e.what() << " (see vsfix --help)\n";
+    return kExitBadInput;
+  }
+
+  try {
+    if (*info_cmd) return RunInfo(info);
+    if (*validate_cmd) return RunValidate(validate);
+    if (*import_cmd) return RunImport(import);
+  } catch (const vsfix::core::InputError& e) {
+    std::cerr << "vsfix: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "vsfix: internal error: " << e.what() << "\n";
+    return kExitFailed;
+  }
+  std::cerr << "vsfix: a subcommand is required: info, validate or import (see vsfix --help)\n";
+  return kExitBadInput;
+}

@@ -25,3 +25,15 @@ target_link_libraries(vsfix_test_support INTERFACE vsfix::core GTest::gtest)
 
 add_subdirectory(core)
 add_subdirectory(datasets)
+
+# End-to-end command-line checks (exit codes, one-line errors, validate on corrupted real data).
+add_test(NAME cli.end_to_end
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:vsfix>
+          ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli ${VSFIX_VISP_IMAGES})
+set_tests_properties(cli.end_to_end PROPERTIES LABELS integration)
+
+# Module dependency directions of DESIGN.md section 1, checked on the sources.
+add_test(NAME architecture.include_directions
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_includes.cmake)
+set_tests_properties(architecture.include_directions PROPERTIES LABELS unit)

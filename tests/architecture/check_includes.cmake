@@ -1,3 +1,4 @@
+cmake_policy(SET CMP0057 NEW)
 # Checks the allowed dependency arrows of DESIGN.md section 1 on the sources: a module may include
 # only its own headers and those of the modules listed for it. Run: cmake -DROOT=<repo> -P this.
 set(allowed_core "core")

@@ -1,0 +1,40 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+#include <string>
+
+// The subcommands of the vsfix tool. main.cpp parses flags into these option structs and calls
+// the matching Run* function; each returns the process exit code and throws core::InputError for
+// bad input (main prints it as one line and exits with 2).
+
+namespace vsfix::apps {
+
+/// Exit codes shared by all subcommands.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailed = 1;    ///< the command ran and found a failure (invalid dataset)
+inline constexpr int kExitBadInput = 2;  ///< bad flags, missing paths, malformed files
+
+struct InfoOptions {
+  std::string
+      dataset;  ///< a v1 dataset folder; empty = the ViSP AprilTag benchmark (embedded default)
+  std::string json;  ///< write the figures here as JSON when non-empty
+};
+int RunInfo(const InfoOptions& options);
+
+struct ValidateOptions {
+  std::string dataset;
+  bool shallow = false;  ///< check PNG headers only instead of decoding every image
+  std::string json;
+};
+int RunValidate(const ValidateOptions& options);
+
+struct ImportOptions {
+  std::string source_kind;  ///< "visp-apriltag"
+  std::string source;       ///< folder of the source data; empty = its default location
+  std::string out;
+  bool overwrite = false;
+  std::string json;
+};
+int RunImport(const ImportOptions& options);
+
+}  // namespace vsfix::apps

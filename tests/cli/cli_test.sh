@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# End-to-end checks of the vsfix command line: exit codes, one-line errors, atomic import, and that
+# `validate` catches corrupted copies of a real imported dataset naming the file and line.
+# Usage: cli_test.sh VSFIX_BINARY SCRATCH_DIR VISP_IMAGES_DIR
+set -uo pipefail
+VSFIX=$1
+TMP=$2
+VISP=$3
+rm -rf "$TMP" && mkdir -p "$TMP"
+passed=0
+failed=0
+
+check() {  # check NAME CONDITION...
+  local name=$1
+  shift
+  if "$@"; then
+    passed=$((passed + 1))
+  else
+    failed=$((failed + 1))
+    echo "FAILED: $name"
+  fi
+}
+
+# run EXPECTED_EXIT ARGS... : runs vsfix, keeps stdout/stderr in $TMP/out, $TMP/err
+run() {
+  local expected=$1
+  shift
+  "$VSFIX" "$@" >"$TMP/out" 2>"$TMP/err"
+  local rc=$?
+  if [ "$rc" -ne "$expected" ]; then
+    echo "  vsfix $* exited $rc, expected $expected; stderr: $(head -c 400 "$TMP/err")"
+    return 1
+  fi
+}
+one_line_err() { [ "$(wc -l <"$TMP/err")" -eq 1 ] && grep -q "$1" "$TMP/err"; }
+out_has() { grep -q -- "$1" "$TMP/out"; }
+
+check "--version" run 0 --version
+check "--version prints version" out_has "vsfix 0."
+check "--help" run 0 --help
+check "unknown flag exits 2" run 2 --frobnicate
+check "unknown flag: one line" one_line_err "frobnicate"
+check "unknown subcommand exits 2" run 2 frobnicate
+check "validate without DIR exits 2" run 2 validate
+check "validate missing folder exits 2" run 2 validate "$TMP/nope"
+check "missing folder: one line naming it" one_line_err "$TMP/nope"
+check "info missing folder exits 2" run 2 info "$TMP/nope"
+check "import unknown kind exits 2" run 2 import kitti --out "$TMP/x"
+check "import from missing source exits 2" run 2 import visp-apriltag "$TMP/nope" --out "$TMP/x"
+check "missing source: one line naming it" one_line_err "$TMP/nope"
+check "failed import leaves no output" test ! -e "$TMP/x"
+
+if [ ! -d "$VISP/AprilTag/benchmark/640x480" ]; then
+  echo "SKIPPED dataset checks: $VISP/AprilTag/benchmark/640x480 is absent (install visp-images-data)"
+else
+  D="$TMP/visp"
+  check "import" run 0 import visp-apriltag --out "$D" --json "$TMP/import.json"
+  check "import json" grep -q '"frames": 8' "$TMP/import.json"
+  check "imported dataset validates" run 0 validate "$D" --json "$TMP/validate.json"
+  check "validate json" grep -q '"valid": true' "$TMP/validate.json"
+  check "info on imported" run 0 info "$D" --json "$TMP/info.json"
+  check "info json frames" grep -q '"frames": 8' "$TMP/info.json"
+  check "info json duration" grep -q '"duration_s": 7' "$TMP/info.json"
+  check "info default (no DIR) reads the benchmark in place" run 0 info
+  check "info default prints frames" out_has "frames        8"
+  check "import over existing refused" run 2 import visp-apriltag --out "$D"
+  check "refused import left the dataset valid" run 0 validate "$D"
+  check "import --overwrite" run 0 import visp-apriltag --out "$D" --overwrite
+  check "no staging folders left" test -z "$(ls -d "$TMP"/visp.partial* 2>/dev/null)"
+
+  # One image deleted.
+  cp -r "$D" "$TMP/no_image"
+  img=$(sed -n '4p' "$TMP/no_image/frames.csv" | cut -d, -f3)
+  rm "$TMP/no_image/$img"
+  check "deleted image fails" run 1 validate "$TMP/no_image"
+  check "deleted image: names frames.csv line 4 and the image" \
+    grep -q "frames.csv:4:.*$img" "$TMP/out"
+
+  # Two frame stamps swapped (rows 3 and 4 = frames 1 and 2 keep their images, stamps exchanged).
+  cp -r "$D" "$TMP/swapped"
+  awk -F, -v OFS=, 'NR==3{s3=$2} NR==4{s4=$2} {rows[NR]=$0} END{for(i=1;i<=NR;i++){split(rows[i],f,",");
+    if(i==3){f[2]=s4} if(i==4){f[2]=s3} line=f[1]; for(j=2;j<=length(f);j++) line=line","f[j];
+    if(i==3||i==4) print line; else print rows[i]}}' "$D/frames.csv" >"$TMP/swapped/frames.csv"
+  check "swapped stamps fail" run 1 validate "$TMP/swapped"
+  check "swapped stamps: names frames.csv line 4" grep -q "frames.csv:4:.*stamp" "$TMP/out"
+
+  # A NaN in a ground-truth pose.
+  cp -r "$D" "$TMP/nan"
+  awk -F, -v OFS=, 'NR==5{$4="nan"} {print}' "$D/ground_truth.csv" >"$TMP/nan/ground_truth.csv"
+  check "NaN pose fails" run 1 validate "$TMP/nan"
+  check "NaN pose: names ground_truth.csv line 5" grep -q "ground_truth.csv:5:" "$TMP/out"
+  check "info refuses an invalid dataset (exit 2, one line)" run 2 info "$TMP/nan"
+  check "info refusal is one line naming the file" one_line_err "ground_truth.csv:5"
+fi
+
+echo "cli: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
