@@ -44,6 +44,10 @@ class FolderDataset final : public Dataset {
   cv::Mat Load(const std::string& rel) const {
     const std::string path = (dir_ / rel).string();
     // The folder may have changed since it was validated: check what we decoded.
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) {
+      throw core::InputError(core::Located(path, "image file is missing"));
+    }
     cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
     if (image.empty()) {
       throw core::InputError(

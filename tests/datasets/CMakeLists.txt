@@ -1,1 +1,3 @@
 # tests of the datasets module
+vsfix_add_test(datasets_format_test SOURCES format_test.cpp LIBS vsfix::datasets opencv_imgcodecs LABEL unit)
+vsfix_add_test(datasets_visp_test SOURCES visp_apriltag_test.cpp LIBS vsfix::datasets opencv_imgcodecs LABEL integration)
