@@ -1,7 +1,6 @@
 vsfix_add_module(datasets
   SOURCES
     src/text.cpp
-    src/pose_local.cpp
     src/png_header.cpp
     src/posix_file.cpp
     src/info_yaml.cpp

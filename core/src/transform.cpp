@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace vsfix::core {
 namespace {
@@ -192,6 +193,26 @@ bool IsUnitQuaternion(double qx, double qy, double qz, double qw, double tol) {
   }
   const double norm = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
   return std::abs(norm - 1.0) <= tol;
+}
+
+std::array<double, 7> XyzQuatFromPose(const Isometry3d& X, double* quaternion_norm) {
+  // Eigen's matrix -> quaternion conversion does not assume orthonormality, so a bad rotation shows
+  // up as a quaternion whose norm is not 1.
+  Eigen::Quaterniond q(Eigen::Matrix3d(X.linear()));
+  const double norm = q.norm();
+  if (quaternion_norm != nullptr) *quaternion_norm = norm;
+  if (norm > 0.0 && std::isfinite(norm)) q.coeffs() /= norm;
+  const Eigen::Vector3d p = X.translation();
+  return {p.x(), p.y(), p.z(), q.x(), q.y(), q.z(), q.w()};
+}
+
+double OrthonormalityError(const Eigen::Matrix3d& R) {
+  if (!R.allFinite()) return std::numeric_limits<double>::infinity();
+  return (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+}
+
+bool IsRotation(const Eigen::Matrix3d& R, double tol) {
+  return OrthonormalityError(R) <= tol && R.determinant() > 0.0;
 }
 
 }  // namespace vsfix::core

@@ -10,7 +10,7 @@
 #include <set>
 #include <sstream>
 
-#include "pose_local.h"
+#include "pose_io.h"
 #include "text.h"
 
 namespace vsfix::datasets::internal {
@@ -169,7 +169,7 @@ class YamlReader {
     const auto v = Numbers(node, what, 7, " [x, y, z, qx, qy, qz, qw]");
     if (!v) return std::nullopt;
     const std::vector<double>& p = *v;
-    const double norm = LocalQuaternionNorm(p[3], p[4], p[5], p[6]);
+    const double norm = Eigen::Vector4d(p[3], p[4], p[5], p[6]).norm();
     if (!(std::abs(norm - 1.0) <= kUnitQuaternionTol)) {
       std::ostringstream msg;
       msg.precision(17);
@@ -178,7 +178,7 @@ class YamlReader {
       Add(Line(node), msg.str());
       return std::nullopt;
     }
-    return LocalPoseFromXyzQuat(p[0], p[1], p[2], p[3], p[4], p[5], p[6]);
+    return PoseFromNormalisedQuat(p[0], p[1], p[2], p[3], p[4], p[5], p[6]);
   }
 
   // A map name -> finite number.
@@ -303,7 +303,7 @@ void EmitNumbers(YAML::Emitter& out, const double* v, std::size_t n) {
 }
 
 void EmitPose(YAML::Emitter& out, const core::Isometry3d& X) {
-  const std::array<double, 7> p = LocalXyzQuatFromPose(X, nullptr);
+  const std::array<double, 7> p = core::XyzQuatFromPose(X, nullptr);
   EmitNumbers(out, p.data(), p.size());
 }
 

@@ -6,7 +6,7 @@
 #include <optional>
 #include <sstream>
 
-#include "pose_local.h"
+#include "pose_io.h"
 #include "text.h"
 
 namespace vsfix::datasets::internal {
@@ -76,7 +76,7 @@ class Row {
       v[k] = x.value_or(0.0);
     }
     if (!finite) return core::Isometry3d::Identity();
-    const double norm = LocalQuaternionNorm(v[3], v[4], v[5], v[6]);
+    const double norm = Eigen::Vector4d(v[3], v[4], v[5], v[6]).norm();
     if (!(std::abs(norm - 1.0) <= kUnitQuaternionTol)) {
       std::ostringstream msg;
       msg.precision(17);
@@ -85,7 +85,7 @@ class Row {
       Fail(msg.str());
       return core::Isometry3d::Identity();
     }
-    return LocalPoseFromXyzQuat(v[0], v[1], v[2], v[3], v[4], v[5], v[6]);
+    return PoseFromNormalisedQuat(v[0], v[1], v[2], v[3], v[4], v[5], v[6]);
   }
 
  private:
@@ -171,7 +171,7 @@ std::string CameraList(const NameSets& names) {
 }
 
 void AppendPose(std::string& out, const core::Isometry3d& X) {
-  for (double v : LocalXyzQuatFromPose(X, nullptr)) {
+  for (double v : core::XyzQuatFromPose(X, nullptr)) {
     out += ',';
     out += FormatDouble(v);
   }

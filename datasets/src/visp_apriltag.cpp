@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "png_header.h"
-#include "pose_local.h"
+#include "pose_io.h"
 #include "text.h"
 #include "vsfix/core/error.h"
 
@@ -111,11 +111,11 @@ core::Isometry3d ReadCmo(const fs::path& file) {
     Fail(file.string(), rows[3].line, "last row must be 0 0 0 1");
   }
   const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
-  if (!internal::LocalIsRotation(R, internal::kRotationTol)) {
+  if (!core::IsRotation(R, internal::kRotationTol)) {
     std::ostringstream msg;
     msg << "rows 1-3: the rotation is not orthonormal with det +1 within " << internal::kRotationTol
-        << " (max |R^T R - I| = " << internal::LocalOrthonormalityError(R)
-        << ", det = " << R.determinant() << ")";
+        << " (max |R^T R - I| = " << core::OrthonormalityError(R) << ", det = " << R.determinant()
+        << ")";
     Fail(file.string(), rows[0].line, msg.str());
   }
   core::Isometry3d X_CO;

@@ -15,7 +15,7 @@
 #include <system_error>
 
 #include "info_yaml.h"
-#include "pose_local.h"
+#include "pose_io.h"
 #include "posix_file.h"
 #include "tables.h"
 #include "vsfix/core/error.h"
@@ -42,10 +42,10 @@ void CheckPose(const core::Isometry3d& X, const std::string& where, const std::s
   if (!X.matrix().allFinite()) {
     throw core::InputError(core::Located(where, what + " has a non-finite entry"));
   }
-  if (!internal::LocalIsRotation(X.linear(), internal::kRotationTol)) {
-    throw core::InputError(core::Located(
-        where, what + " rotation is not orthonormal with det +1 (max |R^T R - I| = " +
-                   std::to_string(internal::LocalOrthonormalityError(X.linear())) + ")"));
+  if (!core::IsRotation(X.linear(), internal::kRotationTol)) {
+    throw core::InputError(
+        core::Located(where, what + " rotation is not orthonormal with det +1 (max |R^T R - I| = " +
+                                 std::to_string(core::OrthonormalityError(X.linear())) + ")"));
   }
 }
 

@@ -42,9 +42,17 @@ inline ::testing::AssertionResult PosesNear(const Eigen::Isometry3d& a, const Ei
   return MatricesNear(a.matrix(), b.matrix(), tol);
 }
 
-/// A fresh, empty scratch folder for one test (under the build tree).
+/// A fresh, empty scratch folder for one test (under the build tree). The folder is named after the
+/// running test as well as `name`, so tests that ctest runs in parallel never share one.
 inline std::filesystem::path ScratchDir(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::path(VSFIX_TEST_TMP) / name;
+  std::string owner = "no_test";
+  if (const auto* info = ::testing::UnitTest::GetInstance()->current_test_info()) {
+    owner = std::string(info->test_suite_name()) + "." + info->name();
+    for (char& c : owner) {
+      if (c == '/') c = '_';
+    }
+  }
+  const std::filesystem::path dir = std::filesystem::path(VSFIX_TEST_TMP) / owner / name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 
 #include "vsfix/core/stamp.h"
 
@@ -60,5 +61,14 @@ Isometry3d PoseFromXyzQuat(double x, double y, double z, double qx, double qy, d
                            double qw);
 /// True when |(qx, qy, qz, qw)| is within tol of 1 and all entries are finite.
 bool IsUnitQuaternion(double qx, double qy, double qz, double qw, double tol = 1e-6);
+
+/// The 7 numbers [x, y, z, qx, qy, qz, qw] of a pose (quaternion from X.linear(), normalised, in
+/// the order of the dataset files). `quaternion_norm` (may be null) receives the norm before
+/// normalisation: 1 within rounding for an orthonormal rotation, so a bad matrix shows there.
+std::array<double, 7> XyzQuatFromPose(const Isometry3d& X, double* quaternion_norm = nullptr);
+/// max |R^T R - I| over the entries; 0 for an exact rotation, +inf for a non-finite R.
+double OrthonormalityError(const Eigen::Matrix3d& R);
+/// True when R is orthonormal within tol (OrthonormalityError) and det(R) > 0.
+bool IsRotation(const Eigen::Matrix3d& R, double tol = 1e-6);
 
 }  // namespace vsfix::core
