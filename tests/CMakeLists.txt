@@ -25,3 +25,4 @@ target_link_libraries(vsfix_test_support INTERFACE vsfix::core GTest::gtest)
 
 add_subdirectory(core)
 add_subdirectory(datasets)
+add_subdirectory(fixtures)
