@@ -94,6 +94,38 @@ void BM_BSplineCurveCubic20(benchmark::State& s) {
 void BM_BSplineSurfaceBowl3x3(benchmark::State& s) {
   Run(s, Bowl(), Eigen::Vector3d(0.0, 0.0, 0.005), 0.015);
 }
+// Query points within 1 mm of the surface, as in the control tick (the tip follows the fixture).
+void BM_BSplineSurfaceBowl3x3Near(benchmark::State& state) {
+  const BSplineSurface bowl = Bowl();
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> uni(0.0, 1.0), off(-1e-3, 1e-3);
+  std::vector<Eigen::Vector3d> queries;
+  for (int i = 0; i < 1024; ++i) {
+    const double u = uni(rng), v = uni(rng);
+    queries.push_back(bowl.Evaluate(u, v) + off(rng) * bowl.Normal(u, v));
+  }
+  const Fixture fixture = bowl;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(vsfix::fixtures::Project(fixture, queries[i]));
+    i = (i + 1) & 1023;
+  }
+}
+void BM_BSplineCurveCubic20Near(benchmark::State& state) {
+  const BSplineCurve curve = Cubic20();
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<double> uni(0.0, 1.0), off(-1e-3, 1e-3);
+  std::vector<Eigen::Vector3d> queries;
+  for (int i = 0; i < 1024; ++i) {
+    queries.push_back(curve.Evaluate(uni(rng)) + Eigen::Vector3d(off(rng), off(rng), off(rng)));
+  }
+  const Fixture fixture = curve;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(vsfix::fixtures::Project(fixture, queries[i]));
+    i = (i + 1) & 1023;
+  }
+}
 void BM_CompoundBoxCorner(benchmark::State& state) {
   const double side = 600e-6;
   vsfix::fixtures::CompoundFixture box(
@@ -118,6 +150,8 @@ BENCHMARK(BM_Cylinder);
 BENCHMARK(BM_Box);
 BENCHMARK(BM_BSplineCurveCubic20);
 BENCHMARK(BM_BSplineSurfaceBowl3x3);
+BENCHMARK(BM_BSplineCurveCubic20Near);
+BENCHMARK(BM_BSplineSurfaceBowl3x3Near);
 BENCHMARK(BM_CompoundBoxCorner);
 
 }  // namespace
