@@ -1,4 +1,6 @@
-add_executable(vsfix main.cpp dataset_commands.cpp)
-target_link_libraries(vsfix PRIVATE vsfix::core vsfix::datasets CLI11::CLI11)
+add_executable(vsfix main.cpp dataset_commands.cpp experiment_micron.cpp plotting.cpp)
+target_link_libraries(vsfix PRIVATE vsfix::core vsfix::datasets vsfix::fixtures vsfix::registration
+                                    vsfix::sim CLI11::CLI11)
 target_compile_options(vsfix PRIVATE -Wall -Wextra -Wpedantic)
-target_compile_definitions(vsfix PRIVATE VSFIX_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(vsfix PRIVATE VSFIX_VERSION="${PROJECT_VERSION}"
+                                         VSFIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

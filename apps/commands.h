@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 // The subcommands of the vsfix tool. main.cpp parses flags into these option structs and calls
 // the matching Run* function; each returns the process exit code and throws core::InputError for
@@ -36,5 +37,16 @@ struct ImportOptions {
   std::string json;
 };
 int RunImport(const ImportOptions& options);
+
+/// `vsfix experiment NAME`: a study in simulation with its report, figures and plots.
+struct ExperimentOptions {
+  std::string name;               ///< "micron"
+  std::string scenario;           ///< scenario YAML; empty = scenarios/<name>.yaml
+  std::vector<std::string> set;   ///< key.path=value overrides
+  int trials = 0;                 ///< > 0 overrides the scenario's trial count
+  std::string out;                ///< folder for CSV traces and PNG plots
+  std::string json;
+};
+int RunExperimentMicron(const ExperimentOptions& options);
 
 }  // namespace vsfix::apps

@@ -41,6 +41,20 @@ int main(int argc, char** argv) {
   import_cmd->add_flag("--overwrite", import.overwrite, "replace --out if it exists");
   import_cmd->add_option("--json", import.json, "also write the figures to this JSON file");
 
+  ExperimentOptions experiment;
+  auto* experiment_cmd =
+      app.add_subcommand("experiment", "Run a study in simulation and report it beside the paper");
+  experiment_cmd->add_option("NAME", experiment.name, "study")
+      ->required()
+      ->check(CLI::IsMember({"micron"}));
+  experiment_cmd->add_option("--scenario", experiment.scenario,
+                             "scenario YAML (default: scenarios/NAME.yaml)");
+  experiment_cmd->add_option("--set", experiment.set, "override a scenario key: key.path=value");
+  experiment_cmd->add_option("--trials", experiment.trials, "trials per cell (overrides the YAML)")
+      ->check(CLI::Range(1, 1000));
+  experiment_cmd->add_option("--out", experiment.out, "folder for traces and plots (default out/NAME)");
+  experiment_cmd->add_option("--json", experiment.json, "also write the figures to this JSON file");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -58,6 +72,7 @@ int main(int argc, char** argv) {
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);
+    if (*experiment_cmd) return RunExperimentMicron(experiment);
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
     return kExitBadInput;
@@ -65,6 +80,6 @@ int main(int argc, char** argv) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";
     return kExitFailed;
   }
-  std::cerr << "vsfix: a subcommand is required: info, validate or import (see vsfix --help)\n";
+  std::cerr << "vsfix: a subcommand is required: info, validate, import or experiment (see vsfix --help)\n";
   return kExitBadInput;
 }

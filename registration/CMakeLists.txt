@@ -1,2 +1,4 @@
 # DLT, adaptive registration (LMS, Ceres), triangulation, hand-eye, ICP (PCL), B-spline fitting.
-vsfix_add_module(registration PUBLIC_DEPS vsfix::core vsfix::fixtures)
+vsfix_add_module(registration
+  SOURCES src/bspline_fit.cpp
+  PUBLIC_DEPS vsfix::core vsfix::fixtures)

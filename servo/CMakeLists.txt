@@ -1,2 +1,4 @@
 # Teleoperation coupling, ViSP servo laws, time synchronisation, rate transitions, estimation.
-vsfix_add_module(servo PUBLIC_DEPS vsfix::core vsfix::fixtures)
+vsfix_add_module(servo
+  SOURCES src/kalman.cpp
+  PUBLIC_DEPS vsfix::core vsfix::fixtures)

@@ -1,2 +1,4 @@
 # Simulated robots, operators and cameras with ground truth.
-vsfix_add_module(sim PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::servo)
+vsfix_add_module(sim
+  SOURCES src/micron.cpp src/micron_experiment.cpp
+  PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::servo)

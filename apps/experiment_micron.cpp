@@ -1,0 +1,374 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// `vsfix experiment micron`: the study of paper 003 section IV (Table I, Figs. 9-14) in simulation.
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "commands.h"
+#include "plotting.h"
+#include "vsfix/core/config.h"
+#include "vsfix/core/error.h"
+#include "vsfix/core/file_io.h"
+#include "vsfix/core/report.h"
+#include "vsfix/registration/bspline_fit.h"
+#include "vsfix/sim/micron_experiment.h"
+
+namespace vsfix::apps {
+namespace {
+
+namespace fs = std::filesystem;
+using sim::MicronCondition;
+
+struct MicronStudy {
+  int trials = 7;
+  std::uint64_t seed = 1;
+  int threads = 2;
+  sim::MicronTrialConfig trial;
+  sim::MicronTaskConfig tasks;
+  int vein_samples = 40;
+  double vein_sample_noise_m = 20e-6;
+  registration::BSplineFitConfig vein_fit;
+};
+
+Eigen::Vector3d ReadVector3(const core::Config& c, const std::string& key) {
+  const std::vector<double> v = c.GetDoubles(key);
+  if (v.size() != 3) c.Fail(key, "must have 3 numbers (x, y, z), got " + std::to_string(v.size()));
+  return {v[0], v[1], v[2]};
+}
+
+fixtures::TremorFilterConfig ReadFilter(const core::Config& c, fixtures::TremorFilterKind kind) {
+  fixtures::TremorFilterConfig f;
+  f.kind = c.Has("kind") ? fixtures::ParseTremorFilterKind(c.GetString("kind"), c.Where("kind"))
+                         : kind;
+  f.cutoff_hz = c.GetDouble("cutoff_hz", f.cutoff_hz);
+  f.high_frequency_gain = c.GetDouble("high_frequency_gain", f.high_frequency_gain);
+  return f;
+}
+
+MicronStudy LoadStudy(core::Config& cfg) {
+  MicronStudy s;
+  s.trials = static_cast<int>(cfg.GetInt("trials", s.trials));
+  if (s.trials < 1 || s.trials > 1000) cfg.Fail("trials", "must be in [1, 1000]");
+  s.seed = static_cast<std::uint64_t>(cfg.GetInt("seed", 1));
+  s.threads = static_cast<int>(cfg.GetInt("threads", s.threads));
+  if (s.threads < 1 || s.threads > 64) cfg.Fail("threads", "must be in [1, 64]");
+
+  const core::Config tool = cfg.Section("tool");
+  auto& t = s.trial.tool;
+  t.rate_hz = tool.GetDouble("rate_hz", t.rate_hz);
+  if (tool.Has("range_m")) t.range_m = ReadVector3(tool, "range_m");
+  t.sensor_noise_m = tool.GetDouble("sensor_noise_m", t.sensor_noise_m);
+  t.latency_s = tool.GetDouble("latency_s", t.latency_s);
+  t.actuator_time_constant_s = tool.GetDouble("actuator_time_constant_s", t.actuator_time_constant_s);
+  t.feedforward = tool.GetBool("feedforward", t.feedforward);
+  t.kalman.jerk_psd = tool.GetDouble("kalman_jerk_psd", t.kalman.jerk_psd);
+  t.kalman.measurement_noise_m = std::max(1e-9, t.sensor_noise_m);
+  t.Validate();
+
+  const core::Config op = cfg.Section("operator");
+  auto& o = s.trial.op;
+  o.tremor_rms_m = op.GetDouble("tremor_rms_m", o.tremor_rms_m);
+  o.tremor_low_hz = op.GetDouble("tremor_low_hz", o.tremor_low_hz);
+  o.tremor_high_hz = op.GetDouble("tremor_high_hz", o.tremor_high_hz);
+  o.tremor_rolloff_hz = op.GetDouble("tremor_rolloff_hz", o.tremor_rolloff_hz);
+  o.drift_velocity_rms_m_per_s = op.GetDouble("drift_velocity_rms_m_per_s", o.drift_velocity_rms_m_per_s);
+  o.drift_time_constant_s = op.GetDouble("drift_time_constant_s", o.drift_time_constant_s);
+  o.visual_rate_hz = op.GetDouble("visual_rate_hz", o.visual_rate_hz);
+  o.visual_delay_s = op.GetDouble("visual_delay_s", o.visual_delay_s);
+  o.visual_gain_per_s = op.GetDouble("visual_gain_per_s", o.visual_gain_per_s);
+  o.lateral_perception_noise_m = op.GetDouble("lateral_perception_noise_m", o.lateral_perception_noise_m);
+  o.depth_perception_noise_m = op.GetDouble("depth_perception_noise_m", o.depth_perception_noise_m);
+  o.aim_error_m = op.GetDouble("aim_error_m", o.aim_error_m);
+  o.Validate();
+
+  const core::Config control = cfg.Section("control");
+  auto& c = s.trial.control;
+  c.shelving = ReadFilter(control.Section("shelving"), fixtures::TremorFilterKind::kShelving);
+  const fixtures::TremorFilterConfig fixture_filter =
+      ReadFilter(control.Section("fixture_filter"), fixtures::TremorFilterKind::kLowPass);
+  c.soft.filter = c.hard.filter = fixture_filter;
+  c.soft.lambda = control.GetDouble("soft_lambda", 0.2);
+  c.hard.lambda = control.GetDouble("hard_lambda", 0.0);
+  for (auto* f : {&c.shelving, &c.soft.filter, &c.hard.filter}) f->sample_rate_hz = t.rate_hz;
+  c.shelving.Validate();
+  c.soft.Validate();
+  c.hard.Validate();
+
+  const core::Config tasks = cfg.Section("tasks");
+  auto& k = s.tasks;
+  k.standoff_m = tasks.GetDouble("standoff_m", k.standoff_m);
+  k.hold_still_s = tasks.GetDouble("hold_still_s", k.hold_still_s);
+  k.circle_diameter_m = tasks.GetDouble("circle_diameter_m", k.circle_diameter_m);
+  k.circle_turns = static_cast<int>(tasks.GetInt("circle_turns", k.circle_turns));
+  k.circle_speed_m_per_s = tasks.GetDouble("circle_speed_m_per_s", k.circle_speed_m_per_s);
+  k.square_side_m = tasks.GetDouble("square_side_m", k.square_side_m);
+  k.wall_height_m = tasks.GetDouble("wall_height_m", k.wall_height_m);
+  k.reach_s = tasks.GetDouble("reach_s", k.reach_s);
+  k.corner_hold_s = tasks.GetDouble("corner_hold_s", k.corner_hold_s);
+  k.sphere_diameter_m = tasks.GetDouble("sphere_diameter_m", k.sphere_diameter_m);
+  k.vein_length_m = tasks.GetDouble("vein_length_m", k.vein_length_m);
+  k.vein_speed_m_per_s = tasks.GetDouble("vein_speed_m_per_s", k.vein_speed_m_per_s);
+  k.Validate();
+
+  const core::Config vein = cfg.Section("vein_fixture");
+  s.vein_samples = static_cast<int>(vein.GetInt("samples", s.vein_samples));
+  s.vein_sample_noise_m = vein.GetDouble("sample_noise_m", s.vein_sample_noise_m);
+  s.vein_fit.control_points = static_cast<int>(vein.GetInt("control_points", 12));
+  s.vein_fit.smoothness = vein.GetDouble("smoothness", 1e-3);
+  s.vein_fit.Validate();
+  if (s.vein_samples < s.vein_fit.control_points) {
+    vein.Fail("samples", "must be >= control_points (" +
+                             std::to_string(s.vein_fit.control_points) + ")");
+  }
+  cfg.RejectUnknownKeys();
+  return s;
+}
+
+// Paper 003, Table I: mean of the 3D max error over seven trials (um), unaided / shelving / soft /
+// hard.
+const std::map<std::string, std::array<double, 4>> kPaperMaxUm = {
+    {"hold_still", {480, 261, 99, 87}},
+    {"circle", {710, 711, 302, 105}},
+    {"move_hold", {326, 305, 132, 126}},
+    {"vein", {701, 492, 415, 383}}};
+
+struct Cell {
+  std::vector<sim::MicronTrialResult> trials;
+};
+
+double Mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / v.size();
+}
+double Sd(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  const double m = Mean(v);
+  double s = 0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / (v.size() - 1));
+}
+
+std::string Csv(const std::vector<std::vector<double>>& rows, const std::string& header) {
+  std::ostringstream out;
+  out << header << "\n" << std::setprecision(9);
+  for (const auto& row : rows) {
+    for (std::size_t i = 0; i < row.size(); ++i) out << (i ? "," : "") << row[i];
+    out << "\n";
+  }
+  return out.str();
+}
+
+// Points of a fixture's geometry in the x-y plane, for the trace plots.
+std::vector<std::vector<double>> TargetPolyline(const sim::MicronTask& task) {
+  std::vector<std::vector<double>> rows;
+  for (std::size_t i = 0; i < task.fixture.Size(); ++i) {
+    const fixtures::Fixture& f = task.fixture.At(i);
+    const double id = static_cast<double>(i);
+    if (const auto* p = std::get_if<fixtures::PointFixture>(&f)) {
+      rows.push_back({id, p->Position().x(), p->Position().y()});
+    } else if (const auto* c = std::get_if<fixtures::Circle>(&f)) {
+      for (int k = 0; k <= 200; ++k) {
+        const double a = 2.0 * std::numbers::pi * k / 200;
+        const Eigen::Vector3d q =
+            c->Centre() + c->Radius() * (std::cos(a) * c->Basis0() + std::sin(a) * c->Basis1());
+        rows.push_back({id, q.x(), q.y()});
+      }
+    } else if (const auto* s = std::get_if<fixtures::PlaneSegment>(&f)) {
+      const Eigen::Vector3d a = s->Corner(), b = s->Corner() + s->EdgeU();
+      rows.push_back({id, a.x(), a.y()});
+      rows.push_back({id, b.x(), b.y()});
+    } else if (const auto* b = std::get_if<fixtures::BSplineCurve>(&f)) {
+      for (int k = 0; k <= 400; ++k) {
+        const double u = b->MinParameter() + (b->MaxParameter() - b->MinParameter()) * k / 400;
+        const Eigen::Vector3d q = b->Evaluate(u);
+        rows.push_back({id, q.x(), q.y()});
+      }
+    }
+  }
+  return rows;
+}
+
+}  // namespace
+
+int RunExperimentMicron(const ExperimentOptions& options) {
+  core::Config cfg = core::Config::LoadFile(options.scenario.empty() ? "scenarios/micron.yaml"
+                                                                     : options.scenario);
+  cfg.ApplyOverrides(options.set);
+  MicronStudy study = LoadStudy(cfg);
+  if (options.trials > 0) study.trials = options.trials;
+  const fs::path out_dir = options.out.empty() ? fs::path("out/micron") : fs::path(options.out);
+
+  // Tasks. The vein fixture: a B-spline fitted to noisy samples of the true vein (the vision path
+  // replaces these samples with a stereo reconstruction when it lands).
+  std::vector<sim::MicronTask> tasks = {sim::MakeHoldStillTask(study.tasks),
+                                        sim::MakeCircleTask(study.tasks),
+                                        sim::MakeMoveHoldTask(study.tasks)};
+  const std::vector<Eigen::Vector3d> vein = sim::MakeVeinPolyline(study.tasks);
+  std::mt19937_64 vein_rng(study.seed * 7919 + 13);
+  std::normal_distribution<double> vein_noise(0.0, study.vein_sample_noise_m);
+  std::vector<Eigen::Vector3d> samples;
+  for (int i = 0; i < study.vein_samples; ++i) {
+    const std::size_t j = static_cast<std::size_t>(
+        std::lround(static_cast<double>(i) * (vein.size() - 1) / (study.vein_samples - 1)));
+    samples.push_back(vein[j] + Eigen::Vector3d(0, 0, study.tasks.standoff_m) +
+                      Eigen::Vector3d(vein_noise(vein_rng), vein_noise(vein_rng),
+                                      vein_noise(vein_rng)));
+  }
+  const registration::BSplineFitResult fit = registration::FitBSplineCurve(samples, study.vein_fit);
+  double fit_max = 0.0, fit_sum2 = 0.0;
+  for (const Eigen::Vector3d& v : vein) {
+    const double d = fixtures::Project(fit.curve, v + Eigen::Vector3d(0, 0, study.tasks.standoff_m)).distance;
+    fit_max = std::max(fit_max, d);
+    fit_sum2 += d * d;
+  }
+  const double fit_rms = std::sqrt(fit_sum2 / vein.size());
+  tasks.push_back(sim::MakeVeinTask(study.tasks, vein, fit.curve));
+
+  // Jobs: every task x condition x trial, run on `threads` workers; results land by index.
+  struct Job {
+    std::size_t task, condition;
+    int trial;
+  };
+  std::vector<Job> jobs;
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    for (std::size_t c = 0; c < 4; ++c) {
+      for (int i = 0; i < study.trials; ++i) jobs.push_back({t, c, i});
+    }
+  }
+  std::vector<sim::MicronTrialResult> results(jobs.size());
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex print_mutex;
+  const bool tty = isatty(fileno(stderr));
+  auto worker = [&] {
+    for (std::size_t j = next++; j < jobs.size(); j = next++) {
+      const Job& job = jobs[j];
+      // The seed depends on the trial only, so every condition of a trial meets the same operator.
+      results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
+                                       study.trial, study.seed + static_cast<std::uint64_t>(job.trial));
+      const std::size_t n = ++done;
+      std::lock_guard<std::mutex> lock(print_mutex);
+      if (tty) {
+        std::cerr << "\rmicron: " << n << "/" << jobs.size() << " trials" << std::flush;
+      } else if (n % 16 == 0 || n == jobs.size()) {
+        std::cerr << "micron: " << n << "/" << jobs.size() << " trials\n";
+      }
+    }
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::thread> pool;
+  for (int i = 0; i < study.threads; ++i) pool.emplace_back(worker);
+  for (auto& th : pool) th.join();
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (tty) std::cerr << "\n";
+
+  // Table.
+  core::Figures fig;
+  std::cout << "Micron study (paper 003, Table I): " << study.trials << " trials per cell, "
+            << jobs.size() << " closed-loop trials in " << std::fixed << std::setprecision(1)
+            << wall_s << " s wall time\n";
+  std::cout << "vein fixture: B-spline fitted to " << study.vein_samples << " samples with "
+            << study.vein_sample_noise_m * 1e6 << " um noise (not yet from vision); fit vs true vein: RMS "
+            << fit_rms * 1e6 << " um, max " << fit_max * 1e6 << " um\n\n";
+  std::cout << std::left << std::setw(11) << "task" << std::setw(10) << "condition" << std::right
+            << std::setw(10) << "rms2d um" << std::setw(10) << "rms3d um" << std::setw(10)
+            << "max2d um" << std::setw(16) << "max3d um" << std::setw(16) << "paper max3d"
+            << std::setw(8) << "sat %" << "\n";
+  std::vector<std::vector<double>> summary_rows;
+  bool ordering_all = true, hard_at_or_below_paper = true;
+  std::map<std::string, std::array<double, 4>> mean_max;
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    const std::string& task = tasks[t].name;
+    for (std::size_t c = 0; c < 4; ++c) {
+      std::vector<double> r2, r3, m2, m3, sat;
+      for (std::size_t j = 0; j < jobs.size(); ++j) {
+        if (jobs[j].task != t || jobs[j].condition != c) continue;
+        const auto& r = results[j];
+        r2.push_back(r.rms_2d_m);
+        r3.push_back(r.rms_3d_m);
+        m2.push_back(r.max_2d_m);
+        m3.push_back(r.max_3d_m);
+        sat.push_back(r.saturation_fraction);
+        summary_rows.push_back({static_cast<double>(t), static_cast<double>(c),
+                                static_cast<double>(jobs[j].trial), r.rms_2d_m, r.rms_3d_m,
+                                r.max_2d_m, r.max_3d_m, r.saturation_fraction});
+      }
+      const std::string cond = sim::ConditionName(sim::kMicronConditions[c]);
+      const std::string key = "tasks." + task + "." + cond + ".";
+      fig.Set(key + "rms_2d_m", Mean(r2));
+      fig.Set(key + "rms_3d_m", Mean(r3));
+      fig.Set(key + "max_2d_m", Mean(m2));
+      fig.Set(key + "max_3d_m", Mean(m3));
+      fig.Set(key + "max_3d_sd_m", Sd(m3));
+      fig.Set(key + "saturation_fraction", Mean(sat));
+      fig.Set(key + "paper_max_3d_m", kPaperMaxUm.at(task)[c] * 1e-6);
+      mean_max[task][c] = Mean(m3);
+      std::ostringstream max3, paper;
+      max3 << std::fixed << std::setprecision(0) << Mean(m3) * 1e6 << " +- " << Sd(m3) * 1e6;
+      paper << std::fixed << std::setprecision(0) << kPaperMaxUm.at(task)[c];
+      std::cout << std::left << std::setw(11) << (c == 0 ? task : "") << std::setw(10) << cond
+                << std::right << std::setprecision(1) << std::setw(10) << Mean(r2) * 1e6
+                << std::setw(10) << Mean(r3) * 1e6 << std::setw(10) << Mean(m2) * 1e6
+                << std::setw(16) << max3.str() << std::setw(16) << paper.str() << std::setw(8)
+                << Mean(sat) * 100 << "\n";
+    }
+    const auto& m = mean_max[task];
+    const bool ordered = m[0] > m[1] && m[1] > m[2] && m[2] > m[3];
+    const bool hard_ok = m[3] <= kPaperMaxUm.at(task)[3] * 1e-6;
+    ordering_all &= ordered;
+    hard_at_or_below_paper &= hard_ok;
+    fig.Set("tasks." + task + ".ordering_holds", ordered);
+  }
+  std::cout << "\nordering unaided > shelving > soft > hard (mean max 3D) in every task: "
+            << (ordering_all ? "yes" : "NO") << "\n"
+            << "hard-fixture max 3D error at or below the paper's in every task: "
+            << (hard_at_or_below_paper ? "yes" : "NO") << "\n";
+  fig.Set("ordering_holds", ordering_all);
+  fig.Set("hard_at_or_below_paper", hard_at_or_below_paper);
+  fig.Set("trials", study.trials);
+  fig.Set("wall_time_s", wall_s);
+  fig.Set("vein_fixture.fit_rms_m", fit_rms);
+  fig.Set("vein_fixture.fit_max_m", fit_max);
+
+  // Traces of trial 0 and the summary, for the plots (each file written atomically).
+  fs::create_directories(out_dir);
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    if (jobs[j].trial != 0) continue;
+    const auto& r = results[j];
+    std::vector<std::vector<double>> rows;
+    for (std::size_t i = 0; i < r.tip_trace.size(); ++i) {
+      rows.push_back({i * study.trial.trace_every_ticks / study.trial.tool.rate_hz,
+                      r.tip_trace[i].x(), r.tip_trace[i].y(), r.tip_trace[i].z(),
+                      r.error_trace_m[i]});
+    }
+    core::WriteFileAtomic(out_dir / ("trace_" + tasks[jobs[j].task].name + "_" +
+                                     sim::ConditionName(sim::kMicronConditions[jobs[j].condition]) +
+                                     ".csv"),
+                          Csv(rows, "t_s,x_m,y_m,z_m,error_3d_m"));
+  }
+  for (const auto& task : tasks) {
+    core::WriteFileAtomic(out_dir / ("target_" + task.name + ".csv"),
+                          Csv(TargetPolyline(task), "part,x_m,y_m"));
+  }
+  core::WriteFileAtomic(out_dir / "summary.csv",
+                        Csv(summary_rows, "task,condition,trial,rms_2d_m,rms_3d_m,max_2d_m,max_3d_m,"
+                                          "saturation_fraction"));
+  const std::string plot_status = RunPlotScript("plot_micron.py", out_dir);
+  std::cout << plot_status << "\n";
+  if (!options.json.empty()) fig.WriteJson(options.json);
+  return kExitOk;
+}
+
+}  // namespace vsfix::apps

@@ -1,0 +1,226 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/sim/micron.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "vsfix/core/error.h"
+
+namespace vsfix::sim {
+
+namespace {
+
+bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
+
+[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
+  std::ostringstream msg;
+  msg << field << " must be " << expected << ", got " << got;
+  throw core::InputError(msg.str());
+}
+
+}  // namespace
+
+void MicronToolConfig::Validate() const {
+  if (!Positive(rate_hz)) Fail("micron.tool.rate_hz", "> 0", rate_hz);
+  for (int i = 0; i < 3; ++i) {
+    if (!Positive(range_m[i])) Fail("micron.tool.range_m", "> 0 on every axis", range_m[i]);
+  }
+  if (!(sensor_noise_m >= 0.0)) Fail("micron.tool.sensor_noise_m", ">= 0", sensor_noise_m);
+  if (!(latency_s >= 0.0) || latency_s > 0.1) Fail("micron.tool.latency_s", "in [0, 0.1]", latency_s);
+  if (!Positive(actuator_time_constant_s)) {
+    Fail("micron.tool.actuator_time_constant_s", "> 0", actuator_time_constant_s);
+  }
+  kalman.Validate();
+}
+
+MicronTool::MicronTool(const MicronToolConfig& config, std::uint64_t seed)
+    : config_((config.Validate(), config)),
+      kalman_([&] {
+        servo::ConstantAccelerationKalmanConfig k = config.kalman;
+        k.rate_hz = config.rate_hz;
+        return k;
+      }()),
+      rng_(seed),
+      noise_(0.0, config.sensor_noise_m) {
+  const std::size_t latency_ticks =
+      static_cast<std::size_t>(std::lround(config_.latency_s * config_.rate_hz));
+  delay_line_.assign(latency_ticks + 1, Eigen::Vector3d::Zero());
+  actuator_alpha_ = 1.0 - std::exp(-1.0 / (config_.rate_hz * config_.actuator_time_constant_s));
+  Reset(Eigen::Vector3d::Zero());
+}
+
+void MicronTool::Reset(const Eigen::Vector3d& handle) {
+  std::fill(delay_line_.begin(), delay_line_.end(), Eigen::Vector3d::Zero());
+  delay_head_ = 0;
+  state_ = MicronToolState{};
+  state_.handle_true = state_.tip_true = state_.null_position = handle;
+  kalman_.Reset(handle);
+}
+
+const MicronToolState& MicronTool::Sense(const Eigen::Vector3d& handle_true) {
+  state_.handle_true = handle_true;
+  state_.tip_true = handle_true + state_.displacement;
+  const Eigen::Vector3d n1(noise_(rng_), noise_(rng_), noise_(rng_));
+  const Eigen::Vector3d n2(noise_(rng_), noise_(rng_), noise_(rng_));
+  state_.handle_measured = handle_true + n1;
+  state_.tip_measured = state_.tip_true + n2;
+  state_.null_position = kalman_.Update(state_.handle_measured).position;
+  return state_;
+}
+
+void MicronTool::Command(const Eigen::Vector3d& P_T, bool enabled) {
+  Eigen::Vector3d wanted = Eigen::Vector3d::Zero();
+  state_.saturated = false;
+  if (enabled) {
+    // Internal-model control: the displacement that puts the tip at P_T given where the handle
+    // will be when the command takes effect (latency + actuator lag), predicted from the Kalman
+    // velocity (feedforward) or taken as the current estimate (feedback only).
+    const double horizon = config_.latency_s + config_.actuator_time_constant_s;
+    const servo::KinematicEstimate& k = kalman_.estimate();
+    const Eigen::Vector3d handle_then =
+        config_.feedforward ? Eigen::Vector3d(k.position + horizon * k.velocity) : k.position;
+    wanted = P_T - handle_then;
+    for (int i = 0; i < 3; ++i) {
+      const double half = 0.5 * config_.range_m[i];
+      if (std::abs(wanted[i]) > half) {
+        wanted[i] = std::clamp(wanted[i], -half, half);
+        state_.saturated = true;
+      }
+    }
+  }
+  // The command issued now reaches the actuator after the latency (a ring of latency ticks).
+  delay_line_[delay_head_] = wanted;
+  delay_head_ = (delay_head_ + 1) % delay_line_.size();
+  const Eigen::Vector3d& arriving = delay_line_[delay_head_];
+  state_.displacement += actuator_alpha_ * (arriving - state_.displacement);
+}
+
+void OperatorConfig::Validate() const {
+  if (!(tremor_rms_m >= 0.0)) Fail("micron.operator.tremor_rms_m", ">= 0", tremor_rms_m);
+  if (!Positive(tremor_low_hz) || !(tremor_high_hz > tremor_low_hz)) {
+    Fail("micron.operator.tremor_high_hz", "> tremor_low_hz > 0", tremor_high_hz);
+  }
+  if (!(drift_velocity_rms_m_per_s >= 0.0)) {
+    Fail("micron.operator.drift_velocity_rms_m_per_s", ">= 0", drift_velocity_rms_m_per_s);
+  }
+  if (!Positive(drift_time_constant_s)) {
+    Fail("micron.operator.drift_time_constant_s", "> 0", drift_time_constant_s);
+  }
+  if (!Positive(visual_rate_hz)) Fail("micron.operator.visual_rate_hz", "> 0", visual_rate_hz);
+  if (!(visual_delay_s >= 0.0) || visual_delay_s > 2.0) {
+    Fail("micron.operator.visual_delay_s", "in [0, 2]", visual_delay_s);
+  }
+  if (!(visual_gain_per_s >= 0.0)) Fail("micron.operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
+  if (!(lateral_perception_noise_m >= 0.0)) {
+    Fail("micron.operator.lateral_perception_noise_m", ">= 0", lateral_perception_noise_m);
+  }
+  if (!(depth_perception_noise_m >= 0.0)) {
+    Fail("micron.operator.depth_perception_noise_m", ">= 0", depth_perception_noise_m);
+  }
+  if (!(aim_error_m >= 0.0)) Fail("micron.operator.aim_error_m", ">= 0", aim_error_m);
+}
+
+Operator::Operator(const OperatorConfig& config, double rate_hz, std::uint64_t seed)
+    : config_((config.Validate(), config)), dt_(1.0 / rate_hz), rng_(seed), unit_(0.0, 1.0) {
+  if (!Positive(rate_hz)) Fail("micron.operator rate_hz", "> 0", rate_hz);
+  if (!(config_.tremor_rolloff_hz > config_.tremor_high_hz) ||
+      config_.tremor_rolloff_hz >= 0.5 * rate_hz) {
+    Fail("micron.operator.tremor_rolloff_hz", "above tremor_high_hz and below Nyquist",
+         config_.tremor_rolloff_hz);
+  }
+  if (config_.tremor_high_hz >= 0.5 * rate_hz) {
+    Fail("micron.operator.tremor_high_hz", "below Nyquist", config_.tremor_high_hz);
+  }
+  // Constant-peak-gain band-pass biquad centred at the geometric mean of the band, Q = f0 / band.
+  const double f0 = std::sqrt(config_.tremor_low_hz * config_.tremor_high_hz);
+  const double band = config_.tremor_high_hz - config_.tremor_low_hz;
+  const double w0 = 2.0 * std::numbers::pi * f0 / rate_hz;
+  const double alpha = std::sin(w0) * band / (2.0 * f0);
+  const double a0 = 1.0 + alpha;
+  band_.b0 = alpha / a0;
+  band_.b1 = 0.0;
+  band_.b2 = -alpha / a0;
+  band_.a1 = -2.0 * std::cos(w0) / a0;
+  band_.a2 = (1.0 - alpha) / a0;
+  fixtures::TremorFilterConfig lp;
+  lp.kind = fixtures::TremorFilterKind::kLowPass;
+  lp.cutoff_hz = config_.tremor_rolloff_hz;
+  lp.sample_rate_hz = rate_hz;
+  rolloff_ = fixtures::DesignTremorFilter(lp);
+  // White noise of variance s^2 has a one-sided density s^2 / (fs / 2); the output variance is
+  // that density times the equivalent noise bandwidth (the integral of |H|^2, here numerical).
+  double enbw_hz = 0.0;
+  const int steps = 20000;
+  for (int i = 0; i < steps; ++i) {
+    const double f = (i + 0.5) * 0.5 * rate_hz / steps;
+    const double g = fixtures::TremorFilterGain(band_, f, rate_hz) *
+                     fixtures::TremorFilterGain(rolloff_, f, rate_hz);
+    enbw_hz += g * g * 0.5 * rate_hz / steps;
+  }
+  input_scale_ = config_.tremor_rms_m * std::sqrt(0.5 * rate_hz / enbw_hz);
+  ticks_per_frame_ = std::max<std::size_t>(1, std::lround(rate_hz / config_.visual_rate_hz));
+  const std::size_t delay_frames =
+      static_cast<std::size_t>(std::lround(config_.visual_delay_s * config_.visual_rate_hz));
+  seen_.assign(delay_frames + 1, Eigen::Vector3d::Zero());
+  Reset();
+}
+
+void Operator::Reset() {
+  z1_.setZero();
+  z2_.setZero();
+  w1_.setZero();
+  w2_.setZero();
+  tremor_.setZero();
+  drift_velocity_.setZero();
+  drift_.setZero();
+  correction_.setZero();
+  acted_on_.setZero();
+  std::fill(seen_.begin(), seen_.end(), Eigen::Vector3d::Zero());
+  seen_head_ = 0;
+  tick_ = 0;
+  aim_ = config_.aim_error_m * Eigen::Vector3d(unit_(rng_), unit_(rng_), unit_(rng_));
+  // Let the tremor filter reach its stationary state before the task starts (2 s).
+  for (int k = 0; k < static_cast<int>(2.0 / dt_); ++k) {
+    tremor_ = Tremor(Eigen::Vector3d(unit_(rng_), unit_(rng_), unit_(rng_)));
+  }
+}
+
+Eigen::Vector3d Operator::Tremor(const Eigen::Vector3d& white) {
+  // Two biquads in direct form II transposed: band-pass, then the limb's low-pass roll-off.
+  const Eigen::Vector3d x = input_scale_ * white;
+  const Eigen::Vector3d y = band_.b0 * x + z1_;
+  z1_ = band_.b1 * x - band_.a1 * y + z2_;
+  z2_ = band_.b2 * x - band_.a2 * y;
+  const Eigen::Vector3d out = rolloff_.b0 * y + w1_;
+  w1_ = rolloff_.b1 * y - rolloff_.a1 * out + w2_;
+  w2_ = rolloff_.b2 * y - rolloff_.a2 * out;
+  return out;
+}
+
+Eigen::Vector3d Operator::Step(const Eigen::Vector3d& intended,
+                               const Eigen::Vector3d& visible_error) {
+  tremor_ = Tremor(Eigen::Vector3d(unit_(rng_), unit_(rng_), unit_(rng_)));
+  // Drift: Ornstein-Uhlenbeck velocity, integrated.
+  const double tau = config_.drift_time_constant_s;
+  const double kick = config_.drift_velocity_rms_m_per_s * std::sqrt(2.0 * dt_ / tau);
+  drift_velocity_ += -drift_velocity_ * (dt_ / tau) +
+                     kick * Eigen::Vector3d(unit_(rng_), unit_(rng_), unit_(rng_));
+  drift_ += drift_velocity_ * dt_;
+  // Vision: a noisy sample each camera frame, acted upon after the visuomotor delay.
+  if (tick_ % ticks_per_frame_ == 0) {
+    const Eigen::Vector3d seen =
+        visible_error + Eigen::Vector3d(config_.lateral_perception_noise_m * unit_(rng_),
+                                        config_.lateral_perception_noise_m * unit_(rng_),
+                                        config_.depth_perception_noise_m * unit_(rng_));
+    seen_[seen_head_] = seen;
+    seen_head_ = (seen_head_ + 1) % seen_.size();
+    acted_on_ = seen_[seen_head_];  // the oldest sample: delay_frames frames ago
+  }
+  ++tick_;
+  correction_ -= config_.visual_gain_per_s * dt_ * acted_on_;
+  return intended + aim_ + correction_ + drift_ + tremor_;
+}
+
+}  // namespace vsfix::sim
