@@ -154,8 +154,8 @@ DltResult EstimateDlt(const std::vector<Eigen::Vector2d>& p_px,
       M_n = M_refined;
     } else {
       result.status = DltStatus::kRefinementFailed;
-      result.message = "DLT refinement did not improve the linear solution: " +
-                       summary.BriefReport();
+      result.message =
+          "DLT refinement did not improve the linear solution: " + summary.BriefReport();
     }
   }
   result.M = NormalisedCameraMatrix(h.FromNormalised(M_n));

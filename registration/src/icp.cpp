@@ -40,7 +40,8 @@ void IcpConfig::Validate() const {
     throw core::InputError(s.str());
   };
   if (max_iterations < 1) fail("max_iterations", ">= 1", max_iterations);
-  if (!(transformation_epsilon >= 0.0)) fail("transformation_epsilon", ">= 0", transformation_epsilon);
+  if (!(transformation_epsilon >= 0.0))
+    fail("transformation_epsilon", ">= 0", transformation_epsilon);
   if (!(max_correspondence_distance_m > 0.0) || !std::isfinite(max_correspondence_distance_m))
     fail("max_correspondence_distance_m", "> 0", max_correspondence_distance_m);
 }

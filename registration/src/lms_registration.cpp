@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
+#include <Eigen/LU>
 #include <cmath>
 #include <sstream>
 
@@ -63,7 +64,7 @@ void LmsRegistration::Update(const Eigen::Vector2d& p_px, const Eigen::Vector3d&
   if (!(std::abs(q.z()) > 1e-12)) return;
   Eigen::Vector3d e;
   e << h.scale_2d * (p_px - h.centre_px) - q.head<2>() / q.z(), 0.0;  // p - M P, both with w = 1
-  M_n_.noalias() += config_.eta * e * P_n.transpose();                 // 003 eq. 1
+  M_n_.noalias() += config_.eta * e * P_n.transpose();                // 003 eq. 1
   M_.noalias() = T2_inv_ * M_n_ * T3_;
 }
 

@@ -67,9 +67,10 @@ struct CeresWindowConfig {
   double loss_scale_px = 1.0;
   double forgetting_factor_per_s = 0.8;  ///< in (0, 1]; 1 = all samples in the window equal
   int resolve_every = 30;                ///< updates between solves
-  int min_samples = 30;                  ///< no solve before the window holds this many
-  int max_iterations = 10;               ///< Levenberg-Marquardt iterations per solve
-  HartleyNormalisation normalisation;    ///< conditioning of the solve (e.g. the DLT's)
+  int min_samples =
+      150;  ///< no solve before the window holds this many (11 parameters need spread)
+  int max_iterations = 10;             ///< Levenberg-Marquardt iterations per solve
+  HartleyNormalisation normalisation;  ///< conditioning of the solve (e.g. the DLT's)
   /// Throws core::InputError naming the field when a value is out of range.
   void Validate() const;
 };

@@ -14,7 +14,8 @@ using CameraMatrix = Eigen::Matrix<double, 3, 4>;
 /// NaN when the point projects to infinity.
 Eigen::Vector2d Project(const CameraMatrix& M, const Eigen::Vector3d& P_W);
 
-/// Camera centre C_W (m): the right null vector of M. NaN for an affine camera (centre at infinity).
+/// Camera centre C_W (m): the right null vector of M. NaN for an affine camera (centre at
+/// infinity).
 Eigen::Vector3d CameraCentre(const CameraMatrix& M);
 
 /// M scaled to unit Frobenius norm, with the sign that gives det(M(:, 0:2)) > 0 (points in front of

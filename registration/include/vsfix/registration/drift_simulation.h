@@ -13,10 +13,10 @@ namespace vsfix::registration {
 /// time. Camera frame C: z forward, x right, y down; pixels (u, v).
 struct DriftingCamera {
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
-  double f_px = 2000.0;                           ///< focal length at t = 0
+  double f_px = 2000.0;                                  ///< focal length at t = 0
   Eigen::Vector2d c_px = Eigen::Vector2d(512.0, 384.0);  ///< principal point at t = 0
   double k1 = 0.0;  ///< radial distortion on normalised coordinates: x_d = x (1 + k1 |x|^2)
-  double f_scale_per_s = 0.0;                                ///< f(t) = f_px (1 + f_scale_per_s t)
+  double f_scale_per_s = 0.0;  ///< f(t) = f_px (1 + f_scale_per_s t)
   Eigen::Vector2d c_shift_px_per_s = Eigen::Vector2d::Zero();  ///< c(t) = c_px + rate t
 
   double FocalPx(double t_s) const { return f_px * (1.0 + f_scale_per_s * t_s); }

@@ -9,7 +9,7 @@ namespace vsfix::registration {
 
 struct IcpConfig {
   int max_iterations = 50;
-  double transformation_epsilon = 1e-8;        ///< squared change of the transform to stop
+  double transformation_epsilon = 1e-8;         ///< squared change of the transform to stop
   double max_correspondence_distance_m = 0.05;  ///< pairs farther apart are ignored
   /// Throws core::InputError naming the field when a value is out of range.
   void Validate() const;

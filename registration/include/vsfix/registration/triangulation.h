@@ -7,7 +7,7 @@ namespace vsfix::registration {
 
 struct TriangulationResult {
   Eigen::Vector3d P_W = Eigen::Vector3d::Zero();  ///< m
-  double reprojection_rms_px = 0.0;  ///< sqrt((|e_L|^2 + |e_R|^2) / 2) at the solution
+  double reprojection_rms_px = 0.0;               ///< sqrt((|e_L|^2 + |e_R|^2) / 2) at the solution
   bool ok = false;  ///< finite, in front of both cameras, well conditioned
 };
 

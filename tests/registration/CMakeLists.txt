@@ -1,0 +1,9 @@
+# tests of the registration module
+vsfix_add_test(registration_dlt_test SOURCES dlt_test.cpp LIBS vsfix::registration LABEL unit)
+vsfix_add_test(registration_triangulation_test SOURCES triangulation_test.cpp
+               LIBS vsfix::registration LABEL unit)
+vsfix_add_test(registration_adaptive_test SOURCES adaptive_test.cpp
+               LIBS vsfix::registration LABEL unit)
+vsfix_add_test(registration_icp_test SOURCES icp_test.cpp LIBS vsfix::registration LABEL unit)
+vsfix_add_test(registration_icp_bunny_test SOURCES icp_bunny_test.cpp
+               LIBS vsfix::registration LABEL realdata)
