@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 // The subcommands of the vsfix tool. main.cpp parses flags into these option structs and calls
 // the matching Run* function; each returns the process exit code and throws core::InputError for
@@ -36,5 +37,13 @@ struct ImportOptions {
   std::string json;
 };
 int RunImport(const ImportOptions& options);
+
+struct ExperimentRegistrationOptions {
+  std::string scenario;                ///< scenario YAML; empty = scenarios/registration.yaml
+  std::vector<std::string> overrides;  ///< `key=value` from --set (Config::ApplyOverrides)
+  std::string json;
+};
+/// `vsfix experiment registration`: static DLT vs LMS vs Ceres registration under focus drift.
+int RunExperimentRegistration(const ExperimentRegistrationOptions& options);
 
 }  // namespace vsfix::apps

@@ -41,6 +41,19 @@ int main(int argc, char** argv) {
   import_cmd->add_flag("--overwrite", import.overwrite, "replace --out if it exists");
   import_cmd->add_option("--json", import.json, "also write the figures to this JSON file");
 
+  auto* experiment_cmd =
+      app.add_subcommand("experiment", "Run a simulated experiment and report its figures");
+  experiment_cmd->require_subcommand(1);
+  ExperimentRegistrationOptions experiment_registration;
+  auto* experiment_registration_cmd = experiment_cmd->add_subcommand(
+      "registration", "Static DLT vs LMS vs Ceres registration of a stereo pair under focus drift");
+  experiment_registration_cmd->add_option("--scenario", experiment_registration.scenario,
+                                          "scenario YAML (default: scenarios/registration.yaml)");
+  experiment_registration_cmd->add_option("--set", experiment_registration.overrides,
+                                          "override a scenario value: key.path=value (repeatable)");
+  experiment_registration_cmd->add_option("--json", experiment_registration.json,
+                                          "also write the figures to this JSON file");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -58,6 +71,7 @@ int main(int argc, char** argv) {
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);
+    if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
     return kExitBadInput;
@@ -65,6 +79,7 @@ int main(int argc, char** argv) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";
     return kExitFailed;
   }
-  std::cerr << "vsfix: a subcommand is required: info, validate or import (see vsfix --help)\n";
+  std::cerr << "vsfix: a subcommand is required: info, validate, import or experiment (see vsfix "
+               "--help)\n";
   return kExitBadInput;
 }
