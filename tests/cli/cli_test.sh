@@ -50,6 +50,18 @@ check "import from missing source exits 2" run 2 import visp-apriltag "$TMP/nope
 check "missing source: one line naming it" one_line_err "$TMP/nope"
 check "failed import leaves no output" test ! -e "$TMP/x"
 
+# experiment registration: figures, --set overrides, one-line errors for bad values and keys
+check "experiment registration" run 0 experiment registration --set duration_s=45 \
+  --json "$TMP/registration.json"
+check "experiment registration table" out_has "overall"
+check "experiment registration json" grep -q '"tip_3d_rms_m"' "$TMP/registration.json"
+check "experiment registration bad eta exits 2" run 2 experiment registration --set lms.eta=2
+check "bad eta: one line naming the field" one_line_err "registration.lms.eta"
+check "experiment registration unknown key exits 2" run 2 experiment registration --set nope=1
+check "unknown key: one line naming it" one_line_err "nope"
+check "too short calibration exits 2" run 2 experiment registration --set calibration_s=0.1
+check "too short calibration: DLT message" one_line_err "DLT needs >= 6 correspondences, got 3"
+
 if [ ! -d "$VISP/AprilTag/benchmark/640x480" ]; then
   echo "SKIPPED dataset checks: $VISP/AprilTag/benchmark/640x480 is absent (install visp-images-data)"
 else
