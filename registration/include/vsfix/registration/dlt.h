@@ -44,7 +44,8 @@ struct DltResult {
 /// Direct Linear Transform (003 II-B, Hartley & Zisserman alg. 7.1): finds M with p_px ~ M P_W from
 /// >= 6 correspondences in general position. Hartley-normalises both point sets, takes the SVD
 /// solution, then (config.refine) minimises the pixel reprojection error with Ceres on the unit
-/// sphere of normalised matrices. Bad input is a status with a message, never a throw.
+/// sphere of normalised matrices. Bad correspondences are a status with a message, never a throw;
+/// a bad config throws core::InputError (DltConfig::Validate).
 DltResult EstimateDlt(const std::vector<Eigen::Vector2d>& p_px,
                       const std::vector<Eigen::Vector3d>& P_W, const DltConfig& config = {});
 
