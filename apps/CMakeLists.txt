@@ -1,6 +1,8 @@
-add_executable(vsfix main.cpp dataset_commands.cpp experiment_micron.cpp plotting.cpp)
+add_executable(vsfix main.cpp dataset_commands.cpp experiment_micron.cpp experiment_registration.cpp
+                     plotting.cpp)
 target_link_libraries(vsfix PRIVATE vsfix::core vsfix::datasets vsfix::fixtures vsfix::registration
                                     vsfix::sim CLI11::CLI11)
 target_compile_options(vsfix PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(vsfix PRIVATE VSFIX_VERSION="${PROJECT_VERSION}"
-                                         VSFIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                                         VSFIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                         VSFIX_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")

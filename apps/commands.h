@@ -38,15 +38,23 @@ struct ImportOptions {
 };
 int RunImport(const ImportOptions& options);
 
-/// `vsfix experiment NAME`: a study in simulation with its report, figures and plots.
+/// `vsfix experiment micron`: a study in simulation with its report, figures and plots.
 struct ExperimentOptions {
-  std::string name;               ///< "micron"
-  std::string scenario;           ///< scenario YAML; empty = scenarios/<name>.yaml
-  std::vector<std::string> set;   ///< key.path=value overrides
-  int trials = 0;                 ///< > 0 overrides the scenario's trial count
-  std::string out;                ///< folder for CSV traces and PNG plots
+  std::string name;              ///< "micron"
+  std::string scenario;          ///< scenario YAML; empty = scenarios/<name>.yaml
+  std::vector<std::string> set;  ///< key.path=value overrides
+  int trials = 0;                ///< > 0 overrides the scenario's trial count
+  std::string out;               ///< folder for CSV traces and PNG plots
   std::string json;
 };
 int RunExperimentMicron(const ExperimentOptions& options);
+
+struct ExperimentRegistrationOptions {
+  std::string scenario;                ///< scenario YAML; empty = scenarios/registration.yaml
+  std::vector<std::string> overrides;  ///< `key=value` from --set (Config::ApplyOverrides)
+  std::string json;
+};
+/// `vsfix experiment registration`: static DLT vs LMS vs Ceres registration under focus drift.
+int RunExperimentRegistration(const ExperimentRegistrationOptions& options);
 
 }  // namespace vsfix::apps

@@ -50,8 +50,8 @@ Eigen::Vector3d ReadVector3(const core::Config& c, const std::string& key) {
 
 fixtures::TremorFilterConfig ReadFilter(const core::Config& c, fixtures::TremorFilterKind kind) {
   fixtures::TremorFilterConfig f;
-  f.kind = c.Has("kind") ? fixtures::ParseTremorFilterKind(c.GetString("kind"), c.Where("kind"))
-                         : kind;
+  f.kind =
+      c.Has("kind") ? fixtures::ParseTremorFilterKind(c.GetString("kind"), c.Where("kind")) : kind;
   f.cutoff_hz = c.GetDouble("cutoff_hz", f.cutoff_hz);
   f.high_frequency_gain = c.GetDouble("high_frequency_gain", f.high_frequency_gain);
   return f;
@@ -71,7 +71,8 @@ MicronStudy LoadStudy(core::Config& cfg) {
   if (tool.Has("range_m")) t.range_m = ReadVector3(tool, "range_m");
   t.sensor_noise_m = tool.GetDouble("sensor_noise_m", t.sensor_noise_m);
   t.latency_s = tool.GetDouble("latency_s", t.latency_s);
-  t.actuator_time_constant_s = tool.GetDouble("actuator_time_constant_s", t.actuator_time_constant_s);
+  t.actuator_time_constant_s =
+      tool.GetDouble("actuator_time_constant_s", t.actuator_time_constant_s);
   t.feedforward = tool.GetBool("feedforward", t.feedforward);
   t.kalman.jerk_psd = tool.GetDouble("kalman_jerk_psd", t.kalman.jerk_psd);
   t.kalman.measurement_noise_m = std::max(1e-9, t.sensor_noise_m);
@@ -83,12 +84,14 @@ MicronStudy LoadStudy(core::Config& cfg) {
   o.tremor_low_hz = op.GetDouble("tremor_low_hz", o.tremor_low_hz);
   o.tremor_high_hz = op.GetDouble("tremor_high_hz", o.tremor_high_hz);
   o.tremor_rolloff_hz = op.GetDouble("tremor_rolloff_hz", o.tremor_rolloff_hz);
-  o.drift_velocity_rms_m_per_s = op.GetDouble("drift_velocity_rms_m_per_s", o.drift_velocity_rms_m_per_s);
+  o.drift_velocity_rms_m_per_s =
+      op.GetDouble("drift_velocity_rms_m_per_s", o.drift_velocity_rms_m_per_s);
   o.drift_time_constant_s = op.GetDouble("drift_time_constant_s", o.drift_time_constant_s);
   o.visual_rate_hz = op.GetDouble("visual_rate_hz", o.visual_rate_hz);
   o.visual_delay_s = op.GetDouble("visual_delay_s", o.visual_delay_s);
   o.visual_gain_per_s = op.GetDouble("visual_gain_per_s", o.visual_gain_per_s);
-  o.lateral_perception_noise_m = op.GetDouble("lateral_perception_noise_m", o.lateral_perception_noise_m);
+  o.lateral_perception_noise_m =
+      op.GetDouble("lateral_perception_noise_m", o.lateral_perception_noise_m);
   o.depth_perception_noise_m = op.GetDouble("depth_perception_noise_m", o.depth_perception_noise_m);
   o.aim_error_m = op.GetDouble("aim_error_m", o.aim_error_m);
   o.Validate();
@@ -129,8 +132,8 @@ MicronStudy LoadStudy(core::Config& cfg) {
   s.vein_fit.smoothness = vein.GetDouble("smoothness", 1e-3);
   s.vein_fit.Validate();
   if (s.vein_samples < s.vein_fit.control_points) {
-    vein.Fail("samples", "must be >= control_points (" +
-                             std::to_string(s.vein_fit.control_points) + ")");
+    vein.Fail("samples",
+              "must be >= control_points (" + std::to_string(s.vein_fit.control_points) + ")");
   }
   cfg.RejectUnknownKeys();
   return s;
@@ -204,8 +207,9 @@ std::vector<std::vector<double>> TargetPolyline(const sim::MicronTask& task) {
 }  // namespace
 
 int RunExperimentMicron(const ExperimentOptions& options) {
-  core::Config cfg = core::Config::LoadFile(options.scenario.empty() ? "scenarios/micron.yaml"
-                                                                     : options.scenario);
+  core::Config cfg = core::Config::LoadFile(options.scenario.empty()
+                                                ? std::string(VSFIX_SCENARIOS_DIR) + "/micron.yaml"
+                                                : options.scenario);
   cfg.ApplyOverrides(options.set);
   MicronStudy study = LoadStudy(cfg);
   if (options.trials > 0) study.trials = options.trials;
@@ -223,14 +227,15 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   for (int i = 0; i < study.vein_samples; ++i) {
     const std::size_t j = static_cast<std::size_t>(
         std::lround(static_cast<double>(i) * (vein.size() - 1) / (study.vein_samples - 1)));
-    samples.push_back(vein[j] + Eigen::Vector3d(0, 0, study.tasks.standoff_m) +
-                      Eigen::Vector3d(vein_noise(vein_rng), vein_noise(vein_rng),
-                                      vein_noise(vein_rng)));
+    samples.push_back(
+        vein[j] + Eigen::Vector3d(0, 0, study.tasks.standoff_m) +
+        Eigen::Vector3d(vein_noise(vein_rng), vein_noise(vein_rng), vein_noise(vein_rng)));
   }
   const registration::BSplineFitResult fit = registration::FitBSplineCurve(samples, study.vein_fit);
   double fit_max = 0.0, fit_sum2 = 0.0;
   for (const Eigen::Vector3d& v : vein) {
-    const double d = fixtures::Project(fit.curve, v + Eigen::Vector3d(0, 0, study.tasks.standoff_m)).distance;
+    const double d =
+        fixtures::Project(fit.curve, v + Eigen::Vector3d(0, 0, study.tasks.standoff_m)).distance;
     fit_max = std::max(fit_max, d);
     fit_sum2 += d * d;
   }
@@ -256,8 +261,9 @@ int RunExperimentMicron(const ExperimentOptions& options) {
     for (std::size_t j = next++; j < jobs.size(); j = next++) {
       const Job& job = jobs[j];
       // The seed depends on the trial only, so every condition of a trial meets the same operator.
-      results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
-                                       study.trial, study.seed + static_cast<std::uint64_t>(job.trial));
+      results[j] =
+          sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition], study.trial,
+                              study.seed + static_cast<std::uint64_t>(job.trial));
       const std::size_t n = ++done;
       std::lock_guard<std::mutex> lock(print_mutex);
       if (tty) {
@@ -271,7 +277,8 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   std::vector<std::thread> pool;
   for (int i = 0; i < study.threads; ++i) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (tty) std::cerr << "\n";
 
   // Table.
@@ -280,12 +287,14 @@ int RunExperimentMicron(const ExperimentOptions& options) {
             << jobs.size() << " closed-loop trials in " << std::fixed << std::setprecision(1)
             << wall_s << " s wall time\n";
   std::cout << "vein fixture: B-spline fitted to " << study.vein_samples << " samples with "
-            << study.vein_sample_noise_m * 1e6 << " um noise (not yet from vision); fit vs true vein: RMS "
-            << fit_rms * 1e6 << " um, max " << fit_max * 1e6 << " um\n\n";
+            << study.vein_sample_noise_m * 1e6
+            << " um noise (not yet from vision); fit vs true vein: RMS " << fit_rms * 1e6
+            << " um, max " << fit_max * 1e6 << " um\n\n";
   std::cout << std::left << std::setw(11) << "task" << std::setw(10) << "condition" << std::right
             << std::setw(10) << "rms2d um" << std::setw(10) << "rms3d um" << std::setw(10)
             << "max2d um" << std::setw(16) << "max3d um" << std::setw(16) << "paper max3d"
-            << std::setw(8) << "sat %" << "\n";
+            << std::setw(8) << "sat %"
+            << "\n";
   std::vector<std::vector<double>> summary_rows;
   bool ordering_all = true, hard_at_or_below_paper = true;
   std::map<std::string, std::array<double, 4>> mean_max;
@@ -353,18 +362,19 @@ int RunExperimentMicron(const ExperimentOptions& options) {
                       r.tip_trace[i].x(), r.tip_trace[i].y(), r.tip_trace[i].z(),
                       r.error_trace_m[i]});
     }
-    core::WriteFileAtomic(out_dir / ("trace_" + tasks[jobs[j].task].name + "_" +
-                                     sim::ConditionName(sim::kMicronConditions[jobs[j].condition]) +
-                                     ".csv"),
-                          Csv(rows, "t_s,x_m,y_m,z_m,error_3d_m"));
+    core::WriteFileAtomic(
+        out_dir / ("trace_" + tasks[jobs[j].task].name + "_" +
+                   sim::ConditionName(sim::kMicronConditions[jobs[j].condition]) + ".csv"),
+        Csv(rows, "t_s,x_m,y_m,z_m,error_3d_m"));
   }
   for (const auto& task : tasks) {
     core::WriteFileAtomic(out_dir / ("target_" + task.name + ".csv"),
                           Csv(TargetPolyline(task), "part,x_m,y_m"));
   }
   core::WriteFileAtomic(out_dir / "summary.csv",
-                        Csv(summary_rows, "task,condition,trial,rms_2d_m,rms_3d_m,max_2d_m,max_3d_m,"
-                                          "saturation_fraction"));
+                        Csv(summary_rows,
+                            "task,condition,trial,rms_2d_m,rms_3d_m,max_2d_m,max_3d_m,"
+                            "saturation_fraction"));
   const std::string plot_status = RunPlotScript("plot_micron.py", out_dir);
   std::cout << plot_status << "\n";
   if (!options.json.empty()) fig.WriteJson(options.json);

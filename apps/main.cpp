@@ -41,19 +41,34 @@ int main(int argc, char** argv) {
   import_cmd->add_flag("--overwrite", import.overwrite, "replace --out if it exists");
   import_cmd->add_option("--json", import.json, "also write the figures to this JSON file");
 
-  ExperimentOptions experiment;
   auto* experiment_cmd =
-      app.add_subcommand("experiment", "Run a study in simulation and report it beside the paper");
-  experiment_cmd->add_option("NAME", experiment.name, "study")
-      ->required()
-      ->check(CLI::IsMember({"micron"}));
-  experiment_cmd->add_option("--scenario", experiment.scenario,
-                             "scenario YAML (default: scenarios/NAME.yaml)");
-  experiment_cmd->add_option("--set", experiment.set, "override a scenario key: key.path=value");
-  experiment_cmd->add_option("--trials", experiment.trials, "trials per cell (overrides the YAML)")
+      app.add_subcommand("experiment", "Run a simulated study and report it beside the paper");
+  experiment_cmd->require_subcommand(1);
+  ExperimentOptions experiment;
+  experiment.name = "micron";
+  auto* experiment_micron_cmd = experiment_cmd->add_subcommand(
+      "micron",
+      "Paper 003 Table I: 4 tasks x 4 conditions on a simulated handheld micromanipulator");
+  experiment_micron_cmd->add_option("--scenario", experiment.scenario,
+                                    "scenario YAML (default: scenarios/micron.yaml)");
+  experiment_micron_cmd->add_option("--set", experiment.set,
+                                    "override a scenario value: key.path=value (repeatable)");
+  experiment_micron_cmd
+      ->add_option("--trials", experiment.trials, "trials per cell (overrides the YAML)")
       ->check(CLI::Range(1, 1000));
-  experiment_cmd->add_option("--out", experiment.out, "folder for traces and plots (default out/NAME)");
-  experiment_cmd->add_option("--json", experiment.json, "also write the figures to this JSON file");
+  experiment_micron_cmd->add_option("--out", experiment.out,
+                                    "folder for traces and plots (default out/micron)");
+  experiment_micron_cmd->add_option("--json", experiment.json,
+                                    "also write the figures to this JSON file");
+  ExperimentRegistrationOptions experiment_registration;
+  auto* experiment_registration_cmd = experiment_cmd->add_subcommand(
+      "registration", "Static DLT vs LMS vs Ceres registration of a stereo pair under focus drift");
+  experiment_registration_cmd->add_option("--scenario", experiment_registration.scenario,
+                                          "scenario YAML (default: scenarios/registration.yaml)");
+  experiment_registration_cmd->add_option("--set", experiment_registration.overrides,
+                                          "override a scenario value: key.path=value (repeatable)");
+  experiment_registration_cmd->add_option("--json", experiment_registration.json,
+                                          "also write the figures to this JSON file");
 
   try {
     app.parse(argc, argv);
@@ -72,7 +87,8 @@ int main(int argc, char** argv) {
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);
-    if (*experiment_cmd) return RunExperimentMicron(experiment);
+    if (*experiment_micron_cmd) return RunExperimentMicron(experiment);
+    if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
     return kExitBadInput;
@@ -80,6 +96,7 @@ int main(int argc, char** argv) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";
     return kExitFailed;
   }
-  std::cerr << "vsfix: a subcommand is required: info, validate, import or experiment (see vsfix --help)\n";
+  std::cerr << "vsfix: a subcommand is required: info, validate, import or experiment (see vsfix "
+               "--help)\n";
   return kExitBadInput;
 }

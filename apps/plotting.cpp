@@ -15,11 +15,12 @@ std::string RunPlotScript(const std::string& script, const fs::path& dir) {
   const fs::path path = scripts / script;
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return "plots skipped: " + path.string() + " not found";
-  // Debian's interpreter, where python3-matplotlib installs (a python3 earlier on PATH may lack it).
+  // Debian's interpreter, where python3-matplotlib installs (a python3 earlier on PATH may lack
+  // it).
   const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   const fs::path log = dir / "plot.log";
-  const std::string command = python + " '" + path.string() + "' '" + dir.string() + "' > '" +
-                              log.string() + "' 2>&1";
+  const std::string command =
+      python + " '" + path.string() + "' '" + dir.string() + "' > '" + log.string() + "' 2>&1";
   const int rc = std::system(command.c_str());
   std::ifstream in(log);
   std::ostringstream text;
