@@ -1,2 +1,12 @@
 # Images in, measurements out (OpenCV, AprilTag); triangulates and fits through registration.
-vsfix_add_module(perception PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::registration)
+vsfix_add_module(perception
+  SOURCES
+    src/apriltag_detector.cpp
+    src/apriltag_pose.cpp
+    src/apriltag_visp.cpp
+    src/visp_bridge.cpp
+  PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::registration opencv_core
+  PRIVATE_DEPS opencv_imgproc opencv_calib3d apriltag::apriltag vsfix::thirdparty::visp Ceres::ceres)
+# ViSP 3.5's headers name constructors with template-ids (vpArray2D<Type>()), which C++20 forbids:
+# the one file that includes them is compiled as C++17 and sees only std types of ours.
+set_source_files_properties(src/visp_bridge.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")

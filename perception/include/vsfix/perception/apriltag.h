@@ -1,0 +1,139 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <opencv2/core/mat.hpp>
+#include <string>
+#include <vector>
+
+#include "vsfix/core/transform.h"
+
+// AprilTag fiducials: detection (the AprilTag 3 library), pose from the four corners (homography /
+// IPPE, then Ceres refinement of the reprojection error), the tag's corners as 3D-2D
+// correspondences for calibration, and ViSP's detector as a reference to compare against.
+//
+// Tag frame T (the same as ViSP's object frame O, so a TagPose's X_CT is directly comparable with
+// ViSP's cMo = X_CO): origin at the centre of the tag, x towards the right of the tag as printed,
+// y towards its top, z out of the printed face (towards a camera that sees the tag). Corners are
+// numbered as the AprilTag library numbers them (counter-clockwise in the image seen by a camera):
+//   corner 0 = (-s/2, -s/2, 0) bottom left, 1 = (s/2, -s/2, 0) bottom right,
+//   corner 2 = (s/2, s/2, 0) top right,   3 = (-s/2, s/2, 0) top left,
+// with s the tag size: the edge of the black border square (the AprilTag convention; for the
+// families whose data bits lie outside the border, such as tagStandard41h12, it is not the
+// printed outer edge).
+// Pixels: origin at the centre of the top-left pixel, u right, v down (OpenCV, AprilTag, ViSP).
+
+namespace vsfix::perception {
+
+/// The AprilTag families this build supports, with the AprilTag library's names.
+const std::vector<std::string>& SupportedAprilTagFamilies();
+
+/// The number of bit errors corrected by default for `family`: 2, or 1 for the families with more
+/// than 10000 codes (tagCustom48h12, tagCircle49h12, tagStandard52h13), whose 2-bit quick-decode
+/// table would take several gigabytes. Throws core::InputError for an unsupported family.
+int DefaultMaxHamming(const std::string& family);
+
+/// Settings of the AprilTag library's detector (its own names and meanings).
+struct AprilTagDetectorConfig {
+  std::string family = "tag36h11";  ///< one of SupportedAprilTagFamilies()
+  double quad_decimate = 1.0;       ///< >= 1: quads are found on an image decimated by this
+  double quad_sigma = 0.0;          ///< Gaussian blur (px) before quad search; < 0 sharpens
+  bool refine_edges = true;         ///< snap quad edges to strong gradients (sub-pixel corners)
+  double decode_sharpening = 0.25;  ///< >= 0: sharpening of the decoded bits
+  int nthreads = 1;                 ///< >= 1
+  int max_hamming = -1;             ///< bit errors corrected, 0-3; -1 = DefaultMaxHamming(family)
+
+  /// Throws core::InputError naming the field, e.g.
+  /// `apriltag.family 'tag99h1' is not supported; expected one of tag16h5, ...`.
+  void Validate() const;
+};
+
+/// One decoded tag in one image.
+struct TagDetection {
+  int id = -1;
+  std::array<Eigen::Vector2d, 4> corners_px{};  ///< corners 0-3 as in the header comment, px
+  double decision_margin = 0.0;  ///< the library's decoding confidence (higher = better)
+  int hamming = 0;               ///< bit errors corrected
+};
+
+/// The AprilTag library's detector for one family, created once (family tables included: creating
+/// one costs milliseconds to seconds, detecting does not). Detect is not thread-safe: use one
+/// detector per thread.
+class AprilTagDetector {
+ public:
+  /// Validates `config` (throws core::InputError) and creates the family and the detector.
+  explicit AprilTagDetector(const AprilTagDetectorConfig& config);
+  ~AprilTagDetector();
+  AprilTagDetector(const AprilTagDetector&) = delete;
+  AprilTagDetector& operator=(const AprilTagDetector&) = delete;
+
+  /// Detects the tags in an 8-bit image (1 channel; a 3-channel BGR image is converted to gray).
+  /// Returns them in the library's order (none found = empty). Throws std::invalid_argument for an
+  /// empty image or another pixel type.
+  std::vector<TagDetection> Detect(const cv::Mat& gray) const;
+
+  const AprilTagDetectorConfig& config() const { return config_; }
+
+ private:
+  struct Impl;
+  AprilTagDetectorConfig config_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The four corners of a tag of edge `size_m` (m) in the tag frame T, in corner order 0-3: the
+/// object points of 3D-2D correspondences (pose, DLT calibration) matching
+/// TagDetection::corners_px.
+std::array<Eigen::Vector3d, 4> TagCornersInTag(double size_m);
+
+/// Projects the corners of a tag at pose X_CT through the pinhole intrinsics K (px).
+std::array<Eigen::Vector2d, 4> ProjectTagCorners(const core::Isometry3d& X_CT,
+                                                 const Eigen::Matrix3d& K, double size_m);
+
+/// RMS over the 4 reference corners of the distance to the nearest of `corners_px` (px): a corner
+/// error that does not depend on the two lists' corner numbering.
+double NearestCornerRmsPx(const std::array<Eigen::Vector2d, 4>& corners_px,
+                          const std::array<Eigen::Vector2d, 4>& reference_px);
+
+enum class TagPoseStatus {
+  kOk,            ///< refined; X_CT valid
+  kDegenerate,    ///< the corners do not make a convex quad in front of the camera, or bad size/K
+  kNotConverged,  ///< the initial estimate was kept (refinement failed); X_CT is approximate
+};
+
+/// Pose of a tag T in the camera C from its four image corners.
+struct TagPose {
+  core::Isometry3d X_CT = core::Isometry3d::Identity();
+  double reprojection_rms_px = 0.0;  ///< RMS over the 4 corners of |projected - measured|, px
+  TagPoseStatus status = TagPoseStatus::kDegenerate;
+};
+
+/// Estimates X_CT from the corners of a tag (undistorted pixels, corner order of the header
+/// comment), the pinhole intrinsics K (px) and the tag edge size_m (m). Both IPPE solutions of the
+/// planar homography (Collins & Bartoli 2014, OpenCV SOLVEPNP_IPPE) are refined by Levenberg-
+/// Marquardt on the reprojection error (Ceres, angle-axis + translation, autodiff); the one with
+/// the lower RMS is returned. Never throws: bad input gives status kDegenerate.
+TagPose EstimateTagPose(const std::array<Eigen::Vector2d, 4>& corners_px, const Eigen::Matrix3d& K,
+                        double size_m);
+
+/// A tag detected and located by ViSP's vpDetectorAprilTag.
+struct VispTagDetection {
+  TagDetection detection;  ///< decision_margin and hamming are 0 (ViSP does not expose them)
+  core::Isometry3d X_CT = core::Isometry3d::Identity();  ///< ViSP's cMo, in our tag frame (same)
+};
+
+/// Whether the installed ViSP detects `family`: ViSP built without VISP_HAVE_APRILTAG_BIG_FAMILY
+/// (Debian 12's 3.5) lacks tagStandard41h12, tagCustom48h12, tagCircle49h12 and tagStandard52h13.
+/// Throws core::InputError for a family that is not supported at all.
+bool VispDetectsFamily(const std::string& family);
+
+/// The reference: ViSP's vpDetectorAprilTag with its defaults (quad_decimate 1, refine edges, pose
+/// method HOMOGRAPHY_VIRTUAL_VS) on an 8-bit gray (or BGR) image, all tags of edge size_m, camera
+/// K (px, no distortion). Creates ViSP's detector on each call. Throws core::InputError for an
+/// unsupported family or one that !VispDetectsFamily, std::invalid_argument for an empty image or
+/// another pixel type.
+std::vector<VispTagDetection> DetectTagsWithVisp(const cv::Mat& gray, const std::string& family,
+                                                 double size_m, const Eigen::Matrix3d& K);
+
+}  // namespace vsfix::perception

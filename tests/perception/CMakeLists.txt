@@ -1,0 +1,4 @@
+# tests of the perception module
+vsfix_add_test(perception_apriltag_test SOURCES apriltag_test.cpp LIBS vsfix::perception LABEL unit)
+vsfix_add_test(perception_apriltag_accuracy_test SOURCES apriltag_accuracy_test.cpp
+  LIBS vsfix::perception vsfix::datasets opencv_imgcodecs LABEL accuracy)
