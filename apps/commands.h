@@ -37,4 +37,20 @@ struct ImportOptions {
 };
 int RunImport(const ImportOptions& options);
 
+/// `vsfix eval apriltag`: our AprilTag detection and pose (perception/apriltag.h) against ground
+/// truth, with ViSP's detector run on the same images. Dataset mode (default): every frame of a v1
+/// dataset (or, with `dataset` empty, the ViSP benchmark read in place) whose ground truth has tag
+/// poses in the first camera's frame; objects named `<family>/<id>` with params size_m (and id).
+/// Returns kExitFailed when a ground-truth tag is not found by ours. Image mode (`image` set):
+/// detects and locates the tags of one image with the given intrinsics, tag size and family.
+struct EvalAprilTagOptions {
+  std::string dataset;  ///< a v1 dataset folder; empty = the ViSP AprilTag benchmark
+  std::string image;    ///< single-image mode when non-empty
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;  ///< image mode: pinhole intrinsics, px
+  double tag_size_m = 0.0;                        ///< image mode: tag border edge, m
+  std::string family = "tag36h11";                ///< image mode: AprilTag family
+  std::string json;
+};
+int RunEvalAprilTag(const EvalAprilTagOptions& options);
+
 }  // namespace vsfix::apps

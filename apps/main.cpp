@@ -41,6 +41,27 @@ int main(int argc, char** argv) {
   import_cmd->add_flag("--overwrite", import.overwrite, "replace --out if it exists");
   import_cmd->add_option("--json", import.json, "also write the figures to this JSON file");
 
+  EvalAprilTagOptions eval_apriltag;
+  auto* eval_cmd = app.add_subcommand("eval", "Accuracy of a perception step against ground truth");
+  eval_cmd->require_subcommand(1);
+  auto* eval_apriltag_cmd = eval_cmd->add_subcommand(
+      "apriltag", "AprilTag detection + pose vs ground truth, ours and ViSP's detector");
+  eval_apriltag_cmd->add_option("DATASET", eval_apriltag.dataset,
+                                "dataset folder (format v1; default: the ViSP AprilTag benchmark, "
+                                "read in place)");
+  eval_apriltag_cmd->add_option("--image", eval_apriltag.image,
+                                "single-image mode: detect and locate the tags of this image");
+  eval_apriltag_cmd->add_option("--fx", eval_apriltag.fx, "image mode: focal length x, px");
+  eval_apriltag_cmd->add_option("--fy", eval_apriltag.fy, "image mode: focal length y, px");
+  eval_apriltag_cmd->add_option("--cx", eval_apriltag.cx, "image mode: principal point x, px");
+  eval_apriltag_cmd->add_option("--cy", eval_apriltag.cy, "image mode: principal point y, px");
+  eval_apriltag_cmd->add_option("--tag-size", eval_apriltag.tag_size_m,
+                                "image mode: tag size (black border edge), m");
+  eval_apriltag_cmd->add_option("--family", eval_apriltag.family,
+                                "image mode: AprilTag family (default tag36h11)");
+  eval_apriltag_cmd->add_option("--json", eval_apriltag.json,
+                                "also write the figures to this JSON file");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -58,6 +79,7 @@ int main(int argc, char** argv) {
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);
+    if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
     return kExitBadInput;
@@ -65,6 +87,7 @@ int main(int argc, char** argv) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";
     return kExitFailed;
   }
-  std::cerr << "vsfix: a subcommand is required: info, validate or import (see vsfix --help)\n";
+  std::cerr
+      << "vsfix: a subcommand is required: info, validate, import or eval (see vsfix --help)\n";
   return kExitBadInput;
 }

@@ -91,6 +91,25 @@ else
   check "NaN pose: names ground_truth.csv line 5" grep -q "ground_truth.csv:5:" "$TMP/out"
   check "info refuses an invalid dataset (exit 2, one line)" run 2 info "$TMP/nan"
   check "info refusal is one line naming the file" one_line_err "ground_truth.csv:5"
+
+  # eval apriltag: the imported benchmark, and its bad-input cases (one line, exit 2).
+  check "eval apriltag on the import" run 0 eval apriltag "$D" --json "$TMP/eval.json"
+  check "eval apriltag: summary line" out_has "ours (all families): 40/40 tags found"
+  check "eval apriltag: JSON keys" grep -q '"translation_error_m"' "$TMP/eval.json"
+  cp -r "$D" "$TMP/no_gt"
+  rm "$TMP/no_gt/ground_truth.csv"
+  check "eval apriltag without ground truth exits 2" run 2 eval apriltag "$TMP/no_gt"
+  check "without ground truth: one line" one_line_err "no ground truth"
+  img=$(sed -n '2p' "$D/frames.csv" | cut -d, -f3)
+  check "eval apriltag --image" run 0 eval apriltag --image "$D/$img" --fx 700 --fy 700 \
+    --cx 320 --cy 240 --tag-size 0.1875 --family tag16h5
+  check "eval apriltag --image: five tags" out_has ": 5 tag16h5 tags"
+  check "eval apriltag unsupported family exits 2" run 2 eval apriltag --image "$D/$img" \
+    --fx 700 --fy 700 --cx 320 --cy 240 --tag-size 0.1 --family tag99h1
+  check "unsupported family: one line" one_line_err "apriltag.family 'tag99h1' is not supported"
+  check "eval apriltag missing image exits 2" run 2 eval apriltag --image "$TMP/nope.png" \
+    --fx 700 --fy 700 --cx 320 --cy 240 --tag-size 0.1
+  check "missing image: one line" one_line_err "nope.png"
 fi
 
 echo "cli: $passed passed, $failed failed"
