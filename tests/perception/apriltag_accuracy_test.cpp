@@ -126,6 +126,9 @@ TEST(AprilTagAccuracy, ViSPBenchmarkMatchesGroundTruthAndViSP) {
         EXPECT_LE(t_ours, t_visp + kMarginM + kMarginRelative * t.X_CT.translation().norm())
             << family << " id " << id;
         EXPECT_LE(r_ours, r_visp + kMarginRad) << family << " id " << id;
+        // Where ViSP's test runs (the families the installed ViSP detects), each tag alone is
+        // within its id's threshold too.
+        EXPECT_LT(t_ours, kVispTranslationTolM[id]) << family << " id " << id;
         sum_t_visp += t_visp * t_visp;
         sum_t_visp_per_id[id] += t_visp * t_visp;
         sum_t_ours_visp_families[id] += t_ours * t_ours;
