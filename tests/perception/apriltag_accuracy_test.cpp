@@ -25,11 +25,10 @@ namespace fs = std::filesystem;
 // over the benchmark's families) and corners within 0.5 px.
 constexpr std::array<double, 5> kVispTranslationTolM = {0.025, 0.09, 0.05, 0.13, 0.09};
 constexpr double kCornerTolPx = 0.5;
-// Ours may not be worse than ViSP's detector by more than this, per tag: 1 mm or 1 % of the
-// distance (about 2 m here), and 0.1 degree in rotation.
-constexpr double kMarginM = 1e-3;
-constexpr double kMarginRelative = 0.01;
-constexpr double kMarginRad = 0.1 * M_PI / 180.0;
+// Ours may not be worse than ViSP's detector by more than this, per tag (the two fit the same
+// library corners; measured differences are below 0.01 mm and 0.002 degree).
+constexpr double kMarginM = 1e-4;
+constexpr double kMarginRad = 0.01 * M_PI / 180.0;
 // The AprilTag library's own test on its photos wants corners within 0.1 px. Its reference was
 // made by a later library version than the installed 3.3: run directly (with the library's own
 // JPEG decoder) 3.3 misses 0.1 px on one tag per photo, by up to 0.141 px, as our wrapper does.
@@ -123,8 +122,7 @@ TEST(AprilTagAccuracy, ViSPBenchmarkMatchesGroundTruthAndViSP) {
         visp_px = NearestCornerRmsPx(visp[id].detection.corners_px, t.corners_px);
         t_visp = core::TranslationDistance(X_CT_visp, t.X_CT);
         r_visp = core::RotationDistance(X_CT_visp, t.X_CT);
-        EXPECT_LE(t_ours, t_visp + kMarginM + kMarginRelative * t.X_CT.translation().norm())
-            << family << " id " << id;
+        EXPECT_LE(t_ours, t_visp + kMarginM) << family << " id " << id;
         EXPECT_LE(r_ours, r_visp + kMarginRad) << family << " id " << id;
         // Where ViSP's test runs (the families the installed ViSP detects), each tag alone is
         // within its id's threshold too.
