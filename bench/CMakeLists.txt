@@ -15,3 +15,4 @@ set(VSFIX_BENCH_SHARED_DATASETS "${PROJECT_SOURCE_DIR}/../shared/datasets" CACHE
     "Folder of the shared real-data sets for benchmarks")
 target_compile_definitions(bench_registration PRIVATE
   VSFIX_SHARED_DATASETS="${VSFIX_BENCH_SHARED_DATASETS}")
+vsfix_add_bench(bench_apriltag SOURCES apriltag_bench.cpp LIBS vsfix::perception vsfix::datasets opencv_imgcodecs)
