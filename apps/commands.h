@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 // The subcommands of the vsfix tool. main.cpp parses flags into these option structs and calls
 // the matching Run* function; each returns the process exit code and throws core::InputError for
@@ -36,5 +37,17 @@ struct ImportOptions {
   std::string json;
 };
 int RunImport(const ImportOptions& options);
+
+struct EvalStereoOptions {
+  std::string left;              ///< left rectified image (Middlebury im2.png)
+  std::string right;             ///< right rectified image (im6.png)
+  std::string gt;                ///< left ground-truth disparity image (disp2.png), 0 = unknown
+  std::string gt_right;          ///< right ground truth for the occlusion mask; empty = look for it
+  double gt_scale = 4.0;         ///< ground-truth pixel value per pixel of disparity
+  int repeat = 3;                ///< runs timed; seconds_per_frame is their median
+  std::vector<std::string> set;  ///< `stereo.key=value` overrides of StereoMatcherConfig
+  std::string json;
+};
+int RunEvalStereo(const EvalStereoOptions& options);
 
 }  // namespace vsfix::apps

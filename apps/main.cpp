@@ -41,6 +41,29 @@ int main(int argc, char** argv) {
   import_cmd->add_flag("--overwrite", import.overwrite, "replace --out if it exists");
   import_cmd->add_option("--json", import.json, "also write the figures to this JSON file");
 
+  auto* eval_cmd = app.add_subcommand("eval", "Measure an algorithm against public ground truth");
+  eval_cmd->require_subcommand(1);
+  EvalStereoOptions eval_stereo;
+  auto* eval_stereo_cmd = eval_cmd->add_subcommand(
+      "stereo", "SGBM disparity vs a ground-truth map (OpenCV's regression-test measures)");
+  eval_stereo_cmd->add_option("LEFT", eval_stereo.left, "left rectified image")->required();
+  eval_stereo_cmd->add_option("RIGHT", eval_stereo.right, "right rectified image")->required();
+  eval_stereo_cmd->add_option("GT_DISP", eval_stereo.gt, "left ground-truth disparity image")
+      ->required();
+  eval_stereo_cmd
+      ->add_option("--gt-scale", eval_stereo.gt_scale,
+                   "ground-truth value per pixel of disparity (Middlebury 2003: 4)")
+      ->check(CLI::PositiveNumber);
+  eval_stereo_cmd->add_option("--gt-right", eval_stereo.gt_right,
+                              "right ground truth for the occlusion mask (default: dispN.png next "
+                              "to GT_DISP for RIGHT = imN.png, if present)");
+  eval_stereo_cmd->add_option("--repeat", eval_stereo.repeat, "timed runs (median reported)")
+      ->check(CLI::Range(1, 1000));
+  eval_stereo_cmd->add_option("--set", eval_stereo.set,
+                              "matcher override stereo.KEY=VALUE (e.g. stereo.post_filter=wls)");
+  eval_stereo_cmd->add_option("--json", eval_stereo.json,
+                              "also write the figures to this JSON file");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -58,6 +81,7 @@ int main(int argc, char** argv) {
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);
+    if (*eval_stereo_cmd) return RunEvalStereo(eval_stereo);
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
     return kExitBadInput;
@@ -65,6 +89,7 @@ int main(int argc, char** argv) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";
     return kExitFailed;
   }
-  std::cerr << "vsfix: a subcommand is required: info, validate or import (see vsfix --help)\n";
+  std::cerr
+      << "vsfix: a subcommand is required: info, validate, import or eval (see vsfix --help)\n";
   return kExitBadInput;
 }
