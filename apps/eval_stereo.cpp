@@ -92,6 +92,7 @@ void PutConfig(core::Figures& f, const perception::StereoMatcherConfig& c, int c
   f.Set("config.wls_lambda", c.wls_lambda);
   f.Set("config.wls_sigma", c.wls_sigma);
   f.Set("config.fill_invalid", c.fill_invalid);
+  f.Set("config.extend_left_border", c.extend_left_border);
 }
 
 }  // namespace
@@ -155,7 +156,8 @@ int RunEvalStereo(const EvalStereoOptions& options) {
             << config.EffectiveP2(cn) << ", uniqueness " << config.uniqueness_ratio << ", speckle "
             << config.speckle_window_size << "/" << config.speckle_range << ", disp12 "
             << config.disp12_max_diff << ", post " << perception::ToString(config.post_filter)
-            << ", fill " << (config.fill_invalid ? "yes" : "no") << "\n"
+            << ", fill " << (config.fill_invalid ? "yes" : "no") << ", extend left "
+            << (config.extend_left_border ? "yes" : "no") << "\n"
             << "mask    non-occluded: " << mask_text << "; border 10 px, unknown truth "
             << "excluded, unmatched pixels count as bad\n"
             << "        pixels   bad1 (>1 px)   rms (px)   unmatched\n";

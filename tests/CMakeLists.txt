@@ -25,6 +25,7 @@ target_link_libraries(vsfix_test_support INTERFACE vsfix::core GTest::gtest)
 
 add_subdirectory(core)
 add_subdirectory(datasets)
+add_subdirectory(perception)
 
 # End-to-end command-line checks (exit codes, one-line errors, validate on corrupted real data).
 add_test(NAME cli.end_to_end

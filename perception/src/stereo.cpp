@@ -223,6 +223,7 @@ StereoMatcherConfig ReadStereoMatcherConfig(const core::Config& section,
   c.wls_lambda = section.GetDouble("wls_lambda", c.wls_lambda);
   c.wls_sigma = section.GetDouble("wls_sigma", c.wls_sigma);
   c.fill_invalid = section.GetBool("fill_invalid", c.fill_invalid);
+  c.extend_left_border = section.GetBool("extend_left_border", c.extend_left_border);
   c.Validate();
   return c;
 }
@@ -254,6 +255,7 @@ struct StereoMatcher::Impl {
   cv::Ptr<cv::ximgproc::DisparityWLSFilter> wls;
   int channels = 0;                       // P1/P2 are set for this channel count
   cv::Mat raw_left, raw_right, filtered;  // CV_16S scratch, reused across frames
+  cv::Mat padded_left, padded_right;      // extend_left_border scratch
 };
 
 StereoMatcher::StereoMatcher(const StereoMatcherConfig& config)
@@ -300,20 +302,31 @@ DisparityResult StereoMatcher::Compute(const cv::Mat& left, const cv::Mat& right
     }
   }
 
-  s.left_matcher->compute(left, right, s.raw_left);
-  const cv::Mat* fixed = &s.raw_left;  // CV_16S, disparity * 16
-  if (config_.post_filter == StereoPostFilter::kWls) {
-    s.right_matcher->compute(right, left, s.raw_right);
-    s.wls->filter(s.raw_left, left, s.filtered, s.raw_right);
-    fixed = &s.filtered;
+  const cv::Mat* in_left = &left;
+  const cv::Mat* in_right = &right;
+  const int pad =
+      config_.extend_left_border ? std::max(0, config_.min_disparity + config_.num_disparities) : 0;
+  if (pad > 0) {
+    cv::copyMakeBorder(left, s.padded_left, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+    cv::copyMakeBorder(right, s.padded_right, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+    in_left = &s.padded_left;
+    in_right = &s.padded_right;
   }
+  s.left_matcher->compute(*in_left, *in_right, s.raw_left);
+  cv::Mat fixed = s.raw_left;  // CV_16S, disparity * 16
+  if (config_.post_filter == StereoPostFilter::kWls) {
+    s.right_matcher->compute(*in_right, *in_left, s.raw_right);
+    s.wls->filter(s.raw_left, *in_left, s.filtered, s.raw_right);
+    fixed = s.filtered;
+  }
+  if (pad > 0) fixed = fixed.colRange(pad, fixed.cols);
 
   // StereoSGBM marks unmatched pixels with (min_disparity - 1) * 16.
   const int invalid_below = config_.min_disparity * 16;
   result.disparity_px.create(left.size(), CV_32F);
   result.valid_mask.create(left.size(), CV_8U);
   for (int y = 0; y < left.rows; ++y) {
-    const auto* in = fixed->ptr<std::int16_t>(y);
+    const auto* in = fixed.ptr<std::int16_t>(y);
     auto* out = result.disparity_px.ptr<float>(y);
     auto* valid = result.valid_mask.ptr<std::uint8_t>(y);
     for (int x = 0; x < left.cols; ++x) {

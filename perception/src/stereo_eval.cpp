@@ -40,6 +40,7 @@ cv::Mat NonOccludedFromLeftRight(const cv::Mat& gt_left_px, const cv::Mat& gt_ri
       const float d = l[x];
       if (!(d > 0.0f)) continue;
       const double xr = x - d;
+      if (xr < 0.0 || xr > gt_right_px.cols - 1) continue;  // outside the right view
       const int x0 = static_cast<int>(std::floor(xr));
       for (int c : {x0, x0 + 1}) {
         if (c < 0 || c >= gt_right_px.cols || !(r[c] > 0.0f)) continue;
@@ -50,7 +51,7 @@ cv::Mat NonOccludedFromLeftRight(const cv::Mat& gt_left_px, const cv::Mat& gt_ri
   return mask;
 }
 
-cv::Mat NonOccludedFromLeft(const cv::Mat& gt_left_px, double tolerance_px) {
+cv::Mat NonOccludedFromLeft(const cv::Mat& gt_left_px) {
   RequireFloat(gt_left_px, "left ground truth");
   cv::Mat mask(gt_left_px.size(), CV_8U, cv::Scalar(0));
   for (int y = 0; y < gt_left_px.rows; ++y) {
@@ -63,7 +64,7 @@ cv::Mat NonOccludedFromLeft(const cv::Mat& gt_left_px, double tolerance_px) {
       const float d = l[x];
       if (!(d > 0.0f)) continue;
       const double xr = x - d;
-      if (xr >= 0.0 && xr <= min_xr + tolerance_px) m[x] = 255;
+      if (xr >= 0.0 && xr < min_xr) m[x] = 255;
       min_xr = std::min(min_xr, xr);
     }
   }

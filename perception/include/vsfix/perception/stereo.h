@@ -81,12 +81,17 @@ struct StereoMatcherConfig {
   int speckle_window_size = 100;  ///< 0 = no speckle filter
   int speckle_range = 2;          ///< disparity variation within a speckle (px), >= 0
   int disp12_max_diff = 1;        ///< left-right check tolerance (px); < 0 = no check
-  int pre_filter_cap = 63;        ///< clip of the x-derivative prefilter, [1, 63]
-  StereoMode mode = StereoMode::kHh;
+  int pre_filter_cap = 15;        ///< clip of the x-derivative prefilter, [1, 63]
+  StereoMode mode = StereoMode::kSgbm3Way;
   StereoPostFilter post_filter = StereoPostFilter::kNone;
   double wls_lambda = 8000.0;  ///< WLS smoothness weight (> 0)
   double wls_sigma = 1.5;      ///< WLS colour sensitivity (> 0)
   bool fill_invalid = false;   ///< interpolate invalid patches (FillInvalidDisparity)
+  /// StereoSGBM leaves the left min_disparity + num_disparities columns unmatched (their full
+  /// disparity range would leave the right image). With this, both images are first extended on
+  /// the left by that many replicated columns, so those columns are matched over the disparities
+  /// that stay inside the right image; costs (width + range) / width of the matching time.
+  bool extend_left_border = true;
 
   /// Throws core::InputError naming the field, e.g.
   /// `stereo.num_disparities must be a positive multiple of 16, got 20`.

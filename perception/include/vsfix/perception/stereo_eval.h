@@ -37,9 +37,9 @@ cv::Mat NonOccludedFromLeftRight(const cv::Mat& gt_left_px, const cv::Mat& gt_ri
                                  double tolerance_px = 1.0);
 
 /// Non-occluded mask from the left ground truth alone, for pairs that ship no right map: a pixel
-/// is occluded when it falls outside the right image or when a pixel to its right (nearer, larger
-/// disparity) lands at or left of its own right-image column minus `tolerance_px`.
-cv::Mat NonOccludedFromLeft(const cv::Mat& gt_left_px, double tolerance_px = 1.0);
+/// with disparity d is occluded when x - d falls outside the right image or when a known pixel on
+/// its right lands at or left of x - d in the right image (a nearer surface covers it).
+cv::Mat NonOccludedFromLeft(const cv::Mat& gt_left_px);
 
 /// Compares `disparity_px` (CV_32F, NaN = unmatched) with `gt_px` (CV_32F, 0 = unknown) over
 /// `nonocc_mask` (CV_8U) and over all known pixels. Throws core::InputError for wrong types or
