@@ -60,7 +60,7 @@ std::string FindRightGroundTruth(const EvalStereoOptions& o) {
 
 // The matcher's defaults as a config document, overridden by --set (keys may omit `stereo.`).
 perception::StereoMatcherConfig ConfigFromOverrides(const std::vector<std::string>& set) {
-  core::Config doc = core::Config::FromString("stereo: {}\n", "--set");
+  core::Config doc = core::Config::FromString("stereo: {}\n", "eval stereo");
   for (const std::string& a : set) {
     const auto eq = a.find('=');
     if (eq == std::string::npos || eq == 0) {
