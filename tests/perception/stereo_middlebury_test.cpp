@@ -23,6 +23,8 @@ struct Case {
   double max_bad1_nonocc;  // OpenCV's stored SGBM reference + 0.01
 };
 
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
 class Middlebury : public ::testing::TestWithParam<Case> {};
 
 TEST_P(Middlebury, Bad1NonOccludedAtLeastAsGoodAsOpenCvsReference) {
