@@ -93,5 +93,18 @@ else
   check "info refusal is one line naming the file" one_line_err "ground_truth.csv:5"
 fi
 
+# eval stereo: bad config, missing file and an unusable pair are one-line errors with exit 2.
+check "eval stereo: bad --set (exit 2)" run 2 eval stereo a.png b.png c.png --set num_disparities=20
+check "eval stereo: bad --set is one line" one_line_err "stereo.num_disparities must be a positive multiple of 16, got 20"
+check "eval stereo: unknown key" run 2 eval stereo a.png b.png c.png --set stereo.blocksize=3
+check "eval stereo: unknown key is one line" one_line_err "stereo.blocksize unknown key"
+check "eval stereo: missing image" run 2 eval stereo "$TMP/none.png" b.png c.png
+check "eval stereo: missing image is one line" one_line_err "none.png: no such image file"
+if [ -f "$VISP/AprilTag/AprilTag.pgm" ]; then
+  colour=$(ls "$VISP"/AprilTag/benchmark/640x480/*.png | head -1)
+  check "eval stereo: colour/grey pair refused" run 2 eval stereo "$colour" "$VISP/AprilTag/AprilTag.pgm" "$VISP/AprilTag/AprilTag.pgm"
+  check "eval stereo: type mismatch is one line" one_line_err "differ in type"
+fi
+
 echo "cli: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]
