@@ -89,6 +89,26 @@ int main(int argc, char** argv) {
                                 "image mode: AprilTag family (default tag36h11)");
   eval_apriltag_cmd->add_option("--json", eval_apriltag.json,
                                 "also write the figures to this JSON file");
+  EvalStereoOptions eval_stereo;
+  auto* eval_stereo_cmd = eval_cmd->add_subcommand(
+      "stereo", "SGBM disparity vs a ground-truth map (OpenCV's regression-test measures)");
+  eval_stereo_cmd->add_option("LEFT", eval_stereo.left, "left rectified image")->required();
+  eval_stereo_cmd->add_option("RIGHT", eval_stereo.right, "right rectified image")->required();
+  eval_stereo_cmd->add_option("GT_DISP", eval_stereo.gt, "left ground-truth disparity image")
+      ->required();
+  eval_stereo_cmd
+      ->add_option("--gt-scale", eval_stereo.gt_scale,
+                   "ground-truth value per pixel of disparity (Middlebury 2003: 4)")
+      ->check(CLI::PositiveNumber);
+  eval_stereo_cmd->add_option("--gt-right", eval_stereo.gt_right,
+                              "right ground truth for the occlusion mask (default: dispN.png next "
+                              "to GT_DISP for RIGHT = imN.png, if present)");
+  eval_stereo_cmd->add_option("--repeat", eval_stereo.repeat, "timed runs (median reported)")
+      ->check(CLI::Range(1, 1000));
+  eval_stereo_cmd->add_option("--set", eval_stereo.set,
+                              "matcher override stereo.KEY=VALUE (e.g. stereo.post_filter=wls)");
+  eval_stereo_cmd->add_option("--json", eval_stereo.json,
+                              "also write the figures to this JSON file");
 
   try {
     app.parse(argc, argv);
@@ -110,6 +130,7 @@ int main(int argc, char** argv) {
     if (*experiment_micron_cmd) return RunExperimentMicron(experiment);
     if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
     if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);
+    if (*eval_stereo_cmd) return RunEvalStereo(eval_stereo);
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
     return kExitBadInput;
