@@ -28,7 +28,8 @@ void MicronToolConfig::Validate() const {
     if (!Positive(range_m[i])) Fail("micron.tool.range_m", "> 0 on every axis", range_m[i]);
   }
   if (!(sensor_noise_m >= 0.0)) Fail("micron.tool.sensor_noise_m", ">= 0", sensor_noise_m);
-  if (!(latency_s >= 0.0) || latency_s > 0.1) Fail("micron.tool.latency_s", "in [0, 0.1]", latency_s);
+  if (!(latency_s >= 0.0) || latency_s > 0.1)
+    Fail("micron.tool.latency_s", "in [0, 0.1]", latency_s);
   if (!Positive(actuator_time_constant_s)) {
     Fail("micron.tool.actuator_time_constant_s", "> 0", actuator_time_constant_s);
   }
@@ -112,7 +113,8 @@ void OperatorConfig::Validate() const {
   if (!(visual_delay_s >= 0.0) || visual_delay_s > 2.0) {
     Fail("micron.operator.visual_delay_s", "in [0, 2]", visual_delay_s);
   }
-  if (!(visual_gain_per_s >= 0.0)) Fail("micron.operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
+  if (!(visual_gain_per_s >= 0.0))
+    Fail("micron.operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
   if (!(lateral_perception_noise_m >= 0.0)) {
     Fail("micron.operator.lateral_perception_noise_m", ">= 0", lateral_perception_noise_m);
   }

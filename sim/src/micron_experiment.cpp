@@ -87,11 +87,11 @@ MicronTask MakeCircleTask(const MicronTaskConfig& config) {
   MicronTask task;
   task.name = "circle";
   const double r = 0.5 * config.circle_diameter_m;
-  const double trace_s = config.circle_turns * 2.0 * std::numbers::pi * r / config.circle_speed_m_per_s;
+  const double trace_s =
+      config.circle_turns * 2.0 * std::numbers::pi * r / config.circle_speed_m_per_s;
   task.duration_s = 1.0 + trace_s;
   const Eigen::Vector3d centre(0.0, 0.0, config.standoff_m);
-  task.fixture = fixtures::CompoundFixture(
-      {fixtures::Circle(centre, Eigen::Vector3d::UnitZ(), r)});
+  task.fixture = fixtures::CompoundFixture({fixtures::Circle(centre, Eigen::Vector3d::UnitZ(), r)});
   task.reparameterise_curve = true;  // 003: eq. (5) for circle tracing
   const double omega = config.circle_speed_m_per_s / r;
   task.intended = [centre, r, omega](double t) {
@@ -153,7 +153,8 @@ MicronTask MakeVeinTask(const MicronTaskConfig& config, const std::vector<Eigen:
   MicronTask task;
   task.name = "vein";
   std::vector<double> arc(vein.size(), 0.0);
-  for (std::size_t i = 1; i < vein.size(); ++i) arc[i] = arc[i - 1] + (vein[i] - vein[i - 1]).norm();
+  for (std::size_t i = 1; i < vein.size(); ++i)
+    arc[i] = arc[i - 1] + (vein[i] - vein[i - 1]).norm();
   const double length = arc.back();
   task.duration_s = 1.0 + length / config.vein_speed_m_per_s;
   task.fixture = fixtures::CompoundFixture({std::move(fixture)});
@@ -202,7 +203,7 @@ MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition conditi
     const double t = k * dt;
     const Eigen::Vector3d hand = op.Step(task.intended(t), visible);
     const MicronToolState& st = tool.Sense(hand);
-    Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+    const Eigen::Vector3d plan = task.intended(t);
     bool enabled = true;
     switch (condition) {
       case MicronCondition::kUnaided:
@@ -213,20 +214,18 @@ MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition conditi
         tool.Command(shelving.Update(st.null_position), true);
         break;
       case MicronCondition::kSoft:
-      case MicronCondition::kHard: {
-        const fixtures::PositionLawOutput out = law.Update(st.null_position);
-        goal = out.P_G;
-        tool.Command(out.P_T, true);
+      case MicronCondition::kHard:
+        tool.Command(law.Update(st.null_position).P_T, true);
         break;
-      }
     }
     const fixtures::ProjectionResult ref = NearestProjection(task.fixture, st.tip_true);
     const Eigen::Vector3d r = st.tip_true - ref.point;
-    // What the operator watches: the tip against the target, or with fixtures the visual cues
-    // (null position against goal, 003 section III-I).
+    // What the operator steers by sight (003 section III-I): unaided or with the shelving filter,
+    // the tip against where it means the tip to be; with fixtures, the null-position cue (the blue
+    // circle: where the tip would be without the fixture) against that same plan.
     visible = (condition == MicronCondition::kSoft || condition == MicronCondition::kHard)
-                  ? Eigen::Vector3d(st.null_position - goal)
-                  : r;
+                  ? Eigen::Vector3d(st.null_position - plan)
+                  : Eigen::Vector3d(st.tip_true - plan);
     if (t >= task.settle_s) {
       const double e3 = r.norm(), e2 = r.head<2>().norm();
       sum2_3d += e3 * e3;

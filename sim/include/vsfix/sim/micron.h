@@ -7,11 +7,10 @@
 //
 // Frames: everything is in the tracker frame W (the paper's ASAP frame), metres; z up.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <random>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "vsfix/fixtures/tremor_filter.h"
 #include "vsfix/servo/kalman.h"
@@ -22,12 +21,12 @@ namespace vsfix::sim {
 /// tip and handle are sensed at `rate_hz` with white noise, and the position controller reaches a
 /// commanded displacement after `latency_s` through a first-order actuator.
 struct MicronToolConfig {
-  double rate_hz = 2000.0;                              ///< sensing and control rate (003: 2 kHz)
+  double rate_hz = 2000.0;  ///< sensing and control rate (003: 2 kHz)
   Eigen::Vector3d range_m = Eigen::Vector3d(1e-3, 1e-3, 0.5e-3);  ///< 003: 1 x 1 x 0.5 mm
-  double sensor_noise_m = 5e-6;             ///< per axis; 8.7 um in 3D (003: < 10 um RMS)
-  double latency_s = 3e-3;                  ///< position-controller latency (003 section II-C)
-  double actuator_time_constant_s = 0.5e-3; ///< first-order lag after the latency
-  bool feedforward = true;                  ///< Kalman velocity feedforward (003 section II-C)
+  double sensor_noise_m = 5e-6;              ///< per axis; 8.7 um in 3D (003: < 10 um RMS)
+  double latency_s = 3e-3;                   ///< position-controller latency (003 section II-C)
+  double actuator_time_constant_s = 0.5e-3;  ///< first-order lag after the latency
+  bool feedforward = true;                   ///< Kalman velocity feedforward (003 section II-C)
   servo::ConstantAccelerationKalmanConfig kalman;  ///< on the handle measurement
 
   /// Throws core::InputError for non-positive rate, range, latency or time constant.
@@ -80,20 +79,20 @@ class MicronTool {
 /// the visible error into its hand position. Its first aim is off by a random error it must
 /// correct from vision, as a person's would be.
 struct OperatorConfig {
-  double tremor_rms_m = 40e-6;        ///< per axis (about 110 um peak-to-peak, 003: > 100 um)
-  double tremor_low_hz = 8.0;         ///< tremor band (003: 8-12 Hz)
+  double tremor_rms_m = 40e-6;  ///< per axis (about 110 um peak-to-peak, 003: > 100 um)
+  double tremor_low_hz = 8.0;   ///< tremor band (003: 8-12 Hz)
   double tremor_high_hz = 12.0;
   /// The tremor band-pass is followed by a 2nd-order low-pass at this frequency (limb and muscle
   /// dynamics): without it a 2nd-order band-pass has a flat velocity spectrum up to Nyquist.
   double tremor_rolloff_hz = 20.0;
   double drift_velocity_rms_m_per_s = 60e-6;  ///< slow drift speed, per axis
   double drift_time_constant_s = 2.0;         ///< correlation time of the drift velocity
-  double visual_rate_hz = 30.0;       ///< camera / display rate
-  double visual_delay_s = 0.2;        ///< visuomotor reaction delay (~200 ms)
-  double visual_gain_per_s = 2.0;     ///< rate of correction of a seen error (1 / s)
+  double visual_rate_hz = 30.0;               ///< camera / display rate
+  double visual_delay_s = 0.2;                ///< visuomotor reaction delay (~200 ms)
+  double visual_gain_per_s = 2.0;             ///< rate of correction of a seen error (1 / s)
   double lateral_perception_noise_m = 10e-6;  ///< per frame, in x and y
   double depth_perception_noise_m = 40e-6;    ///< per frame, in z (poor depth perception)
-  double aim_error_m = 60e-6;         ///< per axis: where it first believes the target is
+  double aim_error_m = 60e-6;                 ///< per axis: where it first believes the target is
 
   void Validate() const;  ///< throws core::InputError naming the field
 };

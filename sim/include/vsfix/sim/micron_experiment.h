@@ -7,12 +7,11 @@
 // distance from the true tip to the closest point of the task's virtual fixture (the paper's
 // protocol: "the closest point on the virtual fixture"), 3D and in the x-y plane (2D).
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "vsfix/fixtures/fixture.h"
 #include "vsfix/fixtures/position_law.h"
@@ -30,24 +29,24 @@ const char* ConditionName(MicronCondition condition);
 
 /// One task: the fixture the law enforces (also the error reference) and the planned hand motion.
 struct MicronTask {
-  std::string name;            ///< "hold_still", "circle", "move_hold", "vein"
-  double duration_s = 10.0;    ///< simulated time of one trial
-  double settle_s = 1.0;       ///< error is not counted before this (the operator has just begun)
+  std::string name;          ///< "hold_still", "circle", "move_hold", "vein"
+  double duration_s = 10.0;  ///< simulated time of one trial
+  double settle_s = 1.0;     ///< error is not counted before this (the operator has just begun)
   fixtures::CompoundFixture fixture{{fixtures::PointFixture(Eigen::Vector3d::Zero())}};
   std::function<Eigen::Vector3d(double t)> intended;  ///< planned hand position at time t (m)
-  bool reparameterise_curve = false;  ///< 003 eq. (5) (used for circle tracing)
+  bool reparameterise_curve = false;                  ///< 003 eq. (5) (used for circle tracing)
 };
 
 /// Geometry of the tasks (003 section IV-A), SI units.
 struct MicronTaskConfig {
-  double standoff_m = 500e-6;         ///< tip height above the surface / fiducial
+  double standoff_m = 500e-6;  ///< tip height above the surface / fiducial
   double hold_still_s = 30.0;
   double circle_diameter_m = 500e-6;
   int circle_turns = 2;
   double circle_speed_m_per_s = 250e-6;
   double square_side_m = 600e-6;
   double wall_height_m = 3e-3;
-  double reach_s = 1.5;               ///< minimum-jerk reach between corners
+  double reach_s = 1.5;  ///< minimum-jerk reach between corners
   double corner_hold_s = 2.0;
   double sphere_diameter_m = 42e-3;
   double vein_length_m = 10e-3;
@@ -69,9 +68,9 @@ MicronTask MakeVeinTask(const MicronTaskConfig& config, const std::vector<Eigen:
 
 /// Controllers of the aided conditions.
 struct MicronControlConfig {
-  fixtures::TremorFilterConfig shelving;   ///< the shelving condition's filter on P_N
-  fixtures::PositionLawConfig soft;        ///< lambda = 1/5
-  fixtures::PositionLawConfig hard;        ///< lambda = 0
+  fixtures::TremorFilterConfig shelving;  ///< the shelving condition's filter on P_N
+  fixtures::PositionLawConfig soft;       ///< lambda = 1/5
+  fixtures::PositionLawConfig hard;       ///< lambda = 0
 };
 
 struct MicronTrialConfig {
@@ -85,8 +84,8 @@ struct MicronTrialResult {
   double rms_2d_m = 0, rms_3d_m = 0, max_2d_m = 0, max_3d_m = 0;
   double saturation_fraction = 0;  ///< of counted ticks with the actuator at its range limit
   double hand_tremor_rms_m = 0;    ///< RMS of the operator's tremor component (3D), as simulated
-  std::vector<Eigen::Vector3f> tip_trace;   ///< true tip, decimated (m)
-  std::vector<float> error_trace_m;         ///< 3D error at the same instants
+  std::vector<Eigen::Vector3f> tip_trace;  ///< true tip, decimated (m)
+  std::vector<float> error_trace_m;        ///< 3D error at the same instants
   std::size_t ticks = 0;
 };
 
