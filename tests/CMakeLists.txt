@@ -27,6 +27,7 @@ add_subdirectory(core)
 add_subdirectory(datasets)
 add_subdirectory(fixtures)
 add_subdirectory(registration)
+add_subdirectory(sim)
 add_subdirectory(perception)
 
 # End-to-end command-line checks (exit codes, one-line errors, validate on corrupted real data).
