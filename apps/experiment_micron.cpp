@@ -301,7 +301,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   for (std::size_t t = 0; t < tasks.size(); ++t) {
     const std::string& task = tasks[t].name;
     for (std::size_t c = 0; c < 4; ++c) {
-      std::vector<double> r2, r3, m2, m3, sat;
+      std::vector<double> r2, r3, m2, m3, sat, r3s;
       for (std::size_t j = 0; j < jobs.size(); ++j) {
         if (jobs[j].task != t || jobs[j].condition != c) continue;
         const auto& r = results[j];
@@ -310,6 +310,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
         m2.push_back(r.max_2d_m);
         m3.push_back(r.max_3d_m);
         sat.push_back(r.saturation_fraction);
+        r3s.push_back(r.rms_3d_sensed_m);
         summary_rows.push_back({static_cast<double>(t), static_cast<double>(c),
                                 static_cast<double>(jobs[j].trial), r.rms_2d_m, r.rms_3d_m,
                                 r.max_2d_m, r.max_3d_m, r.saturation_fraction});
@@ -322,6 +323,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
       fig.Set(key + "max_3d_m", Mean(m3));
       fig.Set(key + "max_3d_sd_m", Sd(m3));
       fig.Set(key + "saturation_fraction", Mean(sat));
+      fig.Set(key + "rms_3d_sensed_m", Mean(r3s));
       fig.Set(key + "paper_max_3d_m", kPaperMaxUm.at(task)[c] * 1e-6);
       mean_max[task][c] = Mean(m3);
       std::ostringstream max3, paper;

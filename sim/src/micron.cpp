@@ -14,6 +14,12 @@ namespace {
 
 bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
 
+servo::ConstantAccelerationKalmanConfig KalmanFor(const MicronToolConfig& config) {
+  servo::ConstantAccelerationKalmanConfig k = config.kalman;
+  k.rate_hz = config.rate_hz;
+  return k;
+}
+
 [[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
   std::ostringstream msg;
   msg << field << " must be " << expected << ", got " << got;
@@ -38,11 +44,8 @@ void MicronToolConfig::Validate() const {
 
 MicronTool::MicronTool(const MicronToolConfig& config, std::uint64_t seed)
     : config_((config.Validate(), config)),
-      kalman_([&] {
-        servo::ConstantAccelerationKalmanConfig k = config.kalman;
-        k.rate_hz = config.rate_hz;
-        return k;
-      }()),
+      kalman_(KalmanFor(config)),
+      tip_kalman_(KalmanFor(config)),
       rng_(seed),
       noise_(0.0, config.sensor_noise_m) {
   const std::size_t latency_ticks =
@@ -56,8 +59,9 @@ void MicronTool::Reset(const Eigen::Vector3d& handle) {
   std::fill(delay_line_.begin(), delay_line_.end(), Eigen::Vector3d::Zero());
   delay_head_ = 0;
   state_ = MicronToolState{};
-  state_.handle_true = state_.tip_true = state_.null_position = handle;
+  state_.handle_true = state_.tip_true = state_.null_position = state_.tip_estimate = handle;
   kalman_.Reset(handle);
+  tip_kalman_.Reset(handle);
 }
 
 const MicronToolState& MicronTool::Sense(const Eigen::Vector3d& handle_true) {
@@ -68,6 +72,7 @@ const MicronToolState& MicronTool::Sense(const Eigen::Vector3d& handle_true) {
   state_.handle_measured = handle_true + n1;
   state_.tip_measured = state_.tip_true + n2;
   state_.null_position = kalman_.Update(state_.handle_measured).position;
+  state_.tip_estimate = tip_kalman_.Update(state_.tip_measured).position;
   return state_;
 }
 

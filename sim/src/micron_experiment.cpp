@@ -196,7 +196,7 @@ MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition conditi
   const auto ticks = static_cast<std::size_t>(task.duration_s * rate);
   result.tip_trace.reserve(ticks / static_cast<std::size_t>(config.trace_every_ticks) + 1);
   result.error_trace_m.reserve(result.tip_trace.capacity());
-  double sum2_2d = 0, sum2_3d = 0, tremor2 = 0;
+  double sum2_2d = 0, sum2_3d = 0, sum2_sensed = 0, tremor2 = 0;
   std::size_t counted = 0, saturated = 0;
   Eigen::Vector3d visible = Eigen::Vector3d::Zero();
   for (std::size_t k = 0; k < ticks; ++k) {
@@ -230,6 +230,8 @@ MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition conditi
       const double e3 = r.norm(), e2 = r.head<2>().norm();
       sum2_3d += e3 * e3;
       sum2_2d += e2 * e2;
+      const double es = NearestProjection(task.fixture, st.tip_estimate).distance;
+      sum2_sensed += es * es;
       result.max_3d_m = std::max(result.max_3d_m, e3);
       result.max_2d_m = std::max(result.max_2d_m, e2);
       tremor2 += op.tremor().squaredNorm();
@@ -244,6 +246,7 @@ MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition conditi
   if (counted > 0) {
     result.rms_3d_m = std::sqrt(sum2_3d / counted);
     result.rms_2d_m = std::sqrt(sum2_2d / counted);
+    result.rms_3d_sensed_m = std::sqrt(sum2_sensed / counted);
     result.hand_tremor_rms_m = std::sqrt(tremor2 / counted);
     result.saturation_fraction = static_cast<double>(saturated) / counted;
   }

@@ -40,6 +40,7 @@ struct MicronToolState {
   Eigen::Vector3d handle_measured = Eigen::Vector3d::Zero();
   Eigen::Vector3d tip_measured = Eigen::Vector3d::Zero();
   Eigen::Vector3d null_position = Eigen::Vector3d::Zero();  ///< P_N: Kalman estimate of the handle
+  Eigen::Vector3d tip_estimate = Eigen::Vector3d::Zero();   ///< Kalman estimate of the tip
   Eigen::Vector3d displacement = Eigen::Vector3d::Zero();   ///< tip - handle (actuated)
   bool saturated = false;  ///< the last command was clamped to the range of motion
 };
@@ -63,7 +64,8 @@ class MicronTool {
 
  private:
   MicronToolConfig config_;
-  servo::ConstantAccelerationKalman kalman_;
+  servo::ConstantAccelerationKalman kalman_;      // handle
+  servo::ConstantAccelerationKalman tip_kalman_;  // tip
   std::mt19937_64 rng_;
   std::normal_distribution<double> noise_;
   std::vector<Eigen::Vector3d> delay_line_;  // commanded displacements, ring of latency ticks

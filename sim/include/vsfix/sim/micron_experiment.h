@@ -82,6 +82,9 @@ struct MicronTrialConfig {
 
 struct MicronTrialResult {
   double rms_2d_m = 0, rms_3d_m = 0, max_2d_m = 0, max_3d_m = 0;
+  /// The same RMS measured as the paper does, from the sensed tip (its Kalman estimate) rather
+  /// than the simulation's true tip.
+  double rms_3d_sensed_m = 0;
   double saturation_fraction = 0;  ///< of counted ticks with the actuator at its range limit
   double hand_tremor_rms_m = 0;    ///< RMS of the operator's tremor component (3D), as simulated
   std::vector<Eigen::Vector3f> tip_trace;  ///< true tip, decimated (m)
