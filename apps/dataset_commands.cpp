@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "dataset_source.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/report.h"
 #include "vsfix/datasets/reader.h"
@@ -39,19 +40,24 @@ std::string JoinNames(const std::vector<std::string>& names, std::size_t max_sho
 
 }  // namespace
 
-int RunInfo(const InfoOptions& options) {
-  std::unique_ptr<datasets::Dataset> dataset;
-  std::string where;
-  if (options.dataset.empty()) {
+OpenedDataset OpenDatasetOrVispBenchmark(const std::string& dir) {
+  OpenedDataset opened;
+  if (dir.empty()) {
     const fs::path root = datasets::DefaultVispAprilTagBenchmarkRoot();
-    dataset = datasets::OpenVispAprilTagBenchmark(root);
-    where = root.string() + " (ViSP AprilTag benchmark, read in place)";
+    opened.dataset = datasets::OpenVispAprilTagBenchmark(root);
+    opened.where = root.string() + " (ViSP AprilTag benchmark, read in place)";
   } else {
-    RequireFolder(options.dataset);
-    dataset = datasets::OpenDataset(options.dataset);
-    where = options.dataset;
+    RequireFolder(dir);
+    opened.dataset = datasets::OpenDataset(dir);
+    opened.where = dir;
   }
-  const datasets::DatasetSummary s = datasets::Summarize(*dataset);
+  return opened;
+}
+
+int RunInfo(const InfoOptions& options) {
+  const OpenedDataset opened = OpenDatasetOrVispBenchmark(options.dataset);
+  const std::string& where = opened.where;
+  const datasets::DatasetSummary s = datasets::Summarize(*opened.dataset);
 
   std::cout << std::fixed << std::setprecision(3);
   std::cout << "dataset       " << where << "\n"

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "dataset_source.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/report.h"
 #include "vsfix/core/transform.h"
@@ -168,21 +169,9 @@ TagKey ParseObject(const datasets::ObjectInfo& object, const std::string& where)
 }
 
 int EvaluateDataset(const EvalAprilTagOptions& options) {
-  std::unique_ptr<datasets::Dataset> dataset;
-  std::string where;
-  if (options.dataset.empty()) {
-    const fs::path root = datasets::DefaultVispAprilTagBenchmarkRoot();
-    dataset = datasets::OpenVispAprilTagBenchmark(root);
-    where = root.string() + " (ViSP AprilTag benchmark, read in place)";
-  } else {
-    std::error_code ec;
-    if (!fs::is_directory(options.dataset, ec)) {
-      throw core::InputError(options.dataset +
-                             ": no such dataset folder (expected a folder with dataset.yaml)");
-    }
-    dataset = datasets::OpenDataset(options.dataset);
-    where = options.dataset;
-  }
+  const OpenedDataset opened = OpenDatasetOrVispBenchmark(options.dataset);
+  const std::unique_ptr<datasets::Dataset>& dataset = opened.dataset;
+  const std::string& where = opened.where;
   const std::string yaml =
       (options.dataset.empty() ? std::string("benchmark") : options.dataset) + "/dataset.yaml";
   const datasets::DatasetInfo& info = dataset->info();

@@ -65,20 +65,6 @@ StereoMatcherConfig Config(StereoMode mode, int num_disparities) {
   return c;
 }
 
-int CvMode(StereoMode mode) {
-  switch (mode) {
-    case StereoMode::kSgbm:
-      return cv::StereoSGBM::MODE_SGBM;
-    case StereoMode::kHh:
-      return cv::StereoSGBM::MODE_HH;
-    case StereoMode::kSgbm3Way:
-      return cv::StereoSGBM::MODE_SGBM_3WAY;
-    case StereoMode::kHh4:
-      return cv::StereoSGBM::MODE_HH4;
-  }
-  return cv::StereoSGBM::MODE_SGBM;
-}
-
 void SetRate(benchmark::State& state) {
   state.counters["frames_per_s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
@@ -89,7 +75,7 @@ cv::Ptr<cv::StereoSGBM> BareSgbm(const StereoMatcherConfig& c) {
   return cv::StereoSGBM::create(c.min_disparity, c.num_disparities, c.block_size, c.EffectiveP1(1),
                                 c.EffectiveP2(1), c.disp12_max_diff, c.pre_filter_cap,
                                 c.uniqueness_ratio, c.speckle_window_size, c.speckle_range,
-                                CvMode(c.mode));
+                                OpenCvSgbmMode(c.mode));
 }
 
 // Ours and bare OpenCV alternately in the same loop, so both see the same load from other

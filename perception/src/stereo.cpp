@@ -36,7 +36,13 @@ cv::Mat DistortionToCv(const Eigen::VectorXd& d, const char* name) {
   return out;
 }
 
-int ToCvMode(StereoMode mode) {
+bool IsInvalid(float d, const std::uint8_t* mask_row, int x) {
+  return std::isnan(d) || (mask_row != nullptr && mask_row[x] == 0);
+}
+
+}  // namespace
+
+int OpenCvSgbmMode(StereoMode mode) {
   switch (mode) {
     case StereoMode::kSgbm:
       return cv::StereoSGBM::MODE_SGBM;
@@ -49,12 +55,6 @@ int ToCvMode(StereoMode mode) {
   }
   return cv::StereoSGBM::MODE_SGBM;
 }
-
-bool IsInvalid(float d, const std::uint8_t* mask_row, int x) {
-  return std::isnan(d) || (mask_row != nullptr && mask_row[x] == 0);
-}
-
-}  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // Rectification
@@ -264,7 +264,7 @@ StereoMatcher::StereoMatcher(const StereoMatcherConfig& config)
   impl_->left_matcher = cv::StereoSGBM::create(
       config_.min_disparity, config_.num_disparities, config_.block_size, 0, 0,
       config_.disp12_max_diff, config_.pre_filter_cap, config_.uniqueness_ratio,
-      config_.speckle_window_size, config_.speckle_range, ToCvMode(config_.mode));
+      config_.speckle_window_size, config_.speckle_range, OpenCvSgbmMode(config_.mode));
 }
 
 StereoMatcher::~StereoMatcher() = default;

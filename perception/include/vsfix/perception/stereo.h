@@ -67,6 +67,9 @@ class StereoRectifier {
 enum class StereoMode { kSgbm, kHh, kSgbm3Way, kHh4 };
 enum class StereoPostFilter { kNone, kWls };
 
+/// The cv::StereoSGBM::MODE_* constant of a mode (for comparisons with a bare OpenCV call).
+int OpenCvSgbmMode(StereoMode mode);
+
 /// Parameters of StereoMatcher. The defaults were chosen on the Middlebury 2003 pairs (cones,
 /// teddy; quarter size, 64 disparities) with `vsfix eval stereo`; see docs/stereo.md.
 struct StereoMatcherConfig {
