@@ -26,7 +26,7 @@ def read(path):
 
 def save(fig, path):
     tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
+    fig.savefig(tmp, dpi=80)
     plt.close(fig)
     os.replace(tmp, path)
 

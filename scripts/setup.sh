@@ -11,6 +11,7 @@ PACKAGES=(
   libpcl-dev libceres-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-matplotlib
 )
 
 missing=()
