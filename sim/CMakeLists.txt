@@ -1,4 +1,5 @@
 # Simulated robots, operators and cameras with ground truth.
 vsfix_add_module(sim
-  SOURCES src/micron.cpp src/micron_experiment.cpp
+  SOURCES src/micron.cpp src/micron_experiment.cpp src/impedance_arm.cpp src/teleop_operator.cpp
+          src/cubesat_loop.cpp
   PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::servo)

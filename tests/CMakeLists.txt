@@ -28,6 +28,7 @@ add_subdirectory(datasets)
 add_subdirectory(fixtures)
 add_subdirectory(registration)
 add_subdirectory(perception)
+add_subdirectory(sim)
 
 # End-to-end command-line checks (exit codes, one-line errors, validate on corrupted real data).
 add_test(NAME cli.end_to_end

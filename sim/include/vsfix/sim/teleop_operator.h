@@ -1,0 +1,180 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// The haptic input device H that the operator's hand pushes on, and the operator of the CubeSat
+// teleoperation (paper 000 section V), written from human-motor parameters; nothing here is tuned
+// to a figure of 000.
+//
+// Frames: I is the device base (world-aligned through R_WI of the coupling), H the handle; the
+// operator plans in the remote world W (what it sees on its cameras) and maps the plan to its hand
+// through the motion scale it knows. B: target connector, S: in-hand subsystem connector, T: tool.
+
+#include <array>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "vsfix/core/transform.h"
+
+namespace vsfix::sim {
+
+/// The input device as the hand feels it: a mass-damper (the arm of a haptic device under
+/// gravity compensation, with the hand's own mass lumped in), isotropic, in I axes.
+struct HapticDeviceConfig {
+  double rate_hz = 1000.0;
+  double mass_kg = 1.5;             ///< apparent device mass plus hand (an estimate)
+  double inertia_kg_m2 = 0.01;      ///< apparent rotational inertia at the handle (an estimate)
+  double damping_n_s_per_m = 5.0;   ///< device viscous friction (an estimate)
+  double damping_nm_s_per_rad = 0.05;
+  void Validate() const;  ///< throws core::InputError naming the field
+};
+
+/// The device. Step() is allocation-free and never throws.
+class HapticDevice {
+ public:
+  explicit HapticDevice(const HapticDeviceConfig& config);  ///< throws core::InputError
+  void Reset(const core::Isometry3d& X_IH);
+  /// `w_hand_I`: the wrench the hand applies (about H's origin, I axes); `w_feedback_H`: the
+  /// coupling's wrench (eq. 3) about H's origin in H axes. Semi-implicit Euler.
+  void Step(const core::Vector6d& w_hand_I, const core::Vector6d& w_feedback_H);
+  const core::Isometry3d& X_IH() const { return X_IH_; }
+  const core::Vector6d& V_IH_I() const { return V_IH_I_; }  ///< [w; v] in I axes
+
+ private:
+  HapticDeviceConfig config_;
+  double dt_;
+  core::Isometry3d X_IH_ = core::Isometry3d::Identity();
+  core::Vector6d V_IH_I_ = core::Vector6d::Zero();
+};
+
+/// Human-motor parameters of the operator.
+struct TeleopOperatorConfig {
+  double rate_hz = 1000.0;
+  /// Visuomotor reaction latency: corrections from what is seen act ~0.2 s later (classic
+  /// visual-feedback reaction times of 150-250 ms).
+  double reaction_latency_s = 0.2;
+  double camera_rate_hz = 30.0;  ///< the operator's scene cameras (000 Fig. 7: front, top, side)
+  /// Hand endpoint impedance while holding the handle: a few hundred N/m and ~10-20 N s/m, the
+  /// range measured for the human arm in posture (Mussa-Ivaldi, Hogan and Bizzi 1985; Tsuji et al.
+  /// 1995). Rotational values (grip and wrist) are estimates of the same order as wrist stiffness.
+  double hand_stiffness_n_per_m = 300.0;
+  double hand_damping_n_s_per_m = 15.0;
+  double hand_stiffness_nm_per_rad = 3.0;
+  double hand_damping_nm_s_per_rad = 0.1;
+  /// Minimum-jerk reaches (Flash and Hogan 1985); duration = max(min, distance / mean speed),
+  /// distance on the remote side.
+  double reach_mean_speed_m_per_s = 0.05;
+  double reach_min_duration_s = 1.0;
+  double hover_height_m = 0.02;         ///< pauses 2 cm above the connector to line it up
+  double descent_duration_s = 1.5;      ///< minimum-jerk descent from the hover to the face
+  /// Visual correction: the seen error (after the latency) is integrated into the plan at this
+  /// rate (1/s); with 0.2 s delay the loop keeps > 60 deg phase margin.
+  double visual_gain_per_s = 1.5;
+  /// Perception noise per camera frame of what the operator sees (two cameras at 90 deg, 000
+  /// section V-A): lateral per axis and yaw. Estimates of what a person resolves on a screen.
+  double lateral_noise_m = 0.1e-3;
+  double yaw_noise_rad = 0.3 * 0.017453292519943295;
+  /// Looks aligned enough to descend / push: seen lateral and yaw below these, held `settle_s`.
+  double align_lateral_m = 0.3e-3;
+  double align_yaw_rad = 1.0 * 0.017453292519943295;
+  double settle_s = 0.3;
+  /// Pushing: the operator adds a feed-forward force along the insertion direction, ramped at
+  /// this rate up to the cap; if it has not gone in after `give_up_s` at the cap, it lifts
+  /// `retry_lift_m` and lines up again.
+  double push_rate_n_per_s = 20.0;
+  double push_max_n = 45.0;
+  double give_up_s = 1.0;
+  double retry_lift_m = 0.004;
+
+  void Validate() const;  ///< throws core::InputError naming the field
+};
+
+/// The operator's phase.
+enum class OperatorPhase { kReach, kAlign, kDescend, kPush, kLift, kDone };
+const char* ToString(OperatorPhase phase);
+
+/// What the operator looks at each tick (true poses; it sees them through noise and latency).
+struct OperatorView {
+  core::Isometry3d X_WS = core::Isometry3d::Identity();  ///< true in-hand connector
+  core::Isometry3d X_WB = core::Isometry3d::Identity();  ///< true target connector
+  bool engaged = false;  ///< the connector went in (felt and seen)
+};
+
+/// The operator: it plans the tool pose that would put S on where it believes B is (the digital
+/// twin's X_WB, off by the perturbation), reaches there with a minimum-jerk profile, and corrects
+/// the plan from the seen S-to-B error (noisy, 30 Hz, ~0.2 s late), so it ends up on the true
+/// target. Its hand is an impedance about the planned handle pose: the fixture and coupling
+/// wrenches it feels displace the hand, and the visual correction then shifts the plan until what
+/// it sees is right, so it ends up holding a steady force against a wrong fixture.
+/// Step() once per tick: allocation-free, never throws.
+class TeleopOperator {
+ public:
+  /// `motion_scale` and `rotation_scale` are the coupling's (the operator knows how far the remote
+  /// moves for a hand motion); it assumes the device axes are aligned with its view (R_WI = I).
+  /// Throws core::InputError for an invalid config or a non-positive scale.
+  TeleopOperator(const TeleopOperatorConfig& config, double motion_scale, double rotation_scale,
+                 std::uint64_t seed);
+
+  /// Starts a trial: the device at X_IH, the tool at X_WT, the in-hand connector X_TS, the
+  /// believed target X_WB_believed.
+  void Reset(const core::Isometry3d& X_IH, const core::Isometry3d& X_WT,
+             const core::Isometry3d& X_TS, const core::Isometry3d& X_WB_believed);
+  /// One tick: returns the wrench the hand applies to the handle (about H's origin, I axes).
+  const core::Vector6d& Step(const OperatorView& view, const core::Isometry3d& X_IH,
+                             const core::Vector6d& V_IH_I);
+
+  OperatorPhase phase() const { return phase_; }
+  /// The tool pose it currently aims for (remote side, with the visual corrections).
+  const core::Isometry3d& X_WTplan() const { return X_WTplan_; }
+  const core::Vector6d& w_hand_I() const { return w_hand_I_; }
+  int attempts() const { return attempts_; }
+
+ private:
+  struct Seen {
+    Eigen::Vector2d lateral_B = Eigen::Vector2d::Zero();  // S in B, x y
+    double height = 0.0;
+    double yaw = 0.0;
+    bool valid = false;
+  };
+  core::Isometry3d PlanAtHeight(double height_m) const;
+  void StartMinJerk(const core::Isometry3d& from, const core::Isometry3d& to, double duration_s);
+
+  TeleopOperatorConfig config_;
+  double alpha_;
+  double alpha_r_;
+  double dt_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> unit_;
+  std::size_t ticks_per_frame_ = 1;
+  std::size_t delay_frames_ = 0;
+  std::vector<Seen> seen_;  // ring of camera frames, sized at construction
+  std::size_t seen_head_ = 0;
+  std::size_t frames_taken_ = 0;
+  std::size_t tick_ = 0;
+
+  core::Isometry3d X_IH0_ = core::Isometry3d::Identity();
+  core::Isometry3d X_WT0_ = core::Isometry3d::Identity();
+  core::Isometry3d X_TS_ = core::Isometry3d::Identity();
+  core::Isometry3d X_WB_believed_ = core::Isometry3d::Identity();
+  // Visual corrections of the believed target: lateral (W) and yaw about B's z.
+  Eigen::Vector3d correction_W_ = Eigen::Vector3d::Zero();
+  double correction_yaw_ = 0.0;
+
+  OperatorPhase phase_ = OperatorPhase::kReach;
+  double phase_time_ = 0.0;
+  double settled_time_ = 0.0;
+  double push_n_ = 0.0;
+  double at_cap_time_ = 0.0;
+  int attempts_ = 0;
+  // Minimum-jerk segment: from / to as offsets relative to the corrected target frame.
+  core::Isometry3d seg_from_ = core::Isometry3d::Identity();
+  core::Isometry3d seg_to_ = core::Isometry3d::Identity();
+  double seg_duration_ = 1.0;
+  core::Isometry3d X_WTplan_ = core::Isometry3d::Identity();
+  core::Vector6d V_WTplan_W_ = core::Vector6d::Zero();
+  core::Vector6d w_hand_I_ = core::Vector6d::Zero();
+};
+
+}  // namespace vsfix::sim

@@ -1,0 +1,302 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/sim/teleop_operator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <string>
+
+#include "vsfix/core/error.h"
+
+namespace vsfix::sim {
+
+namespace {
+
+bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
+bool NonNegative(double v) { return v >= 0.0 && std::isfinite(v); }
+
+[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
+  std::ostringstream msg;
+  msg << field << " must be " << expected << ", got " << got;
+  throw core::InputError(msg.str());
+}
+
+// Minimum-jerk profile s(tau), tau in [0, 1] (Flash and Hogan 1985).
+double MinJerk(double tau) {
+  tau = std::clamp(tau, 0.0, 1.0);
+  return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+}
+
+core::Isometry3d RotZ(double yaw) {
+  core::Isometry3d X = core::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return X;
+}
+
+}  // namespace
+
+void HapticDeviceConfig::Validate() const {
+  if (!Positive(rate_hz)) Fail("device.rate_hz", "> 0", rate_hz);
+  if (!Positive(mass_kg)) Fail("device.mass_kg", "> 0", mass_kg);
+  if (!Positive(inertia_kg_m2)) Fail("device.inertia_kg_m2", "> 0", inertia_kg_m2);
+  if (!NonNegative(damping_n_s_per_m)) Fail("device.damping_n_s_per_m", ">= 0", damping_n_s_per_m);
+  if (!NonNegative(damping_nm_s_per_rad)) {
+    Fail("device.damping_nm_s_per_rad", ">= 0", damping_nm_s_per_rad);
+  }
+}
+
+HapticDevice::HapticDevice(const HapticDeviceConfig& config)
+    : config_((config.Validate(), config)), dt_(1.0 / config.rate_hz) {}
+
+void HapticDevice::Reset(const core::Isometry3d& X_IH) {
+  X_IH_ = X_IH;
+  V_IH_I_.setZero();
+}
+
+void HapticDevice::Step(const core::Vector6d& w_hand_I, const core::Vector6d& w_feedback_H) {
+  const Eigen::Matrix3d& R_IH = X_IH_.linear();
+  const Eigen::Vector3d tau_I = w_hand_I.head<3>() + R_IH * w_feedback_H.head<3>() -
+                                config_.damping_nm_s_per_rad * V_IH_I_.head<3>();
+  const Eigen::Vector3d f_I = w_hand_I.tail<3>() + R_IH * w_feedback_H.tail<3>() -
+                              config_.damping_n_s_per_m * V_IH_I_.tail<3>();
+  // Isotropic inertia: no gyroscopic term in world-aligned axes.
+  V_IH_I_.head<3>() += dt_ * tau_I / config_.inertia_kg_m2;
+  V_IH_I_.tail<3>() += dt_ * f_I / config_.mass_kg;
+  const Eigen::Quaterniond q(core::ExpSO3(dt_ * V_IH_I_.head<3>()) * R_IH);
+  X_IH_.linear() = q.normalized().toRotationMatrix();
+  X_IH_.translation() += dt_ * V_IH_I_.tail<3>();
+}
+
+void TeleopOperatorConfig::Validate() const {
+  if (!Positive(rate_hz)) Fail("operator.rate_hz", "> 0", rate_hz);
+  if (!NonNegative(reaction_latency_s) || reaction_latency_s > 2.0) {
+    Fail("operator.reaction_latency_s", "in [0, 2]", reaction_latency_s);
+  }
+  if (!Positive(camera_rate_hz) || camera_rate_hz > rate_hz) {
+    Fail("operator.camera_rate_hz", "in (0, rate_hz]", camera_rate_hz);
+  }
+  if (!Positive(hand_stiffness_n_per_m)) {
+    Fail("operator.hand_stiffness_n_per_m", "> 0", hand_stiffness_n_per_m);
+  }
+  if (!NonNegative(hand_damping_n_s_per_m)) {
+    Fail("operator.hand_damping_n_s_per_m", ">= 0", hand_damping_n_s_per_m);
+  }
+  if (!Positive(hand_stiffness_nm_per_rad)) {
+    Fail("operator.hand_stiffness_nm_per_rad", "> 0", hand_stiffness_nm_per_rad);
+  }
+  if (!NonNegative(hand_damping_nm_s_per_rad)) {
+    Fail("operator.hand_damping_nm_s_per_rad", ">= 0", hand_damping_nm_s_per_rad);
+  }
+  if (!Positive(reach_mean_speed_m_per_s)) {
+    Fail("operator.reach_mean_speed_m_per_s", "> 0", reach_mean_speed_m_per_s);
+  }
+  if (!Positive(reach_min_duration_s)) {
+    Fail("operator.reach_min_duration_s", "> 0", reach_min_duration_s);
+  }
+  if (!Positive(hover_height_m)) Fail("operator.hover_height_m", "> 0", hover_height_m);
+  if (!Positive(descent_duration_s)) Fail("operator.descent_duration_s", "> 0", descent_duration_s);
+  if (!NonNegative(visual_gain_per_s)) Fail("operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
+  if (!NonNegative(lateral_noise_m)) Fail("operator.lateral_noise_m", ">= 0", lateral_noise_m);
+  if (!NonNegative(yaw_noise_rad)) Fail("operator.yaw_noise_rad", ">= 0", yaw_noise_rad);
+  if (!Positive(align_lateral_m)) Fail("operator.align_lateral_m", "> 0", align_lateral_m);
+  if (!Positive(align_yaw_rad)) Fail("operator.align_yaw_rad", "> 0", align_yaw_rad);
+  if (!NonNegative(settle_s)) Fail("operator.settle_s", ">= 0", settle_s);
+  if (!Positive(push_rate_n_per_s)) Fail("operator.push_rate_n_per_s", "> 0", push_rate_n_per_s);
+  if (!Positive(push_max_n)) Fail("operator.push_max_n", "> 0", push_max_n);
+  if (!Positive(give_up_s)) Fail("operator.give_up_s", "> 0", give_up_s);
+  if (!Positive(retry_lift_m)) Fail("operator.retry_lift_m", "> 0", retry_lift_m);
+}
+
+const char* ToString(OperatorPhase phase) {
+  switch (phase) {
+    case OperatorPhase::kReach: return "reach";
+    case OperatorPhase::kAlign: return "align";
+    case OperatorPhase::kDescend: return "descend";
+    case OperatorPhase::kPush: return "push";
+    case OperatorPhase::kLift: return "lift";
+    case OperatorPhase::kDone: return "done";
+  }
+  return "?";
+}
+
+TeleopOperator::TeleopOperator(const TeleopOperatorConfig& config, double motion_scale,
+                               double rotation_scale, std::uint64_t seed)
+    : config_((config.Validate(), config)),
+      alpha_(motion_scale),
+      alpha_r_(rotation_scale),
+      dt_(1.0 / config.rate_hz),
+      rng_(seed),
+      unit_(0.0, 1.0) {
+  if (!Positive(motion_scale)) Fail("operator motion_scale", "> 0", motion_scale);
+  if (!Positive(rotation_scale)) Fail("operator rotation_scale", "> 0", rotation_scale);
+  ticks_per_frame_ =
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(config_.rate_hz /
+                                                                    config_.camera_rate_hz)));
+  delay_frames_ =
+      static_cast<std::size_t>(std::lround(config_.reaction_latency_s * config_.camera_rate_hz));
+  seen_.assign(delay_frames_ + 1, Seen{});
+}
+
+core::Isometry3d TeleopOperator::PlanAtHeight(double height_m) const {
+  // Tool pose that puts S at `height_m` above B (S aligned with B).
+  core::Isometry3d X_BS = core::Isometry3d::Identity();
+  X_BS.translation().z() = height_m;
+  return X_BS * X_TS_.inverse();
+}
+
+void TeleopOperator::StartMinJerk(const core::Isometry3d& from, const core::Isometry3d& to,
+                                  double duration_s) {
+  seg_from_ = from;
+  seg_to_ = to;
+  seg_duration_ = duration_s;
+  phase_time_ = 0.0;
+}
+
+void TeleopOperator::Reset(const core::Isometry3d& X_IH, const core::Isometry3d& X_WT,
+                           const core::Isometry3d& X_TS, const core::Isometry3d& X_WB_believed) {
+  X_IH0_ = X_IH;
+  X_WT0_ = X_WT;
+  X_TS_ = X_TS;
+  X_WB_believed_ = X_WB_believed;
+  correction_W_.setZero();
+  correction_yaw_ = 0.0;
+  std::fill(seen_.begin(), seen_.end(), Seen{});
+  seen_head_ = 0;
+  frames_taken_ = 0;
+  tick_ = 0;
+  settled_time_ = 0.0;
+  push_n_ = 0.0;
+  at_cap_time_ = 0.0;
+  attempts_ = 0;
+  phase_ = OperatorPhase::kReach;
+  const core::Isometry3d from = X_WB_believed.inverse() * X_WT;
+  const core::Isometry3d to = PlanAtHeight(config_.hover_height_m);
+  const double distance = (to.translation() - from.translation()).norm();
+  StartMinJerk(from, to,
+               std::max(config_.reach_min_duration_s, distance / config_.reach_mean_speed_m_per_s));
+  X_WTplan_ = X_WT;
+  V_WTplan_W_.setZero();
+  w_hand_I_.setZero();
+}
+
+const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core::Isometry3d& X_IH,
+                                           const core::Vector6d& V_IH_I) {
+  // Look: one camera frame every ticks_per_frame_ ticks, with perception noise.
+  if (tick_ % ticks_per_frame_ == 0) {
+    const core::Isometry3d X_BS = view.X_WB.inverse() * view.X_WS;
+    Seen s;
+    s.lateral_B = X_BS.translation().head<2>() +
+                  config_.lateral_noise_m * Eigen::Vector2d(unit_(rng_), unit_(rng_));
+    s.height = X_BS.translation().z() + config_.lateral_noise_m * unit_(rng_);
+    s.yaw = core::LogSO3(X_BS.linear()).z() + config_.yaw_noise_rad * unit_(rng_);
+    s.valid = true;
+    seen_[seen_head_] = s;
+    seen_head_ = (seen_head_ + 1) % seen_.size();
+    ++frames_taken_;
+  }
+  ++tick_;
+  // React to what was seen reaction_latency_s ago (the oldest frame in the ring).
+  const Seen& acted = seen_[seen_head_];
+  const bool near = phase_ != OperatorPhase::kReach && phase_ != OperatorPhase::kDone;
+
+  // The target as the operator now believes it: the twin plus the visual corrections.
+  core::Isometry3d X_WBest = X_WB_believed_;
+  X_WBest.translation() += correction_W_;
+  X_WBest = X_WBest * RotZ(correction_yaw_);
+  if (near && acted.valid && frames_taken_ > delay_frames_) {
+    const Eigen::Vector3d e_W =
+        X_WBest.linear() * Eigen::Vector3d(acted.lateral_B.x(), acted.lateral_B.y(), 0.0);
+    correction_W_ -= config_.visual_gain_per_s * dt_ * e_W;
+    correction_yaw_ -= config_.visual_gain_per_s * dt_ * acted.yaw;
+  }
+  const bool looks_aligned =
+      acted.valid && acted.lateral_B.norm() < config_.align_lateral_m &&
+      std::abs(acted.yaw) < config_.align_yaw_rad;
+
+  phase_time_ += dt_;
+  if (view.engaged) phase_ = OperatorPhase::kDone;
+  switch (phase_) {
+    case OperatorPhase::kReach:
+      if (phase_time_ >= seg_duration_) {
+        phase_ = OperatorPhase::kAlign;
+        settled_time_ = 0.0;
+      }
+      break;
+    case OperatorPhase::kAlign:
+      settled_time_ = looks_aligned ? settled_time_ + dt_ : 0.0;
+      if (settled_time_ >= config_.settle_s) {
+        phase_ = OperatorPhase::kDescend;
+        // Aim a little below the face, so that the descent ends in contact.
+        const double from_h = std::max(acted.height, 0.0);
+        StartMinJerk(PlanAtHeight(from_h), PlanAtHeight(-0.5e-3),
+                     config_.descent_duration_s * from_h / config_.hover_height_m + 0.2);
+      }
+      break;
+    case OperatorPhase::kDescend:
+      if (phase_time_ >= seg_duration_) {
+        phase_ = OperatorPhase::kPush;
+        push_n_ = 0.0;
+        at_cap_time_ = 0.0;
+        ++attempts_;
+      }
+      break;
+    case OperatorPhase::kPush:
+      push_n_ = std::min(config_.push_max_n, push_n_ + config_.push_rate_n_per_s * dt_);
+      if (push_n_ >= config_.push_max_n) at_cap_time_ += dt_;
+      if (at_cap_time_ >= config_.give_up_s) {
+        // It does not go in: lift a little and line up again.
+        phase_ = OperatorPhase::kLift;
+        push_n_ = 0.0;
+        StartMinJerk(PlanAtHeight(-0.5e-3), PlanAtHeight(config_.retry_lift_m), 0.5);
+      }
+      break;
+    case OperatorPhase::kLift:
+      if (phase_time_ >= seg_duration_) {
+        phase_ = OperatorPhase::kAlign;
+        settled_time_ = 0.0;
+      }
+      break;
+    case OperatorPhase::kDone:
+      push_n_ = 0.0;
+      break;
+  }
+
+  // The planned tool pose (relative to the believed target), then in the world.
+  core::Isometry3d X_BT;
+  switch (phase_) {
+    case OperatorPhase::kAlign: X_BT = PlanAtHeight(config_.hover_height_m); break;
+    case OperatorPhase::kPush: X_BT = PlanAtHeight(-0.5e-3); break;
+    case OperatorPhase::kDone: X_BT = X_WBest.inverse() * X_WTplan_; break;
+    case OperatorPhase::kLift: X_BT = core::Interpolate(seg_from_, seg_to_, MinJerk(phase_time_ / seg_duration_)); break;
+    default:
+      X_BT = core::Interpolate(seg_from_, seg_to_, MinJerk(phase_time_ / seg_duration_));
+      break;
+  }
+  if (phase_ == OperatorPhase::kLift && phase_time_ >= seg_duration_) {
+    X_BT = PlanAtHeight(config_.retry_lift_m);
+  }
+  const core::Isometry3d X_WTplan = X_WBest * X_BT;
+  V_WTplan_W_.head<3>() = core::LogSO3(X_WTplan.linear() * X_WTplan_.linear().transpose()) / dt_;
+  V_WTplan_W_.tail<3>() = (X_WTplan.translation() - X_WTplan_.translation()) / dt_;
+  X_WTplan_ = X_WTplan;
+
+  // The handle pose that commands the plan through the coupling the operator knows.
+  const Eigen::Vector3d p_IHplan =
+      X_IH0_.translation() + (X_WTplan.translation() - X_WT0_.translation()) / alpha_;
+  const Eigen::Matrix3d R_IHplan =
+      core::ExpSO3(core::LogSO3(X_WTplan.linear() * X_WT0_.linear().transpose()) / alpha_r_) *
+      X_IH0_.linear();
+  // The hand: an impedance about the planned handle pose, plus the push along the insertion
+  // direction (into the backplane: -z of B).
+  const Eigen::Vector3d push_I = -push_n_ * X_WBest.linear().col(2);
+  w_hand_I_.head<3>() =
+      config_.hand_stiffness_nm_per_rad * core::LogSO3(R_IHplan * X_IH.linear().transpose()) +
+      config_.hand_damping_nm_s_per_rad * (V_WTplan_W_.head<3>() / alpha_r_ - V_IH_I.head<3>());
+  w_hand_I_.tail<3>() =
+      config_.hand_stiffness_n_per_m * (p_IHplan - X_IH.translation()) +
+      config_.hand_damping_n_s_per_m * (V_WTplan_W_.tail<3>() / alpha_ - V_IH_I.tail<3>()) +
+      push_I;
+  return w_hand_I_;
+}
+
+}  // namespace vsfix::sim
