@@ -27,12 +27,6 @@ double MinJerk(double tau) {
   return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
 }
 
-core::Isometry3d RotZ(double yaw) {
-  core::Isometry3d X = core::Isometry3d::Identity();
-  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return X;
-}
-
 }  // namespace
 
 void HapticDeviceConfig::Validate() const {
@@ -98,6 +92,11 @@ void TeleopOperatorConfig::Validate() const {
   if (!NonNegative(visual_gain_per_s)) Fail("operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
   if (!NonNegative(lateral_noise_m)) Fail("operator.lateral_noise_m", ">= 0", lateral_noise_m);
   if (!NonNegative(yaw_noise_rad)) Fail("operator.yaw_noise_rad", ">= 0", yaw_noise_rad);
+  if (!NonNegative(tilt_noise_rad)) Fail("operator.tilt_noise_rad", ">= 0", tilt_noise_rad);
+  if (!Positive(stiffening_force_n)) Fail("operator.stiffening_force_n", "> 0", stiffening_force_n);
+  if (!Positive(stiffening_time_constant_s)) {
+    Fail("operator.stiffening_time_constant_s", "> 0", stiffening_time_constant_s);
+  }
   if (!Positive(align_lateral_m)) Fail("operator.align_lateral_m", "> 0", align_lateral_m);
   if (!Positive(align_yaw_rad)) Fail("operator.align_yaw_rad", "> 0", align_yaw_rad);
   if (!NonNegative(settle_s)) Fail("operator.settle_s", ">= 0", settle_s);
@@ -159,7 +158,8 @@ void TeleopOperator::Reset(const core::Isometry3d& X_IH, const core::Isometry3d&
   X_TS_ = X_TS;
   X_WB_believed_ = X_WB_believed;
   correction_W_.setZero();
-  correction_yaw_ = 0.0;
+  correction_rot_W_.setZero();
+  felt_force_n_ = 0.0;
   std::fill(seen_.begin(), seen_.end(), Seen{});
   seen_head_ = 0;
   frames_taken_ = 0;
@@ -188,7 +188,10 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
     s.lateral_B = X_BS.translation().head<2>() +
                   config_.lateral_noise_m * Eigen::Vector2d(unit_(rng_), unit_(rng_));
     s.height = X_BS.translation().z() + config_.lateral_noise_m * unit_(rng_);
-    s.yaw = core::LogSO3(X_BS.linear()).z() + config_.yaw_noise_rad * unit_(rng_);
+    s.rot_B = core::LogSO3(X_BS.linear()) +
+              Eigen::Vector3d(config_.tilt_noise_rad * unit_(rng_),
+                              config_.tilt_noise_rad * unit_(rng_),
+                              config_.yaw_noise_rad * unit_(rng_));
     s.valid = true;
     seen_[seen_head_] = s;
     seen_head_ = (seen_head_ + 1) % seen_.size();
@@ -199,19 +202,18 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
   const Seen& acted = seen_[seen_head_];
   const bool near = phase_ != OperatorPhase::kReach && phase_ != OperatorPhase::kDone;
 
-  // The target as the operator now believes it: the twin plus the visual corrections.
-  core::Isometry3d X_WBest = X_WB_believed_;
-  X_WBest.translation() += correction_W_;
-  X_WBest = X_WBest * RotZ(correction_yaw_);
+  // Correct from what was seen: move S towards the target in B's plane and rotate it about
+  // itself, in the believed target's axes.
+  const Eigen::Matrix3d& R_WBbel = X_WB_believed_.linear();
   if (near && acted.valid && frames_taken_ > delay_frames_) {
     const Eigen::Vector3d e_W =
-        X_WBest.linear() * Eigen::Vector3d(acted.lateral_B.x(), acted.lateral_B.y(), 0.0);
+        R_WBbel * Eigen::Vector3d(acted.lateral_B.x(), acted.lateral_B.y(), 0.0);
     correction_W_ -= config_.visual_gain_per_s * dt_ * e_W;
-    correction_yaw_ -= config_.visual_gain_per_s * dt_ * acted.yaw;
+    correction_rot_W_ -= config_.visual_gain_per_s * dt_ * (R_WBbel * acted.rot_B);
   }
   const bool looks_aligned =
       acted.valid && acted.lateral_B.norm() < config_.align_lateral_m &&
-      std::abs(acted.yaw) < config_.align_yaw_rad;
+      acted.rot_B.cwiseAbs().maxCoeff() < config_.align_yaw_rad;
 
   phase_time_ += dt_;
   if (view.engaged) phase_ = OperatorPhase::kDone;
@@ -266,8 +268,7 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
   switch (phase_) {
     case OperatorPhase::kAlign: X_BT = PlanAtHeight(config_.hover_height_m); break;
     case OperatorPhase::kPush: X_BT = PlanAtHeight(-0.5e-3); break;
-    case OperatorPhase::kDone: X_BT = X_WBest.inverse() * X_WTplan_; break;
-    case OperatorPhase::kLift: X_BT = core::Interpolate(seg_from_, seg_to_, MinJerk(phase_time_ / seg_duration_)); break;
+    case OperatorPhase::kDone: X_BT = X_WB_believed_.inverse() * X_WTplan_; break;
     default:
       X_BT = core::Interpolate(seg_from_, seg_to_, MinJerk(phase_time_ / seg_duration_));
       break;
@@ -275,7 +276,13 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
   if (phase_ == OperatorPhase::kLift && phase_time_ >= seg_duration_) {
     X_BT = PlanAtHeight(config_.retry_lift_m);
   }
-  const core::Isometry3d X_WTplan = X_WBest * X_BT;
+  core::Isometry3d X_WTplan = X_WB_believed_ * X_BT;
+  if (phase_ != OperatorPhase::kDone) {
+    core::Isometry3d X_WSplan = X_WTplan * X_TS_;
+    X_WSplan.translation() += correction_W_;
+    X_WSplan.linear() = core::ExpSO3(correction_rot_W_) * X_WSplan.linear();
+    X_WTplan = X_WSplan * X_TS_.inverse();
+  }
   V_WTplan_W_.head<3>() = core::LogSO3(X_WTplan.linear() * X_WTplan_.linear().transpose()) / dt_;
   V_WTplan_W_.tail<3>() = (X_WTplan.translation() - X_WTplan_.translation()) / dt_;
   X_WTplan_ = X_WTplan;
@@ -288,14 +295,20 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
       X_IH0_.linear();
   // The hand: an impedance about the planned handle pose, plus the push along the insertion
   // direction (into the backplane: -z of B).
-  const Eigen::Vector3d push_I = -push_n_ * X_WBest.linear().col(2);
+  const Eigen::Vector3d push_I = -push_n_ * R_WBbel.col(2);
+  const double stiffen = 1.0 + felt_force_n_ / config_.stiffening_force_n;
   w_hand_I_.head<3>() =
-      config_.hand_stiffness_nm_per_rad * core::LogSO3(R_IHplan * X_IH.linear().transpose()) +
+      stiffen * config_.hand_stiffness_nm_per_rad *
+          core::LogSO3(R_IHplan * X_IH.linear().transpose()) +
       config_.hand_damping_nm_s_per_rad * (V_WTplan_W_.head<3>() / alpha_r_ - V_IH_I.head<3>());
   w_hand_I_.tail<3>() =
-      config_.hand_stiffness_n_per_m * (p_IHplan - X_IH.translation()) +
+      stiffen * config_.hand_stiffness_n_per_m * (p_IHplan - X_IH.translation()) +
       config_.hand_damping_n_s_per_m * (V_WTplan_W_.tail<3>() / alpha_ - V_IH_I.tail<3>()) +
       push_I;
+  // The force held, excluding the deliberate push (pushing is done with the arm, not by
+  // stiffening the grip).
+  const double held = (w_hand_I_.tail<3>() - push_I).norm();
+  felt_force_n_ += (1.0 - std::exp(-dt_ / config_.stiffening_time_constant_s)) * (held - felt_force_n_);
   return w_hand_I_;
 }
 

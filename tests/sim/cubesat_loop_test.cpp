@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numbers>
 
 #include "vsfix/core/error.h"
@@ -73,6 +74,13 @@ TEST(CubesatLoop, StaticFixtureAtFiveMillimetresCostsSteadyForce) {
   CubesatLoop loop(config, fixture);
   const TrialResult r = loop.Run(3);
   Print("static fixture, 5 mm", r);
+  for (const TraceSample& s : r.trace) {
+    if (std::getenv("VSFIX_TRACE") && static_cast<int>(s.time_s * 100) % 50 == 0) {
+      std::printf("t %.2f %s h %.4f lat %.5f f %.2f %.2f %.2f fb %.2f %.2f %.2f\n", s.time_s,
+                  ToString(s.phase), s.height_m, s.lateral_error_m, s.f_hand_I.x(), s.f_hand_I.y(),
+                  s.f_hand_I.z(), s.f_feedback_I.x(), s.f_feedback_I.y(), s.f_feedback_I.z());
+    }
+  }
   EXPECT_TRUE(r.success);
   // Lateral (y) hand force in the last 0.5 s before mating: the steady cost of the wrong fixture.
   double fy = 0;

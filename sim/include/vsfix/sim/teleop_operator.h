@@ -61,8 +61,12 @@ struct TeleopOperatorConfig {
   /// 1995). Rotational values (grip and wrist) are estimates of the same order as wrist stiffness.
   double hand_stiffness_n_per_m = 300.0;
   double hand_damping_n_s_per_m = 15.0;
-  double hand_stiffness_nm_per_rad = 3.0;
-  double hand_damping_nm_s_per_rad = 0.1;
+  double hand_stiffness_nm_per_rad = 8.0;
+  double hand_damping_nm_s_per_rad = 0.2;
+  /// Co-contraction: endpoint stiffness rises with the force held (e.g. Franklin and Milner
+  /// 2003); modelled as K = K0 (1 + |f| / f_ref) on the felt force low-passed with tau.
+  double stiffening_force_n = 10.0;
+  double stiffening_time_constant_s = 0.3;
   /// Minimum-jerk reaches (Flash and Hogan 1985); duration = max(min, distance / mean speed),
   /// distance on the remote side.
   double reach_mean_speed_m_per_s = 0.05;
@@ -73,10 +77,13 @@ struct TeleopOperatorConfig {
   /// rate (1/s); with 0.2 s delay the loop keeps > 60 deg phase margin.
   double visual_gain_per_s = 1.5;
   /// Perception noise per camera frame of what the operator sees (two cameras at 90 deg, 000
-  /// section V-A): lateral per axis and yaw. Estimates of what a person resolves on a screen.
+  /// section V-A): lateral per axis, yaw, and tilt of the PCB. Estimates of what a person
+  /// resolves on a screen.
   double lateral_noise_m = 0.1e-3;
   double yaw_noise_rad = 0.3 * 0.017453292519943295;
-  /// Looks aligned enough to descend / push: seen lateral and yaw below these, held `settle_s`.
+  double tilt_noise_rad = 0.5 * 0.017453292519943295;
+  /// Looks aligned enough to descend / push: seen lateral and angles (yaw and tilts) below these,
+  /// held `settle_s`.
   double align_lateral_m = 0.3e-3;
   double align_yaw_rad = 1.0 * 0.017453292519943295;
   double settle_s = 0.3;
@@ -104,8 +111,9 @@ struct OperatorView {
 
 /// The operator: it plans the tool pose that would put S on where it believes B is (the digital
 /// twin's X_WB, off by the perturbation), reaches there with a minimum-jerk profile, and corrects
-/// the plan from the seen S-to-B error (noisy, 30 Hz, ~0.2 s late), so it ends up on the true
-/// target. Its hand is an impedance about the planned handle pose: the fixture and coupling
+/// the plan from the seen S-to-B error (lateral, yaw and tilt; noisy, 30 Hz, ~0.2 s late), so it
+/// ends up on the true target. Phases: reach to 2 cm above, line up, descend, push (retry after
+/// lifting when it does not go in). Its hand is an impedance about the planned handle pose: the fixture and coupling
 /// wrenches it feels displace the hand, and the visual correction then shifts the plan until what
 /// it sees is right, so it ends up holding a steady force against a wrong fixture.
 /// Step() once per tick: allocation-free, never throws.
@@ -135,7 +143,7 @@ class TeleopOperator {
   struct Seen {
     Eigen::Vector2d lateral_B = Eigen::Vector2d::Zero();  // S in B, x y
     double height = 0.0;
-    double yaw = 0.0;
+    Eigen::Vector3d rot_B = Eigen::Vector3d::Zero();  // LogSO3(R_BS): tilts and yaw
     bool valid = false;
   };
   core::Isometry3d PlanAtHeight(double height_m) const;
@@ -158,9 +166,10 @@ class TeleopOperator {
   core::Isometry3d X_WT0_ = core::Isometry3d::Identity();
   core::Isometry3d X_TS_ = core::Isometry3d::Identity();
   core::Isometry3d X_WB_believed_ = core::Isometry3d::Identity();
-  // Visual corrections of the believed target: lateral (W) and yaw about B's z.
+  double felt_force_n_ = 0.0;  // low-passed |hand force| for co-contraction
+  // Visual corrections of the plan: translation of S (W) and rotation about S (W axes).
   Eigen::Vector3d correction_W_ = Eigen::Vector3d::Zero();
-  double correction_yaw_ = 0.0;
+  Eigen::Vector3d correction_rot_W_ = Eigen::Vector3d::Zero();
 
   OperatorPhase phase_ = OperatorPhase::kReach;
   double phase_time_ = 0.0;
