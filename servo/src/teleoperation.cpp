@@ -134,8 +134,7 @@ const TeleoperationOutput& TeleoperationCoupling::Update(const TeleoperationInpu
   if (in.index_held) {
     out_.w_input_H.setZero();
   } else {
-    const Eigen::Matrix3d R_HT =
-        in.X_IH.linear().transpose() * R_WI.transpose() * in.X_WT.linear();
+    const Eigen::Matrix3d R_HT = in.X_IH.linear().transpose() * R_WI.transpose() * in.X_WT.linear();
     out_.w_input_H.head<3>() = -config_.force_feedback_scale * (R_HT * out_.w_coupling_T.head<3>());
     out_.w_input_H.tail<3>() = -config_.force_feedback_scale * (R_HT * out_.w_coupling_T.tail<3>());
   }

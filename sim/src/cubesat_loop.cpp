@@ -106,7 +106,8 @@ void CubesatLoop::Reset(std::uint64_t seed) {
   force_sum_ = torque_sum_ = feedback_sum_ = 0.0;
   result_ = TrialResult{};
   result_.trace.reserve(static_cast<std::size_t>(config_.timeout_s * config_.rate_hz /
-                                                 static_cast<double>(trace_every_)) + 2);
+                                                 static_cast<double>(trace_every_)) +
+                        2);
 }
 
 bool CubesatLoop::Tick() {
@@ -115,8 +116,7 @@ bool CubesatLoop::Tick() {
   const ArmState& arm = arm_.state();
 
   // Contact first: it is a function of the present state.
-  const MatingState& mate =
-      mating_.Update(arm.X_WT, arm.V_WT_T, config_.arm.X_TS, X_WB_true_);
+  const MatingState& mate = mating_.Update(arm.X_WT, arm.V_WT_T, config_.arm.X_TS, X_WB_true_);
 
   core::Vector6d w_VF_T = core::Vector6d::Zero();
   if (fixture_) {

@@ -25,7 +25,8 @@ void ImpedanceArmConfig::Validate() const {
   if (!Positive(rate_hz)) Fail("arm.rate_hz", "> 0", rate_hz);
   if (!Positive(mass_kg)) Fail("arm.mass_kg", "> 0", mass_kg);
   for (int i = 0; i < 3; ++i) {
-    if (!Positive(inertia_kg_m2[i])) Fail("arm.inertia_kg_m2", "> 0 on every axis", inertia_kg_m2[i]);
+    if (!Positive(inertia_kg_m2[i]))
+      Fail("arm.inertia_kg_m2", "> 0 on every axis", inertia_kg_m2[i]);
   }
   gains.Validate("arm.gains");
   if (!core::IsRotation(X_TC.linear())) Fail("arm.X_TC", "a rigid transform", 0.0);

@@ -89,7 +89,8 @@ void TeleopOperatorConfig::Validate() const {
   }
   if (!Positive(hover_height_m)) Fail("operator.hover_height_m", "> 0", hover_height_m);
   if (!Positive(descent_duration_s)) Fail("operator.descent_duration_s", "> 0", descent_duration_s);
-  if (!NonNegative(visual_gain_per_s)) Fail("operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
+  if (!NonNegative(visual_gain_per_s))
+    Fail("operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
   if (!NonNegative(lateral_noise_m)) Fail("operator.lateral_noise_m", ">= 0", lateral_noise_m);
   if (!NonNegative(yaw_noise_rad)) Fail("operator.yaw_noise_rad", ">= 0", yaw_noise_rad);
   if (!NonNegative(tilt_noise_rad)) Fail("operator.tilt_noise_rad", ">= 0", tilt_noise_rad);
@@ -108,12 +109,18 @@ void TeleopOperatorConfig::Validate() const {
 
 const char* ToString(OperatorPhase phase) {
   switch (phase) {
-    case OperatorPhase::kReach: return "reach";
-    case OperatorPhase::kAlign: return "align";
-    case OperatorPhase::kDescend: return "descend";
-    case OperatorPhase::kPush: return "push";
-    case OperatorPhase::kLift: return "lift";
-    case OperatorPhase::kDone: return "done";
+    case OperatorPhase::kReach:
+      return "reach";
+    case OperatorPhase::kAlign:
+      return "align";
+    case OperatorPhase::kDescend:
+      return "descend";
+    case OperatorPhase::kPush:
+      return "push";
+    case OperatorPhase::kLift:
+      return "lift";
+    case OperatorPhase::kDone:
+      return "done";
   }
   return "?";
 }
@@ -128,9 +135,8 @@ TeleopOperator::TeleopOperator(const TeleopOperatorConfig& config, double motion
       unit_(0.0, 1.0) {
   if (!Positive(motion_scale)) Fail("operator motion_scale", "> 0", motion_scale);
   if (!Positive(rotation_scale)) Fail("operator rotation_scale", "> 0", rotation_scale);
-  ticks_per_frame_ =
-      std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(config_.rate_hz /
-                                                                    config_.camera_rate_hz)));
+  ticks_per_frame_ = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::lround(config_.rate_hz / config_.camera_rate_hz)));
   delay_frames_ =
       static_cast<std::size_t>(std::lround(config_.reaction_latency_s * config_.camera_rate_hz));
   seen_.assign(delay_frames_ + 1, Seen{});
@@ -188,10 +194,9 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
     s.lateral_B = X_BS.translation().head<2>() +
                   config_.lateral_noise_m * Eigen::Vector2d(unit_(rng_), unit_(rng_));
     s.height = X_BS.translation().z() + config_.lateral_noise_m * unit_(rng_);
-    s.rot_B = core::LogSO3(X_BS.linear()) +
-              Eigen::Vector3d(config_.tilt_noise_rad * unit_(rng_),
-                              config_.tilt_noise_rad * unit_(rng_),
-                              config_.yaw_noise_rad * unit_(rng_));
+    s.rot_B = core::LogSO3(X_BS.linear()) + Eigen::Vector3d(config_.tilt_noise_rad * unit_(rng_),
+                                                            config_.tilt_noise_rad * unit_(rng_),
+                                                            config_.yaw_noise_rad * unit_(rng_));
     s.valid = true;
     seen_[seen_head_] = s;
     seen_head_ = (seen_head_ + 1) % seen_.size();
@@ -211,9 +216,8 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
     correction_W_ -= config_.visual_gain_per_s * dt_ * e_W;
     correction_rot_W_ -= config_.visual_gain_per_s * dt_ * (R_WBbel * acted.rot_B);
   }
-  const bool looks_aligned =
-      acted.valid && acted.lateral_B.norm() < config_.align_lateral_m &&
-      acted.rot_B.cwiseAbs().maxCoeff() < config_.align_yaw_rad;
+  const bool looks_aligned = acted.valid && acted.lateral_B.norm() < config_.align_lateral_m &&
+                             acted.rot_B.cwiseAbs().maxCoeff() < config_.align_yaw_rad;
 
   phase_time_ += dt_;
   if (view.engaged) phase_ = OperatorPhase::kDone;
@@ -266,9 +270,15 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
   // The planned tool pose (relative to the believed target), then in the world.
   core::Isometry3d X_BT;
   switch (phase_) {
-    case OperatorPhase::kAlign: X_BT = PlanAtHeight(config_.hover_height_m); break;
-    case OperatorPhase::kPush: X_BT = PlanAtHeight(-0.5e-3); break;
-    case OperatorPhase::kDone: X_BT = X_WB_believed_.inverse() * X_WTplan_; break;
+    case OperatorPhase::kAlign:
+      X_BT = PlanAtHeight(config_.hover_height_m);
+      break;
+    case OperatorPhase::kPush:
+      X_BT = PlanAtHeight(-0.5e-3);
+      break;
+    case OperatorPhase::kDone:
+      X_BT = X_WB_believed_.inverse() * X_WTplan_;
+      break;
     default:
       X_BT = core::Interpolate(seg_from_, seg_to_, MinJerk(phase_time_ / seg_duration_));
       break;
@@ -303,12 +313,12 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
       config_.hand_damping_nm_s_per_rad * (V_WTplan_W_.head<3>() / alpha_r_ - V_IH_I.head<3>());
   w_hand_I_.tail<3>() =
       stiffen * config_.hand_stiffness_n_per_m * (p_IHplan - X_IH.translation()) +
-      config_.hand_damping_n_s_per_m * (V_WTplan_W_.tail<3>() / alpha_ - V_IH_I.tail<3>()) +
-      push_I;
+      config_.hand_damping_n_s_per_m * (V_WTplan_W_.tail<3>() / alpha_ - V_IH_I.tail<3>()) + push_I;
   // The force held, excluding the deliberate push (pushing is done with the arm, not by
   // stiffening the grip).
   const double held = (w_hand_I_.tail<3>() - push_I).norm();
-  felt_force_n_ += (1.0 - std::exp(-dt_ / config_.stiffening_time_constant_s)) * (held - felt_force_n_);
+  felt_force_n_ +=
+      (1.0 - std::exp(-dt_ / config_.stiffening_time_constant_s)) * (held - felt_force_n_);
   return w_hand_I_;
 }
 

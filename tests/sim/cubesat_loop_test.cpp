@@ -20,9 +20,10 @@ void Print(const char* name, const TrialResult& r) {
       "%.2f s, force mean %.2f N peak %.2f N, torque mean %.3f N m peak %.3f N m, feedback mean "
       "%.2f N, attempts %d, %.0fx real time\n",
       name, r.success, 1e3 * r.lateral_error_m, r.angle_error_rad.x() * 180 / std::numbers::pi,
-      r.angle_error_rad.y() * 180 / std::numbers::pi, r.angle_error_rad.z() * 180 / std::numbers::pi,
-      r.completion_time_s, r.duration_s, r.force_mean_n, r.force_peak_n, r.torque_mean_nm,
-      r.torque_peak_nm, r.feedback_force_mean_n, r.attempts, r.speed_x_realtime);
+      r.angle_error_rad.y() * 180 / std::numbers::pi,
+      r.angle_error_rad.z() * 180 / std::numbers::pi, r.completion_time_s, r.duration_s,
+      r.force_mean_n, r.force_peak_n, r.torque_mean_nm, r.torque_peak_nm, r.feedback_force_mean_n,
+      r.attempts, r.speed_x_realtime);
 }
 
 TEST(CubesatLoop, CentreTrialMatesWithinTolerance) {
@@ -63,8 +64,8 @@ TEST(CubesatLoop, StaticFixtureAtFiveMillimetresCostsSteadyForce) {
   const auto fixture = [X_WB_twin, X_TS](const FixtureQuery& q) {
     // Lateral spring in B's xy plane on S, as a wrench at T.
     const Eigen::Vector3d e_B = X_WB_twin.inverse() * q.X_WS.translation();
-    const Eigen::Vector3d f_W = X_WB_twin.linear() * Eigen::Vector3d(-4000 * e_B.x(),
-                                                                      -4000 * e_B.y(), 0);
+    const Eigen::Vector3d f_W =
+        X_WB_twin.linear() * Eigen::Vector3d(-4000 * e_B.x(), -4000 * e_B.y(), 0);
     const Eigen::Vector3d f_T = q.X_WT.linear().transpose() * f_W;
     FixtureWrench w;
     w.w.head<3>() = X_TS.translation().cross(f_T);

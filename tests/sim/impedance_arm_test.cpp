@@ -24,8 +24,8 @@ TEST(ImpedanceArm, TranslationStepOvershootMatchesDesignedDampingRatio) {
   const ImpedanceArmConfig config;
   ImpedanceArm arm(config);
   arm.Reset(core::Isometry3d::Identity());
-  const double zeta = config.gains.damping[3] / (2.0 * std::sqrt(config.gains.stiffness[3] *
-                                                                  config.mass_kg));
+  const double zeta =
+      config.gains.damping[3] / (2.0 * std::sqrt(config.gains.stiffness[3] * config.mass_kg));
   EXPECT_NEAR(zeta, 0.7, 1e-3);
   constexpr double kStepM = 0.01;
   ArmCommand cmd;
@@ -92,14 +92,15 @@ TEST(ImpedanceArm, EnergyDoesNotGrowWithZeroInput) {
     // energy oscillates by about omega_max dt / 2 but does not drift.
     double omega_max = 0.0;
     for (int i = 0; i < 3; ++i) {
-      omega_max = std::max({omega_max, std::sqrt(config.gains.stiffness[i] / config.inertia_kg_m2[i]),
-                            std::sqrt(config.gains.stiffness[3 + i] / config.mass_kg)});
+      omega_max =
+          std::max({omega_max, std::sqrt(config.gains.stiffness[i] / config.inertia_kg_m2[i]),
+                    std::sqrt(config.gains.stiffness[3 + i] / config.mass_kg)});
     }
     const double bound = omega_max / config.rate_hz;
-    std::printf("%s: E0 %.4g J, max %.4g J (bound %.4g J), mean of first 2 s %.5g J, of last 2 s "
-                "%.5g J, after 20 s %.4g J\n",
-                damped ? "damped" : "undamped", e0, e_max, e0 * (1 + bound), first_mean,
-                last_mean, e_end);
+    std::printf(
+        "%s: E0 %.4g J, max %.4g J (bound %.4g J), mean of first 2 s %.5g J, of last 2 s "
+        "%.5g J, after 20 s %.4g J\n",
+        damped ? "damped" : "undamped", e0, e_max, e0 * (1 + bound), first_mean, last_mean, e_end);
     EXPECT_LT(e_max, e0 * (1.0 + bound));
     if (damped) {
       EXPECT_LT(e_end, 1e-6 * e0);
@@ -155,7 +156,8 @@ TEST(ConnectorMating, RefusesOneMillimetreAndAcceptsPointThreeWithTwentyFiveNewt
       mating.Update(ToolFor(arm, X_WB, 0.3e-3, 0.5 * depth, I), still, arm.X_TS, X_WB);
   EXPECT_FALSE(light.engaged) << "aligned but only half the insertion force";
 
-  const MatingState& in = mating.Update(ToolFor(arm, X_WB, 0.3e-3, depth, I), still, arm.X_TS, X_WB);
+  const MatingState& in =
+      mating.Update(ToolFor(arm, X_WB, 0.3e-3, depth, I), still, arm.X_TS, X_WB);
   EXPECT_TRUE(in.engaged);
   EXPECT_NEAR(in.lateral_error_m, 0.3e-3, 1e-9);
   EXPECT_TRUE(in.w_contact_T.isZero());

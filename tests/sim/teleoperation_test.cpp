@@ -65,7 +65,8 @@ TEST(TeleoperationCoupling, RemoteArmFollowsPointSevenOfTheDeviceTranslation) {
     in.X_WT = arm.state().X_WT;
     in.V_WT_T = arm.state().V_WT_T;
     const auto& out = coupling.Update(in);
-    arm.Step(sim::ArmCommand{out.X_WTdes, out.V_WTdes_W, core::Vector6d::Zero()}, core::Vector6d::Zero());
+    arm.Step(sim::ArmCommand{out.X_WTdes, out.V_WTdes_W, core::Vector6d::Zero()},
+             core::Vector6d::Zero());
   }
   const Eigen::Vector3d moved = arm.state().X_WT.translation() - X_WT0.translation();
   std::printf("device moved %.1f mm, remote %.3f mm (ratio %.4f)\n", 1e3 * d_I.norm(),
@@ -137,9 +138,10 @@ TEST(TeleoperationCoupling, StaticFixtureAtFiveMillimetresCostsTheOperatorItsFor
     }
     const double error = (arm.state().X_WT.translation() - X_WT0.translation()).norm();
     const double felt = out.w_input_H.tail<3>().norm();
-    std::printf("feedback scale %.1f: remote %.3f mm off the fixture, operator feels %.2f N "
-                "(000: ~20 N with the static fixture at 5 mm)\n",
-                feedback_scale, 1e3 * error, felt);
+    std::printf(
+        "feedback scale %.1f: remote %.3f mm off the fixture, operator feels %.2f N "
+        "(000: ~20 N with the static fixture at 5 mm)\n",
+        feedback_scale, 1e3 * error, felt);
     EXPECT_NEAR(error, kErrorM, 1e-6);
     EXPECT_NEAR(felt, feedback_scale * kFixtureK * kErrorM, 0.01);
     // The hand is pushed back towards the fixture's target (-y).

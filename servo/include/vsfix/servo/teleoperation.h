@@ -50,7 +50,7 @@ struct TeleoperationConfig {
   bool scale_rotation = true;         ///< also scale rotations by alpha (000 says so)
   double force_feedback_scale = 0.7;  ///< factor of eq. (3) on the reflected wrench
   Eigen::Matrix3d R_WI = Eigen::Matrix3d::Identity();  ///< device-base axes in the world
-  ImpedanceGains gains;               ///< K, D of eq. (2) (the remote impedance controller)
+  ImpedanceGains gains;  ///< K, D of eq. (2) (the remote impedance controller)
 
   /// Throws core::InputError naming the field (e.g. "teleoperation.motion_scale must be in
   /// (0, 10], got 0").
@@ -60,19 +60,19 @@ struct TeleoperationConfig {
 /// What the coupling reads at each tick.
 struct TeleoperationInput {
   core::Isometry3d X_IH = core::Isometry3d::Identity();  ///< device handle pose
-  core::Vector6d V_IH_I = core::Vector6d::Zero();  ///< handle twist, device-base axes [w; v]
+  core::Vector6d V_IH_I = core::Vector6d::Zero();        ///< handle twist, device-base axes [w; v]
   core::Isometry3d X_WT = core::Isometry3d::Identity();  ///< measured remote tool pose
-  core::Vector6d V_WT_T = core::Vector6d::Zero();  ///< measured remote body twist
-  core::Vector6d w_VF_T = core::Vector6d::Zero();  ///< fixture wrench on the tool, in T
+  core::Vector6d V_WT_T = core::Vector6d::Zero();        ///< measured remote body twist
+  core::Vector6d w_VF_T = core::Vector6d::Zero();        ///< fixture wrench on the tool, in T
   bool index_held = false;  ///< the index (clutch) button: remote held still, device free
 };
 
 /// What the coupling commands.
 struct TeleoperationOutput {
   core::Isometry3d X_WTdes = core::Isometry3d::Identity();  ///< pose for the remote controller
-  core::Vector6d V_WTdes_W = core::Vector6d::Zero();  ///< its twist, world-aligned [w; v]
-  core::Vector6d w_coupling_T = core::Vector6d::Zero();  ///< alpha-scaled spring-damper, in T
-  core::Vector6d w_remote_T = core::Vector6d::Zero();  ///< eq. (2): coupling + fixture, in T
+  core::Vector6d V_WTdes_W = core::Vector6d::Zero();        ///< its twist, world-aligned [w; v]
+  core::Vector6d w_coupling_T = core::Vector6d::Zero();     ///< alpha-scaled spring-damper, in T
+  core::Vector6d w_remote_T = core::Vector6d::Zero();       ///< eq. (2): coupling + fixture, in T
   /// eq. (3): wrench the device applies to the operator's hand, about H's origin in H axes. It is
   /// the reaction of the coupling spring (through which the fixture wrench reaches the hand:
   /// in steady state the coupling balances the fixture), scaled by force_feedback_scale; zero

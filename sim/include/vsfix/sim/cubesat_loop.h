@@ -78,21 +78,21 @@ struct TraceSample {
 
 /// The outcome of a trial.
 struct TrialResult {
-  bool success = false;            ///< mated within the tolerances before the timeout
+  bool success = false;  ///< mated within the tolerances before the timeout
   bool timed_out = false;
-  double lateral_error_m = 0.0;    ///< at engagement (or at the timeout)
+  double lateral_error_m = 0.0;                               ///< at engagement (or at the timeout)
   Eigen::Vector3d angle_error_rad = Eigen::Vector3d::Zero();  ///< [long, short, yaw] likewise
-  double angular_error_rad = 0.0;  ///< |angle_error_rad|
+  double angular_error_rad = 0.0;                             ///< |angle_error_rad|
   double completion_time_s = 0.0;  ///< from 2 cm above B until engagement (or the end)
   double duration_s = 0.0;         ///< simulated time of the whole trial
   double force_mean_n = 0.0;       ///< mean |hand force| over the trial
   double force_peak_n = 0.0;
-  double torque_mean_nm = 0.0;     ///< mean |hand torque|
+  double torque_mean_nm = 0.0;  ///< mean |hand torque|
   double torque_peak_nm = 0.0;
   double feedback_force_mean_n = 0.0;  ///< mean |eq. (3) force| (rendered by the device)
-  int attempts = 0;                ///< pushes the operator made
+  int attempts = 0;                    ///< pushes the operator made
   double wall_time_s = 0.0;
-  double speed_x_realtime = 0.0;   ///< duration_s / wall_time_s
+  double speed_x_realtime = 0.0;  ///< duration_s / wall_time_s
   std::vector<TraceSample> trace;
 };
 

@@ -27,13 +27,13 @@ struct ImpedanceArmConfig {
   Eigen::Vector3d inertia_kg_m2 = Eigen::Vector3d(0.01, 0.01, 0.008);  ///< diagonal, in T
   /// Controller gains: 2000 N/m and 60 N m/rad are within the LWR Cartesian impedance range;
   /// damping from DesignImpedance for a damping ratio of 0.7 (about 4.6 % step overshoot).
-  servo::ImpedanceGains gains = servo::DesignImpedance(2.0, Eigen::Vector3d(0.01, 0.01, 0.008),
-                                                       60.0, 2000.0, 0.7);
+  servo::ImpedanceGains gains =
+      servo::DesignImpedance(2.0, Eigen::Vector3d(0.01, 0.01, 0.008), 60.0, 2000.0, 0.7);
   /// Calibrated in-hand camera pose: 6 cm beside the gripper, looking down the tool's -z towards
   /// the connector (camera z forward, 000 Fig. 2), i.e. rotated by pi about T's x. Metres.
-  core::Isometry3d X_TC = core::Isometry3d(Eigen::Translation3d(0.06, 0.0, -0.02) *
-                                           Eigen::AngleAxisd(3.141592653589793,
-                                                             Eigen::Vector3d::UnitX()));
+  core::Isometry3d X_TC =
+      core::Isometry3d(Eigen::Translation3d(0.06, 0.0, -0.02) *
+                       Eigen::AngleAxisd(3.141592653589793, Eigen::Vector3d::UnitX()));
   /// The grasped subsystem connector, 12 cm below the tool origin (along T's -z), axes as T's:
   /// mated when X_BS = identity.
   core::Isometry3d X_TS = core::Isometry3d(Eigen::Translation3d(0.0, 0.0, -0.12));
@@ -52,7 +52,7 @@ struct ArmCommand {
 /// State of the body.
 struct ArmState {
   core::Isometry3d X_WT = core::Isometry3d::Identity();
-  core::Vector6d V_WT_T = core::Vector6d::Zero();  ///< body twist [w_T; v_T] (rad/s; m/s)
+  core::Vector6d V_WT_T = core::Vector6d::Zero();          ///< body twist [w_T; v_T] (rad/s; m/s)
   core::Vector6d w_controller_T = core::Vector6d::Zero();  ///< last impedance wrench
   double time_s = 0.0;
 };
@@ -89,13 +89,13 @@ class ImpedanceArm {
 /// is < 0.7 mm and the angular error < 4 deg about the short axis and < 2 deg about the long axis,
 /// and the push along the insertion axis reaches about 25 N.
 struct MatingConfig {
-  double max_lateral_m = 0.7e-3;                     ///< 000 section V-A
+  double max_lateral_m = 0.7e-3;                                 ///< 000 section V-A
   double max_angle_short_axis_rad = 4.0 * 0.017453292519943295;  ///< tilt about B's y (000)
   double max_angle_long_axis_rad = 2.0 * 0.017453292519943295;   ///< tilt about B's x (000)
   /// Yaw about the insertion axis: 000 gives no figure; the 2 deg of the long axis is used (a
   /// 20 mm connector yawed by 2 deg moves its ends by 0.35 mm, half the lateral tolerance).
   double max_yaw_rad = 2.0 * 0.017453292519943295;
-  double insertion_force_n = 25.0;   ///< 000 section V-A
+  double insertion_force_n = 25.0;  ///< 000 section V-A
   /// Face-to-face contact stiffness and damping along B's z before engagement (plastic housings on
   /// a compliant backplane mount: an estimate).
   double contact_stiffness_n_per_m = 2.0e4;
@@ -106,14 +106,14 @@ struct MatingConfig {
 
 /// What the mating model reports each tick.
 struct MatingState {
-  bool touching = false;  ///< the connector faces are in contact (S at or below B's face)
-  bool engaged = false;   ///< aligned and pushed through: the connectors are mated
-  double height_m = 0.0;  ///< S's origin along B's z (positive above the face)
+  bool touching = false;         ///< the connector faces are in contact (S at or below B's face)
+  bool engaged = false;          ///< aligned and pushed through: the connectors are mated
+  double height_m = 0.0;         ///< S's origin along B's z (positive above the face)
   double lateral_error_m = 0.0;  ///< |xy| of S's origin in B
   Eigen::Vector3d angle_error_rad = Eigen::Vector3d::Zero();  ///< LogSO3(R_BS): long, short, yaw
-  double contact_force_n = 0.0;  ///< normal force along B's z (>= 0)
-  bool aligned = false;          ///< within all tolerances now
-  core::Vector6d w_contact_T = core::Vector6d::Zero();  ///< contact wrench on the tool, in T
+  double contact_force_n = 0.0;                               ///< normal force along B's z (>= 0)
+  bool aligned = false;                                       ///< within all tolerances now
+  core::Vector6d w_contact_T = core::Vector6d::Zero();        ///< contact wrench on the tool, in T
 };
 
 /// The connector contact: a one-sided spring-damper along B's z acting at S while S is at or below

@@ -9,12 +9,11 @@
 // operator plans in the remote world W (what it sees on its cameras) and maps the plan to its hand
 // through the motion scale it knows. B: target connector, S: in-hand subsystem connector, T: tool.
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <random>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "vsfix/core/transform.h"
 
@@ -24,9 +23,9 @@ namespace vsfix::sim {
 /// gravity compensation, with the hand's own mass lumped in), isotropic, in I axes.
 struct HapticDeviceConfig {
   double rate_hz = 1000.0;
-  double mass_kg = 1.5;             ///< apparent device mass plus hand (an estimate)
-  double inertia_kg_m2 = 0.01;      ///< apparent rotational inertia at the handle (an estimate)
-  double damping_n_s_per_m = 5.0;   ///< device viscous friction (an estimate)
+  double mass_kg = 1.5;            ///< apparent device mass plus hand (an estimate)
+  double inertia_kg_m2 = 0.01;     ///< apparent rotational inertia at the handle (an estimate)
+  double damping_n_s_per_m = 5.0;  ///< device viscous friction (an estimate)
   double damping_nm_s_per_rad = 0.05;
   void Validate() const;  ///< throws core::InputError naming the field
 };
@@ -71,8 +70,8 @@ struct TeleopOperatorConfig {
   /// distance on the remote side.
   double reach_mean_speed_m_per_s = 0.05;
   double reach_min_duration_s = 1.0;
-  double hover_height_m = 0.02;         ///< pauses 2 cm above the connector to line it up
-  double descent_duration_s = 1.5;      ///< minimum-jerk descent from the hover to the face
+  double hover_height_m = 0.02;     ///< pauses 2 cm above the connector to line it up
+  double descent_duration_s = 1.5;  ///< minimum-jerk descent from the hover to the face
   /// Visual correction: the seen error (after the latency) is integrated into the plan at this
   /// rate (1/s); with 0.2 s delay the loop keeps > 60 deg phase margin.
   double visual_gain_per_s = 1.5;
@@ -106,17 +105,17 @@ const char* ToString(OperatorPhase phase);
 struct OperatorView {
   core::Isometry3d X_WS = core::Isometry3d::Identity();  ///< true in-hand connector
   core::Isometry3d X_WB = core::Isometry3d::Identity();  ///< true target connector
-  bool engaged = false;  ///< the connector went in (felt and seen)
+  bool engaged = false;                                  ///< the connector went in (felt and seen)
 };
 
 /// The operator: it plans the tool pose that would put S on where it believes B is (the digital
 /// twin's X_WB, off by the perturbation), reaches there with a minimum-jerk profile, and corrects
 /// the plan from the seen S-to-B error (lateral, yaw and tilt; noisy, 30 Hz, ~0.2 s late), so it
 /// ends up on the true target. Phases: reach to 2 cm above, line up, descend, push (retry after
-/// lifting when it does not go in). Its hand is an impedance about the planned handle pose: the fixture and coupling
-/// wrenches it feels displace the hand, and the visual correction then shifts the plan until what
-/// it sees is right, so it ends up holding a steady force against a wrong fixture.
-/// Step() once per tick: allocation-free, never throws.
+/// lifting when it does not go in). Its hand is an impedance about the planned handle pose: the
+/// fixture and coupling wrenches it feels displace the hand, and the visual correction then shifts
+/// the plan until what it sees is right, so it ends up holding a steady force against a wrong
+/// fixture. Step() once per tick: allocation-free, never throws.
 class TeleopOperator {
  public:
   /// `motion_scale` and `rotation_scale` are the coupling's (the operator knows how far the remote
