@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "vsfix/sim/impedance_arm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -92,6 +93,12 @@ void MatingConfig::Validate() const {
   if (!Positive(contact_stiffness_n_per_m)) {
     Fail("mating.contact_stiffness_n_per_m", "> 0", contact_stiffness_n_per_m);
   }
+  if (!(friction_coefficient >= 0.0) || !std::isfinite(friction_coefficient)) {
+    Fail("mating.friction_coefficient", ">= 0", friction_coefficient);
+  }
+  if (!Positive(friction_slip_m_per_s)) {
+    Fail("mating.friction_slip_m_per_s", "> 0", friction_slip_m_per_s);
+  }
   if (!(contact_damping_n_s_per_m >= 0.0)) {
     Fail("mating.contact_damping_n_s_per_m", ">= 0", contact_damping_n_s_per_m);
   }
@@ -139,7 +146,12 @@ const MatingState& ConnectorMating::Update(const core::Isometry3d& X_WT,
     state_.touching = false;
     return state_;
   }
-  const Eigen::Vector3d f_T = f_n * n_T;
+  // Friction against the sliding of S in the face plane.
+  const Eigen::Vector3d v_t_T = v_S_T - v_S_T.dot(n_T) * n_T;
+  const double slip = v_t_T.norm();
+  const Eigen::Vector3d friction_T =
+      -config_.friction_coefficient * f_n * v_t_T / std::max(slip, config_.friction_slip_m_per_s);
+  const Eigen::Vector3d f_T = f_n * n_T + friction_T;
   state_.w_contact_T.head<3>() = p_TS.cross(f_T);
   state_.w_contact_T.tail<3>() = f_T;
   return state_;

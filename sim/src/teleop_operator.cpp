@@ -172,6 +172,7 @@ void TeleopOperator::Reset(const core::Isometry3d& X_IH, const core::Isometry3d&
   tick_ = 0;
   settled_time_ = 0.0;
   push_n_ = 0.0;
+  align_height_m_ = config_.hover_height_m;
   at_cap_time_ = 0.0;
   attempts_ = 0;
   phase_ = OperatorPhase::kReach;
@@ -233,7 +234,7 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
       if (settled_time_ >= config_.settle_s) {
         phase_ = OperatorPhase::kDescend;
         // Aim a little below the face, so that the descent ends in contact.
-        const double from_h = std::max(acted.height, 0.0);
+        const double from_h = align_height_m_;
         StartMinJerk(PlanAtHeight(from_h), PlanAtHeight(-0.5e-3),
                      config_.descent_duration_s * from_h / config_.hover_height_m + 0.2);
       }
@@ -259,6 +260,7 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
     case OperatorPhase::kLift:
       if (phase_time_ >= seg_duration_) {
         phase_ = OperatorPhase::kAlign;
+        align_height_m_ = config_.retry_lift_m;
         settled_time_ = 0.0;
       }
       break;
@@ -271,7 +273,7 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
   core::Isometry3d X_BT;
   switch (phase_) {
     case OperatorPhase::kAlign:
-      X_BT = PlanAtHeight(config_.hover_height_m);
+      X_BT = PlanAtHeight(align_height_m_);
       break;
     case OperatorPhase::kPush:
       X_BT = PlanAtHeight(-0.5e-3);
@@ -282,9 +284,6 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
     default:
       X_BT = core::Interpolate(seg_from_, seg_to_, MinJerk(phase_time_ / seg_duration_));
       break;
-  }
-  if (phase_ == OperatorPhase::kLift && phase_time_ >= seg_duration_) {
-    X_BT = PlanAtHeight(config_.retry_lift_m);
   }
   core::Isometry3d X_WTplan = X_WB_believed_ * X_BT;
   if (phase_ != OperatorPhase::kDone) {

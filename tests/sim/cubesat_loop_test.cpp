@@ -100,6 +100,21 @@ TEST(CubesatLoop, StaticFixtureAtFiveMillimetresCostsSteadyForce) {
   EXPECT_NEAR(std::abs(fy), expected, 0.15 * expected);
 }
 
+// A hasty operator pushes while still 4 mm off and corrects only slowly: the mating model refuses,
+// the operator lifts and lines up again, and the second push goes in within tolerance.
+TEST(CubesatLoop, RefusedPushLeadsToARetryThatMates) {
+  CubesatLoopConfig config;
+  config.perturbation_m = 0.005;
+  config.op.align_lateral_m = 4e-3;
+  config.op.visual_gain_per_s = 0.3;
+  CubesatLoop loop(config);
+  const TrialResult r = loop.Run(2);
+  Print("hasty operator", r);
+  EXPECT_TRUE(r.success);
+  EXPECT_GE(r.attempts, 2);
+  EXPECT_LT(r.lateral_error_m, config.mating.max_lateral_m);
+}
+
 TEST(CubesatLoop, SameSeedSameTrial) {
   CubesatLoopConfig config;
   config.perturbation_m = -0.005;

@@ -27,6 +27,7 @@ struct ImpedanceArmConfig {
   Eigen::Vector3d inertia_kg_m2 = Eigen::Vector3d(0.01, 0.01, 0.008);  ///< diagonal, in T
   /// Controller gains: 2000 N/m and 60 N m/rad are within the LWR Cartesian impedance range;
   /// damping from DesignImpedance for a damping ratio of 0.7 (about 4.6 % step overshoot).
+  /// Written for the default mass and inertia: recompute with DesignImpedance when changing them.
   servo::ImpedanceGains gains =
       servo::DesignImpedance(2.0, Eigen::Vector3d(0.01, 0.01, 0.008), 60.0, 2000.0, 0.7);
   /// Calibrated in-hand camera pose: 6 cm beside the gripper, looking down the tool's -z towards
@@ -100,6 +101,10 @@ struct MatingConfig {
   /// a compliant backplane mount: an estimate).
   double contact_stiffness_n_per_m = 2.0e4;
   double contact_damping_n_s_per_m = 40.0;
+  /// Coulomb friction of the faces while touching (plastic on plastic, an estimate), regularised
+  /// below `friction_slip_m_per_s` (a viscous law there, stable at 1 kHz with the arm's mass).
+  double friction_coefficient = 0.3;
+  double friction_slip_m_per_s = 0.01;
 
   void Validate() const;  ///< throws core::InputError naming the field
 };
@@ -117,8 +122,9 @@ struct MatingState {
 };
 
 /// The connector contact: a one-sided spring-damper along B's z acting at S while S is at or below
-/// B's face; it yields (the connectors engage, and stay mated) only when the alignment is within
-/// tolerance and the normal force reaches insertion_force_n. Allocation-free, never throws.
+/// B's face, with Coulomb friction in the face plane; it yields (the connectors engage, and stay
+/// mated) only when the alignment is within tolerance and the normal force reaches
+/// insertion_force_n. Allocation-free, never throws.
 class ConnectorMating {
  public:
   explicit ConnectorMating(const MatingConfig& config);  ///< throws core::InputError

@@ -174,6 +174,7 @@ class TeleopOperator {
   double phase_time_ = 0.0;
   double settled_time_ = 0.0;
   double push_n_ = 0.0;
+  double align_height_m_ = 0.0;  // where it lines up: the hover, or the lift after a retry
   double at_cap_time_ = 0.0;
   int attempts_ = 0;
   // Minimum-jerk segment: from / to as offsets relative to the corrected target frame.
