@@ -4,6 +4,7 @@ vsfix_add_module(perception
     src/apriltag_detector.cpp
     src/apriltag_pose.cpp
     src/apriltag_visp.cpp
+    src/connector.cpp
     src/stereo.cpp
     src/stereo_eval.cpp
     src/visp_bridge.cpp

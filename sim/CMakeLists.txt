@@ -1,4 +1,6 @@
 # Simulated robots, operators and cameras with ground truth.
 vsfix_add_module(sim
   SOURCES src/micron.cpp src/micron_experiment.cpp
-  PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::servo)
+    src/cubesat_scene.cpp
+  PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::servo opencv_core
+  PRIVATE_DEPS opencv_imgproc)

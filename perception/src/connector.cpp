@@ -1,0 +1,639 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/perception/connector.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <string>
+
+#include "vsfix/core/error.h"
+
+namespace vsfix::perception {
+
+namespace {
+
+bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
+
+[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
+  std::ostringstream msg;
+  msg << field << " must be " << expected << ", got " << got;
+  throw core::InputError(msg.str());
+}
+
+void CheckGrayImage(const cv::Mat& gray, const char* who) {
+  if (gray.type() != CV_8UC1) {
+    throw core::InputError(std::string(who) + ": image must be 8-bit grey (CV_8UC1), got type " +
+                           std::to_string(gray.type()));
+  }
+}
+
+double WrapPi(double a) {
+  a = std::fmod(a + std::numbers::pi, 2.0 * std::numbers::pi);
+  if (a < 0.0) a += 2.0 * std::numbers::pi;
+  return a - std::numbers::pi;
+}
+
+double YawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
+Eigen::Vector2d Project(const Eigen::Matrix3d& K, const Eigen::Vector3d& p_C) {
+  return {K(0, 0) * p_C.x() / p_C.z() + K(0, 2), K(1, 1) * p_C.y() / p_C.z() + K(1, 2)};
+}
+
+// Median grey of a subsampled image (every 4th pixel of every 4th row): the light level that the
+// dark/light threshold scales with.
+double MedianGray(const cv::Mat& gray) {
+  std::array<int, 256> hist{};
+  int n = 0;
+  for (int v = 0; v < gray.rows; v += 4) {
+    const std::uint8_t* row = gray.ptr<std::uint8_t>(v);
+    for (int u = 0; u < gray.cols; u += 4, ++n) ++hist[row[u]];
+  }
+  int acc = 0;
+  for (int g = 0; g < 256; ++g) {
+    acc += hist[g];
+    if (2 * acc >= n) return g;
+  }
+  return 255.0;
+}
+
+// Bilinear grey value; false outside the image.
+inline bool Sample(const cv::Mat& gray, double u, double v, double& value) {
+  if (u < 0.0 || v < 0.0 || u > gray.cols - 1.001 || v > gray.rows - 1.001) return false;
+  const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
+  const double fu = u - u0, fv = v - v0;
+  const std::uint8_t* r0 = gray.ptr<std::uint8_t>(v0);
+  const std::uint8_t* r1 = gray.ptr<std::uint8_t>(v0 + 1);
+  value =
+      (1 - fv) * ((1 - fu) * r0[u0] + fu * r0[u0 + 1]) + fv * ((1 - fu) * r1[u0] + fu * r1[u0 + 1]);
+  return true;
+}
+
+inline bool Masked(const cv::Mat& mask, double u, double v) {
+  if (mask.empty()) return false;
+  const int iu = static_cast<int>(std::lround(u)), iv = static_cast<int>(std::lround(v));
+  if (iu < 0 || iv < 0 || iu >= mask.cols || iv >= mask.rows) return true;
+  return mask.at<std::uint8_t>(iv, iu) != 0;
+}
+
+// A straight side of the rectangle fitted to sub-pixel edge points.
+struct Side {
+  bool valid = false;
+  Eigen::Vector2d point = Eigen::Vector2d::Zero();  // on the line
+  Eigen::Vector2d dir = Eigen::Vector2d::UnitX();   // unit
+  double sum_sq = 0.0;                              // sum of squared point-line distances
+  int points = 0;
+};
+
+// Sub-pixel edge points along one side: from `from` to `to` (the side as the minimum-area rectangle
+// has it), probing along the outward normal `out` for the dark-to-light mid-level crossing. A probe
+// that runs into the mask or the image border, or sees no contrast, is dropped: that part of the
+// side is hidden.
+Side FitSide(const cv::Mat& gray, const cv::Mat& mask, const Eigen::Vector2d& from,
+             const Eigen::Vector2d& to, const Eigen::Vector2d& out) {
+  constexpr double kProbe = 4.0;       // px either side of the coarse edge
+  constexpr double kStep = 0.5;        // px between profile samples
+  constexpr double kMinContrast = 30;  // grey levels between inside and outside
+  constexpr int kProfile = static_cast<int>(2 * kProbe / kStep) + 1;
+  const double length = (to - from).norm();
+  Side side;
+  if (length < 4.0) return side;
+  const int n = std::clamp(static_cast<int>(length * 0.7), 2, 200);
+  std::vector<Eigen::Vector2d> pts;
+  pts.reserve(n);
+  std::array<double, kProfile> g{};
+  for (int i = 0; i < n; ++i) {
+    const double s = 0.15 + 0.7 * (n == 1 ? 0.5 : static_cast<double>(i) / (n - 1));
+    const Eigen::Vector2d q = from + s * (to - from);
+    bool ok = true;
+    for (int k = 0; k < kProfile && ok; ++k) {
+      const double t = -kProbe + k * kStep;
+      const Eigen::Vector2d p = q + t * out;
+      ok = Sample(gray, p.x(), p.y(), g[k]) && !(t >= -1.0 && Masked(mask, p.x(), p.y()));
+    }
+    if (!ok) continue;
+    const double dark = 0.5 * (g[0] + g[1]);
+    const double light = 0.5 * (g[kProfile - 1] + g[kProfile - 2]);
+    if (light - dark < kMinContrast) continue;
+    const double level = 0.5 * (dark + light);
+    // Last crossing of the mid level going outwards (the edge nearest the light side).
+    int k_cross = -1;
+    for (int k = kProfile - 2; k >= 0; --k) {
+      if (g[k] < level && g[k + 1] >= level) {
+        k_cross = k;
+        break;
+      }
+    }
+    if (k_cross < 0) continue;
+    const double frac = (level - g[k_cross]) / (g[k_cross + 1] - g[k_cross]);
+    pts.push_back(q + (-kProbe + (k_cross + frac) * kStep) * out);
+  }
+  if (static_cast<int>(pts.size()) < std::max(4, static_cast<int>(0.6 * n))) return side;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& p : pts) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
+  side.valid = true;
+  side.point = mean;
+  side.dir = es.eigenvectors().col(1);
+  side.sum_sq = es.eigenvalues()(0);
+  side.points = static_cast<int>(pts.size());
+  return side;
+}
+
+// Intersection of two lines given by point and direction.
+Eigen::Vector2d Intersect(const Eigen::Vector2d& p0, const Eigen::Vector2d& d0,
+                          const Eigen::Vector2d& p1, const Eigen::Vector2d& d1) {
+  Eigen::Matrix2d A;
+  A << d0, -d1;
+  const Eigen::Vector2d st = A.colPivHouseholderQr().solve(p1 - p0);
+  return p0 + st(0) * d0;
+}
+
+struct Candidate {
+  bool usable = false;
+  core::Isometry3d X_CB = core::Isometry3d::Identity();
+  double visible_fraction = 0.0;
+  double residual_px = 0.0;
+  std::array<Eigen::Vector2d, 4> corners{};
+  double area_px = 0.0;
+};
+
+// From one rectangle candidate to a pose: sub-pixel sides, the hidden side rebuilt from the
+// known aspect ratio, depth from the width (000 eq. (4)) and yaw from the rectangle angle.
+Candidate PoseFromRectangle(const cv::Mat& gray, const cv::Mat& mask, const cv::RotatedRect& rr,
+                            const Eigen::Matrix3d& K, const ConnectorModel& model,
+                            const std::optional<double>& yaw_expected, int mask_margin_px) {
+  Candidate c;
+  const double aspect = model.height_m / model.width_m;
+  // Long axis e and short axis n of the coarse rectangle.
+  const double ang = rr.angle * std::numbers::pi / 180.0;
+  Eigen::Vector2d e(std::cos(ang), std::sin(ang));
+  double half_long = 0.5 * rr.size.width, half_short = 0.5 * rr.size.height;
+  if (rr.size.height > rr.size.width) {
+    e = Eigen::Vector2d(-e.y(), e.x());
+    std::swap(half_long, half_short);
+  }
+  const Eigen::Vector2d n(-e.y(), e.x());
+  const Eigen::Vector2d c0(rr.center.x, rr.center.y);
+  // Sides: 0 long at -n, 1 long at +n, 2 short at -e, 3 short at +e.
+  const Eigen::Vector2d a = c0 - half_long * e, b = c0 + half_long * e;
+  std::array<Side, 4> sides = {FitSide(gray, mask, a - half_short * n, b - half_short * n, -n),
+                               FitSide(gray, mask, a + half_short * n, b + half_short * n, n),
+                               FitSide(gray, mask, c0 - half_long * e - half_short * n,
+                                       c0 - half_long * e + half_short * n, -e),
+                               FitSide(gray, mask, c0 + half_long * e - half_short * n,
+                                       c0 + half_long * e + half_short * n, e)};
+  // Orient the fitted directions: long sides along e, short sides along n.
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector2d& ref = i < 2 ? e : n;
+    if (sides[i].dir.dot(ref) < 0.0) sides[i].dir = -sides[i].dir;
+  }
+  const bool long_ok = sides[0].valid && sides[1].valid;
+  const bool short_ok = sides[2].valid && sides[3].valid;
+  Eigen::Vector2d e_fit = e;
+  if (sides[0].valid || sides[1].valid) {
+    e_fit = ((sides[0].valid ? sides[0].dir : Eigen::Vector2d::Zero()) +
+             (sides[1].valid ? sides[1].dir : Eigen::Vector2d::Zero()))
+                .normalized();
+  } else {
+    return c;
+  }
+  const Eigen::Vector2d n_fit(-e_fit.y(), e_fit.x());
+  double width_px = 0.0, height_px = 0.0, visible = 1.0;
+  if (short_ok) {
+    width_px = std::abs((sides[3].point - sides[2].point).dot(e_fit));
+    if (long_ok) {
+      height_px = std::abs((sides[1].point - sides[0].point).dot(n_fit));
+      if (std::abs(height_px / width_px - aspect) > 0.25 * aspect) return c;  // not our part
+      visible = std::min(1.0, height_px / (aspect * width_px));
+    } else {
+      // A long side is hidden (000: the connector disappears along its short axis as they mate):
+      // rebuild it from the visible one and the known aspect ratio.
+      height_px = aspect * width_px;
+      const int k = sides[0].valid ? 0 : 1;
+      const int hidden = 1 - k;
+      const double sign = hidden == 1 ? 1.0 : -1.0;
+      sides[hidden].point = sides[k].point + sign * height_px * n_fit;
+      sides[hidden].dir = sides[k].dir;
+      visible = std::min(1.0, (2.0 * half_short + mask_margin_px) / height_px);
+    }
+  } else if (long_ok) {
+    height_px = std::abs((sides[1].point - sides[0].point).dot(n_fit));
+    width_px = height_px / aspect;
+    if (!(sides[2].valid || sides[3].valid)) return c;
+    const int k = sides[2].valid ? 2 : 3;
+    const int hidden = 5 - k;
+    const double sign = hidden == 3 ? 1.0 : -1.0;
+    sides[hidden].point = sides[k].point + sign * width_px * e_fit;
+    sides[hidden].dir = sides[k].dir;
+    visible = std::min(1.0, (2.0 * half_long + mask_margin_px) / width_px);
+  } else {
+    return c;
+  }
+  c.corners = {Intersect(sides[0].point, sides[0].dir, sides[2].point, sides[2].dir),
+               Intersect(sides[0].point, sides[0].dir, sides[3].point, sides[3].dir),
+               Intersect(sides[1].point, sides[1].dir, sides[3].point, sides[3].dir),
+               Intersect(sides[1].point, sides[1].dir, sides[2].point, sides[2].dir)};
+  // The centre of a projected rectangle is where its diagonals cross.
+  const Eigen::Vector2d centre = Intersect(c.corners[0], c.corners[2] - c.corners[0], c.corners[1],
+                                           c.corners[3] - c.corners[1]);
+  double sum_sq = 0.0;
+  int points = 0;
+  for (const Side& s : sides) {
+    sum_sq += s.sum_sq;
+    points += s.points;
+  }
+  c.residual_px = points > 0 ? std::sqrt(sum_sq / points) : 0.0;
+  // 000 eq. (4): Z = f D / d, X = (x - cx) Z / f, Y = (y - cy) Z / f.
+  const double f = 0.5 * (K(0, 0) + K(1, 1));
+  const double z = f * model.width_m / width_px;
+  const Eigen::Vector3d t_C((centre.x() - K(0, 2)) * z / K(0, 0),
+                            (centre.y() - K(1, 2)) * z / K(1, 1), z);
+  double yaw = std::atan2(e_fit.y(), e_fit.x());
+  if (yaw_expected) {
+    if (std::abs(WrapPi(yaw + std::numbers::pi - *yaw_expected)) <
+        std::abs(WrapPi(yaw - *yaw_expected))) {
+      yaw = WrapPi(yaw + std::numbers::pi);
+    }
+  } else if (yaw > 0.5 * std::numbers::pi) {
+    yaw -= std::numbers::pi;
+  } else if (yaw <= -0.5 * std::numbers::pi) {
+    yaw += std::numbers::pi;
+  }
+  c.X_CB = core::Isometry3d::Identity();
+  c.X_CB.translation() = t_C;
+  c.X_CB.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  c.visible_fraction = visible;
+  c.area_px = width_px * height_px;
+  c.usable = std::isfinite(z) && z > 0.0;
+  return c;
+}
+
+core::Isometry3d SubsystemPose(const core::Isometry3d& X_CS_nominal, double dz, double ry) {
+  core::Isometry3d X_CS = X_CS_nominal;
+  X_CS.rotate(Eigen::AngleAxisd(ry, Eigen::Vector3d::UnitY()));
+  X_CS.pretranslate(Eigen::Vector3d(0.0, 0.0, dz));
+  return X_CS;
+}
+
+void FillSubsystemMask(const Eigen::Matrix3d& K, const SubsystemModel& model,
+                       const ConnectorModel& connector, const core::Isometry3d& X_CS, int margin_px,
+                       cv::Mat& mask) {
+  mask.setTo(0);
+  const double hw = 0.5 * connector.width_m, hh = 0.5 * connector.height_m;
+  const double pw = 0.5 * model.pcb_width_m;
+  const std::array<std::array<Eigen::Vector2d, 4>, 2> polygons = {
+      {{Eigen::Vector2d(-hw, -hh), Eigen::Vector2d(hw, -hh), Eigen::Vector2d(hw, hh),
+        Eigen::Vector2d(-hw, hh)},
+       {Eigen::Vector2d(-pw, -model.pcb_height_m), Eigen::Vector2d(pw, -model.pcb_height_m),
+        Eigen::Vector2d(pw, 0.0), Eigen::Vector2d(-pw, 0.0)}}};
+  for (const auto& poly : polygons) {
+    std::vector<cv::Point> pts;
+    for (const auto& p_S : poly) {
+      const Eigen::Vector3d p_C = X_CS * Eigen::Vector3d(p_S.x(), p_S.y(), 0.0);
+      if (p_C.z() <= 1e-6) return;
+      const Eigen::Vector2d uv = Project(K, p_C);
+      pts.emplace_back(static_cast<int>(std::lround(uv.x())),
+                       static_cast<int>(std::lround(uv.y())));
+    }
+    cv::fillConvexPoly(mask, pts, cv::Scalar(255));
+    if (margin_px > 0) {
+      cv::polylines(mask, std::vector<std::vector<cv::Point>>{pts}, true, cv::Scalar(255),
+                    2 * margin_px + 1);
+    }
+  }
+}
+
+}  // namespace
+
+void ConnectorModel::Validate() const {
+  if (!Positive(width_m)) Fail("perception.connector.width_m", "> 0", width_m);
+  if (!Positive(height_m)) Fail("perception.connector.height_m", "> 0", height_m);
+}
+
+void SubsystemModel::Validate() const {
+  connector.Validate();
+  if (!Positive(pcb_width_m)) Fail("perception.subsystem.pcb_width_m", "> 0", pcb_width_m);
+  if (!Positive(pcb_height_m)) Fail("perception.subsystem.pcb_height_m", "> 0", pcb_height_m);
+  if (!Positive(hole_diameter_m)) {
+    Fail("perception.subsystem.hole_diameter_m", "> 0", hole_diameter_m);
+  }
+  if (holes_S.size() < 2) {
+    Fail("perception.subsystem.holes_S size", ">= 2", static_cast<double>(holes_S.size()));
+  }
+  if (!core::IsRotation(X_CS_nominal.linear())) {
+    Fail("perception.subsystem.X_CS_nominal rotation", "orthonormal", 0.0);
+  }
+  if (!(X_CS_nominal.translation().z() > 0.0)) {
+    Fail("perception.subsystem.X_CS_nominal z", "> 0 (in front of the camera)",
+         X_CS_nominal.translation().z());
+  }
+}
+
+void ConnectorDetectorConfig::Validate() const {
+  if (!(threshold_fraction_of_median > 0.0 && threshold_fraction_of_median < 1.0)) {
+    Fail("perception.connector_detector.threshold_fraction_of_median", "in (0, 1)",
+         threshold_fraction_of_median);
+  }
+  if (!Positive(gate_translation_m)) {
+    Fail("perception.connector_detector.gate_translation_m", "> 0", gate_translation_m);
+  }
+  if (!Positive(gate_rotation_rad)) {
+    Fail("perception.connector_detector.gate_rotation_rad", "> 0", gate_rotation_rad);
+  }
+  if (!(min_visible_fraction >= 0.0 && min_visible_fraction <= 1.0)) {
+    Fail("perception.connector_detector.min_visible_fraction", "in [0, 1]", min_visible_fraction);
+  }
+  if (mask_margin_px < 0)
+    Fail("perception.connector_detector.mask_margin_px", ">= 0", mask_margin_px);
+  if (!(min_rectangularity > 0.0 && min_rectangularity <= 1.0)) {
+    Fail("perception.connector_detector.min_rectangularity", "in (0, 1]", min_rectangularity);
+  }
+  if (!Positive(min_width_px))
+    Fail("perception.connector_detector.min_width_px", "> 0", min_width_px);
+}
+
+void ConnectorTrackerConfig::Validate() const {
+  if (!Positive(match_translation_m)) {
+    Fail("perception.connector_tracker.match_translation_m", "> 0", match_translation_m);
+  }
+  if (!Positive(match_rotation_rad)) {
+    Fail("perception.connector_tracker.match_rotation_rad", "> 0", match_rotation_rad);
+  }
+  if (!(alpha > 0.0 && alpha <= 1.0))
+    Fail("perception.connector_tracker.alpha", "in (0, 1]", alpha);
+  if (max_missed < 0) Fail("perception.connector_tracker.max_missed", ">= 0", max_missed);
+  if (max_tracks < 1) Fail("perception.connector_tracker.max_tracks", ">= 1", max_tracks);
+}
+
+core::Detection ConnectorDetection::ToDetection(int object_id) const {
+  core::Detection d;
+  d.stamp = stamp;
+  d.frame_index = frame_index;
+  d.object_id = object_id;
+  d.status = status;
+  d.X_CO = X_CB;
+  d.visible_fraction = visible_fraction;
+  d.residual_px = residual_px;
+  d.quality = quality;
+  return d;
+}
+
+ConnectorDetector::ConnectorDetector(ConnectorDetectorConfig config)
+    : config_((config.Validate(), config)) {}
+
+GraspedSubsystem ConnectorDetector::DetectGraspedSubsystem(const cv::Mat& gray,
+                                                           const Eigen::Matrix3d& K,
+                                                           const SubsystemModel& model) {
+  CheckGrayImage(gray, "perception.connector_detector.DetectGraspedSubsystem");
+  model.Validate();
+  GraspedSubsystem out;
+  out.X_CS = model.X_CS_nominal;
+  const double threshold = config_.threshold_fraction_of_median * MedianGray(gray);
+
+  // The holes' nominal image positions and the ROI around them.
+  const double z0 = model.X_CS_nominal.translation().z();
+  const double hole_radius_px = 0.5 * K(0, 0) * model.hole_diameter_m / z0;
+  std::vector<Eigen::Vector2d> nominal_px;
+  double u0 = 1e18, u1 = -1e18, v0 = 1e18, v1 = -1e18;
+  for (const Eigen::Vector2d& h : model.holes_S) {
+    const Eigen::Vector2d uv = Project(K, model.X_CS_nominal * Eigen::Vector3d(h.x(), h.y(), 0.0));
+    nominal_px.push_back(uv);
+    u0 = std::min(u0, uv.x());
+    u1 = std::max(u1, uv.x());
+    v0 = std::min(v0, uv.y());
+    v1 = std::max(v1, uv.y());
+  }
+  const double search_px = 6.0 * hole_radius_px + 10.0;
+  const cv::Rect roi =
+      cv::Rect(
+          cv::Point(static_cast<int>(u0 - search_px), static_cast<int>(v0 - search_px)),
+          cv::Point(static_cast<int>(u1 + search_px) + 1, static_cast<int>(v1 + search_px) + 1)) &
+      cv::Rect(0, 0, gray.cols, gray.rows);
+  std::vector<Eigen::Vector2d> measured(model.holes_S.size());
+  std::vector<bool> found(model.holes_S.size(), false);
+  if (roi.area() > 0) {
+    cv::Mat binary;
+    cv::threshold(gray(roi), binary, threshold, 255, cv::THRESH_BINARY_INV);
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours(binary, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
+    const double expected_area = std::numbers::pi * hole_radius_px * hole_radius_px;
+    for (const auto& contour : contours) {
+      const cv::Moments m = cv::moments(contour);
+      if (m.m00 < 0.3 * expected_area || m.m00 > 3.0 * expected_area) continue;
+      const Eigen::Vector2d centre(m.m10 / m.m00 + roi.x, m.m01 / m.m00 + roi.y);
+      for (std::size_t i = 0; i < nominal_px.size(); ++i) {
+        if ((centre - nominal_px[i]).norm() < search_px - hole_radius_px &&
+            (!found[i] || (centre - nominal_px[i]).norm() < (measured[i] - nominal_px[i]).norm())) {
+          measured[i] = centre;
+          found[i] = true;
+        }
+      }
+    }
+  }
+  out.holes_found = static_cast<int>(std::count(found.begin(), found.end(), true));
+  cv::Mat& mask = subsystem_mask_;
+  mask.create(gray.rows, gray.cols, CV_8UC1);
+  if (out.holes_found >= 2) {
+    // Gauss-Newton on (dz, ry): the hole reprojection error, numeric Jacobian (2 unknowns).
+    Eigen::Vector2d x = Eigen::Vector2d::Zero();
+    auto residuals = [&](const Eigen::Vector2d& p) {
+      Eigen::VectorXd r(2 * out.holes_found);
+      const core::Isometry3d X_CS = SubsystemPose(model.X_CS_nominal, p(0), p(1));
+      int k = 0;
+      for (std::size_t i = 0; i < model.holes_S.size(); ++i) {
+        if (!found[i]) continue;
+        const Eigen::Vector2d uv =
+            Project(K, X_CS * Eigen::Vector3d(model.holes_S[i].x(), model.holes_S[i].y(), 0.0));
+        r.segment<2>(2 * k++) = uv - measured[i];
+      }
+      return r;
+    };
+    for (int it = 0; it < 10; ++it) {
+      const Eigen::VectorXd r = residuals(x);
+      Eigen::MatrixXd J(r.size(), 2);
+      const std::array<double, 2> h = {1e-6, 1e-5};
+      for (int j = 0; j < 2; ++j) {
+        Eigen::Vector2d xp = x;
+        xp(j) += h[j];
+        J.col(j) = (residuals(xp) - r) / h[j];
+      }
+      const Eigen::Vector2d step = (J.transpose() * J).ldlt().solve(-J.transpose() * r);
+      x += step;
+      if (step.norm() < 1e-10) break;
+    }
+    const Eigen::VectorXd r = residuals(x);
+    out.residual_px = std::sqrt(r.squaredNorm() / out.holes_found);
+    out.dz_m = x(0);
+    out.ry_rad = x(1);
+    out.X_CS = SubsystemPose(model.X_CS_nominal, x(0), x(1));
+    out.status = core::DetectionStatus::kOk;
+  }
+  // Not found: the mask of the nominal pose, so that Detect still ignores the subsystem.
+  FillSubsystemMask(K, model, model.connector, out.X_CS, config_.mask_margin_px, mask);
+  out.mask = mask.clone();
+  return out;
+}
+
+ConnectorDetection ConnectorDetector::Detect(const cv::Mat& gray, const DetectorContext& context) {
+  ConnectorDetection out;
+  out.stamp = context.stamp;
+  out.frame_index = context.frame_index;
+  if (gray.empty()) return out;
+  CheckGrayImage(gray, "perception.connector_detector.Detect");
+  context.connector.Validate();
+  const Eigen::Matrix3d& K = context.K;
+  const double threshold = config_.threshold_fraction_of_median * MedianGray(gray);
+  const cv::Mat mask = subsystem_mask_.size() == gray.size() ? subsystem_mask_ : cv::Mat();
+
+  // Search region: around the expected pose, grown by the gate; else the whole image.
+  cv::Rect roi(0, 0, gray.cols, gray.rows);
+  std::optional<double> yaw_expected;
+  if (context.X_CB_expected) {
+    const core::Isometry3d& X = *context.X_CB_expected;
+    yaw_expected = YawOf(X.linear());
+    const double z = X.translation().z() - config_.gate_translation_m;
+    if (z > 1e-3) {
+      const Eigen::Vector2d c = Project(K, X.translation());
+      const double radius_m =
+          0.5 * std::hypot(context.connector.width_m, context.connector.height_m) +
+          1.5 * config_.gate_translation_m;
+      const double r = K(0, 0) * radius_m / z + 8.0;
+      roi = cv::Rect(cv::Point(static_cast<int>(c.x() - r), static_cast<int>(c.y() - r)),
+                     cv::Point(static_cast<int>(c.x() + r) + 1, static_cast<int>(c.y() + r) + 1)) &
+            roi;
+      if (roi.area() <= 0) return out;
+    }
+  }
+  cv::threshold(gray(roi), binary_, threshold, 255, cv::THRESH_BINARY_INV);
+  if (!mask.empty()) binary_.setTo(0, mask(roi));
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(binary_, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+
+  const double aspect = context.connector.height_m / context.connector.width_m;
+  const double min_area = config_.min_width_px * config_.min_width_px * aspect * 0.3;
+  std::optional<Candidate> best;
+  double best_score = 1e18;
+  for (auto& contour : contours) {
+    const double area = cv::contourArea(contour);
+    if (area < min_area) continue;
+    for (auto& p : contour) p += roi.tl();
+    const cv::RotatedRect rr = cv::minAreaRect(contour);
+    if (std::max(rr.size.width, rr.size.height) < config_.min_width_px) continue;
+    if (area < config_.min_rectangularity * rr.size.area()) continue;
+    const Candidate c = PoseFromRectangle(gray, mask, rr, K, context.connector, yaw_expected,
+                                          config_.mask_margin_px);
+    if (!c.usable) continue;
+    ++out.candidates;
+    double score = -c.area_px;
+    if (context.X_CB_expected) {
+      const double dt = core::TranslationDistance(*context.X_CB_expected, c.X_CB);
+      const double dr = core::RotationDistance(*context.X_CB_expected, c.X_CB);
+      if (dt > config_.gate_translation_m || dr > config_.gate_rotation_rad) continue;
+      score = dt / config_.gate_translation_m + dr / config_.gate_rotation_rad;
+    }
+    if (score < best_score) {
+      best_score = score;
+      best = c;
+    }
+  }
+  if (!best) {
+    out.status =
+        out.candidates > 0 ? core::DetectionStatus::kRejected : core::DetectionStatus::kNotFound;
+    return out;
+  }
+  out.X_CB = best->X_CB;
+  out.visible_fraction = best->visible_fraction;
+  out.residual_px = best->residual_px;
+  out.corners_px = best->corners;
+  if (best->visible_fraction < config_.min_visible_fraction) {
+    out.status = core::DetectionStatus::kPartlyHidden;
+  } else {
+    out.status = core::DetectionStatus::kOk;
+    out.quality = best->visible_fraction / (1.0 + best->residual_px);
+  }
+  return out;
+}
+
+ConnectorTracker::ConnectorTracker(ConnectorTrackerConfig config)
+    : config_((config.Validate(), config)) {
+  tracks_.reserve(static_cast<std::size_t>(config_.max_tracks));
+}
+
+void ConnectorTracker::Reset() {
+  tracks_.clear();
+  next_id_ = 0;
+}
+
+TrackedConnector ConnectorTracker::Update(const ConnectorDetection& detection,
+                                          const std::optional<core::Isometry3d>& X_AB_expected,
+                                          const core::Isometry3d& X_AC) {
+  if (detection.status == core::DetectionStatus::kOk) {
+    const core::Isometry3d X_AB = X_AC * detection.X_CB;
+    Track* match = nullptr;
+    double best = 1e18;
+    for (Track& t : tracks_) {
+      const double dt = core::TranslationDistance(t.state.X_AB, X_AB);
+      const double dr = core::RotationDistance(t.state.X_AB, X_AB);
+      if (dt > config_.match_translation_m || dr > config_.match_rotation_rad) continue;
+      const double score = dt / config_.match_translation_m + dr / config_.match_rotation_rad;
+      if (score < best) {
+        best = score;
+        match = &t;
+      }
+    }
+    for (Track& t : tracks_) {
+      if (&t != match) ++t.missed;
+    }
+    if (match != nullptr) {
+      // 000 III-C 3: exponential smoothing, translation lerp and rotation slerp.
+      match->state.X_AB = core::Interpolate(match->state.X_AB, X_AB, config_.alpha);
+      match->state.stamp = detection.stamp;
+      match->state.quality = detection.quality;
+      ++match->state.updates;
+      match->missed = 0;
+    }
+    std::erase_if(tracks_, [&](const Track& t) { return t.missed > config_.max_missed; });
+    if (match == nullptr) {
+      if (static_cast<int>(tracks_.size()) >= config_.max_tracks) {
+        // Make room: drop the track missed the longest.
+        auto worst =
+            std::max_element(tracks_.begin(), tracks_.end(),
+                             [](const Track& a, const Track& b) { return a.missed < b.missed; });
+        tracks_.erase(worst);
+      }
+      Track t;
+      t.state.valid = true;
+      t.state.track_id = next_id_++;
+      t.state.stamp = detection.stamp;
+      t.state.X_AB = X_AB;
+      t.state.updates = 1;
+      t.state.quality = detection.quality;
+      tracks_.push_back(t);
+    }
+  }
+  TrackedConnector out;
+  double best = 1e18;
+  for (const Track& t : tracks_) {
+    double score;
+    if (X_AB_expected) {
+      score = core::TranslationDistance(*X_AB_expected, t.state.X_AB) +
+              0.05 * core::RotationDistance(*X_AB_expected, t.state.X_AB);
+    } else {
+      score = -static_cast<double>(t.state.stamp.ns) + 1e-3 * t.missed;
+    }
+    if (score < best) {
+      best = score;
+      out = t.state;
+    }
+  }
+  return out;
+}
+
+}  // namespace vsfix::perception

@@ -1,0 +1,143 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// The CubeSat assembly scene seen by the in-hand camera (paper 000 section III-C, Fig. 4-5;
+// DESIGN.md section 5, scenario 1), rendered from the TRUE poses with ground truth beside the
+// image.
+//
+// OpenCV has no renderer, so this is a small hand-written ray caster: every pixel's ray is
+// intersected with the two planes of the scene (the grasped subsystem and the backplane) and the
+// hit is shaded by the flat shapes drawn on them (rectangles, discs), anti-aliased by the signed
+// distance to the shape edge in pixels. Then optical blur, illumination change and sensor noise.
+//
+// Frames (DESIGN.md section 2): W world, T tool, C in-hand camera (z forward, x right, y down,
+// rigid on T at X_TC), S in-hand subsystem connector, B target connector on the backplane. S and B
+// share one convention: x along the connector's long side (width), y along its short side
+// (height), z along the insertion direction (away from the camera). Metres, radians.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <opencv2/core/mat.hpp>
+#include <vector>
+
+#include "vsfix/core/stamp.h"
+#include "vsfix/core/transform.h"
+
+namespace vsfix::sim {
+
+/// Pinhole intrinsics of the in-hand camera, no distortion. The default (f = 500 px) gives
+/// 0.2 mm/px at 10 cm, the paper's figure (000 section III-C).
+struct PinholeCamera {
+  int width_px = 1024;
+  int height_px = 768;
+  double fx_px = 500.0;
+  double fy_px = 500.0;
+  double cx_px = 511.5;
+  double cy_px = 383.5;
+
+  /// The 3x3 intrinsic matrix K.
+  Eigen::Matrix3d K() const;
+  /// Throws core::InputError for a non-positive size or focal length.
+  void Validate() const;
+};
+
+/// Displacement of the grasped subsystem from its nominal pose allowed by the centring gripper
+/// (000 section III-C 1): a translation along camera z and a rotation about S's y axis (parallel to
+/// camera y when S is nominally aligned with C). X_CS = Translation(dz e_z) * X_CS_nominal *
+/// Ry(ry).
+struct InHandOffset {
+  double dz_m = 0.0;
+  double ry_rad = 0.0;
+};
+
+/// X_CS of the grasped subsystem connector with the in-hand offset applied (see InHandOffset).
+core::Isometry3d ApplyInHandOffset(const core::Isometry3d& X_CS_nominal,
+                                   const InHandOffset& offset);
+
+/// Geometry and appearance of the scene. Grey levels are albedos in [0, 255] under unit light.
+struct CubesatSceneConfig {
+  PinholeCamera camera;
+  /// Camera C on the tool T (calibrated hand-eye; the simulation takes it as the truth).
+  core::Isometry3d X_TC = DefaultX_TC();
+
+  // Connectors: the in-hand S and every target B have this size.
+  double connector_width_m = 0.024;   ///< long side, along x of S / B
+  double connector_height_m = 0.006;  ///< short side, along y of S / B
+
+  // Grasped subsystem: a flat white PCB whose near edge carries the connector S, lying in S's
+  // z = 0 plane and extending towards -y of S (the top of the image) from S's centre line.
+  core::Isometry3d X_CS_nominal = DefaultX_CS();
+  double pcb_width_m = 0.08;   ///< along x of S
+  double pcb_height_m = 0.06;  ///< along -y of S, from S's centre line
+  /// Centres of the PCB holes in S's xy plane (m); the perception finds the in-hand offset from
+  /// them.
+  std::vector<Eigen::Vector2d> holes_S = {
+      {-0.030, -0.012}, {0.030, -0.012}, {-0.030, -0.032}, {0.030, -0.032}};
+  double hole_diameter_m = 0.003;
+
+  // Backplane: a board in B's z = 0 plane carrying the target connector B at its origin and other
+  // connectors at these centres in B's xy plane (distractors the perception must gate out).
+  std::vector<Eigen::Vector2d> other_connectors_B = {{0.0, 0.02}, {0.0, -0.02}, {0.0, 0.04}};
+  double backplane_half_size_m = 0.12;
+
+  double pcb_gray = 225.0;
+  double hole_gray = 45.0;
+  double connector_gray = 22.0;
+  double backplane_gray = 150.0;
+  double background_gray = 70.0;
+
+  // Sensor and lighting (randomised per frame from the seed).
+  double noise_sigma_gray = 2.0;          ///< white Gaussian noise, grey levels
+  double blur_sigma_px = 0.8;             ///< Gaussian optical blur; 0 = none
+  double illumination_gain_range = 0.15;  ///< light gain uniform in [1 - r, 1 + r]
+  double illumination_gradient = 0.10;    ///< linear light gradient across the image, +-fraction
+
+  /// Throws core::InputError naming the field ("cubesat.scene.connector_width_m must be > 0, ...").
+  void Validate() const;
+
+  static core::Isometry3d DefaultX_TC();
+  static core::Isometry3d DefaultX_CS();
+};
+
+/// What the renderer knows and the perception must not see: the truth behind one image.
+struct CubesatGroundTruth {
+  core::Stamp stamp;  ///< exposure time
+  core::Isometry3d X_WC = core::Isometry3d::Identity();
+  core::Isometry3d X_CB = core::Isometry3d::Identity();  ///< true target connector in the camera
+  core::Isometry3d X_CS = core::Isometry3d::Identity();  ///< true in-hand connector in the camera
+  /// Fraction of the target connector's projected area that is inside the image and not hidden by
+  /// the grasped subsystem, in [0, 1].
+  double visible_fraction = 0.0;
+};
+
+/// One rendered frame: 8-bit grey image (height_px x width_px) and its ground truth.
+struct CubesatFrame {
+  cv::Mat image;
+  CubesatGroundTruth truth;
+};
+
+/// Renders the in-hand camera's view. Immutable after construction; Render is const and can be
+/// called from several threads.
+class CubesatScene {
+ public:
+  /// Throws core::InputError when the config is invalid.
+  explicit CubesatScene(CubesatSceneConfig config = {});
+
+  /// Renders the view with the tool at X_WT_true, the target connector at X_WB_true and the
+  /// grasped subsystem displaced by `in_hand`; `seed` drives noise and lighting (same seed, same
+  /// image).
+  CubesatFrame Render(const core::Isometry3d& X_WT_true, const core::Isometry3d& X_WB_true,
+                      const InHandOffset& in_hand, core::Stamp stamp, std::uint64_t seed) const;
+
+  /// Same, into `image` (reallocated only when its size or type differs) for allocation-free loops.
+  CubesatGroundTruth RenderInto(const core::Isometry3d& X_WT_true,
+                                const core::Isometry3d& X_WB_true, const InHandOffset& in_hand,
+                                core::Stamp stamp, std::uint64_t seed, cv::Mat& image) const;
+
+  const CubesatSceneConfig& config() const { return config_; }
+
+ private:
+  CubesatSceneConfig config_;
+};
+
+}  // namespace vsfix::sim

@@ -1,0 +1,314 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/sim/cubesat_scene.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <string>
+
+#include "vsfix/core/error.h"
+
+namespace vsfix::sim {
+
+namespace {
+
+bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
+
+[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
+  std::ostringstream msg;
+  msg << field << " must be " << expected << ", got " << got;
+  throw core::InputError(msg.str());
+}
+
+void CheckGray(const std::string& field, double v) {
+  if (!(v >= 0.0 && v <= 255.0)) Fail(field, "in [0, 255]", v);
+}
+
+// Anti-aliased coverage from a signed distance in pixels (positive inside).
+inline float Coverage(double signed_distance_px) {
+  return static_cast<float>(std::clamp(0.5 + signed_distance_px, 0.0, 1.0));
+}
+
+// Signed distance (m, positive inside) to an axis-aligned box [x0, x1] x [y0, y1].
+inline double BoxDistance(double a, double b, double x0, double x1, double y0, double y1) {
+  return std::min(std::min(a - x0, x1 - a), std::min(b - y0, y1 - b));
+}
+
+// A plane of the scene seen from the camera: points p_C = o + a * ex + b * ey.
+struct PlaneInC {
+  Eigen::Vector3d o, ex, ey, n;
+  // Intersects the ray through normalised image point (xn, yn); false when behind the camera.
+  bool Hit(double xn, double yn, double& a, double& b, double& depth) const {
+    const double nd = n.x() * xn + n.y() * yn + n.z();
+    if (std::abs(nd) < 1e-12) return false;
+    const double t = n.dot(o) / nd;  // the ray is t * (xn, yn, 1)
+    if (t <= 0.0) return false;
+    const Eigen::Vector3d r(t * xn - o.x(), t * yn - o.y(), t - o.z());
+    a = r.dot(ex);
+    b = r.dot(ey);
+    depth = t;
+    return true;
+  }
+};
+
+PlaneInC PlaneOf(const core::Isometry3d& X_CP) {
+  return {X_CP.translation(), X_CP.linear().col(0), X_CP.linear().col(1), X_CP.linear().col(2)};
+}
+
+// Small, fast, seeded generator (xorshift64*) for the per-pixel noise.
+struct XorShift {
+  std::uint64_t s;
+  explicit XorShift(std::uint64_t seed) : s(seed * 0x9E3779B97F4A7C15ULL + 0x2545F4914F6CDD1DULL) {
+    if (s == 0) s = 1;
+  }
+  std::uint64_t Next() {
+    s ^= s >> 12;
+    s ^= s << 25;
+    s ^= s >> 27;
+    return s * 0x2545F4914F6CDD1DULL;
+  }
+  double Uniform() { return static_cast<double>(Next() >> 11) * (1.0 / 9007199254740992.0); }
+  // Approximately standard normal: sum of four 16-bit uniforms (Irwin-Hall), unit variance.
+  float Gauss() {
+    const std::uint64_t r = Next();
+    const float sum = static_cast<float>((r & 0xFFFF) + ((r >> 16) & 0xFFFF) +
+                                         ((r >> 32) & 0xFFFF) + ((r >> 48) & 0xFFFF)) *
+                      (1.0f / 65536.0f);
+    return (sum - 2.0f) * 1.7320508f;
+  }
+};
+
+// Area of a polygon (shoelace), for the projected target area.
+double PolygonArea(const std::array<Eigen::Vector2d, 4>& p) {
+  double s = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const auto& a = p[i];
+    const auto& b = p[(i + 1) % 4];
+    s += a.x() * b.y() - b.x() * a.y();
+  }
+  return 0.5 * std::abs(s);
+}
+
+}  // namespace
+
+Eigen::Matrix3d PinholeCamera::K() const {
+  Eigen::Matrix3d K;
+  K << fx_px, 0.0, cx_px, 0.0, fy_px, cy_px, 0.0, 0.0, 1.0;
+  return K;
+}
+
+void PinholeCamera::Validate() const {
+  if (width_px <= 0) Fail("cubesat.camera.width_px", "> 0", width_px);
+  if (height_px <= 0) Fail("cubesat.camera.height_px", "> 0", height_px);
+  if (!Positive(fx_px)) Fail("cubesat.camera.fx_px", "> 0", fx_px);
+  if (!Positive(fy_px)) Fail("cubesat.camera.fy_px", "> 0", fy_px);
+  if (!std::isfinite(cx_px)) Fail("cubesat.camera.cx_px", "finite", cx_px);
+  if (!std::isfinite(cy_px)) Fail("cubesat.camera.cy_px", "finite", cy_px);
+}
+
+core::Isometry3d ApplyInHandOffset(const core::Isometry3d& X_CS_nominal,
+                                   const InHandOffset& offset) {
+  core::Isometry3d X_CS = X_CS_nominal;
+  X_CS.rotate(Eigen::AngleAxisd(offset.ry_rad, Eigen::Vector3d::UnitY()));
+  X_CS.pretranslate(Eigen::Vector3d(0.0, 0.0, offset.dz_m));
+  return X_CS;
+}
+
+core::Isometry3d CubesatSceneConfig::DefaultX_TC() {
+  // Camera 8 cm behind the tool centre, 3 cm off-axis, looking along the tool's z.
+  core::Isometry3d X_TC = core::Isometry3d::Identity();
+  X_TC.translation() = Eigen::Vector3d(0.0, 0.03, -0.08);
+  return X_TC;
+}
+
+core::Isometry3d CubesatSceneConfig::DefaultX_CS() {
+  // The in-hand connector 7 cm in front of the camera, 2 cm above the optical axis: a target
+  // connector aligned with it is seen below it and slides under it as the two mate.
+  core::Isometry3d X_CS = core::Isometry3d::Identity();
+  X_CS.translation() = Eigen::Vector3d(0.0, -0.02, 0.07);
+  return X_CS;
+}
+
+void CubesatSceneConfig::Validate() const {
+  camera.Validate();
+  if (!core::IsRotation(X_TC.linear())) Fail("cubesat.scene.X_TC rotation", "orthonormal", 0.0);
+  if (!core::IsRotation(X_CS_nominal.linear())) {
+    Fail("cubesat.scene.X_CS_nominal rotation", "orthonormal", 0.0);
+  }
+  if (!Positive(connector_width_m))
+    Fail("cubesat.scene.connector_width_m", "> 0", connector_width_m);
+  if (!Positive(connector_height_m)) {
+    Fail("cubesat.scene.connector_height_m", "> 0", connector_height_m);
+  }
+  if (!Positive(pcb_width_m)) Fail("cubesat.scene.pcb_width_m", "> 0", pcb_width_m);
+  if (!Positive(pcb_height_m)) Fail("cubesat.scene.pcb_height_m", "> 0", pcb_height_m);
+  if (!Positive(hole_diameter_m)) Fail("cubesat.scene.hole_diameter_m", "> 0", hole_diameter_m);
+  if (!Positive(backplane_half_size_m)) {
+    Fail("cubesat.scene.backplane_half_size_m", "> 0", backplane_half_size_m);
+  }
+  CheckGray("cubesat.scene.pcb_gray", pcb_gray);
+  CheckGray("cubesat.scene.hole_gray", hole_gray);
+  CheckGray("cubesat.scene.connector_gray", connector_gray);
+  CheckGray("cubesat.scene.backplane_gray", backplane_gray);
+  CheckGray("cubesat.scene.background_gray", background_gray);
+  if (!(noise_sigma_gray >= 0.0)) Fail("cubesat.scene.noise_sigma_gray", ">= 0", noise_sigma_gray);
+  if (!(blur_sigma_px >= 0.0 && blur_sigma_px <= 10.0)) {
+    Fail("cubesat.scene.blur_sigma_px", "in [0, 10]", blur_sigma_px);
+  }
+  if (!(illumination_gain_range >= 0.0 && illumination_gain_range < 1.0)) {
+    Fail("cubesat.scene.illumination_gain_range", "in [0, 1)", illumination_gain_range);
+  }
+  if (!(illumination_gradient >= 0.0 && illumination_gradient < 1.0)) {
+    Fail("cubesat.scene.illumination_gradient", "in [0, 1)", illumination_gradient);
+  }
+}
+
+CubesatScene::CubesatScene(CubesatSceneConfig config) : config_((config.Validate(), config)) {}
+
+CubesatFrame CubesatScene::Render(const core::Isometry3d& X_WT_true,
+                                  const core::Isometry3d& X_WB_true, const InHandOffset& in_hand,
+                                  core::Stamp stamp, std::uint64_t seed) const {
+  CubesatFrame frame;
+  frame.truth = RenderInto(X_WT_true, X_WB_true, in_hand, stamp, seed, frame.image);
+  return frame;
+}
+
+CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
+                                            const core::Isometry3d& X_WB_true,
+                                            const InHandOffset& in_hand, core::Stamp stamp,
+                                            std::uint64_t seed, cv::Mat& image) const {
+  const CubesatSceneConfig& c = config_;
+  const PinholeCamera& cam = c.camera;
+  CubesatGroundTruth truth;
+  truth.stamp = stamp;
+  truth.X_WC = X_WT_true * c.X_TC;
+  truth.X_CB = truth.X_WC.inverse() * X_WB_true;
+  truth.X_CS = ApplyInHandOffset(c.X_CS_nominal, in_hand);
+
+  const PlaneInC sub = PlaneOf(truth.X_CS);
+  const PlaneInC back = PlaneOf(truth.X_CB);
+  const double hw = 0.5 * c.connector_width_m;
+  const double hh = 0.5 * c.connector_height_m;
+  const double hr = 0.5 * c.hole_diameter_m;
+  const double f_px = 0.5 * (cam.fx_px + cam.fy_px);
+
+  // Pixel box of the target connector (for the visible-fraction count) and its projected area.
+  std::array<Eigen::Vector2d, 4> corners_px;
+  int box_u0 = 0, box_u1 = -1, box_v0 = 0, box_v1 = -1;
+  double target_area_px = 0.0;
+  {
+    const std::array<Eigen::Vector2d, 4> corners_B = {
+        Eigen::Vector2d(-hw, -hh), Eigen::Vector2d(hw, -hh), Eigen::Vector2d(hw, hh),
+        Eigen::Vector2d(-hw, hh)};
+    bool in_front = true;
+    double u0 = 1e18, u1 = -1e18, v0 = 1e18, v1 = -1e18;
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector3d p_C =
+          truth.X_CB * Eigen::Vector3d(corners_B[i].x(), corners_B[i].y(), 0.0);
+      if (p_C.z() <= 1e-6) {
+        in_front = false;
+        break;
+      }
+      corners_px[i] = {cam.fx_px * p_C.x() / p_C.z() + cam.cx_px,
+                       cam.fy_px * p_C.y() / p_C.z() + cam.cy_px};
+      u0 = std::min(u0, corners_px[i].x());
+      u1 = std::max(u1, corners_px[i].x());
+      v0 = std::min(v0, corners_px[i].y());
+      v1 = std::max(v1, corners_px[i].y());
+    }
+    if (in_front) {
+      target_area_px = PolygonArea(corners_px);
+      box_u0 = std::max(0, static_cast<int>(std::floor(u0)) - 1);
+      box_u1 = std::min(cam.width_px - 1, static_cast<int>(std::ceil(u1)) + 1);
+      box_v0 = std::max(0, static_cast<int>(std::floor(v0)) - 1);
+      box_v1 = std::min(cam.height_px - 1, static_cast<int>(std::ceil(v1)) + 1);
+    }
+  }
+
+  thread_local cv::Mat albedo;
+  albedo.create(cam.height_px, cam.width_px, CV_32FC1);
+  double visible_px = 0.0;
+  const double pcb_x0 = -0.5 * c.pcb_width_m, pcb_x1 = 0.5 * c.pcb_width_m;
+  const double pcb_y0 = -c.pcb_height_m, pcb_y1 = 0.0;
+  const float pcb_gray = static_cast<float>(c.pcb_gray);
+  const float hole_gray = static_cast<float>(c.hole_gray);
+  const float conn_gray = static_cast<float>(c.connector_gray);
+  const float board_gray = static_cast<float>(c.backplane_gray);
+  const float bg_gray = static_cast<float>(c.background_gray);
+  for (int v = 0; v < cam.height_px; ++v) {
+    float* row = albedo.ptr<float>(v);
+    const double yn = (v - cam.cy_px) / cam.fy_px;
+    const bool in_box_row = v >= box_v0 && v <= box_v1;
+    for (int u = 0; u < cam.width_px; ++u) {
+      const double xn = (u - cam.cx_px) / cam.fx_px;
+      // Grasped subsystem first: it is nearer than the backplane.
+      float sub_alpha = 0.0f, sub_color = 0.0f;
+      double a, b, depth;
+      if (sub.Hit(xn, yn, a, b, depth)) {
+        const double px_per_m = f_px / depth;
+        const float conn = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
+        const float pcb = Coverage(BoxDistance(a, b, pcb_x0, pcb_x1, pcb_y0, pcb_y1) * px_per_m);
+        sub_alpha = std::max(conn, pcb);
+        if (sub_alpha > 0.0f) {
+          float hole = 0.0f;
+          for (const Eigen::Vector2d& h : c.holes_S) {
+            const double da = a - h.x(), db = b - h.y();
+            if (std::abs(da) > 2.0 * hr || std::abs(db) > 2.0 * hr) continue;
+            hole = std::max(hole, Coverage((hr - std::sqrt(da * da + db * db)) * px_per_m));
+          }
+          const float board = pcb_gray + (hole_gray - pcb_gray) * hole;
+          sub_color = board + (conn_gray - board) * conn;
+        }
+      }
+      float back_color = bg_gray;
+      if (sub_alpha < 1.0f && back.Hit(xn, yn, a, b, depth)) {
+        const double px_per_m = f_px / depth;
+        const double L = c.backplane_half_size_m;
+        const float board = Coverage(BoxDistance(a, b, -L, L, -L, L) * px_per_m);
+        const float target = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
+        float conn = target;
+        for (const Eigen::Vector2d& o : c.other_connectors_B) {
+          const double da = a - o.x(), db = b - o.y();
+          if (std::abs(da) > 2.0 * hw || std::abs(db) > 2.0 * hw) continue;
+          conn = std::max(conn, Coverage(BoxDistance(da, db, -hw, hw, -hh, hh) * px_per_m));
+        }
+        const float plane = bg_gray + (board_gray - bg_gray) * board;
+        back_color = plane + (conn_gray - plane) * conn;
+        if (in_box_row && u >= box_u0 && u <= box_u1) visible_px += target * (1.0f - sub_alpha);
+      }
+      row[u] = sub_color * sub_alpha + back_color * (1.0f - sub_alpha);
+    }
+  }
+  truth.visible_fraction =
+      target_area_px > 0.0 ? std::clamp(visible_px / target_area_px, 0.0, 1.0) : 0.0;
+
+  if (c.blur_sigma_px > 0.0) {
+    cv::GaussianBlur(albedo, albedo, cv::Size(0, 0), c.blur_sigma_px, c.blur_sigma_px,
+                     cv::BORDER_REPLICATE);
+  }
+
+  // Lighting: a random gain and a random linear gradient; then sensor noise and 8-bit quantisation.
+  XorShift rng(seed);
+  const double gain = 1.0 + c.illumination_gain_range * (2.0 * rng.Uniform() - 1.0);
+  const double dir = 2.0 * 3.141592653589793 * rng.Uniform();
+  const double gx = c.illumination_gradient * std::cos(dir) / cam.width_px;
+  const double gy = c.illumination_gradient * std::sin(dir) / cam.height_px;
+  const float sigma = static_cast<float>(c.noise_sigma_gray);
+  image.create(cam.height_px, cam.width_px, CV_8UC1);
+  for (int v = 0; v < cam.height_px; ++v) {
+    const float* src = albedo.ptr<float>(v);
+    std::uint8_t* dst = image.ptr<std::uint8_t>(v);
+    const double row_light = gain * (1.0 + gy * (v - 0.5 * cam.height_px));
+    const float light0 = static_cast<float>(row_light - gain * gx * 0.5 * cam.width_px);
+    const float dlight = static_cast<float>(gain * gx);
+    for (int u = 0; u < cam.width_px; ++u) {
+      const float value = src[u] * (light0 + dlight * u) + sigma * rng.Gauss();
+      dst[u] = static_cast<std::uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
+    }
+  }
+  return truth;
+}
+
+}  // namespace vsfix::sim
