@@ -15,10 +15,12 @@ using vsfix::core::Isometry3d;
 // The target 2.5 cm below the in-hand connector (about 9.5 cm from the camera), fully visible.
 struct Setup {
   vsfix::sim::CubesatScene scene;
+  explicit Setup(vsfix::sim::CubesatSceneConfig config) : scene(config) { Init(); }
   Isometry3d X_WB = Isometry3d::Identity();
   Isometry3d X_WT = Isometry3d::Identity();
   Isometry3d X_CB = Isometry3d::Identity();
-  Setup() {
+  Setup() { Init(); }
+  void Init() {
     const auto& c = scene.config();
     X_WB.linear() =
         Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
@@ -40,6 +42,20 @@ void BM_CubesatRender(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_CubesatRender)->Unit(benchmark::kMillisecond);
+
+// The ray casting alone (no blur, no noise): what the sensor model costs on top.
+void BM_CubesatRenderRayCastOnly(benchmark::State& state) {
+  vsfix::sim::CubesatSceneConfig config;
+  config.blur_sigma_px = 0.0;
+  config.noise_sigma_gray = 0.0;
+  const Setup s(config);
+  cv::Mat image;
+  for (auto _ : state) {
+    const auto truth = s.scene.RenderInto(s.X_WT, s.X_WB, {}, vsfix::core::Stamp{}, 1, image);
+    benchmark::DoNotOptimize(truth.visible_fraction);
+  }
+}
+BENCHMARK(BM_CubesatRenderRayCastOnly)->Unit(benchmark::kMillisecond);
 
 void BM_ConnectorDetectAndTrack(benchmark::State& state) {
   const Setup s;

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "vsfix/core/error.h"
 
@@ -36,21 +37,9 @@ inline double BoxDistance(double a, double b, double x0, double x1, double y0, d
   return std::min(std::min(a - x0, x1 - a), std::min(b - y0, y1 - b));
 }
 
-// A plane of the scene seen from the camera: points p_C = o + a * ex + b * ey.
+// A plane of the scene seen from the camera: points p_C = o + a * ex + b * ey, normal n.
 struct PlaneInC {
   Eigen::Vector3d o, ex, ey, n;
-  // Intersects the ray through normalised image point (xn, yn); false when behind the camera.
-  bool Hit(double xn, double yn, double& a, double& b, double& depth) const {
-    const double nd = n.x() * xn + n.y() * yn + n.z();
-    if (std::abs(nd) < 1e-12) return false;
-    const double t = n.dot(o) / nd;  // the ray is t * (xn, yn, 1)
-    if (t <= 0.0) return false;
-    const Eigen::Vector3d r(t * xn - o.x(), t * yn - o.y(), t - o.z());
-    a = r.dot(ex);
-    b = r.dot(ey);
-    depth = t;
-    return true;
-  }
 };
 
 PlaneInC PlaneOf(const core::Isometry3d& X_CP) {
@@ -237,41 +226,169 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
   const float conn_gray = static_cast<float>(c.connector_gray);
   const float board_gray = static_cast<float>(c.backplane_gray);
   const float bg_gray = static_cast<float>(c.background_gray);
+  // Along an image row the ray is d = (xs u + x0, yn, 1): the plane depth's reciprocal and the
+  // in-plane coordinates' numerators are linear in u, so each pixel costs one division per plane.
+  const double xs = 1.0 / cam.fx_px, x0 = -cam.cx_px / cam.fx_px;
+  struct RowPlane {
+    double nd0, ndu, num, f_over_num, ea0, eau, eb0, ebu, exo, eyo;
+  };
+  auto row_plane = [&](const PlaneInC& P, double yn) {
+    RowPlane r;
+    r.ndu = P.n.x() * xs;
+    r.nd0 = P.n.x() * x0 + P.n.y() * yn + P.n.z();
+    r.num = P.n.dot(P.o);
+    r.f_over_num = std::abs(r.num) > 1e-12 ? f_px / r.num : 0.0;
+    r.eau = P.ex.x() * xs;
+    r.ea0 = P.ex.x() * x0 + P.ex.y() * yn + P.ex.z();
+    r.ebu = P.ey.x() * xs;
+    r.eb0 = P.ey.x() * x0 + P.ey.y() * yn + P.ey.z();
+    r.exo = P.ex.dot(P.o);
+    r.eyo = P.ey.dot(P.o);
+    return r;
+  };
+  // Bounds of what is drawn on the subsystem plane (a little grown for the anti-aliasing).
+  const double grow = 0.002;
+  const double sub_a0 = std::min(pcb_x0, -hw) - grow, sub_a1 = std::max(pcb_x1, hw) + grow;
+  const double sub_b0 = std::min(pcb_y0, -hh) - grow, sub_b1 = std::max(pcb_y1, hh) + grow;
+  double hole_b0 = 1e9, hole_b1 = -1e9;
+  for (const Eigen::Vector2d& h : c.holes_S) {
+    hole_b0 = std::min(hole_b0, h.y() - 2.0 * hr);
+    hole_b1 = std::max(hole_b1, h.y() + 2.0 * hr);
+  }
+  const double L = c.backplane_half_size_m;
+
+  // Most of the image is flat board: 16 x 16 tiles whose footprint on both planes stays clear of
+  // every edge are filled with one value. A homography maps the tile to the convex quad of its
+  // corners' images, so the quad's bounding box bounds the footprint.
+  constexpr int kTile = 16;
+  const int tiles_u = (cam.width_px + kTile - 1) / kTile;
+  const int tiles_v = (cam.height_px + kTile - 1) / kTile;
+  thread_local std::vector<float> tile_value;
+  tile_value.assign(static_cast<std::size_t>(tiles_u * tiles_v), -1.0f);  // < 0: shade each pixel
+  {
+    const double edge_m = 0.0005;  // clearance from any edge (several px at these depths)
+    auto footprint = [&](const PlaneInC& P, int u0, int v0, int u1, int v1,
+                         std::array<double, 4>& box) {
+      box = {1e18, -1e18, 1e18, -1e18};
+      for (int k = 0; k < 4; ++k) {
+        const double xn = ((k & 1 ? u1 : u0) - cam.cx_px) / cam.fx_px;
+        const double yn = ((k & 2 ? v1 : v0) - cam.cy_px) / cam.fy_px;
+        const double nd = P.n.x() * xn + P.n.y() * yn + P.n.z();
+        const double num = P.n.dot(P.o);
+        if (!(nd * num > 0.0)) return false;
+        const double t = num / nd;
+        const Eigen::Vector3d r(t * xn - P.o.x(), t * yn - P.o.y(), t - P.o.z());
+        const double a = r.dot(P.ex), b = r.dot(P.ey);
+        box = {std::min(box[0], a), std::max(box[1], a), std::min(box[2], b), std::max(box[3], b)};
+      }
+      return true;
+    };
+    // Box [a0, a1] x [b0, b1] relative to the footprint: fully inside (shrunk) / fully outside
+    // (grown).
+    auto inside = [&](const std::array<double, 4>& f, double a0, double a1, double b0, double b1) {
+      return f[0] > a0 + edge_m && f[1] < a1 - edge_m && f[2] > b0 + edge_m && f[3] < b1 - edge_m;
+    };
+    auto outside = [&](const std::array<double, 4>& f, double a0, double a1, double b0, double b1) {
+      return f[1] < a0 - edge_m || f[0] > a1 + edge_m || f[3] < b0 - edge_m || f[2] > b1 + edge_m;
+    };
+    for (int tv = 0; tv < tiles_v; ++tv) {
+      for (int tu = 0; tu < tiles_u; ++tu) {
+        const int u0 = tu * kTile, v0 = tv * kTile;
+        const int u1 = std::min(u0 + kTile, cam.width_px) - 1;
+        const int v1 = std::min(v0 + kTile, cam.height_px) - 1;
+        if (u1 >= box_u0 - 1 && u0 <= box_u1 + 1 && v1 >= box_v0 - 1 && v0 <= box_v1 + 1) continue;
+        float& value = tile_value[static_cast<std::size_t>(tv * tiles_u + tu)];
+        std::array<double, 4> f;
+        bool sub_clear = true;
+        if (footprint(sub, u0, v0, u1, v1, f)) {
+          bool holes_clear = true;
+          for (const Eigen::Vector2d& h : c.holes_S) {
+            holes_clear = holes_clear && outside(f, h.x() - hr, h.x() + hr, h.y() - hr, h.y() + hr);
+          }
+          if (holes_clear && outside(f, -hw, hw, -hh, hh) &&
+              inside(f, pcb_x0, pcb_x1, pcb_y0, pcb_y1)) {
+            value = pcb_gray;
+            continue;
+          }
+          if (inside(f, -hw, hw, -hh, hh)) {
+            value = conn_gray;
+            continue;
+          }
+          sub_clear = outside(f, sub_a0, sub_a1, sub_b0, sub_b1);
+        }
+        if (!sub_clear) continue;
+        if (!footprint(back, u0, v0, u1, v1, f)) {
+          continue;  // the tile sees past the backplane's horizon: shade each pixel
+        }
+        if (outside(f, -L, L, -L, L)) {
+          value = bg_gray;
+          continue;
+        }
+        bool conn_clear = inside(f, -L, L, -L, L) && outside(f, -hw, hw, -hh, hh);
+        for (const Eigen::Vector2d& o : c.other_connectors_B) {
+          conn_clear = conn_clear && outside(f, o.x() - hw, o.x() + hw, o.y() - hh, o.y() + hh);
+        }
+        if (conn_clear) value = board_gray;
+      }
+    }
+  }
+
   for (int v = 0; v < cam.height_px; ++v) {
     float* row = albedo.ptr<float>(v);
     const double yn = (v - cam.cy_px) / cam.fy_px;
     const bool in_box_row = v >= box_v0 && v <= box_v1;
+    const RowPlane rs = row_plane(sub, yn);
+    const RowPlane rb = row_plane(back, yn);
+    const float* tiles_row = tile_value.data() + static_cast<std::size_t>(v / kTile) * tiles_u;
     for (int u = 0; u < cam.width_px; ++u) {
-      const double xn = (u - cam.cx_px) / cam.fx_px;
+      if (const float tv = tiles_row[u / kTile]; tv >= 0.0f) {
+        const int end = std::min(cam.width_px, (u / kTile + 1) * kTile);
+        std::fill(row + u, row + end, tv);
+        u = end - 1;
+        continue;
+      }
       // Grasped subsystem first: it is nearer than the backplane.
       float sub_alpha = 0.0f, sub_color = 0.0f;
-      double a, b, depth;
-      if (sub.Hit(xn, yn, a, b, depth)) {
-        const double px_per_m = f_px / depth;
-        const float conn = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
-        const float pcb = Coverage(BoxDistance(a, b, pcb_x0, pcb_x1, pcb_y0, pcb_y1) * px_per_m);
-        sub_alpha = std::max(conn, pcb);
-        if (sub_alpha > 0.0f) {
-          float hole = 0.0f;
-          for (const Eigen::Vector2d& h : c.holes_S) {
-            const double da = a - h.x(), db = b - h.y();
-            if (std::abs(da) > 2.0 * hr || std::abs(db) > 2.0 * hr) continue;
-            hole = std::max(hole, Coverage((hr - std::sqrt(da * da + db * db)) * px_per_m));
+      const double nd_s = rs.nd0 + rs.ndu * u;
+      if (nd_s * rs.num > 0.0) {
+        const double t = rs.num / nd_s;
+        const double px_per_m = rs.f_over_num * nd_s;  // f / t without a second division
+        const double a = t * (rs.ea0 + rs.eau * u) - rs.exo;
+        const double b = t * (rs.eb0 + rs.ebu * u) - rs.eyo;
+        if (a > sub_a0 && a < sub_a1 && b > sub_b0 && b < sub_b1) {
+          const float conn = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
+          const float pcb = Coverage(BoxDistance(a, b, pcb_x0, pcb_x1, pcb_y0, pcb_y1) * px_per_m);
+          sub_alpha = std::max(conn, pcb);
+          if (sub_alpha > 0.0f) {
+            float hole = 0.0f;
+            if (b > hole_b0 && b < hole_b1) {
+              for (const Eigen::Vector2d& h : c.holes_S) {
+                const double da = a - h.x(), db = b - h.y();
+                if (std::abs(da) > 2.0 * hr || std::abs(db) > 2.0 * hr) continue;
+                hole = std::max(hole, Coverage((hr - std::sqrt(da * da + db * db)) * px_per_m));
+              }
+            }
+            const float board = pcb_gray + (hole_gray - pcb_gray) * hole;
+            sub_color = board + (conn_gray - board) * conn;
           }
-          const float board = pcb_gray + (hole_gray - pcb_gray) * hole;
-          sub_color = board + (conn_gray - board) * conn;
         }
       }
       float back_color = bg_gray;
-      if (sub_alpha < 1.0f && back.Hit(xn, yn, a, b, depth)) {
-        const double px_per_m = f_px / depth;
-        const double L = c.backplane_half_size_m;
+      const double nd_b = rb.nd0 + rb.ndu * u;
+      if (sub_alpha < 1.0f && nd_b * rb.num > 0.0) {
+        const double t = rb.num / nd_b;
+        const double px_per_m = rb.f_over_num * nd_b;
+        const double a = t * (rb.ea0 + rb.eau * u) - rb.exo;
+        const double b = t * (rb.eb0 + rb.ebu * u) - rb.eyo;
         const float board = Coverage(BoxDistance(a, b, -L, L, -L, L) * px_per_m);
-        const float target = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
-        float conn = target;
+        float target = 0.0f, conn = 0.0f;
+        if (std::abs(a) < hw + grow && std::abs(b) < hh + grow) {
+          target = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
+          conn = target;
+        }
         for (const Eigen::Vector2d& o : c.other_connectors_B) {
           const double da = a - o.x(), db = b - o.y();
-          if (std::abs(da) > 2.0 * hw || std::abs(db) > 2.0 * hw) continue;
+          if (std::abs(da) > hw + grow || std::abs(db) > hh + grow) continue;
           conn = std::max(conn, Coverage(BoxDistance(da, db, -hw, hw, -hh, hh) * px_per_m));
         }
         const float plane = bg_gray + (board_gray - bg_gray) * board;
