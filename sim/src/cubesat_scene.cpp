@@ -175,6 +175,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
   truth.X_WC = X_WT_true * c.X_TC;
   truth.X_CB = truth.X_WC.inverse() * X_WB_true;
   truth.X_CS = ApplyInHandOffset(c.X_CS_nominal, in_hand);
+  truth.X_WB = X_WB_true;
 
   const PlaneInC sub = PlaneOf(truth.X_CS);
   const PlaneInC back = PlaneOf(truth.X_CB);
@@ -208,6 +209,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
       v1 = std::max(v1, corners_px[i].y());
     }
     if (in_front) {
+      truth.target_corners_px = corners_px;
       target_area_px = PolygonArea(corners_px);
       box_u0 = std::max(0, static_cast<int>(std::floor(u0)) - 1);
       box_u1 = std::min(cam.width_px - 1, static_cast<int>(std::ceil(u1)) + 1);

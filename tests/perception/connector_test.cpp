@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -27,6 +28,8 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 // Issue 3 / 000: 0.2 mm/px at 10 cm; the goal figures while >= 65 % visible.
 constexpr double kLateralRmsGoalM = 0.2e-3;
 constexpr double kYawRmsGoalRad = 0.3 * kDeg;
+constexpr double kCornerRmsTolPx = 0.3;
+constexpr double kVisibleFractionRmsTol = 0.06;  // estimate vs rendered truth
 
 // What the perception is told about the scene: the designed geometry, never the true poses.
 SubsystemModel SubsystemFrom(const sim::CubesatSceneConfig& c) {
@@ -74,6 +77,7 @@ struct FrameResult {
   double yaw_error_rad = 0.0;
   double depth_error_m = 0.0;
   double visible_estimated = 0.0;
+  double corner_error_px = -1.0;  ///< RMS over the 4 corners (nearest true corner); < 0: none
 };
 
 struct Rms {
@@ -140,6 +144,14 @@ std::vector<FrameResult> RunApproaches(int trials_per_perturbation, std::uint64_
           r.lateral_error_m = e.head<2>().norm();
           r.depth_error_m = e.z();
           r.yaw_error_rad = core::RotationDistance(d.X_CB, X_CB);
+          double sum_sq = 0.0;
+          for (const Eigen::Vector2d& p_true : frame.truth.target_corners_px) {
+            double nearest = 1e18;
+            for (const Eigen::Vector2d& p : d.corners_px)
+              nearest = std::min(nearest, (p - p_true).norm());
+            sum_sq += nearest * nearest;
+          }
+          r.corner_error_px = std::sqrt(sum_sq / 4.0);
         }
         results.push_back(r);
       }
@@ -150,14 +162,28 @@ std::vector<FrameResult> RunApproaches(int trials_per_perturbation, std::uint64_
 
 TEST(ConnectorDetector, MeetsLateralAndYawGoalsWhileAtLeast65PercentVisible) {
   const std::vector<FrameResult> results = RunApproaches(2, 3);
-  Rms visible65, hidden;
+  Rms visible65, hidden, bin65to80, bin80to100;
+  double sum_sq_visible_error = 0.0, sum_sq_corner_px = 0.0;
+  int full_frames = 0;
+  int visible_estimates = 0;
   int eligible = 0, detected = 0, updates_below_60 = 0, frames_below_60 = 0;
   for (const FrameResult& r : results) {
     if (r.visible_true >= 0.70) {
       ++eligible;
       if (r.status == DetectionStatus::kOk) ++detected;
     }
-    if (r.status == DetectionStatus::kOk && r.visible_true >= 0.65) visible65.Add(r);
+    if (r.status == DetectionStatus::kOk && r.visible_true >= 0.65) {
+      visible65.Add(r);
+      (r.visible_true < 0.80 ? bin65to80 : bin80to100).Add(r);
+      if (r.visible_true > 0.999) {
+        sum_sq_corner_px += r.corner_error_px * r.corner_error_px;
+        ++full_frames;
+      }
+    }
+    if (r.status == DetectionStatus::kOk || r.status == DetectionStatus::kPartlyHidden) {
+      sum_sq_visible_error += std::pow(r.visible_estimated - r.visible_true, 2);
+      ++visible_estimates;
+    }
     if (r.status != DetectionStatus::kNotFound && r.status != DetectionStatus::kRejected &&
         r.visible_true < 0.65) {
       hidden.Add(r);
@@ -174,10 +200,22 @@ TEST(ConnectorDetector, MeetsLateralAndYawGoalsWhileAtLeast65PercentVisible) {
       results.size(), visible65.n, visible65.lateral() * 1e3, visible65.yaw() / kDeg,
       visible65.depth() * 1e3, hidden.n, hidden.lateral() * 1e3, hidden.yaw() / kDeg, detected,
       eligible);
+  std::printf(
+      "  by visible fraction: [65, 80) %%: %d frames, lateral RMS %.3f mm, yaw RMS %.3f deg; "
+      "[80, 100] %%: %d frames, lateral RMS %.3f mm, yaw RMS %.3f deg; visible-fraction estimate "
+      "RMS error %.3f; corners of fully visible targets: RMS %.3f px over %d frames\n",
+      bin65to80.n, bin65to80.lateral() * 1e3, bin65to80.yaw() / kDeg, bin80to100.n,
+      bin80to100.lateral() * 1e3, bin80to100.yaw() / kDeg,
+      visible_estimates ? std::sqrt(sum_sq_visible_error / visible_estimates) : 0.0,
+      full_frames ? std::sqrt(sum_sq_corner_px / full_frames) : 0.0, full_frames);
   ASSERT_GT(visible65.n, 50);
   EXPECT_LE(visible65.lateral(), kLateralRmsGoalM);
   EXPECT_LE(visible65.yaw(), kYawRmsGoalRad);
   EXPECT_GE(detected, static_cast<int>(0.95 * eligible));
+  // Sub-pixel sides: corners well under a pixel (the paper's 0.2 mm/px is the coarse scale).
+  ASSERT_GT(full_frames, 20);
+  EXPECT_LT(std::sqrt(sum_sq_corner_px / full_frames), kCornerRmsTolPx);
+  EXPECT_LT(std::sqrt(sum_sq_visible_error / visible_estimates), kVisibleFractionRmsTol);
   // 000: no update below 65 % visible (with a margin for the estimate of the visible fraction).
   EXPECT_GT(frames_below_60, 10);
   EXPECT_EQ(updates_below_60, 0);

@@ -16,6 +16,7 @@
 // (height), z along the insertion direction (away from the camera). Metres, radians.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <opencv2/core/mat.hpp>
 #include <vector>
@@ -105,6 +106,10 @@ struct CubesatGroundTruth {
   core::Isometry3d X_WC = core::Isometry3d::Identity();
   core::Isometry3d X_CB = core::Isometry3d::Identity();  ///< true target connector in the camera
   core::Isometry3d X_CS = core::Isometry3d::Identity();  ///< true in-hand connector in the camera
+  core::Isometry3d X_WB = core::Isometry3d::Identity();  ///< true target connector in the world
+  /// True image points (u, v) of the target's corners, B-frame order (-x,-y), (+x,-y), (+x,+y),
+  /// (-x,+y), whether hidden or not (for keypoints.csv and corner-feature servoing).
+  std::array<Eigen::Vector2d, 4> target_corners_px{};
   /// Fraction of the target connector's projected area that is inside the image and not hidden by
   /// the grasped subsystem, in [0, 1].
   double visible_fraction = 0.0;
