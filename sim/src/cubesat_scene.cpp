@@ -268,10 +268,13 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
   thread_local std::vector<float> tile_value;
   tile_value.assign(static_cast<std::size_t>(tiles_u * tiles_v), -1.0f);  // < 0: shade each pixel
   {
-    const double edge_m = 0.0005;  // clearance from any edge (several px at these depths)
+    // Clearance from any edge: one pixel at the tile's farthest corner (coverage is fractional
+    // only within half a pixel of an edge), set by `footprint`.
+    double edge_m = 0.0;
     auto footprint = [&](const PlaneInC& P, int u0, int v0, int u1, int v1,
                          std::array<double, 4>& box) {
       box = {1e18, -1e18, 1e18, -1e18};
+      edge_m = 0.0;
       for (int k = 0; k < 4; ++k) {
         const double xn = ((k & 1 ? u1 : u0) - cam.cx_px) / cam.fx_px;
         const double yn = ((k & 2 ? v1 : v0) - cam.cy_px) / cam.fy_px;
@@ -279,6 +282,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
         const double num = P.n.dot(P.o);
         if (!(nd * num > 0.0)) return false;
         const double t = num / nd;
+        edge_m = std::max(edge_m, t * std::sqrt(xn * xn + yn * yn + 1.0) / f_px);
         const Eigen::Vector3d r(t * xn - P.o.x(), t * yn - P.o.y(), t - P.o.z());
         const double a = r.dot(P.ex), b = r.dot(P.ey);
         box = {std::min(box[0], a), std::max(box[1], a), std::min(box[2], b), std::max(box[3], b)};

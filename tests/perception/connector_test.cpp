@@ -96,8 +96,12 @@ struct Rms {
 
 // One approach per perturbation and seed: the camera comes down from 5 cm above mating to contact,
 // with the in-hand connector misaligned from the true target by an operator-like residual.
-std::vector<FrameResult> RunApproaches(int trials_per_perturbation, std::uint64_t seed) {
-  const sim::CubesatScene scene;
+// `tilt_rad`: the camera tilted about its x and y axes by up to this (random) angle, which the
+// detector assumes zero (000 III-C 2: the trajectory fixture holds the gripper parallel).
+std::vector<FrameResult> RunApproaches(int trials_per_perturbation, std::uint64_t seed,
+                                       const sim::CubesatSceneConfig& config = {},
+                                       double tilt_rad = 0.0) {
+  const sim::CubesatScene scene(config);
   const sim::CubesatSceneConfig& c = scene.config();
   const Eigen::Matrix3d K = c.camera.K();
   const SubsystemModel subsystem = SubsystemFrom(c);
@@ -110,10 +114,14 @@ std::vector<FrameResult> RunApproaches(int trials_per_perturbation, std::uint64_
       const sim::InHandOffset in_hand{1.5e-3 * u(rng), 1.5 * kDeg * u(rng)};
       const Eigen::Vector3d lateral(1.5e-3 * u(rng), 1.5e-3 * u(rng), 0.0);
       const double yaw = 2.0 * kDeg * u(rng);
+      const Eigen::Matrix3d tilt = (Eigen::AngleAxisd(tilt_rad * u(rng), Eigen::Vector3d::UnitX()) *
+                                    Eigen::AngleAxisd(tilt_rad * u(rng), Eigen::Vector3d::UnitY()))
+                                       .toRotationMatrix();
       ConnectorDetector detector;
       bool subsystem_done = false;
       for (double h = 0.05; h >= -1e-9; h -= 0.002) {
         Isometry3d X_SB = Yaw(yaw);
+        X_SB.linear() = tilt * X_SB.linear();
         X_SB.translation() = lateral + Eigen::Vector3d(0.0, 0.0, h);
         Isometry3d X_CS_untilted = c.X_CS_nominal;
         X_CS_untilted.pretranslate(Eigen::Vector3d(0.0, 0.0, in_hand.dz_m));
@@ -143,7 +151,13 @@ std::vector<FrameResult> RunApproaches(int trials_per_perturbation, std::uint64_
           const Eigen::Vector3d e = d.X_CB.translation() - X_CB.translation();
           r.lateral_error_m = e.head<2>().norm();
           r.depth_error_m = e.z();
-          r.yaw_error_rad = core::RotationDistance(d.X_CB, X_CB);
+          // Yaw = rotation about camera z (the angle of B's x axis in the image plane); a tilt
+          // about x / y is not estimated (000 assumes it zero) and not counted here.
+          const auto yaw_of = [](const Isometry3d& X) {
+            return std::atan2(X.linear()(1, 0), X.linear()(0, 0));
+          };
+          r.yaw_error_rad =
+              std::abs(std::remainder(yaw_of(d.X_CB) - yaw_of(X_CB), 2.0 * std::numbers::pi));
           double sum_sq = 0.0;
           for (const Eigen::Vector2d& p_true : frame.truth.target_corners_px) {
             double nearest = 1e18;
@@ -160,8 +174,8 @@ std::vector<FrameResult> RunApproaches(int trials_per_perturbation, std::uint64_
   return results;
 }
 
-TEST(ConnectorDetector, MeetsLateralAndYawGoalsWhileAtLeast65PercentVisible) {
-  const std::vector<FrameResult> results = RunApproaches(2, 3);
+// Prints the figures and checks the goals on one set of approaches.
+void CheckAccuracy(const std::vector<FrameResult>& results, const char* label) {
   Rms visible65, hidden, bin65to80, bin80to100;
   double sum_sq_visible_error = 0.0, sum_sq_corner_px = 0.0;
   int full_frames = 0;
@@ -194,10 +208,11 @@ TEST(ConnectorDetector, MeetsLateralAndYawGoalsWhileAtLeast65PercentVisible) {
     }
   }
   std::printf(
-      "connector accuracy over %zu frames: >= 65 %% visible (%d kOk): lateral RMS %.3f mm, yaw RMS "
+      "%s: connector accuracy over %zu frames: >= 65 %% visible (%d kOk): lateral RMS %.3f mm, yaw "
+      "RMS "
       "%.3f deg, depth RMS %.3f mm; < 65 %% visible (%d poses from the visible part, not used): "
       "lateral RMS %.3f mm, yaw RMS %.3f deg; detected %d / %d frames >= 70 %% visible\n",
-      results.size(), visible65.n, visible65.lateral() * 1e3, visible65.yaw() / kDeg,
+      label, results.size(), visible65.n, visible65.lateral() * 1e3, visible65.yaw() / kDeg,
       visible65.depth() * 1e3, hidden.n, hidden.lateral() * 1e3, hidden.yaw() / kDeg, detected,
       eligible);
   std::printf(
@@ -219,6 +234,19 @@ TEST(ConnectorDetector, MeetsLateralAndYawGoalsWhileAtLeast65PercentVisible) {
   // 000: no update below 65 % visible (with a margin for the estimate of the visible fraction).
   EXPECT_GT(frames_below_60, 10);
   EXPECT_EQ(updates_below_60, 0);
+}
+
+TEST(ConnectorDetector, MeetsLateralAndYawGoalsWhileAtLeast65PercentVisible) {
+  CheckAccuracy(RunApproaches(2, 3), "nominal scene");
+}
+
+// The model the detector assumes, violated: camera tilted up to 1.5 deg, twice the noise, more
+// blur. The goals still hold (with a smaller margin).
+TEST(ConnectorDetector, MeetsGoalsWithTiltMoreNoiseAndBlur) {
+  sim::CubesatSceneConfig config;
+  config.noise_sigma_gray = 4.0;
+  config.blur_sigma_px = 1.5;
+  CheckAccuracy(RunApproaches(2, 17, config, 1.5 * kDeg), "tilt 1.5 deg, noise 4, blur 1.5 px");
 }
 
 TEST(ConnectorDetector, EmptyImageIsNotFound) {
