@@ -155,6 +155,20 @@ Eigen::Vector2d Intersect(const Eigen::Vector2d& p0, const Eigen::Vector2d& d0,
   return p0 + st(0) * d0;
 }
 
+// Extent (px) of the visible part, from the fitted side through `from` to the coarse (thresholded)
+// edge `to` where the part disappears, along `dir`. Where it disappears under the subsystem mask,
+// the mask's growth (margin_px) hid that much more of it.
+double VisibleExtent(const cv::Mat& mask, const Eigen::Vector2d& from, const Eigen::Vector2d& to,
+                     const Eigen::Vector2d& dir, int margin_px) {
+  double extent = (to - from).dot(dir);
+  const Eigen::Vector2d beyond = to + (margin_px + 1.0) * dir;
+  if (!mask.empty() && beyond.x() >= 0 && beyond.y() >= 0 && beyond.x() < mask.cols - 1 &&
+      beyond.y() < mask.rows - 1 && Masked(mask, beyond.x(), beyond.y())) {
+    extent += margin_px;
+  }
+  return extent;
+}
+
 struct Candidate {
   bool usable = false;
   core::Isometry3d X_CB = core::Isometry3d::Identity();
@@ -221,7 +235,9 @@ Candidate PoseFromRectangle(const cv::Mat& gray, const cv::Mat& mask, const cv::
       const double sign = hidden == 1 ? 1.0 : -1.0;
       sides[hidden].point = sides[k].point + sign * height_px * n_fit;
       sides[hidden].dir = sides[k].dir;
-      visible = std::min(1.0, (2.0 * half_short + mask_margin_px) / height_px);
+      const Eigen::Vector2d edge = c0 + sign * half_short * n;  // coarse end of the visible part
+      visible = std::min(
+          1.0, VisibleExtent(mask, sides[k].point, edge, sign * n_fit, mask_margin_px) / height_px);
     }
   } else if (long_ok) {
     height_px = std::abs((sides[1].point - sides[0].point).dot(n_fit));
@@ -232,7 +248,9 @@ Candidate PoseFromRectangle(const cv::Mat& gray, const cv::Mat& mask, const cv::
     const double sign = hidden == 3 ? 1.0 : -1.0;
     sides[hidden].point = sides[k].point + sign * width_px * e_fit;
     sides[hidden].dir = sides[k].dir;
-    visible = std::min(1.0, (2.0 * half_long + mask_margin_px) / width_px);
+    const Eigen::Vector2d edge = c0 + sign * half_long * e;
+    visible = std::min(
+        1.0, VisibleExtent(mask, sides[k].point, edge, sign * e_fit, mask_margin_px) / width_px);
   } else {
     return c;
   }

@@ -308,6 +308,59 @@ TEST(ConnectorDetector, NoConnectorOnTheBoardIsNotFound) {
   EXPECT_EQ(detector.Detect(frame.image, context).status, DetectionStatus::kNotFound);
 }
 
+// A target cut by the image border loses a short side: the centre comes from the other short side,
+// the two long sides and the aspect ratio.
+TEST(ConnectorDetector, TargetCutByTheImageBorderKeepsItsCentre) {
+  constexpr double kLateralTolM = 0.1e-3;
+  const sim::CubesatScene scene;
+  const sim::CubesatSceneConfig& c = scene.config();
+  const Eigen::Matrix3d K = c.camera.K();
+  ConnectorDetector detector;
+  int partly_out = 0;
+  for (double visible : {0.9, 0.8, 0.7}) {
+    // Centre placed so that (1 - visible) of the 24 mm width is left of the image at z = 0.1 m.
+    const double z = 0.10;
+    const double u_centre = (0.5 - (1.0 - visible)) * K(0, 0) * c.connector_width_m / z;
+    Isometry3d X_CB = Isometry3d::Identity();
+    X_CB.translation() = Eigen::Vector3d((u_centre - K(0, 2)) * z / K(0, 0), 0.01, z);
+    const Isometry3d X_WB = TwinX_WB();
+    const Isometry3d X_WT = X_WB * X_CB.inverse() * c.X_TC.inverse();
+    const sim::CubesatFrame frame = scene.Render(X_WT, X_WB, {}, core::Stamp{}, 21);
+    DetectorContext context;
+    context.K = K;
+    context.X_CB_expected = X_CB;
+    const ConnectorDetection d = detector.Detect(frame.image, context);
+    EXPECT_NEAR(frame.truth.visible_fraction, visible, 0.02);
+    ASSERT_NE(d.status, DetectionStatus::kNotFound) << visible;
+    ASSERT_NE(d.status, DetectionStatus::kRejected) << visible;
+    ++partly_out;
+    const double lateral = (d.X_CB.translation() - X_CB.translation()).head<2>().norm();
+    std::printf("target %.0f %% inside the image: status %d, lateral error %.3f mm, visible %.2f\n",
+                visible * 100.0, static_cast<int>(d.status), lateral * 1e3, d.visible_fraction);
+    EXPECT_LT(lateral, kLateralTolM) << visible;
+    EXPECT_NEAR(d.visible_fraction, visible, 0.05) << visible;
+  }
+  EXPECT_EQ(partly_out, 3);
+}
+
+TEST(ConnectorDetector, SubsystemWithoutVisibleHolesIsNotFoundAndKeepsTheNominalMask) {
+  sim::CubesatSceneConfig config;
+  config.hole_gray = config.pcb_gray;
+  const sim::CubesatScene scene(config);
+  Isometry3d X_CB = Isometry3d::Identity();
+  X_CB.translation() = Eigen::Vector3d(0.0, -0.02, 0.10);
+  const Isometry3d X_WB = TwinX_WB();
+  const sim::CubesatFrame frame =
+      scene.Render(X_WB * X_CB.inverse() * config.X_TC.inverse(), X_WB, {}, core::Stamp{}, 2);
+  ConnectorDetector detector;
+  const GraspedSubsystem g =
+      detector.DetectGraspedSubsystem(frame.image, config.camera.K(), SubsystemFrom(config));
+  EXPECT_EQ(g.status, DetectionStatus::kNotFound);
+  EXPECT_EQ(g.holes_found, 0);
+  EXPECT_GT(cv::countNonZero(g.mask), 0);
+  EXPECT_TRUE(g.X_CS.isApprox(config.X_CS_nominal));
+}
+
 TEST(ConnectorDetector, RejectsWrongImageTypeAndBadModel) {
   ConnectorDetector detector;
   DetectorContext context;
