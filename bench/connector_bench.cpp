@@ -57,6 +57,7 @@ void BM_CubesatRenderRayCastOnly(benchmark::State& state) {
 }
 BENCHMARK(BM_CubesatRenderRayCastOnly)->Unit(benchmark::kMillisecond);
 
+// state.range(0) = 1: gated search around the expected pose (the loop's case); 0: whole image.
 void BM_ConnectorDetectAndTrack(benchmark::State& state) {
   const Setup s;
   const auto& c = s.scene.config();
@@ -74,7 +75,7 @@ void BM_ConnectorDetectAndTrack(benchmark::State& state) {
   vsfix::perception::DetectorContext context;
   context.K = c.camera.K();
   context.connector = model.connector;
-  context.X_CB_expected = s.X_CB;
+  if (state.range(0) == 1) context.X_CB_expected = s.X_CB;
   int ok = 0;
   for (auto _ : state) {
     const auto d = detector.Detect(frame.image, context);
@@ -84,7 +85,7 @@ void BM_ConnectorDetectAndTrack(benchmark::State& state) {
   }
   state.counters["ok_fraction"] = benchmark::Counter(ok, benchmark::Counter::kAvgIterations);
 }
-BENCHMARK(BM_ConnectorDetectAndTrack)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ConnectorDetectAndTrack)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 void BM_GraspedSubsystemDetection(benchmark::State& state) {
   const Setup s;
