@@ -20,3 +20,4 @@ vsfix_add_bench(bench_apriltag SOURCES apriltag_bench.cpp LIBS vsfix::perception
 vsfix_add_bench(bench_stereo SOURCES stereo_bench.cpp LIBS vsfix::perception opencv_imgcodecs opencv_calib3d)
 vsfix_add_bench(bench_micron SOURCES micron_bench.cpp LIBS vsfix::sim)
 vsfix_add_bench(bench_cubesat_sim SOURCES cubesat_sim_bench.cpp LIBS vsfix::sim)
+vsfix_add_bench(bench_connector SOURCES connector_bench.cpp LIBS vsfix::perception vsfix::sim)

@@ -1,5 +1,6 @@
 # Simulated robots, operators and cameras with ground truth.
 vsfix_add_module(sim
   SOURCES src/micron.cpp src/micron_experiment.cpp src/impedance_arm.cpp src/teleop_operator.cpp
-          src/cubesat_loop.cpp
-  PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::servo)
+          src/cubesat_loop.cpp src/cubesat_scene.cpp
+  PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::servo opencv_core
+  PRIVATE_DEPS opencv_imgproc)
