@@ -6,6 +6,7 @@ vsfix_add_module(perception
     src/apriltag_visp.cpp
     src/stereo.cpp
     src/stereo_eval.cpp
+    src/vein.cpp
     src/visp_bridge.cpp
   PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::registration opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_calib3d opencv_ximgproc apriltag::apriltag

@@ -1,0 +1,182 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// Vein and tool-tip tracking in a calibrated stereo pair (paper 003 section IV-B, eye phantom):
+//   colour threshold of the red vein (HSV) -> blob filter (elongated components above a minimum
+//   area) -> skeleton (Zhang-Suen thinning, ximgproc) and width (distance transform) -> the
+//   skeleton ordered into a path (longest path of each skeleton piece by a double breadth-first
+//   sweep, pieces chained along the vein's principal axis; hand-written) -> B-spline in image x-y
+//   -> corresponding points on the left and right splines -> Triangulate -> 3D B-spline in W.
+//
+// Correspondence method: epipolar. For each sample of the left image spline, the right image
+// spline is intersected with its epipolar line (the fundamental matrix of the two camera
+// matrices; for a rectified pair this is "the same row"). Samples where the spline runs within
+// min_epipolar_angle_rad of the epipolar line are skipped (depth is ill-conditioned there), as are
+// samples not on detected vein pixels in both images (hidden or off the ends). The paper's x-z
+// alternative (depth from the SGBM disparity along the skeleton) is not implemented here.
+//
+// Occlusion (003: "the initial unoccluded spline representation is stored. When occlusion of the
+// vein is detected, ICP is used to register the occluded vein with the initial vein and fill in
+// occluded parts"): the tracker keeps the last unoccluded 3D vein. Each frame it projects that
+// reference into both images; the fraction of it lying on detected vein pixels is the visible
+// fraction. Below `unoccluded_fraction`, the visible 3D points are registered to the reference
+// with registration::IcpAlign (PCL point-to-point ICP) and the hidden part is filled with the
+// reference moved by the ICP transform.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+#include "vsfix/fixtures/bspline.h"
+#include "vsfix/registration/bspline_fit.h"
+#include "vsfix/registration/camera.h"
+#include "vsfix/registration/icp.h"
+
+namespace vsfix::perception {
+
+/// HSV thresholds in OpenCV's 8-bit convention (H in [0, 180), S and V in [0, 255]).
+struct HsvRange {
+  int hue_min = 0;  ///< hue_min > hue_max means a range that wraps through 0 (red)
+  int hue_max = 0;
+  int saturation_min = 0;
+  int value_min = 0;
+};
+
+struct VeinTrackerConfig {
+  HsvRange red{170, 10, 90, 25};
+  int min_component_area_px = 40;  ///< smaller red components are ignored
+  int min_vein_area_px = 400;      ///< all kept components together; below: kTooSmall
+  double min_elongation = 3.0;     ///< sqrt of the ratio of a component's second moments
+  int min_path_points = 20;        ///< skeleton points of one image; below: kTooSmall
+  registration::BSplineFitConfig image_fit{3, 16, 1e-5};  ///< in pixels (u, v, 0)
+  registration::BSplineFitConfig curve_fit{3, 12, 1e-5};  ///< in W, metres
+  int samples = 200;                       ///< correspondence samples along the left spline
+  double min_epipolar_angle_rad = 0.26;    ///< ~15 deg between the spline and the epipolar line
+  double mask_tolerance_px = 2.0;          ///< a spline sample counts as seen this close to the vein
+  double max_reprojection_px = 1.5;        ///< triangulated samples above this are dropped
+  int min_points_3d = 20;                  ///< fewer triangulated samples: kNoCorrespondence
+  double unoccluded_fraction = 0.97;       ///< visible fraction at or above which nothing is hidden
+  double min_visible_fraction = 0.3;       ///< below: kOccluded (too little to register)
+  int reference_samples = 400;             ///< points of the stored vein (ICP target, fill source)
+  registration::IcpConfig icp{50, 1e-14, 0.5e-3};
+  /// Throws core::InputError naming the field.
+  void Validate() const;
+};
+
+enum class VeinStatus {
+  kOk,                   ///< fully visible; the curve is this frame's and becomes the reference
+  kFilled,               ///< partly hidden; hidden part filled from the reference moved by ICP
+  kPartialNoReference,   ///< partly hidden before any unoccluded view: the visible part only
+  kOccluded,             ///< too little visible (or ICP failed): the stored reference, unmoved
+  kNoVein,               ///< no elongated red component
+  kTooSmall,             ///< red found, but smaller than min_vein_area_px / min_path_points
+  kNoCorrespondence,     ///< too few left/right correspondences triangulated
+  kEmptyImage,
+  kSizeMismatch,
+  kUnsupportedType,  ///< not CV_8UC3 (BGR)
+};
+/// One line saying what happened, for logs.
+std::string Describe(VeinStatus status);
+
+/// The vein in one image.
+struct VeinImageDetection {
+  VeinStatus status = VeinStatus::kOk;  ///< kOk, kNoVein, kTooSmall or a bad-input status
+  std::vector<Eigen::Vector2d> path_px;  ///< ordered skeleton pixels (u, v), chained pieces
+  int pieces = 0;                        ///< skeleton pieces chained (2+ when the tool cuts it)
+  double max_gap_px = 0.0;               ///< largest jump between chained pieces
+  double width_px = 0.0;                 ///< 2 x median distance-transform value on the skeleton
+  int area_px = 0;                       ///< pixels of the kept components
+  cv::Mat mask;                          ///< CV_8U, 255 on the kept components (full image)
+};
+
+/// Colour threshold, blob filter, skeleton and ordered path of the vein in one BGR image.
+/// Never throws for image content; bad input is a status.
+VeinImageDetection DetectVeinInImage(const cv::Mat& bgr, const VeinTrackerConfig& config);
+
+struct VeinResult {
+  VeinStatus status = VeinStatus::kNoVein;
+  /// The vein in W (m): this frame's, filled, or the stored one (see status); empty otherwise.
+  std::optional<fixtures::BSplineCurve> curve_W;
+  /// The ordered points the curve was fitted to (W, m) and which of them were filled.
+  std::vector<Eigen::Vector3d> points_W;
+  std::vector<std::uint8_t> filled_point;
+  double visible_fraction = 0.0;  ///< of the stored vein, seen in both images; 1 without one
+  bool filled = false;            ///< some points come from the reference
+  double icp_fitness_m2 = 0.0;
+  Eigen::Matrix4d X_current_reference = Eigen::Matrix4d::Identity();  ///< the ICP motion used
+  double width_px = 0.0;  ///< vein width in the left image
+  double seconds = 0.0;   ///< wall time of Update (steady clock)
+  bool ok() const { return curve_W.has_value(); }
+};
+
+/// Tracks the vein over frames of a fixed, calibrated stereo pair. Not thread-safe.
+class VeinTracker {
+ public:
+  /// M_L, M_R: camera matrices (W to pixels). Validates the config (throws core::InputError).
+  VeinTracker(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R,
+              const VeinTrackerConfig& config = {});
+
+  /// One stereo pair (BGR, same size). Never throws for image content; bad input is a status.
+  VeinResult Update(const cv::Mat& left, const cv::Mat& right);
+  /// Forgets the stored unoccluded vein.
+  void Reset();
+  /// The stored unoccluded vein (W, m), if any.
+  const std::optional<fixtures::BSplineCurve>& reference() const { return reference_curve_; }
+
+ private:
+  registration::CameraMatrix M_L_;
+  registration::CameraMatrix M_R_;
+  Eigen::Matrix3d F_;  // fundamental matrix: x_R^T F x_L = 0
+  VeinTrackerConfig config_;
+  std::optional<fixtures::BSplineCurve> reference_curve_;
+  std::vector<Eigen::Vector3d> reference_points_;
+};
+
+struct TipTrackerConfig {
+  HsvRange paint{40, 85, 80, 40};  ///< the green-painted tip
+  int min_area_px = 30;
+  int search_radius_px = 160;  ///< around the last tip while tracked; the whole image when lost
+  double max_reprojection_px = 3.0;
+  void Validate() const;  ///< throws core::InputError naming the field
+};
+
+enum class TipStatus { kOk, kNotFound, kTriangulationFailed, kEmptyImage, kSizeMismatch,
+                       kUnsupportedType };
+std::string Describe(TipStatus status);
+
+struct TipResult {
+  TipStatus status = TipStatus::kNotFound;
+  Eigen::Vector3d tip_W = Eigen::Vector3d::Zero();  ///< m
+  Eigen::Vector2d tip_L_px = Eigen::Vector2d::Zero();
+  Eigen::Vector2d tip_R_px = Eigen::Vector2d::Zero();
+  double reprojection_rms_px = 0.0;
+  bool ok() const { return status == TipStatus::kOk; }
+};
+
+/// The painted tool tip in one image: largest paint-coloured blob (inside `roi` when not empty);
+/// the tip is the blob's extreme point along its principal axis at its narrower end. nullopt when
+/// no blob reaches min_area_px.
+std::optional<Eigen::Vector2d> DetectTipInImage(const cv::Mat& bgr, const TipTrackerConfig& config,
+                                                const cv::Rect& roi = {});
+
+/// Blob tracking of the painted tip in both images, triangulated (registration::Triangulate).
+class TipTracker {
+ public:
+  TipTracker(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R,
+             const TipTrackerConfig& config = {});
+  TipResult Update(const cv::Mat& left, const cv::Mat& right);
+  void Reset();
+
+ private:
+  registration::CameraMatrix M_L_;
+  registration::CameraMatrix M_R_;
+  TipTrackerConfig config_;
+  std::optional<Eigen::Vector2d> last_L_;
+  std::optional<Eigen::Vector2d> last_R_;
+};
+
+}  // namespace vsfix::perception

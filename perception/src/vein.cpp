@@ -1,0 +1,674 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/perception/vein.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <numeric>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc.hpp>
+#include <sstream>
+
+#include "vsfix/core/error.h"
+#include "vsfix/registration/triangulation.h"
+
+namespace vsfix::perception {
+namespace {
+
+void Require(bool ok, const std::string& field, const std::string& what, double value) {
+  if (ok) return;
+  std::ostringstream os;
+  os << field << " must be " << what << ", got " << value;
+  throw core::InputError(os.str());
+}
+
+void ValidateHsv(const HsvRange& r, const std::string& field) {
+  Require(r.hue_min >= 0 && r.hue_min < 180, field + ".hue_min", "in [0, 180)", r.hue_min);
+  Require(r.hue_max >= 0 && r.hue_max < 180, field + ".hue_max", "in [0, 180)", r.hue_max);
+  Require(r.saturation_min >= 0 && r.saturation_min <= 255, field + ".saturation_min",
+          "in [0, 255]", r.saturation_min);
+  Require(r.value_min >= 0 && r.value_min <= 255, field + ".value_min", "in [0, 255]",
+          r.value_min);
+}
+
+// 255 where the HSV pixel is inside the range (hue wrapping through 0 when hue_min > hue_max).
+cv::Mat HsvMask(const cv::Mat& hsv, const HsvRange& r) {
+  cv::Mat mask;
+  if (r.hue_min <= r.hue_max) {
+    cv::inRange(hsv, cv::Scalar(r.hue_min, r.saturation_min, r.value_min),
+                cv::Scalar(r.hue_max, 255, 255), mask);
+  } else {
+    cv::Mat high;
+    cv::inRange(hsv, cv::Scalar(0, r.saturation_min, r.value_min), cv::Scalar(r.hue_max, 255, 255),
+                mask);
+    cv::inRange(hsv, cv::Scalar(r.hue_min, r.saturation_min, r.value_min),
+                cv::Scalar(179, 255, 255), high);
+    mask |= high;
+  }
+  return mask;
+}
+
+bool NearMask(const cv::Mat& mask, const Eigen::Vector2d& p, double tolerance_px) {
+  const int r = static_cast<int>(std::ceil(tolerance_px));
+  const int u = static_cast<int>(std::lround(p.x()));
+  const int v = static_cast<int>(std::lround(p.y()));
+  const double r2 = tolerance_px * tolerance_px;
+  for (int dv = -r; dv <= r; ++dv) {
+    const int y = v + dv;
+    if (y < 0 || y >= mask.rows) continue;
+    const uchar* row = mask.ptr<uchar>(y);
+    for (int du = -r; du <= r; ++du) {
+      const int x = u + du;
+      if (x < 0 || x >= mask.cols || du * du + dv * dv > r2) continue;
+      if (row[x]) return true;
+    }
+  }
+  return false;
+}
+
+Eigen::Vector2d ProjectPx(const registration::CameraMatrix& M, const Eigen::Vector3d& P_W) {
+  const Eigen::Vector3d x = M * P_W.homogeneous();
+  return x.hnormalized();
+}
+
+// Longest path through one skeleton piece: breadth-first sweep from any pixel to the farthest
+// one a, then from a to the farthest b; the path b -> a (exact on trees, a close approximation
+// on skeletons with small loops). `index` maps pixels to node ids (-1 = background).
+std::vector<int> LongestPath(const std::vector<cv::Point>& nodes, const cv::Mat& index, int start,
+                             std::vector<int>& dist, std::vector<int>& parent) {
+  auto bfs = [&](int from) {
+    std::deque<int> queue{from};
+    dist[from] = 0;
+    parent[from] = -1;
+    std::vector<int> visited{from};
+    int last = from;
+    while (!queue.empty()) {
+      const int n = queue.front();
+      queue.pop_front();
+      last = n;
+      const cv::Point p = nodes[n];
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          if (!dx && !dy) continue;
+          const int x = p.x + dx;
+          const int y = p.y + dy;
+          if (x < 0 || y < 0 || x >= index.cols || y >= index.rows) continue;
+          const int m = index.at<int>(y, x);
+          if (m < 0 || dist[m] >= 0) continue;
+          dist[m] = dist[n] + 1;
+          parent[m] = n;
+          visited.push_back(m);
+          queue.push_back(m);
+        }
+      }
+    }
+    return std::make_pair(last, visited);
+  };
+  auto [a, first] = bfs(start);
+  for (int n : first) dist[n] = -1;
+  auto [b, second] = bfs(a);
+  std::vector<int> path;
+  for (int n = b; n >= 0; n = parent[n]) path.push_back(n);
+  // Leave the piece's nodes marked as visited (dist >= 0) for the caller.
+  (void)second;
+  return path;
+}
+
+}  // namespace
+
+void VeinTrackerConfig::Validate() const {
+  ValidateHsv(red, "vein.red");
+  Require(min_component_area_px >= 1, "vein.min_component_area_px", ">= 1", min_component_area_px);
+  Require(min_vein_area_px >= 1, "vein.min_vein_area_px", ">= 1", min_vein_area_px);
+  Require(min_elongation >= 1.0, "vein.min_elongation", ">= 1", min_elongation);
+  Require(min_path_points >= 4, "vein.min_path_points", ">= 4", min_path_points);
+  image_fit.Validate();
+  curve_fit.Validate();
+  Require(samples >= 10, "vein.samples", ">= 10", samples);
+  Require(min_epipolar_angle_rad >= 0 && min_epipolar_angle_rad < 1.5, "vein.min_epipolar_angle_rad",
+          "in [0, 1.5)", min_epipolar_angle_rad);
+  Require(mask_tolerance_px >= 0 && mask_tolerance_px <= 10, "vein.mask_tolerance_px",
+          "in [0, 10]", mask_tolerance_px);
+  Require(max_reprojection_px > 0, "vein.max_reprojection_px", "> 0", max_reprojection_px);
+  Require(min_points_3d > curve_fit.control_points, "vein.min_points_3d",
+          "> curve_fit.control_points", min_points_3d);
+  Require(unoccluded_fraction > 0 && unoccluded_fraction <= 1, "vein.unoccluded_fraction",
+          "in (0, 1]", unoccluded_fraction);
+  Require(min_visible_fraction > 0 && min_visible_fraction <= unoccluded_fraction,
+          "vein.min_visible_fraction", "in (0, unoccluded_fraction]", min_visible_fraction);
+  Require(reference_samples >= 10, "vein.reference_samples", ">= 10", reference_samples);
+  icp.Validate();
+}
+
+std::string Describe(VeinStatus status) {
+  switch (status) {
+    case VeinStatus::kOk: return "vein fully visible";
+    case VeinStatus::kFilled: return "vein partly occluded, filled from the stored vein by ICP";
+    case VeinStatus::kPartialNoReference:
+      return "vein partly occluded and no unoccluded view stored yet: visible part only";
+    case VeinStatus::kOccluded: return "vein occluded: the stored vein, not updated";
+    case VeinStatus::kNoVein: return "no vein (no elongated red component)";
+    case VeinStatus::kTooSmall: return "vein too small (too few red pixels or skeleton points)";
+    case VeinStatus::kNoCorrespondence: return "too few left/right vein correspondences";
+    case VeinStatus::kEmptyImage: return "empty image";
+    case VeinStatus::kSizeMismatch: return "left and right images differ in size";
+    case VeinStatus::kUnsupportedType: return "image is not 8-bit BGR";
+  }
+  return "unknown vein status";
+}
+
+VeinImageDetection DetectVeinInImage(const cv::Mat& bgr, const VeinTrackerConfig& config) {
+  VeinImageDetection det;
+  if (bgr.empty()) {
+    det.status = VeinStatus::kEmptyImage;
+    return det;
+  }
+  if (bgr.type() != CV_8UC3) {
+    det.status = VeinStatus::kUnsupportedType;
+    return det;
+  }
+  cv::Mat hsv;
+  cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
+  const cv::Mat red = HsvMask(hsv, config.red);
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(red, labels, stats, centroids, 8, CV_32S);
+  // Blob filter: area, then elongation from the component's second moments.
+  std::vector<std::uint8_t> keep(static_cast<std::size_t>(n), 0);
+  bool any_red = false, any_large = false;
+  cv::Rect box;
+  for (int k = 1; k < n; ++k) {
+    any_red = true;
+    const int area = stats.at<int>(k, cv::CC_STAT_AREA);
+    if (area < config.min_component_area_px) continue;
+    any_large = true;
+    const cv::Rect r(stats.at<int>(k, cv::CC_STAT_LEFT), stats.at<int>(k, cv::CC_STAT_TOP),
+                     stats.at<int>(k, cv::CC_STAT_WIDTH), stats.at<int>(k, cv::CC_STAT_HEIGHT));
+    const cv::Moments m = cv::moments(labels(r) == k, true);
+    const double a = m.mu20 / m.m00, b = m.mu11 / m.m00, c = m.mu02 / m.m00;
+    const double root = std::sqrt(0.25 * (a - c) * (a - c) + b * b);
+    const double l1 = 0.5 * (a + c) + root, l2 = 0.5 * (a + c) - root;
+    const double elongation = l2 > 1e-9 ? std::sqrt(l1 / l2) : 1e9;
+    if (elongation < config.min_elongation) continue;
+    keep[static_cast<std::size_t>(k)] = 1;
+    det.area_px += area;
+    box = box.area() == 0 ? r : (box | r);
+  }
+  if (det.area_px == 0) {
+    det.status = any_red && !any_large ? VeinStatus::kTooSmall : VeinStatus::kNoVein;
+    return det;
+  }
+  if (det.area_px < config.min_vein_area_px) {
+    det.status = VeinStatus::kTooSmall;
+    return det;
+  }
+  det.mask = cv::Mat::zeros(bgr.size(), CV_8U);
+  for (int y = box.y; y < box.y + box.height; ++y) {
+    const int* l = labels.ptr<int>(y);
+    uchar* out = det.mask.ptr<uchar>(y);
+    for (int x = box.x; x < box.x + box.width; ++x)
+      if (keep[static_cast<std::size_t>(l[x])]) out[x] = 255;
+  }
+  // Skeleton and width inside the blobs' box (plus a border so thinning sees background).
+  const cv::Rect crop = (box + cv::Size(4, 4) - cv::Point(2, 2)) & cv::Rect(cv::Point(), bgr.size());
+  const cv::Mat blob = det.mask(crop);
+  cv::Mat skeleton, dist;
+  cv::ximgproc::thinning(blob, skeleton, cv::ximgproc::THINNING_ZHANGSUEN);
+  cv::distanceTransform(blob, dist, cv::DIST_L2, cv::DIST_MASK_5);
+  std::vector<cv::Point> nodes;
+  cv::findNonZero(skeleton, nodes);
+  if (static_cast<int>(nodes.size()) < config.min_path_points) {
+    det.status = VeinStatus::kTooSmall;
+    return det;
+  }
+  cv::Mat index(crop.size(), CV_32S, cv::Scalar(-1));
+  std::vector<float> widths;
+  widths.reserve(nodes.size());
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    index.at<int>(nodes[i]) = static_cast<int>(i);
+    widths.push_back(dist.at<float>(nodes[i]));
+  }
+  std::nth_element(widths.begin(), widths.begin() + widths.size() / 2, widths.end());
+  // The distance to the nearest background pixel centre is half the width plus half a pixel.
+  det.width_px = std::max(0.0, 2.0 * widths[widths.size() / 2] - 1.0);
+  // Order: the longest path of each skeleton piece, pieces chained along the principal axis.
+  std::vector<int> node_dist(nodes.size(), -1), parent(nodes.size(), -1);
+  std::vector<std::vector<Eigen::Vector2d>> pieces;
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    if (node_dist[i] >= 0) continue;
+    const std::vector<int> path = LongestPath(nodes, index, static_cast<int>(i), node_dist, parent);
+    if (path.size() < 5) continue;  // spurs of isolated specks
+    std::vector<Eigen::Vector2d> piece;
+    piece.reserve(path.size());
+    for (int id : path) piece.emplace_back(nodes[id].x + crop.x, nodes[id].y + crop.y);
+    pieces.push_back(std::move(piece));
+  }
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  std::size_t count = 0;
+  for (const auto& piece : pieces)
+    for (const auto& p : piece) mean += p, ++count;
+  if (count < static_cast<std::size_t>(config.min_path_points)) {
+    det.status = VeinStatus::kTooSmall;
+    return det;
+  }
+  mean /= static_cast<double>(count);
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& piece : pieces)
+    for (const auto& p : piece) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  Eigen::Vector2d axis = eig.eigenvectors().col(1);
+  // A sign both images agree on: downward for a mostly vertical vein, else rightward.
+  if ((std::abs(axis.y()) >= std::abs(axis.x()) ? axis.y() : axis.x()) < 0) axis = -axis;
+  for (auto& piece : pieces) {
+    if (axis.dot(piece.back() - piece.front()) < 0) std::reverse(piece.begin(), piece.end());
+  }
+  std::vector<std::size_t> order(pieces.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return axis.dot(pieces[a][pieces[a].size() / 2]) < axis.dot(pieces[b][pieces[b].size() / 2]);
+  });
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const auto& piece = pieces[order[k]];
+    if (!det.path_px.empty())
+      det.max_gap_px = std::max(det.max_gap_px, (piece.front() - det.path_px.back()).norm());
+    det.path_px.insert(det.path_px.end(), piece.begin(), piece.end());
+  }
+  det.pieces = static_cast<int>(pieces.size());
+  det.status = VeinStatus::kOk;
+  return det;
+}
+
+namespace {
+
+// Fundamental matrix of two camera matrices (Hartley & Zisserman result 9.1):
+// F = [e_R]_x M_R M_L^+ with e_R = M_R C_L, so that x_R^T F x_L = 0.
+Eigen::Matrix3d FundamentalMatrix(const registration::CameraMatrix& M_L,
+                                  const registration::CameraMatrix& M_R) {
+  Eigen::JacobiSVD<Eigen::Matrix<double, 3, 4>> svd(M_L, Eigen::ComputeFullV);
+  const Eigen::Vector4d C_L = svd.matrixV().col(3);
+  const Eigen::Vector3d e = M_R * C_L;
+  Eigen::Matrix3d ex;
+  ex << 0, -e.z(), e.y(), e.z(), 0, -e.x(), -e.y(), e.x(), 0;
+  const Eigen::Matrix<double, 4, 3> pinv =
+      M_L.transpose() * (M_L * M_L.transpose()).inverse();
+  return ex * M_R * pinv;
+}
+
+std::optional<fixtures::BSplineCurve> FitImageSpline(const std::vector<Eigen::Vector2d>& path,
+                                                     const registration::BSplineFitConfig& base) {
+  registration::BSplineFitConfig config = base;
+  config.control_points =
+      std::max(config.degree + 1,
+               std::min(config.control_points, static_cast<int>(path.size()) / 8));
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(path.size());
+  for (const auto& p : path) points.emplace_back(p.x(), p.y(), 0.0);
+  try {
+    return registration::FitBSplineCurve(points, config).curve;
+  } catch (const core::InputError&) {
+    // Degenerate paths (all points together) were screened by min_path_points; anything left is
+    // not a vein.
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
+VeinTracker::VeinTracker(const registration::CameraMatrix& M_L,
+                         const registration::CameraMatrix& M_R, const VeinTrackerConfig& config)
+    : M_L_(M_L), M_R_(M_R), F_(FundamentalMatrix(M_L, M_R)), config_(config) {
+  config_.Validate();
+  Require(M_L_.allFinite() && M_R_.allFinite(), "vein tracker camera matrices", "finite", 0);
+}
+
+void VeinTracker::Reset() {
+  reference_curve_.reset();
+  reference_points_.clear();
+}
+
+VeinResult VeinTracker::Update(const cv::Mat& left, const cv::Mat& right) {
+  const auto start = std::chrono::steady_clock::now();
+  VeinResult result;
+  auto finish = [&](VeinStatus status) {
+    result.status = status;
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+  };
+  auto stored = [&](double visible) {
+    result.visible_fraction = visible;
+    if (!reference_curve_) return finish(VeinStatus::kOccluded);
+    result.curve_W = reference_curve_;
+    result.points_W = reference_points_;
+    result.filled_point.assign(reference_points_.size(), 1);
+    result.filled = true;
+    return finish(VeinStatus::kOccluded);
+  };
+  if (left.empty() || right.empty()) return finish(VeinStatus::kEmptyImage);
+  if (left.size() != right.size()) return finish(VeinStatus::kSizeMismatch);
+  if (left.type() != CV_8UC3 || right.type() != CV_8UC3)
+    return finish(VeinStatus::kUnsupportedType);
+
+  const VeinImageDetection det_L = DetectVeinInImage(left, config_);
+  const VeinImageDetection det_R = DetectVeinInImage(right, config_);
+  result.width_px = det_L.width_px;
+  // Fraction of the stored vein seen on vein pixels in both images.
+  auto visible = [&](const Eigen::Vector3d& P_W) {
+    return !det_L.mask.empty() && !det_R.mask.empty() &&
+           NearMask(det_L.mask, ProjectPx(M_L_, P_W), config_.mask_tolerance_px) &&
+           NearMask(det_R.mask, ProjectPx(M_R_, P_W), config_.mask_tolerance_px);
+  };
+  std::vector<std::uint8_t> reference_seen(reference_points_.size(), 0);
+  double visible_fraction = 1.0;
+  if (reference_curve_) {
+    int seen = 0;
+    for (std::size_t i = 0; i < reference_points_.size(); ++i) {
+      reference_seen[i] = visible(reference_points_[i]) ? 1 : 0;
+      seen += reference_seen[i];
+    }
+    visible_fraction = static_cast<double>(seen) / static_cast<double>(reference_points_.size());
+  }
+  for (const VeinImageDetection* det : {&det_L, &det_R}) {
+    if (det->status != VeinStatus::kOk) {
+      if (reference_curve_) return stored(visible_fraction);
+      return finish(det->status);
+    }
+  }
+  const auto spline_L = FitImageSpline(det_L.path_px, config_.image_fit);
+  const auto spline_R = FitImageSpline(det_R.path_px, config_.image_fit);
+  if (!spline_L || !spline_R) {
+    if (reference_curve_) return stored(visible_fraction);
+    return finish(VeinStatus::kTooSmall);
+  }
+
+  // Epipolar correspondences along the left spline.
+  const int n_R = 2 * config_.samples;
+  std::vector<double> u_R(static_cast<std::size_t>(n_R));
+  std::vector<Eigen::Vector2d> x_R(static_cast<std::size_t>(n_R));
+  for (int j = 0; j < n_R; ++j) {
+    u_R[j] = spline_R->MinParameter() +
+             (spline_R->MaxParameter() - spline_R->MinParameter()) * j / (n_R - 1);
+    x_R[j] = spline_R->Evaluate(u_R[j]).head<2>();
+  }
+  const double min_sin = std::sin(config_.min_epipolar_angle_rad);
+  std::vector<Eigen::Vector3d> measured;
+  measured.reserve(static_cast<std::size_t>(config_.samples));
+  double last_match = -1.0;
+  for (int i = 0; i < config_.samples; ++i) {
+    const double u = spline_L->MinParameter() +
+                     (spline_L->MaxParameter() - spline_L->MinParameter()) * i /
+                         (config_.samples - 1);
+    const fixtures::CurvePoint c_L = spline_L->EvaluateWithDerivatives(u);
+    const Eigen::Vector2d p_L = c_L.position.head<2>();
+    if (!NearMask(det_L.mask, p_L, config_.mask_tolerance_px)) continue;
+    Eigen::Vector3d line = F_ * p_L.homogeneous();
+    const double norm = line.head<2>().norm();
+    if (norm < 1e-15) continue;
+    line /= norm;
+    if (std::abs(line.head<2>().dot(c_L.d1.head<2>().normalized())) < min_sin) continue;
+    // The crossing of the right spline with the epipolar line nearest the previous match (or,
+    // for the first, nearest the same normalised parameter).
+    const double expected = last_match >= 0 ? last_match
+                                            : spline_R->MinParameter() +
+                                                  (spline_R->MaxParameter() -
+                                                   spline_R->MinParameter()) * i /
+                                                      (config_.samples - 1);
+    int best = -1;
+    double best_gap = 1e300;
+    for (int j = 0; j + 1 < n_R; ++j) {
+      const double g0 = line.dot(x_R[j].homogeneous());
+      const double g1 = line.dot(x_R[j + 1].homogeneous());
+      if ((g0 > 0) == (g1 > 0) && g0 != 0) continue;
+      const double gap = std::abs(0.5 * (u_R[j] + u_R[j + 1]) - expected);
+      if (gap < best_gap) best_gap = gap, best = j;
+    }
+    if (best < 0) continue;
+    double a = u_R[best], b = u_R[best + 1];
+    double g_a = line.dot(x_R[best].homogeneous());
+    for (int it = 0; it < 30; ++it) {  // bisection to ~1e-9 of a sample interval
+      const double m = 0.5 * (a + b);
+      const double g_m = line.dot(spline_R->Evaluate(m).head<2>().homogeneous());
+      if ((g_m > 0) == (g_a > 0)) a = m, g_a = g_m;
+      else b = m;
+    }
+    const double u_match = 0.5 * (a + b);
+    const fixtures::CurvePoint c_R = spline_R->EvaluateWithDerivatives(u_match);
+    const Eigen::Vector2d p_R = c_R.position.head<2>();
+    if (std::abs(line.head<2>().dot(c_R.d1.head<2>().normalized())) < min_sin) continue;
+    if (!NearMask(det_R.mask, p_R, config_.mask_tolerance_px)) continue;
+    const registration::TriangulationResult tri =
+        registration::Triangulate(M_L_, M_R_, p_L, p_R);
+    if (!tri.ok || tri.reprojection_rms_px > config_.max_reprojection_px) continue;
+    measured.push_back(tri.P_W);
+    last_match = u_match;
+  }
+  if (static_cast<int>(measured.size()) < config_.min_points_3d) {
+    if (reference_curve_) return stored(visible_fraction);
+    return finish(VeinStatus::kNoCorrespondence);
+  }
+  auto fit = [&](const std::vector<Eigen::Vector3d>& points) -> bool {
+    try {
+      result.curve_W = registration::FitBSplineCurve(points, config_.curve_fit).curve;
+      return true;
+    } catch (const core::InputError&) {
+      return false;  // degenerate (e.g. coincident) points: not a usable vein this frame
+    }
+  };
+  auto store_reference = [&]() {
+    reference_curve_ = result.curve_W;
+    reference_points_.clear();
+    const int n = config_.reference_samples;
+    for (int i = 0; i < n; ++i) {
+      const double u = reference_curve_->MinParameter() +
+                       (reference_curve_->MaxParameter() - reference_curve_->MinParameter()) * i /
+                           (n - 1);
+      reference_points_.push_back(reference_curve_->Evaluate(u));
+    }
+  };
+
+  const bool unbroken = det_L.pieces == 1 && det_R.pieces == 1;
+  if ((reference_curve_ && visible_fraction >= config_.unoccluded_fraction) ||
+      (!reference_curve_ && unbroken)) {
+    if (!fit(measured)) return finish(VeinStatus::kNoCorrespondence);
+    result.points_W = measured;
+    result.filled_point.assign(measured.size(), 0);
+    result.visible_fraction = 1.0;
+    store_reference();
+    return finish(VeinStatus::kOk);
+  }
+  if (!reference_curve_) {
+    if (!fit(measured)) return finish(VeinStatus::kNoCorrespondence);
+    result.points_W = measured;
+    result.filled_point.assign(measured.size(), 0);
+    result.visible_fraction = std::numeric_limits<double>::quiet_NaN();
+    return finish(VeinStatus::kPartialNoReference);
+  }
+  if (visible_fraction < config_.min_visible_fraction) return stored(visible_fraction);
+
+  // Register the visible part to the stored vein and fill what is hidden.
+  std::vector<Eigen::Vector3f> source, target;
+  source.reserve(measured.size());
+  target.reserve(reference_points_.size());
+  for (const auto& p : measured) source.push_back(p.cast<float>());
+  for (const auto& p : reference_points_) target.push_back(p.cast<float>());
+  const registration::IcpResult icp = registration::IcpAlign(source, target, config_.icp);
+  if (!icp.converged) return stored(visible_fraction);
+  const Eigen::Matrix4d X_reference_current = icp.transform;
+  const Eigen::Matrix4d X_current_reference = X_reference_current.inverse();
+  // Order every point by the index of the stored sample it lies at.
+  std::vector<std::pair<double, std::size_t>> keyed;  // (key, index into points)
+  std::vector<Eigen::Vector3d> points;
+  std::vector<std::uint8_t> filled;
+  for (std::size_t k = 0; k < measured.size(); ++k) {
+    const Eigen::Vector3d q = (X_reference_current * measured[k].homogeneous()).head<3>();
+    std::size_t nearest = 0;
+    double best = 1e300;
+    for (std::size_t i = 0; i < reference_points_.size(); ++i) {
+      const double d = (reference_points_[i] - q).squaredNorm();
+      if (d < best) best = d, nearest = i;
+    }
+    keyed.emplace_back(static_cast<double>(nearest) + 1e-6 * static_cast<double>(k),
+                       points.size());
+    points.push_back(measured[k]);
+    filled.push_back(0);
+  }
+  for (std::size_t i = 0; i < reference_points_.size(); ++i) {
+    if (reference_seen[i]) continue;
+    keyed.emplace_back(static_cast<double>(i) + 0.5, points.size());
+    points.push_back((X_current_reference * reference_points_[i].homogeneous()).head<3>());
+    filled.push_back(1);
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (const auto& [key, index] : keyed) {
+    result.points_W.push_back(points[index]);
+    result.filled_point.push_back(filled[index]);
+  }
+  if (!fit(result.points_W)) return stored(visible_fraction);
+  result.visible_fraction = visible_fraction;
+  result.filled = true;
+  result.icp_fitness_m2 = icp.fitness;
+  result.X_current_reference = X_current_reference;
+  return finish(VeinStatus::kFilled);
+}
+
+// ---- tool tip ----------------------------------------------------------------------------------
+
+void TipTrackerConfig::Validate() const {
+  ValidateHsv(paint, "tip.paint");
+  Require(min_area_px >= 1, "tip.min_area_px", ">= 1", min_area_px);
+  Require(search_radius_px >= 8, "tip.search_radius_px", ">= 8", search_radius_px);
+  Require(max_reprojection_px > 0, "tip.max_reprojection_px", "> 0", max_reprojection_px);
+}
+
+std::string Describe(TipStatus status) {
+  switch (status) {
+    case TipStatus::kOk: return "tip found";
+    case TipStatus::kNotFound: return "no painted tip in one of the images";
+    case TipStatus::kTriangulationFailed: return "tip triangulation failed";
+    case TipStatus::kEmptyImage: return "empty image";
+    case TipStatus::kSizeMismatch: return "left and right images differ in size";
+    case TipStatus::kUnsupportedType: return "image is not 8-bit BGR";
+  }
+  return "unknown tip status";
+}
+
+std::optional<Eigen::Vector2d> DetectTipInImage(const cv::Mat& bgr, const TipTrackerConfig& config,
+                                                const cv::Rect& roi) {
+  if (bgr.empty() || bgr.type() != CV_8UC3) return std::nullopt;
+  const cv::Rect area =
+      roi.area() > 0 ? (roi & cv::Rect(cv::Point(), bgr.size())) : cv::Rect(cv::Point(), bgr.size());
+  if (area.area() == 0) return std::nullopt;
+  cv::Mat hsv;
+  cv::cvtColor(bgr(area), hsv, cv::COLOR_BGR2HSV);
+  const cv::Mat mask = HsvMask(hsv, config.paint);
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  int best = -1, best_area = config.min_area_px - 1;
+  for (int k = 1; k < n; ++k) {
+    if (stats.at<int>(k, cv::CC_STAT_AREA) > best_area)
+      best = k, best_area = stats.at<int>(k, cv::CC_STAT_AREA);
+  }
+  if (best < 0) return std::nullopt;
+  std::vector<Eigen::Vector2d> pixels;
+  pixels.reserve(static_cast<std::size_t>(best_area));
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* row = labels.ptr<int>(y);
+    for (int x = 0; x < labels.cols; ++x) {
+      if (row[x] != best) continue;
+      pixels.emplace_back(x + area.x, y + area.y);
+      mean += pixels.back();
+    }
+  }
+  mean /= static_cast<double>(pixels.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& p : pixels) cov += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  const Eigen::Vector2d axis = eig.eigenvectors().col(1);
+  const Eigen::Vector2d normal(-axis.y(), axis.x());
+  double lo = 1e300, hi = -1e300;
+  for (const auto& p : pixels) {
+    const double s = axis.dot(p - mean);
+    lo = std::min(lo, s), hi = std::max(hi, s);
+  }
+  // The tapered tip is the narrower end: compare the spread across the axis near each end.
+  const double band = 0.2 * (hi - lo);
+  double spread_lo = 0, spread_hi = 0;
+  int count_lo = 0, count_hi = 0;
+  for (const auto& p : pixels) {
+    const double s = axis.dot(p - mean);
+    const double w = std::abs(normal.dot(p - mean));
+    if (s <= lo + band) spread_lo += w, ++count_lo;
+    if (s >= hi - band) spread_hi += w, ++count_hi;
+  }
+  const bool tip_at_lo = spread_lo * std::max(count_hi, 1) <= spread_hi * std::max(count_lo, 1);
+  const double extreme = tip_at_lo ? lo : hi;
+  // The extreme point: centred across the axis on the last pixel and a half of the blob's end.
+  Eigen::Vector2d end = Eigen::Vector2d::Zero();
+  int count = 0;
+  for (const auto& p : pixels) {
+    if (std::abs(axis.dot(p - mean) - extreme) <= 1.5) end += p, ++count;
+  }
+  end /= static_cast<double>(count);
+  return Eigen::Vector2d(end + axis * (mean + axis * extreme - end).dot(axis));
+}
+
+TipTracker::TipTracker(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R,
+                       const TipTrackerConfig& config)
+    : M_L_(M_L), M_R_(M_R), config_(config) {
+  config_.Validate();
+}
+
+void TipTracker::Reset() {
+  last_L_.reset();
+  last_R_.reset();
+}
+
+TipResult TipTracker::Update(const cv::Mat& left, const cv::Mat& right) {
+  TipResult result;
+  if (left.empty() || right.empty()) {
+    result.status = TipStatus::kEmptyImage;
+    return result;
+  }
+  if (left.size() != right.size()) {
+    result.status = TipStatus::kSizeMismatch;
+    return result;
+  }
+  if (left.type() != CV_8UC3 || right.type() != CV_8UC3) {
+    result.status = TipStatus::kUnsupportedType;
+    return result;
+  }
+  // Blob tracking: search near the last position, the whole image when that fails.
+  auto track = [&](const cv::Mat& image, std::optional<Eigen::Vector2d>& last) {
+    std::optional<Eigen::Vector2d> found;
+    if (last) {
+      const int r = config_.search_radius_px;
+      const cv::Rect roi(static_cast<int>(last->x()) - r, static_cast<int>(last->y()) - r, 2 * r,
+                         2 * r);
+      found = DetectTipInImage(image, config_, roi);
+    }
+    if (!found) found = DetectTipInImage(image, config_);
+    last = found;
+    return found;
+  };
+  const auto p_L = track(left, last_L_);
+  const auto p_R = track(right, last_R_);
+  if (!p_L || !p_R) {
+    result.status = TipStatus::kNotFound;
+    return result;
+  }
+  result.tip_L_px = *p_L;
+  result.tip_R_px = *p_R;
+  const registration::TriangulationResult tri = registration::Triangulate(M_L_, M_R_, *p_L, *p_R);
+  result.reprojection_rms_px = tri.reprojection_rms_px;
+  if (!tri.ok || tri.reprojection_rms_px > config_.max_reprojection_px) {
+    result.status = TipStatus::kTriangulationFailed;
+    return result;
+  }
+  result.tip_W = tri.P_W;
+  result.status = TipStatus::kOk;
+  return result;
+}
+
+}  // namespace vsfix::perception
