@@ -30,8 +30,7 @@ void ValidateHsv(const HsvRange& r, const std::string& field) {
   Require(r.hue_max >= 0 && r.hue_max < 180, field + ".hue_max", "in [0, 180)", r.hue_max);
   Require(r.saturation_min >= 0 && r.saturation_min <= 255, field + ".saturation_min",
           "in [0, 255]", r.saturation_min);
-  Require(r.value_min >= 0 && r.value_min <= 255, field + ".value_min", "in [0, 255]",
-          r.value_min);
+  Require(r.value_min >= 0 && r.value_min <= 255, field + ".value_min", "in [0, 255]", r.value_min);
 }
 
 // 255 where the HSV pixel is inside the range (hue wrapping through 0 when hue_min > hue_max).
@@ -125,13 +124,16 @@ void VeinTrackerConfig::Validate() const {
   Require(min_vein_area_px >= 1, "vein.min_vein_area_px", ">= 1", min_vein_area_px);
   Require(min_elongation >= 1.0, "vein.min_elongation", ">= 1", min_elongation);
   Require(min_path_points >= 4, "vein.min_path_points", ">= 4", min_path_points);
+  Require(min_piece_points >= 4, "vein.min_piece_points", ">= 4", min_piece_points);
+  Require(min_width_ratio >= 0 && min_width_ratio < 1, "vein.min_width_ratio", "in [0, 1)",
+          min_width_ratio);
   image_fit.Validate();
   curve_fit.Validate();
   Require(samples >= 10, "vein.samples", ">= 10", samples);
-  Require(min_epipolar_angle_rad >= 0 && min_epipolar_angle_rad < 1.5, "vein.min_epipolar_angle_rad",
-          "in [0, 1.5)", min_epipolar_angle_rad);
-  Require(mask_tolerance_px >= 0 && mask_tolerance_px <= 10, "vein.mask_tolerance_px",
-          "in [0, 10]", mask_tolerance_px);
+  Require(min_epipolar_angle_rad >= 0 && min_epipolar_angle_rad < 1.5,
+          "vein.min_epipolar_angle_rad", "in [0, 1.5)", min_epipolar_angle_rad);
+  Require(mask_tolerance_px >= 0 && mask_tolerance_px <= 10, "vein.mask_tolerance_px", "in [0, 10]",
+          mask_tolerance_px);
   Require(max_reprojection_px > 0, "vein.max_reprojection_px", "> 0", max_reprojection_px);
   Require(min_points_3d > curve_fit.control_points, "vein.min_points_3d",
           "> curve_fit.control_points", min_points_3d);
@@ -145,17 +147,26 @@ void VeinTrackerConfig::Validate() const {
 
 std::string Describe(VeinStatus status) {
   switch (status) {
-    case VeinStatus::kOk: return "vein fully visible";
-    case VeinStatus::kFilled: return "vein partly occluded, filled from the stored vein by ICP";
+    case VeinStatus::kOk:
+      return "vein fully visible";
+    case VeinStatus::kFilled:
+      return "vein partly occluded, filled from the stored vein by ICP";
     case VeinStatus::kPartialNoReference:
       return "vein partly occluded and no unoccluded view stored yet: visible part only";
-    case VeinStatus::kOccluded: return "vein occluded: the stored vein, not updated";
-    case VeinStatus::kNoVein: return "no vein (no elongated red component)";
-    case VeinStatus::kTooSmall: return "vein too small (too few red pixels or skeleton points)";
-    case VeinStatus::kNoCorrespondence: return "too few left/right vein correspondences";
-    case VeinStatus::kEmptyImage: return "empty image";
-    case VeinStatus::kSizeMismatch: return "left and right images differ in size";
-    case VeinStatus::kUnsupportedType: return "image is not 8-bit BGR";
+    case VeinStatus::kOccluded:
+      return "vein occluded: the stored vein, not updated";
+    case VeinStatus::kNoVein:
+      return "no vein (no elongated red component)";
+    case VeinStatus::kTooSmall:
+      return "vein too small (too few red pixels or skeleton points)";
+    case VeinStatus::kNoCorrespondence:
+      return "too few left/right vein correspondences";
+    case VeinStatus::kEmptyImage:
+      return "empty image";
+    case VeinStatus::kSizeMismatch:
+      return "left and right images differ in size";
+    case VeinStatus::kUnsupportedType:
+      return "image is not 8-bit BGR";
   }
   return "unknown vein status";
 }
@@ -212,7 +223,8 @@ VeinImageDetection DetectVeinInImage(const cv::Mat& bgr, const VeinTrackerConfig
       if (keep[static_cast<std::size_t>(l[x])]) out[x] = 255;
   }
   // Skeleton and width inside the blobs' box (plus a border so thinning sees background).
-  const cv::Rect crop = (box + cv::Size(4, 4) - cv::Point(2, 2)) & cv::Rect(cv::Point(), bgr.size());
+  const cv::Rect crop =
+      (box + cv::Size(4, 4) - cv::Point(2, 2)) & cv::Rect(cv::Point(), bgr.size());
   const cv::Mat blob = det.mask(crop);
   cv::Mat skeleton, dist;
   cv::ximgproc::thinning(blob, skeleton, cv::ximgproc::THINNING_ZHANGSUEN);
@@ -234,16 +246,30 @@ VeinImageDetection DetectVeinInImage(const cv::Mat& bgr, const VeinTrackerConfig
   // The distance to the nearest background pixel centre is half the width plus half a pixel.
   det.width_px = std::max(0.0, 2.0 * widths[widths.size() / 2] - 1.0);
   // Order: the longest path of each skeleton piece, pieces chained along the principal axis.
+  // Skeleton points where the blob is narrower than min_width_ratio of its median width lie on
+  // a partly covered vein (the tool's edge over it): their centre is off the vein's, drop them.
+  // After chaining, pieces are trimmed by half a width at their inner ends (where thinning forks
+  // at a cut end); the vein's own two ends are kept.
+  const float min_dist = static_cast<float>(config.min_width_ratio) * widths[widths.size() / 2];
+  const int trim = static_cast<int>(std::ceil(0.5 * det.width_px));
   std::vector<int> node_dist(nodes.size(), -1), parent(nodes.size(), -1);
   std::vector<std::vector<Eigen::Vector2d>> pieces;
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     if (node_dist[i] >= 0) continue;
     const std::vector<int> path = LongestPath(nodes, index, static_cast<int>(i), node_dist, parent);
-    if (path.size() < 5) continue;  // spurs of isolated specks
-    std::vector<Eigen::Vector2d> piece;
-    piece.reserve(path.size());
-    for (int id : path) piece.emplace_back(nodes[id].x + crop.x, nodes[id].y + crop.y);
-    pieces.push_back(std::move(piece));
+    std::size_t k = 0;
+    while (k < path.size()) {
+      while (k < path.size() && dist.at<float>(nodes[path[k]]) < min_dist) ++k;
+      std::size_t end = k;
+      while (end < path.size() && dist.at<float>(nodes[path[end]]) >= min_dist) ++end;
+      if (end - k >= static_cast<std::size_t>(config.min_piece_points + 2 * trim)) {
+        std::vector<Eigen::Vector2d> piece;
+        for (std::size_t j = k; j < end; ++j)
+          piece.emplace_back(nodes[path[j]].x + crop.x, nodes[path[j]].y + crop.y);
+        pieces.push_back(std::move(piece));
+      }
+      k = end;
+    }
   }
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
   std::size_t count = 0;
@@ -270,10 +296,13 @@ VeinImageDetection DetectVeinInImage(const cv::Mat& bgr, const VeinTrackerConfig
     return axis.dot(pieces[a][pieces[a].size() / 2]) < axis.dot(pieces[b][pieces[b].size() / 2]);
   });
   for (std::size_t k = 0; k < order.size(); ++k) {
-    const auto& piece = pieces[order[k]];
+    auto& piece = pieces[order[k]];
+    if (k + 1 < order.size()) piece.erase(piece.end() - trim, piece.end());
+    if (k > 0) piece.erase(piece.begin(), piece.begin() + trim);
     if (!det.path_px.empty())
       det.max_gap_px = std::max(det.max_gap_px, (piece.front() - det.path_px.back()).norm());
     det.path_px.insert(det.path_px.end(), piece.begin(), piece.end());
+    det.pieces_px.push_back(piece);
   }
   det.pieces = static_cast<int>(pieces.size());
   det.status = VeinStatus::kOk;
@@ -291,17 +320,15 @@ Eigen::Matrix3d FundamentalMatrix(const registration::CameraMatrix& M_L,
   const Eigen::Vector3d e = M_R * C_L;
   Eigen::Matrix3d ex;
   ex << 0, -e.z(), e.y(), e.z(), 0, -e.x(), -e.y(), e.x(), 0;
-  const Eigen::Matrix<double, 4, 3> pinv =
-      M_L.transpose() * (M_L * M_L.transpose()).inverse();
+  const Eigen::Matrix<double, 4, 3> pinv = M_L.transpose() * (M_L * M_L.transpose()).inverse();
   return ex * M_R * pinv;
 }
 
 std::optional<fixtures::BSplineCurve> FitImageSpline(const std::vector<Eigen::Vector2d>& path,
                                                      const registration::BSplineFitConfig& base) {
   registration::BSplineFitConfig config = base;
-  config.control_points =
-      std::max(config.degree + 1,
-               std::min(config.control_points, static_cast<int>(path.size()) / 8));
+  config.control_points = std::max(
+      config.degree + 1, std::min(config.control_points, static_cast<int>(path.size()) / 8));
   std::vector<Eigen::Vector3d> points;
   points.reserve(path.size());
   for (const auto& p : path) points.emplace_back(p.x(), p.y(), 0.0);
@@ -333,7 +360,8 @@ VeinResult VeinTracker::Update(const cv::Mat& left, const cv::Mat& right) {
   VeinResult result;
   auto finish = [&](VeinStatus status) {
     result.status = status;
-    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
   };
   auto stored = [&](double visible) {
@@ -375,73 +403,103 @@ VeinResult VeinTracker::Update(const cv::Mat& left, const cv::Mat& right) {
       return finish(det->status);
     }
   }
-  const auto spline_L = FitImageSpline(det_L.path_px, config_.image_fit);
-  const auto spline_R = FitImageSpline(det_R.path_px, config_.image_fit);
-  if (!spline_L || !spline_R) {
+  // One image spline per skeleton piece (a spline across a gap would bend the visible part).
+  struct Piece {
+    fixtures::BSplineCurve curve;
+    double length_px;
+  };
+  auto fit_pieces = [&](const VeinImageDetection& det) {
+    std::vector<Piece> pieces;
+    for (const auto& path : det.pieces_px) {
+      auto curve = FitImageSpline(path, config_.image_fit);
+      if (!curve) continue;
+      double length = 0;
+      for (std::size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
+      pieces.push_back({std::move(*curve), length});
+    }
+    return pieces;
+  };
+  const std::vector<Piece> pieces_L = fit_pieces(det_L);
+  const std::vector<Piece> pieces_R = fit_pieces(det_R);
+  if (pieces_L.empty() || pieces_R.empty()) {
     if (reference_curve_) return stored(visible_fraction);
     return finish(VeinStatus::kTooSmall);
   }
-
-  // Epipolar correspondences along the left spline.
-  const int n_R = 2 * config_.samples;
-  std::vector<double> u_R(static_cast<std::size_t>(n_R));
-  std::vector<Eigen::Vector2d> x_R(static_cast<std::size_t>(n_R));
-  for (int j = 0; j < n_R; ++j) {
-    u_R[j] = spline_R->MinParameter() +
-             (spline_R->MaxParameter() - spline_R->MinParameter()) * j / (n_R - 1);
-    x_R[j] = spline_R->Evaluate(u_R[j]).head<2>();
+  double length_L = 0, length_R = 0;
+  for (const auto& p : pieces_L) length_L += p.length_px;
+  for (const auto& p : pieces_R) length_R += p.length_px;
+  // Dense samples of the right splines, per piece.
+  struct Sample {
+    int piece;
+    double u;
+    Eigen::Vector2d x;
+  };
+  std::vector<Sample> samples_R;
+  for (std::size_t k = 0; k < pieces_R.size(); ++k) {
+    const auto& c = pieces_R[k].curve;
+    const int n =
+        std::max(20, static_cast<int>(2.0 * config_.samples * pieces_R[k].length_px / length_R));
+    for (int j = 0; j < n; ++j) {
+      const double u = c.MinParameter() + (c.MaxParameter() - c.MinParameter()) * j / (n - 1);
+      samples_R.push_back({static_cast<int>(k), u, c.Evaluate(u).head<2>()});
+    }
   }
+  // Expected left-to-right image offset: first the mean of the paths', then the last match's
+  // (depth varies slowly along a vein).
+  Eigen::Vector2d mean_L = Eigen::Vector2d::Zero(), mean_R = Eigen::Vector2d::Zero();
+  for (const auto& p : det_L.path_px) mean_L += p;
+  for (const auto& p : det_R.path_px) mean_R += p;
+  Eigen::Vector2d offset = mean_R / static_cast<double>(det_R.path_px.size()) -
+                           mean_L / static_cast<double>(det_L.path_px.size());
   const double min_sin = std::sin(config_.min_epipolar_angle_rad);
   std::vector<Eigen::Vector3d> measured;
   measured.reserve(static_cast<std::size_t>(config_.samples));
-  double last_match = -1.0;
-  for (int i = 0; i < config_.samples; ++i) {
-    const double u = spline_L->MinParameter() +
-                     (spline_L->MaxParameter() - spline_L->MinParameter()) * i /
-                         (config_.samples - 1);
-    const fixtures::CurvePoint c_L = spline_L->EvaluateWithDerivatives(u);
-    const Eigen::Vector2d p_L = c_L.position.head<2>();
-    if (!NearMask(det_L.mask, p_L, config_.mask_tolerance_px)) continue;
-    Eigen::Vector3d line = F_ * p_L.homogeneous();
-    const double norm = line.head<2>().norm();
-    if (norm < 1e-15) continue;
-    line /= norm;
-    if (std::abs(line.head<2>().dot(c_L.d1.head<2>().normalized())) < min_sin) continue;
-    // The crossing of the right spline with the epipolar line nearest the previous match (or,
-    // for the first, nearest the same normalised parameter).
-    const double expected = last_match >= 0 ? last_match
-                                            : spline_R->MinParameter() +
-                                                  (spline_R->MaxParameter() -
-                                                   spline_R->MinParameter()) * i /
-                                                      (config_.samples - 1);
-    int best = -1;
-    double best_gap = 1e300;
-    for (int j = 0; j + 1 < n_R; ++j) {
-      const double g0 = line.dot(x_R[j].homogeneous());
-      const double g1 = line.dot(x_R[j + 1].homogeneous());
-      if ((g0 > 0) == (g1 > 0) && g0 != 0) continue;
-      const double gap = std::abs(0.5 * (u_R[j] + u_R[j + 1]) - expected);
-      if (gap < best_gap) best_gap = gap, best = j;
+  for (const Piece& piece : pieces_L) {
+    const auto& spline_L = piece.curve;
+    const int n = std::max(5, static_cast<int>(config_.samples * piece.length_px / length_L));
+    for (int i = 0; i < n; ++i) {
+      const double u = spline_L.MinParameter() +
+                       (spline_L.MaxParameter() - spline_L.MinParameter()) * i / (n - 1);
+      const fixtures::CurvePoint c_L = spline_L.EvaluateWithDerivatives(u);
+      const Eigen::Vector2d p_L = c_L.position.head<2>();
+      if (!NearMask(det_L.mask, p_L, config_.mask_tolerance_px)) continue;
+      Eigen::Vector3d line = F_ * p_L.homogeneous();
+      const double norm = line.head<2>().norm();
+      if (norm < 1e-15) continue;
+      line /= norm;
+      if (std::abs(line.head<2>().dot(c_L.d1.head<2>().normalized())) < min_sin) continue;
+      // The crossing of a right spline with the epipolar line nearest the expected offset.
+      int best = -1;
+      double best_gap = 1e300;
+      for (std::size_t j = 0; j + 1 < samples_R.size(); ++j) {
+        if (samples_R[j].piece != samples_R[j + 1].piece) continue;
+        const double g0 = line.dot(samples_R[j].x.homogeneous());
+        const double g1 = line.dot(samples_R[j + 1].x.homogeneous());
+        if ((g0 > 0) == (g1 > 0) && g0 != 0) continue;
+        const double gap = (0.5 * (samples_R[j].x + samples_R[j + 1].x) - p_L - offset).norm();
+        if (gap < best_gap) best_gap = gap, best = static_cast<int>(j);
+      }
+      if (best < 0) continue;
+      const auto& spline_R = pieces_R[samples_R[best].piece].curve;
+      double a = samples_R[best].u, b = samples_R[best + 1].u;
+      double g_a = line.dot(samples_R[best].x.homogeneous());
+      for (int it = 0; it < 30; ++it) {  // bisection to ~1e-9 of a sample interval
+        const double m = 0.5 * (a + b);
+        const double g_m = line.dot(spline_R.Evaluate(m).head<2>().homogeneous());
+        if ((g_m > 0) == (g_a > 0))
+          a = m, g_a = g_m;
+        else
+          b = m;
+      }
+      const fixtures::CurvePoint c_R = spline_R.EvaluateWithDerivatives(0.5 * (a + b));
+      const Eigen::Vector2d p_R = c_R.position.head<2>();
+      if (std::abs(line.head<2>().dot(c_R.d1.head<2>().normalized())) < min_sin) continue;
+      if (!NearMask(det_R.mask, p_R, config_.mask_tolerance_px)) continue;
+      const registration::TriangulationResult tri = registration::Triangulate(M_L_, M_R_, p_L, p_R);
+      if (!tri.ok || tri.reprojection_rms_px > config_.max_reprojection_px) continue;
+      measured.push_back(tri.P_W);
+      offset = p_R - p_L;
     }
-    if (best < 0) continue;
-    double a = u_R[best], b = u_R[best + 1];
-    double g_a = line.dot(x_R[best].homogeneous());
-    for (int it = 0; it < 30; ++it) {  // bisection to ~1e-9 of a sample interval
-      const double m = 0.5 * (a + b);
-      const double g_m = line.dot(spline_R->Evaluate(m).head<2>().homogeneous());
-      if ((g_m > 0) == (g_a > 0)) a = m, g_a = g_m;
-      else b = m;
-    }
-    const double u_match = 0.5 * (a + b);
-    const fixtures::CurvePoint c_R = spline_R->EvaluateWithDerivatives(u_match);
-    const Eigen::Vector2d p_R = c_R.position.head<2>();
-    if (std::abs(line.head<2>().dot(c_R.d1.head<2>().normalized())) < min_sin) continue;
-    if (!NearMask(det_R.mask, p_R, config_.mask_tolerance_px)) continue;
-    const registration::TriangulationResult tri =
-        registration::Triangulate(M_L_, M_R_, p_L, p_R);
-    if (!tri.ok || tri.reprojection_rms_px > config_.max_reprojection_px) continue;
-    measured.push_back(tri.P_W);
-    last_match = u_match;
   }
   if (static_cast<int>(measured.size()) < config_.min_points_3d) {
     if (reference_curve_) return stored(visible_fraction);
@@ -460,9 +518,9 @@ VeinResult VeinTracker::Update(const cv::Mat& left, const cv::Mat& right) {
     reference_points_.clear();
     const int n = config_.reference_samples;
     for (int i = 0; i < n; ++i) {
-      const double u = reference_curve_->MinParameter() +
-                       (reference_curve_->MaxParameter() - reference_curve_->MinParameter()) * i /
-                           (n - 1);
+      const double u =
+          reference_curve_->MinParameter() +
+          (reference_curve_->MaxParameter() - reference_curve_->MinParameter()) * i / (n - 1);
       reference_points_.push_back(reference_curve_->Evaluate(u));
     }
   };
@@ -508,8 +566,7 @@ VeinResult VeinTracker::Update(const cv::Mat& left, const cv::Mat& right) {
       const double d = (reference_points_[i] - q).squaredNorm();
       if (d < best) best = d, nearest = i;
     }
-    keyed.emplace_back(static_cast<double>(nearest) + 1e-6 * static_cast<double>(k),
-                       points.size());
+    keyed.emplace_back(static_cast<double>(nearest) + 1e-6 * static_cast<double>(k), points.size());
     points.push_back(measured[k]);
     filled.push_back(0);
   }
@@ -543,12 +600,18 @@ void TipTrackerConfig::Validate() const {
 
 std::string Describe(TipStatus status) {
   switch (status) {
-    case TipStatus::kOk: return "tip found";
-    case TipStatus::kNotFound: return "no painted tip in one of the images";
-    case TipStatus::kTriangulationFailed: return "tip triangulation failed";
-    case TipStatus::kEmptyImage: return "empty image";
-    case TipStatus::kSizeMismatch: return "left and right images differ in size";
-    case TipStatus::kUnsupportedType: return "image is not 8-bit BGR";
+    case TipStatus::kOk:
+      return "tip found";
+    case TipStatus::kNotFound:
+      return "no painted tip in one of the images";
+    case TipStatus::kTriangulationFailed:
+      return "tip triangulation failed";
+    case TipStatus::kEmptyImage:
+      return "empty image";
+    case TipStatus::kSizeMismatch:
+      return "left and right images differ in size";
+    case TipStatus::kUnsupportedType:
+      return "image is not 8-bit BGR";
   }
   return "unknown tip status";
 }
@@ -556,8 +619,8 @@ std::string Describe(TipStatus status) {
 std::optional<Eigen::Vector2d> DetectTipInImage(const cv::Mat& bgr, const TipTrackerConfig& config,
                                                 const cv::Rect& roi) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return std::nullopt;
-  const cv::Rect area =
-      roi.area() > 0 ? (roi & cv::Rect(cv::Point(), bgr.size())) : cv::Rect(cv::Point(), bgr.size());
+  const cv::Rect area = roi.area() > 0 ? (roi & cv::Rect(cv::Point(), bgr.size()))
+                                       : cv::Rect(cv::Point(), bgr.size());
   if (area.area() == 0) return std::nullopt;
   cv::Mat hsv;
   cv::cvtColor(bgr(area), hsv, cv::COLOR_BGR2HSV);

@@ -6,3 +6,5 @@ vsfix_add_test(perception_stereo_test SOURCES stereo_test.cpp
                LIBS vsfix::perception opencv_imgcodecs LABEL unit)
 vsfix_add_test(perception_stereo_middlebury_test SOURCES stereo_middlebury_test.cpp
                LIBS vsfix::perception opencv_imgcodecs LABEL realdata)
+vsfix_add_test(perception_vein_test SOURCES vein_test.cpp
+               LIBS vsfix::perception vsfix::sim LABEL accuracy)

@@ -5,7 +5,8 @@
 //   colour threshold of the red vein (HSV) -> blob filter (elongated components above a minimum
 //   area) -> skeleton (Zhang-Suen thinning, ximgproc) and width (distance transform) -> the
 //   skeleton ordered into a path (longest path of each skeleton piece by a double breadth-first
-//   sweep, pieces chained along the vein's principal axis; hand-written) -> B-spline in image x-y
+//   sweep, pieces chained along the vein's principal axis; hand-written) -> a B-spline in image
+//   x-y per piece
 //   -> corresponding points on the left and right splines -> Triangulate -> 3D B-spline in W.
 //
 // Correspondence method: epipolar. For each sample of the left image spline, the right image
@@ -23,13 +24,12 @@
 // with registration::IcpAlign (PCL point-to-point ICP) and the hidden part is filled with the
 // reference moved by the ICP transform.
 
+#include <Eigen/Core>
 #include <cstdint>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <opencv2/core/mat.hpp>
 
 #include "vsfix/fixtures/bspline.h"
 #include "vsfix/registration/bspline_fit.h"
@@ -52,29 +52,33 @@ struct VeinTrackerConfig {
   int min_vein_area_px = 400;      ///< all kept components together; below: kTooSmall
   double min_elongation = 3.0;     ///< sqrt of the ratio of a component's second moments
   int min_path_points = 20;        ///< skeleton points of one image; below: kTooSmall
+  int min_piece_points = 12;       ///< shorter skeleton pieces are dropped
+  /// Skeleton points where the blob is narrower than this fraction of its median width (a vein
+  /// partly under the tool) are dropped.
+  double min_width_ratio = 0.7;
   registration::BSplineFitConfig image_fit{3, 16, 1e-5};  ///< in pixels (u, v, 0)
   registration::BSplineFitConfig curve_fit{3, 12, 1e-5};  ///< in W, metres
-  int samples = 200;                       ///< correspondence samples along the left spline
-  double min_epipolar_angle_rad = 0.26;    ///< ~15 deg between the spline and the epipolar line
-  double mask_tolerance_px = 2.0;          ///< a spline sample counts as seen this close to the vein
-  double max_reprojection_px = 1.5;        ///< triangulated samples above this are dropped
-  int min_points_3d = 20;                  ///< fewer triangulated samples: kNoCorrespondence
-  double unoccluded_fraction = 0.97;       ///< visible fraction at or above which nothing is hidden
-  double min_visible_fraction = 0.3;       ///< below: kOccluded (too little to register)
-  int reference_samples = 400;             ///< points of the stored vein (ICP target, fill source)
+  int samples = 200;                     ///< correspondence samples along the left spline
+  double min_epipolar_angle_rad = 0.26;  ///< ~15 deg between the spline and the epipolar line
+  double mask_tolerance_px = 2.0;        ///< a spline sample counts as seen this close to the vein
+  double max_reprojection_px = 1.5;      ///< triangulated samples above this are dropped
+  int min_points_3d = 20;                ///< fewer triangulated samples: kNoCorrespondence
+  double unoccluded_fraction = 0.97;     ///< visible fraction at or above which nothing is hidden
+  double min_visible_fraction = 0.3;     ///< below: kOccluded (too little to register)
+  int reference_samples = 400;           ///< points of the stored vein (ICP target, fill source)
   registration::IcpConfig icp{50, 1e-14, 0.5e-3};
   /// Throws core::InputError naming the field.
   void Validate() const;
 };
 
 enum class VeinStatus {
-  kOk,                   ///< fully visible; the curve is this frame's and becomes the reference
-  kFilled,               ///< partly hidden; hidden part filled from the reference moved by ICP
-  kPartialNoReference,   ///< partly hidden before any unoccluded view: the visible part only
-  kOccluded,             ///< too little visible (or ICP failed): the stored reference, unmoved
-  kNoVein,               ///< no elongated red component
-  kTooSmall,             ///< red found, but smaller than min_vein_area_px / min_path_points
-  kNoCorrespondence,     ///< too few left/right correspondences triangulated
+  kOk,                  ///< fully visible; the curve is this frame's and becomes the reference
+  kFilled,              ///< partly hidden; hidden part filled from the reference moved by ICP
+  kPartialNoReference,  ///< partly hidden before any unoccluded view: the visible part only
+  kOccluded,            ///< too little visible (or ICP failed): the stored reference, unmoved
+  kNoVein,              ///< no elongated red component
+  kTooSmall,            ///< red found, but smaller than min_vein_area_px / min_path_points
+  kNoCorrespondence,    ///< too few left/right correspondences triangulated
   kEmptyImage,
   kSizeMismatch,
   kUnsupportedType,  ///< not CV_8UC3 (BGR)
@@ -84,13 +88,14 @@ std::string Describe(VeinStatus status);
 
 /// The vein in one image.
 struct VeinImageDetection {
-  VeinStatus status = VeinStatus::kOk;  ///< kOk, kNoVein, kTooSmall or a bad-input status
+  VeinStatus status = VeinStatus::kOk;   ///< kOk, kNoVein, kTooSmall or a bad-input status
   std::vector<Eigen::Vector2d> path_px;  ///< ordered skeleton pixels (u, v), chained pieces
-  int pieces = 0;                        ///< skeleton pieces chained (2+ when the tool cuts it)
-  double max_gap_px = 0.0;               ///< largest jump between chained pieces
-  double width_px = 0.0;                 ///< 2 x median distance-transform value on the skeleton
-  int area_px = 0;                       ///< pixels of the kept components
-  cv::Mat mask;                          ///< CV_8U, 255 on the kept components (full image)
+  std::vector<std::vector<Eigen::Vector2d>> pieces_px;  ///< the same, piece by piece
+  int pieces = 0;           ///< skeleton pieces chained (2+ when the tool cuts it)
+  double max_gap_px = 0.0;  ///< largest jump between chained pieces
+  double width_px = 0.0;    ///< 2 x median distance-transform value on the skeleton
+  int area_px = 0;          ///< pixels of the kept components
+  cv::Mat mask;             ///< CV_8U, 255 on the kept components (full image)
 };
 
 /// Colour threshold, blob filter, skeleton and ordered path of the vein in one BGR image.
@@ -144,8 +149,14 @@ struct TipTrackerConfig {
   void Validate() const;  ///< throws core::InputError naming the field
 };
 
-enum class TipStatus { kOk, kNotFound, kTriangulationFailed, kEmptyImage, kSizeMismatch,
-                       kUnsupportedType };
+enum class TipStatus {
+  kOk,
+  kNotFound,
+  kTriangulationFailed,
+  kEmptyImage,
+  kSizeMismatch,
+  kUnsupportedType
+};
 std::string Describe(TipStatus status);
 
 struct TipResult {
