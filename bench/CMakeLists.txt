@@ -17,3 +17,4 @@ target_compile_definitions(bench_registration PRIVATE
   VSFIX_SHARED_DATASETS="${VSFIX_BENCH_SHARED_DATASETS}")
 vsfix_add_bench(bench_apriltag SOURCES apriltag_bench.cpp LIBS vsfix::perception vsfix::datasets opencv_imgcodecs)
 vsfix_add_bench(bench_stereo SOURCES stereo_bench.cpp LIBS vsfix::perception opencv_imgcodecs opencv_calib3d)
+vsfix_add_bench(bench_vein SOURCES vein_bench.cpp LIBS vsfix::perception vsfix::sim opencv_core)

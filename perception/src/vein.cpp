@@ -8,6 +8,7 @@
 #include <cmath>
 #include <deque>
 #include <numeric>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc.hpp>
 #include <sstream>
@@ -378,8 +379,14 @@ VeinResult VeinTracker::Update(const cv::Mat& left, const cv::Mat& right) {
   if (left.type() != CV_8UC3 || right.type() != CV_8UC3)
     return finish(VeinStatus::kUnsupportedType);
 
-  const VeinImageDetection det_L = DetectVeinInImage(left, config_);
-  const VeinImageDetection det_R = DetectVeinInImage(right, config_);
+  // The two images in parallel (thinning dominates and is single-threaded in OpenCV).
+  VeinImageDetection dets[2];
+  cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range& range) {
+    for (int i = range.start; i < range.end; ++i)
+      dets[i] = DetectVeinInImage(i == 0 ? left : right, config_);
+  });
+  const VeinImageDetection& det_L = dets[0];
+  const VeinImageDetection& det_R = dets[1];
   result.width_px = det_L.width_px;
   // Fraction of the stored vein seen on vein pixels in both images.
   auto visible = [&](const Eigen::Vector3d& P_W) {

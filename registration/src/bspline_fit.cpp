@@ -65,9 +65,11 @@ BSplineFitResult FitBSplineCurve(const std::vector<Eigen::Vector3d>& points,
     D(j, j + 1) = -2.0;
     D(j, j + 2) = 1.0;
   }
+  // Coefficient-based (lazy) products: these matrices are small (points x control points), and
+  // Eigen's OpenMP-parallel GEMM costs ~60x more on them on a busy 2-core machine.
   const Eigen::MatrixXd normal =
-      A.transpose() * A / m + config.smoothness * D.transpose() * D;
-  const Eigen::MatrixXd rhs = A.transpose() * P / m;
+      A.transpose().lazyProduct(A) / m + config.smoothness * D.transpose().lazyProduct(D);
+  const Eigen::MatrixXd rhs = A.transpose().lazyProduct(P) / m;
   const Eigen::MatrixXd C = normal.ldlt().solve(rhs);
 
   std::vector<Eigen::Vector3d> control(static_cast<std::size_t>(n));
