@@ -172,6 +172,29 @@ std::string Describe(VeinStatus status) {
   return "unknown vein status";
 }
 
+namespace internal {
+
+cv::Mat ThinInBands(const cv::Mat& blob, int margin_px, int band_px) {
+  cv::Mat skeleton = cv::Mat::zeros(blob.size(), CV_8U);
+  const cv::Rect all(cv::Point(), blob.size());
+  cv::Mat thin;
+  for (int y0 = 0; y0 < blob.rows; y0 += band_px) {
+    const int y1 = std::min(blob.rows, y0 + band_px);
+    const int a = std::max(0, y0 - margin_px);
+    const int b = std::min(blob.rows, y1 + margin_px);
+    cv::Rect r = cv::boundingRect(blob.rowRange(a, b));
+    if (r.area() == 0) continue;
+    // Two background columns each side (OpenCV's thinning never touches a crop's border), and
+    // the band's full margin rows.
+    r = cv::Rect(r.x - 2, a, r.width + 4, b - a) & all;
+    cv::ximgproc::thinning(blob(r), thin, cv::ximgproc::THINNING_ZHANGSUEN);
+    thin.rowRange(y0 - a, y1 - a).copyTo(skeleton(cv::Rect(r.x, y0, r.width, y1 - y0)));
+  }
+  return skeleton;
+}
+
+}  // namespace internal
+
 VeinImageDetection DetectVeinInImage(const cv::Mat& bgr, const VeinTrackerConfig& config) {
   VeinImageDetection det;
   if (bgr.empty()) {
@@ -227,9 +250,12 @@ VeinImageDetection DetectVeinInImage(const cv::Mat& bgr, const VeinTrackerConfig
   const cv::Rect crop =
       (box + cv::Size(4, 4) - cv::Point(2, 2)) & cv::Rect(cv::Point(), bgr.size());
   const cv::Mat blob = det.mask(crop);
-  cv::Mat skeleton, dist;
-  cv::ximgproc::thinning(blob, skeleton, cv::ximgproc::THINNING_ZHANGSUEN);
+  cv::Mat dist;
   cv::distanceTransform(blob, dist, cv::DIST_L2, cv::DIST_MASK_5);
+  double max_dist = 0;
+  cv::minMaxLoc(dist, nullptr, &max_dist);
+  const cv::Mat skeleton =
+      internal::ThinInBands(blob, 2 * static_cast<int>(std::ceil(max_dist)) + 4, 64);
   std::vector<cv::Point> nodes;
   cv::findNonZero(skeleton, nodes);
   if (static_cast<int>(nodes.size()) < config.min_path_points) {

@@ -7,4 +7,4 @@ vsfix_add_test(perception_stereo_test SOURCES stereo_test.cpp
 vsfix_add_test(perception_stereo_middlebury_test SOURCES stereo_middlebury_test.cpp
                LIBS vsfix::perception opencv_imgcodecs LABEL realdata)
 vsfix_add_test(perception_vein_test SOURCES vein_test.cpp
-               LIBS vsfix::perception vsfix::sim LABEL accuracy)
+               LIBS vsfix::perception vsfix::sim opencv_ximgproc LABEL accuracy)

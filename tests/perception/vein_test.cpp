@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
+#include <opencv2/ximgproc.hpp>
 
 #include "vsfix/core/error.h"
 #include "vsfix/sim/micron_experiment.h"
@@ -158,6 +159,12 @@ TEST_F(EyePhantom, ToolHidingAQuarterOfTheVeinIsFilledFromTheStoredVein) {
   EXPECT_LT(e.max_m, kFillMaxTolM);
   EXPECT_LT(e.end_m, kEndTolM);
   EXPECT_LT(std::sqrt(sum / filled), kFillRmsTolM);
+  // The same frame before any unoccluded view: only the visible part, said so.
+  VeinTracker fresh(camera.CameraMatrixLeft(), camera.CameraMatrixRight());
+  const VeinResult partial = fresh.Update(frame.left, frame.right);
+  EXPECT_EQ(partial.status, VeinStatus::kPartialNoReference) << Describe(partial.status);
+  EXPECT_TRUE(partial.curve_W);
+  EXPECT_FALSE(fresh.reference());
 }
 
 TEST_F(EyePhantom, WholeVeinHiddenGivesTheStoredVeinAsOccluded) {
@@ -224,6 +231,17 @@ TEST_F(EyePhantom, BadInputAndEmptyScenesAreStatuses) {
   blob(cv::Rect(500, 380, 40, 40)).setTo(cv::Scalar(38, 32, 190));
   EXPECT_EQ(vein.Update(blob, blob).status, VeinStatus::kNoVein);
   EXPECT_FALSE(vein.reference());
+}
+
+TEST_F(EyePhantom, BandedThinningEqualsWholeImageThinning) {
+  const sim::StereoFrame frame = camera_->Render((*truth_)[700] + Eigen::Vector3d(0, 0, 5e-4), 9);
+  const VeinImageDetection det = DetectVeinInImage(frame.left, VeinTrackerConfig{});
+  ASSERT_EQ(det.status, VeinStatus::kOk);
+  cv::Mat whole;
+  cv::ximgproc::thinning(det.mask, whole, cv::ximgproc::THINNING_ZHANGSUEN);
+  const cv::Mat banded = internal::ThinInBands(det.mask, 2 * 5 + 4, 64);
+  EXPECT_EQ(cv::countNonZero(whole != banded), 0);
+  EXPECT_GT(cv::countNonZero(whole), 400);
 }
 
 TEST(VeinTrackerConfig, RejectsOutOfRangeFields) {

@@ -102,6 +102,15 @@ struct VeinImageDetection {
 /// Never throws for image content; bad input is a status.
 VeinImageDetection DetectVeinInImage(const cv::Mat& bgr, const VeinTrackerConfig& config);
 
+namespace internal {
+/// Zhang-Suen thinning (cv::ximgproc::thinning) of a CV_8U blob image in horizontal bands of
+/// band_px rows, each cropped to its blob's columns and thinned with margin_px extra rows above
+/// and below. Equal to thinning the whole image when margin_px exceeds how far thinning
+/// propagates (one pixel per sub-iteration: about twice the blob's half-width plus a few); much
+/// less work for a long slanted vein than its bounding box. The image needs a background border.
+cv::Mat ThinInBands(const cv::Mat& blob, int margin_px, int band_px);
+}  // namespace internal
+
 struct VeinResult {
   VeinStatus status = VeinStatus::kNoVein;
   /// The vein in W (m): this frame's, filled, or the stored one (see status); empty otherwise.
