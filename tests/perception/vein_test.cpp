@@ -167,6 +167,35 @@ TEST_F(EyePhantom, ToolHidingAQuarterOfTheVeinIsFilledFromTheStoredVein) {
   EXPECT_FALSE(fresh.reference());
 }
 
+TEST_F(EyePhantom, TracingRunKeepsTheVeinWithinToleranceEveryFrame) {
+  // The tip traces the vein at the task's 500 um standoff; its shaft crosses the vein.
+  VeinTracker tracker(camera_->CameraMatrixLeft(), camera_->CameraMatrixRight());
+  const sim::StereoFrame clear = camera_->Render(NoTool(), 50);
+  ASSERT_EQ(tracker.Update(clear.left, clear.right).status, VeinStatus::kOk);
+  double worst_rms = 0, worst_max = 0, min_visible = 1;
+  int filled = 0;
+  constexpr int kFrames = 12;
+  for (int k = 0; k < kFrames; ++k) {
+    const Eigen::Vector3d tip = (*truth_)[100 + 150 * k] + Eigen::Vector3d(0, 0, 500e-6);
+    const sim::StereoFrame frame = camera_->Render(tip, 51 + static_cast<std::uint64_t>(k));
+    const VeinResult result = tracker.Update(frame.left, frame.right);
+    ASSERT_TRUE(result.status == VeinStatus::kOk || result.status == VeinStatus::kFilled)
+        << Describe(result.status) << " at frame " << k;
+    ASSERT_TRUE(result.curve_W);
+    const CurveError e = Compare(*result.curve_W, *truth_);
+    worst_rms = std::max(worst_rms, e.rms_m);
+    worst_max = std::max(worst_max, e.max_m);
+    min_visible = std::min(min_visible, result.visible_fraction);
+    filled += result.filled ? 1 : 0;
+  }
+  std::printf(
+      "tracing run: %d frames, %d filled, min visible %.1f %%, worst rms %.1f um, worst "
+      "max %.1f um\n",
+      kFrames, filled, 100 * min_visible, worst_rms * 1e6, worst_max * 1e6);
+  EXPECT_LT(worst_rms, kFillRmsTolM);
+  EXPECT_LT(worst_max, kFillMaxTolM);
+}
+
 TEST_F(EyePhantom, WholeVeinHiddenGivesTheStoredVeinAsOccluded) {
   VeinTracker tracker(camera_->CameraMatrixLeft(), camera_->CameraMatrixRight());
   const sim::StereoFrame clear = camera_->Render(NoTool(), 31);
