@@ -21,3 +21,4 @@ vsfix_add_bench(bench_stereo SOURCES stereo_bench.cpp LIBS vsfix::perception ope
 vsfix_add_bench(bench_micron SOURCES micron_bench.cpp LIBS vsfix::sim)
 vsfix_add_bench(bench_cubesat_sim SOURCES cubesat_sim_bench.cpp LIBS vsfix::sim)
 vsfix_add_bench(bench_connector SOURCES connector_bench.cpp LIBS vsfix::perception vsfix::sim)
+vsfix_add_bench(bench_vein SOURCES vein_bench.cpp LIBS vsfix::perception vsfix::sim opencv_core)

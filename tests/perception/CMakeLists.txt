@@ -8,3 +8,5 @@ vsfix_add_test(perception_stereo_middlebury_test SOURCES stereo_middlebury_test.
                LIBS vsfix::perception opencv_imgcodecs LABEL realdata)
 vsfix_add_test(perception_connector_test SOURCES connector_test.cpp
                LIBS vsfix::perception vsfix::sim LABEL accuracy)
+vsfix_add_test(perception_vein_test SOURCES vein_test.cpp
+               LIBS vsfix::perception vsfix::sim opencv_ximgproc LABEL accuracy)
