@@ -1,11 +1,10 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "vsfix/registration/bspline_fit.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
-
-#include <Eigen/Dense>
 
 #include "vsfix/core/error.h"
 
@@ -16,8 +15,7 @@ void BSplineFitConfig::Validate() const {
   if (degree < 1) {
     msg << "bspline_fit.degree must be >= 1, got " << degree;
   } else if (control_points <= degree) {
-    msg << "bspline_fit.control_points must be > degree (" << degree << "), got "
-        << control_points;
+    msg << "bspline_fit.control_points must be > degree (" << degree << "), got " << control_points;
   } else if (!(smoothness >= 0.0) || !std::isfinite(smoothness)) {
     msg << "bspline_fit.smoothness must be >= 0, got " << smoothness;
   } else {

@@ -7,9 +7,8 @@
 //   minimise  sum_i |C(u_i) - p_i|^2  +  smoothness * sum_j |c_(j-1) - 2 c_j + c_(j+1)|^2
 // with u_i the normalised chord length of the points and uniform clamped knots on [0, 1].
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "vsfix/fixtures/bspline.h"
 

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
-// Constant-acceleration Kalman filter (paper 003 section II-C, after its reference [16]): run at the
-// sensor rate (2 kHz) on each axis of a position measurement, it estimates position, velocity and
-// acceleration; the velocity estimate drives the feedforward that compensates the position
+// Constant-acceleration Kalman filter (paper 003 section II-C, after its reference [16]): run at
+// the sensor rate (2 kHz) on each axis of a position measurement, it estimates position, velocity
+// and acceleration; the velocity estimate drives the feedforward that compensates the position
 // controller's latency. Hand-written: it is a 3-state linear filter per axis, which no Debian
 // library offers in a real-time-safe, allocation-free form.
 
@@ -52,9 +52,9 @@ class ConstantAccelerationKalman {
 
  private:
   ConstantAccelerationKalmanConfig config_;
-  Eigen::Matrix3d F_;   // state transition over one period
-  Eigen::Matrix3d Q_;   // process noise over one period
-  Eigen::Matrix3d P_;   // covariance (same for every axis)
+  Eigen::Matrix3d F_;              // state transition over one period
+  Eigen::Matrix3d Q_;              // process noise over one period
+  Eigen::Matrix3d P_;              // covariance (same for every axis)
   Eigen::Matrix<double, 3, 3> X_;  // columns: axes; rows: p, v, a
   KinematicEstimate estimate_;
   bool primed_ = false;
