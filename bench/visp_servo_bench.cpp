@@ -1,0 +1,109 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// One tick of our Visual Servoing Fixture (000 eq. (5), fixtures::VisualServoingFixture) against
+// its ViSP alternative (servo::VispServoFixture: vpServo on the 4 connector corners, twist through
+// a damping matrix), on the same situation: target 5 mm off along x and yawed by 6 deg. Heap
+// allocations per call are reported as the "allocs" counter (ours: 0).
+#include <benchmark/benchmark.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <numbers>
+
+#include "vsfix/fixtures/visual_servoing_fixture.h"
+#include "vsfix/servo/visp_servo_fixture.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+// Counted at the malloc level: ViSP's vpArray2D grows its storage with realloc, not operator new.
+// These forward to glibc's own implementations (free stays glibc's); operator new goes through
+// malloc and is counted too.
+extern "C" {
+void* __libc_malloc(std::size_t n);
+void* __libc_calloc(std::size_t count, std::size_t n);
+void* __libc_realloc(void* p, std::size_t n);
+void* malloc(std::size_t n) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t count, std::size_t n) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(count, n);
+}
+void* realloc(void* p, std::size_t n) noexcept {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+}
+
+namespace {
+
+using vsfix::core::Isometry3d;
+
+Isometry3d Pose(const Eigen::Vector3d& p, const Eigen::Matrix3d& R) {
+  Isometry3d X = Isometry3d::Identity();
+  X.linear() = R;
+  X.translation() = p;
+  return X;
+}
+
+// The CubeSat gripper (sim::CubesatSceneConfig defaults) and the 000 perturbation.
+const Isometry3d kX_TC = Pose({0.0, 0.03, -0.08}, Eigen::Matrix3d::Identity());
+const Isometry3d kX_TS = kX_TC * Pose({0.0, -0.02, 0.07}, Eigen::Matrix3d::Identity());
+const Isometry3d kX_WT =
+    Pose({0.40, -0.10, 0.30},
+         Eigen::Matrix3d(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX())));
+const Isometry3d kX_WB =
+    kX_WT * kX_TS *
+    Pose({0.005, 0.0, 0.03}, Eigen::Matrix3d(Eigen::AngleAxisd(6.0 * std::numbers::pi / 180.0,
+                                                               Eigen::Vector3d::UnitZ())));
+
+void BM_OursVisualServoingFixture(benchmark::State& state) {
+  const vsfix::fixtures::VisualServoingFixture fixture(
+      vsfix::fixtures::VisualServoingFixtureConfig{});
+  vsfix::fixtures::VisualServoingInput in;
+  in.X_WT = kX_WT;
+  in.X_TS = kX_TS;
+  in.X_WB = kX_WB;
+  in.target_valid = true;
+  const long start = g_allocations.load();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(in);
+    auto out = fixture.Update(in);
+    benchmark::DoNotOptimize(out);
+  }
+  state.counters["allocs"] = benchmark::Counter(static_cast<double>(g_allocations.load() - start),
+                                                benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_OursVisualServoingFixture);
+
+void BM_VispServoFixture(benchmark::State& state) {
+  vsfix::servo::VispServoFixtureConfig config;
+  config.X_TC = kX_TC;
+  config.interaction = state.range(0) ? vsfix::servo::InteractionMatrix::kMean
+                                      : vsfix::servo::InteractionMatrix::kCurrent;
+  vsfix::servo::VispServoFixture fixture(config);
+  vsfix::servo::VispServoInput in;
+  in.X_WT = kX_WT;
+  in.X_TS = kX_TS;
+  in.current = vsfix::servo::ProjectConnectorCorners(
+      config.K, (kX_WT * kX_TC).inverse(Eigen::Isometry) * kX_WB, 0.024, 0.006);
+  in.desired =
+      vsfix::servo::DesiredConnectorCorners(config.K, config.X_TC, kX_TS, 0.024, 0.006, 0.03);
+  in.target_valid = true;
+  const long start = g_allocations.load();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(in);
+    auto out = fixture.Update(in);
+    benchmark::DoNotOptimize(out);
+  }
+  state.counters["allocs"] = benchmark::Counter(static_cast<double>(g_allocations.load() - start),
+                                                benchmark::Counter::kAvgIterations);
+  state.SetLabel(state.range(0) ? "MEAN" : "CURRENT");
+}
+BENCHMARK(BM_VispServoFixture)->Arg(0)->Arg(1);
+
+}  // namespace
+
+BENCHMARK_MAIN();
