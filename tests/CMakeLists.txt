@@ -28,6 +28,8 @@ add_subdirectory(datasets)
 add_subdirectory(fixtures)
 add_subdirectory(registration)
 add_subdirectory(sim)
+add_subdirectory(servo)
+add_subdirectory(apps)
 add_subdirectory(perception)
 
 # End-to-end command-line checks (exit codes, one-line errors, validate on corrupted real data).

@@ -1,0 +1,707 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "cubesat_graph.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numbers>
+
+#include "vsfix/core/clock.h"
+#include "vsfix/core/error.h"
+#include "vsfix/core/graph.h"
+#include "vsfix/core/rate_transition.h"
+#include "vsfix/core/replay.h"
+#include "vsfix/datasets/writer.h"
+#include "vsfix/servo/robot_state_buffer.h"
+
+namespace vsfix::apps {
+
+namespace {
+
+using core::Duration;
+using core::Isometry3d;
+using core::Stamp;
+
+constexpr Duration kControlPeriod{1'000'000};  // 1 kHz
+
+// --- messages of the scenario graph (copyable values) ---
+
+/// What the simulation knows and perception must not: the true poses at a tick.
+struct SceneTruth {
+  Stamp stamp;
+  Isometry3d X_WT = Isometry3d::Identity();   ///< true tool pose
+  Isometry3d X_WBp = Isometry3d::Identity();  ///< true target B' (insertion convention)
+};
+
+/// One image's detection, in the camera frame, with its exposure stamp.
+struct ConnectorMeasurement {
+  Stamp stamp;
+  std::int64_t frame_index = -1;
+  perception::ConnectorDetection detection;
+};
+
+/// The grasped subsystem's offset as perception measured it: S' in T'.
+struct InHandEstimate {
+  Stamp stamp;
+  bool found = false;
+  Isometry3d X_TpSp = Isometry3d::Identity();
+};
+
+/// Ground truth of one rendered frame, for the recorder.
+struct FrameTruth {
+  std::int64_t index = -1;
+  sim::CubesatGroundTruth truth;
+};
+
+// --- nodes ---
+
+class PlantNode final : public core::Node {
+ public:
+  PlantNode(const CubesatScenario& s)
+      : core::Node("plant"),
+        target(DeclareInput<core::TargetPose>("target")),
+        in_hand(DeclareInput<InHandEstimate>("in_hand")),
+        robot_state(DeclareOutput<core::RobotState>("robot_state")),
+        truth(DeclareOutput<SceneTruth>("truth")),
+        scenario_(s),
+        loop_(s.loop, [this](const sim::FixtureQuery& q) { return Fixture(q); }) {
+    RunPeriodically(kControlPeriod);
+    const Isometry3d F = FlipX();
+    X_TC_ = s.loop.arm.X_TC;
+    X_TpSp_nominal_ = F * X_TC_ * s.scene.X_CS_nominal;
+    X_TpSp_ = X_TpSp_nominal_;
+    // The trajectory fixture from the start to the digital twin's plugging pose (with the
+    // designed in-hand offset; 000 section IV-A).
+    fixtures::TrajectoryFixtureConfig tc = s.trajectory;
+    tc.X_WT_start = loop_.arm().state().X_WT * F;
+    tc.X_WG = s.loop.X_WB_twin * F * X_TpSp_nominal_.inverse();
+    fixture_.emplace(tc, s.visual_servoing, s.arbitrator);
+    trace_.reserve(static_cast<std::size_t>(s.loop.timeout_s * 100) + 8);
+  }
+
+  void Process(const core::TickContext& ctx) override {
+    if (done_) return;
+    const sim::ArmState& arm = loop_.arm().state();
+    core::RobotState rs;
+    rs.stamp = ctx.now;
+    rs.X_WT = arm.X_WT;
+    rs.V_WT_W.head<3>() = arm.X_WT.linear() * arm.V_WT_T.head<3>();
+    rs.V_WT_W.tail<3>() = arm.X_WT.linear() * arm.V_WT_T.tail<3>();
+    robot_state.Send(rs);
+    SceneTruth t;
+    t.stamp = ctx.now;
+    t.X_WT = arm.X_WT;
+    t.X_WBp = loop_.X_WB_true() * FlipX();
+    truth.Send(t);
+    if (target.has_value()) target_ = target.value();
+    if (in_hand.has_value() && in_hand.value().found) X_TpSp_ = in_hand.value().X_TpSp;
+    if (!loop_.Tick()) done_ = true;
+  }
+
+  bool done() const { return done_; }
+  const sim::CubesatLoop& loop() const { return loop_; }
+  const std::vector<CubesatTraceSample>& trace() const { return trace_; }
+  double max_wrench_step_n() const { return max_step_n_; }
+
+  core::InputPort<core::TargetPose>& target;
+  core::InputPort<InHandEstimate>& in_hand;
+  core::OutputPort<core::RobotState>& robot_state;
+  core::OutputPort<SceneTruth>& truth;
+
+ private:
+  // The 1 kHz fixture, called inside CubesatLoop::Tick: allocation-free.
+  sim::FixtureWrench Fixture(const sim::FixtureQuery& q) {
+    const Isometry3d F = FlipX();
+    const Isometry3d X_WTp = q.X_WT * F;
+    core::Vector6d V_WT_W;
+    V_WT_W.head<3>() = q.X_WT.linear() * q.V_WT_T.head<3>();
+    V_WT_W.tail<3>() = q.X_WT.linear() * q.V_WT_T.tail<3>();
+    core::Vector6d w_Tp = core::Vector6d::Zero();
+    double beta_pb = 1.0, d_m = 0.0;
+    if (scenario_.condition == CubesatCondition::kVisionCorrected) {
+      fixtures::MultiModalInput in;
+      in.X_WT = X_WTp;
+      in.V_WT_W = V_WT_W;
+      in.X_TS = X_TpSp_;
+      in.X_WB = target_.X_WB;
+      in.target_valid = target_.valid;
+      const fixtures::MultiModalOutput out = fixture_->Update(in);
+      w_Tp = out.w_T;
+      beta_pb = out.weights.beta_PB(3);
+      d_m = out.d_m;
+    } else {
+      const fixtures::TrajectoryFixtureOutput out = fixture_->trajectory().Update({X_WTp, V_WT_W});
+      w_Tp = out.w_T;
+      if (scenario_.condition == CubesatCondition::kRotational) w_Tp.tail<3>().setZero();
+    }
+    sim::FixtureWrench w;
+    w.w = core::TransformWrench(F, w_Tp);  // T' -> T (X_TT' = F)
+    const Eigen::Vector3d f_W = q.X_WT.linear() * w.w.tail<3>();
+    const bool handover = (beta_pb > 0.0 && beta_pb < 1.0) || beta_pb != last_beta_;
+    if (has_last_ && handover) max_step_n_ = std::max(max_step_n_, (f_W - last_f_W_).norm());
+    last_f_W_ = f_W;
+    last_beta_ = beta_pb;
+    has_last_ = true;
+    if (tick_++ % 10 == 0 && trace_.size() < trace_.capacity()) {
+      CubesatTraceSample s;
+      s.time_s = q.time_s;
+      s.target_valid = target_.valid;
+      s.target_p_W = target_.X_WB.translation();
+      s.target_yaw_rad = std::atan2(target_.X_WB.linear()(1, 0), target_.X_WB.linear()(0, 0));
+      s.fixture_f_W = f_W;
+      s.hand_force_n = loop_.result().trace.empty() ? 0.0
+                                                    : loop_.result().trace.back().f_hand_I.norm();
+      s.beta_pb = beta_pb;
+      s.d_m = d_m;
+      s.height_m = loop_.mating().state().height_m;
+      trace_.push_back(s);
+    }
+    return w;
+  }
+
+  CubesatScenario scenario_;
+  sim::CubesatLoop loop_;
+  std::optional<fixtures::MultiModalFixture> fixture_;
+  Isometry3d X_TC_ = Isometry3d::Identity();
+  Isometry3d X_TpSp_nominal_ = Isometry3d::Identity();
+  Isometry3d X_TpSp_ = Isometry3d::Identity();
+  core::TargetPose target_;
+  std::vector<CubesatTraceSample> trace_;
+  Eigen::Vector3d last_f_W_ = Eigen::Vector3d::Zero();
+  double last_beta_ = 1.0;
+  bool has_last_ = false;
+  double max_step_n_ = 0.0;
+  std::int64_t tick_ = 0;
+  bool done_ = false;
+};
+
+class CameraNode final : public core::Node {
+ public:
+  CameraNode(const CubesatScenario& s)
+      : core::Node("camera"),
+        truth(DeclareInput<SceneTruth>("truth")),
+        image(DeclareOutput<core::ImageFrame>("image")),
+        frame_truth(DeclareOutput<FrameTruth>("frame_truth")),
+        scene_(s.scene),
+        in_hand_(s.in_hand),
+        seed_(s.seed * 1000003 + 17) {
+    RunPeriodically(core::DurationFromSeconds(1.0 / s.camera_rate_hz));
+  }
+  void Process(const core::TickContext&) override {
+    if (!truth.has_value()) return;
+    const SceneTruth& t = truth.value();
+    // The exposure is the instant of the newest true pose (at most one control period before
+    // this run), so the image and its stamp describe the same instant.
+    core::ImageFrame f;
+    f.stamp = t.stamp;
+    f.index = index_;
+    FrameTruth ft;
+    ft.index = index_;
+    ft.truth = scene_.RenderInto(t.X_WT, t.X_WBp, in_hand_, t.stamp,
+                                 seed_ + static_cast<std::uint64_t>(index_), f.left);
+    ++index_;
+    image.Send(f);
+    frame_truth.Send(ft);
+  }
+  int frames() const { return static_cast<int>(index_); }
+
+  core::InputPort<SceneTruth>& truth;
+  core::OutputPort<core::ImageFrame>& image;
+  core::OutputPort<FrameTruth>& frame_truth;
+
+ private:
+  sim::CubesatScene scene_;
+  sim::InHandOffset in_hand_;
+  std::uint64_t seed_;
+  std::int64_t index_ = 0;
+};
+
+class DetectorNode final : public core::Node {
+ public:
+  DetectorNode(const CubesatScenario& s)
+      : core::Node("detector"),
+        image(DeclareInput<core::ImageFrame>("image")),
+        robot_state(DeclareInput<core::RobotState>("robot_state")),
+        measurement(DeclareOutput<ConnectorMeasurement>("measurement")),
+        in_hand(DeclareOutput<InHandEstimate>("in_hand")),
+        detector_(s.detector),
+        model_(SubsystemModelOf(s.scene)),
+        K_(s.scene.camera.K()),
+        X_TC_(s.loop.arm.X_TC),
+        X_WBp_twin_(s.loop.X_WB_twin * FlipX()) {
+    RunOnInput(image);
+    SetModelledLatency(core::DurationFromSeconds(s.latency_min_s),
+                       core::DurationFromSeconds(s.latency_max_s), s.seed * 7919 + 3);
+  }
+  void Process(const core::TickContext&) override {
+    const core::ImageFrame& f = image.value();
+    if (!subsystem_found_) {
+      const perception::GraspedSubsystem g = detector_.DetectGraspedSubsystem(f.left, K_, model_);
+      if (g.status == core::DetectionStatus::kOk) {
+        subsystem_found_ = true;
+        InHandEstimate e;
+        e.stamp = f.stamp;
+        e.found = true;
+        e.X_TpSp = FlipX() * X_TC_ * g.X_CS;
+        in_hand.Send(e);
+      }
+    }
+    perception::DetectorContext ctx;
+    ctx.K = K_;
+    ctx.connector = model_.connector;
+    ctx.stamp = f.stamp;
+    ctx.frame_index = f.index;
+    if (robot_state.has_value()) {
+      ctx.X_CB_expected = (robot_state.value().X_WT * X_TC_).inverse() * X_WBp_twin_;
+    }
+    ConnectorMeasurement m;
+    m.stamp = f.stamp;
+    m.frame_index = f.index;
+    m.detection = detector_.Detect(f.left, ctx);
+    measurement.Send(m);
+  }
+
+  core::InputPort<core::ImageFrame>& image;
+  core::InputPort<core::RobotState>& robot_state;
+  core::OutputPort<ConnectorMeasurement>& measurement;
+  core::OutputPort<InHandEstimate>& in_hand;
+
+ private:
+  perception::ConnectorDetector detector_;
+  perception::SubsystemModel model_;
+  Eigen::Matrix3d K_;
+  Isometry3d X_TC_;
+  Isometry3d X_WBp_twin_;
+  bool subsystem_found_ = false;
+};
+
+class LocaliserNode final : public core::Node {
+ public:
+  LocaliserNode(const CubesatScenario& s)
+      : core::Node("localiser"),
+        robot_state(DeclareInput<core::RobotState>("robot_state")),
+        measurement(DeclareInput<ConnectorMeasurement>("measurement")),
+        target(DeclareOutput<core::TargetPose>("target")),
+        buffer_(1000),
+        tracker_(s.tracker),
+        X_TC_(s.loop.arm.X_TC),
+        X_WBp_twin_(s.loop.X_WB_twin * FlipX()),
+        compensate_(s.latency_compensation) {
+    RunOnInput(robot_state);
+    latencies_.reserve(4096);
+  }
+  void Process(const core::TickContext& ctx) override {
+    buffer_.Push(robot_state.value());
+    if (!measurement.has_value() || measurement.value().frame_index == last_index_) return;
+    const ConnectorMeasurement& m = measurement.value();
+    last_index_ = m.frame_index;
+    // Time synchronisation: the tool pose when the image was exposed (or, in the ablation, when
+    // the detection arrived).
+    std::optional<Isometry3d> X_WT = compensate_ ? buffer_.PoseAt(m.stamp) : std::nullopt;
+    if (!X_WT) X_WT = robot_state.value().X_WT;
+    const Isometry3d X_WC = *X_WT * X_TC_;
+    const perception::TrackedConnector tc = tracker_.Update(m.detection, X_WBp_twin_, X_WC);
+    if (m.detection.status == core::DetectionStatus::kOk) {
+      ++detections_ok_;
+      if (latencies_.size() < latencies_.capacity()) {
+        latencies_.push_back(core::ToSeconds(ctx.now - m.stamp));
+      }
+    }
+    core::TargetPose t;
+    t.stamp = tc.valid ? tc.stamp : m.stamp;
+    t.valid = tc.valid;
+    t.X_WB = tc.X_AB;
+    t.quality = tc.quality;
+    target.Send(t);
+  }
+  int detections_ok() const { return detections_ok_; }
+  const std::vector<double>& latencies() const { return latencies_; }
+
+  core::InputPort<core::RobotState>& robot_state;
+  core::InputPort<ConnectorMeasurement>& measurement;
+  core::OutputPort<core::TargetPose>& target;
+
+ private:
+  servo::RobotStateBuffer buffer_;
+  perception::ConnectorTracker tracker_;
+  Isometry3d X_TC_;
+  Isometry3d X_WBp_twin_;
+  bool compensate_;
+  std::int64_t last_index_ = -1;
+  int detections_ok_ = 0;
+  std::vector<double> latencies_;
+};
+
+/// Writes robot poses at 1 kHz and each new image with its ground truth into a DatasetWriter.
+class RecorderNode final : public core::Node {
+ public:
+  RecorderNode(datasets::DatasetWriter& writer)
+      : core::Node("recorder"),
+        robot_state(DeclareInput<core::RobotState>("robot_state")),
+        image(DeclareInput<core::ImageFrame>("image")),
+        frame_truth(DeclareInput<FrameTruth>("frame_truth")),
+        writer_(writer) {
+    RunOnInput(robot_state);
+  }
+  void Process(const core::TickContext&) override {
+    datasets::RobotSample r;
+    r.stamp = robot_state.value().stamp;
+    r.X_WT = robot_state.value().X_WT;
+    writer_.AddRobot(r);
+    Flush();
+  }
+  /// Writes the newest image when not written yet.
+  void Flush() {
+    if (!image.has_value() || !frame_truth.has_value()) return;
+    const FrameTruth& ft = frame_truth.value();
+    if (image.value().index == last_index_ || ft.index != image.value().index) return;
+    last_index_ = image.value().index;
+    writer_.AddFrame(image.value());
+    const sim::CubesatGroundTruth& g = ft.truth;
+    writer_.AddGroundTruth({g.stamp, "target", "left", g.X_CB});
+    writer_.AddGroundTruth({g.stamp, "target", "world", g.X_WB});
+    writer_.AddGroundTruth({g.stamp, "subsystem", "left", g.X_CS});
+    for (int i = 0; i < 4; ++i) {
+      writer_.AddKeypoint({g.stamp, "target", "left", i, g.target_corners_px[i].x(),
+                           g.target_corners_px[i].y()});
+    }
+    // The visible fraction rides along as a pseudo-keypoint (index 100, u = fraction) so the
+    // replay can split its figures without a renderer.
+    writer_.AddKeypoint({g.stamp, "target", "left", 100, g.visible_fraction, 0.0});
+  }
+
+  core::InputPort<core::RobotState>& robot_state;
+  core::InputPort<core::ImageFrame>& image;
+  core::InputPort<FrameTruth>& frame_truth;
+
+ private:
+  datasets::DatasetWriter& writer_;
+  std::int64_t last_index_ = -1;
+};
+
+[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
+  throw core::InputError(field + " must be " + expected + ", got " + std::to_string(got));
+}
+
+}  // namespace
+
+const char* ToString(CubesatCondition condition) {
+  switch (condition) {
+    case CubesatCondition::kVisionCorrected:
+      return "vision_corrected";
+    case CubesatCondition::kStatic:
+      return "static";
+    case CubesatCondition::kRotational:
+      return "rotational";
+  }
+  return "?";
+}
+
+const std::vector<CubesatPerturbation>& CubesatPerturbations() {
+  static const std::vector<CubesatPerturbation> kAll = {
+      {"centre", 0.0, 0.0},
+      {"front", 0.005, 0.0},
+      {"back", -0.005, 0.0},
+      {"left", 0.0, 6.0 * std::numbers::pi / 180.0},
+      {"right", 0.0, -6.0 * std::numbers::pi / 180.0}};
+  return kAll;
+}
+
+core::Isometry3d FlipX() {
+  Isometry3d F = Isometry3d::Identity();
+  F.linear() = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  return F;
+}
+
+perception::SubsystemModel SubsystemModelOf(const sim::CubesatSceneConfig& c) {
+  perception::SubsystemModel m;
+  m.X_CS_nominal = c.X_CS_nominal;
+  m.connector = {c.connector_width_m, c.connector_height_m};
+  m.pcb_width_m = c.pcb_width_m;
+  m.pcb_height_m = c.pcb_height_m;
+  m.holes_S = c.holes_S;
+  m.hole_diameter_m = c.hole_diameter_m;
+  return m;
+}
+
+void CubesatScenario::Finalize() {
+  bool found = false;
+  for (const CubesatPerturbation& p : CubesatPerturbations()) {
+    if (perturbation == p.name) {
+      loop.perturbation_m = p.offset_m;
+      loop.perturbation_yaw_rad = p.yaw_rad;
+      found = true;
+    }
+  }
+  if (!found) {
+    throw core::InputError("cubesat.perturbation must be one of centre, front, back, left, right, "
+                           "got '" + perturbation + "'");
+  }
+  if (!(camera_rate_hz > 0.0 && camera_rate_hz <= 200.0)) {
+    Fail("cubesat.camera.rate_hz", "in (0, 200]", camera_rate_hz);
+  }
+  if (!(latency_min_s >= 0.0 && latency_max_s >= latency_min_s && latency_max_s < 1.0)) {
+    Fail("cubesat.vision.latency_max_s", ">= latency_min_s >= 0 and < 1", latency_max_s);
+  }
+  if (!(target_lowpass_tau_s > 0.0)) {
+    Fail("cubesat.vision.target_lowpass_tau_s", "> 0", target_lowpass_tau_s);
+  }
+  if (trials < 1 || trials > 1000) Fail("cubesat.trials", "in [1, 1000]", trials);
+  if (threads < 1 || threads > 64) Fail("cubesat.threads", "in [1, 64]", threads);
+  scene.Validate();
+  perception::ConnectorModel{scene.connector_width_m, scene.connector_height_m}.Validate();
+  detector.Validate();
+  tracker.Validate();
+  trajectory.stiffness.Validate();
+  visual_servoing.Validate();
+  arbitrator.Validate();
+  // One geometry: the camera on the tool is where the scene has it relative to the in-hand
+  // connector (X_TC = X_TS0 F X_CS_nominal^-1, X_TS0 the designed grasp), and the true in-hand
+  // connector carries the in-hand displacement the perception must find.
+  const Isometry3d F = FlipX();
+  const Isometry3d X_TS0 = sim::ImpedanceArmConfig{}.X_TS;
+  loop.arm.X_TC = X_TS0 * F * scene.X_CS_nominal.inverse();
+  scene.X_TC = loop.arm.X_TC;
+  loop.arm.X_TS = loop.arm.X_TC * sim::ApplyInHandOffset(scene.X_CS_nominal, in_hand) * F;
+  loop.Validate();
+}
+
+CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
+  CubesatScenario s;
+  const std::string cond = cfg.GetString("condition", "vision_corrected");
+  bool cond_found = false;
+  for (CubesatCondition c : kCubesatConditions) {
+    if (cond == ToString(c)) {
+      s.condition = c;
+      cond_found = true;
+    }
+  }
+  if (!cond_found) cfg.Fail("condition", "must be vision_corrected, static or rotational");
+  s.perturbation = cfg.GetString("perturbation", s.perturbation);
+  s.seed = static_cast<std::uint64_t>(cfg.GetInt("seed", 1));
+  s.trials = static_cast<int>(cfg.GetInt("trials", s.trials));
+  s.threads = static_cast<int>(cfg.GetInt("threads", s.threads));
+  s.loop.timeout_s = cfg.GetDouble("timeout_s", s.loop.timeout_s);
+  const auto positive = [](const core::Config& c, const std::string& key, double fallback) {
+    const double v = c.GetDouble(key, fallback);
+    if (!(v > 0.0) || !std::isfinite(v)) c.Fail(key, "must be > 0, got " + std::to_string(v));
+    return v;
+  };
+  const auto non_negative = [](const core::Config& c, const std::string& key, double fallback) {
+    const double v = c.GetDouble(key, fallback);
+    if (!(v >= 0.0) || !std::isfinite(v)) c.Fail(key, "must be >= 0, got " + std::to_string(v));
+    return v;
+  };
+  if (cfg.Has("camera")) {
+    const core::Config c = cfg.Section("camera");
+    auto& cam = s.scene.camera;
+    s.camera_rate_hz = positive(c, "rate_hz", s.camera_rate_hz);
+    cam.width_px = static_cast<int>(c.GetInt("width_px", cam.width_px));
+    cam.height_px = static_cast<int>(c.GetInt("height_px", cam.height_px));
+    cam.fx_px = positive(c, "fx_px", cam.fx_px);
+    cam.fy_px = positive(c, "fy_px", cam.fy_px);
+    cam.cx_px = c.GetDouble("cx_px", cam.cx_px);
+    cam.cy_px = c.GetDouble("cy_px", cam.cy_px);
+    s.scene.noise_sigma_gray = non_negative(c, "noise_sigma_gray", s.scene.noise_sigma_gray);
+    s.scene.blur_sigma_px = non_negative(c, "blur_sigma_px", s.scene.blur_sigma_px);
+    s.scene.illumination_gain_range =
+        non_negative(c, "illumination_gain_range", s.scene.illumination_gain_range);
+    s.scene.illumination_gradient =
+        non_negative(c, "illumination_gradient", s.scene.illumination_gradient);
+  }
+  if (cfg.Has("connector")) {
+    const core::Config c = cfg.Section("connector");
+    s.scene.connector_width_m = positive(c, "width_m", s.scene.connector_width_m);
+    s.scene.connector_height_m = positive(c, "height_m", s.scene.connector_height_m);
+  }
+  if (cfg.Has("in_hand")) {
+    const core::Config c = cfg.Section("in_hand");
+    s.in_hand.dz_m = c.GetDoubleIn("dz_m", -0.005, 0.005, s.in_hand.dz_m);
+    s.in_hand.ry_rad = c.GetDoubleIn("ry_rad", -0.05, 0.05, s.in_hand.ry_rad);
+  }
+  if (cfg.Has("vision")) {
+    const core::Config c = cfg.Section("vision");
+    s.latency_min_s = non_negative(c, "latency_min_s", s.latency_min_s);
+    s.latency_max_s = non_negative(c, "latency_max_s", s.latency_max_s);
+    s.latency_compensation = c.GetBool("latency_compensation", s.latency_compensation);
+    s.target_lowpass_tau_s = positive(c, "target_lowpass_tau_s", s.target_lowpass_tau_s);
+    s.detector.gate_translation_m =
+        positive(c, "gate_translation_m", s.detector.gate_translation_m);
+    s.detector.gate_rotation_rad = positive(c, "gate_rotation_rad", s.detector.gate_rotation_rad);
+    s.detector.min_visible_fraction =
+        c.GetDoubleIn("min_visible_fraction", 0.0, 1.0, s.detector.min_visible_fraction);
+    s.tracker.alpha = c.GetDoubleIn("tracker_alpha", 1e-6, 1.0, s.tracker.alpha);
+  }
+  if (cfg.Has("fixtures")) {
+    const core::Config c = cfg.Section("fixtures");
+    const double k = positive(c, "stiffness_n_per_m", 4000.0);
+    s.trajectory.stiffness.start_stiffness_n_per_m = k;
+    s.trajectory.stiffness.end_stiffness_n_per_m = k;
+    s.visual_servoing.stiffness_n_per_m = k;
+    s.trajectory.stiffness.middle_stiffness_n_per_m =
+        positive(c, "middle_stiffness_n_per_m", s.trajectory.stiffness.middle_stiffness_n_per_m);
+    const double d = non_negative(c, "damping_n_s_per_m", s.trajectory.damping_n_s_per_m);
+    s.trajectory.damping_n_s_per_m = d;
+    s.visual_servoing.damping_n_s_per_m = d;
+    const double kr = non_negative(c, "rotational_stiffness_nm_per_rad",
+                                   s.trajectory.rotational_stiffness_nm_per_rad);
+    s.trajectory.rotational_stiffness_nm_per_rad = kr;
+    s.visual_servoing.rotational_stiffness_nm_per_rad = kr;
+    const double dr = non_negative(c, "rotational_damping_nm_s_per_rad",
+                                   s.trajectory.rotational_damping_nm_s_per_rad);
+    s.trajectory.rotational_damping_nm_s_per_rad = dr;
+    s.visual_servoing.rotational_damping_nm_s_per_rad = dr;
+    s.trajectory.approach_length_m =
+        non_negative(c, "approach_length_m", s.trajectory.approach_length_m);
+    s.arbitrator.max_beta_rate_per_s =
+        non_negative(c, "max_beta_rate_per_s", s.arbitrator.max_beta_rate_per_s);
+  }
+  if (cfg.Has("coupling")) {
+    const core::Config c = cfg.Section("coupling");
+    s.loop.coupling.motion_scale = positive(c, "motion_scale", s.loop.coupling.motion_scale);
+    s.loop.coupling.force_feedback_scale =
+        non_negative(c, "force_feedback_scale", s.loop.coupling.force_feedback_scale);
+  }
+  if (cfg.Has("operator")) {
+    const core::Config c = cfg.Section("operator");
+    auto& o = s.loop.op;
+    o.reaction_latency_s = non_negative(c, "reaction_latency_s", o.reaction_latency_s);
+    o.hand_stiffness_n_per_m = positive(c, "hand_stiffness_n_per_m", o.hand_stiffness_n_per_m);
+    o.hand_damping_n_s_per_m = positive(c, "hand_damping_n_s_per_m", o.hand_damping_n_s_per_m);
+    o.visual_gain_per_s = positive(c, "visual_gain_per_s", o.visual_gain_per_s);
+    o.lateral_noise_m = non_negative(c, "lateral_noise_m", o.lateral_noise_m);
+    o.reach_mean_speed_m_per_s =
+        positive(c, "reach_mean_speed_m_per_s", o.reach_mean_speed_m_per_s);
+  }
+  cfg.RejectUnknownKeys();
+  s.Finalize();
+  return s;
+}
+
+CubesatScenario LoadCubesatScenarioFile(const std::string& path,
+                                        const std::vector<std::string>& overrides) {
+  core::Config cfg = core::Config::LoadFile(
+      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/cubesat.yaml" : path);
+  cfg.ApplyOverrides(overrides);
+  return LoadCubesatScenario(cfg);
+}
+
+datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& s) {
+  datasets::DatasetInfo info;
+  info.name = std::string("cubesat-") + ToString(s.condition) + "-" + s.perturbation;
+  info.scenario = "cubesat";
+  info.seed = s.seed;
+  datasets::CameraInfo cam;
+  cam.name = "left";
+  cam.width_px = s.scene.camera.width_px;
+  cam.height_px = s.scene.camera.height_px;
+  cam.K = s.scene.camera.K();
+  cam.X_TC = s.loop.arm.X_TC;
+  info.cameras.push_back(cam);
+  info.rates_hz["camera"] = s.camera_rate_hz;
+  info.rates_hz["robot"] = s.loop.rate_hz;
+  datasets::ObjectInfo target;
+  target.name = "target";
+  target.X_WO_nominal = s.loop.X_WB_twin * FlipX();
+  target.params["width_m"] = s.scene.connector_width_m;
+  target.params["height_m"] = s.scene.connector_height_m;
+  info.objects.push_back(target);
+  datasets::ObjectInfo subsystem;
+  subsystem.name = "subsystem";
+  // Rides in the hand: its nominal pose is given in the camera frame (X_CS_nominal).
+  subsystem.X_WO_nominal = s.scene.X_CS_nominal;
+  info.objects.push_back(subsystem);
+  return info;
+}
+
+CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWriter* recorder) {
+  core::GraphBuilder b;
+  PlantNode& plant = b.Add<PlantNode>(s);
+  CameraNode& camera = b.Add<CameraNode>(s);
+  DetectorNode& detector = b.Add<DetectorNode>(s);
+  LocaliserNode& localiser = b.Add<LocaliserNode>(s);
+  auto& filter =
+      b.Add<core::LowPassNode<core::TargetPose>>("target_filter", kControlPeriod,
+                                                 s.target_lowpass_tau_s);
+  auto& hold = b.Add<core::HoldNode<InHandEstimate>>("in_hand_hold", kControlPeriod);
+  b.Connect(plant.truth, camera.truth);
+  b.Connect(camera.image, detector.image);
+  b.Connect(plant.robot_state, detector.robot_state);
+  b.Connect(detector.measurement, localiser.measurement);
+  b.Connect(plant.robot_state, localiser.robot_state);
+  b.Connect(localiser.target, filter.in);
+  b.Connect(filter.out, plant.target, kControlPeriod);
+  b.Connect(detector.in_hand, hold.in);
+  b.Connect(hold.out, plant.in_hand, kControlPeriod);
+  RecorderNode* rec = nullptr;
+  if (recorder) {
+    rec = &b.Add<RecorderNode>(*recorder);
+    b.Connect(plant.robot_state, rec->robot_state);
+    b.Connect(camera.image, rec->image);
+    b.Connect(camera.frame_truth, rec->frame_truth);
+  }
+  core::Graph graph = std::move(b).Build();
+  core::ReplayScheduler scheduler(graph);
+  const core::SteadyClock clock;
+  const Stamp wall0 = clock.Now();
+  Stamp t;
+  while (!plant.done()) {
+    t += Duration(100'000'000);
+    scheduler.RunUntil(t);
+  }
+  if (rec) rec->Flush();
+  CubesatRunResult r;
+  r.wall_time_s = core::ToSeconds(clock.Now() - wall0);
+  r.trial = plant.loop().result();
+  r.trial.wall_time_s = r.wall_time_s;
+  r.speed_x_realtime = r.wall_time_s > 0 ? r.trial.duration_s / r.wall_time_s : 0.0;
+  r.trial.speed_x_realtime = r.speed_x_realtime;
+  r.trace = plant.trace();
+  r.frames = camera.frames();
+  r.detections_ok = localiser.detections_ok();
+  r.target_latency_s = localiser.latencies();
+  r.max_wrench_step_n = plant.max_wrench_step_n();
+  r.X_WB_true_scene = plant.loop().X_WB_true() * FlipX();
+  return r;
+}
+
+TargetStability MeasureStability(const CubesatRunResult& run) {
+  TargetStability st;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  Eigen::Vector3d fsum = Eigen::Vector3d::Zero();
+  double yaw_sum = 0.0;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e9), hi = -lo;
+  const Eigen::Vector2d p_true = run.X_WB_true_scene.translation().head<2>();
+  std::vector<const CubesatTraceSample*> used;
+  for (const CubesatTraceSample& s : run.trace) {
+    if (!s.target_valid || s.beta_pb >= 1.0) continue;
+    used.push_back(&s);
+    const Eigen::Vector2d p = s.target_p_W.head<2>();
+    sum += p;
+    fsum += s.fixture_f_W;
+    yaw_sum += s.target_yaw_rad;
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+    st.target_max_error_m = std::max(st.target_max_error_m, (p - p_true).norm());
+  }
+  st.samples = static_cast<int>(used.size());
+  if (used.empty()) return st;
+  const double n = static_cast<double>(used.size());
+  const Eigen::Vector2d mean = sum / n;
+  const Eigen::Vector3d fmean = fsum / n;
+  const double yaw_mean = yaw_sum / n;
+  double v = 0.0, fv = 0.0, yv = 0.0;
+  for (const CubesatTraceSample* s : used) {
+    v += (s->target_p_W.head<2>() - mean).squaredNorm();
+    fv += (s->fixture_f_W - fmean).squaredNorm();
+    yv += std::pow(s->target_yaw_rad - yaw_mean, 2);
+  }
+  st.target_lateral_std_m = std::sqrt(v / n);
+  st.fixture_force_std_n = std::sqrt(fv / n);
+  st.target_yaw_std_rad = std::sqrt(yv / n);
+  st.target_lateral_p2p_m = (hi - lo).norm();
+  return st;
+}
+
+}  // namespace vsfix::apps

@@ -1,0 +1,140 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// The CubeSat scenario of paper 000 (DESIGN.md section 5, scenario 1) as a dataflow graph run by
+// core::ReplayScheduler in simulated time:
+//
+//   plant (1 kHz: CubesatLoop::Tick, fixture inside) --robot_state--> localiser --> target_filter
+//     |   ^                                                 ^            (LowPassNode, 1 kHz)
+//     |   '---------------- target (1 ms edge delay) -------------------------'
+//     '--truth--> camera (30 Hz, renders from the TRUE poses) --image--> detector (15-30 ms
+//                 modelled latency: grasped subsystem + ConnectorDetector) --measurement-->
+//                 localiser (RobotStateBuffer: X_WT at the IMAGE stamp, ConnectorTracker in W)
+//     detector --in_hand--> in_hand_hold (HoldNode, 1 kHz) --> plant
+//
+// Frames: the loop (sim/cubesat_loop.h) uses T, S with T's axes and B with z out of the backplane;
+// perception, the renderer and the fixtures use the insertion convention (z along the insertion
+// direction, away from the camera), written here with a prime: T' = T F, S' = S F, B' = B F with
+// F = RotX(pi). The fixture wrench is computed in T' and returned in T.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vsfix/core/config.h"
+#include "vsfix/core/transform.h"
+#include "vsfix/datasets/dataset.h"
+#include "vsfix/fixtures/arbitrator.h"
+#include "vsfix/perception/connector.h"
+#include "vsfix/sim/cubesat_loop.h"
+#include "vsfix/sim/cubesat_scene.h"
+
+namespace vsfix::datasets {
+class DatasetWriter;
+}
+
+namespace vsfix::apps {
+
+/// The experiment's conditions (000 section V): full multi-modal fixture, the trajectory fixture
+/// alone (static position from the digital twin), the trajectory fixture's rotational guidance only.
+enum class CubesatCondition { kVisionCorrected, kStatic, kRotational };
+inline constexpr CubesatCondition kCubesatConditions[] = {
+    CubesatCondition::kVisionCorrected, CubesatCondition::kStatic, CubesatCondition::kRotational};
+const char* ToString(CubesatCondition condition);
+
+/// A perturbation of the true target from the digital twin: along the rails (B's y) or about z.
+struct CubesatPerturbation {
+  const char* name;
+  double offset_m;
+  double yaw_rad;
+};
+/// centre, front (+5 mm), back (-5 mm), left (+6 deg), right (-6 deg).
+const std::vector<CubesatPerturbation>& CubesatPerturbations();
+
+/// Every parameter of one trial (scenarios/cubesat.yaml). Geometry is made consistent by
+/// Finalize(): the loop's camera and in-hand connector are derived from the scene's.
+struct CubesatScenario {
+  CubesatCondition condition = CubesatCondition::kVisionCorrected;
+  std::string perturbation = "centre";
+  std::uint64_t seed = 1;  ///< operator; renderer and latency seeds derive from it
+  int trials = 3;          ///< experiment: trials per condition x perturbation
+  int threads = 2;         ///< experiment: worker threads
+  sim::CubesatLoopConfig loop;
+  sim::CubesatSceneConfig scene;
+  sim::InHandOffset in_hand{0.001, 0.0};  ///< true displacement of the grasped subsystem
+  perception::ConnectorDetectorConfig detector;
+  perception::ConnectorTrackerConfig tracker;
+  fixtures::TrajectoryFixtureConfig trajectory;  ///< gains; geometry set at the trial's start
+  fixtures::VisualServoingFixtureConfig visual_servoing;
+  fixtures::ArbitratorConfig arbitrator;
+  double camera_rate_hz = 30.0;
+  double latency_min_s = 0.015;  ///< detector latency, uniform in [min, max] (DESIGN.md section 3)
+  double latency_max_s = 0.030;
+  bool latency_compensation = true;  ///< X_WT at the image stamp (true) or at arrival (ablation)
+  double target_lowpass_tau_s = 0.05;  ///< 30 Hz target -> 1 kHz fixture low-pass
+
+  /// Applies the perturbation and the consistent geometry. Throws core::InputError (field named)
+  /// for an unknown perturbation or an invalid part.
+  void Finalize();
+};
+
+/// Reads a scenario (every key optional over the defaults; unknown keys rejected). Throws
+/// core::InputError `FILE:LINE: KEY ...`.
+CubesatScenario LoadCubesatScenario(const core::Config& cfg);
+/// scenarios/cubesat.yaml with `overrides` (--set) applied, finalized.
+CubesatScenario LoadCubesatScenarioFile(const std::string& path,
+                                        const std::vector<std::string>& overrides);
+
+/// The designed grasped subsystem as the perception knows it (never the true in-hand offset).
+perception::SubsystemModel SubsystemModelOf(const sim::CubesatSceneConfig& scene);
+/// The fixed frame flip F = RotX(pi) between the loop's and the insertion convention.
+core::Isometry3d FlipX();
+
+/// A decimated (10 ms) sample of the run.
+struct CubesatTraceSample {
+  double time_s = 0.0;
+  bool target_valid = false;
+  Eigen::Vector3d target_p_W = Eigen::Vector3d::Zero();  ///< low-passed target B' in W
+  double target_yaw_rad = 0.0;                           ///< its x axis angle in W's xy plane
+  Eigen::Vector3d fixture_f_W = Eigen::Vector3d::Zero();  ///< fixture force on the tool (W)
+  double hand_force_n = 0.0;
+  double beta_pb = 1.0;  ///< translation weight of the trajectory fixture
+  double d_m = 0.0;
+  double height_m = 0.0;
+};
+
+/// The outcome of a closed-loop trial on the graph.
+struct CubesatRunResult {
+  sim::TrialResult trial;
+  std::vector<CubesatTraceSample> trace;
+  int frames = 0;               ///< images rendered
+  int detections_ok = 0;        ///< target detections used (>= 65 % visible)
+  std::vector<double> target_latency_s;  ///< image stamp -> target in the world, per detection
+  double max_wrench_step_n = 0.0;  ///< largest per-tick fixture force change during hand-over
+  double wall_time_s = 0.0;
+  double speed_x_realtime = 0.0;
+  core::Isometry3d X_WB_true_scene = core::Isometry3d::Identity();  ///< true B' in W
+};
+
+/// Runs one trial; when `recorder` is given, writes images (30 Hz), robot poses (1 kHz) and the
+/// ground truth (X_CB, X_WB of the target, X_CS of the in-hand connector) into it.
+CubesatRunResult RunCubesatTrial(const CubesatScenario& scenario,
+                                 datasets::DatasetWriter* recorder = nullptr);
+
+/// The dataset.yaml content of a recording of `scenario`.
+datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& scenario);
+
+/// Oscillation / drift of the world target and of the fixture force while the visual-servoing
+/// fixture acts (beta_PB < 1): the latency ablation's figures.
+struct TargetStability {
+  int samples = 0;
+  double target_lateral_std_m = 0.0;      ///< RMS of the target position about its mean (xy)
+  double target_lateral_p2p_m = 0.0;      ///< peak-to-peak of the target's xy in W
+  double target_max_error_m = 0.0;        ///< largest |xy error| against the true target
+  double target_yaw_std_rad = 0.0;
+  double fixture_force_std_n = 0.0;       ///< RMS of the fixture force about its mean
+};
+TargetStability MeasureStability(const CubesatRunResult& run);
+
+}  // namespace vsfix::apps

@@ -1,0 +1,63 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// The CubeSat scenario closed on the dataflow graph (render -> detect -> time sync -> low-pass ->
+// multi-modal fixture -> teleoperated impedance arm), in simulated time.
+#include "cubesat_graph.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+namespace vsfix::apps {
+namespace {
+
+CubesatScenario Scenario(const char* perturbation) {
+  CubesatScenario s;
+  s.perturbation = perturbation;
+  s.loop.timeout_s = 30.0;
+  s.Finalize();
+  return s;
+}
+
+void Print(const char* label, const CubesatRunResult& r) {
+  std::printf(
+      "%s: success %d, lateral %.3f mm, angle %.2f deg, completion %.2f s, duration %.2f s, "
+      "force mean %.2f N peak %.2f N, frames %d, detections %d, step %.3f N, %.1fx real time\n",
+      label, r.trial.success, r.trial.lateral_error_m * 1e3, r.trial.angular_error_rad * 57.2958,
+      r.trial.completion_time_s, r.trial.duration_s, r.trial.force_mean_n, r.trial.force_peak_n,
+      r.frames, r.detections_ok, r.max_wrench_step_n, r.speed_x_realtime);
+}
+
+TEST(CubesatGraph, CentreTrialWithVisionCorrectedFixtureMates) {
+  const CubesatRunResult r = RunCubesatTrial(Scenario("centre"));
+  Print("centre vision_corrected", r);
+  EXPECT_TRUE(r.trial.success);
+  EXPECT_GT(r.frames, 30);
+  EXPECT_GT(r.detections_ok, 10);
+  ASSERT_FALSE(r.target_latency_s.empty());
+  for (double l : r.target_latency_s) {  // modelled 15-30 ms, +1 ms of control-grid rounding
+    EXPECT_GE(l, 0.015);
+    EXPECT_LE(l, 0.0311);
+  }
+}
+
+// The ablation: placing the target with the pose at arrival instead of at the image stamp makes
+// the world target move with the arm, so it oscillates / drifts more.
+TEST(CubesatGraph, LatencyCompensationSteadiesTheWorldTarget) {
+  CubesatScenario on = Scenario("front");
+  CubesatScenario off = on;
+  off.latency_compensation = false;
+  const CubesatRunResult r_on = RunCubesatTrial(on);
+  const CubesatRunResult r_off = RunCubesatTrial(off);
+  Print("compensation on", r_on);
+  Print("compensation off", r_off);
+  const TargetStability s_on = MeasureStability(r_on), s_off = MeasureStability(r_off);
+  std::printf("target lateral std on %.4f mm off %.4f mm; p2p on %.4f off %.4f mm\n",
+              s_on.target_lateral_std_m * 1e3, s_off.target_lateral_std_m * 1e3,
+              s_on.target_lateral_p2p_m * 1e3, s_off.target_lateral_p2p_m * 1e3);
+  ASSERT_GT(s_on.samples, 10);
+  ASSERT_GT(s_off.samples, 10);
+  EXPECT_GT(s_off.target_lateral_std_m, s_on.target_lateral_std_m);
+}
+
+}  // namespace
+}  // namespace vsfix::apps

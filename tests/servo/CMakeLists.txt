@@ -1,0 +1,2 @@
+vsfix_add_test(servo_robot_state_buffer_test SOURCES robot_state_buffer_test.cpp LIBS vsfix::servo
+               LABEL unit)
