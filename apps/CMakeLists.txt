@@ -1,8 +1,17 @@
+# The CubeSat scenario graph (nodes + runner), shared by the vsfix tool, tests and benchmarks.
+add_library(vsfix_cubesat_scenario STATIC cubesat_graph.cpp)
+target_include_directories(vsfix_cubesat_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vsfix_cubesat_scenario PUBLIC vsfix::core vsfix::datasets vsfix::fixtures
+                                                    vsfix::perception vsfix::servo vsfix::sim)
+target_compile_options(vsfix_cubesat_scenario PRIVATE -Wall -Wextra -Wpedantic)
+target_compile_definitions(vsfix_cubesat_scenario PRIVATE
+                           VSFIX_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+
 add_executable(vsfix main.cpp dataset_commands.cpp eval_apriltag.cpp eval_stereo.cpp experiment_micron.cpp
-                     experiment_registration.cpp plotting.cpp)
+                     experiment_registration.cpp cubesat_commands.cpp plotting.cpp)
 target_link_libraries(vsfix PRIVATE vsfix::core vsfix::datasets vsfix::fixtures vsfix::registration
-                                    vsfix::perception vsfix::sim opencv_imgcodecs opencv_imgproc
-                                    CLI11::CLI11)
+                                    vsfix::perception vsfix::sim vsfix_cubesat_scenario
+                                    opencv_imgcodecs opencv_imgproc CLI11::CLI11)
 target_compile_options(vsfix PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(vsfix PRIVATE VSFIX_VERSION="${PROJECT_VERSION}"
                                          VSFIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

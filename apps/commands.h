@@ -49,6 +49,28 @@ struct ExperimentOptions {
 };
 int RunExperimentMicron(const ExperimentOptions& options);
 
+/// `vsfix experiment cubesat`: paper 000's protocol (conditions x perturbations x trials).
+int RunExperimentCubesat(const ExperimentOptions& options);
+
+/// `vsfix run [SCENARIO]`: one closed-loop CubeSat trial on the dataflow graph.
+struct CubesatRunOptions {
+  std::string scenario;          ///< scenario YAML; empty = scenarios/cubesat.yaml
+  std::vector<std::string> set;  ///< key.path=value overrides
+  std::string record;            ///< write a v1 dataset here when non-empty
+  std::string json;
+};
+int RunCubesatRun(const CubesatRunOptions& options);
+
+/// `vsfix replay DIR`: perception, time sync and fixture evaluation over a recorded dataset.
+struct CubesatReplayOptions {
+  std::string dataset;
+  std::string scenario;  ///< tuning (detector, tracker, fixtures); empty = default
+  std::vector<std::string> set;
+  std::string out;  ///< frames.csv and wrench.csv; empty = out/replay
+  std::string json;
+};
+int RunCubesatReplay(const CubesatReplayOptions& options);
+
 struct ExperimentRegistrationOptions {
   std::string scenario;                ///< scenario YAML; empty = scenarios/registration.yaml
   std::vector<std::string> overrides;  ///< `key=value` from --set (Config::ApplyOverrides)

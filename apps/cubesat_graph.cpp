@@ -150,8 +150,8 @@ class PlantNode final : public core::Node {
       s.target_p_W = target_.X_WB.translation();
       s.target_yaw_rad = std::atan2(target_.X_WB.linear()(1, 0), target_.X_WB.linear()(0, 0));
       s.fixture_f_W = f_W;
-      s.hand_force_n = loop_.result().trace.empty() ? 0.0
-                                                    : loop_.result().trace.back().f_hand_I.norm();
+      s.hand_force_n =
+          loop_.result().trace.empty() ? 0.0 : loop_.result().trace.back().f_hand_I.norm();
       s.beta_pb = beta_pb;
       s.d_m = d_m;
       s.height_m = loop_.mating().state().height_m;
@@ -363,8 +363,8 @@ class RecorderNode final : public core::Node {
     writer_.AddGroundTruth({g.stamp, "target", "world", g.X_WB});
     writer_.AddGroundTruth({g.stamp, "subsystem", "left", g.X_CS});
     for (int i = 0; i < 4; ++i) {
-      writer_.AddKeypoint({g.stamp, "target", "left", i, g.target_corners_px[i].x(),
-                           g.target_corners_px[i].y()});
+      writer_.AddKeypoint(
+          {g.stamp, "target", "left", i, g.target_corners_px[i].x(), g.target_corners_px[i].y()});
     }
     // The visible fraction rides along as a pseudo-keypoint (index 100, u = fraction) so the
     // replay can split its figures without a renderer.
@@ -435,8 +435,10 @@ void CubesatScenario::Finalize() {
     }
   }
   if (!found) {
-    throw core::InputError("cubesat.perturbation must be one of centre, front, back, left, right, "
-                           "got '" + perturbation + "'");
+    throw core::InputError(
+        "cubesat.perturbation must be one of centre, front, back, left, right, "
+        "got '" +
+        perturbation + "'");
   }
   if (!(camera_rate_hz > 0.0 && camera_rate_hz <= 200.0)) {
     Fail("cubesat.camera.rate_hz", "in (0, 200]", camera_rate_hz);
@@ -621,9 +623,8 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWrit
   CameraNode& camera = b.Add<CameraNode>(s);
   DetectorNode& detector = b.Add<DetectorNode>(s);
   LocaliserNode& localiser = b.Add<LocaliserNode>(s);
-  auto& filter =
-      b.Add<core::LowPassNode<core::TargetPose>>("target_filter", kControlPeriod,
-                                                 s.target_lowpass_tau_s);
+  auto& filter = b.Add<core::LowPassNode<core::TargetPose>>("target_filter", kControlPeriod,
+                                                            s.target_lowpass_tau_s);
   auto& hold = b.Add<core::HoldNode<InHandEstimate>>("in_hand_hold", kControlPeriod);
   b.Connect(plant.truth, camera.truth);
   b.Connect(camera.image, detector.image);

@@ -37,7 +37,8 @@ class DatasetWriter;
 namespace vsfix::apps {
 
 /// The experiment's conditions (000 section V): full multi-modal fixture, the trajectory fixture
-/// alone (static position from the digital twin), the trajectory fixture's rotational guidance only.
+/// alone (static position from the digital twin), the trajectory fixture's rotational guidance
+/// only.
 enum class CubesatCondition { kVisionCorrected, kStatic, kRotational };
 inline constexpr CubesatCondition kCubesatConditions[] = {
     CubesatCondition::kVisionCorrected, CubesatCondition::kStatic, CubesatCondition::kRotational};
@@ -71,7 +72,7 @@ struct CubesatScenario {
   double camera_rate_hz = 30.0;
   double latency_min_s = 0.015;  ///< detector latency, uniform in [min, max] (DESIGN.md section 3)
   double latency_max_s = 0.030;
-  bool latency_compensation = true;  ///< X_WT at the image stamp (true) or at arrival (ablation)
+  bool latency_compensation = true;    ///< X_WT at the image stamp (true) or at arrival (ablation)
   double target_lowpass_tau_s = 0.05;  ///< 30 Hz target -> 1 kHz fixture low-pass
 
   /// Applies the perturbation and the consistent geometry. Throws core::InputError (field named)
@@ -95,8 +96,8 @@ core::Isometry3d FlipX();
 struct CubesatTraceSample {
   double time_s = 0.0;
   bool target_valid = false;
-  Eigen::Vector3d target_p_W = Eigen::Vector3d::Zero();  ///< low-passed target B' in W
-  double target_yaw_rad = 0.0;                           ///< its x axis angle in W's xy plane
+  Eigen::Vector3d target_p_W = Eigen::Vector3d::Zero();   ///< low-passed target B' in W
+  double target_yaw_rad = 0.0;                            ///< its x axis angle in W's xy plane
   Eigen::Vector3d fixture_f_W = Eigen::Vector3d::Zero();  ///< fixture force on the tool (W)
   double hand_force_n = 0.0;
   double beta_pb = 1.0;  ///< translation weight of the trajectory fixture
@@ -108,10 +109,10 @@ struct CubesatTraceSample {
 struct CubesatRunResult {
   sim::TrialResult trial;
   std::vector<CubesatTraceSample> trace;
-  int frames = 0;               ///< images rendered
-  int detections_ok = 0;        ///< target detections used (>= 65 % visible)
+  int frames = 0;                        ///< images rendered
+  int detections_ok = 0;                 ///< target detections used (>= 65 % visible)
   std::vector<double> target_latency_s;  ///< image stamp -> target in the world, per detection
-  double max_wrench_step_n = 0.0;  ///< largest per-tick fixture force change during hand-over
+  double max_wrench_step_n = 0.0;        ///< largest per-tick fixture force change during hand-over
   double wall_time_s = 0.0;
   double speed_x_realtime = 0.0;
   core::Isometry3d X_WB_true_scene = core::Isometry3d::Identity();  ///< true B' in W
@@ -129,11 +130,11 @@ datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& scenario);
 /// fixture acts (beta_PB < 1): the latency ablation's figures.
 struct TargetStability {
   int samples = 0;
-  double target_lateral_std_m = 0.0;      ///< RMS of the target position about its mean (xy)
-  double target_lateral_p2p_m = 0.0;      ///< peak-to-peak of the target's xy in W
-  double target_max_error_m = 0.0;        ///< largest |xy error| against the true target
+  double target_lateral_std_m = 0.0;  ///< RMS of the target position about its mean (xy)
+  double target_lateral_p2p_m = 0.0;  ///< peak-to-peak of the target's xy in W
+  double target_max_error_m = 0.0;    ///< largest |xy error| against the true target
   double target_yaw_std_rad = 0.0;
-  double fixture_force_std_n = 0.0;       ///< RMS of the fixture force about its mean
+  double fixture_force_std_n = 0.0;  ///< RMS of the fixture force about its mean
 };
 TargetStability MeasureStability(const CubesatRunResult& run);
 

@@ -60,6 +60,21 @@ int main(int argc, char** argv) {
                                     "folder for traces and plots (default out/micron)");
   experiment_micron_cmd->add_option("--json", experiment.json,
                                     "also write the figures to this JSON file");
+  ExperimentOptions experiment_cubesat;
+  experiment_cubesat.name = "cubesat";
+  auto* experiment_cubesat_cmd = experiment_cmd->add_subcommand(
+      "cubesat", "Paper 000: 3 conditions x 5 perturbations of a teleoperated CubeSat assembly");
+  experiment_cubesat_cmd->add_option("--scenario", experiment_cubesat.scenario,
+                                     "scenario YAML (default: scenarios/cubesat.yaml)");
+  experiment_cubesat_cmd->add_option("--set", experiment_cubesat.set,
+                                     "override a scenario value: key.path=value (repeatable)");
+  experiment_cubesat_cmd
+      ->add_option("--trials", experiment_cubesat.trials, "trials per cell (overrides the YAML)")
+      ->check(CLI::Range(1, 1000));
+  experiment_cubesat_cmd->add_option("--out", experiment_cubesat.out,
+                                     "folder for traces and plots (default out/cubesat)");
+  experiment_cubesat_cmd->add_option("--json", experiment_cubesat.json,
+                                     "also write the figures to this JSON file");
   ExperimentRegistrationOptions experiment_registration;
   auto* experiment_registration_cmd = experiment_cmd->add_subcommand(
       "registration", "Static DLT vs LMS vs Ceres registration of a stereo pair under focus drift");
@@ -69,6 +84,25 @@ int main(int argc, char** argv) {
                                           "override a scenario value: key.path=value (repeatable)");
   experiment_registration_cmd->add_option("--json", experiment_registration.json,
                                           "also write the figures to this JSON file");
+  CubesatRunOptions run;
+  auto* run_cmd = app.add_subcommand(
+      "run", "One closed-loop CubeSat trial in simulated time (paper 000), optionally recorded");
+  run_cmd->add_option("scenario", run.scenario, "scenario YAML (default: scenarios/cubesat.yaml)");
+  run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
+  run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
+  run_cmd->add_option("--json", run.json, "also write the figures to this JSON file");
+  CubesatReplayOptions replay;
+  auto* replay_cmd = app.add_subcommand(
+      "replay", "Perception, time sync and fixture evaluation over a recorded CubeSat dataset");
+  replay_cmd->add_option("dataset", replay.dataset, "a v1 dataset recorded by `vsfix run`")
+      ->required();
+  replay_cmd->add_option(
+      "--scenario", replay.scenario,
+      "tuning of detector, tracker and fixtures (default: scenarios/cubesat.yaml)");
+  replay_cmd->add_option("--set", replay.set, "override a scenario value: key.path=value");
+  replay_cmd->add_option("--out", replay.out,
+                         "folder for frames.csv and wrench.csv (default out/replay)");
+  replay_cmd->add_option("--json", replay.json, "also write the figures to this JSON file");
   EvalAprilTagOptions eval_apriltag;
   auto* eval_cmd = app.add_subcommand("eval", "Accuracy of a perception step against ground truth");
   eval_cmd->require_subcommand(1);
@@ -128,6 +162,9 @@ int main(int argc, char** argv) {
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);
     if (*experiment_micron_cmd) return RunExperimentMicron(experiment);
+    if (*experiment_cubesat_cmd) return RunExperimentCubesat(experiment_cubesat);
+    if (*run_cmd) return RunCubesatRun(run);
+    if (*replay_cmd) return RunCubesatReplay(replay);
     if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
     if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);
     if (*eval_stereo_cmd) return RunEvalStereo(eval_stereo);
@@ -138,7 +175,8 @@ int main(int argc, char** argv) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";
     return kExitFailed;
   }
-  std::cerr << "vsfix: a subcommand is required: info, validate, import, eval or experiment "
+  std::cerr << "vsfix: a subcommand is required: info, validate, import, run, replay, eval or "
+               "experiment "
                "(see vsfix --help)\n";
   return kExitBadInput;
 }

@@ -1,17 +1,32 @@
 #!/usr/bin/env bash
-# The main job on its embedded default (no arguments): imports ViSP's AprilTag benchmark (from the
-# visp-images-data package) as a v1 dataset once, validates it and prints its summary.
-# Called by ./quickstart.sh after the build; re-running reuses the imported dataset.
+# The main job on its embedded default (no arguments): the CubeSat scenario of paper 000 end to end.
+#  1. `vsfix run` records one closed-loop trial as a v1 dataset in build/data/cubesat (reused when
+#     it exists and validates);
+#  2. `vsfix replay` runs perception, time sync and the fixtures over it (connector pose accuracy);
+#  3. `vsfix experiment cubesat` runs the paper's protocol at a small trial count, with plots;
+#  4. the AprilTag benchmark import / validate / info of the foundation (cheap, kept).
+# Called by ./quickstart.sh after the build.
 set -euo pipefail
 BUILD_DIR=${1:-build}
 VSFIX="$BUILD_DIR/apps/vsfix"
-DATA="$BUILD_DIR/data/visp-apriltag"
 OUT="$BUILD_DIR/out"
+CUBESAT="$BUILD_DIR/data/cubesat"
 mkdir -p "$BUILD_DIR/data" "$OUT"
 
+if [ ! -f "$CUBESAT/dataset.yaml" ] || ! "$VSFIX" validate --shallow "$CUBESAT" >/dev/null 2>&1; then
+  rm -rf "$CUBESAT"
+  "$VSFIX" run --record "$CUBESAT" --json "$OUT/run.json"
+else
+  echo "reusing $CUBESAT"
+  "$VSFIX" run --json "$OUT/run.json"
+fi
+"$VSFIX" replay "$CUBESAT" --out "$OUT/replay" --json "$OUT/replay.json"
+"$VSFIX" experiment cubesat --trials 1 --out "$OUT/cubesat" --json "$OUT/cubesat.json"
+
+DATA="$BUILD_DIR/data/visp-apriltag"
 if [ ! -f "$DATA/dataset.yaml" ] || ! "$VSFIX" validate --shallow "$DATA" >/dev/null 2>&1; then
   "$VSFIX" import visp-apriltag --out "$DATA" --overwrite
 fi
 "$VSFIX" validate "$DATA" --json "$OUT/validate.json"
 "$VSFIX" info "$DATA" --json "$OUT/info.json"
-echo "figures written to $OUT/info.json and $OUT/validate.json"
+echo "figures written to $OUT/{run,replay,cubesat,info,validate}.json"

@@ -50,6 +50,32 @@ check "import from missing source exits 2" run 2 import visp-apriltag "$TMP/nope
 check "missing source: one line naming it" one_line_err "$TMP/nope"
 check "failed import leaves no output" test ! -e "$TMP/x"
 
+# CubeSat (000): run / replay; bad scenario values and keys: one line, exit 2, nothing written
+check "run unknown key exits 2" run 2 run --set nope=1 --record "$TMP/cs_bad"
+check "run unknown key: one line" one_line_err "nope"
+check "run negative stiffness exits 2" run 2 run --set fixtures.stiffness_n_per_m=-3 \
+  --record "$TMP/cs_bad"
+check "negative stiffness: one line naming the field" one_line_err "stiffness_n_per_m"
+check "run zero connector width exits 2" run 2 run --set connector.width_m=0 --record "$TMP/cs_bad"
+check "zero width: one line naming the field" one_line_err "width_m"
+check "bad run leaves no dataset" test ! -e "$TMP/cs_bad"
+rm -rf "$TMP/cs"
+check "run short trial records (timed out: exit 1)" run 1 run --set timeout_s=2 --record "$TMP/cs" \
+  --json "$TMP/cs_run.json"
+check "run json keys" grep -q '"sim_speed_x_realtime"' "$TMP/cs_run.json"
+check "recorded dataset validates" run 0 validate "$TMP/cs"
+check "replay 1" run 0 replay "$TMP/cs" --out "$TMP/cs_r1" --json "$TMP/cs_r1.json"
+check "replay json keys" grep -q '"lateral_rms_m_visible65"' "$TMP/cs_r1.json"
+check "replay 2" run 0 replay "$TMP/cs" --out "$TMP/cs_r2" --json "$TMP/cs_r2.json"
+check "two replays give identical figures" cmp -s "$TMP/cs_r1.json" "$TMP/cs_r2.json"
+check "two replays give identical wrench traces" cmp -s "$TMP/cs_r1/wrench.csv" "$TMP/cs_r2/wrench.csv"
+rm -rf "$TMP/cs_norobot" && cp -r "$TMP/cs" "$TMP/cs_norobot" && head -1 "$TMP/cs/robot.csv" >"$TMP/cs_norobot/robot.csv"
+check "replay without robot poses exits 2" run 2 replay "$TMP/cs_norobot" --out "$TMP/cs_r3"
+check "no robot poses: one line" one_line_err "robot"
+rm -rf "$TMP/cs_size" && cp -r "$TMP/cs" "$TMP/cs_size" && sed -i 's/1024/1000/' "$TMP/cs_size/dataset.yaml"
+check "replay images of the wrong size exits 2" run 2 replay "$TMP/cs_size" --out "$TMP/cs_r4"
+check "wrong size: one line" one_line_err "cs_size"
+
 # experiment registration: figures, --set overrides, one-line errors for bad values and keys
 check "experiment registration" run 0 experiment registration --set duration_s=45 \
   --json "$TMP/registration.json"

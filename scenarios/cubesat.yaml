@@ -1,0 +1,61 @@
+# CubeSat assembly by teleoperation with multi-modal virtual fixtures (paper 000), one trial for
+# `vsfix run`, the protocol for `vsfix experiment cubesat`. Every key can be overridden with
+# `--set key.path=value`; unknown keys are refused. SI units unless the name says otherwise.
+condition: vision_corrected   # vision_corrected | static | rotational
+perturbation: centre          # centre | front (+5 mm) | back (-5 mm) | left (+6 deg) | right (-6 deg)
+seed: 1                       # operator, renderer and latency seeds derive from it
+trials: 3                     # experiment: trials per condition x perturbation (seed + trial)
+threads: 2                    # experiment: worker threads
+timeout_s: 40
+
+camera:                       # in-hand pinhole camera: 0.2 mm/px at 10 cm (000 III-C)
+  rate_hz: 30
+  width_px: 1024
+  height_px: 768
+  fx_px: 500
+  fy_px: 500
+  cx_px: 511.5
+  cy_px: 383.5
+  noise_sigma_gray: 2.0       # sensor noise
+  blur_sigma_px: 0.8          # optical blur
+  illumination_gain_range: 0.15   # lighting: gain uniform in [1 - r, 1 + r] per frame
+  illumination_gradient: 0.10
+
+connector:                    # both connectors (the same part)
+  width_m: 0.024
+  height_m: 0.006
+
+in_hand:                      # true displacement of the grasped subsystem in the centring gripper
+  dz_m: 0.001                 # along camera z
+  ry_rad: 0.0                 # about the connector's y axis
+
+vision:
+  latency_min_s: 0.015        # detector output 15-30 ms after the image stamp (DESIGN.md section 3)
+  latency_max_s: 0.030
+  latency_compensation: true  # X_WT at the image stamp; false = at arrival (the ablation)
+  target_lowpass_tau_s: 0.05  # 30 Hz target -> 1 kHz fixture low-pass
+  gate_translation_m: 0.010   # candidate gate around the twin's target (covers +-5 mm)
+  gate_rotation_rad: 0.15     # (covers +-6 deg)
+  min_visible_fraction: 0.65  # 000: stop updating below 65 % visible
+  tracker_alpha: 0.142857143  # 000: exponential smoothing 1/7
+
+fixtures:
+  stiffness_n_per_m: 4000     # trajectory fixture ends and visual-servoing fixture (000)
+  middle_stiffness_n_per_m: 1500
+  damping_n_s_per_m: 80
+  rotational_stiffness_nm_per_rad: 50
+  rotational_damping_nm_s_per_rad: 2
+  approach_length_m: 0.1      # straight final approach along the insertion axis
+  max_beta_rate_per_s: 0      # arbitrator slew limit; 0 = eq. (8) as is
+
+coupling:
+  motion_scale: 0.7           # alpha (000 eq. 2)
+  force_feedback_scale: 0.7   # eq. (3): the fixture force reflected to the hand x alpha
+
+operator:                     # human-motor parameters, not fitted to the paper
+  reaction_latency_s: 0.2
+  hand_stiffness_n_per_m: 300
+  hand_damping_n_s_per_m: 15
+  visual_gain_per_s: 1.5
+  lateral_noise_m: 0.0001
+  reach_mean_speed_m_per_s: 0.05
