@@ -47,7 +47,7 @@ TEST(RobotStateBuffer, OutOfWindowGivesNullopt) {
   for (std::int64_t ms = 0; ms < 25; ++ms) buffer.Push(StateAt(ms));
   EXPECT_EQ(buffer.size(), 10u);
   EXPECT_EQ(buffer.OldestStamp(), StateAt(15).stamp);
-  EXPECT_FALSE(buffer.PoseAt(StateAt(14).stamp).has_value());  // overwritten
+  EXPECT_FALSE(buffer.PoseAt(StateAt(14).stamp).has_value());                      // overwritten
   EXPECT_FALSE(buffer.PoseAt(StateAt(24).stamp + core::Duration(1)).has_value());  // future
   EXPECT_TRUE(buffer.PoseAt(StateAt(15).stamp).has_value());
   EXPECT_TRUE(buffer.PoseAt(StateAt(24).stamp).has_value());

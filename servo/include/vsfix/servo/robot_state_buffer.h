@@ -44,9 +44,7 @@ class RobotStateBuffer {
 
  private:
   // Sample i counted from the oldest (0 <= i < size_).
-  const core::RobotState& At(std::size_t i) const {
-    return ring_[(head_ + i) % ring_.size()];
-  }
+  const core::RobotState& At(std::size_t i) const { return ring_[(head_ + i) % ring_.size()]; }
   std::vector<core::RobotState> ring_;
   std::size_t head_ = 0;  // index of the oldest sample
   std::size_t size_ = 0;
