@@ -1,6 +1,7 @@
 # Teleoperation coupling, ViSP servo laws, time synchronisation, rate transitions, estimation.
 vsfix_add_module(servo
-  SOURCES src/kalman.cpp src/teleoperation.cpp src/visp_servo_fixture.cpp src/visp_servo_law.cpp
+  SOURCES src/kalman.cpp src/robot_state_buffer.cpp src/teleoperation.cpp
+          src/visp_servo_fixture.cpp src/visp_servo_law.cpp
   PUBLIC_DEPS vsfix::core vsfix::fixtures
   PRIVATE_DEPS vsfix::thirdparty::visp)
 # ViSP 3.5's headers name constructors with template-ids (vpArray2D<Type>()), which C++20 forbids:
