@@ -7,6 +7,7 @@ vsfix_add_module(perception
     src/connector.cpp
     src/stereo.cpp
     src/stereo_eval.cpp
+    src/slide_target.cpp
     src/vein.cpp
     src/visp_bridge.cpp
   PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::registration opencv_core
