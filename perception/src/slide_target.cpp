@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "vsfix/perception/slide_target.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -38,11 +40,16 @@ Eigen::Vector2d ToVector(const Complex& z) { return {z.real(), z.imag()}; }
 Eigen::Vector2d ComponentCentre(const SlideTargetGeometry& g, int k) {
   const double h = 0.5 * g.square_side_m;
   switch (k) {
-    case 0: return {-h, -h};
-    case 1: return {h, -h};
-    case 2: return {h, h};
-    case 3: return {-h, h};
-    default: return {0.0, 0.0};
+    case 0:
+      return {-h, -h};
+    case 1:
+      return {h, -h};
+    case 2:
+      return {h, h};
+    case 3:
+      return {-h, h};
+    default:
+      return {0.0, 0.0};
   }
 }
 
@@ -224,11 +231,16 @@ SimilarityFit FitSimilarity(const std::array<Complex, kNumComponents>& q,
 
 const char* ToString(SlideTargetStatus status) {
   switch (status) {
-    case SlideTargetStatus::kOk: return "ok";
-    case SlideTargetStatus::kNotFound: return "not_found";
-    case SlideTargetStatus::kTooOccluded: return "too_occluded";
-    case SlideTargetStatus::kInconsistent: return "inconsistent";
-    case SlideTargetStatus::kBadInput: return "bad_input";
+    case SlideTargetStatus::kOk:
+      return "ok";
+    case SlideTargetStatus::kNotFound:
+      return "not_found";
+    case SlideTargetStatus::kTooOccluded:
+      return "too_occluded";
+    case SlideTargetStatus::kInconsistent:
+      return "inconsistent";
+    case SlideTargetStatus::kBadInput:
+      return "bad_input";
   }
   return "unknown";
 }
@@ -249,10 +261,9 @@ void SlideTargetConfig::Validate() const {
           "in (0, 45]", detect_angle_step_deg);
   Require(track_angle_range_deg >= 0, "track_angle_range_deg", ">= 0", track_angle_range_deg);
   Require(refine_radius_px >= 1, "refine_radius_px", ">= 1", refine_radius_px);
-  Require(tool_threshold > 0 && tool_threshold <= 1, "tool_threshold", "in (0, 1]",
-          tool_threshold);
-  Require(min_component_score > -1 && min_component_score < 1, "min_component_score",
-          "in (-1, 1)", min_component_score);
+  Require(tool_threshold > 0 && tool_threshold <= 1, "tool_threshold", "in (0, 1]", tool_threshold);
+  Require(min_component_score > -1 && min_component_score < 1, "min_component_score", "in (-1, 1)",
+          min_component_score);
   Require(min_detect_score > -1 && min_detect_score < 1, "min_detect_score", "in (-1, 1)",
           min_detect_score);
   Require(inlier_tolerance_px > 0, "inlier_tolerance_px", "> 0", inlier_tolerance_px);
@@ -261,8 +272,9 @@ void SlideTargetConfig::Validate() const {
   Require(max_reprojection_px > 0, "max_reprojection_px", "> 0", max_reprojection_px);
 }
 
-SlideFixtures MakeSlideFixtures(const SlideTargetResult& target, const SlideTargetGeometry& geometry,
-                                double standoff_m, double wall_height_m) {
+SlideFixtures MakeSlideFixtures(const SlideTargetResult& target,
+                                const SlideTargetGeometry& geometry, double standoff_m,
+                                double wall_height_m) {
   if (target.status != SlideTargetStatus::kOk) {
     throw core::InputError(std::string("slide_target: cannot build fixtures from a target with "
                                        "status ") +
@@ -273,10 +285,14 @@ SlideFixtures MakeSlideFixtures(const SlideTargetResult& target, const SlideTarg
   Require(wall_height_m > 0, "wall_height_m", "> 0", wall_height_m);
   const Eigen::Vector3d n_W = target.X_WS.linear().col(2);
   const auto& c = target.crosses_W;
+  // The walls are vertical (+z_W, as MakeBoxWalls builds them) through the crosses' x-y, from
+  // the lowest cross up, so a slightly tilted slide is inside the box over its whole height.
+  const double z_min = std::min({c[0].z(), c[1].z(), c[2].z(), c[3].z()});
+  auto level = [z_min](const Eigen::Vector3d& p) { return Eigen::Vector3d(p.x(), p.y(), z_min); };
   return SlideFixtures{
       fixtures::PointFixture(c[2] + standoff_m * n_W),
       fixtures::Circle(target.centre_W + standoff_m * n_W, n_W, 0.5 * geometry.circle_diameter_m),
-      fixtures::MakeBoxWalls(c[0], c[1], c[2], c[3], wall_height_m)};
+      fixtures::MakeBoxWalls(level(c[0]), level(c[1]), level(c[2]), level(c[3]), wall_height_m)};
 }
 
 SlideTargetLocator::SlideTargetLocator(const SlideTargetConfig& config,
@@ -305,8 +321,8 @@ SlideTargetLocator::SlideTargetLocator(const SlideTargetConfig& config,
 void SlideTargetLocator::Reset() { has_prior_ = false; }
 
 const SlideTargetLocator::Template& SlideTargetLocator::GetTemplate(int camera, int component,
-                                                                   int level,
-                                                                   double angle_rad) const {
+                                                                    int level,
+                                                                    double angle_rad) const {
   // The circle does not change under rotation; everything else at 0.5 deg steps.
   const long long angle_index =
       component == 4 ? 0 : static_cast<long long>(std::lround(angle_rad / kAngleQuantumRad));
@@ -316,9 +332,8 @@ const SlideTargetLocator::Template& SlideTargetLocator::GetTemplate(int camera, 
   if (templates_.size() > kMaxCachedTemplates) templates_.clear();
 
   const SlideTargetGeometry& g = config_.geometry;
-  const Eigen::Matrix2d B =
-      Rotation2(static_cast<double>(angle_index) * kAngleQuantumRad) * A_[camera] /
-      static_cast<double>(1 << level);
+  const Eigen::Matrix2d B = Rotation2(static_cast<double>(angle_index) * kAngleQuantumRad) *
+                            A_[camera] / static_cast<double>(1 << level);
   const Eigen::Matrix2d B_inv = B.inverse();
   const double footprint_m = 1.0 / std::sqrt(std::abs(B.determinant()));
   const double radius_px = ComponentRadius(g, component) * B.colwise().norm().maxCoeff();
@@ -342,13 +357,14 @@ const SlideTargetLocator::Template& SlideTargetLocator::GetTemplate(int camera, 
 SlideTargetImage SlideTargetLocator::LocateInImage(const cv::Mat& image, int camera,
                                                    const SlideTargetImage* prior) const {
   SlideTargetImage out;
-  if (image.empty() || image.depth() != CV_8U ||
-      (image.channels() != 1 && image.channels() != 3) || camera < 0 || camera > 1) {
+  if (image.empty() || image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3) ||
+      camera < 0 || camera > 1) {
     out.status = SlideTargetStatus::kBadInput;
     return out;
   }
   const int levels = config_.pyramid_levels;
-  const double line_px = config_.geometry.line_width_m * std::sqrt(std::abs(A_[camera].determinant()));
+  const double line_px =
+      config_.geometry.line_width_m * std::sqrt(std::abs(A_[camera].determinant()));
   const int closing_px = 2 * static_cast<int>(std::ceil(line_px)) + 1;
   std::vector<cv::Mat> pyramid(static_cast<std::size_t>(levels) + 1);
   pyramid[0] = ContrastImage(image, config_.tool_threshold, closing_px);
@@ -385,6 +401,8 @@ SlideTargetImage SlideTargetLocator::LocateInImage(const cv::Mat& image, int cam
     q[k] = ToComplex(A_[camera] * ComponentCentre(config_.geometry, k));
   }
   SimilarityFit fit;
+  std::array<Complex, kNumComponents> inlier_x{};
+  bool relabelled = false;  // the last fit crossed +-45 deg: its measurements use other labels
   const int r = config_.refine_radius_px;
   for (int l = levels; l >= 0; --l) {
     const double scale = static_cast<double>(1 << l);
@@ -402,11 +420,13 @@ SlideTargetImage SlideTargetLocator::LocateInImage(const cv::Mat& image, int cam
       x[k] = ToComplex((peak.position_px + t.centre_px) * scale);
     }
     fit = FitSimilarity(q, x, valid, config_.inlier_tolerance_px * scale);
+    inlier_x = x;
     if (fit.num_inliers < config_.min_inliers) {
       out.status = SlideTargetStatus::kTooOccluded;
       return out;
     }
     a = NormaliseQuarterTurn(fit.a);
+    relabelled = std::abs(std::arg(a) - std::arg(fit.a)) > 1e-9;
     // The quarter-turn relabels the crosses; keep b (the centre is invariant).
     b = fit.b;
   }
@@ -414,7 +434,36 @@ SlideTargetImage SlideTargetLocator::LocateInImage(const cv::Mat& image, int cam
   out.centre_px = ToVector(b);
   out.angle_rad = std::arg(a);
   out.scale = std::abs(a);
-  for (int k = 0; k < 4; ++k) out.crosses_px[k] = ToVector(a * q[k] + b);
+  // The crosses from a least-squares affine map over the inliers when they are not collinear: a
+  // tilted slide is stretched differently in the two images, and that difference (the tilt's
+  // disparity gradient) is what the 3D rotation is made of; a similarity would halve it.
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int k = 0; k < kNumComponents; ++k) {
+    if (!fit.inlier[k]) continue;
+    Eigen::Matrix<double, 2, 6> J = Eigen::Matrix<double, 2, 6>::Zero();
+    J.block<1, 2>(0, 0) = ToVector(q[k]).transpose();
+    J(0, 4) = 1.0;
+    J.block<1, 2>(1, 2) = ToVector(q[k]).transpose();
+    J(1, 5) = 1.0;
+    normal += J.transpose() * J;
+    rhs += J.transpose() * ToVector(inlier_x[k]);
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(normal);
+  const bool affine_ok = !relabelled && fit.num_inliers >= 3 &&
+                         svd.singularValues()(5) > 1e-6 * svd.singularValues()(0);
+  const Eigen::Matrix<double, 6, 1> h = affine_ok
+                                            ? Eigen::Matrix<double, 6, 1>(normal.ldlt().solve(rhs))
+                                            : Eigen::Matrix<double, 6, 1>::Zero();
+  for (int k = 0; k < 4; ++k) {
+    if (affine_ok) {
+      const Eigen::Vector2d qk = ToVector(q[k]);
+      out.crosses_px[k] = Eigen::Vector2d(h(0) * qk.x() + h(1) * qk.y() + h(4),
+                                          h(2) * qk.x() + h(3) * qk.y() + h(5));
+    } else {
+      out.crosses_px[k] = ToVector(a * q[k] + b);
+    }
+  }
   out.inlier = fit.inlier;
   out.num_inliers = fit.num_inliers;
   out.residual_rms_px = fit.rms_px;
