@@ -367,14 +367,37 @@ SlideTargetImage SlideTargetLocator::LocateInImage(const cv::Mat& image, int cam
       config_.geometry.line_width_m * std::sqrt(std::abs(A_[camera].determinant()));
   const int closing_px = 2 * static_cast<int>(std::ceil(line_px)) + 1;
   std::vector<cv::Mat> pyramid(static_cast<std::size_t>(levels) + 1);
-  pyramid[0] = ContrastImage(image, config_.tool_threshold, closing_px);
+  // Tracking works in a crop around the last pose (aligned to the top level's pixel grid so the
+  // pyramid coordinates stay exact); detection in the whole image. All fitting below is in crop
+  // pixels, offset_px is added back at the end.
+  Eigen::Vector2d offset_px = Eigen::Vector2d::Zero();
+  cv::Rect crop(0, 0, image.cols, image.rows);
+  if (prior != nullptr) {
+    const int step = 1 << levels;
+    const double reach = ComponentRadius(config_.geometry, kWholeTarget) *
+                             A_[camera].colwise().norm().maxCoeff() * 1.2 +
+                         2.0 * step * config_.refine_radius_px + 16;
+    const int x0 =
+        std::max(0, static_cast<int>(std::floor((prior->centre_px.x() - reach) / step)) * step);
+    const int y0 =
+        std::max(0, static_cast<int>(std::floor((prior->centre_px.y() - reach) / step)) * step);
+    const int x1 = std::min(image.cols, static_cast<int>(std::ceil(prior->centre_px.x() + reach)));
+    const int y1 = std::min(image.rows, static_cast<int>(std::ceil(prior->centre_px.y() + reach)));
+    if (x1 - x0 < 2 * step || y1 - y0 < 2 * step) {
+      out.status = SlideTargetStatus::kNotFound;
+      return out;
+    }
+    crop = cv::Rect(x0, y0, x1 - x0, y1 - y0);
+    offset_px = Eigen::Vector2d(x0, y0);
+  }
+  pyramid[0] = ContrastImage(image(crop), config_.tool_threshold, closing_px);
   for (int l = 1; l <= levels; ++l) cv::pyrDown(pyramid[l - 1], pyramid[l]);
 
   // Current similarity x = a q + b, q = A m (px at full resolution), x in full-resolution px.
   Complex a{1.0, 0.0}, b{0.0, 0.0};
   if (prior != nullptr) {
     a = std::polar(prior->scale, prior->angle_rad);
-    b = ToComplex(prior->centre_px);
+    b = ToComplex(prior->centre_px - offset_px);
   } else {
     const cv::Mat& top = pyramid[levels];
     Peak best;
@@ -431,7 +454,7 @@ SlideTargetImage SlideTargetLocator::LocateInImage(const cv::Mat& image, int cam
     b = fit.b;
   }
   out.status = SlideTargetStatus::kOk;
-  out.centre_px = ToVector(b);
+  out.centre_px = ToVector(b) + offset_px;
   out.angle_rad = std::arg(a);
   out.scale = std::abs(a);
   // The crosses from a least-squares affine map over the inliers when they are not collinear: a
@@ -463,6 +486,7 @@ SlideTargetImage SlideTargetLocator::LocateInImage(const cv::Mat& image, int cam
     } else {
       out.crosses_px[k] = ToVector(a * q[k] + b);
     }
+    out.crosses_px[k] += offset_px;
   }
   out.inlier = fit.inlier;
   out.num_inliers = fit.num_inliers;
