@@ -71,7 +71,7 @@ double InkCoverage(const SlideTargetSpec& spec, const Eigen::Vector2d& p_S, doub
   const double a = 0.5 * spec.cross_arm_length_m;
   double d = std::abs(p_S.norm() - 0.5 * spec.circle_diameter_m);
   for (const Eigen::Vector2d& c : {Eigen::Vector2d(-h, -h), Eigen::Vector2d(h, -h),
-                                  Eigen::Vector2d(h, h), Eigen::Vector2d(-h, h)}) {
+                                   Eigen::Vector2d(h, h), Eigen::Vector2d(-h, h)}) {
     d = std::min(d, SegmentDistance(p_S, c - Eigen::Vector2d(a, 0), c + Eigen::Vector2d(a, 0)));
     d = std::min(d, SegmentDistance(p_S, c - Eigen::Vector2d(0, a), c + Eigen::Vector2d(0, a)));
   }
@@ -110,8 +110,8 @@ void RubberSlideConfig::Validate() const {
   Require((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-9 && R.determinant() > 0,
           "X_WS", "a rigid transform, |R^T R - I| =",
           (R.transpose() * R - Eigen::Matrix3d::Identity()).norm());
-  Require(R(2, 2) > 0.5, "X_WS", "a slide facing the cameras (z_S . z_W > 0.5), z_S . z_W =",
-          R(2, 2));
+  Require(R(2, 2) > 0.5, "X_WS",
+          "a slide facing the cameras (z_S . z_W > 0.5), z_S . z_W =", R(2, 2));
   Require(shaft_direction.norm() > 0 && shaft_direction.allFinite() && shaft_direction.z() > 0,
           "shaft_direction", "a finite vector pointing up (z > 0), z", shaft_direction.z());
   Require(light_direction.norm() > 0 && light_direction.z() > 0, "light_direction",
@@ -202,8 +202,7 @@ void RubberSlide::BuildView(View& view) const {
   }
 }
 
-double RubberSlide::DrawTool(const View& view, const Eigen::Vector3d& tip_W,
-                             cv::Mat& image) const {
+double RubberSlide::DrawTool(const View& view, const Eigen::Vector3d& tip_W, cv::Mat& image) const {
   const int W = config_.width_px;
   const int H = config_.height_px;
   const Eigen::Vector3d& dir = config_.shaft_direction;
@@ -252,10 +251,10 @@ double RubberSlide::DrawTool(const View& view, const Eigen::Vector3d& tip_W,
     const std::vector<std::vector<cv::Point>> polys{poly};
     cv::fillPoly(mask, polys, cv::Scalar(255), cv::LINE_AA, kShift);
     const Eigen::Vector2d c = centre_px[0] * kScale;
-    cv::circle(mask,
-               cv::Point(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y()))),
-               static_cast<int>(std::lround(radius_px[0] * kScale)), cv::Scalar(255), cv::FILLED,
-               cv::LINE_AA, kShift);
+    cv::circle(
+        mask, cv::Point(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y()))),
+        static_cast<int>(std::lround(radius_px[0] * kScale)), cv::Scalar(255), cv::FILLED,
+        cv::LINE_AA, kShift);
   };
   cv::Mat tool(H, W, CV_8U, cv::Scalar(0));
   cv::Mat shadow(H, W, CV_8U, cv::Scalar(0));

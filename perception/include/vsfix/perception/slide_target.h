@@ -53,8 +53,8 @@ struct SlideTargetConfig {
   SlideTargetGeometry geometry;
   /// Where the slide is expected (W, m): sets the template scale from the camera matrices.
   Eigen::Vector3d nominal_point_W = Eigen::Vector3d::Zero();
-  int pyramid_levels = 2;             ///< levels above full resolution (each pyrDown halves)
-  double detect_angle_step_deg = 5.0;  ///< rotation step of the coarse whole-target search
+  int pyramid_levels = 2;               ///< levels above full resolution (each pyrDown halves)
+  double detect_angle_step_deg = 5.0;   ///< rotation step of the coarse whole-target search
   double track_angle_range_deg = 10.0;  ///< +- range searched around the last angle (tracking)
   int refine_radius_px = 4;             ///< search window half-size per component at each level
   double tool_threshold = 0.75;         ///< grey (0..1) above which a pixel is the white tool
@@ -113,8 +113,9 @@ struct SlideFixtures {
 
 /// Builds the three fixtures; throws core::InputError when target.status is not kOk or the
 /// lengths are not > 0.
-SlideFixtures MakeSlideFixtures(const SlideTargetResult& target, const SlideTargetGeometry& geometry,
-                                double standoff_m = 500e-6, double wall_height_m = 3e-3);
+SlideFixtures MakeSlideFixtures(const SlideTargetResult& target,
+                                const SlideTargetGeometry& geometry, double standoff_m = 500e-6,
+                                double wall_height_m = 3e-3);
 
 /// Locates and tracks the target in a calibrated stereo pair. State: the last pose per image
 /// (Reset() forgets it) and a cache of rendered templates.
@@ -139,8 +140,8 @@ class SlideTargetLocator {
 
  private:
   struct Template {
-    cv::Mat image;                     // CV_32F, -ink
-    Eigen::Vector2d centre_px;         // where the component centre is in the template
+    cv::Mat image;              // CV_32F, -ink
+    Eigen::Vector2d centre_px;  // where the component centre is in the template
   };
   // Template of component k (0..3 crosses, 4 circle, 5 whole target) for camera, level, angle.
   const Template& GetTemplate(int camera, int component, int level, double angle_rad) const;
