@@ -1,5 +1,6 @@
 add_executable(vsfix main.cpp dataset_commands.cpp eval_apriltag.cpp eval_stereo.cpp experiment_micron.cpp
-                     experiment_registration.cpp plotting.cpp)
+                     experiment_registration.cpp micron_vision.cpp plotting.cpp replay.cpp
+                     replay_micron.cpp)
 target_link_libraries(vsfix PRIVATE vsfix::core vsfix::datasets vsfix::fixtures vsfix::registration
                                     vsfix::perception vsfix::sim opencv_imgcodecs opencv_imgproc
                                     CLI11::CLI11)

@@ -46,6 +46,7 @@ struct ExperimentOptions {
   int trials = 0;                ///< > 0 overrides the scenario's trial count
   std::string out;               ///< folder for CSV traces and PNG plots
   std::string json;
+  std::string record;  ///< micron: record one vision vein trial as a v1 dataset here (if set)
 };
 int RunExperimentMicron(const ExperimentOptions& options);
 
@@ -84,5 +85,15 @@ struct EvalStereoOptions {
   std::string json;
 };
 int RunEvalStereo(const EvalStereoOptions& options);
+
+/// `vsfix replay DIR`: runs the perception of a recorded dataset's scenario on its frames and
+/// reports it against the dataset's ground truth. Dispatches on dataset.yaml's `scenario`.
+struct ReplayOptions {
+  std::string dataset;
+  std::string json;
+};
+int RunReplay(const ReplayOptions& options);
+/// The micron scenario (apps/replay_micron.cpp): vein, tip and registration accuracy.
+int RunReplayMicron(const ReplayOptions& options);
 
 }  // namespace vsfix::apps

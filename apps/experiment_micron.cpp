@@ -3,13 +3,16 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <numbers>
 #include <random>
@@ -17,6 +20,7 @@
 #include <thread>
 
 #include "commands.h"
+#include "micron_vision.h"
 #include "plotting.h"
 #include "vsfix/core/config.h"
 #include "vsfix/core/error.h"
@@ -40,6 +44,10 @@ struct MicronStudy {
   int vein_samples = 40;
   double vein_sample_noise_m = 20e-6;
   registration::BSplineFitConfig vein_fit;
+  // The vein task again with the fixture from the vision path (task "vein_vision").
+  bool vision = true;
+  int vision_trials = 0;  // 0 = trials
+  MicronVisionConfig vision_config;
 };
 
 Eigen::Vector3d ReadVector3(const core::Config& c, const std::string& key) {
@@ -135,6 +143,17 @@ MicronStudy LoadStudy(core::Config& cfg) {
     vein.Fail("samples",
               "must be >= control_points (" + std::to_string(s.vein_fit.control_points) + ")");
   }
+  const core::Config vision = cfg.Section("vision");
+  s.vision = vision.GetBool("enabled", s.vision);
+  s.vision_trials = static_cast<int>(vision.GetInt("trials", 0));
+  if (s.vision_trials < 0 || s.vision_trials > 1000) vision.Fail("trials", "must be in [0, 1000]");
+  auto& v = s.vision_config;
+  v.camera_rate_hz = vision.GetDouble("camera_rate_hz", v.camera_rate_hz);
+  v.vein_rate_hz = vision.GetDouble("vein_rate_hz", v.vein_rate_hz);
+  v.vein_latency_s = vision.GetDouble("vein_latency_s", v.vein_latency_s);
+  v.record_duration_s = vision.GetDouble("record_duration_s", v.record_duration_s);
+  v.standoff_m = k.standoff_m;
+  v.Validate();
   cfg.RejectUnknownKeys();
   return s;
 }
@@ -142,10 +161,9 @@ MicronStudy LoadStudy(core::Config& cfg) {
 // Paper 003, Table I: mean of the 3D max error over seven trials (um), unaided / shelving / soft /
 // hard.
 const std::map<std::string, std::array<double, 4>> kPaperMaxUm = {
-    {"hold_still", {480, 261, 99, 87}},
-    {"circle", {710, 711, 302, 105}},
-    {"move_hold", {326, 305, 132, 126}},
-    {"vein", {701, 492, 415, 383}}};
+    {"hold_still", {480, 261, 99, 87}},  {"circle", {710, 711, 302, 105}},
+    {"move_hold", {326, 305, 132, 126}}, {"vein", {701, 492, 415, 383}},
+    {"vein_gt", {701, 492, 415, 383}},   {"vein_vision", {701, 492, 415, 383}}};
 
 struct Cell {
   std::vector<sim::MicronTrialResult> trials;
@@ -242,6 +260,46 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   const double fit_rms = std::sqrt(fit_sum2 / vein.size());
   tasks.push_back(sim::MakeVeinTask(study.tasks, vein, fit.curve));
 
+  // The vision path: one stereo microscope shared by all trials (Render is const), a vision source
+  // per trial. The vein_vision task is the vein task (same error reference: the fixture fitted to
+  // ground-truth samples) whose law takes its fixture from vision.
+  std::unique_ptr<sim::StereoMicroscope> scope;
+  const std::vector<Eigen::Vector3d> vein_truth = sim::MakeVeinPolyline(study.tasks, 2000);
+  const int vision_trials = study.vision_trials > 0 ? study.vision_trials : study.trials;
+  if (study.vision || !options.record.empty()) {
+    sim::StereoMicroscopeConfig scope_config;
+    scope_config.sphere_radius_m = 0.5 * study.tasks.sphere_diameter_m;
+    scope = std::make_unique<sim::StereoMicroscope>(scope_config, vein_truth);
+  }
+  // The true vein raised by the standoff, as a B-spline fitted to the exact polyline (its own error
+  // against the polyline is reported): the error reference of vein_gt and vein_vision, so the
+  // fixture from vision and the one from ground-truth samples are scored against the same truth.
+  std::vector<Eigen::Vector3d> raised_truth;
+  for (std::size_t i = 0; i < vein_truth.size(); i += 5) {
+    raised_truth.push_back(vein_truth[i] + Eigen::Vector3d(0, 0, study.tasks.standoff_m));
+  }
+  const fixtures::BSplineCurve truth_curve =
+      registration::FitBSplineCurve(raised_truth, {3, 40, 1e-9}).curve;
+  double truth_curve_max = 0.0;
+  for (int i = 0; i <= 1000; ++i) {
+    const double u = truth_curve.MinParameter() +
+                     (truth_curve.MaxParameter() - truth_curve.MinParameter()) * i / 1000;
+    truth_curve_max =
+        std::max(truth_curve_max, DistanceToPolyline(raised_truth, truth_curve.Evaluate(u)));
+  }
+  if (study.vision) {
+    sim::MicronTask gt_task = tasks.back();
+    gt_task.name = "vein_gt";
+    gt_task.law_fixture = gt_task.fixture;
+    gt_task.fixture = fixtures::CompoundFixture({truth_curve});
+    sim::MicronTask vision_task = gt_task;
+    vision_task.name = "vein_vision";
+    vision_task.law_fixture.reset();
+    tasks.push_back(std::move(gt_task));
+    tasks.push_back(std::move(vision_task));
+  }
+  std::array<MicronVisionStats, 4> vision_stats;
+
   // Jobs: every task x condition x trial, run on `threads` workers; results land by index.
   struct Job {
     std::size_t task, condition;
@@ -249,10 +307,15 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   };
   std::vector<Job> jobs;
   for (std::size_t t = 0; t < tasks.size(); ++t) {
+    const bool vision_pair = tasks[t].name == "vein_vision" || tasks[t].name == "vein_gt";
+    const int n = vision_pair ? vision_trials : study.trials;
     for (std::size_t c = 0; c < 4; ++c) {
-      for (int i = 0; i < study.trials; ++i) jobs.push_back({t, c, i});
+      for (int i = 0; i < n; ++i) jobs.push_back({t, c, i});
     }
   }
+  // The vision trials are the longest: start them first so that the two workers end together.
+  std::stable_partition(jobs.begin(), jobs.end(),
+                        [&](const Job& job) { return tasks[job.task].name == "vein_vision"; });
   std::vector<sim::MicronTrialResult> results(jobs.size());
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex print_mutex;
@@ -261,9 +324,17 @@ int RunExperimentMicron(const ExperimentOptions& options) {
     for (std::size_t j = next++; j < jobs.size(); j = next++) {
       const Job& job = jobs[j];
       // The seed depends on the trial only, so every condition of a trial meets the same operator.
-      results[j] =
-          sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition], study.trial,
-                              study.seed + static_cast<std::uint64_t>(job.trial));
+      const std::uint64_t seed = study.seed + static_cast<std::uint64_t>(job.trial);
+      if (tasks[job.task].name == "vein_vision") {
+        MicronVisionSource source(*scope, vein_truth, study.vision_config, seed);
+        results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
+                                         study.trial, seed, &source);
+        std::lock_guard<std::mutex> lock(print_mutex);
+        vision_stats[job.condition].Merge(source.stats());
+      } else {
+        results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
+                                         study.trial, seed);
+      }
       const std::size_t n = ++done;
       std::lock_guard<std::mutex> lock(print_mutex);
       if (tty) {
@@ -286,11 +357,21 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   std::cout << "Micron study (paper 003, Table I): " << study.trials << " trials per cell, "
             << jobs.size() << " closed-loop trials in " << std::fixed << std::setprecision(1)
             << wall_s << " s wall time\n";
-  std::cout << "vein fixture: B-spline fitted to " << study.vein_samples << " samples with "
-            << study.vein_sample_noise_m * 1e6
-            << " um noise (not yet from vision); fit vs true vein: RMS " << fit_rms * 1e6
-            << " um, max " << fit_max * 1e6 << " um\n\n";
-  std::cout << std::left << std::setw(11) << "task" << std::setw(10) << "condition" << std::right
+  std::cout << "vein fixture (task vein): B-spline fitted to " << study.vein_samples
+            << " ground-truth samples with " << study.vein_sample_noise_m * 1e6
+            << " um noise; fit vs true vein: RMS " << fit_rms * 1e6 << " um, max " << fit_max * 1e6
+            << " um (also the error reference of both vein tasks)\n";
+  if (study.vision) {
+    std::cout << "vein fixture (task vein_vision): from the stereo microscope, video "
+              << study.vision_config.camera_rate_hz << " Hz, vein spline "
+              << study.vision_config.vein_rate_hz << " Hz with "
+              << study.vision_config.vein_latency_s * 1e3
+              << " ms latency, control 2 kHz (multi-rate loop); task vein_gt: the fixture of task "
+              << "vein; both scored against the true vein (reference spline within "
+              << truth_curve_max * 1e6 << " um of it)\n";
+  }
+  std::cout << "\n";
+  std::cout << std::left << std::setw(13) << "task" << std::setw(10) << "condition" << std::right
             << std::setw(10) << "rms2d um" << std::setw(10) << "rms3d um" << std::setw(10)
             << "max2d um" << std::setw(16) << "max3d um" << std::setw(16) << "paper max3d"
             << std::setw(8) << "sat %"
@@ -329,7 +410,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
       std::ostringstream max3, paper;
       max3 << std::fixed << std::setprecision(0) << Mean(m3) * 1e6 << " +- " << Sd(m3) * 1e6;
       paper << std::fixed << std::setprecision(0) << kPaperMaxUm.at(task)[c];
-      std::cout << std::left << std::setw(11) << (c == 0 ? task : "") << std::setw(10) << cond
+      std::cout << std::left << std::setw(13) << (c == 0 ? task : "") << std::setw(10) << cond
                 << std::right << std::setprecision(1) << std::setw(10) << Mean(r2) * 1e6
                 << std::setw(10) << Mean(r3) * 1e6 << std::setw(10) << Mean(m2) * 1e6
                 << std::setw(16) << max3.str() << std::setw(16) << paper.str() << std::setw(8)
@@ -352,6 +433,81 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   fig.Set("wall_time_s", wall_s);
   fig.Set("vein_fixture.fit_rms_m", fit_rms);
   fig.Set("vein_fixture.fit_max_m", fit_max);
+  if (study.vision) {
+    // Vision fixture beside the ground-truth-sample fixture, per condition.
+    std::cout << "\nvein task, fixture from vision vs from ground-truth samples, error against "
+              << "the true vein (mean over " << vision_trials << " trials):\n"
+              << std::left << std::setw(10) << "condition" << std::right << std::setw(12)
+              << "GT rms3d" << std::setw(12) << "vis rms3d" << std::setw(12) << "GT max3d"
+              << std::setw(12) << "vis max3d" << std::setw(14) << "fixture rms" << std::setw(14)
+              << "fixture max" << std::setw(10) << "tip rms" << std::setw(9) << "filled"
+              << "   (um; filled = vein updates with an ICP fill)\n";
+    MicronVisionStats all;
+    for (std::size_t c = 0; c < 4; ++c) {
+      const MicronVisionStats& st = vision_stats[c];
+      all.Merge(st);
+      const std::string cond = sim::ConditionName(sim::kMicronConditions[c]);
+      const std::string key = "tasks.vein_vision." + cond + ".";
+      fig.Set(key + "fixture_rms_3d_m", st.VeinRms());
+      fig.Set(key + "fixture_max_3d_m", st.vein_max);
+      fig.Set(key + "fixture_filled_rms_3d_m", st.FilledRms());
+      fig.Set(key + "tip_rms_3d_m", st.TipRms());
+      fig.Set(key + "tip_max_3d_m", st.tip_max);
+      fig.Set(key + "vein_updates", st.vein_updates);
+      fig.Set(key + "vein_filled", st.vein_filled);
+      fig.Set(key + "vein_failed", st.vein_failed);
+      const double gt_rms = std::get<double>(fig.Get("tasks.vein_gt." + cond + ".rms_3d_m"));
+      const double gt_max = std::get<double>(fig.Get("tasks.vein_gt." + cond + ".max_3d_m"));
+      const double vis_rms = std::get<double>(fig.Get(key + "rms_3d_m"));
+      const double vis_max = std::get<double>(fig.Get(key + "max_3d_m"));
+      fig.Set(key + "max_3d_minus_gt_fixture_m", vis_max - gt_max);
+      std::cout << std::left << std::setw(10) << cond << std::right << std::setprecision(1)
+                << std::setw(12) << gt_rms * 1e6 << std::setw(12) << vis_rms * 1e6 << std::setw(12)
+                << gt_max * 1e6 << std::setw(12) << vis_max * 1e6 << std::setw(14)
+                << st.VeinRms() * 1e6 << std::setw(14) << st.vein_max * 1e6 << std::setw(10)
+                << st.TipRms() * 1e6 << std::setw(5) << st.vein_filled << "/" << st.vein_updates
+                << "\n";
+    }
+    std::cout << "vision fixture vs true vein over all updates: RMS " << all.VeinRms() * 1e6
+              << " um, max " << all.vein_max * 1e6 << " um (filled updates: RMS "
+              << all.FilledRms() * 1e6 << " um); tip tracker vs true tip: RMS "
+              << all.TipRms() * 1e6 << " um, max " << all.tip_max * 1e6 << " um, found "
+              << all.tip_found << "/" << all.tip_frames << " frames; render "
+              << (all.frames ? all.render_seconds / all.frames * 1e3 : 0.0)
+              << " ms/frame, vein update "
+              << (all.vein_updates ? all.vein_seconds / all.vein_updates * 1e3 : 0.0) << " ms\n";
+    fig.Set("vein_vision.fixture_rms_3d_m", all.VeinRms());
+    fig.Set("vein_vision.fixture_max_3d_m", all.vein_max);
+    fig.Set("vein_vision.fixture_filled_rms_3d_m", all.FilledRms());
+    fig.Set("vein_vision.tip_rms_3d_m", all.TipRms());
+    fig.Set("vein_vision.tip_max_3d_m", all.tip_max);
+    fig.Set("vein_vision.vein_updates", all.vein_updates);
+    fig.Set("vein_vision.vein_filled", all.vein_filled);
+    fig.Set("vein_vision.trials", vision_trials);
+    fig.Set("vein_vision.reference_max_m", truth_curve_max);
+    fig.Set("vein_vision.camera_rate_hz", study.vision_config.camera_rate_hz);
+    fig.Set("vein_vision.vein_rate_hz", study.vision_config.vein_rate_hz);
+  }
+  if (!options.record.empty()) {
+    // One vein-tracing trial (hard fixture, trial 0) with the vision fixture, recorded as a v1
+    // dataset: stereo frames, the true tip ("tip") and the true vein ("vein") as ground truth.
+    const auto r0 = std::chrono::steady_clock::now();
+    sim::MicronTask record_task = tasks[3];
+    record_task.name = "vein_vision";
+    record_task.fixture = fixtures::CompoundFixture({truth_curve});
+    datasets::DatasetWriter writer(options.record,
+                                   MicronDatasetInfo(*scope, study.vision_config, study.seed));
+    MicronVisionSource source(*scope, vein_truth, study.vision_config, study.seed, &writer);
+    const sim::MicronTrialResult r =
+        sim::RunMicronTrial(record_task, MicronCondition::kHard, study.trial, study.seed, &source);
+    writer.Close();
+    std::cout << "recorded " << writer.frames_written() << " stereo frames of a hard-fixture "
+              << "vein trial (max 3D error " << r.max_3d_m * 1e6 << " um) to " << options.record
+              << " in "
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count()
+              << " s\n";
+    fig.Set("record.frames", writer.frames_written());
+  }
 
   // Traces of trial 0 and the summary, for the plots (each file written atomically).
   fs::create_directories(out_dir);

@@ -60,6 +60,9 @@ int main(int argc, char** argv) {
                                     "folder for traces and plots (default out/micron)");
   experiment_micron_cmd->add_option("--json", experiment.json,
                                     "also write the figures to this JSON file");
+  experiment_micron_cmd->add_option(
+      "--record", experiment.record,
+      "also record one vein-tracing trial (vision fixture, hard) as a v1 dataset in this folder");
   ExperimentRegistrationOptions experiment_registration;
   auto* experiment_registration_cmd = experiment_cmd->add_subcommand(
       "registration", "Static DLT vs LMS vs Ceres registration of a stereo pair under focus drift");
@@ -110,6 +113,12 @@ int main(int argc, char** argv) {
   eval_stereo_cmd->add_option("--json", eval_stereo.json,
                               "also write the figures to this JSON file");
 
+  ReplayOptions replay;
+  auto* replay_cmd = app.add_subcommand(
+      "replay", "Run a recorded dataset's perception and report it against its ground truth");
+  replay_cmd->add_option("DIR", replay.dataset, "dataset folder (format v1)")->required();
+  replay_cmd->add_option("--json", replay.json, "also write the figures to this JSON file");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -131,6 +140,7 @@ int main(int argc, char** argv) {
     if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
     if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);
     if (*eval_stereo_cmd) return RunEvalStereo(eval_stereo);
+    if (*replay_cmd) return RunReplay(replay);
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
     return kExitBadInput;
@@ -138,7 +148,8 @@ int main(int argc, char** argv) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";
     return kExitFailed;
   }
-  std::cerr << "vsfix: a subcommand is required: info, validate, import, eval or experiment "
-               "(see vsfix --help)\n";
+  std::cerr
+      << "vsfix: a subcommand is required: info, validate, import, eval, experiment or replay "
+         "(see vsfix --help)\n";
   return kExitBadInput;
 }

@@ -53,8 +53,16 @@ tasks:                         # 003 section IV-A
   vein_length_m: 10.0e-3
   vein_speed_m_per_s: 1.0e-3
 
-vein_fixture:                  # until the vision path lands: a B-spline fitted to noisy samples
-  samples: 40                  # of the true vein (as a stereo reconstruction would give)
+vein_fixture:                  # task vein: a B-spline fitted to noisy samples of the true vein
+  samples: 40                  # (also the error reference of both vein tasks)
   sample_noise_m: 20.0e-6
   control_points: 12
   smoothness: 1.0e-3
+
+vision:                        # task vein_vision: the vein fixture from the stereo microscope
+  enabled: true                # (003 sections II-B, IV-B): stereo frames rendered with the tip
+  camera_rate_hz: 30.0         # where the simulation has it; video 30 Hz (tip tracking)
+  vein_rate_hz: 2.0            # full depth + spline (003: >= 2 Hz): VeinTracker, ICP fill
+  vein_latency_s: 0.1          # frame exposure -> new fixture in force
+  trials: 0                    # trials per condition of vein_vision; 0 = `trials`
+  record_duration_s: 0         # --record: frames after this trial time are not recorded (0 = all)

@@ -171,7 +171,8 @@ MicronTask MakeVeinTask(const MicronTaskConfig& config, const std::vector<Eigen:
 }
 
 MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition condition,
-                                 const MicronTrialConfig& config, std::uint64_t seed) {
+                                 const MicronTrialConfig& config, std::uint64_t seed,
+                                 MicronFixtureSource* fixture_source) {
   const double rate = config.tool.rate_hz;
   const double dt = 1.0 / rate;
   // Independent, reproducible streams for the tool's sensors and the operator.
@@ -184,7 +185,16 @@ MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition conditi
       condition == MicronCondition::kSoft ? config.control.soft : config.control.hard;
   law_config.filter.sample_rate_hz = rate;
   law_config.reparameterise_curve = task.reparameterise_curve;
-  fixtures::PositionBasedLaw law(task.fixture, law_config);
+  fixtures::PositionBasedLaw law(fixture_source     ? fixture_source->Initial()
+                                 : task.law_fixture ? *task.law_fixture
+                                                    : task.fixture,
+                                 law_config);
+  // Camera frames fall on the control tick nearest to k * camera period.
+  const double camera_period_s = fixture_source ? fixture_source->camera_period_s() : 0.0;
+  if (fixture_source && !(camera_period_s > dt)) {
+    throw core::InputError("micron fixture source: camera period must exceed the control period");
+  }
+  std::int64_t next_frame = 0;
 
   const Eigen::Vector3d start = task.intended(0.0);
   tool.Reset(start);
@@ -201,6 +211,15 @@ MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition conditi
   Eigen::Vector3d visible = Eigen::Vector3d::Zero();
   for (std::size_t k = 0; k < ticks; ++k) {
     const double t = k * dt;
+    if (fixture_source &&
+        static_cast<double>(k) + 0.5 >= static_cast<double>(next_frame) * camera_period_s * rate) {
+      // Between ticks: the camera images the tip where the previous tick left it; a new fixture
+      // (allocated by the source) is swapped in before this tick's law update.
+      std::optional<fixtures::CompoundFixture> fixture =
+          fixture_source->OnCamera(next_frame * camera_period_s, tool.state().tip_true);
+      if (fixture) law.SetFixture(std::move(*fixture));
+      ++next_frame;
+    }
     const Eigen::Vector3d hand = op.Step(task.intended(t), visible);
     const MicronToolState& st = tool.Sense(hand);
     const Eigen::Vector3d plan = task.intended(t);
