@@ -1,7 +1,14 @@
+# The micron vision wiring and replays as a library, so that integration tests link the same code
+# as the tool.
+add_library(vsfix_apps_micron STATIC micron_vision.cpp replay.cpp replay_micron.cpp)
+target_include_directories(vsfix_apps_micron PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vsfix_apps_micron PUBLIC vsfix::core vsfix::datasets vsfix::fixtures
+                                               vsfix::registration vsfix::perception vsfix::sim)
+target_compile_options(vsfix_apps_micron PRIVATE -Wall -Wextra -Wpedantic)
+
 add_executable(vsfix main.cpp dataset_commands.cpp eval_apriltag.cpp eval_stereo.cpp experiment_micron.cpp
-                     experiment_registration.cpp micron_vision.cpp plotting.cpp replay.cpp
-                     replay_micron.cpp)
-target_link_libraries(vsfix PRIVATE vsfix::core vsfix::datasets vsfix::fixtures vsfix::registration
+                     experiment_registration.cpp plotting.cpp)
+target_link_libraries(vsfix PRIVATE vsfix_apps_micron vsfix::core vsfix::datasets vsfix::fixtures vsfix::registration
                                     vsfix::perception vsfix::sim opencv_imgcodecs opencv_imgproc
                                     CLI11::CLI11)
 target_compile_options(vsfix PRIVATE -Wall -Wextra -Wpedantic)

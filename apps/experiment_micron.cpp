@@ -47,6 +47,8 @@ struct MicronStudy {
   // The vein task again with the fixture from the vision path (task "vein_vision").
   bool vision = true;
   int vision_trials = 0;  // 0 = trials
+  // Unaided and shelving do not use the fixture; false runs vein_vision for soft and hard only.
+  bool vision_all_conditions = true;
   MicronVisionConfig vision_config;
 };
 
@@ -146,6 +148,7 @@ MicronStudy LoadStudy(core::Config& cfg) {
   const core::Config vision = cfg.Section("vision");
   s.vision = vision.GetBool("enabled", s.vision);
   s.vision_trials = static_cast<int>(vision.GetInt("trials", 0));
+  s.vision_all_conditions = vision.GetBool("all_conditions", s.vision_all_conditions);
   if (s.vision_trials < 0 || s.vision_trials > 1000) vision.Fail("trials", "must be in [0, 1000]");
   auto& v = s.vision_config;
   v.camera_rate_hz = vision.GetDouble("camera_rate_hz", v.camera_rate_hz);
@@ -310,6 +313,9 @@ int RunExperimentMicron(const ExperimentOptions& options) {
     const bool vision_pair = tasks[t].name == "vein_vision" || tasks[t].name == "vein_gt";
     const int n = vision_pair ? vision_trials : study.trials;
     for (std::size_t c = 0; c < 4; ++c) {
+      const bool law_in_loop = sim::kMicronConditions[c] == MicronCondition::kSoft ||
+                               sim::kMicronConditions[c] == MicronCondition::kHard;
+      if (tasks[t].name == "vein_vision" && !study.vision_all_conditions && !law_in_loop) continue;
       for (int i = 0; i < n; ++i) jobs.push_back({t, c, i});
     }
   }
@@ -381,6 +387,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   std::map<std::string, std::array<double, 4>> mean_max;
   for (std::size_t t = 0; t < tasks.size(); ++t) {
     const std::string& task = tasks[t].name;
+    bool complete = true;
     for (std::size_t c = 0; c < 4; ++c) {
       std::vector<double> r2, r3, m2, m3, sat, r3s;
       for (std::size_t j = 0; j < jobs.size(); ++j) {
@@ -397,6 +404,12 @@ int RunExperimentMicron(const ExperimentOptions& options) {
                                 r.max_2d_m, r.max_3d_m, r.saturation_fraction});
       }
       const std::string cond = sim::ConditionName(sim::kMicronConditions[c]);
+      if (r2.empty()) {
+        complete = false;
+        std::cout << std::left << std::setw(13) << (c == 0 ? task : "") << std::setw(10) << cond
+                  << "   not run: no fixture in the loop (vision.all_conditions=true runs it)\n";
+        continue;
+      }
       const std::string key = "tasks." + task + "." + cond + ".";
       fig.Set(key + "rms_2d_m", Mean(r2));
       fig.Set(key + "rms_3d_m", Mean(r3));
@@ -417,10 +430,11 @@ int RunExperimentMicron(const ExperimentOptions& options) {
                 << Mean(sat) * 100 << "\n";
     }
     const auto& m = mean_max[task];
-    const bool ordered = m[0] > m[1] && m[1] > m[2] && m[2] > m[3];
     const bool hard_ok = m[3] <= kPaperMaxUm.at(task)[3] * 1e-6;
-    ordering_all &= ordered;
     hard_at_or_below_paper &= hard_ok;
+    if (!complete) continue;  // no ordering over a partial row set
+    const bool ordered = m[0] > m[1] && m[1] > m[2] && m[2] > m[3];
+    ordering_all &= ordered;
     fig.Set("tasks." + task + ".ordering_holds", ordered);
   }
   std::cout << "\nordering unaided > shelving > soft > hard (mean max 3D) in every task: "
@@ -445,6 +459,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
     MicronVisionStats all;
     for (std::size_t c = 0; c < 4; ++c) {
       const MicronVisionStats& st = vision_stats[c];
+      if (st.vein_updates == 0) continue;  // condition not run with vision
       all.Merge(st);
       const std::string cond = sim::ConditionName(sim::kMicronConditions[c]);
       const std::string key = "tasks.vein_vision." + cond + ".";

@@ -158,9 +158,22 @@ int RunReplayMicron(const ReplayOptions& options) {
   const registration::DltResult dlt_L = registration::EstimateDlt(tip_L_px, tip_W);
   const registration::DltResult dlt_R = registration::EstimateDlt(tip_R_px, tip_W);
   fig.Set("registration.correspondences", static_cast<std::int64_t>(tip_W.size()));
+  // The recorded (true) cameras: the true tip projected through them against the tracked 2D tip.
+  double recorded_px2 = 0;
+  for (std::size_t i = 0; i < tip_W.size(); ++i) {
+    recorded_px2 += (registration::Project(M_L, tip_W[i]) - tip_L_px[i]).squaredNorm();
+    recorded_px2 += (registration::Project(M_R, tip_W[i]) - tip_R_px[i]).squaredNorm();
+  }
+  const double recorded_px =
+      tip_W.empty() ? 0.0 : std::sqrt(recorded_px2 / (2.0 * static_cast<double>(tip_W.size())));
+  fig.Set("registration.recorded_tip_reproj_rms_px", recorded_px);
   fig.Set("registration.left.status", registration::ToString(dlt_L.status));
   fig.Set("registration.right.status", registration::ToString(dlt_R.status));
-  std::string registration_line = "DLT failed: " + dlt_L.message + " " + dlt_R.message;
+  std::ostringstream recorded_line;
+  recorded_line << std::fixed << std::setprecision(2) << "true tip through the recorded cameras vs "
+                << "tracked tip " << recorded_px << " px RMS; ";
+  std::string registration_line =
+      recorded_line.str() + "DLT failed: " + dlt_L.message + " " + dlt_R.message;
   if (dlt_L.ok() && dlt_R.ok()) {
     double vein_px2 = 0;
     for (const Eigen::Vector3d& p : vein_truth) {
@@ -179,11 +192,12 @@ int RunReplayMicron(const ReplayOptions& options) {
     fig.Set("registration.vein_projection_rms_px", vein_px);
     fig.Set("registration.tip_3d_rms_m", tip_3d);
     std::ostringstream line;
-    line << std::fixed << std::setprecision(2) << "DLT from " << tip_W.size()
+    line << recorded_line.str() << std::fixed << std::setprecision(2) << "DLT from " << tip_W.size()
          << " tracked tips: reprojection " << dlt_L.reprojection_rms_px << " / "
          << dlt_R.reprojection_rms_px << " px (left / right), true vein through DLT vs recorded "
-         << "cameras " << vein_px << " px RMS, tip triangulated through DLT "
-         << std::setprecision(1) << tip_3d * 1e6 << " um RMS";
+         << "cameras " << vein_px << " px RMS (a trace along one curve constrains the DLT poorly "
+         << "off it), tip triangulated through DLT (in-sample) " << std::setprecision(1)
+         << tip_3d * 1e6 << " um RMS";
     registration_line = line.str();
   }
 

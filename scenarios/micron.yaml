@@ -65,4 +65,5 @@ vision:                        # task vein_vision: the vein fixture from the ste
   vein_rate_hz: 2.0            # full depth + spline (003: >= 2 Hz): VeinTracker, ICP fill
   vein_latency_s: 0.1          # frame exposure -> new fixture in force
   trials: 0                    # trials per condition of vein_vision; 0 = `trials`
+  all_conditions: true         # also unaided and shelving (no fixture in their loop; false: skip)
   record_duration_s: 0         # --record: frames after this trial time are not recorded (0 = all)

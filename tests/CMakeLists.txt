@@ -29,6 +29,7 @@ add_subdirectory(fixtures)
 add_subdirectory(registration)
 add_subdirectory(sim)
 add_subdirectory(perception)
+add_subdirectory(apps)
 
 # End-to-end command-line checks (exit codes, one-line errors, validate on corrupted real data).
 add_test(NAME cli.end_to_end

@@ -1,0 +1,2 @@
+vsfix_add_test(apps_micron_vision_test SOURCES micron_vision_test.cpp LIBS vsfix_apps_micron
+               LABEL integration)

@@ -1,0 +1,185 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// The Micron vein-tracing task with its fixture from the vision path (apps/micron_vision.h): the
+// fixture against the true vein, the task error against the ground-truth-sample fixture, and
+// record -> validate -> replay of one trial.
+#include "micron_vision.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "vsfix/datasets/validate.h"
+#include "vsfix/datasets/writer.h"
+#include "vsfix/registration/bspline_fit.h"
+#include "vsfix/sim/micron_experiment.h"
+#include "vsfix/sim/stereo_microscope.h"
+
+namespace vsfix::apps {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Tolerances from the tracker's measured accuracy (tests/perception/vein_test.cpp): one frame's
+// vein is within 21 um RMS / 60 um max of the truth, a filled one within 1.5 x that. Over a whole
+// trial (every 2 Hz update, most of them filled while the tool covers the vein):
+constexpr double kFixtureRmsTolM = 25e-6;
+constexpr double kFixtureMaxTolM = 1.5 * 60e-6;
+// Tip: the extreme point of the painted blob, 40 um off the tip's centre, plus ~1 px of disparity.
+constexpr double kTipRmsTolM = 120e-6;
+// Hard fixture: the tip follows its fixture, so the task error with the vision fixture may exceed
+// the one with the ground-truth-sample fixture by at most the vision fixture's own error (both are
+// scored against the true vein): its RMS tolerance for the RMS, its max tolerance for the max.
+constexpr double kTaskRmsMarginM = kFixtureRmsTolM;
+constexpr double kTaskMaxMarginM = kFixtureMaxTolM;
+
+class MicronVision : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    truth_ = new std::vector<Eigen::Vector3d>(sim::MakeVeinPolyline(tasks_, 2000));
+    scope_ = new sim::StereoMicroscope(sim::StereoMicroscopeConfig{}, *truth_);
+  }
+  static void TearDownTestSuite() {
+    delete scope_;
+    delete truth_;
+  }
+
+  // The vein task scored against the true vein raised by the standoff, with `law` as the law's
+  // fixture (ignored when a fixture source is given).
+  static sim::MicronTask VeinTask(const fixtures::Fixture& law) {
+    std::vector<Eigen::Vector3d> raised;
+    for (std::size_t i = 0; i < truth_->size(); i += 5) {
+      raised.push_back((*truth_)[i] + Eigen::Vector3d(0, 0, tasks_.standoff_m));
+    }
+    const fixtures::BSplineCurve truth_curve =
+        registration::FitBSplineCurve(raised, {3, 40, 1e-9}).curve;
+    sim::MicronTask task =
+        sim::MakeVeinTask(tasks_, sim::MakeVeinPolyline(tasks_), fixtures::Fixture(truth_curve));
+    task.law_fixture = fixtures::CompoundFixture({law});
+    return task;
+  }
+
+  // As `vsfix experiment micron` builds the fixture of task vein: 40 samples with 20 um noise.
+  static fixtures::BSplineCurve GroundTruthSampleFixture() {
+    const std::vector<Eigen::Vector3d> vein = sim::MakeVeinPolyline(tasks_);
+    std::mt19937_64 rng(7919 + 13);
+    std::normal_distribution<double> noise(0.0, 20e-6);
+    std::vector<Eigen::Vector3d> samples;
+    for (int i = 0; i < 40; ++i) {
+      const std::size_t j = static_cast<std::size_t>(std::lround(i * (vein.size() - 1) / 39.0));
+      samples.push_back(vein[j] + Eigen::Vector3d(0, 0, tasks_.standoff_m) +
+                        Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    }
+    return registration::FitBSplineCurve(samples, {3, 12, 1e-3}).curve;
+  }
+
+  static MicronVisionConfig Vision() {
+    MicronVisionConfig c;
+    c.standoff_m = tasks_.standoff_m;
+    return c;
+  }
+
+  static inline const sim::MicronTaskConfig tasks_{};
+  static std::vector<Eigen::Vector3d>* truth_;
+  static sim::StereoMicroscope* scope_;
+};
+std::vector<Eigen::Vector3d>* MicronVision::truth_ = nullptr;
+sim::StereoMicroscope* MicronVision::scope_ = nullptr;
+
+TEST_F(MicronVision, HardFixtureFromVisionTracksTheTrueVeinAsWellAsTheGroundTruthFixture) {
+  const fixtures::BSplineCurve gt_fixture = GroundTruthSampleFixture();
+  const sim::MicronTask task = VeinTask(gt_fixture);
+  const sim::MicronTrialConfig trial;
+  constexpr std::uint64_t kSeed = 1;
+  const sim::MicronTrialResult gt =
+      sim::RunMicronTrial(task, sim::MicronCondition::kHard, trial, kSeed);
+  MicronVisionSource source(*scope_, *truth_, Vision(), kSeed);
+  const sim::MicronTrialResult vision =
+      sim::RunMicronTrial(task, sim::MicronCondition::kHard, trial, kSeed, &source);
+  const MicronVisionStats& st = source.stats();
+  std::printf(
+      "vision fixture vs true vein: %lld updates (%lld filled, %lld failed), RMS %.1f um, max %.1f "
+      "um; tip RMS %.1f um (%lld/%lld found)\nhard task error vs true vein: GT-sample fixture RMS "
+      "%.1f max %.1f um, vision fixture RMS %.1f max %.1f um\n",
+      static_cast<long long>(st.vein_updates), static_cast<long long>(st.vein_filled),
+      static_cast<long long>(st.vein_failed), st.VeinRms() * 1e6, st.vein_max * 1e6,
+      st.TipRms() * 1e6, static_cast<long long>(st.tip_found),
+      static_cast<long long>(st.tip_frames), gt.rms_3d_m * 1e6, gt.max_3d_m * 1e6,
+      vision.rms_3d_m * 1e6, vision.max_3d_m * 1e6);
+
+  // The fixture came from vision at 2 Hz through the whole trace, with the tool hiding part of
+  // the vein (the ICP fill was exercised) and never losing it.
+  const double duration_s = task.duration_s;
+  EXPECT_GE(st.vein_updates, static_cast<std::int64_t>(2.0 * duration_s));
+  EXPECT_GE(st.vein_filled, 3);
+  EXPECT_EQ(st.vein_failed, 0);
+  EXPECT_LT(st.VeinRms(), kFixtureRmsTolM);
+  EXPECT_LT(st.vein_max, kFixtureMaxTolM);
+  EXPECT_EQ(st.tip_found, st.tip_frames);
+  EXPECT_LT(st.TipRms(), kTipRmsTolM);
+
+  EXPECT_LT(vision.rms_3d_m, gt.rms_3d_m + kTaskRmsMarginM);
+  EXPECT_LT(vision.max_3d_m, gt.max_3d_m + kTaskMaxMarginM);
+}
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST_F(MicronVision, RecordedTrialValidatesAndReplaysDeterministically) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vsfix_micron_vision_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  MicronVisionConfig vision = Vision();
+  vision.record_duration_s = 1.5;  // 46 frames: enough for 4 vein updates with the tool in view
+  {
+    datasets::DatasetWriter writer(dir / "rec", MicronDatasetInfo(*scope_, vision, 3));
+    MicronVisionSource source(*scope_, *truth_, vision, 3, &writer);
+    const sim::MicronTask task = VeinTask(GroundTruthSampleFixture());
+    sim::RunMicronTrial(task, sim::MicronCondition::kHard, sim::MicronTrialConfig{}, 3, &source);
+    writer.Close();
+    EXPECT_EQ(writer.frames_written(), 1u + 46u);  // the unoccluded view + 1.5 s at 30 Hz
+  }
+  const std::vector<datasets::Problem> problems = datasets::ValidateDataset(dir / "rec");
+  for (const auto& p : problems) ADD_FAILURE() << datasets::FormatProblem(p);
+
+  ReplayOptions options;
+  options.dataset = (dir / "rec").string();
+  options.json = (dir / "a.json").string();
+  ASSERT_EQ(RunReplay(options), kExitOk);
+  options.json = (dir / "b.json").string();
+  ASSERT_EQ(RunReplay(options), kExitOk);
+  const std::string a = ReadFile(dir / "a.json");
+  EXPECT_EQ(a, ReadFile(dir / "b.json")) << "replay is not deterministic";
+  for (const char* key : {"\"rms_3d_m\"", "\"filled_rms_3d_m\"", "\"tip\"", "\"vein\""}) {
+    EXPECT_NE(a.find(key), std::string::npos) << key << " missing in " << a;
+  }
+  fs::remove_all(dir);
+}
+
+TEST_F(MicronVision, CameraMatricesSurviveTheDatasetYaml) {
+  // dataset.yaml stores K and the left camera's pose; replay recomposes M = K [R | t].
+  Eigen::Matrix3d K;
+  Eigen::Isometry3d X_WC;
+  for (const auto* M : {&scope_->CameraMatrixLeft(), &scope_->CameraMatrixRight()}) {
+    DecomposeCameraMatrix(*M, K, X_WC);
+    const Eigen::Matrix<double, 3, 4> again = ComposeCameraMatrix(K, X_WC);
+    EXPECT_LT((again - *M).norm(), 1e-9 * M->norm());
+    EXPECT_NEAR(K(2, 2), 1.0, 1e-12);
+    EXPECT_GT(K(0, 0), 0.0);
+    EXPECT_GT(K(1, 1), 0.0);
+  }
+}
+
+}  // namespace
+}  // namespace vsfix::apps
