@@ -235,6 +235,11 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   MicronStudy study = LoadStudy(cfg);
   if (options.trials > 0) study.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/micron") : fs::path(options.out);
+  if (!options.record.empty() && fs::exists(options.record) &&
+      !(fs::is_directory(options.record) && fs::is_empty(options.record))) {
+    throw core::InputError("--record " + options.record +
+                           ": exists and is not an empty folder (the recording would not start)");
+  }
 
   // Tasks. The vein fixture: a B-spline fitted to noisy samples of the true vein (the vision path
   // replaces these samples with a stereo reconstruction when it lands).

@@ -137,5 +137,34 @@ if [ -f "$VISP/AprilTag/AprilTag.pgm" ]; then
   check "eval stereo: type mismatch is one line" one_line_err "differ in type"
 fi
 
+# experiment micron with the vision fixture (shortened tasks, 1 trial), --record, then validate and
+# replay the recorded vein trial: deterministic, with the accuracy keys.
+MICRON_SET=(--set tasks.hold_still_s=2 --set tasks.vein_length_m=4e-3 --set tasks.circle_turns=1
+  --set vision.record_duration_s=1)
+check "experiment micron with vision + record" run 0 experiment micron --trials 1 "${MICRON_SET[@]}" \
+  --out "$TMP/micron_out" --json "$TMP/micron.json" --record "$TMP/micron_rec"
+check "micron: vision rows" out_has "vein_vision"
+check "micron json: vision task" grep -q '"vein_vision"' "$TMP/micron.json"
+check "micron json: fixture error" grep -q '"fixture_rms_3d_m"' "$TMP/micron.json"
+check "micron: recorded dataset validates" run 0 validate "$TMP/micron_rec"
+check "replay micron" run 0 replay "$TMP/micron_rec" --json "$TMP/replay1.json"
+check "replay prints vein and tip" out_has "tip: found in"
+check "replay json: vein.rms_3d_m" grep -q '"rms_3d_m"' "$TMP/replay1.json"
+check "replay json: vein.filled_rms_3d_m" grep -q '"filled_rms_3d_m"' "$TMP/replay1.json"
+check "replay again" run 0 replay "$TMP/micron_rec" --json "$TMP/replay2.json"
+check "replay is deterministic" cmp -s "$TMP/replay1.json" "$TMP/replay2.json"
+check "record into a non-empty folder exits 2" run 2 experiment micron --trials 1 \
+  --record "$TMP/micron_rec"
+check "record into a non-empty folder: one line" one_line_err "micron_rec"
+check "bad vision rate exits 2" run 2 experiment micron --set vision.vein_rate_hz=100
+check "bad vision rate: one line naming the field" one_line_err "vein_rate_hz"
+check "replay without DIR exits 2" run 2 replay
+check "replay missing folder exits 2" run 2 replay "$TMP/nope"
+check "replay missing folder: one line naming it" one_line_err "$TMP/nope"
+if [ -n "$VISP" ] && [ -d "$TMP/visp" ]; then
+  check "replay of a scenario without replay exits 2" run 2 replay "$TMP/visp"
+  check "unknown replay scenario: one line" one_line_err "has no replay"
+fi
+
 echo "cli: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]
