@@ -379,7 +379,8 @@ int RunExperimentMicron(const ExperimentOptions& options) {
               << study.vision_config.vein_latency_s * 1e3
               << " ms latency, control 2 kHz (multi-rate loop); task vein_gt: the fixture of task "
               << "vein; both scored against the true vein (reference spline within "
-              << truth_curve_max * 1e6 << " um of it)\n";
+              << std::setprecision(2) << truth_curve_max * 1e6 << std::setprecision(1)
+              << " um of it)\n";
   }
   std::cout << "\n";
   std::cout << std::left << std::setw(13) << "task" << std::setw(10) << "condition" << std::right
@@ -389,6 +390,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
             << "\n";
   std::vector<std::vector<double>> summary_rows;
   bool ordering_all = true, hard_at_or_below_paper = true;
+  std::ostringstream extra_orderings;
   std::map<std::string, std::array<double, 4>> mean_max;
   for (std::size_t t = 0; t < tasks.size(); ++t) {
     const std::string& task = tasks[t].name;
@@ -435,17 +437,24 @@ int RunExperimentMicron(const ExperimentOptions& options) {
                 << Mean(sat) * 100 << "\n";
     }
     const auto& m = mean_max[task];
+    // The overall verdicts are over the paper's four tasks; vein_gt / vein_vision (scored against
+    // the true vein, not their own fixture) get their own ordering key.
+    const bool paper_task = t < 4;
     const bool hard_ok = m[3] <= kPaperMaxUm.at(task)[3] * 1e-6;
-    hard_at_or_below_paper &= hard_ok;
+    if (paper_task) hard_at_or_below_paper &= hard_ok;
     if (!complete) continue;  // no ordering over a partial row set
     const bool ordered = m[0] > m[1] && m[1] > m[2] && m[2] > m[3];
-    ordering_all &= ordered;
+    if (paper_task) ordering_all &= ordered;
+    if (!paper_task) extra_orderings << " " << task << ": " << (ordered ? "yes" : "no") << ";";
     fig.Set("tasks." + task + ".ordering_holds", ordered);
   }
-  std::cout << "\nordering unaided > shelving > soft > hard (mean max 3D) in every task: "
-            << (ordering_all ? "yes" : "NO") << "\n"
-            << "hard-fixture max 3D error at or below the paper's in every task: "
+  std::cout << "\nordering unaided > shelving > soft > hard (mean max 3D) in every task of the "
+            << "paper: " << (ordering_all ? "yes" : "NO") << "\n"
+            << "hard-fixture max 3D error at or below the paper's in every task of the paper: "
             << (hard_at_or_below_paper ? "yes" : "NO") << "\n";
+  if (!extra_orderings.str().empty()) {
+    std::cout << "ordering against the true vein:" << extra_orderings.str() << "\n";
+  }
   fig.Set("ordering_holds", ordering_all);
   fig.Set("hard_at_or_below_paper", hard_at_or_below_paper);
   fig.Set("trials", study.trials);
