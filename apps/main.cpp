@@ -60,6 +60,9 @@ int main(int argc, char** argv) {
                                     "folder for traces and plots (default out/micron)");
   experiment_micron_cmd->add_option("--json", experiment.json,
                                     "also write the figures to this JSON file");
+  experiment_micron_cmd->add_option(
+      "--record", experiment.record,
+      "also record one vein-tracing trial (vision fixture, hard) as a v1 dataset in this folder");
   ExperimentOptions experiment_cubesat;
   experiment_cubesat.name = "cubesat";
   auto* experiment_cubesat_cmd = experiment_cmd->add_subcommand(
@@ -91,18 +94,6 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
   run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
   run_cmd->add_option("--json", run.json, "also write the figures to this JSON file");
-  CubesatReplayOptions replay;
-  auto* replay_cmd = app.add_subcommand(
-      "replay", "Perception, time sync and fixture evaluation over a recorded CubeSat dataset");
-  replay_cmd->add_option("dataset", replay.dataset, "a v1 dataset recorded by `vsfix run`")
-      ->required();
-  replay_cmd->add_option(
-      "--scenario", replay.scenario,
-      "tuning of detector, tracker and fixtures (default: scenarios/cubesat.yaml)");
-  replay_cmd->add_option("--set", replay.set, "override a scenario value: key.path=value");
-  replay_cmd->add_option("--out", replay.out,
-                         "folder for frames.csv and wrench.csv (default out/replay)");
-  replay_cmd->add_option("--json", replay.json, "also write the figures to this JSON file");
   EvalAprilTagOptions eval_apriltag;
   auto* eval_cmd = app.add_subcommand("eval", "Accuracy of a perception step against ground truth");
   eval_cmd->require_subcommand(1);
@@ -144,6 +135,22 @@ int main(int argc, char** argv) {
   eval_stereo_cmd->add_option("--json", eval_stereo.json,
                               "also write the figures to this JSON file");
 
+  ReplayOptions replay;
+  auto* replay_cmd = app.add_subcommand(
+      "replay", "Run a recorded dataset's perception and report it against its ground truth");
+  replay_cmd
+      ->add_option("DIR", replay.dataset,
+                   "dataset folder (format v1) recorded by `vsfix run` or `vsfix experiment micron "
+                   "--record`")
+      ->required();
+  replay_cmd->add_option(
+      "--scenario", replay.scenario,
+      "CubeSat: tuning of detector, tracker and fixtures (default: scenarios/cubesat.yaml)");
+  replay_cmd->add_option("--set", replay.set, "CubeSat: override a scenario value: key.path=value");
+  replay_cmd->add_option("--out", replay.out,
+                         "CubeSat: folder for frames.csv and wrench.csv (default out/replay)");
+  replay_cmd->add_option("--json", replay.json, "also write the figures to this JSON file");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -164,10 +171,10 @@ int main(int argc, char** argv) {
     if (*experiment_micron_cmd) return RunExperimentMicron(experiment);
     if (*experiment_cubesat_cmd) return RunExperimentCubesat(experiment_cubesat);
     if (*run_cmd) return RunCubesatRun(run);
-    if (*replay_cmd) return RunCubesatReplay(replay);
     if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
     if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);
     if (*eval_stereo_cmd) return RunEvalStereo(eval_stereo);
+    if (*replay_cmd) return RunReplay(replay);
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
     return kExitBadInput;
@@ -176,7 +183,6 @@ int main(int argc, char** argv) {
     return kExitFailed;
   }
   std::cerr << "vsfix: a subcommand is required: info, validate, import, run, replay, eval or "
-               "experiment "
-               "(see vsfix --help)\n";
+               "experiment (see vsfix --help)\n";
   return kExitBadInput;
 }

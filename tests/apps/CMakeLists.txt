@@ -1,2 +1,4 @@
 vsfix_add_test(apps_cubesat_graph_test SOURCES cubesat_graph_test.cpp
                LIBS vsfix_cubesat_scenario LABEL integration)
+vsfix_add_test(apps_micron_vision_test SOURCES micron_vision_test.cpp LIBS vsfix_apps_micron
+               LABEL integration)
