@@ -61,6 +61,17 @@ struct CubesatRunOptions {
 };
 int RunCubesatRun(const CubesatRunOptions& options);
 
+/// `vsfix live [SCENARIO]`: the same graph on the wall clock (core::LiveScheduler), a status line
+/// on stderr, a summary of rates and timing at the end (SIGINT ends it cleanly).
+struct CubesatLiveCommandOptions {
+  std::string scenario;
+  std::vector<std::string> set;
+  std::string record;       ///< write a v1 dataset here when non-empty
+  double duration_s = 0.0;  ///< > 0 bounds the run (wall seconds); 0 = until the trial ends
+  std::string json;
+};
+int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options);
+
 /// `vsfix replay DIR`: perception, time sync and fixture evaluation over a recorded dataset.
 struct CubesatReplayOptions {
   std::string dataset;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -114,6 +115,124 @@ int RunCubesatRun(const CubesatRunOptions& options) {
   fig.Set("wall_time_s", r.wall_time_s);
   if (!options.json.empty()) fig.WriteJson(options.json);
   return t.success ? kExitOk : kExitFailed;
+}
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void OnSigint(int) { g_interrupted = 1; }
+
+const core::LiveNodeStats* FindNode(const core::LiveReport& r, const std::string& name) {
+  for (const auto& n : r.nodes) {
+    if (n.node == name) return &n;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
+  const CubesatScenario s = LoadCubesatScenarioFile(options.scenario, options.set);
+  std::unique_ptr<datasets::DatasetWriter> writer;
+  if (!options.record.empty()) {
+    writer = std::make_unique<datasets::DatasetWriter>(options.record, CubesatDatasetInfo(s));
+  }
+  const bool tty = isatty(fileno(stderr));
+  g_interrupted = 0;
+  struct sigaction sa {};
+  sa.sa_handler = OnSigint;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction previous {};
+  sigaction(SIGINT, &sa, &previous);
+  apps::CubesatLiveOptions lo;
+  lo.duration_s = options.duration_s;
+  lo.stop_requested = [] { return g_interrupted != 0; };
+  int calls = 0;
+  lo.on_status = [&](const CubesatLiveStatus& st, const core::LiveReport& rep) {
+    // A terminal gets a line refreshed 4 times a second; a log (CI) one line a second.
+    if (!tty && ++calls % 4 != 0) return;
+    const auto rate = [&](const char* node) {
+      const core::LiveNodeStats* n = FindNode(rep, node);
+      return n ? n->achieved_rate_hz : 0.0;
+    };
+    std::uint64_t dropped = 0, overruns = 0;
+    for (const auto& n : rep.nodes) {
+      dropped += n.dropped_queued;
+      overruns += n.overruns;
+    }
+    std::ostringstream line;
+    line << std::fixed << std::setprecision(1) << "t " << rep.elapsed_s << " s  " << std::setw(7)
+         << st.phase << "  beta_PB " << std::setprecision(2) << st.beta_pb << " beta_VS "
+         << 1.0 - st.beta_pb << "  d " << std::setprecision(1) << st.d_m * 1e3 << " mm  height "
+         << st.height_m * 1e3 << " mm  force " << std::setprecision(1) << st.hand_force_n
+         << " N  plant " << std::setprecision(0) << rate("plant") << " Hz camera " << rate("camera")
+         << " Hz detector " << rate("detector") << " Hz  dropped " << dropped << " overruns "
+         << overruns;
+    if (tty) {
+      std::cerr << "\r" << line.str() << "\033[K" << std::flush;
+    } else {
+      std::cerr << line.str() << "\n";
+    }
+  };
+  const CubesatLiveResult r = RunCubesatLive(s, writer.get(), lo);
+  sigaction(SIGINT, &previous, nullptr);
+  if (tty) std::cerr << "\n";
+  if (writer) writer->Close();
+  const sim::TrialResult& t = r.run.trial;
+  std::cout << std::fixed << std::setprecision(2) << "cubesat live: condition "
+            << ToString(s.condition) << ", perturbation " << s.perturbation << ", seed " << s.seed
+            << "; " << r.report.elapsed_s << " s wall, "
+            << (r.interrupted   ? "interrupted"
+                : r.status.done ? (t.success ? "trial ended: mated" : "trial ended: NOT mated")
+                                : "duration reached")
+            << "\n"
+            << "trial            " << (r.status.done ? t.duration_s : r.status.time_s)
+            << " s simulated, phase " << r.status.phase << ", " << r.run.frames << " frames, "
+            << r.run.detections_ok << " target detections used, latency p50 "
+            << std::setprecision(1) << Median(r.run.target_latency_s) * 1e3 << " ms (real)\n";
+  std::cout << std::left << std::setw(16) << "node" << std::right << std::setw(10) << "rate Hz"
+            << std::setw(10) << "target" << std::setw(14) << "period err" << std::setw(10)
+            << "p99 us" << std::setw(14) << "process p50" << std::setw(10) << "p99 us"
+            << std::setw(10) << "overruns" << std::setw(9) << "dropped" << std::setw(13)
+            << "overwritten\n";
+  core::Figures fig;
+  fig.Set("elapsed_s", r.report.elapsed_s);
+  fig.Set("interrupted", r.interrupted);
+  fig.Set("trial_done", r.status.done);
+  fig.Set("success", t.success);
+  fig.Set("duration_s", t.duration_s);
+  fig.Set("frames", r.run.frames);
+  fig.Set("detections", r.run.detections_ok);
+  fig.Set("latency.target_p50_s", Median(r.run.target_latency_s));
+  std::uint64_t dropped = 0;
+  for (const core::LiveNodeStats& n : r.report.nodes) {
+    std::cout << std::left << std::setw(16) << n.node << std::right << std::setprecision(1)
+              << std::setw(10) << n.achieved_rate_hz << std::setw(10)
+              << (n.period_s > 0 ? std::to_string(static_cast<int>(std::lround(1.0 / n.period_s)))
+                                 : std::string("trig"))
+              << std::setw(14) << n.period_error_p50_s * 1e6 << std::setw(10)
+              << n.period_error_p99_s * 1e6 << std::setw(14) << n.process_p50_s * 1e6
+              << std::setw(10) << n.process_p99_s * 1e6 << std::setw(10) << n.overruns
+              << std::setw(9) << n.dropped_queued << std::setw(13) << n.overwritten << "\n";
+    const std::string k = "nodes." + n.node + ".";
+    fig.Set(k + "runs", static_cast<std::int64_t>(n.runs));
+    fig.Set(k + "achieved_rate_hz", n.achieved_rate_hz);
+    fig.Set(k + "period_error_p50_s", n.period_error_p50_s);
+    fig.Set(k + "period_error_p99_s", n.period_error_p99_s);
+    fig.Set(k + "process_p50_s", n.process_p50_s);
+    fig.Set(k + "process_p99_s", n.process_p99_s);
+    fig.Set(k + "overruns", static_cast<std::int64_t>(n.overruns));
+    fig.Set(k + "dropped", static_cast<std::int64_t>(n.dropped_queued));
+    fig.Set(k + "overwritten", static_cast<std::int64_t>(n.overwritten));
+    dropped += n.dropped_queued;
+  }
+  fig.Set("dropped", static_cast<std::int64_t>(dropped));
+  std::cout << "(period error = |start - scheduled start| of periodic nodes; process = time in "
+               "Process(); dropped = pushed out of a full trigger queue; overwritten = a "
+               "latest-value mailbox sampled slower than its producer)\n";
+  if (writer) std::cout << "recorded         " << options.record << "\n";
+  if (!options.json.empty()) fig.WriteJson(options.json);
+  return kExitOk;
 }
 
 int RunCubesatReplay(const CubesatReplayOptions& options) {
@@ -352,7 +471,8 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
     bool ablation_off = false;  // extra: vision_corrected with compensation off
   };
   std::vector<Job> jobs;
-  for (std::size_t c = 0; c < 3; ++c) {
+  constexpr std::size_t kConditions = std::size(kCubesatConditions);
+  for (std::size_t c = 0; c < kConditions; ++c) {
     for (std::size_t p = 0; p < perturbations.size(); ++p) {
       for (int i = 0; i < base.trials; ++i) jobs.push_back({c, p, i});
     }
@@ -411,7 +531,7 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
             << "\n";
   std::vector<std::vector<double>> summary_rows;
   double handover_step = 0.0;
-  for (std::size_t c = 0; c < 3; ++c) {
+  for (std::size_t c = 0; c < kConditions; ++c) {
     for (std::size_t p = 0; p < perturbations.size(); ++p) {
       std::vector<double> succ, compl_s, fmean, fpeak, tmean;
       for (std::size_t j = 0; j < jobs.size(); ++j) {

@@ -2,18 +2,23 @@
 #include "cubesat_graph.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <numbers>
+#include <thread>
 
 #include "vsfix/core/clock.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/graph.h"
+#include "vsfix/core/live.h"
 #include "vsfix/core/rate_transition.h"
 #include "vsfix/core/replay.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/servo/robot_state_buffer.h"
+#include "vsfix/servo/visp_servo_fixture.h"
 
 namespace vsfix::apps {
 
@@ -62,6 +67,7 @@ class PlantNode final : public core::Node {
       : core::Node("plant"),
         target(DeclareInput<core::TargetPose>("target")),
         in_hand(DeclareInput<InHandEstimate>("in_hand")),
+        features(DeclareInput<ConnectorMeasurement>("features", /*required=*/false)),
         robot_state(DeclareOutput<core::RobotState>("robot_state")),
         truth(DeclareOutput<SceneTruth>("truth")),
         scenario_(s),
@@ -77,6 +83,17 @@ class PlantNode final : public core::Node {
     tc.X_WT_start = loop_.arm().state().X_WT * F;
     tc.X_WG = s.loop.X_WB_twin * F * X_TpSp_nominal_.inverse();
     fixture_.emplace(tc, s.visual_servoing, s.arbitrator);
+    if (s.condition == CubesatCondition::kVispServo) {
+      // Same spring as the VS fixture at the feature level: D * lambda = stiffness.
+      servo::VispServoFixtureConfig vc;
+      vc.K = s.scene.camera.K();
+      vc.X_TC = F * X_TC_;  // C on T'
+      vc.damping_n_s_per_m = s.visual_servoing.stiffness_n_per_m / vc.gain_per_s;
+      vc.rotational_damping_nm_s_per_rad =
+          s.visual_servoing.rotational_stiffness_nm_per_rad / vc.gain_per_s;
+      visp_.emplace(vc);
+      visp_arbitrator_.emplace(s.arbitrator);
+    }
     trace_.reserve(static_cast<std::size_t>(s.loop.timeout_s * 100) + 8);
   }
 
@@ -96,20 +113,60 @@ class PlantNode final : public core::Node {
     truth.Send(t);
     if (target.has_value()) target_ = target.value();
     if (in_hand.has_value() && in_hand.value().found) X_TpSp_ = in_hand.value().X_TpSp;
-    if (!loop_.Tick()) done_ = true;
+    if (visp_ && features.has_value() && features.value().frame_index != features_index_) {
+      UpdateFeatures(features.value());
+    }
+    if (!loop_.Tick()) done_.store(true);
+    // The status for a live display: published without ever waiting on the reader.
+    if (tick_ % 20 == 0 || done_.load(std::memory_order_relaxed)) {
+      std::unique_lock<std::mutex> lock(status_mutex_, std::try_to_lock);
+      if (lock.owns_lock()) {
+        status_.time_s = static_cast<double>(tick_) * 1e-3;
+        status_.phase = sim::ToString(loop_.op().phase());
+        status_.beta_pb = last_beta_;
+        status_.d_m = last_d_m_;
+        status_.height_m = loop_.mating().state().height_m;
+        status_.hand_force_n = loop_.op().w_hand_I().tail<3>().norm();
+        status_.target_valid = target_.valid;
+        status_.done = done_.load(std::memory_order_relaxed);
+      }
+    }
   }
 
-  bool done() const { return done_; }
+  bool done() const { return done_.load(); }
+  /// Thread-safe copy of the latest status.
+  CubesatLiveStatus status() const {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    return status_;
+  }
   const sim::CubesatLoop& loop() const { return loop_; }
   const std::vector<CubesatTraceSample>& trace() const { return trace_; }
   double max_wrench_step_n() const { return max_step_n_; }
 
   core::InputPort<core::TargetPose>& target;
   core::InputPort<InHandEstimate>& in_hand;
+  core::InputPort<ConnectorMeasurement>& features;  ///< visp_servo only: the image corners
   core::OutputPort<core::RobotState>& robot_state;
   core::OutputPort<SceneTruth>& truth;
 
  private:
+  // visp_servo: the current features are the detected corners of the newest usable image, with
+  // depths from its detected pose; the desired ones are where the corners would be with the
+  // connectors aligned at the same approach distance. Held (zero-order) between images, as in a
+  // camera-rate IBVS loop.
+  void UpdateFeatures(const ConnectorMeasurement& m) {
+    features_index_ = m.frame_index;
+    if (m.detection.status != core::DetectionStatus::kOk) return;
+    const Isometry3d X_TpC = FlipX() * X_TC_;
+    const double w = scenario_.scene.connector_width_m, h = scenario_.scene.connector_height_m;
+    const Eigen::Matrix3d K = scenario_.scene.camera.K();
+    current_.corners_px = m.detection.corners_px;
+    current_.depth_m = servo::ProjectConnectorCorners(K, m.detection.X_CB, w, h).depth_m;
+    const Isometry3d X_SpBp = X_TpSp_.inverse() * X_TpC * m.detection.X_CB;
+    desired_ = servo::DesiredConnectorCorners(K, X_TpC, X_TpSp_, w, h, X_SpBp.translation().z());
+    features_valid_ = true;
+  }
+
   // The 1 kHz fixture, called inside CubesatLoop::Tick: allocation-free.
   sim::FixtureWrench Fixture(const sim::FixtureQuery& q) {
     const Isometry3d F = FlipX();
@@ -130,6 +187,25 @@ class PlantNode final : public core::Node {
       w_Tp = out.w_T;
       beta_pb = out.weights.beta_PB(3);
       d_m = out.d_m;
+    } else if (scenario_.condition == CubesatCondition::kVispServo) {
+      // The multi-modal fixture with the VS fixture replaced by vpServo on the corners: the
+      // same arbitration (d from the tracked target, as the VS fixture measures it) in S'.
+      const fixtures::TrajectoryFixtureOutput traj = fixture_->trajectory().Update({X_WTp, V_WT_W});
+      servo::VispServoInput vi;
+      vi.X_WT = X_WTp;
+      vi.V_WT_W = V_WT_W;
+      vi.X_TS = X_TpSp_;
+      vi.current = current_;
+      vi.desired = desired_;
+      vi.target_valid = features_valid_ && target_.valid;
+      const servo::VispServoOutput vo = visp_->Update(vi);
+      const bool found = vo.status == servo::VispServoStatus::kOk;
+      const Isometry3d X_SpBp = (X_WTp * X_TpSp_).inverse() * target_.X_WB;
+      d_m = found ? std::abs(X_SpBp.translation().z()) : 0.0;
+      const fixtures::ArbitrationWeights weights = visp_arbitrator_->Update(d_m, found);
+      const core::Vector6d w_PB_S = core::TransformWrench(X_TpSp_.inverse(), traj.w_T);
+      w_Tp = core::TransformWrench(X_TpSp_, fixtures::Combine(w_PB_S, vo.w_S, weights));
+      beta_pb = weights.beta_PB(3);
     } else {
       const fixtures::TrajectoryFixtureOutput out = fixture_->trajectory().Update({X_WTp, V_WT_W});
       w_Tp = out.w_T;
@@ -142,6 +218,7 @@ class PlantNode final : public core::Node {
     if (has_last_ && handover) max_step_n_ = std::max(max_step_n_, (f_W - last_f_W_).norm());
     last_f_W_ = f_W;
     last_beta_ = beta_pb;
+    last_d_m_ = d_m;
     has_last_ = true;
     if (tick_++ % 10 == 0 && trace_.size() < trace_.capacity()) {
       CubesatTraceSample s;
@@ -163,6 +240,11 @@ class PlantNode final : public core::Node {
   CubesatScenario scenario_;
   sim::CubesatLoop loop_;
   std::optional<fixtures::MultiModalFixture> fixture_;
+  std::optional<servo::VispServoFixture> visp_;
+  std::optional<fixtures::Arbitrator> visp_arbitrator_;
+  servo::CornerFeatures current_, desired_;
+  bool features_valid_ = false;
+  std::int64_t features_index_ = -1;
   Isometry3d X_TC_ = Isometry3d::Identity();
   Isometry3d X_TpSp_nominal_ = Isometry3d::Identity();
   Isometry3d X_TpSp_ = Isometry3d::Identity();
@@ -172,8 +254,11 @@ class PlantNode final : public core::Node {
   double last_beta_ = 1.0;
   bool has_last_ = false;
   double max_step_n_ = 0.0;
+  double last_d_m_ = 0.0;
   std::int64_t tick_ = 0;
-  bool done_ = false;
+  std::atomic<bool> done_{false};
+  mutable std::mutex status_mutex_;
+  CubesatLiveStatus status_;
 };
 
 class CameraNode final : public core::Node {
@@ -191,6 +276,10 @@ class CameraNode final : public core::Node {
   void Process(const core::TickContext&) override {
     if (!truth.has_value()) return;
     const SceneTruth& t = truth.value();
+    // Only a new instant is a new image: once the plant stops (end of the trial, or a stalled
+    // live plant), re-rendering the frozen world would repeat the stamp of the last frame.
+    if (t.stamp <= last_stamp_) return;
+    last_stamp_ = t.stamp;
     // The exposure is the instant of the newest true pose (at most one control period before
     // this run), so the image and its stamp describe the same instant.
     core::ImageFrame f;
@@ -215,6 +304,7 @@ class CameraNode final : public core::Node {
   sim::InHandOffset in_hand_;
   std::uint64_t seed_;
   std::int64_t index_ = 0;
+  Stamp last_stamp_{-1};
 };
 
 class DetectorNode final : public core::Node {
@@ -351,6 +441,13 @@ class RecorderNode final : public core::Node {
     writer_.AddRobot(r);
     Flush();
   }
+  /// After a live run's threads have stopped: takes the newest image and truth still waiting in
+  /// the mailboxes (a frame rendered after the last robot sample) and writes them.
+  void FinishLive() {
+    image.Latch();
+    frame_truth.Latch();
+    Flush();
+  }
   /// Writes the newest image when not written yet.
   void Flush() {
     if (!image.has_value() || !frame_truth.has_value()) return;
@@ -394,6 +491,8 @@ const char* ToString(CubesatCondition condition) {
       return "static";
     case CubesatCondition::kRotational:
       return "rotational";
+    case CubesatCondition::kVispServo:
+      return "visp_servo";
   }
   return "?";
 }
@@ -479,7 +578,8 @@ CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
       cond_found = true;
     }
   }
-  if (!cond_found) cfg.Fail("condition", "must be vision_corrected, static or rotational");
+  if (!cond_found)
+    cfg.Fail("condition", "must be vision_corrected, static, rotational or visp_servo");
   s.perturbation = cfg.GetString("perturbation", s.perturbation);
   s.seed = static_cast<std::uint64_t>(cfg.GetInt("seed", 1));
   s.trials = static_cast<int>(cfg.GetInt("trials", s.trials));
@@ -617,7 +717,19 @@ datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& s) {
   return info;
 }
 
-CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWriter* recorder) {
+namespace {
+
+/// The scenario graph, built once for either scheduler.
+struct CubesatGraph {
+  core::Graph graph;
+  PlantNode* plant = nullptr;
+  CameraNode* camera = nullptr;
+  LocaliserNode* localiser = nullptr;
+  RecorderNode* recorder = nullptr;
+};
+
+std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
+                                                datasets::DatasetWriter* recorder) {
   core::GraphBuilder b;
   PlantNode& plant = b.Add<PlantNode>(s);
   CameraNode& camera = b.Add<CameraNode>(s);
@@ -635,6 +747,11 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWrit
   b.Connect(filter.out, plant.target, kControlPeriod);
   b.Connect(detector.in_hand, hold.in);
   b.Connect(hold.out, plant.in_hand, kControlPeriod);
+  if (s.condition == CubesatCondition::kVispServo) {
+    auto& features = b.Add<core::HoldNode<ConnectorMeasurement>>("features_hold", kControlPeriod);
+    b.Connect(detector.measurement, features.in);
+    b.Connect(features.out, plant.features, kControlPeriod);
+  }
   RecorderNode* rec = nullptr;
   if (recorder) {
     rec = &b.Add<RecorderNode>(*recorder);
@@ -642,29 +759,77 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWrit
     b.Connect(camera.image, rec->image);
     b.Connect(camera.frame_truth, rec->frame_truth);
   }
-  core::Graph graph = std::move(b).Build();
-  core::ReplayScheduler scheduler(graph);
-  const core::SteadyClock clock;
-  const Stamp wall0 = clock.Now();
-  Stamp t;
-  while (!plant.done()) {
-    t += Duration(100'000'000);
-    scheduler.RunUntil(t);
-  }
-  if (rec) rec->Flush();
+  auto g = std::make_unique<CubesatGraph>(CubesatGraph{std::move(b).Build()});
+  g->plant = &plant;
+  g->camera = &camera;
+  g->localiser = &localiser;
+  g->recorder = rec;
+  return g;
+}
+
+CubesatRunResult CollectResult(const CubesatGraph& g, double wall_time_s) {
   CubesatRunResult r;
-  r.wall_time_s = core::ToSeconds(clock.Now() - wall0);
-  r.trial = plant.loop().result();
+  r.wall_time_s = wall_time_s;
+  r.trial = g.plant->loop().result();
   r.trial.wall_time_s = r.wall_time_s;
   r.speed_x_realtime = r.wall_time_s > 0 ? r.trial.duration_s / r.wall_time_s : 0.0;
   r.trial.speed_x_realtime = r.speed_x_realtime;
-  r.trace = plant.trace();
-  r.frames = camera.frames();
-  r.detections_ok = localiser.detections_ok();
-  r.target_latency_s = localiser.latencies();
-  r.max_wrench_step_n = plant.max_wrench_step_n();
-  r.X_WB_true_scene = plant.loop().X_WB_true() * FlipX();
+  r.trace = g.plant->trace();
+  r.frames = g.camera->frames();
+  r.detections_ok = g.localiser->detections_ok();
+  r.target_latency_s = g.localiser->latencies();
+  r.max_wrench_step_n = g.plant->max_wrench_step_n();
+  r.X_WB_true_scene = g.plant->loop().X_WB_true() * FlipX();
   return r;
+}
+
+}  // namespace
+
+CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWriter* recorder) {
+  const std::unique_ptr<CubesatGraph> g = BuildCubesatGraph(s, recorder);
+  core::ReplayScheduler scheduler(g->graph);
+  const core::SteadyClock clock;
+  const Stamp wall0 = clock.Now();
+  Stamp t;
+  while (!g->plant->done()) {
+    t += Duration(100'000'000);
+    scheduler.RunUntil(t);
+  }
+  if (g->recorder) g->recorder->Flush();
+  return CollectResult(*g, core::ToSeconds(clock.Now() - wall0));
+}
+
+CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWriter* recorder,
+                                 const CubesatLiveOptions& options) {
+  const std::unique_ptr<CubesatGraph> g = BuildCubesatGraph(s, recorder);
+  const core::SteadyClock clock;
+  core::LiveOptions lo;
+  // The recorder encodes a PNG per frame on its thread (tens of ms): a deep robot-state queue
+  // rides that out instead of dropping 1 kHz samples. Allocated before the run.
+  lo.trigger_queue_capacity = 512;
+  core::LiveScheduler scheduler(g->graph, clock, lo);
+  CubesatLiveResult result;
+  scheduler.Start();
+  const Stamp t0 = clock.Now();
+  const auto period = std::chrono::duration<double>(options.status_period_s);
+  while (true) {
+    std::this_thread::sleep_for(period);
+    result.status = g->plant->status();
+    if (options.on_status) options.on_status(result.status, scheduler.Report());
+    if (g->plant->done()) break;
+    if (options.duration_s > 0 && core::ToSeconds(clock.Now() - t0) >= options.duration_s) break;
+    if (options.stop_requested && options.stop_requested()) {
+      result.interrupted = true;
+      break;
+    }
+  }
+  scheduler.Stop();
+  const double wall_s = core::ToSeconds(clock.Now() - t0);
+  if (g->recorder) g->recorder->FinishLive();
+  result.status = g->plant->status();
+  result.report = scheduler.Report();
+  result.run = CollectResult(*g, wall_s);
+  return result;
 }
 
 TargetStability MeasureStability(const CubesatRunResult& run) {

@@ -18,11 +18,13 @@
 // F = RotX(pi). The fixture wrench is computed in T' and returned in T.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "vsfix/core/config.h"
+#include "vsfix/core/live.h"
 #include "vsfix/core/transform.h"
 #include "vsfix/datasets/dataset.h"
 #include "vsfix/fixtures/arbitrator.h"
@@ -38,10 +40,14 @@ namespace vsfix::apps {
 
 /// The experiment's conditions (000 section V): full multi-modal fixture, the trajectory fixture
 /// alone (static position from the digital twin), the trajectory fixture's rotational guidance
-/// only.
-enum class CubesatCondition { kVisionCorrected, kStatic, kRotational };
+/// only; and (issue 3's comparison) the multi-modal fixture with the VS fixture replaced by
+/// servo::VispServoFixture (vpServo IBVS on the detected connector corners, depths from the
+/// detected pose, held between images), arbitrated the same way. Its Update allocates on every
+/// call (vpServo's matrices), so that condition is not an allocation-free tick.
+enum class CubesatCondition { kVisionCorrected, kStatic, kRotational, kVispServo };
 inline constexpr CubesatCondition kCubesatConditions[] = {
-    CubesatCondition::kVisionCorrected, CubesatCondition::kStatic, CubesatCondition::kRotational};
+    CubesatCondition::kVisionCorrected, CubesatCondition::kStatic, CubesatCondition::kRotational,
+    CubesatCondition::kVispServo};
 const char* ToString(CubesatCondition condition);
 
 /// A perturbation of the true target from the digital twin: along the rails (B's y) or about z.
@@ -125,6 +131,42 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& scenario,
 
 /// The dataset.yaml content of a recording of `scenario`.
 datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& scenario);
+
+/// What a live display shows of the plant (copied under a lock the plant only try-locks).
+struct CubesatLiveStatus {
+  double time_s = 0.0;          ///< simulated trial time (1 ms per plant tick)
+  const char* phase = "reach";  ///< the operator's phase (sim::ToString(OperatorPhase))
+  double beta_pb = 1.0;         ///< trajectory fixture's translation weight (beta_VS = 1 - it)
+  double d_m = 0.0;             ///< d of eq. (8): approach distance to the target (vision)
+  double height_m = 0.0;        ///< true height of the in-hand connector above the target
+  double hand_force_n = 0.0;    ///< the operator's hand force on the haptic device
+  bool target_valid = false;
+  bool done = false;  ///< the trial ended (mated or timed out)
+};
+
+/// How a live run ends and reports.
+struct CubesatLiveOptions {
+  double duration_s = 0.0;  ///< > 0: stop after this wall time; 0: when the trial ends
+  double status_period_s = 0.25;
+  std::function<bool()> stop_requested;  ///< polled each status period (e.g. SIGINT seen)
+  /// Called each status period from the calling thread (may be empty).
+  std::function<void(const CubesatLiveStatus&, const core::LiveReport&)> on_status;
+};
+
+struct CubesatLiveResult {
+  CubesatRunResult run;      ///< the trial so far (wall_time_s = the live run's length)
+  core::LiveReport report;   ///< per-node rates, period errors, process times, drops
+  CubesatLiveStatus status;  ///< the last status
+  bool interrupted = false;  ///< stopped by stop_requested
+};
+
+/// The same graph as RunCubesatTrial on the wall clock through core::LiveScheduler (one thread per
+/// rate group: the 1 kHz plant + rate transitions, the 30 Hz camera, and one per triggered node:
+/// detector, localiser, recorder). Modelled latencies are replay-only; here the latencies are the
+/// real ones. Returns when the trial ends, duration_s passes or stop_requested() is true; the
+/// recorder's last frame is written before it returns.
+CubesatLiveResult RunCubesatLive(const CubesatScenario& scenario, datasets::DatasetWriter* recorder,
+                                 const CubesatLiveOptions& options);
 
 /// Oscillation / drift of the world target and of the fixture force while the visual-servoing
 /// fixture acts (beta_PB < 1): the latency ablation's figures.

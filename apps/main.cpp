@@ -91,6 +91,17 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
   run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
   run_cmd->add_option("--json", run.json, "also write the figures to this JSON file");
+  CubesatLiveCommandOptions live;
+  auto* live_cmd = app.add_subcommand(
+      "live", "The CubeSat graph on the wall clock (threads per rate group); Ctrl-C ends it");
+  live_cmd->add_option("scenario", live.scenario,
+                       "scenario YAML (default: scenarios/cubesat.yaml)");
+  live_cmd->add_option("--set", live.set, "override a scenario value: key.path=value (repeatable)");
+  live_cmd->add_option("--record", live.record,
+                       "write a v1 dataset into this (new or empty) folder");
+  live_cmd->add_option("--duration", live.duration_s, "stop after this many wall seconds")
+      ->check(CLI::NonNegativeNumber);
+  live_cmd->add_option("--json", live.json, "also write the summary figures to this JSON file");
   CubesatReplayOptions replay;
   auto* replay_cmd = app.add_subcommand(
       "replay", "Perception, time sync and fixture evaluation over a recorded CubeSat dataset");
@@ -164,6 +175,7 @@ int main(int argc, char** argv) {
     if (*experiment_micron_cmd) return RunExperimentMicron(experiment);
     if (*experiment_cubesat_cmd) return RunExperimentCubesat(experiment_cubesat);
     if (*run_cmd) return RunCubesatRun(run);
+    if (*live_cmd) return RunCubesatLiveCommand(live);
     if (*replay_cmd) return RunCubesatReplay(replay);
     if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
     if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);
@@ -175,8 +187,9 @@ int main(int argc, char** argv) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";
     return kExitFailed;
   }
-  std::cerr << "vsfix: a subcommand is required: info, validate, import, run, replay, eval or "
-               "experiment "
-               "(see vsfix --help)\n";
+  std::cerr
+      << "vsfix: a subcommand is required: info, validate, import, run, live, replay, eval or "
+         "experiment "
+         "(see vsfix --help)\n";
   return kExitBadInput;
 }

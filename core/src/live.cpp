@@ -222,7 +222,10 @@ LiveReport LiveScheduler::Report() const {
       st.period_s = g->kind == Activation::kPeriodic ? ToSeconds(g->period) : 0.0;
       st.achieved_rate_hz = report.elapsed_s > 0 ? st.runs / report.elapsed_s : 0.0;
       st.overruns = s.overruns.load();
-      for (const auto& in : n.inputs()) st.dropped += in->dropped();
+      for (const auto& in : n.inputs()) {
+        (in.get() == n.trigger() ? st.dropped_queued : st.overwritten) += in->dropped();
+        st.dropped += in->dropped();
+      }
       if (final) {  // percentiles read the sample windows, which only the stopped threads write
         const auto window = [](const std::vector<std::int64_t>& v, std::uint64_t count) {
           return std::vector<std::int64_t>(

@@ -64,6 +64,34 @@ check "run short trial records (timed out: exit 1)" run 1 run --set timeout_s=2 
   --json "$TMP/cs_run.json"
 check "run json keys" grep -q '"sim_speed_x_realtime"' "$TMP/cs_run.json"
 check "recorded dataset validates" run 0 validate "$TMP/cs"
+json_int() { grep -o "\"$2\": [0-9]*" "$1" | head -1 | grep -o '[0-9]*$'; }
+frames_match() { [ "$(($(wc -l <"$1/frames.csv") - 1))" -eq "$(json_int "$2" frames)" ]; }
+check "run records every rendered frame (the last one too)" frames_match "$TMP/cs" "$TMP/cs_run.json"
+
+# live: the same graph on the wall clock; properties only (it ran, rates > 0, summary, dataset)
+rm -rf "$TMP/cs_live"
+check "live --duration 2 --record" run 0 live --duration 2 --record "$TMP/cs_live" \
+  --json "$TMP/cs_live.json"
+check "live summary printed" out_has "period err"
+check "live summary lists the plant" out_has "^plant "
+check "live plant ran" [ "$(json_int "$TMP/cs_live.json" runs)" -gt 0 ]
+positive_rate() {
+  python3 -c "import json,sys; sys.exit(0 if json.load(open('$2'))['nodes']['$1']['achieved_rate_hz'] > 0 else 1)"
+}
+check "live plant rate > 0" positive_rate plant "$TMP/cs_live.json"
+check "live camera rate > 0" positive_rate camera "$TMP/cs_live.json"
+check "live detector rate > 0" positive_rate detector "$TMP/cs_live.json"
+check "live recorded dataset validates" run 0 validate "$TMP/cs_live"
+check "live recorded every rendered frame" frames_match "$TMP/cs_live" "$TMP/cs_live.json"
+live_sigint() {
+  "$VSFIX" live --duration 60 >"$TMP/out" 2>"$TMP/err" &
+  local pid=$!
+  sleep 1.5
+  kill -INT "$pid"
+  wait "$pid"
+}
+check "live ends cleanly on SIGINT" live_sigint
+check "SIGINT summary says interrupted" out_has "interrupted"
 check "replay 1" run 0 replay "$TMP/cs" --out "$TMP/cs_r1" --json "$TMP/cs_r1.json"
 check "replay json keys" grep -q '"lateral_rms_m_visible65"' "$TMP/cs_r1.json"
 check "replay 2" run 0 replay "$TMP/cs" --out "$TMP/cs_r2" --json "$TMP/cs_r2.json"

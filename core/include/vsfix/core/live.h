@@ -39,7 +39,12 @@ struct LiveNodeStats {
   double process_p50_s = 0.0;  ///< wall time spent in Process()
   double process_p99_s = 0.0;
   double process_max_s = 0.0;
-  std::uint64_t dropped = 0;  ///< messages dropped on this node's inputs
+  std::uint64_t dropped = 0;  ///< messages dropped on this node's inputs (the two kinds below)
+  /// Pushed out of a full trigger queue: work the node never saw (it fell behind).
+  std::uint64_t dropped_queued = 0;
+  /// Latest-value mailboxes overwritten before being read: expected when a slower node samples a
+  /// faster producer (a 30 Hz camera reading 1 kHz poses), a loss only between equal rates.
+  std::uint64_t overwritten = 0;
 };
 
 struct LiveReport {
