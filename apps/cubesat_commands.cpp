@@ -531,7 +531,10 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
             << "\n";
   std::vector<std::vector<double>> summary_rows;
   double handover_step = 0.0;
-  for (std::size_t c = 0; c < kConditions; ++c) {
+  // visp_servo is printed beside vision_corrected, the condition it replaces the VS fixture of.
+  constexpr std::size_t kTableOrder[] = {0, 3, 1, 2};
+  static_assert(std::size(kTableOrder) == kConditions);
+  for (const std::size_t c : kTableOrder) {
     for (std::size_t p = 0; p < perturbations.size(); ++p) {
       std::vector<double> succ, compl_s, fmean, fpeak, tmean;
       for (std::size_t j = 0; j < jobs.size(); ++j) {
@@ -565,6 +568,11 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
                 << (paper_cell ? "~20 N" : "") << "\n";
     }
   }
+  std::cout << "visp_servo = vision_corrected with the VS fixture replaced by vpServo IBVS on the "
+               "connector's 4 corners (servo::VispServoFixture). Its Update allocates on every "
+               "call (182 heap allocations per call measured with ViSP 3.5, "
+               "tests/servo/visp_servo_fixture_test.cpp), so that condition's 1 kHz tick is not "
+               "allocation-free.\n";
   // Ablation: front, vision_corrected, trial 0, compensation on vs off.
   std::size_t j_on = 0;
   for (std::size_t j = 0; j < jobs.size(); ++j) {

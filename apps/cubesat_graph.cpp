@@ -67,7 +67,6 @@ class PlantNode final : public core::Node {
       : core::Node("plant"),
         target(DeclareInput<core::TargetPose>("target")),
         in_hand(DeclareInput<InHandEstimate>("in_hand")),
-        features(DeclareInput<ConnectorMeasurement>("features", /*required=*/false)),
         robot_state(DeclareOutput<core::RobotState>("robot_state")),
         truth(DeclareOutput<SceneTruth>("truth")),
         scenario_(s),
@@ -92,6 +91,7 @@ class PlantNode final : public core::Node {
       vc.rotational_damping_nm_s_per_rad =
           s.visual_servoing.rotational_stiffness_nm_per_rad / vc.gain_per_s;
       visp_.emplace(vc);
+      K_ = vc.K;
       visp_arbitrator_.emplace(s.arbitrator);
     }
     trace_.reserve(static_cast<std::size_t>(s.loop.timeout_s * 100) + 8);
@@ -113,9 +113,6 @@ class PlantNode final : public core::Node {
     truth.Send(t);
     if (target.has_value()) target_ = target.value();
     if (in_hand.has_value() && in_hand.value().found) X_TpSp_ = in_hand.value().X_TpSp;
-    if (visp_ && features.has_value() && features.value().frame_index != features_index_) {
-      UpdateFeatures(features.value());
-    }
     if (!loop_.Tick()) done_.store(true);
     // The status for a live display: published without ever waiting on the reader.
     if (tick_ % 20 == 0 || done_.load(std::memory_order_relaxed)) {
@@ -145,28 +142,10 @@ class PlantNode final : public core::Node {
 
   core::InputPort<core::TargetPose>& target;
   core::InputPort<InHandEstimate>& in_hand;
-  core::InputPort<ConnectorMeasurement>& features;  ///< visp_servo only: the image corners
   core::OutputPort<core::RobotState>& robot_state;
   core::OutputPort<SceneTruth>& truth;
 
  private:
-  // visp_servo: the current features are the detected corners of the newest usable image, with
-  // depths from its detected pose; the desired ones are where the corners would be with the
-  // connectors aligned at the same approach distance. Held (zero-order) between images, as in a
-  // camera-rate IBVS loop.
-  void UpdateFeatures(const ConnectorMeasurement& m) {
-    features_index_ = m.frame_index;
-    if (m.detection.status != core::DetectionStatus::kOk) return;
-    const Isometry3d X_TpC = FlipX() * X_TC_;
-    const double w = scenario_.scene.connector_width_m, h = scenario_.scene.connector_height_m;
-    const Eigen::Matrix3d K = scenario_.scene.camera.K();
-    current_.corners_px = m.detection.corners_px;
-    current_.depth_m = servo::ProjectConnectorCorners(K, m.detection.X_CB, w, h).depth_m;
-    const Isometry3d X_SpBp = X_TpSp_.inverse() * X_TpC * m.detection.X_CB;
-    desired_ = servo::DesiredConnectorCorners(K, X_TpC, X_TpSp_, w, h, X_SpBp.translation().z());
-    features_valid_ = true;
-  }
-
   // The 1 kHz fixture, called inside CubesatLoop::Tick: allocation-free.
   sim::FixtureWrench Fixture(const sim::FixtureQuery& q) {
     const Isometry3d F = FlipX();
@@ -195,9 +174,19 @@ class PlantNode final : public core::Node {
       vi.X_WT = X_WTp;
       vi.V_WT_W = V_WT_W;
       vi.X_TS = X_TpSp_;
-      vi.current = current_;
-      vi.desired = desired_;
-      vi.target_valid = features_valid_ && target_.valid;
+      if (target_.valid) {
+        // The corners where the tracked (latency-compensated) target appears from the current
+        // camera pose; the desired ones at the same approach distance.
+        const Isometry3d X_TpC = F * X_TC_;
+        const Isometry3d X_CBp = (X_WTp * X_TpC).inverse() * target_.X_WB;
+        const double w = scenario_.scene.connector_width_m;
+        const double h = scenario_.scene.connector_height_m;
+        vi.current = servo::ProjectConnectorCorners(K_, X_CBp, w, h);
+        const Isometry3d X_SpBp = X_TpSp_.inverse() * X_TpC * X_CBp;
+        vi.desired =
+            servo::DesiredConnectorCorners(K_, X_TpC, X_TpSp_, w, h, X_SpBp.translation().z());
+      }
+      vi.target_valid = target_.valid;
       const servo::VispServoOutput vo = visp_->Update(vi);
       const bool found = vo.status == servo::VispServoStatus::kOk;
       const Isometry3d X_SpBp = (X_WTp * X_TpSp_).inverse() * target_.X_WB;
@@ -242,9 +231,7 @@ class PlantNode final : public core::Node {
   std::optional<fixtures::MultiModalFixture> fixture_;
   std::optional<servo::VispServoFixture> visp_;
   std::optional<fixtures::Arbitrator> visp_arbitrator_;
-  servo::CornerFeatures current_, desired_;
-  bool features_valid_ = false;
-  std::int64_t features_index_ = -1;
+  Eigen::Matrix3d K_ = Eigen::Matrix3d::Identity();
   Isometry3d X_TC_ = Isometry3d::Identity();
   Isometry3d X_TpSp_nominal_ = Isometry3d::Identity();
   Isometry3d X_TpSp_ = Isometry3d::Identity();
@@ -747,11 +734,6 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
   b.Connect(filter.out, plant.target, kControlPeriod);
   b.Connect(detector.in_hand, hold.in);
   b.Connect(hold.out, plant.in_hand, kControlPeriod);
-  if (s.condition == CubesatCondition::kVispServo) {
-    auto& features = b.Add<core::HoldNode<ConnectorMeasurement>>("features_hold", kControlPeriod);
-    b.Connect(detector.measurement, features.in);
-    b.Connect(features.out, plant.features, kControlPeriod);
-  }
   RecorderNode* rec = nullptr;
   if (recorder) {
     rec = &b.Add<RecorderNode>(*recorder);

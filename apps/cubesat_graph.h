@@ -41,9 +41,11 @@ namespace vsfix::apps {
 /// The experiment's conditions (000 section V): full multi-modal fixture, the trajectory fixture
 /// alone (static position from the digital twin), the trajectory fixture's rotational guidance
 /// only; and (issue 3's comparison) the multi-modal fixture with the VS fixture replaced by
-/// servo::VispServoFixture (vpServo IBVS on the detected connector corners, depths from the
-/// detected pose, held between images), arbitrated the same way. Its Update allocates on every
-/// call (vpServo's matrices), so that condition is not an allocation-free tick.
+/// servo::VispServoFixture (vpServo IBVS on the connector's 4 corners, as seen from the current
+/// camera pose: the corners of the tracked, latency-compensated detection re-projected each tick,
+/// with their depths; the raw corners_px of the last image held between images go stale as the
+/// camera moves and pushed ~100 N mean against the operator), arbitrated the same way. Its Update
+/// allocates on every call (vpServo's matrices), so that condition is not an allocation-free tick.
 enum class CubesatCondition { kVisionCorrected, kStatic, kRotational, kVispServo };
 inline constexpr CubesatCondition kCubesatConditions[] = {
     CubesatCondition::kVisionCorrected, CubesatCondition::kStatic, CubesatCondition::kRotational,

@@ -13,7 +13,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-CONDITIONS = ["vision_corrected", "static", "rotational"]
+CONDITIONS = ["vision_corrected", "static", "rotational", "visp_servo"]
 PERTURBATIONS = ["centre", "front", "back", "left", "right"]
 
 

@@ -42,6 +42,42 @@ TEST(CubesatGraph, CentreTrialWithVisionCorrectedFixtureMates) {
 
 // The ablation: placing the target with the pose at arrival instead of at the image stamp makes
 // the world target move with the arm, so it oscillates / drifts more.
+TEST(CubesatGraph, FrontTrialWithVispServoFixtureMates) {
+  // The multi-modal fixture with vpServo in place of the VS fixture corrects the 5 mm the digital
+  // twin is off, as the VS fixture does.
+  CubesatScenario s = Scenario("front");
+  s.condition = CubesatCondition::kVispServo;
+  s.Finalize();
+  const CubesatRunResult r = RunCubesatTrial(s);
+  Print("front visp_servo", r);
+  EXPECT_TRUE(r.trial.success);
+  EXPECT_LT(r.trial.lateral_error_m, 0.7e-3);
+}
+
+TEST(CubesatGraph, LiveRunOnTheWallClockTicksEveryNode) {
+  // Properties only (the machine is shared): every node ran, the summary has rates.
+  CubesatLiveOptions options;
+  options.duration_s = 1.0;
+  options.status_period_s = 0.1;
+  int statuses = 0;
+  options.on_status = [&](const CubesatLiveStatus&, const core::LiveReport&) { ++statuses; };
+  const CubesatLiveResult r = RunCubesatLive(Scenario("centre"), nullptr, options);
+  EXPECT_GT(statuses, 0);
+  EXPECT_FALSE(r.interrupted);
+  EXPECT_GT(r.run.frames, 0);
+  for (const char* node : {"plant", "camera", "detector", "localiser", "target_filter"}) {
+    bool found = false;
+    for (const core::LiveNodeStats& n : r.report.nodes) {
+      if (n.node != node) continue;
+      found = true;
+      EXPECT_GT(n.runs, 0u) << node;
+      EXPECT_GT(n.achieved_rate_hz, 0.0) << node;
+    }
+    EXPECT_TRUE(found) << node;
+  }
+  EXPECT_GT(r.status.time_s, 0.0);
+}
+
 TEST(CubesatGraph, LatencyCompensationSteadiesTheWorldTarget) {
   CubesatScenario on = Scenario("front");
   CubesatScenario off = on;
