@@ -69,6 +69,18 @@ struct XorShift {
   }
 };
 
+// 2^21 unit Gaussian samples (Irwin-Hall, as XorShift::Gauss), made once: the source of the
+// per-row noise windows.
+const std::vector<float>& NoiseTable() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t(std::size_t{1} << 21);
+    XorShift rng(0x5EED);
+    for (float& x : t) x = rng.Gauss();
+    return t;
+  }();
+  return table;
+}
+
 // Area of a polygon (shoelace), for the projected target area.
 double PolygonArea(const std::array<Eigen::Vector2d, 4>& p) {
   double s = 0.0;
@@ -419,18 +431,22 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
   const double gx = c.illumination_gradient * std::cos(dir) / cam.width_px;
   const double gy = c.illumination_gradient * std::sin(dir) / cam.height_px;
   const float sigma = static_cast<float>(c.noise_sigma_gray);
-  image.create(cam.height_px, cam.width_px, CV_8UC1);
+  // Sensor noise: each row reads a window of a fixed table of unit Gaussian samples at a seeded
+  // random offset (one draw per row instead of one per pixel; the loop below then vectorises).
+  const std::vector<float>& noise = NoiseTable();
+  const std::uint64_t windows = noise.size() - static_cast<std::size_t>(cam.width_px);
   for (int v = 0; v < cam.height_px; ++v) {
-    const float* src = albedo.ptr<float>(v);
-    std::uint8_t* dst = image.ptr<std::uint8_t>(v);
+    float* px = albedo.ptr<float>(v);
+    const float* n = noise.data() + rng.Next() % windows;
     const double row_light = gain * (1.0 + gy * (v - 0.5 * cam.height_px));
     const float light0 = static_cast<float>(row_light - gain * gx * 0.5 * cam.width_px);
     const float dlight = static_cast<float>(gain * gx);
     for (int u = 0; u < cam.width_px; ++u) {
-      const float value = src[u] * (light0 + dlight * u) + sigma * rng.Gauss();
-      dst[u] = static_cast<std::uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
+      px[u] = px[u] * (light0 + dlight * static_cast<float>(u)) + sigma * n[u];
     }
   }
+  // 8-bit quantisation: rounded and saturated (OpenCV's SIMD conversion).
+  albedo.convertTo(image, CV_8U);
   return truth;
 }
 
