@@ -94,6 +94,17 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
   run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
   run_cmd->add_option("--json", run.json, "also write the figures to this JSON file");
+  CubesatLiveCommandOptions live;
+  auto* live_cmd = app.add_subcommand(
+      "live", "The CubeSat graph on the wall clock (threads per rate group); Ctrl-C ends it");
+  live_cmd->add_option("scenario", live.scenario,
+                       "scenario YAML (default: scenarios/cubesat.yaml)");
+  live_cmd->add_option("--set", live.set, "override a scenario value: key.path=value (repeatable)");
+  live_cmd->add_option("--record", live.record,
+                       "write a v1 dataset into this (new or empty) folder");
+  live_cmd->add_option("--duration", live.duration_s, "stop after this many wall seconds")
+      ->check(CLI::NonNegativeNumber);
+  live_cmd->add_option("--json", live.json, "also write the summary figures to this JSON file");
   EvalAprilTagOptions eval_apriltag;
   auto* eval_cmd = app.add_subcommand("eval", "Accuracy of a perception step against ground truth");
   eval_cmd->require_subcommand(1);
@@ -171,6 +182,7 @@ int main(int argc, char** argv) {
     if (*experiment_micron_cmd) return RunExperimentMicron(experiment);
     if (*experiment_cubesat_cmd) return RunExperimentCubesat(experiment_cubesat);
     if (*run_cmd) return RunCubesatRun(run);
+    if (*live_cmd) return RunCubesatLiveCommand(live);
     if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
     if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);
     if (*eval_stereo_cmd) return RunEvalStereo(eval_stereo);
@@ -182,7 +194,7 @@ int main(int argc, char** argv) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";
     return kExitFailed;
   }
-  std::cerr << "vsfix: a subcommand is required: info, validate, import, run, replay, eval or "
-               "experiment (see vsfix --help)\n";
+  std::cerr << "vsfix: a subcommand is required: info, validate, import, run, live, replay, eval "
+               "or experiment (see vsfix --help)\n";
   return kExitBadInput;
 }
