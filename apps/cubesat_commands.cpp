@@ -18,6 +18,7 @@
 
 #include "commands.h"
 #include "cubesat_graph.h"
+#include "parallel_trials.h"
 #include "plotting.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
@@ -479,35 +480,19 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
   }
   jobs.push_back({0, 1, 0, true});  // ablation: front, trial 0, compensation off
   std::vector<CubesatRunResult> results(jobs.size());
-  std::atomic<std::size_t> next{0}, done{0};
-  std::mutex print_mutex;
-  const bool tty = isatty(fileno(stderr));
-  auto worker = [&] {
-    for (std::size_t j = next++; j < jobs.size(); j = next++) {
-      CubesatScenario s = base;
-      s.condition = kCubesatConditions[jobs[j].condition];
-      s.perturbation = perturbations[jobs[j].perturbation].name;
-      s.seed = base.seed + static_cast<std::uint64_t>(jobs[j].trial);
-      s.latency_compensation = !jobs[j].ablation_off;
-      s.Finalize();
-      results[j] = RunCubesatTrial(s);
-      results[j].trace.shrink_to_fit();
-      const std::size_t n = ++done;
-      std::lock_guard<std::mutex> lock(print_mutex);
-      if (tty) {
-        std::cerr << "\rcubesat: " << n << "/" << jobs.size() << " trials" << std::flush;
-      } else if (n % 5 == 0 || n == jobs.size()) {
-        std::cerr << "cubesat: " << n << "/" << jobs.size() << " trials\n";
-      }
-    }
-  };
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<std::thread> pool;
-  for (int i = 0; i < base.threads; ++i) pool.emplace_back(worker);
-  for (auto& th : pool) th.join();
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (tty) std::cerr << "\n";
+  const double wall_s = RunTrialsInParallel(
+      jobs.size(), base.threads, "cubesat",
+      [&](std::size_t j) {
+        CubesatScenario s = base;
+        s.condition = kCubesatConditions[jobs[j].condition];
+        s.perturbation = perturbations[jobs[j].perturbation].name;
+        s.seed = base.seed + static_cast<std::uint64_t>(jobs[j].trial);
+        s.latency_compensation = !jobs[j].ablation_off;
+        s.Finalize();
+        results[j] = RunCubesatTrial(s);
+        results[j].trace.shrink_to_fit();
+      },
+      5);
 
   core::Figures fig;
   double sim_s = 0.0;

@@ -21,6 +21,7 @@
 
 #include "commands.h"
 #include "micron_vision.h"
+#include "parallel_trials.h"
 #include "plotting.h"
 #include "vsfix/core/config.h"
 #include "vsfix/core/error.h"
@@ -328,40 +329,24 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   std::stable_partition(jobs.begin(), jobs.end(),
                         [&](const Job& job) { return tasks[job.task].name == "vein_vision"; });
   std::vector<sim::MicronTrialResult> results(jobs.size());
-  std::atomic<std::size_t> next{0}, done{0};
-  std::mutex print_mutex;
-  const bool tty = isatty(fileno(stderr));
-  auto worker = [&] {
-    for (std::size_t j = next++; j < jobs.size(); j = next++) {
-      const Job& job = jobs[j];
-      // The seed depends on the trial only, so every condition of a trial meets the same operator.
-      const std::uint64_t seed = study.seed + static_cast<std::uint64_t>(job.trial);
-      if (tasks[job.task].name == "vein_vision") {
-        MicronVisionSource source(*scope, vein_truth, study.vision_config, seed);
-        results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
-                                         study.trial, seed, &source);
-        std::lock_guard<std::mutex> lock(print_mutex);
-        vision_stats[job.condition].Merge(source.stats());
-      } else {
-        results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
-                                         study.trial, seed);
-      }
-      const std::size_t n = ++done;
-      std::lock_guard<std::mutex> lock(print_mutex);
-      if (tty) {
-        std::cerr << "\rmicron: " << n << "/" << jobs.size() << " trials" << std::flush;
-      } else if (n % 16 == 0 || n == jobs.size()) {
-        std::cerr << "micron: " << n << "/" << jobs.size() << " trials\n";
-      }
-    }
-  };
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<std::thread> pool;
-  for (int i = 0; i < study.threads; ++i) pool.emplace_back(worker);
-  for (auto& th : pool) th.join();
+  std::mutex stats_mutex;
   const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (tty) std::cerr << "\n";
+      RunTrialsInParallel(jobs.size(), study.threads, "micron", [&](std::size_t j) {
+        const Job& job = jobs[j];
+        // The seed depends on the trial only, so every condition of a trial meets the same
+        // operator.
+        const std::uint64_t seed = study.seed + static_cast<std::uint64_t>(job.trial);
+        if (tasks[job.task].name == "vein_vision") {
+          MicronVisionSource source(*scope, vein_truth, study.vision_config, seed);
+          results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
+                                           study.trial, seed, &source);
+          std::lock_guard<std::mutex> lock(stats_mutex);
+          vision_stats[job.condition].Merge(source.stats());
+        } else {
+          results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
+                                           study.trial, seed);
+        }
+      });
 
   // Table.
   core::Figures fig;

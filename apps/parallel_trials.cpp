@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "parallel_trials.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace vsfix::apps {
+
+double RunTrialsInParallel(std::size_t count, int threads, const std::string& label,
+                           const std::function<void(std::size_t)>& job, std::size_t every) {
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex print_mutex;
+  const bool tty = isatty(fileno(stderr));
+  auto worker = [&] {
+    for (std::size_t j = next++; j < count; j = next++) {
+      job(j);
+      const std::size_t n = ++done;
+      std::lock_guard<std::mutex> lock(print_mutex);
+      if (tty) {
+        std::cerr << "\r" << label << ": " << n << "/" << count << " trials" << std::flush;
+      } else if (n % std::max<std::size_t>(1, every) == 0 || n == count) {
+        std::cerr << label << ": " << n << "/" << count << " trials\n";
+      }
+    }
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::thread> pool;
+  for (int i = 0; i < std::max(1, threads); ++i) pool.emplace_back(worker);
+  for (auto& th : pool) th.join();
+  if (tty) std::cerr << "\n";
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace vsfix::apps

@@ -1,0 +1,17 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+
+namespace vsfix::apps {
+
+/// Runs job(j) for every j in [0, count) on `threads` worker threads (each job writes only its own
+/// result slot, so results do not depend on the thread count), and shows progress on stderr as
+/// "LABEL: n/count trials": a refreshed line on a terminal, else a line every `every` trials.
+/// Returns the wall time in seconds. `job` must be safe to call from several threads at once.
+double RunTrialsInParallel(std::size_t count, int threads, const std::string& label,
+                           const std::function<void(std::size_t)>& job, std::size_t every = 16);
+
+}  // namespace vsfix::apps
