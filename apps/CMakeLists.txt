@@ -17,7 +17,7 @@ target_compile_options(vsfix_apps_micron PRIVATE -Wall -Wextra -Wpedantic)
 
 add_executable(vsfix main.cpp dataset_commands.cpp eval_apriltag.cpp eval_stereo.cpp
                      experiment_micron.cpp experiment_registration.cpp cubesat_commands.cpp
-                     plotting.cpp replay.cpp parallel_trials.cpp)
+                     plotting.cpp replay.cpp parallel_trials.cpp study_report.cpp)
 target_link_libraries(vsfix PRIVATE vsfix_apps_micron vsfix_cubesat_scenario vsfix::core
                                     vsfix::datasets vsfix::fixtures vsfix::registration
                                     vsfix::perception vsfix::sim opencv_imgcodecs opencv_imgproc

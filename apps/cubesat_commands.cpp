@@ -20,6 +20,7 @@
 #include "cubesat_graph.h"
 #include "parallel_trials.h"
 #include "plotting.h"
+#include "study_report.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/core/rate_transition.h"
@@ -34,36 +35,6 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr double kDeg = 180.0 / std::numbers::pi;
-
-double Mean(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
-}
-// Half-width of the 95 % interval of the mean (normal approximation; 0 for fewer than 2).
-double Ci95(const std::vector<double>& v) {
-  if (v.size() < 2) return 0.0;
-  const double m = Mean(v);
-  double s = 0;
-  for (double x : v) s += (x - m) * (x - m);
-  return 1.96 * std::sqrt(s / static_cast<double>(v.size() - 1)) /
-         std::sqrt(static_cast<double>(v.size()));
-}
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-std::string Csv(const std::vector<std::vector<double>>& rows, const std::string& header) {
-  std::ostringstream out;
-  out << header << "\n" << std::setprecision(9);
-  for (const auto& row : rows) {
-    for (std::size_t i = 0; i < row.size(); ++i) out << (i ? "," : "") << row[i];
-    out << "\n";
-  }
-  return out.str();
-}
 
 double YawInImage(const core::Isometry3d& X) {
   return std::atan2(X.linear()(1, 0), X.linear()(0, 0));

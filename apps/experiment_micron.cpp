@@ -23,6 +23,7 @@
 #include "micron_vision.h"
 #include "parallel_trials.h"
 #include "plotting.h"
+#include "study_report.h"
 #include "vsfix/core/config.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
@@ -172,29 +173,6 @@ const std::map<std::string, std::array<double, 4>> kPaperMaxUm = {
 struct Cell {
   std::vector<sim::MicronTrialResult> trials;
 };
-
-double Mean(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return v.empty() ? 0.0 : s / v.size();
-}
-double Sd(const std::vector<double>& v) {
-  if (v.size() < 2) return 0.0;
-  const double m = Mean(v);
-  double s = 0;
-  for (double x : v) s += (x - m) * (x - m);
-  return std::sqrt(s / (v.size() - 1));
-}
-
-std::string Csv(const std::vector<std::vector<double>>& rows, const std::string& header) {
-  std::ostringstream out;
-  out << header << "\n" << std::setprecision(9);
-  for (const auto& row : rows) {
-    for (std::size_t i = 0; i < row.size(); ++i) out << (i ? "," : "") << row[i];
-    out << "\n";
-  }
-  return out.str();
-}
 
 // Points of a fixture's geometry in the x-y plane, for the trace plots.
 std::vector<std::vector<double>> TargetPolyline(const sim::MicronTask& task) {
