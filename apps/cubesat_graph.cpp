@@ -464,10 +464,6 @@ class RecorderNode final : public core::Node {
   std::int64_t last_index_ = -1;
 };
 
-[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
-  throw core::InputError(field + " must be " + expected + ", got " + std::to_string(got));
-}
-
 }  // namespace
 
 const char* ToString(CubesatCondition condition) {
@@ -527,16 +523,16 @@ void CubesatScenario::Finalize() {
         perturbation + "'");
   }
   if (!(camera_rate_hz > 0.0 && camera_rate_hz <= 200.0)) {
-    Fail("cubesat.camera.rate_hz", "in (0, 200]", camera_rate_hz);
+    core::FailField("cubesat.camera.rate_hz", "in (0, 200]", camera_rate_hz);
   }
   if (!(latency_min_s >= 0.0 && latency_max_s >= latency_min_s && latency_max_s < 1.0)) {
-    Fail("cubesat.vision.latency_max_s", ">= latency_min_s >= 0 and < 1", latency_max_s);
+    core::FailField("cubesat.vision.latency_max_s", ">= latency_min_s >= 0 and < 1", latency_max_s);
   }
   if (!(target_lowpass_tau_s > 0.0)) {
-    Fail("cubesat.vision.target_lowpass_tau_s", "> 0", target_lowpass_tau_s);
+    core::FailField("cubesat.vision.target_lowpass_tau_s", "> 0", target_lowpass_tau_s);
   }
-  if (trials < 1 || trials > 1000) Fail("cubesat.trials", "in [1, 1000]", trials);
-  if (threads < 1 || threads > 64) Fail("cubesat.threads", "in [1, 64]", threads);
+  if (trials < 1 || trials > 1000) core::FailField("cubesat.trials", "in [1, 1000]", trials);
+  if (threads < 1 || threads > 64) core::FailField("cubesat.threads", "in [1, 64]", threads);
   scene.Validate();
   perception::ConnectorModel{scene.connector_width_m, scene.connector_height_m}.Validate();
   detector.Validate();

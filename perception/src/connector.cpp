@@ -18,12 +18,6 @@ namespace {
 
 bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
 
-[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
-  std::ostringstream msg;
-  msg << field << " must be " << expected << ", got " << got;
-  throw core::InputError(msg.str());
-}
-
 void CheckGrayImage(const cv::Mat& gray, const char* who) {
   if (gray.type() != CV_8UC1) {
     throw core::InputError(std::string(who) + ": image must be 8-bit grey (CV_8UC1), got type " +
@@ -331,63 +325,70 @@ void FillSubsystemMask(const Eigen::Matrix3d& K, const SubsystemModel& model,
 }  // namespace
 
 void ConnectorModel::Validate() const {
-  if (!Positive(width_m)) Fail("perception.connector.width_m", "> 0", width_m);
-  if (!Positive(height_m)) Fail("perception.connector.height_m", "> 0", height_m);
+  if (!Positive(width_m)) core::FailField("perception.connector.width_m", "> 0", width_m);
+  if (!Positive(height_m)) core::FailField("perception.connector.height_m", "> 0", height_m);
 }
 
 void SubsystemModel::Validate() const {
   connector.Validate();
-  if (!Positive(pcb_width_m)) Fail("perception.subsystem.pcb_width_m", "> 0", pcb_width_m);
-  if (!Positive(pcb_height_m)) Fail("perception.subsystem.pcb_height_m", "> 0", pcb_height_m);
+  if (!Positive(pcb_width_m))
+    core::FailField("perception.subsystem.pcb_width_m", "> 0", pcb_width_m);
+  if (!Positive(pcb_height_m))
+    core::FailField("perception.subsystem.pcb_height_m", "> 0", pcb_height_m);
   if (!Positive(hole_diameter_m)) {
-    Fail("perception.subsystem.hole_diameter_m", "> 0", hole_diameter_m);
+    core::FailField("perception.subsystem.hole_diameter_m", "> 0", hole_diameter_m);
   }
   if (holes_S.size() < 2) {
-    Fail("perception.subsystem.holes_S size", ">= 2", static_cast<double>(holes_S.size()));
+    core::FailField("perception.subsystem.holes_S size", ">= 2",
+                    static_cast<double>(holes_S.size()));
   }
   if (!core::IsRotation(X_CS_nominal.linear())) {
-    Fail("perception.subsystem.X_CS_nominal rotation", "orthonormal", 0.0);
+    core::FailField("perception.subsystem.X_CS_nominal rotation", "orthonormal", 0.0);
   }
   if (!(X_CS_nominal.translation().z() > 0.0)) {
-    Fail("perception.subsystem.X_CS_nominal z", "> 0 (in front of the camera)",
-         X_CS_nominal.translation().z());
+    core::FailField("perception.subsystem.X_CS_nominal z", "> 0 (in front of the camera)",
+                    X_CS_nominal.translation().z());
   }
 }
 
 void ConnectorDetectorConfig::Validate() const {
   if (!(threshold_fraction_of_median > 0.0 && threshold_fraction_of_median < 1.0)) {
-    Fail("perception.connector_detector.threshold_fraction_of_median", "in (0, 1)",
-         threshold_fraction_of_median);
+    core::FailField("perception.connector_detector.threshold_fraction_of_median", "in (0, 1)",
+                    threshold_fraction_of_median);
   }
   if (!Positive(gate_translation_m)) {
-    Fail("perception.connector_detector.gate_translation_m", "> 0", gate_translation_m);
+    core::FailField("perception.connector_detector.gate_translation_m", "> 0", gate_translation_m);
   }
   if (!Positive(gate_rotation_rad)) {
-    Fail("perception.connector_detector.gate_rotation_rad", "> 0", gate_rotation_rad);
+    core::FailField("perception.connector_detector.gate_rotation_rad", "> 0", gate_rotation_rad);
   }
   if (!(min_visible_fraction >= 0.0 && min_visible_fraction <= 1.0)) {
-    Fail("perception.connector_detector.min_visible_fraction", "in [0, 1]", min_visible_fraction);
+    core::FailField("perception.connector_detector.min_visible_fraction", "in [0, 1]",
+                    min_visible_fraction);
   }
   if (mask_margin_px < 0)
-    Fail("perception.connector_detector.mask_margin_px", ">= 0", mask_margin_px);
+    core::FailField("perception.connector_detector.mask_margin_px", ">= 0", mask_margin_px);
   if (!(min_rectangularity > 0.0 && min_rectangularity <= 1.0)) {
-    Fail("perception.connector_detector.min_rectangularity", "in (0, 1]", min_rectangularity);
+    core::FailField("perception.connector_detector.min_rectangularity", "in (0, 1]",
+                    min_rectangularity);
   }
   if (!Positive(min_width_px))
-    Fail("perception.connector_detector.min_width_px", "> 0", min_width_px);
+    core::FailField("perception.connector_detector.min_width_px", "> 0", min_width_px);
 }
 
 void ConnectorTrackerConfig::Validate() const {
   if (!Positive(match_translation_m)) {
-    Fail("perception.connector_tracker.match_translation_m", "> 0", match_translation_m);
+    core::FailField("perception.connector_tracker.match_translation_m", "> 0", match_translation_m);
   }
   if (!Positive(match_rotation_rad)) {
-    Fail("perception.connector_tracker.match_rotation_rad", "> 0", match_rotation_rad);
+    core::FailField("perception.connector_tracker.match_rotation_rad", "> 0", match_rotation_rad);
   }
   if (!(alpha > 0.0 && alpha <= 1.0))
-    Fail("perception.connector_tracker.alpha", "in (0, 1]", alpha);
-  if (max_missed < 0) Fail("perception.connector_tracker.max_missed", ">= 0", max_missed);
-  if (max_tracks < 1) Fail("perception.connector_tracker.max_tracks", ">= 1", max_tracks);
+    core::FailField("perception.connector_tracker.alpha", "in (0, 1]", alpha);
+  if (max_missed < 0)
+    core::FailField("perception.connector_tracker.max_missed", ">= 0", max_missed);
+  if (max_tracks < 1)
+    core::FailField("perception.connector_tracker.max_tracks", ">= 1", max_tracks);
 }
 
 core::Detection ConnectorDetection::ToDetection(int object_id) const {

@@ -27,10 +27,7 @@ constexpr std::size_t kMaxCachedTemplates = 4000;
 using Complex = std::complex<double>;
 
 void Require(bool ok, const char* field, const std::string& what, double value) {
-  if (ok) return;
-  std::ostringstream os;
-  os << "slide_target." << field << " must be " << what << ", got " << value;
-  throw core::InputError(os.str());
+  core::RequireField(ok, std::string("slide_target.") + field, what, value);
 }
 
 Complex ToComplex(const Eigen::Vector2d& v) { return {v.x(), v.y()}; }

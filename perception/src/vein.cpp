@@ -19,19 +19,15 @@
 namespace vsfix::perception {
 namespace {
 
-void Require(bool ok, const std::string& field, const std::string& what, double value) {
-  if (ok) return;
-  std::ostringstream os;
-  os << field << " must be " << what << ", got " << value;
-  throw core::InputError(os.str());
-}
-
 void ValidateHsv(const HsvRange& r, const std::string& field) {
-  Require(r.hue_min >= 0 && r.hue_min < 180, field + ".hue_min", "in [0, 180)", r.hue_min);
-  Require(r.hue_max >= 0 && r.hue_max < 180, field + ".hue_max", "in [0, 180)", r.hue_max);
-  Require(r.saturation_min >= 0 && r.saturation_min <= 255, field + ".saturation_min",
-          "in [0, 255]", r.saturation_min);
-  Require(r.value_min >= 0 && r.value_min <= 255, field + ".value_min", "in [0, 255]", r.value_min);
+  core::RequireField(r.hue_min >= 0 && r.hue_min < 180, field + ".hue_min", "in [0, 180)",
+                     r.hue_min);
+  core::RequireField(r.hue_max >= 0 && r.hue_max < 180, field + ".hue_max", "in [0, 180)",
+                     r.hue_max);
+  core::RequireField(r.saturation_min >= 0 && r.saturation_min <= 255, field + ".saturation_min",
+                     "in [0, 255]", r.saturation_min);
+  core::RequireField(r.value_min >= 0 && r.value_min <= 255, field + ".value_min", "in [0, 255]",
+                     r.value_min);
 }
 
 // 255 where the HSV pixel is inside the range (hue wrapping through 0 when hue_min > hue_max).
@@ -121,28 +117,31 @@ std::vector<int> LongestPath(const std::vector<cv::Point>& nodes, const cv::Mat&
 
 void VeinTrackerConfig::Validate() const {
   ValidateHsv(red, "vein.red");
-  Require(min_component_area_px >= 1, "vein.min_component_area_px", ">= 1", min_component_area_px);
-  Require(min_vein_area_px >= 1, "vein.min_vein_area_px", ">= 1", min_vein_area_px);
-  Require(min_elongation >= 1.0, "vein.min_elongation", ">= 1", min_elongation);
-  Require(min_path_points >= 4, "vein.min_path_points", ">= 4", min_path_points);
-  Require(min_piece_points >= 4, "vein.min_piece_points", ">= 4", min_piece_points);
-  Require(min_width_ratio >= 0 && min_width_ratio < 1, "vein.min_width_ratio", "in [0, 1)",
-          min_width_ratio);
+  core::RequireField(min_component_area_px >= 1, "vein.min_component_area_px", ">= 1",
+                     min_component_area_px);
+  core::RequireField(min_vein_area_px >= 1, "vein.min_vein_area_px", ">= 1", min_vein_area_px);
+  core::RequireField(min_elongation >= 1.0, "vein.min_elongation", ">= 1", min_elongation);
+  core::RequireField(min_path_points >= 4, "vein.min_path_points", ">= 4", min_path_points);
+  core::RequireField(min_piece_points >= 4, "vein.min_piece_points", ">= 4", min_piece_points);
+  core::RequireField(min_width_ratio >= 0 && min_width_ratio < 1, "vein.min_width_ratio",
+                     "in [0, 1)", min_width_ratio);
   image_fit.Validate();
   curve_fit.Validate();
-  Require(samples >= 10, "vein.samples", ">= 10", samples);
-  Require(min_epipolar_angle_rad >= 0 && min_epipolar_angle_rad < 1.5,
-          "vein.min_epipolar_angle_rad", "in [0, 1.5)", min_epipolar_angle_rad);
-  Require(mask_tolerance_px >= 0 && mask_tolerance_px <= 10, "vein.mask_tolerance_px", "in [0, 10]",
-          mask_tolerance_px);
-  Require(max_reprojection_px > 0, "vein.max_reprojection_px", "> 0", max_reprojection_px);
-  Require(min_points_3d > curve_fit.control_points, "vein.min_points_3d",
-          "> curve_fit.control_points", min_points_3d);
-  Require(unoccluded_fraction > 0 && unoccluded_fraction <= 1, "vein.unoccluded_fraction",
-          "in (0, 1]", unoccluded_fraction);
-  Require(min_visible_fraction > 0 && min_visible_fraction <= unoccluded_fraction,
-          "vein.min_visible_fraction", "in (0, unoccluded_fraction]", min_visible_fraction);
-  Require(reference_samples >= 10, "vein.reference_samples", ">= 10", reference_samples);
+  core::RequireField(samples >= 10, "vein.samples", ">= 10", samples);
+  core::RequireField(min_epipolar_angle_rad >= 0 && min_epipolar_angle_rad < 1.5,
+                     "vein.min_epipolar_angle_rad", "in [0, 1.5)", min_epipolar_angle_rad);
+  core::RequireField(mask_tolerance_px >= 0 && mask_tolerance_px <= 10, "vein.mask_tolerance_px",
+                     "in [0, 10]", mask_tolerance_px);
+  core::RequireField(max_reprojection_px > 0, "vein.max_reprojection_px", "> 0",
+                     max_reprojection_px);
+  core::RequireField(min_points_3d > curve_fit.control_points, "vein.min_points_3d",
+                     "> curve_fit.control_points", min_points_3d);
+  core::RequireField(unoccluded_fraction > 0 && unoccluded_fraction <= 1,
+                     "vein.unoccluded_fraction", "in (0, 1]", unoccluded_fraction);
+  core::RequireField(min_visible_fraction > 0 && min_visible_fraction <= unoccluded_fraction,
+                     "vein.min_visible_fraction", "in (0, unoccluded_fraction]",
+                     min_visible_fraction);
+  core::RequireField(reference_samples >= 10, "vein.reference_samples", ">= 10", reference_samples);
   icp.Validate();
 }
 
@@ -374,7 +373,8 @@ VeinTracker::VeinTracker(const registration::CameraMatrix& M_L,
                          const registration::CameraMatrix& M_R, const VeinTrackerConfig& config)
     : M_L_(M_L), M_R_(M_R), F_(FundamentalMatrix(M_L, M_R)), config_(config) {
   config_.Validate();
-  Require(M_L_.allFinite() && M_R_.allFinite(), "vein tracker camera matrices", "finite", 0);
+  core::RequireField(M_L_.allFinite() && M_R_.allFinite(), "vein tracker camera matrices", "finite",
+                     0);
 }
 
 void VeinTracker::Reset() {
@@ -626,9 +626,10 @@ VeinResult VeinTracker::Update(const cv::Mat& left, const cv::Mat& right) {
 
 void TipTrackerConfig::Validate() const {
   ValidateHsv(paint, "tip.paint");
-  Require(min_area_px >= 1, "tip.min_area_px", ">= 1", min_area_px);
-  Require(search_radius_px >= 8, "tip.search_radius_px", ">= 8", search_radius_px);
-  Require(max_reprojection_px > 0, "tip.max_reprojection_px", "> 0", max_reprojection_px);
+  core::RequireField(min_area_px >= 1, "tip.min_area_px", ">= 1", min_area_px);
+  core::RequireField(search_radius_px >= 8, "tip.search_radius_px", ">= 8", search_radius_px);
+  core::RequireField(max_reprojection_px > 0, "tip.max_reprojection_px", "> 0",
+                     max_reprojection_px);
 }
 
 std::string Describe(TipStatus status) {

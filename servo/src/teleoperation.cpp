@@ -11,12 +11,6 @@ namespace vsfix::servo {
 
 namespace {
 
-[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
-  std::ostringstream msg;
-  msg << field << " must be " << expected << ", got " << got;
-  throw core::InputError(msg.str());
-}
-
 bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
 
 }  // namespace
@@ -24,10 +18,12 @@ bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
 void ImpedanceGains::Validate(const char* field) const {
   for (int i = 0; i < 6; ++i) {
     if (!(stiffness[i] >= 0.0) || !std::isfinite(stiffness[i])) {
-      Fail(std::string(field) + ".stiffness[" + std::to_string(i) + "]", ">= 0", stiffness[i]);
+      core::FailField(std::string(field) + ".stiffness[" + std::to_string(i) + "]", ">= 0",
+                      stiffness[i]);
     }
     if (!(damping[i] >= 0.0) || !std::isfinite(damping[i])) {
-      Fail(std::string(field) + ".damping[" + std::to_string(i) + "]", ">= 0", damping[i]);
+      core::FailField(std::string(field) + ".damping[" + std::to_string(i) + "]", ">= 0",
+                      damping[i]);
     }
   }
 }
@@ -35,15 +31,17 @@ void ImpedanceGains::Validate(const char* field) const {
 ImpedanceGains DesignImpedance(double mass_kg, const Eigen::Vector3d& inertia_kg_m2,
                                double rot_stiffness_nm_per_rad, double stiffness_n_per_m,
                                double zeta) {
-  if (!Positive(mass_kg)) Fail("impedance.mass_kg", "> 0", mass_kg);
+  if (!Positive(mass_kg)) core::FailField("impedance.mass_kg", "> 0", mass_kg);
   for (int i = 0; i < 3; ++i) {
-    if (!Positive(inertia_kg_m2[i])) Fail("impedance.inertia_kg_m2", "> 0", inertia_kg_m2[i]);
+    if (!Positive(inertia_kg_m2[i]))
+      core::FailField("impedance.inertia_kg_m2", "> 0", inertia_kg_m2[i]);
   }
   if (!Positive(rot_stiffness_nm_per_rad)) {
-    Fail("impedance.rot_stiffness_nm_per_rad", "> 0", rot_stiffness_nm_per_rad);
+    core::FailField("impedance.rot_stiffness_nm_per_rad", "> 0", rot_stiffness_nm_per_rad);
   }
-  if (!Positive(stiffness_n_per_m)) Fail("impedance.stiffness_n_per_m", "> 0", stiffness_n_per_m);
-  if (!Positive(zeta)) Fail("impedance.zeta", "> 0", zeta);
+  if (!Positive(stiffness_n_per_m))
+    core::FailField("impedance.stiffness_n_per_m", "> 0", stiffness_n_per_m);
+  if (!Positive(zeta)) core::FailField("impedance.zeta", "> 0", zeta);
   ImpedanceGains g;
   for (int i = 0; i < 3; ++i) {
     g.stiffness[i] = rot_stiffness_nm_per_rad;
@@ -75,14 +73,14 @@ core::Vector6d ImpedanceWrench_T(const ImpedanceGains& gains, const core::Isomet
 
 void TeleoperationConfig::Validate() const {
   if (!Positive(motion_scale) || motion_scale > 10.0) {
-    Fail("teleoperation.motion_scale", "in (0, 10]", motion_scale);
+    core::FailField("teleoperation.motion_scale", "in (0, 10]", motion_scale);
   }
   if (!(force_feedback_scale >= 0.0) || !std::isfinite(force_feedback_scale)) {
-    Fail("teleoperation.force_feedback_scale", ">= 0", force_feedback_scale);
+    core::FailField("teleoperation.force_feedback_scale", ">= 0", force_feedback_scale);
   }
   if (!core::IsRotation(R_WI, 1e-6)) {
-    Fail("teleoperation.R_WI", "a rotation (orthonormality error <= 1e-6)",
-         core::OrthonormalityError(R_WI));
+    core::FailField("teleoperation.R_WI", "a rotation (orthonormality error <= 1e-6)",
+                    core::OrthonormalityError(R_WI));
   }
   gains.Validate("teleoperation.gains");
 }

@@ -15,12 +15,6 @@ namespace {
 
 bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
 
-[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
-  std::ostringstream msg;
-  msg << field << " must be " << expected << ", got " << got;
-  throw core::InputError(msg.str());
-}
-
 double RotationScale(const servo::TeleoperationConfig& c) {
   return c.scale_rotation ? c.motion_scale : 1.0;
 }
@@ -28,9 +22,9 @@ double RotationScale(const servo::TeleoperationConfig& c) {
 }  // namespace
 
 void CubesatLoopConfig::Validate() const {
-  if (!Positive(rate_hz)) Fail("cubesat.rate_hz", "> 0", rate_hz);
+  if (!Positive(rate_hz)) core::FailField("cubesat.rate_hz", "> 0", rate_hz);
   const auto same_rate = [&](const char* field, double r) {
-    if (r != rate_hz) Fail(field, "equal to cubesat.rate_hz", r);
+    if (r != rate_hz) core::FailField(field, "equal to cubesat.rate_hz", r);
   };
   same_rate("cubesat.arm.rate_hz", arm.rate_hz);
   same_rate("cubesat.device.rate_hz", device.rate_hz);
@@ -41,19 +35,19 @@ void CubesatLoopConfig::Validate() const {
   device.Validate();
   op.Validate();
   if (!std::isfinite(perturbation_m) || std::abs(perturbation_m) > 0.05) {
-    Fail("cubesat.perturbation_m", "in [-0.05, 0.05]", perturbation_m);
+    core::FailField("cubesat.perturbation_m", "in [-0.05, 0.05]", perturbation_m);
   }
   if (!std::isfinite(perturbation_yaw_rad) || std::abs(perturbation_yaw_rad) > 0.5) {
-    Fail("cubesat.perturbation_yaw_rad", "in [-0.5, 0.5]", perturbation_yaw_rad);
+    core::FailField("cubesat.perturbation_yaw_rad", "in [-0.5, 0.5]", perturbation_yaw_rad);
   }
   if (!(start_offset_B.z() > completion_start_height_m)) {
-    Fail("cubesat.start_offset_B.z", "> completion_start_height_m", start_offset_B.z());
+    core::FailField("cubesat.start_offset_B.z", "> completion_start_height_m", start_offset_B.z());
   }
-  if (!Positive(timeout_s)) Fail("cubesat.timeout_s", "> 0", timeout_s);
+  if (!Positive(timeout_s)) core::FailField("cubesat.timeout_s", "> 0", timeout_s);
   if (!Positive(completion_start_height_m)) {
-    Fail("cubesat.completion_start_height_m", "> 0", completion_start_height_m);
+    core::FailField("cubesat.completion_start_height_m", "> 0", completion_start_height_m);
   }
-  if (!Positive(trace_period_s)) Fail("cubesat.trace_period_s", "> 0", trace_period_s);
+  if (!Positive(trace_period_s)) core::FailField("cubesat.trace_period_s", "> 0", trace_period_s);
 }
 
 CubesatLoopConfig CubesatLoop::WithArmGains(CubesatLoopConfig config) {

@@ -17,14 +17,8 @@ namespace {
 
 bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
 
-[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
-  std::ostringstream msg;
-  msg << field << " must be " << expected << ", got " << got;
-  throw core::InputError(msg.str());
-}
-
 void CheckGray(const std::string& field, double v) {
-  if (!(v >= 0.0 && v <= 255.0)) Fail(field, "in [0, 255]", v);
+  if (!(v >= 0.0 && v <= 255.0)) core::FailField(field, "in [0, 255]", v);
 }
 
 // Anti-aliased coverage from a signed distance in pixels (positive inside).
@@ -101,12 +95,12 @@ Eigen::Matrix3d PinholeCamera::K() const {
 }
 
 void PinholeCamera::Validate() const {
-  if (width_px <= 0) Fail("cubesat.camera.width_px", "> 0", width_px);
-  if (height_px <= 0) Fail("cubesat.camera.height_px", "> 0", height_px);
-  if (!Positive(fx_px)) Fail("cubesat.camera.fx_px", "> 0", fx_px);
-  if (!Positive(fy_px)) Fail("cubesat.camera.fy_px", "> 0", fy_px);
-  if (!std::isfinite(cx_px)) Fail("cubesat.camera.cx_px", "finite", cx_px);
-  if (!std::isfinite(cy_px)) Fail("cubesat.camera.cy_px", "finite", cy_px);
+  if (width_px <= 0) core::FailField("cubesat.camera.width_px", "> 0", width_px);
+  if (height_px <= 0) core::FailField("cubesat.camera.height_px", "> 0", height_px);
+  if (!Positive(fx_px)) core::FailField("cubesat.camera.fx_px", "> 0", fx_px);
+  if (!Positive(fy_px)) core::FailField("cubesat.camera.fy_px", "> 0", fy_px);
+  if (!std::isfinite(cx_px)) core::FailField("cubesat.camera.cx_px", "finite", cx_px);
+  if (!std::isfinite(cy_px)) core::FailField("cubesat.camera.cy_px", "finite", cy_px);
 }
 
 core::Isometry3d ApplyInHandOffset(const core::Isometry3d& X_CS_nominal,
@@ -134,35 +128,38 @@ core::Isometry3d CubesatSceneConfig::DefaultX_CS() {
 
 void CubesatSceneConfig::Validate() const {
   camera.Validate();
-  if (!core::IsRotation(X_TC.linear())) Fail("cubesat.scene.X_TC rotation", "orthonormal", 0.0);
+  if (!core::IsRotation(X_TC.linear()))
+    core::FailField("cubesat.scene.X_TC rotation", "orthonormal", 0.0);
   if (!core::IsRotation(X_CS_nominal.linear())) {
-    Fail("cubesat.scene.X_CS_nominal rotation", "orthonormal", 0.0);
+    core::FailField("cubesat.scene.X_CS_nominal rotation", "orthonormal", 0.0);
   }
   if (!Positive(connector_width_m))
-    Fail("cubesat.scene.connector_width_m", "> 0", connector_width_m);
+    core::FailField("cubesat.scene.connector_width_m", "> 0", connector_width_m);
   if (!Positive(connector_height_m)) {
-    Fail("cubesat.scene.connector_height_m", "> 0", connector_height_m);
+    core::FailField("cubesat.scene.connector_height_m", "> 0", connector_height_m);
   }
-  if (!Positive(pcb_width_m)) Fail("cubesat.scene.pcb_width_m", "> 0", pcb_width_m);
-  if (!Positive(pcb_height_m)) Fail("cubesat.scene.pcb_height_m", "> 0", pcb_height_m);
-  if (!Positive(hole_diameter_m)) Fail("cubesat.scene.hole_diameter_m", "> 0", hole_diameter_m);
+  if (!Positive(pcb_width_m)) core::FailField("cubesat.scene.pcb_width_m", "> 0", pcb_width_m);
+  if (!Positive(pcb_height_m)) core::FailField("cubesat.scene.pcb_height_m", "> 0", pcb_height_m);
+  if (!Positive(hole_diameter_m))
+    core::FailField("cubesat.scene.hole_diameter_m", "> 0", hole_diameter_m);
   if (!Positive(backplane_half_size_m)) {
-    Fail("cubesat.scene.backplane_half_size_m", "> 0", backplane_half_size_m);
+    core::FailField("cubesat.scene.backplane_half_size_m", "> 0", backplane_half_size_m);
   }
   CheckGray("cubesat.scene.pcb_gray", pcb_gray);
   CheckGray("cubesat.scene.hole_gray", hole_gray);
   CheckGray("cubesat.scene.connector_gray", connector_gray);
   CheckGray("cubesat.scene.backplane_gray", backplane_gray);
   CheckGray("cubesat.scene.background_gray", background_gray);
-  if (!(noise_sigma_gray >= 0.0)) Fail("cubesat.scene.noise_sigma_gray", ">= 0", noise_sigma_gray);
+  if (!(noise_sigma_gray >= 0.0))
+    core::FailField("cubesat.scene.noise_sigma_gray", ">= 0", noise_sigma_gray);
   if (!(blur_sigma_px >= 0.0 && blur_sigma_px <= 10.0)) {
-    Fail("cubesat.scene.blur_sigma_px", "in [0, 10]", blur_sigma_px);
+    core::FailField("cubesat.scene.blur_sigma_px", "in [0, 10]", blur_sigma_px);
   }
   if (!(illumination_gain_range >= 0.0 && illumination_gain_range < 1.0)) {
-    Fail("cubesat.scene.illumination_gain_range", "in [0, 1)", illumination_gain_range);
+    core::FailField("cubesat.scene.illumination_gain_range", "in [0, 1)", illumination_gain_range);
   }
   if (!(illumination_gradient >= 0.0 && illumination_gradient < 1.0)) {
-    Fail("cubesat.scene.illumination_gradient", "in [0, 1)", illumination_gradient);
+    core::FailField("cubesat.scene.illumination_gradient", "in [0, 1)", illumination_gradient);
   }
 }
 

@@ -14,24 +14,18 @@ namespace {
 
 bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
 
-[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
-  std::ostringstream msg;
-  msg << field << " must be " << expected << ", got " << got;
-  throw core::InputError(msg.str());
-}
-
 }  // namespace
 
 void ImpedanceArmConfig::Validate() const {
-  if (!Positive(rate_hz)) Fail("arm.rate_hz", "> 0", rate_hz);
-  if (!Positive(mass_kg)) Fail("arm.mass_kg", "> 0", mass_kg);
+  if (!Positive(rate_hz)) core::FailField("arm.rate_hz", "> 0", rate_hz);
+  if (!Positive(mass_kg)) core::FailField("arm.mass_kg", "> 0", mass_kg);
   for (int i = 0; i < 3; ++i) {
     if (!Positive(inertia_kg_m2[i]))
-      Fail("arm.inertia_kg_m2", "> 0 on every axis", inertia_kg_m2[i]);
+      core::FailField("arm.inertia_kg_m2", "> 0 on every axis", inertia_kg_m2[i]);
   }
   gains.Validate("arm.gains");
-  if (!core::IsRotation(X_TC.linear())) Fail("arm.X_TC", "a rigid transform", 0.0);
-  if (!core::IsRotation(X_TS.linear())) Fail("arm.X_TS", "a rigid transform", 0.0);
+  if (!core::IsRotation(X_TC.linear())) core::FailField("arm.X_TC", "a rigid transform", 0.0);
+  if (!core::IsRotation(X_TS.linear())) core::FailField("arm.X_TS", "a rigid transform", 0.0);
 }
 
 ImpedanceArm::ImpedanceArm(const ImpedanceArmConfig& config)
@@ -81,26 +75,27 @@ double ImpedanceArm::Energy(const core::Isometry3d& X_WTdes) const {
 }
 
 void MatingConfig::Validate() const {
-  if (!Positive(max_lateral_m)) Fail("mating.max_lateral_m", "> 0", max_lateral_m);
+  if (!Positive(max_lateral_m)) core::FailField("mating.max_lateral_m", "> 0", max_lateral_m);
   if (!Positive(max_angle_short_axis_rad)) {
-    Fail("mating.max_angle_short_axis_rad", "> 0", max_angle_short_axis_rad);
+    core::FailField("mating.max_angle_short_axis_rad", "> 0", max_angle_short_axis_rad);
   }
   if (!Positive(max_angle_long_axis_rad)) {
-    Fail("mating.max_angle_long_axis_rad", "> 0", max_angle_long_axis_rad);
+    core::FailField("mating.max_angle_long_axis_rad", "> 0", max_angle_long_axis_rad);
   }
-  if (!Positive(max_yaw_rad)) Fail("mating.max_yaw_rad", "> 0", max_yaw_rad);
-  if (!Positive(insertion_force_n)) Fail("mating.insertion_force_n", "> 0", insertion_force_n);
+  if (!Positive(max_yaw_rad)) core::FailField("mating.max_yaw_rad", "> 0", max_yaw_rad);
+  if (!Positive(insertion_force_n))
+    core::FailField("mating.insertion_force_n", "> 0", insertion_force_n);
   if (!Positive(contact_stiffness_n_per_m)) {
-    Fail("mating.contact_stiffness_n_per_m", "> 0", contact_stiffness_n_per_m);
+    core::FailField("mating.contact_stiffness_n_per_m", "> 0", contact_stiffness_n_per_m);
   }
   if (!(friction_coefficient >= 0.0) || !std::isfinite(friction_coefficient)) {
-    Fail("mating.friction_coefficient", ">= 0", friction_coefficient);
+    core::FailField("mating.friction_coefficient", ">= 0", friction_coefficient);
   }
   if (!Positive(friction_slip_m_per_s)) {
-    Fail("mating.friction_slip_m_per_s", "> 0", friction_slip_m_per_s);
+    core::FailField("mating.friction_slip_m_per_s", "> 0", friction_slip_m_per_s);
   }
   if (!(contact_damping_n_s_per_m >= 0.0)) {
-    Fail("mating.contact_damping_n_s_per_m", ">= 0", contact_damping_n_s_per_m);
+    core::FailField("mating.contact_damping_n_s_per_m", ">= 0", contact_damping_n_s_per_m);
   }
 }
 

@@ -20,24 +20,20 @@ servo::ConstantAccelerationKalmanConfig KalmanFor(const MicronToolConfig& config
   return k;
 }
 
-[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
-  std::ostringstream msg;
-  msg << field << " must be " << expected << ", got " << got;
-  throw core::InputError(msg.str());
-}
-
 }  // namespace
 
 void MicronToolConfig::Validate() const {
-  if (!Positive(rate_hz)) Fail("micron.tool.rate_hz", "> 0", rate_hz);
+  if (!Positive(rate_hz)) core::FailField("micron.tool.rate_hz", "> 0", rate_hz);
   for (int i = 0; i < 3; ++i) {
-    if (!Positive(range_m[i])) Fail("micron.tool.range_m", "> 0 on every axis", range_m[i]);
+    if (!Positive(range_m[i]))
+      core::FailField("micron.tool.range_m", "> 0 on every axis", range_m[i]);
   }
-  if (!(sensor_noise_m >= 0.0)) Fail("micron.tool.sensor_noise_m", ">= 0", sensor_noise_m);
+  if (!(sensor_noise_m >= 0.0))
+    core::FailField("micron.tool.sensor_noise_m", ">= 0", sensor_noise_m);
   if (!(latency_s >= 0.0) || latency_s > 0.1)
-    Fail("micron.tool.latency_s", "in [0, 0.1]", latency_s);
+    core::FailField("micron.tool.latency_s", "in [0, 0.1]", latency_s);
   if (!Positive(actuator_time_constant_s)) {
-    Fail("micron.tool.actuator_time_constant_s", "> 0", actuator_time_constant_s);
+    core::FailField("micron.tool.actuator_time_constant_s", "> 0", actuator_time_constant_s);
   }
   kalman.Validate();
 }
@@ -104,41 +100,44 @@ void MicronTool::Command(const Eigen::Vector3d& P_T, bool enabled) {
 }
 
 void OperatorConfig::Validate() const {
-  if (!(tremor_rms_m >= 0.0)) Fail("micron.operator.tremor_rms_m", ">= 0", tremor_rms_m);
+  if (!(tremor_rms_m >= 0.0)) core::FailField("micron.operator.tremor_rms_m", ">= 0", tremor_rms_m);
   if (!Positive(tremor_low_hz) || !(tremor_high_hz > tremor_low_hz)) {
-    Fail("micron.operator.tremor_high_hz", "> tremor_low_hz > 0", tremor_high_hz);
+    core::FailField("micron.operator.tremor_high_hz", "> tremor_low_hz > 0", tremor_high_hz);
   }
   if (!(drift_velocity_rms_m_per_s >= 0.0)) {
-    Fail("micron.operator.drift_velocity_rms_m_per_s", ">= 0", drift_velocity_rms_m_per_s);
+    core::FailField("micron.operator.drift_velocity_rms_m_per_s", ">= 0",
+                    drift_velocity_rms_m_per_s);
   }
   if (!Positive(drift_time_constant_s)) {
-    Fail("micron.operator.drift_time_constant_s", "> 0", drift_time_constant_s);
+    core::FailField("micron.operator.drift_time_constant_s", "> 0", drift_time_constant_s);
   }
-  if (!Positive(visual_rate_hz)) Fail("micron.operator.visual_rate_hz", "> 0", visual_rate_hz);
+  if (!Positive(visual_rate_hz))
+    core::FailField("micron.operator.visual_rate_hz", "> 0", visual_rate_hz);
   if (!(visual_delay_s >= 0.0) || visual_delay_s > 2.0) {
-    Fail("micron.operator.visual_delay_s", "in [0, 2]", visual_delay_s);
+    core::FailField("micron.operator.visual_delay_s", "in [0, 2]", visual_delay_s);
   }
   if (!(visual_gain_per_s >= 0.0))
-    Fail("micron.operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
+    core::FailField("micron.operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
   if (!(lateral_perception_noise_m >= 0.0)) {
-    Fail("micron.operator.lateral_perception_noise_m", ">= 0", lateral_perception_noise_m);
+    core::FailField("micron.operator.lateral_perception_noise_m", ">= 0",
+                    lateral_perception_noise_m);
   }
   if (!(depth_perception_noise_m >= 0.0)) {
-    Fail("micron.operator.depth_perception_noise_m", ">= 0", depth_perception_noise_m);
+    core::FailField("micron.operator.depth_perception_noise_m", ">= 0", depth_perception_noise_m);
   }
-  if (!(aim_error_m >= 0.0)) Fail("micron.operator.aim_error_m", ">= 0", aim_error_m);
+  if (!(aim_error_m >= 0.0)) core::FailField("micron.operator.aim_error_m", ">= 0", aim_error_m);
 }
 
 Operator::Operator(const OperatorConfig& config, double rate_hz, std::uint64_t seed)
     : config_((config.Validate(), config)), dt_(1.0 / rate_hz), rng_(seed), unit_(0.0, 1.0) {
-  if (!Positive(rate_hz)) Fail("micron.operator rate_hz", "> 0", rate_hz);
+  if (!Positive(rate_hz)) core::FailField("micron.operator rate_hz", "> 0", rate_hz);
   if (!(config_.tremor_rolloff_hz > config_.tremor_high_hz) ||
       config_.tremor_rolloff_hz >= 0.5 * rate_hz) {
-    Fail("micron.operator.tremor_rolloff_hz", "above tremor_high_hz and below Nyquist",
-         config_.tremor_rolloff_hz);
+    core::FailField("micron.operator.tremor_rolloff_hz", "above tremor_high_hz and below Nyquist",
+                    config_.tremor_rolloff_hz);
   }
   if (config_.tremor_high_hz >= 0.5 * rate_hz) {
-    Fail("micron.operator.tremor_high_hz", "below Nyquist", config_.tremor_high_hz);
+    core::FailField("micron.operator.tremor_high_hz", "below Nyquist", config_.tremor_high_hz);
   }
   // Constant-peak-gain band-pass biquad centred at the geometric mean of the band, Q = f0 / band.
   const double f0 = std::sqrt(config_.tremor_low_hz * config_.tremor_high_hz);

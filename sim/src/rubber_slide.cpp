@@ -19,10 +19,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 void Require(bool ok, const char* field, const std::string& what, double value) {
-  if (ok) return;
-  std::ostringstream os;
-  os << "rubber_slide." << field << " must be " << what << ", got " << value;
-  throw core::InputError(os.str());
+  core::RequireField(ok, std::string("rubber_slide.") + field, what, value);
 }
 
 using internal::Mix;

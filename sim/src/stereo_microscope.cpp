@@ -19,10 +19,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kNoiseMargin = 64;
 
 void Require(bool ok, const char* field, const std::string& what, double value) {
-  if (ok) return;
-  std::ostringstream os;
-  os << "stereo_microscope." << field << " must be " << what << ", got " << value;
-  throw core::InputError(os.str());
+  core::RequireField(ok, std::string("stereo_microscope.") + field, what, value);
 }
 
 using internal::Mix;

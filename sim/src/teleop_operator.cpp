@@ -15,12 +15,6 @@ namespace {
 bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
 bool NonNegative(double v) { return v >= 0.0 && std::isfinite(v); }
 
-[[noreturn]] void Fail(const std::string& field, const std::string& expected, double got) {
-  std::ostringstream msg;
-  msg << field << " must be " << expected << ", got " << got;
-  throw core::InputError(msg.str());
-}
-
 // Minimum-jerk profile s(tau), tau in [0, 1] (Flash and Hogan 1985).
 double MinJerk(double tau) {
   tau = std::clamp(tau, 0.0, 1.0);
@@ -30,12 +24,13 @@ double MinJerk(double tau) {
 }  // namespace
 
 void HapticDeviceConfig::Validate() const {
-  if (!Positive(rate_hz)) Fail("device.rate_hz", "> 0", rate_hz);
-  if (!Positive(mass_kg)) Fail("device.mass_kg", "> 0", mass_kg);
-  if (!Positive(inertia_kg_m2)) Fail("device.inertia_kg_m2", "> 0", inertia_kg_m2);
-  if (!NonNegative(damping_n_s_per_m)) Fail("device.damping_n_s_per_m", ">= 0", damping_n_s_per_m);
+  if (!Positive(rate_hz)) core::FailField("device.rate_hz", "> 0", rate_hz);
+  if (!Positive(mass_kg)) core::FailField("device.mass_kg", "> 0", mass_kg);
+  if (!Positive(inertia_kg_m2)) core::FailField("device.inertia_kg_m2", "> 0", inertia_kg_m2);
+  if (!NonNegative(damping_n_s_per_m))
+    core::FailField("device.damping_n_s_per_m", ">= 0", damping_n_s_per_m);
   if (!NonNegative(damping_nm_s_per_rad)) {
-    Fail("device.damping_nm_s_per_rad", ">= 0", damping_nm_s_per_rad);
+    core::FailField("device.damping_nm_s_per_rad", ">= 0", damping_nm_s_per_rad);
   }
 }
 
@@ -62,49 +57,55 @@ void HapticDevice::Step(const core::Vector6d& w_hand_I, const core::Vector6d& w_
 }
 
 void TeleopOperatorConfig::Validate() const {
-  if (!Positive(rate_hz)) Fail("operator.rate_hz", "> 0", rate_hz);
+  if (!Positive(rate_hz)) core::FailField("operator.rate_hz", "> 0", rate_hz);
   if (!NonNegative(reaction_latency_s) || reaction_latency_s > 2.0) {
-    Fail("operator.reaction_latency_s", "in [0, 2]", reaction_latency_s);
+    core::FailField("operator.reaction_latency_s", "in [0, 2]", reaction_latency_s);
   }
   if (!Positive(camera_rate_hz) || camera_rate_hz > rate_hz) {
-    Fail("operator.camera_rate_hz", "in (0, rate_hz]", camera_rate_hz);
+    core::FailField("operator.camera_rate_hz", "in (0, rate_hz]", camera_rate_hz);
   }
   if (!Positive(hand_stiffness_n_per_m)) {
-    Fail("operator.hand_stiffness_n_per_m", "> 0", hand_stiffness_n_per_m);
+    core::FailField("operator.hand_stiffness_n_per_m", "> 0", hand_stiffness_n_per_m);
   }
   if (!NonNegative(hand_damping_n_s_per_m)) {
-    Fail("operator.hand_damping_n_s_per_m", ">= 0", hand_damping_n_s_per_m);
+    core::FailField("operator.hand_damping_n_s_per_m", ">= 0", hand_damping_n_s_per_m);
   }
   if (!Positive(hand_stiffness_nm_per_rad)) {
-    Fail("operator.hand_stiffness_nm_per_rad", "> 0", hand_stiffness_nm_per_rad);
+    core::FailField("operator.hand_stiffness_nm_per_rad", "> 0", hand_stiffness_nm_per_rad);
   }
   if (!NonNegative(hand_damping_nm_s_per_rad)) {
-    Fail("operator.hand_damping_nm_s_per_rad", ">= 0", hand_damping_nm_s_per_rad);
+    core::FailField("operator.hand_damping_nm_s_per_rad", ">= 0", hand_damping_nm_s_per_rad);
   }
   if (!Positive(reach_mean_speed_m_per_s)) {
-    Fail("operator.reach_mean_speed_m_per_s", "> 0", reach_mean_speed_m_per_s);
+    core::FailField("operator.reach_mean_speed_m_per_s", "> 0", reach_mean_speed_m_per_s);
   }
   if (!Positive(reach_min_duration_s)) {
-    Fail("operator.reach_min_duration_s", "> 0", reach_min_duration_s);
+    core::FailField("operator.reach_min_duration_s", "> 0", reach_min_duration_s);
   }
-  if (!Positive(hover_height_m)) Fail("operator.hover_height_m", "> 0", hover_height_m);
-  if (!Positive(descent_duration_s)) Fail("operator.descent_duration_s", "> 0", descent_duration_s);
+  if (!Positive(hover_height_m)) core::FailField("operator.hover_height_m", "> 0", hover_height_m);
+  if (!Positive(descent_duration_s))
+    core::FailField("operator.descent_duration_s", "> 0", descent_duration_s);
   if (!NonNegative(visual_gain_per_s))
-    Fail("operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
-  if (!NonNegative(lateral_noise_m)) Fail("operator.lateral_noise_m", ">= 0", lateral_noise_m);
-  if (!NonNegative(yaw_noise_rad)) Fail("operator.yaw_noise_rad", ">= 0", yaw_noise_rad);
-  if (!NonNegative(tilt_noise_rad)) Fail("operator.tilt_noise_rad", ">= 0", tilt_noise_rad);
-  if (!Positive(stiffening_force_n)) Fail("operator.stiffening_force_n", "> 0", stiffening_force_n);
+    core::FailField("operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
+  if (!NonNegative(lateral_noise_m))
+    core::FailField("operator.lateral_noise_m", ">= 0", lateral_noise_m);
+  if (!NonNegative(yaw_noise_rad)) core::FailField("operator.yaw_noise_rad", ">= 0", yaw_noise_rad);
+  if (!NonNegative(tilt_noise_rad))
+    core::FailField("operator.tilt_noise_rad", ">= 0", tilt_noise_rad);
+  if (!Positive(stiffening_force_n))
+    core::FailField("operator.stiffening_force_n", "> 0", stiffening_force_n);
   if (!Positive(stiffening_time_constant_s)) {
-    Fail("operator.stiffening_time_constant_s", "> 0", stiffening_time_constant_s);
+    core::FailField("operator.stiffening_time_constant_s", "> 0", stiffening_time_constant_s);
   }
-  if (!Positive(align_lateral_m)) Fail("operator.align_lateral_m", "> 0", align_lateral_m);
-  if (!Positive(align_yaw_rad)) Fail("operator.align_yaw_rad", "> 0", align_yaw_rad);
-  if (!NonNegative(settle_s)) Fail("operator.settle_s", ">= 0", settle_s);
-  if (!Positive(push_rate_n_per_s)) Fail("operator.push_rate_n_per_s", "> 0", push_rate_n_per_s);
-  if (!Positive(push_max_n)) Fail("operator.push_max_n", "> 0", push_max_n);
-  if (!Positive(give_up_s)) Fail("operator.give_up_s", "> 0", give_up_s);
-  if (!Positive(retry_lift_m)) Fail("operator.retry_lift_m", "> 0", retry_lift_m);
+  if (!Positive(align_lateral_m))
+    core::FailField("operator.align_lateral_m", "> 0", align_lateral_m);
+  if (!Positive(align_yaw_rad)) core::FailField("operator.align_yaw_rad", "> 0", align_yaw_rad);
+  if (!NonNegative(settle_s)) core::FailField("operator.settle_s", ">= 0", settle_s);
+  if (!Positive(push_rate_n_per_s))
+    core::FailField("operator.push_rate_n_per_s", "> 0", push_rate_n_per_s);
+  if (!Positive(push_max_n)) core::FailField("operator.push_max_n", "> 0", push_max_n);
+  if (!Positive(give_up_s)) core::FailField("operator.give_up_s", "> 0", give_up_s);
+  if (!Positive(retry_lift_m)) core::FailField("operator.retry_lift_m", "> 0", retry_lift_m);
 }
 
 const char* ToString(OperatorPhase phase) {
@@ -133,8 +134,8 @@ TeleopOperator::TeleopOperator(const TeleopOperatorConfig& config, double motion
       dt_(1.0 / config.rate_hz),
       rng_(seed),
       unit_(0.0, 1.0) {
-  if (!Positive(motion_scale)) Fail("operator motion_scale", "> 0", motion_scale);
-  if (!Positive(rotation_scale)) Fail("operator rotation_scale", "> 0", rotation_scale);
+  if (!Positive(motion_scale)) core::FailField("operator motion_scale", "> 0", motion_scale);
+  if (!Positive(rotation_scale)) core::FailField("operator rotation_scale", "> 0", rotation_scale);
   ticks_per_frame_ = std::max<std::size_t>(
       1, static_cast<std::size_t>(std::lround(config_.rate_hz / config_.camera_rate_hz)));
   delay_frames_ =

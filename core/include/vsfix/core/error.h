@@ -18,4 +18,14 @@ class InputError : public std::runtime_error {
 /// Formats "<where>: <what>" with where omitted when empty.
 std::string Located(const std::string& where, const std::string& what);
 
+/// Throws InputError "<field> must be <expected>, got <got>", the message of a configuration value
+/// out of range (e.g. `fixtures.trajectory.stiffness_n_per_m must be > 0, got -3`).
+[[noreturn]] void FailField(const std::string& field, const std::string& expected, double got);
+
+/// FailField(field, expected, got) unless ok.
+inline void RequireField(bool ok, const std::string& field, const std::string& expected,
+                         double got) {
+  if (!ok) FailField(field, expected, got);
+}
+
 }  // namespace vsfix::core
