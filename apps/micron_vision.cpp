@@ -191,28 +191,33 @@ fixtures::CompoundFixture MicronVisionSource::Raised(const fixtures::BSplineCurv
       {fixtures::BSplineCurve(std::move(points), curve_W.Degree(), curve_W.Knots())});
 }
 
-void MicronVisionSource::Score(const perception::VeinResult& result) {
-  ++stats_.vein_updates;
-  stats_.vein_seconds += result.seconds;
+void MicronVisionStats::AddVeinResult(const perception::VeinResult& result,
+                                      const std::vector<Eigen::Vector3d>& vein_truth_W) {
+  ++vein_updates;
+  vein_seconds += result.seconds;
   if (!result.curve_W) {
-    ++stats_.vein_failed;
+    ++vein_failed;
     return;
   }
-  if (result.filled) ++stats_.vein_filled;
+  if (result.filled) ++vein_filled;
   const fixtures::BSplineCurve& c = *result.curve_W;
   for (int i = 0; i < kCurveSamples; ++i) {
     const double u =
         c.MinParameter() + (c.MaxParameter() - c.MinParameter()) * i / (kCurveSamples - 1);
-    const double d = DistanceToPolyline(vein_truth_W_, c.Evaluate(u));
-    stats_.vein_sum2 += d * d;
-    stats_.vein_max = std::max(stats_.vein_max, d);
-    ++stats_.vein_samples;
+    const double d = DistanceToPolyline(vein_truth_W, c.Evaluate(u));
+    vein_sum2 += d * d;
+    vein_max = std::max(vein_max, d);
+    ++vein_samples;
     if (result.filled) {
-      stats_.filled_sum2 += d * d;
-      stats_.filled_max = std::max(stats_.filled_max, d);
-      ++stats_.filled_samples;
+      filled_sum2 += d * d;
+      filled_max = std::max(filled_max, d);
+      ++filled_samples;
     }
   }
+}
+
+void MicronVisionSource::Score(const perception::VeinResult& result) {
+  stats_.AddVeinResult(result, vein_truth_W_);
 }
 
 fixtures::CompoundFixture MicronVisionSource::Initial() {

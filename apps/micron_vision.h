@@ -56,6 +56,9 @@ struct MicronVisionStats {
   std::int64_t frames = 0;
   double render_seconds = 0;
 
+  /// Scores one VeinTracker update: 200 samples of its curve against the true vein (m).
+  void AddVeinResult(const perception::VeinResult& result,
+                     const std::vector<Eigen::Vector3d>& vein_truth_W);
   void Merge(const MicronVisionStats& other);
   double VeinRms() const;
   double FilledRms() const;

@@ -97,29 +97,8 @@ int RunReplayMicron(const ReplayOptions& options) {
   std::vector<Eigen::Vector2d> tip_L_px, tip_R_px;
   std::vector<Eigen::Vector3d> tip_W;
   auto score = [&](const perception::VeinResult& r) {
-    ++st.vein_updates;
-    st.vein_seconds += r.seconds;
     ++statuses[perception::Describe(r.status)];
-    if (!r.curve_W) {
-      ++st.vein_failed;
-      return;
-    }
-    if (r.filled) ++st.vein_filled;
-    const fixtures::BSplineCurve& c = *r.curve_W;
-    constexpr int kSamples = 200;
-    for (int i = 0; i < kSamples; ++i) {
-      const double u =
-          c.MinParameter() + (c.MaxParameter() - c.MinParameter()) * i / (kSamples - 1);
-      const double d = DistanceToPolyline(vein_truth, c.Evaluate(u));
-      st.vein_sum2 += d * d;
-      st.vein_max = std::max(st.vein_max, d);
-      ++st.vein_samples;
-      if (r.filled) {
-        st.filled_sum2 += d * d;
-        st.filled_max = std::max(st.filled_max, d);
-        ++st.filled_samples;
-      }
-    }
+    st.AddVeinResult(r, vein_truth);
   };
 
   std::int64_t with_tool = 0;  // frames with a true tip: the trial's frames k = 0, 1, ...
