@@ -669,7 +669,7 @@ CubesatScenario LoadCubesatScenarioFile(const std::string& path,
   core::Config cfg = core::Config::LoadFile(
       path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/cubesat.yaml" : path);
   cfg.ApplyOverrides(overrides);
-  return LoadCubesatScenario(cfg);
+  return core::ReadConfig(cfg, [](core::Config& c) { return LoadCubesatScenario(c); });
 }
 
 datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& s) {

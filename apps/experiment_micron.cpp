@@ -211,7 +211,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
                                                 ? std::string(VSFIX_SCENARIOS_DIR) + "/micron.yaml"
                                                 : options.scenario);
   cfg.ApplyOverrides(options.set);
-  MicronStudy study = LoadStudy(cfg);
+  MicronStudy study = core::ReadConfig(cfg, LoadStudy);
   if (options.trials > 0) study.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/micron") : fs::path(options.out);
   if (!options.record.empty() && fs::exists(options.record) &&

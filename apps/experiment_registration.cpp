@@ -171,7 +171,7 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options) {
                                : options.scenario;
   core::Config cfg = core::Config::LoadFile(file);
   cfg.ApplyOverrides(options.overrides);
-  const Scenario s = ReadScenario(cfg, file);
+  const Scenario s = core::ReadConfig(cfg, [&](core::Config& c) { return ReadScenario(c, file); });
   const std::vector<Frame> frames = Simulate(s);
 
   // Calibration: the DLT of each camera on the first calibration_s seconds.

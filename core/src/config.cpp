@@ -149,6 +149,8 @@ Config Config::Section(const std::string& key) const {
   return Config(state_, Join(path_, key));
 }
 
+const std::string& Config::source() const { return state_->source; }
+
 bool Config::Has(const std::string& key) const {
   return Find(state_->root, Join(path_, key)).IsDefined();
 }

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "vsfix/core/error.h"
+
 namespace vsfix::core {
 
 namespace internal {
@@ -69,11 +71,27 @@ class Config {
 
   /// The dotted path of this section ("" at the root).
   const std::string& path() const { return path_; }
+  /// The file (or source name) the configuration was read from.
+  const std::string& source() const;
 
  private:
   Config(std::shared_ptr<internal::ConfigState> state, std::string path);
   std::shared_ptr<internal::ConfigState> state_;  // shared: sections view one document
   std::string path_;
 };
+
+/// Runs read(config) and returns its result. An InputError thrown inside it by a struct's
+/// Validate(), which names only the field (`micron.tool.latency_s must be ...`), is re-thrown with
+/// the configuration's file in front; errors that already name the file pass unchanged.
+template <class Read>
+auto ReadConfig(Config& config, Read&& read) -> decltype(read(config)) {
+  try {
+    return read(config);
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    if (what.rfind(config.source(), 0) == 0) throw;
+    throw InputError(config.source() + ": " + what);
+  }
+}
 
 }  // namespace vsfix::core
