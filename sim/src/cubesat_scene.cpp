@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
@@ -73,6 +74,37 @@ const std::vector<float>& NoiseTable() {
     return t;
   }();
   return table;
+}
+
+// One image row of the sensor model: out = round(in * (light0 + dlight * u) + sigma * noise[u]),
+// saturated to 8 bits. Written with OpenCV's universal intrinsics because the compiler does not
+// vectorise the 8-bit -> float -> 8-bit round trip; the scalar loop does the tail.
+void ExposeRow(const std::uint8_t* in, const float* noise, float light0, float dlight, float sigma,
+               std::uint8_t* out, int width) {
+  int u = 0;
+#if CV_SIMD128
+  const cv::v_float32x4 step4 = cv::v_setall_f32(4.0f * dlight), sig = cv::v_setall_f32(sigma);
+  cv::v_float32x4 light(light0, light0 + dlight, light0 + 2.0f * dlight, light0 + 3.0f * dlight);
+  for (; u + 16 <= width; u += 16) {
+    cv::v_uint16x8 lo16, hi16;
+    cv::v_expand(cv::v_load(in + u), lo16, hi16);
+    cv::v_uint32x4 q[4];
+    cv::v_expand(lo16, q[0], q[1]);
+    cv::v_expand(hi16, q[2], q[3]);
+    cv::v_int32x4 r[4];
+    for (int k = 0; k < 4; ++k) {
+      const cv::v_float32x4 x = cv::v_cvt_f32(cv::v_reinterpret_as_s32(q[k]));
+      r[k] = cv::v_round(cv::v_fma(x, light, sig * cv::v_load(noise + u + 4 * k)));
+      light += step4;
+    }
+    cv::v_store(out + u, cv::v_pack_u(cv::v_pack(r[0], r[1]), cv::v_pack(r[2], r[3])));
+  }
+#endif
+  for (; u < width; ++u) {
+    const float x =
+        static_cast<float>(in[u]) * (light0 + dlight * static_cast<float>(u)) + sigma * noise[u];
+    out[u] = cv::saturate_cast<std::uint8_t>(x);
+  }
 }
 
 // Area of a polygon (shoelace), for the projected target area.
@@ -193,16 +225,15 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
   const double hr = 0.5 * c.hole_diameter_m;
   const double f_px = 0.5 * (cam.fx_px + cam.fy_px);
 
-  // Pixel box of the target connector (for the visible-fraction count) and its projected area.
+  // Image corners of the target connector and its projected area (the visible fraction is the
+  // share of that area the pixels show).
   std::array<Eigen::Vector2d, 4> corners_px;
-  int box_u0 = 0, box_u1 = -1, box_v0 = 0, box_v1 = -1;
   double target_area_px = 0.0;
   {
     const std::array<Eigen::Vector2d, 4> corners_B = {
         Eigen::Vector2d(-hw, -hh), Eigen::Vector2d(hw, -hh), Eigen::Vector2d(hw, hh),
         Eigen::Vector2d(-hw, hh)};
     bool in_front = true;
-    double u0 = 1e18, u1 = -1e18, v0 = 1e18, v1 = -1e18;
     for (int i = 0; i < 4; ++i) {
       const Eigen::Vector3d p_C =
           truth.X_CB * Eigen::Vector3d(corners_B[i].x(), corners_B[i].y(), 0.0);
@@ -212,24 +243,23 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
       }
       corners_px[i] = {cam.fx_px * p_C.x() / p_C.z() + cam.cx_px,
                        cam.fy_px * p_C.y() / p_C.z() + cam.cy_px};
-      u0 = std::min(u0, corners_px[i].x());
-      u1 = std::max(u1, corners_px[i].x());
-      v0 = std::min(v0, corners_px[i].y());
-      v1 = std::max(v1, corners_px[i].y());
     }
     if (in_front) {
       truth.target_corners_px = corners_px;
       target_area_px = PolygonArea(corners_px);
-      box_u0 = std::max(0, static_cast<int>(std::floor(u0)) - 1);
-      box_u1 = std::min(cam.width_px - 1, static_cast<int>(std::ceil(u1)) + 1);
-      box_v0 = std::max(0, static_cast<int>(std::floor(v0)) - 1);
-      box_v1 = std::min(cam.height_px - 1, static_cast<int>(std::ceil(v1)) + 1);
     }
   }
 
-  thread_local cv::Mat albedo;
-  albedo.create(cam.height_px, cam.width_px, CV_32FC1);
-  double visible_px = 0.0;
+  // Albedo in 8 bits: the blur and the lighting pass then read a quarter of the bytes. Rounding
+  // it costs at most half a grey level, a quarter of the sensor noise's sigma.
+  // The buffers are per calling thread (Render may be called from several); the stripes below run
+  // on OpenCV's workers, so they reach the buffers through these references, not by name.
+  thread_local cv::Mat albedo_buffer;
+  thread_local std::vector<float> block_value_buffer;
+  thread_local std::vector<std::uint8_t> block_target_buffer;
+  thread_local std::vector<double> stripe_visible_buffer;
+  cv::Mat& albedo = albedo_buffer;
+  albedo.create(cam.height_px, cam.width_px, CV_8UC1);
   const double pcb_x0 = -0.5 * c.pcb_width_m, pcb_x1 = 0.5 * c.pcb_width_m;
   const double pcb_y0 = -c.pcb_height_m, pcb_y1 = 0.0;
   const float pcb_gray = static_cast<float>(c.pcb_gray);
@@ -268,35 +298,53 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
   }
   const double L = c.backplane_half_size_m;
 
-  // Most of the image is flat board: 16 x 16 tiles whose footprint on both planes stays clear of
-  // every edge are filled with one value. A homography maps the tile to the convex quad of its
-  // corners' images, so the quad's bounding box bounds the footprint.
-  constexpr int kTile = 16;
-  const int tiles_u = (cam.width_px + kTile - 1) / kTile;
-  const int tiles_v = (cam.height_px + kTile - 1) / kTile;
-  thread_local std::vector<float> tile_value;
-  tile_value.assign(static_cast<std::size_t>(tiles_u * tiles_v), -1.0f);  // < 0: shade each pixel
-  {
-    // Clearance from any edge: one pixel at the tile's farthest corner (coverage is fractional
+  // Most of the image is flat board: blocks whose footprint on both planes stays clear of every
+  // edge are filled with one value. A homography maps the block to the convex quad of its corners'
+  // images, so the quad's bounding box bounds the footprint. 16 x 16 tiles are tried first and the
+  // ones that fail are split into 8 x 8 blocks (4 x 4 measured slower: more classification than
+  // shading saved), so only pixels within a few of an edge are shaded one by one. `block_value`
+  // holds one entry per 8 x 8 block; < 0: shade each pixel.
+  constexpr int kTile = 16, kBlock = 8, kSplit = kTile / kBlock;
+  const int blocks_u = (cam.width_px + kBlock - 1) / kBlock;
+  const int blocks_v = (cam.height_px + kBlock - 1) / kBlock;
+  const int stripes = (cam.height_px + kTile - 1) / kTile;
+  std::vector<float>& block_value = block_value_buffer;
+  std::vector<std::uint8_t>& block_target = block_target_buffer;
+  std::vector<double>& stripe_visible = stripe_visible_buffer;
+  block_value.assign(static_cast<std::size_t>(blocks_u * blocks_v), -1.0f);
+  block_target.assign(block_value.size(), 0);
+  stripe_visible.assign(static_cast<std::size_t>(stripes), 0.0);
+  // One stripe of 16 rows: classify its tiles, then shade its pixels. Stripes are independent, so
+  // they run in parallel; each sums its own visible pixels (added in stripe order afterwards, so
+  // the result does not depend on the threads).
+  auto shade_stripe = [&](int tv) {
+    // Clearance from any edge: one pixel at the block's farthest corner (coverage is fractional
     // only within half a pixel of an edge), set by `footprint`.
     double edge_m = 0.0;
+    // kSeen: every ray of the block meets the plane in front of the camera (`box` bounds where);
+    // kMissed: none does (the rays whose meeting point is in front form a half-space of
+    // directions, and the block's rays are convex combinations of its corners'); kHorizon: the
+    // plane's horizon crosses the block.
+    enum Seen { kSeen, kMissed, kHorizon };
     auto footprint = [&](const PlaneInC& P, int u0, int v0, int u1, int v1,
                          std::array<double, 4>& box) {
       box = {1e18, -1e18, 1e18, -1e18};
       edge_m = 0.0;
+      int in_front = 0;
       for (int k = 0; k < 4; ++k) {
         const double xn = ((k & 1 ? u1 : u0) - cam.cx_px) / cam.fx_px;
         const double yn = ((k & 2 ? v1 : v0) - cam.cy_px) / cam.fy_px;
         const double nd = P.n.x() * xn + P.n.y() * yn + P.n.z();
         const double num = P.n.dot(P.o);
-        if (!(nd * num > 0.0)) return false;
+        if (!(nd * num > 0.0)) continue;
+        ++in_front;
         const double t = num / nd;
         edge_m = std::max(edge_m, t * std::sqrt(xn * xn + yn * yn + 1.0) / f_px);
         const Eigen::Vector3d r(t * xn - P.o.x(), t * yn - P.o.y(), t - P.o.z());
         const double a = r.dot(P.ex), b = r.dot(P.ey);
         box = {std::min(box[0], a), std::max(box[1], a), std::min(box[2], b), std::max(box[3], b)};
       }
-      return true;
+      return in_front == 4 ? kSeen : in_front == 0 ? kMissed : kHorizon;
     };
     // Box [a0, a1] x [b0, b1] relative to the footprint: fully inside (shrunk) / fully outside
     // (grown).
@@ -306,113 +354,145 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
     auto outside = [&](const std::array<double, 4>& f, double a0, double a1, double b0, double b1) {
       return f[1] < a0 - edge_m || f[0] > a1 + edge_m || f[3] < b0 - edge_m || f[2] > b1 + edge_m;
     };
-    for (int tv = 0; tv < tiles_v; ++tv) {
-      for (int tu = 0; tu < tiles_u; ++tu) {
+    // The one value of the pixel block [u0, u1] x [v0, v1], or -1 when an edge may cross it and
+    // it must be shaded per pixel. `target` is set when the block shows the target connector
+    // unhidden (its pixels count towards the visible fraction).
+    auto flat_value = [&](int u0, int v0, int u1, int v1, bool& target) -> float {
+      target = false;
+      std::array<double, 4> f;
+      const Seen sub_seen = footprint(sub, u0, v0, u1, v1, f);
+      if (sub_seen == kHorizon) return -1;
+      if (sub_seen == kSeen) {
+        bool holes_clear = true;
+        for (const Eigen::Vector2d& h : c.holes_S) {
+          holes_clear = holes_clear && outside(f, h.x() - hr, h.x() + hr, h.y() - hr, h.y() + hr);
+        }
+        if (holes_clear && outside(f, -hw, hw, -hh, hh) &&
+            inside(f, pcb_x0, pcb_x1, pcb_y0, pcb_y1)) {
+          return pcb_gray;
+        }
+        if (inside(f, -hw, hw, -hh, hh)) return conn_gray;
+        if (!outside(f, sub_a0, sub_a1, sub_b0, sub_b1)) return -1;
+      }
+      const Seen back_seen = footprint(back, u0, v0, u1, v1, f);
+      if (back_seen == kHorizon) return -1;
+      if (back_seen == kMissed || outside(f, -L, L, -L, L)) return bg_gray;
+      if (!inside(f, -L, L, -L, L)) return -1;
+      if (inside(f, -hw, hw, -hh, hh)) {
+        target = true;
+        return conn_gray;
+      }
+      bool conn_clear = outside(f, -hw, hw, -hh, hh);
+      for (const Eigen::Vector2d& o : c.other_connectors_B) {
+        if (inside(f, o.x() - hw, o.x() + hw, o.y() - hh, o.y() + hh)) return conn_gray;
+        conn_clear = conn_clear && outside(f, o.x() - hw, o.x() + hw, o.y() - hh, o.y() + hh);
+      }
+      return conn_clear ? board_gray : -1.0f;
+    };
+    {
+      for (int tu = 0; tu * kTile < cam.width_px; ++tu) {
         const int u0 = tu * kTile, v0 = tv * kTile;
         const int u1 = std::min(u0 + kTile, cam.width_px) - 1;
         const int v1 = std::min(v0 + kTile, cam.height_px) - 1;
-        if (u1 >= box_u0 - 1 && u0 <= box_u1 + 1 && v1 >= box_v0 - 1 && v0 <= box_v1 + 1) continue;
-        float& value = tile_value[static_cast<std::size_t>(tv * tiles_u + tu)];
-        std::array<double, 4> f;
-        bool sub_clear = true;
-        if (footprint(sub, u0, v0, u1, v1, f)) {
-          bool holes_clear = true;
-          for (const Eigen::Vector2d& h : c.holes_S) {
-            holes_clear = holes_clear && outside(f, h.x() - hr, h.x() + hr, h.y() - hr, h.y() + hr);
+        bool tile_target = false;
+        const float tile = flat_value(u0, v0, u1, v1, tile_target);
+        for (int bv = tv * kSplit; bv < std::min(blocks_v, (tv + 1) * kSplit); ++bv) {
+          for (int bu = tu * kSplit; bu < std::min(blocks_u, (tu + 1) * kSplit); ++bu) {
+            const std::size_t k = static_cast<std::size_t>(bv * blocks_u + bu);
+            bool target = tile_target;
+            block_value[k] =
+                tile >= 0.0f ? tile
+                             : flat_value(bu * kBlock, bv * kBlock,
+                                          std::min((bu + 1) * kBlock, cam.width_px) - 1,
+                                          std::min((bv + 1) * kBlock, cam.height_px) - 1, target);
+            block_target[k] = target;
           }
-          if (holes_clear && outside(f, -hw, hw, -hh, hh) &&
-              inside(f, pcb_x0, pcb_x1, pcb_y0, pcb_y1)) {
-            value = pcb_gray;
-            continue;
-          }
-          if (inside(f, -hw, hw, -hh, hh)) {
-            value = conn_gray;
-            continue;
-          }
-          sub_clear = outside(f, sub_a0, sub_a1, sub_b0, sub_b1);
         }
-        if (!sub_clear) continue;
-        if (!footprint(back, u0, v0, u1, v1, f)) {
-          continue;  // the tile sees past the backplane's horizon: shade each pixel
-        }
-        if (outside(f, -L, L, -L, L)) {
-          value = bg_gray;
+      }
+    }
+
+    double visible_px = 0.0;
+    for (int v = tv * kTile; v < std::min(cam.height_px, (tv + 1) * kTile); ++v) {
+      std::uint8_t* row = albedo.ptr<std::uint8_t>(v);
+      const double yn = (v - cam.cy_px) / cam.fy_px;
+      const RowPlane rs = row_plane(sub, yn);
+      const RowPlane rb = row_plane(back, yn);
+      const std::size_t row_block = static_cast<std::size_t>(v / kBlock) * blocks_u;
+      const float* blocks_row = block_value.data() + row_block;
+      const std::uint8_t* targets_row = block_target.data() + row_block;
+      for (int u = 0; u < cam.width_px; ++u) {
+        if (const float bv = blocks_row[u / kBlock]; bv >= 0.0f) {
+          // A run of blocks with one value: one fill.
+          const std::uint8_t target = targets_row[u / kBlock];
+          int b = u / kBlock + 1;
+          while (b < blocks_u && blocks_row[b] == bv && targets_row[b] == target) ++b;
+          const int end = std::min(cam.width_px, b * kBlock);
+          std::fill(row + u, row + end, static_cast<std::uint8_t>(bv + 0.5f));
+          if (target) visible_px += end - u;
+          u = end - 1;
           continue;
         }
-        bool conn_clear = inside(f, -L, L, -L, L) && outside(f, -hw, hw, -hh, hh);
-        for (const Eigen::Vector2d& o : c.other_connectors_B) {
-          conn_clear = conn_clear && outside(f, o.x() - hw, o.x() + hw, o.y() - hh, o.y() + hh);
-        }
-        if (conn_clear) value = board_gray;
-      }
-    }
-  }
-
-  for (int v = 0; v < cam.height_px; ++v) {
-    float* row = albedo.ptr<float>(v);
-    const double yn = (v - cam.cy_px) / cam.fy_px;
-    const bool in_box_row = v >= box_v0 && v <= box_v1;
-    const RowPlane rs = row_plane(sub, yn);
-    const RowPlane rb = row_plane(back, yn);
-    const float* tiles_row = tile_value.data() + static_cast<std::size_t>(v / kTile) * tiles_u;
-    for (int u = 0; u < cam.width_px; ++u) {
-      if (const float tv = tiles_row[u / kTile]; tv >= 0.0f) {
-        const int end = std::min(cam.width_px, (u / kTile + 1) * kTile);
-        std::fill(row + u, row + end, tv);
-        u = end - 1;
-        continue;
-      }
-      // Grasped subsystem first: it is nearer than the backplane.
-      float sub_alpha = 0.0f, sub_color = 0.0f;
-      const double nd_s = rs.nd0 + rs.ndu * u;
-      if (nd_s * rs.num > 0.0) {
-        const double t = rs.num / nd_s;
-        const double px_per_m = rs.f_over_num * nd_s;  // f / t without a second division
-        const double a = t * (rs.ea0 + rs.eau * u) - rs.exo;
-        const double b = t * (rs.eb0 + rs.ebu * u) - rs.eyo;
-        if (a > sub_a0 && a < sub_a1 && b > sub_b0 && b < sub_b1) {
-          const float conn = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
-          const float pcb = Coverage(BoxDistance(a, b, pcb_x0, pcb_x1, pcb_y0, pcb_y1) * px_per_m);
-          sub_alpha = std::max(conn, pcb);
-          if (sub_alpha > 0.0f) {
-            float hole = 0.0f;
-            if (b > hole_b0 && b < hole_b1) {
-              for (const Eigen::Vector2d& h : c.holes_S) {
-                const double da = a - h.x(), db = b - h.y();
-                if (std::abs(da) > 2.0 * hr || std::abs(db) > 2.0 * hr) continue;
-                hole = std::max(hole, Coverage((hr - std::sqrt(da * da + db * db)) * px_per_m));
+        // Grasped subsystem first: it is nearer than the backplane.
+        float sub_alpha = 0.0f, sub_color = 0.0f;
+        const double nd_s = rs.nd0 + rs.ndu * u;
+        if (nd_s * rs.num > 0.0) {
+          const double t = rs.num / nd_s;
+          const double px_per_m = rs.f_over_num * nd_s;  // f / t without a second division
+          const double a = t * (rs.ea0 + rs.eau * u) - rs.exo;
+          const double b = t * (rs.eb0 + rs.ebu * u) - rs.eyo;
+          if (a > sub_a0 && a < sub_a1 && b > sub_b0 && b < sub_b1) {
+            const float conn = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
+            const float pcb =
+                Coverage(BoxDistance(a, b, pcb_x0, pcb_x1, pcb_y0, pcb_y1) * px_per_m);
+            sub_alpha = std::max(conn, pcb);
+            if (sub_alpha > 0.0f) {
+              float hole = 0.0f;
+              if (b > hole_b0 && b < hole_b1) {
+                for (const Eigen::Vector2d& h : c.holes_S) {
+                  const double da = a - h.x(), db = b - h.y();
+                  if (std::abs(da) > 2.0 * hr || std::abs(db) > 2.0 * hr) continue;
+                  hole = std::max(hole, Coverage((hr - std::sqrt(da * da + db * db)) * px_per_m));
+                }
               }
+              const float board = pcb_gray + (hole_gray - pcb_gray) * hole;
+              sub_color = board + (conn_gray - board) * conn;
             }
-            const float board = pcb_gray + (hole_gray - pcb_gray) * hole;
-            sub_color = board + (conn_gray - board) * conn;
           }
         }
-      }
-      float back_color = bg_gray;
-      const double nd_b = rb.nd0 + rb.ndu * u;
-      if (sub_alpha < 1.0f && nd_b * rb.num > 0.0) {
-        const double t = rb.num / nd_b;
-        const double px_per_m = rb.f_over_num * nd_b;
-        const double a = t * (rb.ea0 + rb.eau * u) - rb.exo;
-        const double b = t * (rb.eb0 + rb.ebu * u) - rb.eyo;
-        const float board = Coverage(BoxDistance(a, b, -L, L, -L, L) * px_per_m);
-        float target = 0.0f, conn = 0.0f;
-        if (std::abs(a) < hw + grow && std::abs(b) < hh + grow) {
-          target = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
-          conn = target;
+        float back_color = bg_gray;
+        const double nd_b = rb.nd0 + rb.ndu * u;
+        if (sub_alpha < 1.0f && nd_b * rb.num > 0.0) {
+          const double t = rb.num / nd_b;
+          const double px_per_m = rb.f_over_num * nd_b;
+          const double a = t * (rb.ea0 + rb.eau * u) - rb.exo;
+          const double b = t * (rb.eb0 + rb.ebu * u) - rb.eyo;
+          const float board = Coverage(BoxDistance(a, b, -L, L, -L, L) * px_per_m);
+          float target = 0.0f, conn = 0.0f;
+          if (std::abs(a) < hw + grow && std::abs(b) < hh + grow) {
+            target = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
+            conn = target;
+          }
+          for (const Eigen::Vector2d& o : c.other_connectors_B) {
+            const double da = a - o.x(), db = b - o.y();
+            if (std::abs(da) > hw + grow || std::abs(db) > hh + grow) continue;
+            conn = std::max(conn, Coverage(BoxDistance(da, db, -hw, hw, -hh, hh) * px_per_m));
+          }
+          const float plane = bg_gray + (board_gray - bg_gray) * board;
+          back_color = plane + (conn_gray - plane) * conn;
+          visible_px += target * (1.0f - sub_alpha);
         }
-        for (const Eigen::Vector2d& o : c.other_connectors_B) {
-          const double da = a - o.x(), db = b - o.y();
-          if (std::abs(da) > hw + grow || std::abs(db) > hh + grow) continue;
-          conn = std::max(conn, Coverage(BoxDistance(da, db, -hw, hw, -hh, hh) * px_per_m));
-        }
-        const float plane = bg_gray + (board_gray - bg_gray) * board;
-        back_color = plane + (conn_gray - plane) * conn;
-        if (in_box_row && u >= box_u0 && u <= box_u1) visible_px += target * (1.0f - sub_alpha);
+        // Grey values are in [0, 255] (validated), so rounding needs no saturation.
+        row[u] = static_cast<std::uint8_t>(sub_color * sub_alpha + back_color * (1.0f - sub_alpha) +
+                                           0.5f);
       }
-      row[u] = sub_color * sub_alpha + back_color * (1.0f - sub_alpha);
     }
-  }
+    stripe_visible[static_cast<std::size_t>(tv)] = visible_px;
+  };
+  cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& r) {
+    for (int tv = r.start; tv < r.end; ++tv) shade_stripe(tv);
+  });
+  double visible_px = 0.0;
+  for (const double s : stripe_visible) visible_px += s;
   truth.visible_fraction =
       target_area_px > 0.0 ? std::clamp(visible_px / target_area_px, 0.0, 1.0) : 0.0;
 
@@ -421,29 +501,31 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
                      cv::BORDER_REPLICATE);
   }
 
-  // Lighting: a random gain and a random linear gradient; then sensor noise and 8-bit quantisation.
+  // Lighting: a random gain and a random linear gradient; then sensor noise and 8-bit quantisation
+  // (rounded and saturated).
   XorShift rng(seed);
   const double gain = 1.0 + c.illumination_gain_range * (2.0 * rng.Uniform() - 1.0);
   const double dir = 2.0 * 3.141592653589793 * rng.Uniform();
   const double gx = c.illumination_gradient * std::cos(dir) / cam.width_px;
   const double gy = c.illumination_gradient * std::sin(dir) / cam.height_px;
   const float sigma = static_cast<float>(c.noise_sigma_gray);
-  // Sensor noise: each row reads a window of a fixed table of unit Gaussian samples at a seeded
-  // random offset (one draw per row instead of one per pixel; the loop below then vectorises).
+  // Sensor noise: each row reads a window of a fixed table of unit Gaussian samples at an offset
+  // drawn from (seed, row) (one draw per row instead of one per pixel; the rows are then
+  // independent and ExposeRow vectorises).
   const std::vector<float>& noise = NoiseTable();
   const std::uint64_t windows = noise.size() - static_cast<std::size_t>(cam.width_px);
-  for (int v = 0; v < cam.height_px; ++v) {
-    float* px = albedo.ptr<float>(v);
-    const float* n = noise.data() + rng.Next() % windows;
-    const double row_light = gain * (1.0 + gy * (v - 0.5 * cam.height_px));
-    const float light0 = static_cast<float>(row_light - gain * gx * 0.5 * cam.width_px);
-    const float dlight = static_cast<float>(gain * gx);
-    for (int u = 0; u < cam.width_px; ++u) {
-      px[u] = px[u] * (light0 + dlight * static_cast<float>(u)) + sigma * n[u];
+  const std::uint64_t row_seed = rng.Next();
+  image.create(cam.height_px, cam.width_px, CV_8UC1);
+  cv::parallel_for_(cv::Range(0, cam.height_px), [&](const cv::Range& r) {
+    for (int v = r.start; v < r.end; ++v) {
+      const float* n =
+          noise.data() + XorShift(row_seed + static_cast<std::uint64_t>(v)).Next() % windows;
+      const double row_light = gain * (1.0 + gy * (v - 0.5 * cam.height_px));
+      const float light0 = static_cast<float>(row_light - gain * gx * 0.5 * cam.width_px);
+      ExposeRow(albedo.ptr<std::uint8_t>(v), n, light0, static_cast<float>(gain * gx), sigma,
+                image.ptr<std::uint8_t>(v), cam.width_px);
     }
-  }
-  // 8-bit quantisation: rounded and saturated (OpenCV's SIMD conversion).
-  albedo.convertTo(image, CV_8U);
+  });
   return truth;
 }
 

@@ -1,0 +1,209 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// The CubeSat renderer against a point-sampled reference written here from the scene's geometry
+// alone: the renderer's shortcuts (flat tiles and blocks filled with one value, stripes shaded in
+// parallel) must not change what the camera sees.
+#include "vsfix/sim/cubesat_scene.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "vsfix/core/transform.h"
+
+namespace vsfix::sim {
+namespace {
+
+using core::Isometry3d;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// What a single ray through image point (u, v) hits (no anti-aliasing): the grey value, and
+// whether it is the target connector.
+struct Hit {
+  double gray = 0.0;
+  bool target = false;
+};
+
+Hit PointSample(const CubesatSceneConfig& c, const CubesatGroundTruth& t, double u, double v) {
+  const Eigen::Vector3d d((u - c.camera.cx_px) / c.camera.fx_px,
+                          (v - c.camera.cy_px) / c.camera.fy_px, 1.0);
+  const double hw = 0.5 * c.connector_width_m, hh = 0.5 * c.connector_height_m;
+  // Where the ray meets plane z = 0 of X_CP, in that plane's coordinates (false: behind the camera
+  // or parallel).
+  auto meet = [&](const Isometry3d& X_CP, Eigen::Vector2d& ab) {
+    const Eigen::Vector3d n = X_CP.linear().col(2);
+    const double nd = n.dot(d);
+    if (std::abs(nd) < 1e-15) return false;
+    const double s = n.dot(X_CP.translation()) / nd;
+    if (s <= 0.0) return false;
+    ab = (X_CP.inverse() * (s * d)).head<2>();
+    return true;
+  };
+  auto in_box = [](const Eigen::Vector2d& p, double cx, double cy, double hx, double hy) {
+    return std::abs(p.x() - cx) < hx && std::abs(p.y() - cy) < hy;
+  };
+  Eigen::Vector2d ab;
+  if (meet(t.X_CS, ab)) {
+    if (in_box(ab, 0.0, 0.0, hw, hh)) return {c.connector_gray, false};
+    if (std::abs(ab.x()) < 0.5 * c.pcb_width_m && ab.y() < 0.0 && ab.y() > -c.pcb_height_m) {
+      for (const Eigen::Vector2d& h : c.holes_S) {
+        if ((ab - h).norm() < 0.5 * c.hole_diameter_m) return {c.hole_gray, false};
+      }
+      return {c.pcb_gray, false};
+    }
+  }
+  if (meet(t.X_CB, ab)) {
+    if (in_box(ab, 0.0, 0.0, hw, hh)) return {c.connector_gray, true};
+    for (const Eigen::Vector2d& o : c.other_connectors_B) {
+      if (in_box(ab, o.x(), o.y(), hw, hh)) return {c.connector_gray, false};
+    }
+    const double L = c.backplane_half_size_m;
+    if (in_box(ab, 0.0, 0.0, L, L)) return {c.backplane_gray, false};
+  }
+  return {c.background_gray, false};
+}
+
+// The camera pose of a view: the in-hand connector S at height h above the target B, shifted by
+// (dx, dy) in B, yawed by `yaw` and the camera tilted by `tilt` about its own x axis.
+struct View {
+  std::string name;
+  double h_m, dx_m, dy_m, yaw_rad, tilt_rad;
+  InHandOffset in_hand;
+};
+
+Isometry3d TargetX_WB() {
+  Isometry3d X = Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  return X;
+}
+
+Isometry3d ToolPose(const CubesatSceneConfig& c, const View& view) {
+  Isometry3d X_SB = Isometry3d::Identity();
+  X_SB.translation() = Eigen::Vector3d(view.dx_m, view.dy_m, view.h_m);
+  X_SB.rotate(Eigen::AngleAxisd(view.yaw_rad, Eigen::Vector3d::UnitZ()));
+  Isometry3d X_WC = TargetX_WB() * (c.X_CS_nominal * X_SB).inverse();
+  X_WC.rotate(Eigen::AngleAxisd(view.tilt_rad, Eigen::Vector3d::UnitX()));
+  return X_WC * c.X_TC.inverse();
+}
+
+// Pure geometry: no blur, noise or lighting, so each pixel is its albedo rounded to 8 bits.
+CubesatSceneConfig SharpConfig() {
+  CubesatSceneConfig c;
+  c.blur_sigma_px = 0.0;
+  c.noise_sigma_gray = 0.0;
+  c.illumination_gain_range = 0.0;
+  c.illumination_gradient = 0.0;
+  return c;
+}
+
+const std::vector<View>& Views() {
+  static const std::vector<View> views = {
+      {"approach 5 cm", 0.05, 0.0, 0.0, 0.0, 0.0, {}},
+      {"offset and yawed", 0.03, 0.004, -0.005, 6.0 * kDeg, 0.0, {0.002, 3.0 * kDeg}},
+      {"mating", 0.004, 0.0005, 0.0, 1.0 * kDeg, 0.0, {}},
+      {"tilted 35 deg", 0.06, 0.0, 0.01, -4.0 * kDeg, 35.0 * kDeg, {}},
+      // The backplane's horizon inside the image: the board ends and the background shows.
+      {"grazing", 0.05, 0.0, 0.0, 20.0 * kDeg, 80.0 * kDeg, {}},
+  };
+  return views;
+}
+
+// Every pixel at least a pixel clear of any edge (the same surface under its centre and under
+// eight points one pixel around it) must show exactly that surface's grey value.
+TEST(CubesatScene, PixelsClearOfEdgesShowTheirSurfaceExactly) {
+  const CubesatSceneConfig config = SharpConfig();
+  const CubesatScene scene(config);
+  for (const View& view : Views()) {
+    const CubesatFrame f =
+        scene.Render(ToolPose(config, view), TargetX_WB(), view.in_hand, core::Stamp{}, 1);
+    ASSERT_EQ(f.image.type(), CV_8UC1);
+    int checked = 0, wrong = 0;
+    for (int v = 0; v < f.image.rows; ++v) {
+      for (int u = 0; u < f.image.cols; ++u) {
+        const Hit centre = PointSample(config, f.truth, u, v);
+        bool uniform = true;
+        for (int k = 0; k < 9 && uniform; ++k) {
+          const Hit h = PointSample(config, f.truth, u + (k % 3 - 1), v + (k / 3 - 1));
+          uniform = h.gray == centre.gray && h.target == centre.target;
+        }
+        if (!uniform) continue;
+        ++checked;
+        const int expected = static_cast<int>(std::lround(centre.gray));
+        if (f.image.at<std::uint8_t>(v, u) != expected) {
+          if (++wrong <= 3) {
+            ADD_FAILURE() << view.name << ": pixel (" << u << ", " << v << ") is "
+                          << int{f.image.at<std::uint8_t>(v, u)} << ", expected " << expected;
+          }
+        }
+      }
+    }
+    EXPECT_EQ(wrong, 0) << view.name;
+    // Not vacuous: most of the image is clear of edges.
+    EXPECT_GT(checked, f.image.rows * f.image.cols * 8 / 10) << view.name;
+  }
+}
+
+// The ground-truth visible fraction against a 4 x 4 supersampled count of the target's unhidden
+// area; a 1 % tolerance is the anti-aliased border's share at these sizes.
+TEST(CubesatScene, VisibleFractionMatchesASupersampledCount) {
+  const CubesatSceneConfig config = SharpConfig();
+  const CubesatScene scene(config);
+  std::vector<View> views = Views();
+  views.push_back({"half mated", 0.012, 0.0, 0.0, 0.0, 0.0, {}});
+  // Target cut by the image border.
+  views.push_back({"at the border", 0.05, 0.05, 0.0, 0.0, 0.0, {}});
+  for (const View& view : views) {
+    const CubesatFrame f =
+        scene.Render(ToolPose(config, view), TargetX_WB(), view.in_hand, core::Stamp{}, 1);
+    const auto& p = f.truth.target_corners_px;
+    double area = 0.0, u0 = 1e9, u1 = -1e9, v0 = 1e9, v1 = -1e9;
+    for (int i = 0; i < 4; ++i) {
+      area += p[i].x() * p[(i + 1) % 4].y() - p[(i + 1) % 4].x() * p[i].y();
+      u0 = std::min(u0, p[i].x());
+      u1 = std::max(u1, p[i].x());
+      v0 = std::min(v0, p[i].y());
+      v1 = std::max(v1, p[i].y());
+    }
+    area = 0.5 * std::abs(area);
+    ASSERT_GT(area, 100.0) << view.name;
+    double hits = 0.0;
+    const int ua = std::max(0, static_cast<int>(std::floor(u0)) - 1);
+    const int ub = std::min(f.image.cols - 1, static_cast<int>(std::ceil(u1)) + 1);
+    const int va = std::max(0, static_cast<int>(std::floor(v0)) - 1);
+    const int vb = std::min(f.image.rows - 1, static_cast<int>(std::ceil(v1)) + 1);
+    for (int v = va; v <= vb; ++v) {
+      for (int u = ua; u <= ub; ++u) {
+        for (int k = 0; k < 16; ++k) {
+          const double su = u - 0.375 + 0.25 * (k % 4), sv = v - 0.375 + 0.25 * (k / 4);
+          hits += PointSample(config, f.truth, su, sv).target ? 1.0 / 16.0 : 0.0;
+        }
+      }
+    }
+    EXPECT_NEAR(f.truth.visible_fraction, hits / area, 0.01) << view.name;
+  }
+}
+
+// The stripes run on OpenCV's worker threads; the image and truth must not depend on how many.
+TEST(CubesatScene, ImageDoesNotDependOnTheThreadCount) {
+  const CubesatScene scene;  // default: blur, noise and lighting on
+  const View view = Views()[1];
+  const Isometry3d X_WT = ToolPose(scene.config(), view);
+  const CubesatFrame parallel = scene.Render(X_WT, TargetX_WB(), view.in_hand, core::Stamp{}, 9);
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const CubesatFrame serial = scene.Render(X_WT, TargetX_WB(), view.in_hand, core::Stamp{}, 9);
+  cv::setNumThreads(threads);
+  EXPECT_EQ(cv::norm(parallel.image, serial.image, cv::NORM_INF), 0.0);
+  EXPECT_EQ(parallel.truth.visible_fraction, serial.truth.visible_fraction);
+  // A different seed is a different noise draw.
+  const CubesatFrame other = scene.Render(X_WT, TargetX_WB(), view.in_hand, core::Stamp{}, 10);
+  EXPECT_GT(cv::norm(parallel.image, other.image, cv::NORM_INF), 0.0);
+}
+
+}  // namespace
+}  // namespace vsfix::sim
