@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <numbers>
+#include <opencv2/core/utility.hpp>
 
 #include "vsfix/perception/connector.h"
 #include "vsfix/sim/cubesat_scene.h"
@@ -32,7 +33,10 @@ struct Setup {
   }
 };
 
+// state.range(0): OpenCV worker threads (the renderer's stripes and its blur run on them).
 void BM_CubesatRender(benchmark::State& state) {
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(static_cast<int>(state.range(0)));
   const Setup s;
   cv::Mat image;
   std::uint64_t seed = 1;
@@ -40,8 +44,9 @@ void BM_CubesatRender(benchmark::State& state) {
     const auto truth = s.scene.RenderInto(s.X_WT, s.X_WB, {}, vsfix::core::Stamp{}, ++seed, image);
     benchmark::DoNotOptimize(truth.visible_fraction);
   }
+  cv::setNumThreads(threads);
 }
-BENCHMARK(BM_CubesatRender)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CubesatRender)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // The ray casting alone (no blur, no noise): what the sensor model costs on top.
 void BM_CubesatRenderRayCastOnly(benchmark::State& state) {

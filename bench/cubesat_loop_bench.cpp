@@ -5,6 +5,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <opencv2/core/utility.hpp>
+
 #include "cubesat_graph.h"
 #include "vsfix/sim/cubesat_loop.h"
 
@@ -13,8 +15,11 @@ namespace {
 using vsfix::apps::CubesatCondition;
 using vsfix::apps::CubesatScenario;
 
-// state.range(0): 0 = vision_corrected, 1 = visp_servo.
+// state.range(0): 0 = vision_corrected, 1 = visp_servo; state.range(1): OpenCV worker threads
+// (the renderer's stripes and blur run on them; the graph itself is one thread).
 void BM_CubesatGraphTrial(benchmark::State& state) {
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(static_cast<int>(state.range(1)));
   CubesatScenario s;
   s.condition = state.range(0) ? CubesatCondition::kVispServo : CubesatCondition::kVisionCorrected;
   s.Finalize();
@@ -25,11 +30,18 @@ void BM_CubesatGraphTrial(benchmark::State& state) {
     sim_s += r.trial.duration_s;
     wall_s += r.wall_time_s;
   }
+  cv::setNumThreads(threads);
   state.counters["x_realtime"] = wall_s > 0 ? sim_s / wall_s : 0.0;
   state.SetLabel(std::string(vsfix::apps::ToString(s.condition)) +
                  ", rendering + perception in the loop");
 }
-BENCHMARK(BM_CubesatGraphTrial)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_CubesatGraphTrial)
+    ->ArgNames({"condition", "threads"})
+    ->Args({0, 2})
+    ->Args({0, 1})
+    ->Args({1, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 
 void BM_CubesatLoopOnlyTrial(benchmark::State& state) {
   CubesatScenario s;
