@@ -59,3 +59,4 @@ operator:                     # human-motor parameters, not fitted to the paper
   visual_gain_per_s: 1.5
   lateral_noise_m: 0.0001
   reach_mean_speed_m_per_s: 0.05
+  reach_yield_rate_per_s: 10  # lets guidance bend the reach's path (minimum intervention); 0 = stiff

@@ -82,6 +82,9 @@ void TeleopOperatorConfig::Validate() const {
   if (!Positive(reach_min_duration_s)) {
     core::FailField("operator.reach_min_duration_s", "> 0", reach_min_duration_s);
   }
+  if (!NonNegative(reach_yield_rate_per_s) || reach_yield_rate_per_s * 1.0 / rate_hz > 1.0) {
+    core::FailField("operator.reach_yield_rate_per_s", "in [0, rate_hz]", reach_yield_rate_per_s);
+  }
   if (!Positive(hover_height_m)) core::FailField("operator.hover_height_m", "> 0", hover_height_m);
   if (!Positive(descent_duration_s))
     core::FailField("operator.descent_duration_s", "> 0", descent_duration_s);
@@ -166,6 +169,8 @@ void TeleopOperator::Reset(const core::Isometry3d& X_IH, const core::Isometry3d&
   X_WB_believed_ = X_WB_believed;
   correction_W_.setZero();
   correction_rot_W_.setZero();
+  yield_W_.setZero();
+  p_IHplan_ = X_IH.translation();
   felt_force_n_ = 0.0;
   std::fill(seen_.begin(), seen_.end(), Seen{});
   seen_head_ = 0;
@@ -217,6 +222,20 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
         R_WBbel * Eigen::Vector3d(acted.lateral_B.x(), acted.lateral_B.y(), 0.0);
     correction_W_ -= config_.visual_gain_per_s * dt_ * e_W;
     correction_rot_W_ -= config_.visual_gain_per_s * dt_ * (R_WBbel * acted.rot_B);
+  }
+  // Minimum intervention in the reach: accept what pushes the hand across the way to the goal
+  // (felt through the hand, so without the visual latency), keep what is along it.
+  const double yield_step = config_.reach_yield_rate_per_s * dt_;
+  if (phase_ == OperatorPhase::kReach) {
+    const Eigen::Vector3d goal_W = (X_WB_believed_ * seg_to_ * X_TS_).translation() + correction_W_;
+    const Eigen::Vector3d way_W = goal_W - (X_WTplan_ * X_TS_).translation();
+    const Eigen::Vector3d e_W = alpha_ * (X_IH.translation() - p_IHplan_);  // R_WI = I
+    if (way_W.norm() > config_.align_lateral_m) {
+      const Eigen::Vector3d along = way_W.normalized();
+      yield_W_ += yield_step * (e_W - along * along.dot(e_W));
+    }
+  } else {
+    yield_W_ -= yield_step * yield_W_;
   }
   const bool looks_aligned = acted.valid && acted.lateral_B.norm() < config_.align_lateral_m &&
                              acted.rot_B.cwiseAbs().maxCoeff() < config_.align_yaw_rad;
@@ -289,7 +308,7 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
   core::Isometry3d X_WTplan = X_WB_believed_ * X_BT;
   if (phase_ != OperatorPhase::kDone) {
     core::Isometry3d X_WSplan = X_WTplan * X_TS_;
-    X_WSplan.translation() += correction_W_;
+    X_WSplan.translation() += correction_W_ + yield_W_;
     X_WSplan.linear() = core::ExpSO3(correction_rot_W_) * X_WSplan.linear();
     X_WTplan = X_WSplan * X_TS_.inverse();
   }
@@ -300,6 +319,7 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
   // The handle pose that commands the plan through the coupling the operator knows.
   const Eigen::Vector3d p_IHplan =
       X_IH0_.translation() + (X_WTplan.translation() - X_WT0_.translation()) / alpha_;
+  p_IHplan_ = p_IHplan;
   const Eigen::Matrix3d R_IHplan =
       core::ExpSO3(core::LogSO3(X_WTplan.linear() * X_WT0_.linear().transpose()) / alpha_r_) *
       X_IH0_.linear();

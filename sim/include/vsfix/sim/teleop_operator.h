@@ -70,6 +70,13 @@ struct TeleopOperatorConfig {
   /// distance on the remote side.
   double reach_mean_speed_m_per_s = 0.05;
   double reach_min_duration_s = 1.0;
+  /// Minimum intervention during the reach (Todorov and Jordan 2002): the path's shape does not
+  /// matter for the task, only where it ends, so the operator does not fight a guidance force
+  /// that bends it. The hand's deviation from its plan felt across the remaining way to the goal
+  /// is folded into the plan at this rate (1/s; 0 = fights every deviation, the stiff reach).
+  /// An estimate: about the inverse of a visuomotor reaction time. Outside the reach the folded
+  /// offset decays at the same rate (lining up and descending, every error matters).
+  double reach_yield_rate_per_s = 10.0;
   double hover_height_m = 0.02;     ///< pauses 2 cm above the connector to line it up
   double descent_duration_s = 1.5;  ///< minimum-jerk descent from the hover to the face
   /// Visual correction: the seen error (after the latency) is integrated into the plan at this
@@ -169,6 +176,9 @@ class TeleopOperator {
   // Visual corrections of the plan: translation of S (W) and rotation about S (W axes).
   Eigen::Vector3d correction_W_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d correction_rot_W_ = Eigen::Vector3d::Zero();
+  // Path deviation accepted during the reach (W), and the last planned handle position (I).
+  Eigen::Vector3d yield_W_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_IHplan_ = Eigen::Vector3d::Zero();
 
   OperatorPhase phase_ = OperatorPhase::kReach;
   double phase_time_ = 0.0;

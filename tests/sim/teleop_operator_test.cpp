@@ -1,0 +1,110 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// The simulated CubeSat operator on the haptic device alone (an ideal coupling: the remote tool
+// moves alpha times the handle), under a guide that pulls the handle across its reach.
+#include "vsfix/sim/teleop_operator.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "vsfix/core/error.h"
+
+namespace vsfix::sim {
+namespace {
+
+using core::Isometry3d;
+
+constexpr double kAlpha = 0.7;
+constexpr double kGuideStiffness = 1000.0;  // N/m at the handle: a fixture spring x alpha
+constexpr double kGuideOffsetM = 0.01;      // the guide's line, 1 cm across the planned path
+
+Isometry3d At(const Eigen::Vector3d& p) {
+  Isometry3d X = Isometry3d::Identity();
+  X.translation() = p;
+  return X;
+}
+
+struct ReachRun {
+  double guide_force_mid_reach_n = 0.0;  // force the hand holds against the guide, 60 % in
+  double arrival_error_m = 0.0;          // handle vs the planned hover, 1.5 s after the reach
+};
+
+// The operator reaches from 15 cm above and off to the side to its 2 cm hover above B; while it
+// reaches, a spring pulls the handle towards a line parallel to its straight path, 1 cm across.
+ReachRun ReachUnderGuide(double yield_rate_per_s) {
+  TeleopOperatorConfig config;
+  config.reach_yield_rate_per_s = yield_rate_per_s;
+  config.lateral_noise_m = 0.0;
+  config.yaw_noise_rad = 0.0;
+  config.tilt_noise_rad = 0.0;
+  TeleopOperator op(config, kAlpha, kAlpha, 3);
+  HapticDevice device(HapticDeviceConfig{});
+  const Isometry3d X_WB = Isometry3d::Identity();
+  const Isometry3d X_TS = Isometry3d::Identity();
+  const Isometry3d X_WT0 = At({0.05, -0.04, 0.15});
+  const Isometry3d X_IH0 = Isometry3d::Identity();
+  device.Reset(X_IH0);
+  op.Reset(X_IH0, X_WT0, X_TS, X_WB);
+  const Eigen::Vector3d goal_W(0.0, 0.0, config.hover_height_m);
+  const Eigen::Vector3d way_I = (goal_W - X_WT0.translation()) / kAlpha;
+  const Eigen::Vector3d along = way_I.normalized();
+  const Eigen::Vector3d across = along.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const double reach_s = way_I.norm() * kAlpha / config.reach_mean_speed_m_per_s;
+  ReachRun run;
+  const int ticks = static_cast<int>((reach_s + 1.5) * 1000.0);
+  for (int k = 0; k < ticks; ++k) {
+    const Isometry3d& X_IH = device.X_IH();
+    OperatorView view;
+    view.X_WB = X_WB;
+    view.X_WS = At(X_WT0.translation() + kAlpha * X_IH.translation()) * X_TS;
+    view.X_WS.linear() = X_IH.linear();
+    const core::Vector6d w_hand = op.Step(view, X_IH, device.V_IH_I());
+    core::Vector6d w_guide_H = core::Vector6d::Zero();
+    if (op.phase() == OperatorPhase::kReach) {
+      const Eigen::Vector3d d = X_IH.translation() - kGuideOffsetM * across;
+      const Eigen::Vector3d f_I = -kGuideStiffness * (d - along * along.dot(d));
+      w_guide_H.tail<3>() = X_IH.linear().transpose() * f_I;
+      if (k == static_cast<int>(0.6 * reach_s * 1000.0)) run.guide_force_mid_reach_n = f_I.norm();
+    }
+    device.Step(w_hand, w_guide_H);
+  }
+  EXPECT_NE(op.phase(), OperatorPhase::kReach);
+  run.arrival_error_m = (device.X_IH().translation() - way_I).norm();
+  return run;
+}
+
+// Minimum intervention: a force across the way is let through (the path bends, the hand stops
+// holding it) instead of being fought, and where the reach ends is unchanged.
+TEST(TeleopOperator, YieldsToAGuideAcrossItsReachAndStillArrives) {
+  const ReachRun stiff = ReachUnderGuide(0.0);
+  const ReachRun yielding = ReachUnderGuide(TeleopOperatorConfig{}.reach_yield_rate_per_s);
+  std::printf(
+      "guide force 60 %% into the reach: stiff %.2f N, yielding %.2f N; arrival %.3f / %.3f mm\n",
+      stiff.guide_force_mid_reach_n, yielding.guide_force_mid_reach_n, 1e3 * stiff.arrival_error_m,
+      1e3 * yielding.arrival_error_m);
+  // The stiff hand holds what its impedance in series with the guide's gives: a few N for 1 cm.
+  EXPECT_GT(stiff.guide_force_mid_reach_n, 0.5 * kGuideStiffness * kGuideOffsetM *
+                                               TeleopOperatorConfig{}.hand_stiffness_n_per_m /
+                                               (kGuideStiffness + 300.0));
+  // Folded in at rate r, the held force decays with tau = (K_h + K_g) / (r K_g) (~0.13 s here):
+  // after over a second of reach it is a small fraction of the stiff one.
+  EXPECT_LT(yielding.guide_force_mid_reach_n, 0.2 * stiff.guide_force_mid_reach_n);
+  // Both end on the hover: what was let through during the reach decays once it is over.
+  EXPECT_LT(stiff.arrival_error_m, 1e-3);
+  EXPECT_LT(yielding.arrival_error_m, 1e-3);
+}
+
+TEST(TeleopOperatorConfig, RejectsANegativeYieldRate) {
+  TeleopOperatorConfig config;
+  config.reach_yield_rate_per_s = -1.0;
+  try {
+    config.Validate();
+    FAIL() << "no throw";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("operator.reach_yield_rate_per_s"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace vsfix::sim
