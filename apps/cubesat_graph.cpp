@@ -61,6 +61,14 @@ struct FrameTruth {
 
 // --- nodes ---
 
+// The loop of one trial: the scenario's seed drives the participant and the operator's noise.
+sim::CubesatLoopConfig TrialLoop(const CubesatScenario& s) {
+  sim::CubesatLoopConfig loop = s.loop;
+  loop.op = CubesatParticipant(s);
+  loop.seed = s.seed;
+  return loop;
+}
+
 class PlantNode final : public core::Node {
  public:
   PlantNode(const CubesatScenario& s)
@@ -70,7 +78,7 @@ class PlantNode final : public core::Node {
         robot_state(DeclareOutput<core::RobotState>("robot_state")),
         truth(DeclareOutput<SceneTruth>("truth")),
         scenario_(s),
-        loop_(s.loop, [this](const sim::FixtureQuery& q) { return Fixture(q); }) {
+        loop_(TrialLoop(s), [this](const sim::FixtureQuery& q) { return Fixture(q); }) {
     RunPeriodically(kControlPeriod);
     const Isometry3d F = FlipX();
     X_TC_ = s.loop.arm.X_TC;
@@ -192,8 +200,8 @@ class PlantNode final : public core::Node {
       const Isometry3d X_SpBp = (X_WTp * X_TpSp_).inverse() * target_.X_WB;
       d_m = found ? std::abs(X_SpBp.translation().z()) : 0.0;
       const fixtures::ArbitrationWeights weights = visp_arbitrator_->Update(d_m, found);
-      const core::Vector6d w_PB_S = core::TransformWrench(X_TpSp_.inverse(), traj.w_T);
-      w_Tp = core::TransformWrench(X_TpSp_, fixtures::Combine(w_PB_S, vo.w_S, weights));
+      w_Tp =
+          core::TransformWrench(X_TpSp_, fixtures::CombineInS(traj.w_T, vo.w_S, X_TpSp_, weights));
       beta_pb = weights.beta_PB(3);
     } else {
       const fixtures::TrajectoryFixtureOutput out = fixture_->trajectory().Update({X_WTp, V_WT_W});
@@ -507,6 +515,10 @@ perception::SubsystemModel SubsystemModelOf(const sim::CubesatSceneConfig& c) {
   return m;
 }
 
+sim::TeleopOperatorConfig CubesatParticipant(const CubesatScenario& s) {
+  return sim::DrawParticipant(s.loop.op, s.participant_spread, s.seed);
+}
+
 void CubesatScenario::Finalize() {
   bool found = false;
   for (const CubesatPerturbation& p : CubesatPerturbations()) {
@@ -532,6 +544,7 @@ void CubesatScenario::Finalize() {
     core::FailField("cubesat.vision.target_lowpass_tau_s", "> 0", target_lowpass_tau_s);
   }
   if (trials < 1 || trials > 1000) core::FailField("cubesat.trials", "in [1, 1000]", trials);
+  (void)CubesatParticipant(*this);  // throws for a participant_spread outside [0, 1]
   if (threads < 1 || threads > 64) core::FailField("cubesat.threads", "in [1, 64]", threads);
   scene.Validate();
   perception::ConnectorModel{scene.connector_width_m, scene.connector_height_m}.Validate();
@@ -659,6 +672,7 @@ CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
     o.reach_mean_speed_m_per_s =
         positive(c, "reach_mean_speed_m_per_s", o.reach_mean_speed_m_per_s);
     o.reach_yield_rate_per_s = non_negative(c, "reach_yield_rate_per_s", o.reach_yield_rate_per_s);
+    s.participant_spread = non_negative(c, "participant_spread", s.participant_spread);
   }
   cfg.RejectUnknownKeys();
   s.Finalize();

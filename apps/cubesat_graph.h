@@ -66,9 +66,13 @@ const std::vector<CubesatPerturbation>& CubesatPerturbations();
 struct CubesatScenario {
   CubesatCondition condition = CubesatCondition::kVisionCorrected;
   std::string perturbation = "centre";
-  std::uint64_t seed = 1;  ///< operator; renderer and latency seeds derive from it
-  int trials = 3;          ///< experiment: trials per condition x perturbation
-  int threads = 2;         ///< experiment: worker threads
+  std::uint64_t seed = 1;  ///< participant and operator noise; renderer and latency seeds too
+  /// Between-participant spread of the operator's motor parameters (sim::DrawParticipant); the
+  /// seed picks the participant, so trial k of every condition is the same person (000's
+  /// within-subject design).
+  double participant_spread = 0.2;
+  int trials = 3;   ///< experiment: trials per condition x perturbation
+  int threads = 2;  ///< experiment: worker threads
   sim::CubesatLoopConfig loop;
   sim::CubesatSceneConfig scene;
   sim::InHandOffset in_hand{0.001, 0.0};  ///< true displacement of the grasped subsystem
@@ -125,6 +129,9 @@ struct CubesatRunResult {
   double speed_x_realtime = 0.0;
   core::Isometry3d X_WB_true_scene = core::Isometry3d::Identity();  ///< true B' in W
 };
+
+/// The simulated participant of `scenario` (its seed): loop.op drawn with participant_spread.
+sim::TeleopOperatorConfig CubesatParticipant(const CubesatScenario& scenario);
 
 /// Runs one trial; when `recorder` is given, writes images (30 Hz), robot poses (1 kHz) and the
 /// ground truth (X_CB, X_WB of the target, X_CS of the in-hand connector) into it.

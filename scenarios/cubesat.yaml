@@ -3,7 +3,7 @@
 # `--set key.path=value`; unknown keys are refused. SI units unless the name says otherwise.
 condition: vision_corrected   # vision_corrected | static | rotational
 perturbation: centre          # centre | front (+5 mm) | back (-5 mm) | left (+6 deg) | right (-6 deg)
-seed: 1                       # operator, renderer and latency seeds derive from it
+seed: 1                       # the participant and every noise seed derive from it
 trials: 3                     # experiment: trials per condition x perturbation (seed + trial)
 threads: 2                    # experiment: worker threads
 timeout_s: 40
@@ -59,4 +59,5 @@ operator:                     # human-motor parameters, not fitted to the paper
   visual_gain_per_s: 1.5
   lateral_noise_m: 0.0001
   reach_mean_speed_m_per_s: 0.05
+  participant_spread: 0.2     # between-person CV of latency, hand impedance, speed, gains (0 = all alike)
   reach_yield_rate_per_s: 10  # lets guidance bend the reach's path (minimum intervention); 0 = stiff

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The main job on its embedded default (no arguments): the CubeSat scenario of paper 000 end to end.
 #  1. `vsfix run` records one closed-loop trial as a v1 dataset in build/data/cubesat (reused when
-#     it exists and validates);
+#     it exists, validates and is newer than the vsfix binary that would record it);
 #  2. `vsfix replay` runs perception, time sync and the fixtures over it (connector pose accuracy);
-#  3. `vsfix experiment cubesat` runs the paper's protocol at a small trial count, with plots;
+#  3. `vsfix experiment cubesat` runs the paper's protocol at 3 trials per cell, with plots;
 #  4. the AprilTag benchmark import / validate / info of the foundation (cheap, kept).
 # Called by ./quickstart.sh after the build.
 set -euo pipefail
@@ -13,7 +13,8 @@ OUT="$BUILD_DIR/out"
 CUBESAT="$BUILD_DIR/data/cubesat"
 mkdir -p "$BUILD_DIR/data" "$OUT"
 
-if [ ! -f "$CUBESAT/dataset.yaml" ] || ! "$VSFIX" validate --shallow "$CUBESAT" >/dev/null 2>&1; then
+if [ ! -f "$CUBESAT/dataset.yaml" ] || [ "$VSFIX" -nt "$CUBESAT/dataset.yaml" ] ||
+  ! "$VSFIX" validate --shallow "$CUBESAT" >/dev/null 2>&1; then
   rm -rf "$CUBESAT"
   "$VSFIX" run --record "$CUBESAT" --json "$OUT/run.json"
 else
@@ -21,7 +22,7 @@ else
   "$VSFIX" run --json "$OUT/run.json"
 fi
 "$VSFIX" replay "$CUBESAT" --out "$OUT/replay" --json "$OUT/replay.json"
-"$VSFIX" experiment cubesat --trials 1 --out "$OUT/cubesat" --json "$OUT/cubesat.json"
+"$VSFIX" experiment cubesat --trials 3 --out "$OUT/cubesat" --json "$OUT/cubesat.json"
 
 DATA="$BUILD_DIR/data/visp-apriltag"
 if [ ! -f "$DATA/dataset.yaml" ] || ! "$VSFIX" validate --shallow "$DATA" >/dev/null 2>&1; then

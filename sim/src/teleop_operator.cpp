@@ -111,6 +111,34 @@ void TeleopOperatorConfig::Validate() const {
   if (!Positive(retry_lift_m)) core::FailField("operator.retry_lift_m", "> 0", retry_lift_m);
 }
 
+TeleopOperatorConfig DrawParticipant(const TeleopOperatorConfig& mean, double spread,
+                                     std::uint64_t participant) {
+  if (!(spread >= 0.0 && spread <= 1.0)) {
+    core::FailField("operator.participant_spread", "in [0, 1]", spread);
+  }
+  TeleopOperatorConfig c = mean;
+  if (spread == 0.0) return c;
+  // Log-normal with E = median * exp(s^2 / 2) and CV^2 = exp(s^2) - 1.
+  const double sigma = std::sqrt(std::log1p(spread * spread));
+  std::mt19937_64 rng(participant * 0x9E3779B97F4A7C15ULL + 0xC0FFEE);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  auto factor = [&] { return std::exp(sigma * unit(rng)); };
+  c.reaction_latency_s *= factor();
+  c.hand_stiffness_n_per_m *= factor();
+  c.hand_damping_n_s_per_m *= factor();
+  c.reach_mean_speed_m_per_s *= factor();
+  c.visual_gain_per_s *= factor();
+  c.push_rate_n_per_s *= factor();
+  // The latency and the gain of one loop: keep the visual loop's phase margin of the mean person
+  // (gain x latency), as a person with a longer reaction corrects more slowly.
+  const double loop = mean.visual_gain_per_s * mean.reaction_latency_s;
+  if (c.visual_gain_per_s * c.reaction_latency_s > loop * (1.0 + spread)) {
+    c.visual_gain_per_s = loop * (1.0 + spread) / c.reaction_latency_s;
+  }
+  c.reaction_latency_s = std::min(c.reaction_latency_s, 2.0);
+  return c;
+}
+
 const char* ToString(OperatorPhase phase) {
   switch (phase) {
     case OperatorPhase::kReach:

@@ -104,6 +104,15 @@ struct TeleopOperatorConfig {
   void Validate() const;  ///< throws core::InputError naming the field
 };
 
+/// One participant of a simulated study: `mean` with its person-dependent parameters (reaction
+/// latency, hand stiffness and damping, reach speed, visual correction gain, push rate) each
+/// scaled by an independent log-normal factor of median 1 and coefficient of variation `spread`,
+/// drawn from `participant` (same number, same person). `spread` = 0 returns `mean`. The spread
+/// is an estimate of between-subject variation in such motor parameters (tens of percent), not
+/// fitted to any figure. Throws core::InputError when spread is outside [0, 1].
+TeleopOperatorConfig DrawParticipant(const TeleopOperatorConfig& mean, double spread,
+                                     std::uint64_t participant);
+
 /// The operator's phase.
 enum class OperatorPhase { kReach, kAlign, kDescend, kPush, kLift, kDone };
 const char* ToString(OperatorPhase phase);
