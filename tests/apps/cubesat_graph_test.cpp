@@ -40,6 +40,26 @@ TEST(CubesatGraph, CentreTrialWithVisionCorrectedFixtureMates) {
   }
 }
 
+// The seed is the participant and the operator's noise: with the participants all alike, two
+// seeds still differ by what the operator sees (a regression: the seed once never reached it).
+TEST(CubesatGraph, SeedReachesTheOperator) {
+  CubesatScenario s = Scenario("centre");
+  s.participant_spread = 0.0;
+  s.seed = 1;
+  const CubesatRunResult a = RunCubesatTrial(s);
+  s.seed = 2;
+  const CubesatRunResult b = RunCubesatTrial(s);
+  EXPECT_TRUE(a.trial.success);
+  EXPECT_TRUE(b.trial.success);
+  EXPECT_NE(a.trial.force_mean_n, b.trial.force_mean_n);
+  // With a spread, seed 2 is another person; spread 0 is the mean person for every seed.
+  s.participant_spread = 0.2;
+  const sim::TeleopOperatorConfig p2 = CubesatParticipant(s);
+  EXPECT_NE(p2.reaction_latency_s, s.loop.op.reaction_latency_s);
+  s.participant_spread = 0.0;
+  EXPECT_EQ(CubesatParticipant(s).hand_stiffness_n_per_m, s.loop.op.hand_stiffness_n_per_m);
+}
+
 // The ablation: placing the target with the pose at arrival instead of at the image stamp makes
 // the world target move with the arm, so it oscillates / drifts more.
 TEST(CubesatGraph, FrontTrialWithVispServoFixtureMates) {

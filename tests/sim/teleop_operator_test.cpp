@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "vsfix/core/error.h"
 
@@ -93,6 +95,35 @@ TEST(TeleopOperator, YieldsToAGuideAcrossItsReachAndStillArrives) {
   // Both end on the hover: what was let through during the reach decays once it is over.
   EXPECT_LT(stiff.arrival_error_m, 1e-3);
   EXPECT_LT(yielding.arrival_error_m, 1e-3);
+}
+
+// A population drawn with spread s: each parameter's median is the mean person's and its
+// coefficient of variation is s (log-normal), independently of the others.
+TEST(DrawParticipant, SpreadIsTheCoefficientOfVariation) {
+  const TeleopOperatorConfig mean;
+  constexpr double kSpread = 0.2;
+  constexpr int kPeople = 4000;
+  std::vector<double> stiffness, speed;
+  for (int i = 0; i < kPeople; ++i) {
+    const TeleopOperatorConfig p = DrawParticipant(mean, kSpread, static_cast<std::uint64_t>(i));
+    EXPECT_NO_THROW(p.Validate());
+    stiffness.push_back(p.hand_stiffness_n_per_m / mean.hand_stiffness_n_per_m);
+    speed.push_back(p.reach_mean_speed_m_per_s / mean.reach_mean_speed_m_per_s);
+  }
+  for (std::vector<double>* v : {&stiffness, &speed}) {
+    double m = 0.0, m2 = 0.0;
+    for (double x : *v) m += x / kPeople;
+    for (double x : *v) m2 += (x - m) * (x - m) / (kPeople - 1);
+    std::nth_element(v->begin(), v->begin() + kPeople / 2, v->end());
+    // Standard errors with 4000 people: ~0.3 % on the median, ~2 % relative on the CV.
+    EXPECT_NEAR((*v)[kPeople / 2], 1.0, 0.015);
+    EXPECT_NEAR(std::sqrt(m2) / m, kSpread, 0.02);
+  }
+  // Same number, same person; spread 0, the mean person; out of range, an error.
+  EXPECT_EQ(DrawParticipant(mean, kSpread, 7).hand_damping_n_s_per_m,
+            DrawParticipant(mean, kSpread, 7).hand_damping_n_s_per_m);
+  EXPECT_EQ(DrawParticipant(mean, 0.0, 7).visual_gain_per_s, mean.visual_gain_per_s);
+  EXPECT_THROW(DrawParticipant(mean, -0.1, 7), core::InputError);
 }
 
 TEST(TeleopOperatorConfig, RejectsANegativeYieldRate) {
