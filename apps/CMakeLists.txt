@@ -15,10 +15,16 @@ target_link_libraries(vsfix_apps_micron PUBLIC vsfix::core vsfix::datasets vsfix
                                                vsfix::registration vsfix::perception vsfix::sim)
 target_compile_options(vsfix_apps_micron PRIVATE -Wall -Wextra -Wpedantic)
 
+# Statistics of the studies' reports (Boost.Math distributions, header-only).
+add_library(vsfix_study_report STATIC study_report.cpp)
+target_include_directories(vsfix_study_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(vsfix_study_report PRIVATE -Wall -Wextra -Wpedantic)
+
 add_executable(vsfix main.cpp dataset_commands.cpp eval_apriltag.cpp eval_stereo.cpp
                      experiment_micron.cpp experiment_registration.cpp cubesat_commands.cpp
-                     plotting.cpp replay.cpp parallel_trials.cpp study_report.cpp)
-target_link_libraries(vsfix PRIVATE vsfix_apps_micron vsfix_cubesat_scenario vsfix::core
+                     plotting.cpp replay.cpp parallel_trials.cpp)
+target_link_libraries(vsfix PRIVATE vsfix_apps_micron vsfix_cubesat_scenario vsfix_study_report
+                                    vsfix::core
                                     vsfix::datasets vsfix::fixtures vsfix::registration
                                     vsfix::perception vsfix::sim opencv_imgcodecs opencv_imgproc
                                     CLI11::CLI11)

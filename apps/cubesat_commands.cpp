@@ -14,6 +14,7 @@
 #include <numbers>
 #include <random>
 #include <sstream>
+#include <string_view>
 #include <thread>
 
 #include "commands.h"
@@ -438,6 +439,122 @@ int RunCubesatReplay(const CubesatReplayOptions& options) {
   return kExitOk;
 }
 
+namespace {
+
+// 000 Table I and section V-D: repeated-measures ANOVA of Vision-Corrected vs Static Position
+// (factor "scenario") x the 5 perturbations, participants = trials (each seed is one simulated
+// participant in every cell, as in the paper's within-subject design), and Cohen's d.
+struct PaperEffect {
+  double F;
+  int df2;  // with the paper's 9 participants
+  const char* p;
+};
+struct PaperRow {
+  const char* name;   // JSON key part
+  const char* label;  // printed
+  PaperEffect scenario, perturbation, interaction;
+  double cohens_d;
+};
+constexpr PaperRow kTableOne[] = {
+    {"completion_time_s",
+     "completion time",
+     {5.33, 8, "< .05"},
+     {3.39, 32, "< .05"},
+     {1.76, 32, "> .05"},
+     0.62},
+    {"force_mean_n",
+     "teleop. force",
+     {223.96, 8, "< .001"},
+     {11.23, 32, "< .05"},
+     {13.68, 32, "< .001"},
+     1.3},
+    {"torque_mean_nm",
+     "teleop. torque",
+     {195.27, 8, "< .001"},
+     {33.31, 32, "< .001"},
+     {68.01, 32, "< .001"},
+     1.1},
+};
+
+template <typename Job>
+void PrintTableOneBesideThePaper(const std::vector<Job>& jobs,
+                                 const std::vector<CubesatRunResult>& results,
+                                 std::size_t perturbations, int trials, core::Figures& fig) {
+  constexpr std::size_t kVisionCorrected = 0, kStatic = 1;  // kCubesatConditions order
+  if (trials < 2) {
+    std::cout << "\n000 Table I (repeated-measures ANOVA) needs >= 2 trials per cell; run with "
+                 "--trials 5 or more\n";
+    return;
+  }
+  std::cout << "\n000 Table I beside ours: repeated-measures ANOVA, vision_corrected vs static x "
+            << perturbations << " perturbations, " << trials
+            << " simulated participants (paper: 9)\n"
+            << std::left << std::setw(17) << "dependent" << std::setw(15) << "factor"
+            << std::setw(18) << "paper F (df)" << std::setw(9) << "paper p" << std::setw(18)
+            << "ours F (df)"
+            << "ours p\n";
+  for (const PaperRow& row : kTableOne) {
+    // y[participant][scenario][perturbation]
+    std::vector<std::vector<std::vector<double>>> y(
+        static_cast<std::size_t>(trials),
+        std::vector<std::vector<double>>(2, std::vector<double>(perturbations, 0.0)));
+    for (std::size_t j = 0; j < jobs.size(); ++j) {
+      const Job& job = jobs[j];
+      if (job.ablation_off || (job.condition != kVisionCorrected && job.condition != kStatic)) {
+        continue;
+      }
+      const sim::TrialResult& t = results[j].trial;
+      const std::string_view name = row.name;
+      y[static_cast<std::size_t>(job.trial)][job.condition == kStatic ? 1 : 0][job.perturbation] =
+          name == "completion_time_s" ? t.completion_time_s
+          : name == "force_mean_n"    ? t.force_mean_n
+                                      : t.torque_mean_nm;
+    }
+    const RepeatedMeasuresAnova r = TwoWayRepeatedMeasuresAnova(y);
+    const struct {
+      const char* key;
+      const char* label;
+      const AnovaEffect& ours;
+      const PaperEffect& paper;
+    } effects[] = {{"scenario", "scenario", r.a, row.scenario},
+                   {"perturbation", "perturbation", r.b, row.perturbation},
+                   {"interaction", "scen. x pert.", r.ab, row.interaction}};
+    for (const auto& e : effects) {
+      std::ostringstream paper_f, ours_f, ours_p;
+      paper_f << std::fixed << std::setprecision(2) << e.paper.F << " (" << e.ours.df1 << ", "
+              << e.paper.df2 << ")";
+      ours_f << std::fixed << std::setprecision(2) << e.ours.F << " (" << e.ours.df1 << ", "
+             << e.ours.df2 << ")";
+      ours_p << std::setprecision(2) << e.ours.p;
+      std::cout << std::left << std::setw(17) << (&e == effects ? row.label : "") << std::setw(15)
+                << e.label << std::setw(18) << paper_f.str() << std::setw(9) << e.paper.p
+                << std::setw(18) << ours_f.str() << ours_p.str() << "\n";
+      const std::string key = std::string("anova.") + row.name + "." + e.key + ".";
+      fig.Set(key + "F", e.ours.F);
+      fig.Set(key + "p", e.ours.p);
+      fig.Set(key + "df1", e.ours.df1);
+      fig.Set(key + "df2", e.ours.df2);
+    }
+    // Cohen's d of static - vision_corrected on each participant's mean over the perturbations.
+    std::vector<double> vc, st;
+    for (const auto& person : y) {
+      vc.push_back(Mean(person[0]));
+      st.push_back(Mean(person[1]));
+    }
+    const double d = PairedCohensD(st, vc);
+    fig.Set(std::string("cohens_d.") + row.name, d);
+    std::ostringstream paper_d, ours_d;
+    paper_d << std::fixed << std::setprecision(2) << row.cohens_d;
+    ours_d << std::fixed << std::setprecision(2) << d;
+    std::cout << std::left << std::setw(17) << "" << std::setw(15) << "Cohen's d" << std::setw(27)
+              << paper_d.str() << std::setw(18) << ours_d.str()
+              << "(paired d_z, static - vision_corrected)\n";
+  }
+  std::cout << std::right;
+}
+
+}  // namespace
+
 int RunExperimentCubesat(const ExperimentOptions& options) {
   CubesatScenario base = LoadCubesatScenarioFile(options.scenario, options.set);
   if (options.trials > 0) base.trials = options.trials;
@@ -530,6 +647,7 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
                 << (paper_cell ? "~20 N" : "") << "\n";
     }
   }
+  PrintTableOneBesideThePaper(jobs, results, perturbations.size(), base.trials, fig);
   std::cout << "visp_servo = vision_corrected with the VS fixture replaced by vpServo IBVS on the "
                "connector's 4 corners (servo::VispServoFixture). Its Update allocates on every "
                "call (182 heap allocations per call measured with ViSP 3.5, "

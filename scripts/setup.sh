@@ -8,7 +8,7 @@ PACKAGES=(
   cmake g++ make pkg-config ccache
   libeigen3-dev libopencv-dev libopencv-contrib-dev
   libvisp-dev visp-images-data libapriltag-dev
-  libpcl-dev libceres-dev
+  libpcl-dev libceres-dev libboost-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib
