@@ -251,15 +251,15 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
     correction_W_ -= config_.visual_gain_per_s * dt_ * e_W;
     correction_rot_W_ -= config_.visual_gain_per_s * dt_ * (R_WBbel * acted.rot_B);
   }
-  // Minimum intervention in the reach: accept what pushes the hand across the way to the goal
-  // (felt through the hand, so without the visual latency), keep what is along it.
+  // Minimum intervention in the reach: accept what pushes the hand across the straight line it
+  // planned (felt through the hand, so without the visual latency), keep what is along it.
   const double yield_step = config_.reach_yield_rate_per_s * dt_;
   if (phase_ == OperatorPhase::kReach) {
-    const Eigen::Vector3d goal_W = (X_WB_believed_ * seg_to_ * X_TS_).translation() + correction_W_;
-    const Eigen::Vector3d way_W = goal_W - (X_WTplan_ * X_TS_).translation();
+    const Eigen::Vector3d line_W = X_WB_believed_.linear() * ((seg_to_ * X_TS_).translation() -
+                                                              (seg_from_ * X_TS_).translation());
     const Eigen::Vector3d e_W = alpha_ * (X_IH.translation() - p_IHplan_);  // R_WI = I
-    if (way_W.norm() > config_.align_lateral_m) {
-      const Eigen::Vector3d along = way_W.normalized();
+    if (line_W.norm() > config_.align_lateral_m) {
+      const Eigen::Vector3d along = line_W.normalized();
       yield_W_ += yield_step * (e_W - along * along.dot(e_W));
     }
   } else {
