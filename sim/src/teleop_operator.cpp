@@ -129,8 +129,8 @@ TeleopOperatorConfig DrawParticipant(const TeleopOperatorConfig& mean, double sp
   c.reach_mean_speed_m_per_s *= factor();
   c.visual_gain_per_s *= factor();
   c.push_rate_n_per_s *= factor();
-  // The latency and the gain of one loop: keep the visual loop's phase margin of the mean person
-  // (gain x latency), as a person with a longer reaction corrects more slowly.
+  // Latency and gain belong to one delayed loop: gain x latency is capped at (1 + spread) times
+  // the mean person's, so a slow reactor does not also correct fast (the loop keeps its margin).
   const double loop = mean.visual_gain_per_s * mean.reaction_latency_s;
   if (c.visual_gain_per_s * c.reaction_latency_s > loop * (1.0 + spread)) {
     c.visual_gain_per_s = loop * (1.0 + spread) / c.reaction_latency_s;

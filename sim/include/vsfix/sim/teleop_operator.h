@@ -72,10 +72,12 @@ struct TeleopOperatorConfig {
   double reach_min_duration_s = 1.0;
   /// Minimum intervention during the reach (Todorov and Jordan 2002): the path's shape does not
   /// matter for the task, only where it ends, so the operator does not fight a guidance force
-  /// that bends it. The hand's deviation from its plan felt across the remaining way to the goal
-  /// is folded into the plan at this rate (1/s; 0 = fights every deviation, the stiff reach).
-  /// An estimate: about the inverse of a visuomotor reaction time. Outside the reach the folded
-  /// offset decays at the same rate (lining up and descending, every error matters).
+  /// that bends it. The hand's deviation from its plan across the straight line it planned is
+  /// folded into the plan at this rate (1/s; 0 = fights every deviation, the stiff reach). An
+  /// estimate, of the order of the arm's long-latency response (~0.1 s), whose resistance to a
+  /// push is known to follow the instruction given ("let it move you", Hammond 1956). Outside the
+  /// reach the folded offset decays at the same rate (lining up and descending, every error
+  /// matters).
   double reach_yield_rate_per_s = 10.0;
   double hover_height_m = 0.02;     ///< pauses 2 cm above the connector to line it up
   double descent_duration_s = 1.5;  ///< minimum-jerk descent from the hover to the face
