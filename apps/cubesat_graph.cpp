@@ -8,6 +8,7 @@
 #include <memory>
 #include <mutex>
 #include <numbers>
+#include <sstream>
 #include <thread>
 
 #include "vsfix/core/clock.h"
@@ -60,6 +61,14 @@ struct FrameTruth {
 };
 
 // --- nodes ---
+
+// A double as core::FailField prints it (stream default: -5, 0.001, 1e+30), not std::to_string's
+// fixed six decimals.
+std::string Shortest(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
 
 // The loop of one trial: the scenario's seed drives the participant and the operator's noise.
 sim::CubesatLoopConfig TrialLoop(const CubesatScenario& s) {
@@ -583,12 +592,12 @@ CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
   s.loop.timeout_s = cfg.GetDouble("timeout_s", s.loop.timeout_s);
   const auto positive = [](const core::Config& c, const std::string& key, double fallback) {
     const double v = c.GetDouble(key, fallback);
-    if (!(v > 0.0) || !std::isfinite(v)) c.Fail(key, "must be > 0, got " + std::to_string(v));
+    if (!(v > 0.0) || !std::isfinite(v)) c.Fail(key, "must be > 0, got " + Shortest(v));
     return v;
   };
   const auto non_negative = [](const core::Config& c, const std::string& key, double fallback) {
     const double v = c.GetDouble(key, fallback);
-    if (!(v >= 0.0) || !std::isfinite(v)) c.Fail(key, "must be >= 0, got " + std::to_string(v));
+    if (!(v >= 0.0) || !std::isfinite(v)) c.Fail(key, "must be >= 0, got " + Shortest(v));
     return v;
   };
   if (cfg.Has("camera")) {
