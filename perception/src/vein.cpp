@@ -558,6 +558,37 @@ VeinResult VeinTracker::Update(const cv::Mat& left, const cv::Mat& right) {
     }
   };
 
+  // Visible-length check: the stored vein may project onto red pixels everywhere and still not be
+  // measured everywhere (samples near a hidden end drop out of the triangulation, and the fit
+  // then ends early or extrapolates). A stored sample counts as measured when a measured point
+  // lies nearest to it or to a neighbour within two measured spacings (by index along the stored
+  // vein, so a small motion of the vein does not matter); what is not measured is treated as
+  // hidden and filled from the stored vein below.
+  if (reference_curve_) {
+    const std::size_t n = reference_points_.size();
+    std::vector<std::uint8_t> measured_near(n, 0);
+    const int reach = static_cast<int>(
+        std::ceil(2.0 * static_cast<double>(n) / static_cast<double>(measured.size())));
+    for (const Eigen::Vector3d& q : measured) {
+      std::size_t nearest = 0;
+      double best = 1e300;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double d = (reference_points_[i] - q).squaredNorm();
+        if (d < best) best = d, nearest = i;
+      }
+      const std::size_t lo = nearest > static_cast<std::size_t>(reach) ? nearest - reach : 0;
+      const std::size_t hi = std::min(n - 1, nearest + static_cast<std::size_t>(reach));
+      for (std::size_t i = lo; i <= hi; ++i) measured_near[i] = 1;
+    }
+    int kept = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      reference_seen[i] = reference_seen[i] && measured_near[i];
+      kept += reference_seen[i];
+    }
+    visible_fraction =
+        std::min(visible_fraction, static_cast<double>(kept) / static_cast<double>(n));
+  }
+
   const bool unbroken = det_L.pieces == 1 && det_R.pieces == 1;
   if ((reference_curve_ && visible_fraction >= config_.unoccluded_fraction) ||
       (!reference_curve_ && unbroken)) {

@@ -129,6 +129,25 @@ TEST_F(MicronVision, HardFixtureFromVisionTracksTheTrueVeinAsWellAsTheGroundTrut
   EXPECT_LT(vision.max_3d_m, gt.max_3d_m + kTaskMaxMarginM);
 }
 
+// The trial where the tool sat near the vein's start while an update looked fully visible (the
+// stored vein projected onto red pixels everywhere) yet was not measured to that end: stored as
+// the reference, it was 148 um off there. The visible-length check now treats the unmeasured end
+// as hidden and fills it from the stored vein.
+TEST_F(MicronVision, AnUpdateMissingAnEndIsFilledNotStored) {
+  const sim::MicronTask task = VeinTask(GroundTruthSampleFixture());
+  constexpr std::uint64_t kSeed = 6;
+  MicronVisionSource source(*scope_, *truth_, Vision(), kSeed);
+  sim::RunMicronTrial(task, sim::MicronCondition::kShelving, sim::MicronTrialConfig{}, kSeed,
+                      &source);
+  const MicronVisionStats& st = source.stats();
+  std::printf("shelving seed 6: %lld updates (%lld filled), fixture RMS %.1f um, max %.1f um\n",
+              static_cast<long long>(st.vein_updates), static_cast<long long>(st.vein_filled),
+              st.VeinRms() * 1e6, st.vein_max * 1e6);
+  EXPECT_EQ(st.vein_failed, 0);
+  EXPECT_LT(st.VeinRms(), kFixtureRmsTolM);
+  EXPECT_LT(st.vein_max, kFixtureMaxTolM);
+}
+
 std::string ReadFile(const fs::path& path) {
   std::ifstream in(path);
   std::stringstream s;

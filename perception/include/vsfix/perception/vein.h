@@ -19,8 +19,10 @@
 // Occlusion (003: "the initial unoccluded spline representation is stored. When occlusion of the
 // vein is detected, ICP is used to register the occluded vein with the initial vein and fill in
 // occluded parts"): the tracker keeps the last unoccluded 3D vein. Each frame it projects that
-// reference into both images; the fraction of it lying on detected vein pixels is the visible
-// fraction. Below `unoccluded_fraction`, the visible 3D points are registered to the reference
+// reference into both images; the fraction of it lying on detected vein pixels, and measured
+// there (a triangulated point nearest to it or to a neighbour: a visible-length check, as a vein
+// end under the tool can still project onto red pixels), is the visible fraction. Below
+// `unoccluded_fraction`, the visible 3D points are registered to the reference
 // with registration::IcpAlign (PCL point-to-point ICP) and the hidden part is filled with the
 // reference moved by the ICP transform.
 
