@@ -14,7 +14,6 @@
 #include <numbers>
 #include <random>
 #include <sstream>
-#include <string_view>
 #include <thread>
 
 #include "commands.h"
@@ -452,24 +451,28 @@ struct PaperEffect {
 struct PaperRow {
   const char* name;   // JSON key part
   const char* label;  // printed
+  double sim::TrialResult::*value;
   PaperEffect scenario, perturbation, interaction;
   double cohens_d;
 };
 constexpr PaperRow kTableOne[] = {
     {"completion_time_s",
      "completion time",
+     &sim::TrialResult::completion_time_s,
      {5.33, 8, "< .05"},
      {3.39, 32, "< .05"},
      {1.76, 32, "> .05"},
      0.62},
     {"force_mean_n",
      "teleop. force",
+     &sim::TrialResult::force_mean_n,
      {223.96, 8, "< .001"},
      {11.23, 32, "< .05"},
      {13.68, 32, "< .001"},
      1.3},
     {"torque_mean_nm",
      "teleop. torque",
+     &sim::TrialResult::torque_mean_nm,
      {195.27, 8, "< .001"},
      {33.31, 32, "< .001"},
      {68.01, 32, "< .001"},
@@ -503,12 +506,8 @@ void PrintTableOneBesideThePaper(const std::vector<Job>& jobs,
       if (job.ablation_off || (job.condition != kVisionCorrected && job.condition != kStatic)) {
         continue;
       }
-      const sim::TrialResult& t = results[j].trial;
-      const std::string_view name = row.name;
       y[static_cast<std::size_t>(job.trial)][job.condition == kStatic ? 1 : 0][job.perturbation] =
-          name == "completion_time_s" ? t.completion_time_s
-          : name == "force_mean_n"    ? t.force_mean_n
-                                      : t.torque_mean_nm;
+          results[j].trial.*row.value;
     }
     const RepeatedMeasuresAnova r = TwoWayRepeatedMeasuresAnova(y);
     const struct {
