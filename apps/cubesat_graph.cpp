@@ -621,6 +621,8 @@ CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
     const core::Config c = cfg.Section("connector");
     s.scene.connector_width_m = positive(c, "width_m", s.scene.connector_width_m);
     s.scene.connector_height_m = positive(c, "height_m", s.scene.connector_height_m);
+    s.scene.connector_corner_radius_m =
+        non_negative(c, "corner_radius_m", s.scene.connector_corner_radius_m);
   }
   if (cfg.Has("in_hand")) {
     const core::Config c = cfg.Section("in_hand");
@@ -715,6 +717,7 @@ datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& s) {
   target.X_WO_nominal = s.loop.X_WB_twin * FlipX();
   target.params["width_m"] = s.scene.connector_width_m;
   target.params["height_m"] = s.scene.connector_height_m;
+  target.params["corner_radius_m"] = s.scene.connector_corner_radius_m;
   info.objects.push_back(target);
   datasets::ObjectInfo subsystem;
   subsystem.name = "subsystem";

@@ -24,6 +24,7 @@ camera:                       # in-hand pinhole camera: 0.2 mm/px at 10 cm (000 
 connector:                    # both connectors (the same part)
   width_m: 0.024
   height_m: 0.006
+  corner_radius_m: 0.0005     # rendered housings have rounded corners; the detector assumes sharp
 
 in_hand:                      # true displacement of the grasped subsystem in the centring gripper
   dz_m: 0.001                 # along camera z

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -25,6 +26,15 @@ void CheckGray(const std::string& field, double v) {
 // Anti-aliased coverage from a signed distance in pixels (positive inside).
 inline float Coverage(double signed_distance_px) {
   return static_cast<float>(std::clamp(0.5 + signed_distance_px, 0.0, 1.0));
+}
+
+// Signed distance (m, positive inside) to a box of half sizes (hx, hy) centred at the origin with
+// corners rounded to radius r (r <= min(hx, hy); r = 0 is BoxDistance of the same box).
+inline double RoundedBoxDistance(double a, double b, double hx, double hy, double r) {
+  const double qx = std::abs(a) - (hx - r), qy = std::abs(b) - (hy - r);
+  // Beside a corner's disc the nearest edge is straight (no square root there).
+  if (qx <= 0.0 || qy <= 0.0) return r - std::max(qx, qy);
+  return r - std::sqrt(qx * qx + qy * qy);
 }
 
 // Signed distance (m, positive inside) to an axis-aligned box [x0, x1] x [y0, y1].
@@ -170,6 +180,11 @@ void CubesatSceneConfig::Validate() const {
   if (!Positive(connector_height_m)) {
     core::FailField("cubesat.scene.connector_height_m", "> 0", connector_height_m);
   }
+  if (!(connector_corner_radius_m >= 0.0 &&
+        connector_corner_radius_m <= 0.5 * std::min(connector_width_m, connector_height_m))) {
+    core::FailField("cubesat.scene.connector_corner_radius_m", "in [0, half the connector height]",
+                    connector_corner_radius_m);
+  }
   if (!Positive(pcb_width_m)) core::FailField("cubesat.scene.pcb_width_m", "> 0", pcb_width_m);
   if (!Positive(pcb_height_m)) core::FailField("cubesat.scene.pcb_height_m", "> 0", pcb_height_m);
   if (!Positive(hole_diameter_m))
@@ -223,6 +238,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
   const double hw = 0.5 * c.connector_width_m;
   const double hh = 0.5 * c.connector_height_m;
   const double hr = 0.5 * c.hole_diameter_m;
+  const double rc = c.connector_corner_radius_m;
   const double f_px = 0.5 * (cam.fx_px + cam.fy_px);
 
   // Image corners of the target connector and its projected area (the visible fraction is the
@@ -246,7 +262,9 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
     }
     if (in_front) {
       truth.target_corners_px = corners_px;
-      target_area_px = PolygonArea(corners_px);
+      // The rounded corners take (4 - pi) r^2 of the housing's area.
+      target_area_px =
+          PolygonArea(corners_px) * (1.0 - (4.0 - std::numbers::pi) * rc * rc / (4.0 * hw * hh));
     }
   }
 
@@ -354,6 +372,12 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
     auto outside = [&](const std::array<double, 4>& f, double a0, double a1, double b0, double b1) {
       return f[1] < a0 - edge_m || f[0] > a1 + edge_m || f[3] < b0 - edge_m || f[2] > b1 + edge_m;
     };
+    // Fully inside a connector centred at (x, y): inside one of the two rectangles whose union is
+    // the rounded housing without its four corner discs (blocks there are shaded per pixel).
+    auto inside_connector = [&](const std::array<double, 4>& f, double x, double y) {
+      return inside(f, x - hw + rc, x + hw - rc, y - hh, y + hh) ||
+             inside(f, x - hw, x + hw, y - hh + rc, y + hh - rc);
+    };
     // The one value of the pixel block [u0, u1] x [v0, v1], or -1 when an edge may cross it and
     // it must be shaded per pixel. `target` is set when the block shows the target connector
     // unhidden (its pixels count towards the visible fraction).
@@ -371,20 +395,20 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
             inside(f, pcb_x0, pcb_x1, pcb_y0, pcb_y1)) {
           return pcb_gray;
         }
-        if (inside(f, -hw, hw, -hh, hh)) return conn_gray;
+        if (inside_connector(f, 0.0, 0.0)) return conn_gray;
         if (!outside(f, sub_a0, sub_a1, sub_b0, sub_b1)) return -1;
       }
       const Seen back_seen = footprint(back, u0, v0, u1, v1, f);
       if (back_seen == kHorizon) return -1;
       if (back_seen == kMissed || outside(f, -L, L, -L, L)) return bg_gray;
       if (!inside(f, -L, L, -L, L)) return -1;
-      if (inside(f, -hw, hw, -hh, hh)) {
+      if (inside_connector(f, 0.0, 0.0)) {
         target = true;
         return conn_gray;
       }
       bool conn_clear = outside(f, -hw, hw, -hh, hh);
       for (const Eigen::Vector2d& o : c.other_connectors_B) {
-        if (inside(f, o.x() - hw, o.x() + hw, o.y() - hh, o.y() + hh)) return conn_gray;
+        if (inside_connector(f, o.x(), o.y())) return conn_gray;
         conn_clear = conn_clear && outside(f, o.x() - hw, o.x() + hw, o.y() - hh, o.y() + hh);
       }
       return conn_clear ? board_gray : -1.0f;
@@ -441,7 +465,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
           const double a = t * (rs.ea0 + rs.eau * u) - rs.exo;
           const double b = t * (rs.eb0 + rs.ebu * u) - rs.eyo;
           if (a > sub_a0 && a < sub_a1 && b > sub_b0 && b < sub_b1) {
-            const float conn = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
+            const float conn = Coverage(RoundedBoxDistance(a, b, hw, hh, rc) * px_per_m);
             const float pcb =
                 Coverage(BoxDistance(a, b, pcb_x0, pcb_x1, pcb_y0, pcb_y1) * px_per_m);
             sub_alpha = std::max(conn, pcb);
@@ -469,13 +493,13 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
           const float board = Coverage(BoxDistance(a, b, -L, L, -L, L) * px_per_m);
           float target = 0.0f, conn = 0.0f;
           if (std::abs(a) < hw + grow && std::abs(b) < hh + grow) {
-            target = Coverage(BoxDistance(a, b, -hw, hw, -hh, hh) * px_per_m);
+            target = Coverage(RoundedBoxDistance(a, b, hw, hh, rc) * px_per_m);
             conn = target;
           }
           for (const Eigen::Vector2d& o : c.other_connectors_B) {
             const double da = a - o.x(), db = b - o.y();
             if (std::abs(da) > hw + grow || std::abs(db) > hh + grow) continue;
-            conn = std::max(conn, Coverage(BoxDistance(da, db, -hw, hw, -hh, hh) * px_per_m));
+            conn = std::max(conn, Coverage(RoundedBoxDistance(da, db, hw, hh, rc) * px_per_m));
           }
           const float plane = bg_gray + (board_gray - bg_gray) * board;
           back_color = plane + (conn_gray - plane) * conn;

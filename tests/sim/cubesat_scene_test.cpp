@@ -47,9 +47,15 @@ Hit PointSample(const CubesatSceneConfig& c, const CubesatGroundTruth& t, double
   auto in_box = [](const Eigen::Vector2d& p, double cx, double cy, double hx, double hy) {
     return std::abs(p.x() - cx) < hx && std::abs(p.y() - cy) < hy;
   };
+  // A connector housing: the box without what its rounded corners cut off.
+  const double r = c.connector_corner_radius_m;
+  auto in_connector = [&](const Eigen::Vector2d& p, double cx, double cy) {
+    const double dx = std::abs(p.x() - cx) - (hw - r), dy = std::abs(p.y() - cy) - (hh - r);
+    return in_box(p, cx, cy, hw, hh) && (dx <= 0.0 || dy <= 0.0 || dx * dx + dy * dy < r * r);
+  };
   Eigen::Vector2d ab;
   if (meet(t.X_CS, ab)) {
-    if (in_box(ab, 0.0, 0.0, hw, hh)) return {c.connector_gray, false};
+    if (in_connector(ab, 0.0, 0.0)) return {c.connector_gray, false};
     if (std::abs(ab.x()) < 0.5 * c.pcb_width_m && ab.y() < 0.0 && ab.y() > -c.pcb_height_m) {
       for (const Eigen::Vector2d& h : c.holes_S) {
         if ((ab - h).norm() < 0.5 * c.hole_diameter_m) return {c.hole_gray, false};
@@ -58,9 +64,9 @@ Hit PointSample(const CubesatSceneConfig& c, const CubesatGroundTruth& t, double
     }
   }
   if (meet(t.X_CB, ab)) {
-    if (in_box(ab, 0.0, 0.0, hw, hh)) return {c.connector_gray, true};
+    if (in_connector(ab, 0.0, 0.0)) return {c.connector_gray, true};
     for (const Eigen::Vector2d& o : c.other_connectors_B) {
-      if (in_box(ab, o.x(), o.y(), hw, hh)) return {c.connector_gray, false};
+      if (in_connector(ab, o.x(), o.y())) return {c.connector_gray, false};
     }
     const double L = c.backplane_half_size_m;
     if (in_box(ab, 0.0, 0.0, L, L)) return {c.backplane_gray, false};
@@ -116,35 +122,40 @@ const std::vector<View>& Views() {
 // Every pixel at least a pixel clear of any edge (the same surface under its centre and under
 // eight points one pixel around it) must show exactly that surface's grey value.
 TEST(CubesatScene, PixelsClearOfEdgesShowTheirSurfaceExactly) {
-  const CubesatSceneConfig config = SharpConfig();
-  const CubesatScene scene(config);
-  for (const View& view : Views()) {
-    const CubesatFrame f =
-        scene.Render(ToolPose(config, view), TargetX_WB(), view.in_hand, core::Stamp{}, 1);
-    ASSERT_EQ(f.image.type(), CV_8UC1);
-    int checked = 0, wrong = 0;
-    for (int v = 0; v < f.image.rows; ++v) {
-      for (int u = 0; u < f.image.cols; ++u) {
-        const Hit centre = PointSample(config, f.truth, u, v);
-        bool uniform = true;
-        for (int k = 0; k < 9 && uniform; ++k) {
-          const Hit h = PointSample(config, f.truth, u + (k % 3 - 1), v + (k / 3 - 1));
-          uniform = h.gray == centre.gray && h.target == centre.target;
-        }
-        if (!uniform) continue;
-        ++checked;
-        const int expected = static_cast<int>(std::lround(centre.gray));
-        if (f.image.at<std::uint8_t>(v, u) != expected) {
-          if (++wrong <= 3) {
-            ADD_FAILURE() << view.name << ": pixel (" << u << ", " << v << ") is "
-                          << int{f.image.at<std::uint8_t>(v, u)} << ", expected " << expected;
+  for (const double radius : {0.0, CubesatSceneConfig{}.connector_corner_radius_m,
+                              0.5 * CubesatSceneConfig{}.connector_height_m}) {
+    CubesatSceneConfig config = SharpConfig();
+    config.connector_corner_radius_m = radius;
+    const CubesatScene scene(config);
+    for (const View& view : Views()) {
+      const CubesatFrame f =
+          scene.Render(ToolPose(config, view), TargetX_WB(), view.in_hand, core::Stamp{}, 1);
+      ASSERT_EQ(f.image.type(), CV_8UC1);
+      int checked = 0, wrong = 0;
+      for (int v = 0; v < f.image.rows; ++v) {
+        for (int u = 0; u < f.image.cols; ++u) {
+          const Hit centre = PointSample(config, f.truth, u, v);
+          bool uniform = true;
+          for (int k = 0; k < 9 && uniform; ++k) {
+            const Hit h = PointSample(config, f.truth, u + (k % 3 - 1), v + (k / 3 - 1));
+            uniform = h.gray == centre.gray && h.target == centre.target;
+          }
+          if (!uniform) continue;
+          ++checked;
+          const int expected = static_cast<int>(std::lround(centre.gray));
+          if (f.image.at<std::uint8_t>(v, u) != expected) {
+            if (++wrong <= 3) {
+              ADD_FAILURE() << view.name << ", corner radius " << radius << ": pixel (" << u << ", "
+                            << v << ") is " << int{f.image.at<std::uint8_t>(v, u)} << ", expected "
+                            << expected;
+            }
           }
         }
       }
+      EXPECT_EQ(wrong, 0) << view.name << ", corner radius " << radius;
+      // Not vacuous: most of the image is clear of edges.
+      EXPECT_GT(checked, f.image.rows * f.image.cols * 8 / 10) << view.name;
     }
-    EXPECT_EQ(wrong, 0) << view.name;
-    // Not vacuous: most of the image is clear of edges.
-    EXPECT_GT(checked, f.image.rows * f.image.cols * 8 / 10) << view.name;
   }
 }
 
@@ -169,7 +180,10 @@ TEST(CubesatScene, VisibleFractionMatchesASupersampledCount) {
       v0 = std::min(v0, p[i].y());
       v1 = std::max(v1, p[i].y());
     }
-    area = 0.5 * std::abs(area);
+    // The housing's rounded corners take (4 - pi) r^2 of the rectangle.
+    const double hw = 0.5 * config.connector_width_m, hh = 0.5 * config.connector_height_m;
+    const double r = config.connector_corner_radius_m;
+    area = 0.5 * std::abs(area) * (1.0 - (4.0 - std::numbers::pi) * r * r / (4.0 * hw * hh));
     ASSERT_GT(area, 100.0) << view.name;
     double hits = 0.0;
     const int ua = std::max(0, static_cast<int>(std::floor(u0)) - 1);

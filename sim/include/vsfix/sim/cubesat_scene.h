@@ -64,6 +64,9 @@ struct CubesatSceneConfig {
   // Connectors: the in-hand S and every target B have this size.
   double connector_width_m = 0.024;   ///< long side, along x of S / B
   double connector_height_m = 0.006;  ///< short side, along y of S / B
+  /// Corner radius of the connector housings (moulded parts are not sharp; the detector does not
+  /// know it). 0 = sharp rectangles.
+  double connector_corner_radius_m = 0.0005;
 
   // Grasped subsystem: a flat white PCB whose near edge carries the connector S, lying in S's
   // z = 0 plane and extending towards -y of S (the top of the image) from S's centre line.
