@@ -682,7 +682,7 @@ CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
     o.lateral_noise_m = non_negative(c, "lateral_noise_m", o.lateral_noise_m);
     o.reach_mean_speed_m_per_s =
         positive(c, "reach_mean_speed_m_per_s", o.reach_mean_speed_m_per_s);
-    o.reach_yield_rate_per_s = non_negative(c, "reach_yield_rate_per_s", o.reach_yield_rate_per_s);
+    o.yield_rate_per_s = non_negative(c, "yield_rate_per_s", o.yield_rate_per_s);
     s.participant_spread = non_negative(c, "participant_spread", s.participant_spread);
   }
   cfg.RejectUnknownKeys();

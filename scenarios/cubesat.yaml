@@ -61,4 +61,4 @@ operator:                     # human-motor parameters, not fitted to the paper
   lateral_noise_m: 0.0001
   reach_mean_speed_m_per_s: 0.05
   participant_spread: 0.2     # between-person CV of latency, hand impedance, speed, gains (0 = all alike)
-  reach_yield_rate_per_s: 10  # lets guidance bend the reach's path (minimum intervention); 0 = stiff
+  yield_rate_per_s: 10        # goes with guidance that does not hurt the task (reach path, helping push); 0 = stiff

@@ -158,7 +158,11 @@ bool CubesatLoop::Tick() {
   feedback_sum_ += f_fb_I.norm();
   result_.force_peak_n = std::max(result_.force_peak_n, f);
   result_.torque_peak_nm = std::max(result_.torque_peak_nm, tau);
-  if (!timing_ && mate.height_m <= config_.completion_start_height_m) {
+  // The manipulation phase starts 2 cm above (000 section V-C): when the connector gets there, or
+  // when the operator ends its reach at what it takes for 2 cm (its hover may sit a little above,
+  // and timing from its descent would leave out the lining up).
+  if (!timing_ && (mate.height_m <= config_.completion_start_height_m ||
+                   operator_.phase() != OperatorPhase::kReach)) {
     timing_ = true;
     completion_start_s_ = t;
   }

@@ -82,8 +82,8 @@ void TeleopOperatorConfig::Validate() const {
   if (!Positive(reach_min_duration_s)) {
     core::FailField("operator.reach_min_duration_s", "> 0", reach_min_duration_s);
   }
-  if (!NonNegative(reach_yield_rate_per_s) || reach_yield_rate_per_s * 1.0 / rate_hz > 1.0) {
-    core::FailField("operator.reach_yield_rate_per_s", "in [0, rate_hz]", reach_yield_rate_per_s);
+  if (!NonNegative(yield_rate_per_s) || yield_rate_per_s * 1.0 / rate_hz > 1.0) {
+    core::FailField("operator.yield_rate_per_s", "in [0, rate_hz]", yield_rate_per_s);
   }
   if (!Positive(hover_height_m)) core::FailField("operator.hover_height_m", "> 0", hover_height_m);
   if (!Positive(descent_duration_s))
@@ -251,9 +251,9 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
     correction_W_ -= config_.visual_gain_per_s * dt_ * e_W;
     correction_rot_W_ -= config_.visual_gain_per_s * dt_ * (R_WBbel * acted.rot_B);
   }
-  // Minimum intervention in the reach: accept what pushes the hand across the straight line it
+  // Minimum intervention. In the reach: accept what pushes the hand across the straight line it
   // planned (felt through the hand, so without the visual latency), keep what is along it.
-  const double yield_step = config_.reach_yield_rate_per_s * dt_;
+  const double yield_step = config_.yield_rate_per_s * dt_;
   if (phase_ == OperatorPhase::kReach) {
     const Eigen::Vector3d line_W = X_WB_believed_.linear() * ((seg_to_ * X_TS_).translation() -
                                                               (seg_from_ * X_TS_).translation());
@@ -262,8 +262,19 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
       const Eigen::Vector3d along = line_W.normalized();
       yield_W_ += yield_step * (e_W - along * along.dot(e_W));
     }
-  } else {
-    yield_W_ -= yield_step * yield_W_;
+  } else if (near && acted.valid && frames_taken_ > delay_frames_ &&
+             acted.lateral_B.norm() > config_.align_lateral_m) {
+    // Lining up, while it still sees itself misaligned: go with a push that moves the connector
+    // where it sees it should go (a fixture that helps), not with one that does not; only in B's
+    // plane (the height is its own). Within its alignment tolerance it no longer yields, so the
+    // noise of what it sees cannot ratchet the plan towards a fixture that pulls the wrong way.
+    const Eigen::Vector3d z_W = R_WBbel.col(2);
+    const Eigen::Vector3d e_W = alpha_ * (X_IH.translation() - p_IHplan_);  // R_WI = I
+    const Eigen::Vector3d push_W = e_W - z_W * z_W.dot(e_W);
+    const Eigen::Vector3d wanted_W =
+        -(R_WBbel * Eigen::Vector3d(acted.lateral_B.x(), acted.lateral_B.y(), 0.0));
+    const double agree = push_W.norm() > 0.0 ? push_W.normalized().dot(wanted_W.normalized()) : 0.0;
+    if (agree > 0.0) yield_W_ += yield_step * agree * push_W;
   }
   const bool looks_aligned = acted.valid && acted.lateral_B.norm() < config_.align_lateral_m &&
                              acted.rot_B.cwiseAbs().maxCoeff() < config_.align_yaw_rad;

@@ -36,7 +36,7 @@ struct ReachRun {
 // reaches, a spring pulls the handle towards a line parallel to its straight path, 1 cm across.
 ReachRun ReachUnderGuide(double yield_rate_per_s) {
   TeleopOperatorConfig config;
-  config.reach_yield_rate_per_s = yield_rate_per_s;
+  config.yield_rate_per_s = yield_rate_per_s;
   config.lateral_noise_m = 0.0;
   config.yaw_noise_rad = 0.0;
   config.tilt_noise_rad = 0.0;
@@ -80,7 +80,7 @@ ReachRun ReachUnderGuide(double yield_rate_per_s) {
 // holding it) instead of being fought, and where the reach ends is unchanged.
 TEST(TeleopOperator, YieldsToAGuideAcrossItsReachAndStillArrives) {
   const ReachRun stiff = ReachUnderGuide(0.0);
-  const ReachRun yielding = ReachUnderGuide(TeleopOperatorConfig{}.reach_yield_rate_per_s);
+  const ReachRun yielding = ReachUnderGuide(TeleopOperatorConfig{}.yield_rate_per_s);
   std::printf(
       "guide force 60 %% into the reach: stiff %.2f N, yielding %.2f N; arrival %.3f / %.3f mm\n",
       stiff.guide_force_mid_reach_n, yielding.guide_force_mid_reach_n, 1e3 * stiff.arrival_error_m,
@@ -95,6 +95,74 @@ TEST(TeleopOperator, YieldsToAGuideAcrossItsReachAndStillArrives) {
   // Both end on the hover: what was let through during the reach decays once it is over.
   EXPECT_LT(stiff.arrival_error_m, 1e-3);
   EXPECT_LT(yielding.arrival_error_m, 1e-3);
+}
+
+struct LineUpRun {
+  double descend_s = -1.0;     // when it judged itself aligned and started down (-1: never)
+  double guide_force_n = 0.0;  // force it held against the guide then
+};
+
+// The true target 5 mm off (along y) from where the operator believes it; after its reach a guide
+// spring on the handle pulls, in B's plane, towards the true target (`helpful`, like the
+// visual-servoing fixture) or towards the believed one (like the static fixture at 5 mm).
+LineUpRun LineUpUnderGuide(bool helpful, double yield_rate_per_s) {
+  TeleopOperatorConfig config;
+  config.yield_rate_per_s = yield_rate_per_s;
+  config.lateral_noise_m = 0.0;
+  config.yaw_noise_rad = 0.0;
+  config.tilt_noise_rad = 0.0;
+  TeleopOperator op(config, kAlpha, kAlpha, 5);
+  HapticDevice device(HapticDeviceConfig{});
+  const Isometry3d X_WB_believed = Isometry3d::Identity();
+  const Isometry3d X_WB_true = At({0.0, 0.005, 0.0});
+  const Isometry3d X_TS = Isometry3d::Identity();
+  const Isometry3d X_WT0 = At({0.0, 0.0, 0.05});
+  device.Reset(Isometry3d::Identity());
+  op.Reset(Isometry3d::Identity(), X_WT0, X_TS, X_WB_believed);
+  const Eigen::Vector2d goal_W = helpful ? Eigen::Vector2d(0.0, 0.005) : Eigen::Vector2d::Zero();
+  const Eigen::Vector2d goal_I = (goal_W - X_WT0.translation().head<2>()) / kAlpha;
+  LineUpRun run;
+  for (int k = 0; k < 30000 && run.descend_s < 0.0; ++k) {
+    const Isometry3d& X_IH = device.X_IH();
+    OperatorView view;
+    view.X_WB = X_WB_true;
+    view.X_WS = At(X_WT0.translation() + kAlpha * X_IH.translation()) * X_TS;
+    view.X_WS.linear() = X_IH.linear();
+    const core::Vector6d w_hand = op.Step(view, X_IH, device.V_IH_I());
+    core::Vector6d w_guide_H = core::Vector6d::Zero();
+    if (op.phase() != OperatorPhase::kReach) {
+      Eigen::Vector3d f_I = Eigen::Vector3d::Zero();
+      f_I.head<2>() = -kGuideStiffness * (X_IH.translation().head<2>() - goal_I);
+      w_guide_H.tail<3>() = X_IH.linear().transpose() * f_I;
+      if (op.phase() == OperatorPhase::kDescend) {
+        run.descend_s = 1e-3 * k;
+        run.guide_force_n = f_I.norm();
+      }
+    }
+    device.Step(w_hand, w_guide_H);
+  }
+  return run;
+}
+
+// Lining up, it goes with a push that moves the connector where it sees it should go and stands
+// against one that does not: a helpful guide shortens the lining up, a misplaced one is still
+// fought to alignment, with the guide's full force held (no drift towards it).
+TEST(TeleopOperator, LinesUpWithAHelpingGuideAndAgainstAMisplacedOne) {
+  const double rate = TeleopOperatorConfig{}.yield_rate_per_s;
+  const LineUpRun helped = LineUpUnderGuide(true, rate);
+  const LineUpRun helped_stiff = LineUpUnderGuide(true, 0.0);
+  const LineUpRun misplaced = LineUpUnderGuide(false, rate);
+  std::printf(
+      "lines up at %.2f s with a helping guide (%.2f s not yielding), %.2f s against a misplaced "
+      "one holding %.2f N\n",
+      helped.descend_s, helped_stiff.descend_s, misplaced.descend_s, misplaced.guide_force_n);
+  ASSERT_GT(helped.descend_s, 0.0);
+  ASSERT_GT(helped_stiff.descend_s, 0.0);
+  ASSERT_GT(misplaced.descend_s, 0.0);
+  EXPECT_LT(helped.descend_s, 0.8 * helped_stiff.descend_s);
+  // Aligned on the true target against a spring anchored 5 mm (7.1 mm at the hand) away: it holds
+  // that spring's force, minus at most its 0.3 mm alignment tolerance.
+  EXPECT_GT(misplaced.guide_force_n, kGuideStiffness * (0.005 - 0.0003) / kAlpha);
 }
 
 // A population drawn with spread s: each parameter's median is the mean person's and its
@@ -128,12 +196,12 @@ TEST(DrawParticipant, SpreadIsTheCoefficientOfVariation) {
 
 TEST(TeleopOperatorConfig, RejectsANegativeYieldRate) {
   TeleopOperatorConfig config;
-  config.reach_yield_rate_per_s = -1.0;
+  config.yield_rate_per_s = -1.0;
   try {
     config.Validate();
     FAIL() << "no throw";
   } catch (const core::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("operator.reach_yield_rate_per_s"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("operator.yield_rate_per_s"), std::string::npos);
   }
 }
 

@@ -58,8 +58,10 @@ struct CubesatLoopConfig {
   Eigen::Vector3d start_offset_B = Eigen::Vector3d(0.05, -0.04, 0.15);
   double start_yaw_rad = 0.1;
   double timeout_s = 60.0;
-  double completion_start_height_m = 0.02;  ///< completion time counts from 2 cm above (000)
-  double trace_period_s = 0.01;             ///< decimation of the force trace
+  /// Completion time counts from 2 cm above (000): from the first tick at or below this height,
+  /// or the end of the operator's reach to its 2 cm hover, whichever comes first.
+  double completion_start_height_m = 0.02;
+  double trace_period_s = 0.01;  ///< decimation of the force trace
   std::uint64_t seed = 1;
 
   void Validate() const;  ///< throws core::InputError naming the field

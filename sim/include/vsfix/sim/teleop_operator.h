@@ -70,15 +70,15 @@ struct TeleopOperatorConfig {
   /// distance on the remote side.
   double reach_mean_speed_m_per_s = 0.05;
   double reach_min_duration_s = 1.0;
-  /// Minimum intervention during the reach (Todorov and Jordan 2002): the path's shape does not
-  /// matter for the task, only where it ends, so the operator does not fight a guidance force
-  /// that bends it. The hand's deviation from its plan across the straight line it planned is
-  /// folded into the plan at this rate (1/s; 0 = fights every deviation, the stiff reach). An
-  /// estimate, of the order of the arm's long-latency response (~0.1 s), whose resistance to a
-  /// push is known to follow the instruction given ("let it move you", Hammond 1956). Outside the
-  /// reach the folded offset decays at the same rate (lining up and descending, every error
-  /// matters).
-  double reach_yield_rate_per_s = 10.0;
+  /// Minimum intervention (Todorov and Jordan 2002): the operator does not fight a push that does
+  /// not hurt the task. In the reach, the path's shape does not matter, only where it ends: the
+  /// hand's deviation from its plan across the straight line it planned is folded into the plan.
+  /// Lining up, while it still sees itself misaligned, a push in B's plane that moves the
+  /// connector where it sees it should go (a fixture that helps) is folded in the same way, one
+  /// that does not is fought. Rate in 1/s; 0 = fights every deviation. An estimate, of the order
+  /// of the arm's long-latency response (~0.1 s), whose resistance to a push is known to follow
+  /// the instruction given ("let it move you", Hammond 1956).
+  double yield_rate_per_s = 10.0;
   double hover_height_m = 0.02;     ///< pauses 2 cm above the connector to line it up
   double descent_duration_s = 1.5;  ///< minimum-jerk descent from the hover to the face
   /// Visual correction: the seen error (after the latency) is integrated into the plan at this
