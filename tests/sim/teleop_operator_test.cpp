@@ -27,6 +27,26 @@ Isometry3d At(const Eigen::Vector3d& p) {
   return X;
 }
 
+// The operator with the given yield rate and no perception noise.
+TeleopOperatorConfig QuietOperator(double yield_rate_per_s) {
+  TeleopOperatorConfig config;
+  config.yield_rate_per_s = yield_rate_per_s;
+  config.lateral_noise_m = 0.0;
+  config.yaw_noise_rad = 0.0;
+  config.tilt_noise_rad = 0.0;
+  return config;
+}
+
+// What the operator sees through an ideal coupling (the tool moves alpha times the handle from
+// X_WT0; the in-hand connector S = T).
+OperatorView IdealView(const Isometry3d& X_WT0, const Isometry3d& X_IH, const Isometry3d& X_WB) {
+  OperatorView view;
+  view.X_WB = X_WB;
+  view.X_WS = At(X_WT0.translation() + kAlpha * X_IH.translation());
+  view.X_WS.linear() = X_IH.linear();
+  return view;
+}
+
 struct ReachRun {
   double guide_force_mid_reach_n = 0.0;  // force the hand holds against the guide, 60 % in
   double arrival_error_m = 0.0;          // handle vs the planned hover, 1.5 s after the reach
@@ -35,11 +55,7 @@ struct ReachRun {
 // The operator reaches from 15 cm above and off to the side to its 2 cm hover above B; while it
 // reaches, a spring pulls the handle towards a line parallel to its straight path, 1 cm across.
 ReachRun ReachUnderGuide(double yield_rate_per_s) {
-  TeleopOperatorConfig config;
-  config.yield_rate_per_s = yield_rate_per_s;
-  config.lateral_noise_m = 0.0;
-  config.yaw_noise_rad = 0.0;
-  config.tilt_noise_rad = 0.0;
+  const TeleopOperatorConfig config = QuietOperator(yield_rate_per_s);
   TeleopOperator op(config, kAlpha, kAlpha, 3);
   HapticDevice device(HapticDeviceConfig{});
   const Isometry3d X_WB = Isometry3d::Identity();
@@ -57,11 +73,7 @@ ReachRun ReachUnderGuide(double yield_rate_per_s) {
   const int ticks = static_cast<int>((reach_s + 1.5) * 1000.0);
   for (int k = 0; k < ticks; ++k) {
     const Isometry3d& X_IH = device.X_IH();
-    OperatorView view;
-    view.X_WB = X_WB;
-    view.X_WS = At(X_WT0.translation() + kAlpha * X_IH.translation()) * X_TS;
-    view.X_WS.linear() = X_IH.linear();
-    const core::Vector6d w_hand = op.Step(view, X_IH, device.V_IH_I());
+    const core::Vector6d w_hand = op.Step(IdealView(X_WT0, X_IH, X_WB), X_IH, device.V_IH_I());
     core::Vector6d w_guide_H = core::Vector6d::Zero();
     if (op.phase() == OperatorPhase::kReach) {
       const Eigen::Vector3d d = X_IH.translation() - kGuideOffsetM * across;
@@ -106,12 +118,7 @@ struct LineUpRun {
 // spring on the handle pulls, in B's plane, towards the true target (`helpful`, like the
 // visual-servoing fixture) or towards the believed one (like the static fixture at 5 mm).
 LineUpRun LineUpUnderGuide(bool helpful, double yield_rate_per_s) {
-  TeleopOperatorConfig config;
-  config.yield_rate_per_s = yield_rate_per_s;
-  config.lateral_noise_m = 0.0;
-  config.yaw_noise_rad = 0.0;
-  config.tilt_noise_rad = 0.0;
-  TeleopOperator op(config, kAlpha, kAlpha, 5);
+  TeleopOperator op(QuietOperator(yield_rate_per_s), kAlpha, kAlpha, 5);
   HapticDevice device(HapticDeviceConfig{});
   const Isometry3d X_WB_believed = Isometry3d::Identity();
   const Isometry3d X_WB_true = At({0.0, 0.005, 0.0});
@@ -124,11 +131,7 @@ LineUpRun LineUpUnderGuide(bool helpful, double yield_rate_per_s) {
   LineUpRun run;
   for (int k = 0; k < 30000 && run.descend_s < 0.0; ++k) {
     const Isometry3d& X_IH = device.X_IH();
-    OperatorView view;
-    view.X_WB = X_WB_true;
-    view.X_WS = At(X_WT0.translation() + kAlpha * X_IH.translation()) * X_TS;
-    view.X_WS.linear() = X_IH.linear();
-    const core::Vector6d w_hand = op.Step(view, X_IH, device.V_IH_I());
+    const core::Vector6d w_hand = op.Step(IdealView(X_WT0, X_IH, X_WB_true), X_IH, device.V_IH_I());
     core::Vector6d w_guide_H = core::Vector6d::Zero();
     if (op.phase() != OperatorPhase::kReach) {
       Eigen::Vector3d f_I = Eigen::Vector3d::Zero();
