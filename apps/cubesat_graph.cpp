@@ -616,6 +616,7 @@ CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
         non_negative(c, "illumination_gain_range", s.scene.illumination_gain_range);
     s.scene.illumination_gradient =
         non_negative(c, "illumination_gradient", s.scene.illumination_gradient);
+    s.scene.vignetting = non_negative(c, "vignetting", s.scene.vignetting);
   }
   if (cfg.Has("connector")) {
     const core::Config c = cfg.Section("connector");

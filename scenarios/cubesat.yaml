@@ -20,6 +20,7 @@ camera:                       # in-hand pinhole camera: 0.2 mm/px at 10 cm (000 
   blur_sigma_px: 0.8          # optical blur
   illumination_gain_range: 0.15   # lighting: gain uniform in [1 - r, 1 + r] per frame
   illumination_gradient: 0.10
+  vignetting: 0.25            # the image corners get 75 % of the centre's light
 
 connector:                    # both connectors (the same part)
   width_m: 0.024

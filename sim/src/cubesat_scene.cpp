@@ -86,14 +86,16 @@ const std::vector<float>& NoiseTable() {
   return table;
 }
 
-// One image row of the sensor model: out = round(in * (light0 + dlight * u) + sigma * noise[u]),
-// saturated to 8 bits. Written with OpenCV's universal intrinsics because the compiler does not
-// vectorise the 8-bit -> float -> 8-bit round trip; the scalar loop does the tail.
-void ExposeRow(const std::uint8_t* in, const float* noise, float light0, float dlight, float sigma,
-               std::uint8_t* out, int width) {
+// One image row of the sensor model: out = round(in * (light0 + dlight * u) * (row_vignette -
+// falloff[u]) + sigma * noise[u]), saturated to 8 bits. Written with OpenCV's universal intrinsics
+// because the compiler does not vectorise the 8-bit -> float -> 8-bit round trip; the scalar loop
+// does the tail.
+void ExposeRow(const std::uint8_t* in, const float* noise, const float* falloff, float light0,
+               float dlight, float row_vignette, float sigma, std::uint8_t* out, int width) {
   int u = 0;
 #if CV_SIMD128
   const cv::v_float32x4 step4 = cv::v_setall_f32(4.0f * dlight), sig = cv::v_setall_f32(sigma);
+  const cv::v_float32x4 vig = cv::v_setall_f32(row_vignette);
   cv::v_float32x4 light(light0, light0 + dlight, light0 + 2.0f * dlight, light0 + 3.0f * dlight);
   for (; u + 16 <= width; u += 16) {
     cv::v_uint16x8 lo16, hi16;
@@ -104,15 +106,17 @@ void ExposeRow(const std::uint8_t* in, const float* noise, float light0, float d
     cv::v_int32x4 r[4];
     for (int k = 0; k < 4; ++k) {
       const cv::v_float32x4 x = cv::v_cvt_f32(cv::v_reinterpret_as_s32(q[k]));
-      r[k] = cv::v_round(cv::v_fma(x, light, sig * cv::v_load(noise + u + 4 * k)));
+      const cv::v_float32x4 l = light * (vig - cv::v_load(falloff + u + 4 * k));
+      r[k] = cv::v_round(cv::v_fma(x, l, sig * cv::v_load(noise + u + 4 * k)));
       light += step4;
     }
     cv::v_store(out + u, cv::v_pack_u(cv::v_pack(r[0], r[1]), cv::v_pack(r[2], r[3])));
   }
 #endif
   for (; u < width; ++u) {
-    const float x =
-        static_cast<float>(in[u]) * (light0 + dlight * static_cast<float>(u)) + sigma * noise[u];
+    const float x = static_cast<float>(in[u]) * (light0 + dlight * static_cast<float>(u)) *
+                        (row_vignette - falloff[u]) +
+                    sigma * noise[u];
     out[u] = cv::saturate_cast<std::uint8_t>(x);
   }
 }
@@ -207,6 +211,9 @@ void CubesatSceneConfig::Validate() const {
   }
   if (!(illumination_gradient >= 0.0 && illumination_gradient < 1.0)) {
     core::FailField("cubesat.scene.illumination_gradient", "in [0, 1)", illumination_gradient);
+  }
+  if (!(vignetting >= 0.0 && vignetting < 1.0)) {
+    core::FailField("cubesat.scene.vignetting", "in [0, 1)", vignetting);
   }
 }
 
@@ -539,6 +546,17 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
   const std::vector<float>& noise = NoiseTable();
   const std::uint64_t windows = noise.size() - static_cast<std::size_t>(cam.width_px);
   const std::uint64_t row_seed = rng.Next();
+  // Vignetting 1 - v (x^2 + y^2) / r_c^2 = (1 - v y^2 / r_c^2) - v x^2 / r_c^2: a per-row term and
+  // a per-column one.
+  const double r_corner2 = cam.cx_px * cam.cx_px + cam.cy_px * cam.cy_px;
+  const double vig = c.vignetting / std::max(r_corner2, 1.0);
+  thread_local std::vector<float> falloff_buffer;
+  std::vector<float>& falloff = falloff_buffer;
+  falloff.resize(static_cast<std::size_t>(cam.width_px));
+  for (int u = 0; u < cam.width_px; ++u) {
+    falloff[static_cast<std::size_t>(u)] =
+        static_cast<float>(vig * (u - cam.cx_px) * (u - cam.cx_px));
+  }
   image.create(cam.height_px, cam.width_px, CV_8UC1);
   cv::parallel_for_(cv::Range(0, cam.height_px), [&](const cv::Range& r) {
     for (int v = r.start; v < r.end; ++v) {
@@ -546,8 +564,10 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
           noise.data() + XorShift(row_seed + static_cast<std::uint64_t>(v)).Next() % windows;
       const double row_light = gain * (1.0 + gy * (v - 0.5 * cam.height_px));
       const float light0 = static_cast<float>(row_light - gain * gx * 0.5 * cam.width_px);
-      ExposeRow(albedo.ptr<std::uint8_t>(v), n, light0, static_cast<float>(gain * gx), sigma,
-                image.ptr<std::uint8_t>(v), cam.width_px);
+      const float row_vignette = static_cast<float>(1.0 - vig * (v - cam.cy_px) * (v - cam.cy_px));
+      ExposeRow(albedo.ptr<std::uint8_t>(v), n, falloff.data(), light0,
+                static_cast<float>(gain * gx), row_vignette, sigma, image.ptr<std::uint8_t>(v),
+                cam.width_px);
     }
   });
   return truth;

@@ -104,6 +104,7 @@ CubesatSceneConfig SharpConfig() {
   c.noise_sigma_gray = 0.0;
   c.illumination_gain_range = 0.0;
   c.illumination_gradient = 0.0;
+  c.vignetting = 0.0;
   return c;
 }
 
@@ -157,6 +158,37 @@ TEST(CubesatScene, PixelsClearOfEdgesShowTheirSurfaceExactly) {
       EXPECT_GT(checked, f.image.rows * f.image.cols * 8 / 10) << view.name;
     }
   }
+}
+
+// Vignetting: every pixel clear of edges gets its surface's grey times 1 - v r^2 / r_corner^2
+// (r from the principal point), to the 8-bit rounding.
+TEST(CubesatScene, VignettingDarkensTowardsTheCorners) {
+  CubesatSceneConfig config = SharpConfig();
+  config.vignetting = 0.3;
+  const CubesatScene scene(config);
+  const View& view = Views()[0];
+  const CubesatFrame f =
+      scene.Render(ToolPose(config, view), TargetX_WB(), view.in_hand, core::Stamp{}, 1);
+  const PinholeCamera& cam = config.camera;
+  const double r_corner2 = cam.cx_px * cam.cx_px + cam.cy_px * cam.cy_px;
+  int checked = 0, wrong = 0;
+  for (int v = 0; v < f.image.rows; v += 3) {
+    for (int u = 0; u < f.image.cols; u += 3) {
+      const Hit centre = PointSample(config, f.truth, u, v);
+      bool uniform = true;
+      for (int k = 0; k < 9 && uniform; ++k) {
+        uniform =
+            PointSample(config, f.truth, u + (k % 3 - 1), v + (k / 3 - 1)).gray == centre.gray;
+      }
+      if (!uniform) continue;
+      ++checked;
+      const double r2 = (u - cam.cx_px) * (u - cam.cx_px) + (v - cam.cy_px) * (v - cam.cy_px);
+      const double expected = centre.gray * (1.0 - config.vignetting * r2 / r_corner2);
+      wrong += std::abs(f.image.at<std::uint8_t>(v, u) - expected) > 1.0;
+    }
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(checked, 50000);
 }
 
 // The ground-truth visible fraction against a 4 x 4 supersampled count of the target's unhidden

@@ -95,6 +95,9 @@ struct CubesatSceneConfig {
   double blur_sigma_px = 0.8;             ///< Gaussian optical blur; 0 = none
   double illumination_gain_range = 0.15;  ///< light gain uniform in [1 - r, 1 + r]
   double illumination_gradient = 0.10;    ///< linear light gradient across the image, +-fraction
+  /// Vignetting: light falls off as 1 - v r^2 / r_corner^2 with the distance r from the principal
+  /// point, so the image corners get (1 - v) of the centre's light (small lenses: 20-40 %).
+  double vignetting = 0.25;
 
   /// Throws core::InputError naming the field ("cubesat.scene.connector_width_m must be > 0, ...").
   void Validate() const;
