@@ -23,5 +23,7 @@ vsfix_add_bench(bench_cubesat_sim SOURCES cubesat_sim_bench.cpp LIBS vsfix::sim)
 vsfix_add_bench(bench_connector SOURCES connector_bench.cpp LIBS vsfix::perception vsfix::sim)
 vsfix_add_bench(bench_vein SOURCES vein_bench.cpp LIBS vsfix::perception vsfix::sim opencv_core)
 vsfix_add_bench(bench_visp_servo SOURCES visp_servo_bench.cpp LIBS vsfix::servo vsfix::fixtures)
+# The malloc-level allocation counter the ViSP test uses too.
+target_include_directories(bench_visp_servo PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 vsfix_add_bench(bench_slide_target SOURCES slide_target_bench.cpp LIBS vsfix::perception vsfix::sim)
 vsfix_add_bench(bench_cubesat_loop SOURCES cubesat_loop_bench.cpp LIBS vsfix_cubesat_scenario)

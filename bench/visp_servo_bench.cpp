@@ -5,37 +5,11 @@
 // allocations per call are reported as the "allocs" counter (ours: 0).
 #include <benchmark/benchmark.h>
 
-#include <atomic>
-#include <cstdlib>
 #include <numbers>
 
 #include "vsfix/fixtures/visual_servoing_fixture.h"
 #include "vsfix/servo/visp_servo_fixture.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// Counted at the malloc level: ViSP's vpArray2D grows its storage with realloc, not operator new.
-// These forward to glibc's own implementations (free stays glibc's); operator new goes through
-// malloc and is counted too.
-extern "C" {
-void* __libc_malloc(std::size_t n);
-void* __libc_calloc(std::size_t count, std::size_t n);
-void* __libc_realloc(void* p, std::size_t n);
-void* malloc(std::size_t n) noexcept {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t count, std::size_t n) noexcept {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(count, n);
-}
-void* realloc(void* p, std::size_t n) noexcept {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, n);
-}
-}
+#include "vsfix_test/malloc_counter.h"  // counts malloc / calloc / realloc (ViSP reallocs)
 
 namespace {
 
@@ -67,14 +41,15 @@ void BM_OursVisualServoingFixture(benchmark::State& state) {
   in.X_TS = kX_TS;
   in.X_WB = kX_WB;
   in.target_valid = true;
-  const long start = g_allocations.load();
+  const long start = vsfix::test::HeapAllocations();
   for (auto _ : state) {
     benchmark::DoNotOptimize(in);
     auto out = fixture.Update(in);
     benchmark::DoNotOptimize(out);
   }
-  state.counters["allocs"] = benchmark::Counter(static_cast<double>(g_allocations.load() - start),
-                                                benchmark::Counter::kAvgIterations);
+  state.counters["allocs"] =
+      benchmark::Counter(static_cast<double>(vsfix::test::HeapAllocations() - start),
+                         benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_OursVisualServoingFixture);
 
@@ -92,14 +67,15 @@ void BM_VispServoFixture(benchmark::State& state) {
   in.desired =
       vsfix::servo::DesiredConnectorCorners(config.K, config.X_TC, kX_TS, 0.024, 0.006, 0.03);
   in.target_valid = true;
-  const long start = g_allocations.load();
+  const long start = vsfix::test::HeapAllocations();
   for (auto _ : state) {
     benchmark::DoNotOptimize(in);
     auto out = fixture.Update(in);
     benchmark::DoNotOptimize(out);
   }
-  state.counters["allocs"] = benchmark::Counter(static_cast<double>(g_allocations.load() - start),
-                                                benchmark::Counter::kAvgIterations);
+  state.counters["allocs"] =
+      benchmark::Counter(static_cast<double>(vsfix::test::HeapAllocations() - start),
+                         benchmark::Counter::kAvgIterations);
   state.SetLabel(state.range(0) ? "MEAN" : "CURRENT");
 }
 BENCHMARK(BM_VispServoFixture)->Arg(0)->Arg(1);

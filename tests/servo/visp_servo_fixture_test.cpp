@@ -6,10 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <numbers>
 #include <random>
 #include <string>
@@ -17,32 +15,7 @@
 #include "vsfix/core/error.h"
 #include "vsfix/fixtures/visual_servoing_fixture.h"
 #include "vsfix_test/compare.h"
-
-// Heap allocation counter at the malloc level: ViSP's vpArray2D (vpMatrix, vpColVector) grows its
-// storage with realloc, which an operator new counter (vsfix_test/allocation_counter.h) misses.
-// glibc lets a program interpose malloc / calloc / realloc; these forward to glibc's own
-// implementations, so free stays consistent. operator new goes through malloc and is counted too.
-namespace {
-std::atomic<long> g_heap_allocations{0};
-long HeapAllocations() { return g_heap_allocations.load(std::memory_order_relaxed); }
-}  // namespace
-extern "C" {
-void* __libc_malloc(std::size_t n);
-void* __libc_calloc(std::size_t count, std::size_t n);
-void* __libc_realloc(void* p, std::size_t n);
-void* malloc(std::size_t n) noexcept {
-  g_heap_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-void* calloc(std::size_t count, std::size_t n) noexcept {
-  g_heap_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(count, n);
-}
-void* realloc(void* p, std::size_t n) noexcept {
-  g_heap_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, n);
-}
-}
+#include "vsfix_test/malloc_counter.h"
 
 namespace vsfix::servo {
 namespace {
@@ -306,16 +279,16 @@ TEST(VispServoFixture, AllocationsPerUpdateAreSteadyAndReported) {
   fixture.Update(in);  // warm-up
   constexpr int kCalls = 100;
   long first = -1;
-  const long start = HeapAllocations();
+  const long start = test::HeapAllocations();
   for (int n = 0; n < kCalls; ++n) {
-    const long before = HeapAllocations();
+    const long before = test::HeapAllocations();
     const VispServoOutput out = fixture.Update(in);
-    const long used = HeapAllocations() - before;
+    const long used = test::HeapAllocations() - before;
     ASSERT_EQ(out.status, VispServoStatus::kOk);
     if (first < 0) first = used;
     EXPECT_EQ(used, first) << "call " << n;
   }
-  const double per_call = static_cast<double>(HeapAllocations() - start) / kCalls;
+  const double per_call = static_cast<double>(test::HeapAllocations() - start) / kCalls;
 
   fixtures::VisualServoingInput ours_in;
   ours_in.X_WT = X_WT0();
@@ -323,10 +296,10 @@ TEST(VispServoFixture, AllocationsPerUpdateAreSteadyAndReported) {
   ours_in.X_WB = TargetX_WB(kLateralM, 0.0, kYawRad);
   ours_in.target_valid = true;
   const fixtures::VisualServoingFixture ours(fixtures::VisualServoingFixtureConfig{});
-  const long before_ours = HeapAllocations();
+  const long before_ours = test::HeapAllocations();
   double sum_n = 0.0;
   for (int n = 0; n < kCalls; ++n) sum_n += ours.Update(ours_in).w_T(3);
-  const long ours_allocs = HeapAllocations() - before_ours;
+  const long ours_allocs = test::HeapAllocations() - before_ours;
   EXPECT_GT(sum_n, 0.0);
   std::printf(
       "heap allocations per Update: ViSP alternative %.1f, fixtures::VisualServoingFixture "
