@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "downward_stereo.h"
 #include "value_noise.h"
 #include "vsfix/core/error.h"
 
@@ -22,6 +23,7 @@ void Require(bool ok, const char* field, const std::string& what, double value) 
   core::RequireField(ok, std::string("rubber_slide.") + field, what, value);
 }
 
+using internal::DownwardStereoPair;
 using internal::Mix;
 using internal::ValueNoise;
 
@@ -98,27 +100,12 @@ RubberSlide::RubberSlide(const RubberSlideConfig& config) : config_(config) {
   config_.Validate();
   config_.shaft_direction.normalize();
   config_.light_direction.normalize();
-  // Looking down: camera x = world y, camera y = world x, camera z = -world z.
-  Eigen::Matrix3d R_CW;
-  R_CW << 0, 1, 0, 1, 0, 0, 0, 0, -1;
-  const double f = config_.focal_px;
-  const double h = config_.working_distance_m;
-  const double b = config_.baseline_m;
-  const double cy = 0.5 * (config_.height_px - 1);
-  const double centre_x = 0.5 * (config_.width_px - 1);
-  auto make = [&](const Eigen::Vector3d& c_W, double cx) {
-    Eigen::Matrix3d K;
-    K << f, 0, cx, 0, f, cy, 0, 0, 1;
-    Eigen::Matrix<double, 3, 4> Rt;
-    Rt.leftCols<3>() = R_CW;
-    Rt.col(3) = -R_CW * c_W;
-    return Eigen::Matrix<double, 3, 4>(K * Rt);
-  };
-  views_[0].centre_W = Eigen::Vector3d(0, -0.5 * b, h);
-  views_[1].centre_W = Eigen::Vector3d(0, 0.5 * b, h);
-  // Off-axis principal points: the origin projects to the image centre in both cameras.
-  views_[0].M = make(views_[0].centre_W, centre_x - 0.5 * f * b / h);
-  views_[1].M = make(views_[1].centre_W, centre_x + 0.5 * f * b / h);
+  const auto cameras = DownwardStereoPair(config_.focal_px, config_.width_px, config_.height_px,
+                                          config_.working_distance_m, config_.baseline_m);
+  for (int i = 0; i < 2; ++i) {
+    views_[i].M = cameras[i].M;
+    views_[i].centre_W = cameras[i].centre_W;
+  }
   BuildView(views_[0]);
   BuildView(views_[1]);
 }

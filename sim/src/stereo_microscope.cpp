@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <sstream>
 
+#include "downward_stereo.h"
 #include "value_noise.h"
 #include "vsfix/core/error.h"
 
@@ -22,6 +23,7 @@ void Require(bool ok, const char* field, const std::string& what, double value) 
   core::RequireField(ok, std::string("stereo_microscope.") + field, what, value);
 }
 
+using internal::DownwardStereoPair;
 using internal::Mix;
 using internal::ValueNoise;
 
@@ -71,27 +73,12 @@ StereoMicroscope::StereoMicroscope(const StereoMicroscopeConfig& config,
   if (vein_W_.size() < 2) throw core::InputError("stereo_microscope: the vein needs >= 2 points");
   config_.shaft_direction.normalize();
   config_.light_direction.normalize();
-  // Looking down: camera x = world y, camera y = world x, camera z = -world z.
-  Eigen::Matrix3d R_CW;
-  R_CW << 0, 1, 0, 1, 0, 0, 0, 0, -1;
-  const double f = config_.focal_px;
-  const double h = config_.working_distance_m;
-  const double b = config_.baseline_m;
-  const double cy = 0.5 * (config_.height_px - 1);
-  const double centre_x = 0.5 * (config_.width_px - 1);
-  c_L_ = Eigen::Vector3d(0, -0.5 * b, h);
-  c_R_ = Eigen::Vector3d(0, 0.5 * b, h);
-  auto make = [&](const Eigen::Vector3d& c_W, double cx) {
-    Eigen::Matrix3d K;
-    K << f, 0, cx, 0, f, cy, 0, 0, 1;
-    Eigen::Matrix<double, 3, 4> Rt;
-    Rt.leftCols<3>() = R_CW;
-    Rt.col(3) = -R_CW * c_W;
-    return Eigen::Matrix<double, 3, 4>(K * Rt);
-  };
-  // Off-axis principal points: the origin projects to the image centre in both cameras.
-  M_L_ = make(c_L_, centre_x - 0.5 * f * b / h);
-  M_R_ = make(c_R_, centre_x + 0.5 * f * b / h);
+  const auto cameras = DownwardStereoPair(config_.focal_px, config_.width_px, config_.height_px,
+                                          config_.working_distance_m, config_.baseline_m);
+  M_L_ = cameras[0].M;
+  M_R_ = cameras[1].M;
+  c_L_ = cameras[0].centre_W;
+  c_R_ = cameras[1].centre_W;
   views_[0].M = M_L_;
   views_[0].centre_W = c_L_;
   views_[1].M = M_R_;
