@@ -20,7 +20,7 @@ vsfix_add_bench(bench_apriltag SOURCES apriltag_bench.cpp LIBS vsfix::perception
 vsfix_add_bench(bench_stereo SOURCES stereo_bench.cpp LIBS vsfix::perception opencv_imgcodecs opencv_calib3d)
 vsfix_add_bench(bench_micron SOURCES micron_bench.cpp LIBS vsfix::sim)
 vsfix_add_bench(bench_cubesat_sim SOURCES cubesat_sim_bench.cpp LIBS vsfix::sim)
-vsfix_add_bench(bench_connector SOURCES connector_bench.cpp LIBS vsfix::perception vsfix::sim)
+vsfix_add_bench(bench_connector SOURCES connector_bench.cpp LIBS vsfix_cubesat_scenario)
 vsfix_add_bench(bench_vein SOURCES vein_bench.cpp LIBS vsfix::perception vsfix::sim opencv_core)
 vsfix_add_bench(bench_visp_servo SOURCES visp_servo_bench.cpp LIBS vsfix::servo vsfix::fixtures)
 # The malloc-level allocation counter the ViSP test uses too.

@@ -6,6 +6,7 @@
 #include <numbers>
 #include <opencv2/core/utility.hpp>
 
+#include "cubesat_graph.h"
 #include "vsfix/perception/connector.h"
 #include "vsfix/sim/cubesat_scene.h"
 
@@ -67,13 +68,7 @@ void BM_ConnectorDetectAndTrack(benchmark::State& state) {
   const Setup s;
   const auto& c = s.scene.config();
   const vsfix::sim::CubesatFrame frame = s.scene.Render(s.X_WT, s.X_WB, {}, {}, 3);
-  vsfix::perception::SubsystemModel model;
-  model.X_CS_nominal = c.X_CS_nominal;
-  model.connector = {c.connector_width_m, c.connector_height_m};
-  model.pcb_width_m = c.pcb_width_m;
-  model.pcb_height_m = c.pcb_height_m;
-  model.holes_S = c.holes_S;
-  model.hole_diameter_m = c.hole_diameter_m;
+  const vsfix::perception::SubsystemModel model = vsfix::apps::SubsystemModelOf(c);
   vsfix::perception::ConnectorDetector detector;
   detector.DetectGraspedSubsystem(frame.image, c.camera.K(), model);
   vsfix::perception::ConnectorTracker tracker;
@@ -96,10 +91,7 @@ void BM_GraspedSubsystemDetection(benchmark::State& state) {
   const Setup s;
   const auto& c = s.scene.config();
   const vsfix::sim::CubesatFrame frame = s.scene.Render(s.X_WT, s.X_WB, {}, {}, 3);
-  vsfix::perception::SubsystemModel model;
-  model.X_CS_nominal = c.X_CS_nominal;
-  model.connector = {c.connector_width_m, c.connector_height_m};
-  model.holes_S = c.holes_S;
+  const vsfix::perception::SubsystemModel model = vsfix::apps::SubsystemModelOf(c);
   vsfix::perception::ConnectorDetector detector;
   for (auto _ : state) {
     benchmark::DoNotOptimize(

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-// The CubeSat closed loop (operator -> device -> coupling -> arm -> mating) at 1 kHz: one tick, and
-// a whole trial as a multiple of real time.
+// One 1 kHz tick of the CubeSat closed loop (operator -> device -> coupling -> arm -> mating). A
+// whole loop-only trial as a multiple of real time is in cubesat_loop_bench.cpp, beside the trial
+// with rendering and perception.
 
 #include <benchmark/benchmark.h>
 
@@ -39,23 +40,6 @@ void BM_CubesatTick(benchmark::State& state) {
   state.SetLabel(state.range(0) ? "with spring fixture" : "no fixture");
 }
 BENCHMARK(BM_CubesatTick)->Arg(0)->Arg(1);
-
-void BM_CubesatTrial(benchmark::State& state) {
-  CubesatLoopConfig config;
-  config.perturbation_m = 0.005;
-  CubesatLoop loop(config);
-  double sim_s = 0.0, wall_s = 0.0;
-  std::uint64_t seed = 1;
-  for (auto _ : state) {
-    const vsfix::sim::TrialResult r = loop.Run(seed++);
-    benchmark::DoNotOptimize(r.success);
-    sim_s += r.duration_s;
-    wall_s += r.wall_time_s;
-  }
-  state.counters["x_realtime"] = wall_s > 0 ? sim_s / wall_s : 0.0;
-  state.counters["sim_s_per_trial"] = sim_s / static_cast<double>(state.iterations());
-}
-BENCHMARK(BM_CubesatTrial)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
