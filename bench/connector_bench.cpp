@@ -34,10 +34,16 @@ struct Setup {
   }
 };
 
-// state.range(0): OpenCV worker threads (the renderer's stripes and its blur run on them).
+// OpenCV worker threads for one benchmark (the renderer's stripes and its blur run on them).
+struct OpenCvThreads {
+  explicit OpenCvThreads(int n) : previous(cv::getNumThreads()) { cv::setNumThreads(n); }
+  ~OpenCvThreads() { cv::setNumThreads(previous); }
+  int previous;
+};
+
+// state.range(0): OpenCV threads.
 void BM_CubesatRender(benchmark::State& state) {
-  const int threads = cv::getNumThreads();
-  cv::setNumThreads(static_cast<int>(state.range(0)));
+  const OpenCvThreads threads(static_cast<int>(state.range(0)));
   const Setup s;
   cv::Mat image;
   std::uint64_t seed = 1;
@@ -45,12 +51,13 @@ void BM_CubesatRender(benchmark::State& state) {
     const auto truth = s.scene.RenderInto(s.X_WT, s.X_WB, {}, vsfix::core::Stamp{}, ++seed, image);
     benchmark::DoNotOptimize(truth.visible_fraction);
   }
-  cv::setNumThreads(threads);
 }
 BENCHMARK(BM_CubesatRender)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
-// The ray casting alone (no blur, no noise): what the sensor model costs on top.
+// Without the blur and the sensor noise (tile classification, shading and the lighting pass):
+// the difference to BM_CubesatRender is what the blur and noise cost. state.range(0): threads.
 void BM_CubesatRenderRayCastOnly(benchmark::State& state) {
+  const OpenCvThreads threads(static_cast<int>(state.range(0)));
   vsfix::sim::CubesatSceneConfig config;
   config.blur_sigma_px = 0.0;
   config.noise_sigma_gray = 0.0;
@@ -61,7 +68,11 @@ void BM_CubesatRenderRayCastOnly(benchmark::State& state) {
     benchmark::DoNotOptimize(truth.visible_fraction);
   }
 }
-BENCHMARK(BM_CubesatRenderRayCastOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CubesatRenderRayCastOnly)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond);
 
 // state.range(0) = 1: gated search around the expected pose (the loop's case); 0: whole image.
 void BM_ConnectorDetectAndTrack(benchmark::State& state) {
