@@ -73,6 +73,8 @@ struct CubesatScenario {
   double participant_spread = 0.2;
   int trials = 3;   ///< experiment: trials per condition x perturbation
   int threads = 2;  ///< experiment: worker threads
+  /// loop.op is the mean participant (each trial draws its own from it, CubesatParticipant) and
+  /// loop.seed is replaced by `seed` when a trial runs.
   sim::CubesatLoopConfig loop;
   sim::CubesatSceneConfig scene;
   sim::InHandOffset in_hand{0.001, 0.0};  ///< true displacement of the grasped subsystem

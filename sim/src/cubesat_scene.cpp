@@ -180,13 +180,13 @@ void CubesatSceneConfig::Validate() const {
     core::FailField("cubesat.scene.X_CS_nominal rotation", "orthonormal", 0.0);
   }
   if (!Positive(connector_width_m))
-    core::FailField("cubesat.scene.connector_width_m", "> 0", connector_width_m);
+    core::FailField("cubesat.connector.width_m", "> 0", connector_width_m);
   if (!Positive(connector_height_m)) {
-    core::FailField("cubesat.scene.connector_height_m", "> 0", connector_height_m);
+    core::FailField("cubesat.connector.height_m", "> 0", connector_height_m);
   }
   if (!(connector_corner_radius_m >= 0.0 &&
         connector_corner_radius_m <= 0.5 * std::min(connector_width_m, connector_height_m))) {
-    core::FailField("cubesat.scene.connector_corner_radius_m", "in [0, half the connector height]",
+    core::FailField("cubesat.connector.corner_radius_m", "in [0, half the connector height]",
                     connector_corner_radius_m);
   }
   if (!Positive(pcb_width_m)) core::FailField("cubesat.scene.pcb_width_m", "> 0", pcb_width_m);
@@ -202,18 +202,18 @@ void CubesatSceneConfig::Validate() const {
   CheckGray("cubesat.scene.backplane_gray", backplane_gray);
   CheckGray("cubesat.scene.background_gray", background_gray);
   if (!(noise_sigma_gray >= 0.0))
-    core::FailField("cubesat.scene.noise_sigma_gray", ">= 0", noise_sigma_gray);
+    core::FailField("cubesat.camera.noise_sigma_gray", ">= 0", noise_sigma_gray);
   if (!(blur_sigma_px >= 0.0 && blur_sigma_px <= 10.0)) {
-    core::FailField("cubesat.scene.blur_sigma_px", "in [0, 10]", blur_sigma_px);
+    core::FailField("cubesat.camera.blur_sigma_px", "in [0, 10]", blur_sigma_px);
   }
   if (!(illumination_gain_range >= 0.0 && illumination_gain_range < 1.0)) {
-    core::FailField("cubesat.scene.illumination_gain_range", "in [0, 1)", illumination_gain_range);
+    core::FailField("cubesat.camera.illumination_gain_range", "in [0, 1)", illumination_gain_range);
   }
   if (!(illumination_gradient >= 0.0 && illumination_gradient < 1.0)) {
-    core::FailField("cubesat.scene.illumination_gradient", "in [0, 1)", illumination_gradient);
+    core::FailField("cubesat.camera.illumination_gradient", "in [0, 1)", illumination_gradient);
   }
   if (!(vignetting >= 0.0 && vignetting < 1.0)) {
-    core::FailField("cubesat.scene.vignetting", "in [0, 1)", vignetting);
+    core::FailField("cubesat.camera.vignetting", "in [0, 1)", vignetting);
   }
 }
 
