@@ -8,6 +8,22 @@
 #include "commands.h"
 #include "vsfix/core/error.h"
 
+namespace {
+
+// The options every simulated study takes (`experiment micron`, `experiment cubesat`).
+void AddStudyOptions(CLI::App& cmd, vsfix::apps::ExperimentOptions& options) {
+  cmd.add_option("--scenario", options.scenario,
+                 "scenario YAML (default: scenarios/" + options.name + ".yaml)");
+  cmd.add_option("--set", options.set, "override a scenario value: key.path=value (repeatable)");
+  cmd.add_option("--trials", options.trials, "trials per cell (overrides the YAML)")
+      ->check(CLI::Range(1, 1000));
+  cmd.add_option("--out", options.out,
+                 "folder for traces and plots (default out/" + options.name + ")");
+  cmd.add_option("--json", options.json, "also write the figures to this JSON file");
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace vsfix::apps;
   CLI::App app{"vsfix: vision-guided virtual fixtures (perception, registration, fixtures, servo)",
@@ -49,17 +65,7 @@ int main(int argc, char** argv) {
   auto* experiment_micron_cmd = experiment_cmd->add_subcommand(
       "micron",
       "Paper 003 Table I: 4 tasks x 4 conditions on a simulated handheld micromanipulator");
-  experiment_micron_cmd->add_option("--scenario", experiment.scenario,
-                                    "scenario YAML (default: scenarios/micron.yaml)");
-  experiment_micron_cmd->add_option("--set", experiment.set,
-                                    "override a scenario value: key.path=value (repeatable)");
-  experiment_micron_cmd
-      ->add_option("--trials", experiment.trials, "trials per cell (overrides the YAML)")
-      ->check(CLI::Range(1, 1000));
-  experiment_micron_cmd->add_option("--out", experiment.out,
-                                    "folder for traces and plots (default out/micron)");
-  experiment_micron_cmd->add_option("--json", experiment.json,
-                                    "also write the figures to this JSON file");
+  AddStudyOptions(*experiment_micron_cmd, experiment);
   experiment_micron_cmd->add_option(
       "--record", experiment.record,
       "also record one vein-tracing trial (vision fixture, hard) as a v1 dataset in this folder");
@@ -67,17 +73,7 @@ int main(int argc, char** argv) {
   experiment_cubesat.name = "cubesat";
   auto* experiment_cubesat_cmd = experiment_cmd->add_subcommand(
       "cubesat", "Paper 000: 3 conditions x 5 perturbations of a teleoperated CubeSat assembly");
-  experiment_cubesat_cmd->add_option("--scenario", experiment_cubesat.scenario,
-                                     "scenario YAML (default: scenarios/cubesat.yaml)");
-  experiment_cubesat_cmd->add_option("--set", experiment_cubesat.set,
-                                     "override a scenario value: key.path=value (repeatable)");
-  experiment_cubesat_cmd
-      ->add_option("--trials", experiment_cubesat.trials, "trials per cell (overrides the YAML)")
-      ->check(CLI::Range(1, 1000));
-  experiment_cubesat_cmd->add_option("--out", experiment_cubesat.out,
-                                     "folder for traces and plots (default out/cubesat)");
-  experiment_cubesat_cmd->add_option("--json", experiment_cubesat.json,
-                                     "also write the figures to this JSON file");
+  AddStudyOptions(*experiment_cubesat_cmd, experiment_cubesat);
   ExperimentRegistrationOptions experiment_registration;
   auto* experiment_registration_cmd = experiment_cmd->add_subcommand(
       "registration", "Static DLT vs LMS vs Ceres registration of a stereo pair under focus drift");

@@ -33,14 +33,9 @@ const Isometry3d kX_WB =
     Pose({0.005, 0.0, 0.03}, Eigen::Matrix3d(Eigen::AngleAxisd(6.0 * std::numbers::pi / 180.0,
                                                                Eigen::Vector3d::UnitZ())));
 
-void BM_OursVisualServoingFixture(benchmark::State& state) {
-  const vsfix::fixtures::VisualServoingFixture fixture(
-      vsfix::fixtures::VisualServoingFixtureConfig{});
-  vsfix::fixtures::VisualServoingInput in;
-  in.X_WT = kX_WT;
-  in.X_TS = kX_TS;
-  in.X_WB = kX_WB;
-  in.target_valid = true;
+// Times fixture.Update(in) and reports its heap allocations per call as "allocs".
+template <typename Fixture, typename Input>
+void TimeUpdates(benchmark::State& state, Fixture& fixture, const Input& in) {
   const long start = vsfix::test::HeapAllocations();
   for (auto _ : state) {
     benchmark::DoNotOptimize(in);
@@ -50,6 +45,17 @@ void BM_OursVisualServoingFixture(benchmark::State& state) {
   state.counters["allocs"] =
       benchmark::Counter(static_cast<double>(vsfix::test::HeapAllocations() - start),
                          benchmark::Counter::kAvgIterations);
+}
+
+void BM_OursVisualServoingFixture(benchmark::State& state) {
+  const vsfix::fixtures::VisualServoingFixture fixture(
+      vsfix::fixtures::VisualServoingFixtureConfig{});
+  vsfix::fixtures::VisualServoingInput in;
+  in.X_WT = kX_WT;
+  in.X_TS = kX_TS;
+  in.X_WB = kX_WB;
+  in.target_valid = true;
+  TimeUpdates(state, fixture, in);
 }
 BENCHMARK(BM_OursVisualServoingFixture);
 
@@ -67,15 +73,7 @@ void BM_VispServoFixture(benchmark::State& state) {
   in.desired =
       vsfix::servo::DesiredConnectorCorners(config.K, config.X_TC, kX_TS, 0.024, 0.006, 0.03);
   in.target_valid = true;
-  const long start = vsfix::test::HeapAllocations();
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(in);
-    auto out = fixture.Update(in);
-    benchmark::DoNotOptimize(out);
-  }
-  state.counters["allocs"] =
-      benchmark::Counter(static_cast<double>(vsfix::test::HeapAllocations() - start),
-                         benchmark::Counter::kAvgIterations);
+  TimeUpdates(state, fixture, in);
   state.SetLabel(state.range(0) ? "MEAN" : "CURRENT");
 }
 BENCHMARK(BM_VispServoFixture)->Arg(0)->Arg(1);
