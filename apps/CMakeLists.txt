@@ -20,10 +20,18 @@ add_library(vsfix_study_report STATIC study_report.cpp)
 target_include_directories(vsfix_study_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(vsfix_study_report PRIVATE -Wall -Wextra -Wpedantic)
 
+# The plotting scripts' runner (a child process with an argument vector, no shell), as a library
+# so that its test runs the same code.
+add_library(vsfix_apps_plotting STATIC plotting.cpp)
+target_include_directories(vsfix_apps_plotting PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(vsfix_apps_plotting PRIVATE -Wall -Wextra -Wpedantic)
+target_compile_definitions(vsfix_apps_plotting PRIVATE VSFIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(vsfix main.cpp dataset_commands.cpp eval_apriltag.cpp eval_stereo.cpp
                      experiment_micron.cpp experiment_registration.cpp cubesat_commands.cpp
-                     plotting.cpp replay.cpp parallel_trials.cpp)
+                     replay.cpp parallel_trials.cpp)
 target_link_libraries(vsfix PRIVATE vsfix_apps_micron vsfix_cubesat_scenario vsfix_study_report
+                                    vsfix_apps_plotting
                                     vsfix::core
                                     vsfix::datasets vsfix::fixtures vsfix::registration
                                     vsfix::perception vsfix::sim opencv_imgcodecs opencv_imgproc

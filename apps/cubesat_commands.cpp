@@ -416,7 +416,7 @@ int RunCubesatReplay(const CubesatReplayOptions& options) {
             << "fixture wrench trace: peak force " << std::setprecision(2) << max_force
             << " N over " << wrench_rows.size() << " samples";
   const fs::path out_dir = options.out.empty() ? fs::path("out/replay") : fs::path(options.out);
-  fs::create_directories(out_dir);
+  core::CreateOutputFolder(out_dir);
   core::WriteFileAtomic(out_dir / "frames.csv",
                         Csv(frame_rows,
                             "index,t_s,status,visible_true,visible_estimated,lateral_error_m,"
@@ -686,7 +686,7 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
   fig.Set("wall_time_s", wall_s);
   fig.Set("sim_speed_x_realtime", wall_s > 0 ? sim_s / wall_s / base.threads : 0.0);
 
-  fs::create_directories(out_dir);
+  core::CreateOutputFolder(out_dir);
   for (std::size_t j = 0; j < jobs.size(); ++j) {
     if (jobs[j].ablation_off || jobs[j].trial != 0 || jobs[j].perturbation != 1) continue;
     std::vector<std::vector<double>> rows;

@@ -502,7 +502,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   }
 
   // Traces of trial 0 and the summary, for the plots (each file written atomically).
-  fs::create_directories(out_dir);
+  core::CreateOutputFolder(out_dir);
   for (std::size_t j = 0; j < jobs.size(); ++j) {
     if (jobs[j].trial != 0) continue;
     const auto& r = results[j];

@@ -7,8 +7,25 @@
 
 #include "commands.h"
 #include "vsfix/core/error.h"
+#include "vsfix/core/file_io.h"
 
 namespace {
+
+// Registers a command's input paths and refuses, before any work is done, an output that would
+// overwrite one of them (`replay DIR --out DIR`, `--json DIR/frames.csv`, `import SRC --out SRC`).
+// The writers check again at every write (core::CheckOutputPath), so this is only the early line.
+void GuardPaths(std::initializer_list<std::string> inputs, std::initializer_list<std::string> outputs,
+                std::initializer_list<std::string> replaced_folders = {}) {
+  for (const std::string& in : inputs) vsfix::core::ProtectInput(in);
+  for (const std::string& out : outputs) {
+    if (!out.empty()) vsfix::core::CheckOutputPath(out);
+  }
+  for (const std::string& out : replaced_folders) {
+    if (!out.empty()) {
+      vsfix::core::CheckOutputPath(out, "a dataset", vsfix::core::OutputKind::kReplaceFolder);
+    }
+  }
+}
 
 // The options every simulated study takes (`experiment micron`, `experiment cubesat`).
 void AddStudyOptions(CLI::App& cmd, vsfix::apps::ExperimentOptions& options) {
@@ -172,6 +189,16 @@ int main(int argc, char** argv) {
   }
 
   try {
+    GuardPaths({info.dataset, validate.dataset, import.source, experiment.scenario,
+                experiment_cubesat.scenario, run.scenario, live.scenario,
+                experiment_registration.scenario, eval_apriltag.dataset, eval_apriltag.image,
+                eval_stereo.left, eval_stereo.right, eval_stereo.gt, eval_stereo.gt_right,
+                replay.dataset, replay.scenario},
+               {info.json, validate.json, import.json, experiment.json, experiment.out,
+                experiment_cubesat.json, experiment_cubesat.out, run.json, live.json,
+                experiment_registration.json, eval_apriltag.json, eval_stereo.json, replay.json,
+                replay.out},
+               {import.out, experiment.record, run.record, live.record});
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);

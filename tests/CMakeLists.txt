@@ -43,3 +43,9 @@ add_test(NAME architecture.include_directions
   COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_includes.cmake)
 set_tests_properties(architecture.include_directions PROPERTIES LABELS unit)
+
+# No source runs a shell (system(), popen(), ...): child processes get argument vectors.
+add_test(NAME architecture.no_shell
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_no_shell.cmake)
+set_tests_properties(architecture.no_shell PROPERTIES LABELS unit)

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/file_io.h"
 
 namespace vsfix::core {
 namespace internal {
@@ -67,6 +68,7 @@ Config Config::LoadFile(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw InputError(path.string() + ": no such config file (expected a YAML file)");
   }
+  ProtectInput(path);
   auto state = std::make_shared<internal::ConfigState>();
   state->source = path.string();
   try {

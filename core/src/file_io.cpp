@@ -7,13 +7,89 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <mutex>
 #include <sstream>
+#include <vector>
 
 #include "vsfix/core/error.h"
 
 namespace vsfix::core {
 
+namespace fs = std::filesystem;
+
+namespace {
+
+struct ProtectedInputs {
+  std::mutex mutex;
+  std::vector<fs::path> paths;  // canonical
+};
+
+ProtectedInputs& Inputs() {
+  static ProtectedInputs inputs;
+  return inputs;
+}
+
+// The path with symlinks resolved as far as it exists (the rest appended lexically), so that two
+// spellings of one place compare equal. Empty when it cannot be resolved (a symlink loop).
+fs::path Resolved(const fs::path& path) {
+  std::error_code ec;
+  fs::path p = fs::weakly_canonical(fs::absolute(path, ec), ec);
+  if (ec) return {};
+  return p.lexically_normal();
+}
+
+// True when `inner` is `outer` or lies below it (both resolved).
+bool IsWithin(const fs::path& inner, const fs::path& outer) {
+  auto i = inner.begin();
+  for (auto o = outer.begin(); o != outer.end(); ++o, ++i) {
+    if (o->empty()) continue;  // a trailing separator
+    if (i == inner.end() || *i != *o) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void ProtectInput(const fs::path& path) {
+  std::error_code ec;
+  if (path.empty() || !fs::exists(path, ec)) return;
+  fs::path p = Resolved(path);
+  if (p.empty()) return;
+  ProtectedInputs& inputs = Inputs();
+  const std::lock_guard<std::mutex> lock(inputs.mutex);
+  for (const fs::path& q : inputs.paths) {
+    if (q == p) return;
+  }
+  inputs.paths.push_back(std::move(p));
+}
+
+void CheckOutputPath(const fs::path& out, const std::string& what, OutputKind kind) {
+  const fs::path p = Resolved(out);
+  if (p.empty()) {
+    throw InputError(out.string() + ": cannot resolve the output path (a symlink loop?)");
+  }
+  ProtectedInputs& inputs = Inputs();
+  const std::lock_guard<std::mutex> lock(inputs.mutex);
+  for (const fs::path& in : inputs.paths) {
+    if (IsWithin(p, in) || (kind == OutputKind::kReplaceFolder && IsWithin(in, p))) {
+      throw InputError(out.string() + ": refusing to write " + what + " into the input " +
+                       in.string() + " (choose an output outside it)");
+    }
+  }
+}
+
+void CreateOutputFolder(const fs::path& dir) {
+  CheckOutputPath(dir, "a folder");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    throw InputError(dir.string() + ": cannot create the output folder (" +
+                     (ec ? ec.message() : std::string("a file is in the way")) + ")");
+  }
+}
+
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& content) {
+  CheckOutputPath(path);
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) {

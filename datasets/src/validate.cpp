@@ -9,6 +9,7 @@
 #include "png_header.h"
 #include "tables.h"
 #include "text.h"
+#include "vsfix/core/file_io.h"
 
 namespace vsfix::datasets {
 namespace internal {
@@ -68,6 +69,7 @@ ParsedFolder ParseFolder(const fs::path& dir, const ValidateOptions& options) {
         {dir.string(), 0, "is not a dataset folder (missing or not a directory)"});
     return out;
   }
+  core::ProtectInput(dir);
 
   // dataset.yaml
   bool info_ok = false;

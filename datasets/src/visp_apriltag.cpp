@@ -11,6 +11,7 @@
 #include "pose_io.h"
 #include "text.h"
 #include "vsfix/core/error.h"
+#include "vsfix/core/file_io.h"
 
 namespace vsfix::datasets {
 namespace {
@@ -271,6 +272,7 @@ std::unique_ptr<Dataset> OpenVispAprilTagBenchmark(const std::filesystem::path& 
   if (!fs::is_directory(folder)) {
     Fail(folder.string(), 0, "ViSP AprilTag benchmark folder not found; " + InstallHint());
   }
+  core::ProtectInput(root);
   auto dataset = std::make_unique<VispAprilTagDataset>(folder);
   dataset->Load();
   return dataset;

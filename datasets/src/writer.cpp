@@ -19,6 +19,7 @@
 #include "posix_file.h"
 #include "tables.h"
 #include "vsfix/core/error.h"
+#include "vsfix/core/file_io.h"
 #include "vsfix/datasets/validate.h"
 
 namespace vsfix::datasets {
@@ -127,6 +128,7 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const DatasetInfo& info)
   Impl& d = *impl_;
   d.dir = dir;
   d.info = info;
+  core::CheckOutputPath(dir, "a dataset", core::OutputKind::kReplaceFolder);
   std::error_code ec;
   if (fs::exists(dir, ec)) {
     if (!fs::is_directory(dir, ec)) {
@@ -357,6 +359,7 @@ fs::path WithoutTrailingSlash(const fs::path& dir) {
 void WriteDataset(const Dataset& src, const fs::path& dir_in, bool overwrite,
                   std::function<void(std::size_t done, std::size_t total)> progress) {
   const fs::path dir = WithoutTrailingSlash(dir_in);
+  core::CheckOutputPath(dir, "a dataset", core::OutputKind::kReplaceFolder);
   std::error_code ec;
   const bool dir_exists = fs::exists(dir, ec);
   if (dir_exists && !fs::is_directory(dir, ec)) {

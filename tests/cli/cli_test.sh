@@ -104,6 +104,19 @@ rm -rf "$TMP/cs_size" && cp -r "$TMP/cs" "$TMP/cs_size" && sed -i 's/1024/1000/'
 check "replay images of the wrong size exits 2" run 2 replay "$TMP/cs_size" --out "$TMP/cs_r4"
 check "wrong size: one line" one_line_err "cs_size"
 
+# An output never overwrites an input: refused before any work, the dataset unchanged.
+sha_before=$(cat "$TMP/cs"/*.csv "$TMP/cs/dataset.yaml" | sha1sum)
+check "replay --out into its dataset exits 2" run 2 replay "$TMP/cs" --out "$TMP/cs"
+check "replay --out into its dataset: one line" one_line_err "refusing to write"
+check "replay --out below its dataset exits 2" run 2 replay "$TMP/cs" --out "$TMP/cs/images/x"
+check "replay --json onto its frames.csv exits 2" run 2 replay "$TMP/cs" --json "$TMP/cs/frames.csv"
+check "replay --json through a symlink into its dataset exits 2" \
+  bash -c "ln -sfn '$TMP/cs' '$TMP/cs_link' && '$VSFIX' replay '$TMP/cs' --json '$TMP/cs_link/r.json' >/dev/null 2>&1; [ \$? -eq 2 ]"
+check "validate --json into the dataset exits 2" run 2 validate "$TMP/cs" --json "$TMP/cs/v.json"
+check "refused outputs left the dataset as it was" \
+  [ "$(cat "$TMP/cs"/*.csv "$TMP/cs/dataset.yaml" | sha1sum)" = "$sha_before" ]
+check "refused outputs wrote nothing into it" test ! -e "$TMP/cs/v.json" -a ! -e "$TMP/cs/images/x"
+
 # experiment registration: figures, --set overrides, one-line errors for bad values and keys
 check "experiment registration" run 0 experiment registration --set duration_s=45 \
   --json "$TMP/registration.json"
@@ -133,6 +146,16 @@ else
   check "refused import left the dataset valid" run 0 validate "$D"
   check "import --overwrite" run 0 import visp-apriltag --out "$D" --overwrite
   check "no staging folders left" test -z "$(ls -d "$TMP"/visp.partial* 2>/dev/null)"
+  # Onto its own source (a copy: a regression must not be able to delete the system's data).
+  S="$TMP/holder/visp_src"
+  mkdir -p "$S/AprilTag/benchmark" && cp -r "$VISP/AprilTag/benchmark/640x480" "$S/AprilTag/benchmark/"
+  check "import --overwrite onto its own source exits 2" run 2 import visp-apriltag "$S" \
+    --out "$S" --overwrite
+  check "import onto its source: one line" one_line_err "refusing to write"
+  check "import --overwrite of a folder that holds the source exits 2" run 2 import visp-apriltag \
+    "$S" --out "$TMP/holder" --overwrite
+  check "import into a folder that holds the source: one line" one_line_err "refusing to write"
+  check "refused imports left the source" test -f "$S/AprilTag/benchmark/640x480/$(ls "$VISP/AprilTag/benchmark/640x480" | head -1)"
 
   # One image deleted.
   cp -r "$D" "$TMP/no_image"
