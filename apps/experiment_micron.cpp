@@ -20,10 +20,10 @@
 #include <thread>
 
 #include "commands.h"
-#include "micron_vision.h"
-#include "parallel_trials.h"
-#include "plotting.h"
-#include "study_report.h"
+#include "vsfix/studies/micron/vision.h"
+#include "vsfix/studies/parallel_trials.h"
+#include "vsfix/studies/plotting.h"
+#include "vsfix/studies/statistics.h"
 #include "vsfix/core/config.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
@@ -32,6 +32,8 @@
 #include "vsfix/sim/micron_experiment.h"
 
 namespace vsfix::apps {
+
+using namespace vsfix::studies;
 namespace {
 
 namespace fs = std::filesystem;

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "commands.h"
-#include "micron_vision.h"
+#include "vsfix/studies/micron/vision.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/report.h"
 #include "vsfix/datasets/reader.h"
@@ -26,6 +26,8 @@
 #include "vsfix/registration/triangulation.h"
 
 namespace vsfix::apps {
+
+using namespace vsfix::studies;
 
 namespace {
 

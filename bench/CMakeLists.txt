@@ -20,10 +20,10 @@ vsfix_add_bench(bench_apriltag SOURCES apriltag_bench.cpp LIBS vsfix::perception
 vsfix_add_bench(bench_stereo SOURCES stereo_bench.cpp LIBS vsfix::perception opencv_imgcodecs opencv_calib3d)
 vsfix_add_bench(bench_micron SOURCES micron_bench.cpp LIBS vsfix::sim)
 vsfix_add_bench(bench_cubesat_sim SOURCES cubesat_sim_bench.cpp LIBS vsfix::sim)
-vsfix_add_bench(bench_connector SOURCES connector_bench.cpp LIBS vsfix_cubesat_scenario)
+vsfix_add_bench(bench_connector SOURCES connector_bench.cpp LIBS vsfix::studies)
 vsfix_add_bench(bench_vein SOURCES vein_bench.cpp LIBS vsfix::perception vsfix::sim opencv_core)
 vsfix_add_bench(bench_visp_servo SOURCES visp_servo_bench.cpp LIBS vsfix::servo vsfix::fixtures)
 # The malloc-level allocation counter the ViSP test uses too.
 target_include_directories(bench_visp_servo PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 vsfix_add_bench(bench_slide_target SOURCES slide_target_bench.cpp LIBS vsfix::perception vsfix::sim)
-vsfix_add_bench(bench_cubesat_loop SOURCES cubesat_loop_bench.cpp LIBS vsfix_cubesat_scenario)
+vsfix_add_bench(bench_cubesat_loop SOURCES cubesat_loop_bench.cpp LIBS vsfix::studies)

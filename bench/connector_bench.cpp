@@ -6,7 +6,7 @@
 #include <numbers>
 #include <opencv2/core/utility.hpp>
 
-#include "cubesat_graph.h"
+#include "vsfix/studies/cubesat/graph.h"
 #include "vsfix/perception/connector.h"
 #include "vsfix/sim/cubesat_scene.h"
 
@@ -79,7 +79,7 @@ void BM_ConnectorDetectAndTrack(benchmark::State& state) {
   const Setup s;
   const auto& c = s.scene.config();
   const vsfix::sim::CubesatFrame frame = s.scene.Render(s.X_WT, s.X_WB, {}, {}, 3);
-  const vsfix::perception::SubsystemModel model = vsfix::apps::SubsystemModelOf(c);
+  const vsfix::perception::SubsystemModel model = vsfix::studies::SubsystemModelOf(c);
   vsfix::perception::ConnectorDetector detector;
   detector.DetectGraspedSubsystem(frame.image, c.camera.K(), model);
   vsfix::perception::ConnectorTracker tracker;
@@ -102,7 +102,7 @@ void BM_GraspedSubsystemDetection(benchmark::State& state) {
   const Setup s;
   const auto& c = s.scene.config();
   const vsfix::sim::CubesatFrame frame = s.scene.Render(s.X_WT, s.X_WB, {}, {}, 3);
-  const vsfix::perception::SubsystemModel model = vsfix::apps::SubsystemModelOf(c);
+  const vsfix::perception::SubsystemModel model = vsfix::studies::SubsystemModelOf(c);
   vsfix::perception::ConnectorDetector detector;
   for (auto _ : state) {
     benchmark::DoNotOptimize(

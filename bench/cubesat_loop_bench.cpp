@@ -7,13 +7,13 @@
 
 #include <opencv2/core/utility.hpp>
 
-#include "cubesat_graph.h"
+#include "vsfix/studies/cubesat/graph.h"
 #include "vsfix/sim/cubesat_loop.h"
 
 namespace {
 
-using vsfix::apps::CubesatCondition;
-using vsfix::apps::CubesatScenario;
+using vsfix::studies::CubesatCondition;
+using vsfix::studies::CubesatScenario;
 
 // state.range(0): 0 = vision_corrected, 1 = visp_servo; state.range(1): OpenCV worker threads
 // (the renderer's stripes and blur run on them; the graph itself is one thread).
@@ -25,14 +25,14 @@ void BM_CubesatGraphTrial(benchmark::State& state) {
   s.Finalize();
   double sim_s = 0.0, wall_s = 0.0;
   for (auto _ : state) {
-    const vsfix::apps::CubesatRunResult r = vsfix::apps::RunCubesatTrial(s);
+    const vsfix::studies::CubesatRunResult r = vsfix::studies::RunCubesatTrial(s);
     benchmark::DoNotOptimize(r.trial.success);
     sim_s += r.trial.duration_s;
     wall_s += r.wall_time_s;
   }
   cv::setNumThreads(threads);
   state.counters["x_realtime"] = wall_s > 0 ? sim_s / wall_s : 0.0;
-  state.SetLabel(std::string(vsfix::apps::ToString(s.condition)) +
+  state.SetLabel(std::string(vsfix::studies::ToString(s.condition)) +
                  ", rendering + perception in the loop");
 }
 BENCHMARK(BM_CubesatGraphTrial)

@@ -29,7 +29,7 @@ add_subdirectory(fixtures)
 add_subdirectory(registration)
 add_subdirectory(sim)
 add_subdirectory(servo)
-add_subdirectory(apps)
+add_subdirectory(studies)
 add_subdirectory(perception)
 
 # End-to-end command-line checks (exit codes, one-line errors, validate on corrupted real data).

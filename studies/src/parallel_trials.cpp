@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-#include "parallel_trials.h"
+#include "vsfix/studies/parallel_trials.h"
 
 #include <unistd.h>
 
@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 
 double RunTrialsInParallel(std::size_t count, int threads, const std::string& label,
                            const std::function<void(std::size_t)>& job, std::size_t every) {
@@ -39,4 +39,4 @@ double RunTrialsInParallel(std::size_t count, int threads, const std::string& la
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-#include "cubesat_graph.h"
+#include "vsfix/studies/cubesat/graph.h"
 
 #include <algorithm>
 #include <atomic>
@@ -21,7 +21,7 @@
 #include "vsfix/servo/robot_state_buffer.h"
 #include "vsfix/servo/visp_servo_fixture.h"
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 
 namespace {
 
@@ -876,4 +876,4 @@ TargetStability MeasureStability(const CubesatRunResult& run) {
   return st;
 }
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

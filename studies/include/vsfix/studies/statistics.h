@@ -5,10 +5,32 @@
 // distributions (Student's t, Fisher's F) are Boost.Math's; the sums of squares of the
 // repeated-measures ANOVA are written here (no Debian C++ library provides that design).
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
-namespace vsfix::apps {
+namespace vsfix::studies {
+
+/// RMS and maximum of a stream of errors (the one accumulator of the studies' error figures).
+struct ErrorStats {
+  double sum2 = 0.0;
+  double max = 0.0;  ///< largest |error|
+  std::int64_t count = 0;
+  void Add(double error) {
+    sum2 += error * error;
+    max = std::max(max, std::abs(error));
+    ++count;
+  }
+  void Merge(const ErrorStats& other) {
+    sum2 += other.sum2;
+    max = std::max(max, other.max);
+    count += other.count;
+  }
+  /// sqrt(mean of the squares); 0 when empty (check count before printing it as a figure).
+  double Rms() const { return count ? std::sqrt(sum2 / static_cast<double>(count)) : 0.0; }
+};
 
 /// Mean; 0 for an empty sample.
 double Mean(const std::vector<double>& v);
@@ -46,4 +68,4 @@ double Median(std::vector<double> v);
 /// CSV text: the header line, then one line per row with round-trip-enough precision (9 digits).
 std::string Csv(const std::vector<std::vector<double>>& rows, const std::string& header);
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // The plotting scripts run as a child process with an argument vector: an output folder whose name
 // holds shell syntax is passed through as a name and never run.
-#include "plotting.h"
+#include "vsfix/studies/plotting.h"
 
 #include <gtest/gtest.h>
 #include <stdlib.h>
@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 namespace {
 
 namespace fs = std::filesystem;
@@ -44,7 +44,7 @@ class PlotScriptTest : public ::testing::Test {
 
 TEST_F(PlotScriptTest, FolderNameWithShellSyntaxIsOnlyAName) {
   const fs::path pwned = root_ / "pwned";
-  for (const std::string name :
+  for (const std::string& name :
        {std::string("a'; touch '") + pwned.string() + "'; '", std::string("b\"$(touch ") +
                                                                   pwned.string() + ")\"",
         std::string("c`touch ") + pwned.string() + "` ; & | > <"}) {
@@ -72,4 +72,4 @@ TEST_F(PlotScriptTest, MissingScriptIsSkippedWithItsPath) {
 }
 
 }  // namespace
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

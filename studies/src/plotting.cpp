@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-#include "plotting.h"
+#include "vsfix/studies/plotting.h"
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -15,7 +15,7 @@
 
 extern char** environ;
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 
 namespace fs = std::filesystem;
 
@@ -84,4 +84,4 @@ std::string RunPlotScript(const std::string& script, const fs::path& dir) {
   return out;
 }
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

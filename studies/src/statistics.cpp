@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-#include "study_report.h"
+#include "vsfix/studies/statistics.h"
 
 #include <algorithm>
 #include <boost/math/distributions/fisher_f.hpp>
@@ -10,7 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 
 double Mean(const std::vector<double>& v) {
   double s = 0;
@@ -148,4 +148,4 @@ std::string Csv(const std::vector<std::vector<double>>& rows, const std::string&
   return out.str();
 }
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

@@ -2,7 +2,7 @@
 // The Micron vein-tracing task with its fixture from the vision path (apps/micron_vision.h): the
 // fixture against the true vein, the task error against the ground-truth-sample fixture, and
 // record -> validate -> replay of one trial.
-#include "micron_vision.h"
+#include "vsfix/studies/micron/vision.h"
 
 #include <gtest/gtest.h>
 
@@ -22,7 +22,7 @@
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 namespace {
 
 namespace fs = std::filesystem;
@@ -172,12 +172,12 @@ TEST_F(MicronVision, RecordedTrialValidatesAndReplaysDeterministically) {
   const std::vector<datasets::Problem> problems = datasets::ValidateDataset(dir / "rec");
   for (const auto& p : problems) ADD_FAILURE() << datasets::FormatProblem(p);
 
-  ReplayOptions options;
+  apps::ReplayOptions options;
   options.dataset = (dir / "rec").string();
   options.json = (dir / "a.json").string();
-  ASSERT_EQ(RunReplayMicron(options), kExitOk);
+  ASSERT_EQ(apps::RunReplayMicron(options), apps::kExitOk);
   options.json = (dir / "b.json").string();
-  ASSERT_EQ(RunReplayMicron(options), kExitOk);
+  ASSERT_EQ(apps::RunReplayMicron(options), apps::kExitOk);
   const std::string a = ReadFile(dir / "a.json");
   EXPECT_EQ(a, ReadFile(dir / "b.json")) << "replay is not deterministic";
   for (const char* key : {"\"rms_3d_m\"", "\"filled_rms_3d_m\"", "\"tip\"", "\"vein\""}) {
@@ -201,4 +201,4 @@ TEST_F(MicronVision, CameraMatricesSurviveTheDatasetYaml) {
 }
 
 }  // namespace
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <string>
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 
 /// Runs scripts/<script> (matplotlib, Debian's python3-matplotlib) on the CSV files of `dir`,
 /// which writes its PNG figures there atomically. Returns a one-line status for the report: the
@@ -12,4 +12,4 @@ namespace vsfix::apps {
 /// scripts folder is VSFIX_SCRIPTS_DIR from the environment, else the source tree's scripts/.
 std::string RunPlotScript(const std::string& script, const std::filesystem::path& dir);
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

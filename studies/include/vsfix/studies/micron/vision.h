@@ -6,7 +6,7 @@
 // tool tip where the simulation has it; TipTracker follows the painted tip on every frame;
 // VeinTracker (skeleton, epipolar triangulation, 3D B-spline, ICP fill under the tool's occlusion)
 // runs at the vein rate on the latest frame, and its curve, raised by the standoff, becomes the
-// law's fixture after a modelled processing latency. Lives in apps/ because it joins sim and
+// law's fixture after a modelled processing latency. Lives in studies/ because it joins sim and
 // perception (DESIGN.md section 1: sim never includes perception).
 //
 // It also measures what it does against the simulation's ground truth: the 3D error of each vein
@@ -26,7 +26,7 @@
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 
 struct MicronVisionConfig {
   double camera_rate_hz = 30.0;  ///< 003: video at 30 Hz
@@ -122,4 +122,4 @@ class MicronVisionSource final : public sim::MicronFixtureSource {
   MicronVisionStats stats_;
 };
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-#include "micron_vision.h"
+#include "vsfix/studies/micron/vision.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -12,7 +12,7 @@
 
 #include "vsfix/core/error.h"
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 
 namespace {
 
@@ -296,4 +296,4 @@ std::optional<fixtures::CompoundFixture> MicronVisionSource::OnCamera(
   return ready;
 }
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

@@ -36,7 +36,7 @@ namespace vsfix::datasets {
 class DatasetWriter;
 }
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 
 /// The experiment's conditions (000 section V): full multi-modal fixture, the trajectory fixture
 /// alone (static position from the digital twin), the trajectory fixture's rotational guidance
@@ -191,4 +191,4 @@ struct TargetStability {
 };
 TargetStability MeasureStability(const CubesatRunResult& run);
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

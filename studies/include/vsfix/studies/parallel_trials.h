@@ -5,7 +5,7 @@
 #include <functional>
 #include <string>
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 
 /// Runs job(j) for every j in [0, count) on `threads` worker threads (each job writes only its own
 /// result slot, so results do not depend on the thread count), and shows progress on stderr as
@@ -14,4 +14,4 @@ namespace vsfix::apps {
 double RunTrialsInParallel(std::size_t count, int threads, const std::string& label,
                            const std::function<void(std::size_t)>& job, std::size_t every = 16);
 
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

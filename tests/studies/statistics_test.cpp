@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // The studies' statistics against identities that hold for any data (a two-level within-subject
 // effect is a paired t test: F = t^2) and against tabulated quantiles.
-#include "study_report.h"
+#include "vsfix/studies/statistics.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 namespace {
 
 using Table = std::vector<std::vector<std::vector<double>>>;  // [subject][A level][B level]
@@ -107,4 +107,4 @@ TEST(StudyReport, PairedCohensDIsMeanOverSdOfTheDifferences) {
 }
 
 }  // namespace
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

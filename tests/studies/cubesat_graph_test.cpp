@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // The CubeSat scenario closed on the dataflow graph (render -> detect -> time sync -> low-pass ->
 // multi-modal fixture -> teleoperated impedance arm), in simulated time.
-#include "cubesat_graph.h"
+#include "vsfix/studies/cubesat/graph.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 
-namespace vsfix::apps {
+namespace vsfix::studies {
 namespace {
 
 CubesatScenario Scenario(const char* perturbation) {
@@ -116,4 +116,4 @@ TEST(CubesatGraph, LatencyCompensationSteadiesTheWorldTarget) {
 }
 
 }  // namespace
-}  // namespace vsfix::apps
+}  // namespace vsfix::studies

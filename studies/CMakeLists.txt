@@ -1,0 +1,19 @@
+# The studies (DESIGN.md section 1): one folder per study with its scenario, graph assembly,
+# protocol, metrics and report; the statistics, trial runner and plotting shared by them. Where
+# sim, perception, registration, servo, fixtures and datasets meet; the command line, tests and
+# benchmarks link it.
+vsfix_add_module(studies
+  SOURCES
+    src/parallel_trials.cpp
+    src/plotting.cpp
+    src/statistics.cpp
+    src/cubesat/graph.cpp
+    src/cubesat/protocol.cpp
+    src/cubesat/replay.cpp
+    src/micron/vision.cpp
+  PUBLIC_DEPS vsfix::core vsfix::datasets vsfix::fixtures vsfix::perception vsfix::registration
+              vsfix::servo vsfix::sim
+  PRIVATE_DEPS opencv_imgproc)
+target_compile_definitions(vsfix_studies PRIVATE
+                           VSFIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           VSFIX_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")

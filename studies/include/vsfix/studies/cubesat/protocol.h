@@ -1,0 +1,79 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// The protocol of paper 000 section V: every condition x perturbation x trial (each trial k is
+// simulated participant k in every cell, the within-subject design), plus one latency ablation
+// trial; the cell means, 000 Table I (repeated-measures ANOVA and Cohen's d) beside the paper's,
+// and the ablation's stability figures. The command line prints them.
+
+#include <cstddef>
+#include <vector>
+
+#include "vsfix/studies/cubesat/graph.h"
+#include "vsfix/studies/statistics.h"
+
+namespace vsfix::studies {
+
+/// One trial of the study: indices into kCubesatConditions and CubesatPerturbations().
+struct CubesatJob {
+  std::size_t condition = 0;
+  std::size_t perturbation = 0;
+  int trial = 0;              ///< participant: seed = base seed + trial
+  bool ablation_off = false;  ///< the extra trial: vision_corrected, front, compensation off
+};
+
+/// Every trial of the study, run.
+struct CubesatStudy {
+  CubesatScenario base;
+  std::vector<CubesatJob> jobs;
+  std::vector<CubesatRunResult> results;  ///< by job
+  double wall_time_s = 0.0;
+  double simulated_s = 0.0;
+};
+
+/// Runs the protocol with `base` (its trials and threads), progress on stderr.
+CubesatStudy RunCubesatStudy(const CubesatScenario& base);
+
+/// One cell's trials (condition x perturbation), the ablation trial excluded.
+struct CubesatCell {
+  std::size_t condition = 0;
+  std::size_t perturbation = 0;
+  std::vector<double> success, completion_time_s, force_mean_n, force_peak_n, torque_mean_nm;
+};
+/// The cells in the report's order: vision_corrected, visp_servo (beside the condition whose VS
+/// fixture it replaces), static, rotational; perturbations in CubesatPerturbations() order.
+std::vector<CubesatCell> CubesatCells(const CubesatStudy& study);
+
+/// Largest per-tick fixture force step over the vision_corrected trials (the hand-over).
+double CubesatHandoverStep(const CubesatStudy& study);
+
+/// A published effect of 000 Table I.
+struct PaperEffect {
+  double F;
+  int df2;  ///< with the paper's 9 participants
+  const char* p;
+};
+/// One dependent variable of 000 Table I.
+struct PaperTableOneRow {
+  const char* name;   ///< JSON key part
+  const char* label;  ///< printed
+  double sim::TrialResult::*value;
+  PaperEffect scenario, perturbation, interaction;
+  double cohens_d;
+};
+/// Ours beside the paper for one row: vision_corrected vs static ("scenario") x perturbation.
+struct TableOneResult {
+  const PaperTableOneRow* row = nullptr;
+  RepeatedMeasuresAnova ours;
+  double cohens_d = 0.0;  ///< paired d_z of static - vision_corrected, per-participant means
+};
+/// 000 Table I over the study; empty when it has fewer than 2 trials per cell.
+std::vector<TableOneResult> CubesatTableOne(const CubesatStudy& study);
+
+/// The latency ablation: vision_corrected, front, trial 0 with compensation on and off.
+struct CubesatAblation {
+  TargetStability on, off;
+};
+CubesatAblation CubesatLatencyAblation(const CubesatStudy& study);
+
+}  // namespace vsfix::studies

@@ -1,0 +1,150 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/studies/cubesat/protocol.h"
+
+#include <algorithm>
+#include <iterator>
+
+#include "vsfix/studies/parallel_trials.h"
+
+namespace vsfix::studies {
+namespace {
+
+constexpr std::size_t kVisionCorrected = 0, kStatic = 1;  // kCubesatConditions order
+
+// 000 Table I and section V-D.
+constexpr PaperTableOneRow kTableOne[] = {
+    {"completion_time_s",
+     "completion time",
+     &sim::TrialResult::completion_time_s,
+     {5.33, 8, "< .05"},
+     {3.39, 32, "< .05"},
+     {1.76, 32, "> .05"},
+     0.62},
+    {"force_mean_n",
+     "teleop. force",
+     &sim::TrialResult::force_mean_n,
+     {223.96, 8, "< .001"},
+     {11.23, 32, "< .05"},
+     {13.68, 32, "< .001"},
+     1.3},
+    {"torque_mean_nm",
+     "teleop. torque",
+     &sim::TrialResult::torque_mean_nm,
+     {195.27, 8, "< .001"},
+     {33.31, 32, "< .001"},
+     {68.01, 32, "< .001"},
+     1.1},
+};
+
+}  // namespace
+
+CubesatStudy RunCubesatStudy(const CubesatScenario& base) {
+  CubesatStudy study;
+  study.base = base;
+  const auto& perturbations = CubesatPerturbations();
+  constexpr std::size_t kConditions = std::size(kCubesatConditions);
+  for (std::size_t c = 0; c < kConditions; ++c) {
+    for (std::size_t p = 0; p < perturbations.size(); ++p) {
+      for (int i = 0; i < base.trials; ++i) study.jobs.push_back({c, p, i});
+    }
+  }
+  study.jobs.push_back({kVisionCorrected, 1, 0, true});  // ablation: front, trial 0, off
+  study.results.resize(study.jobs.size());
+  study.wall_time_s = RunTrialsInParallel(
+      study.jobs.size(), base.threads, "cubesat",
+      [&](std::size_t j) {
+        const CubesatJob& job = study.jobs[j];
+        CubesatScenario s = base;
+        s.condition = kCubesatConditions[job.condition];
+        s.perturbation = perturbations[job.perturbation].name;
+        s.seed = base.seed + static_cast<std::uint64_t>(job.trial);
+        s.latency_compensation = !job.ablation_off;
+        s.Finalize();
+        study.results[j] = RunCubesatTrial(s);
+        study.results[j].trace.shrink_to_fit();
+      },
+      5);
+  for (const auto& r : study.results) study.simulated_s += r.trial.duration_s;
+  return study;
+}
+
+std::vector<CubesatCell> CubesatCells(const CubesatStudy& study) {
+  constexpr std::size_t kTableOrder[] = {0, 3, 1, 2};
+  static_assert(std::size(kTableOrder) == std::size(kCubesatConditions));
+  std::vector<CubesatCell> cells;
+  for (const std::size_t c : kTableOrder) {
+    for (std::size_t p = 0; p < CubesatPerturbations().size(); ++p) {
+      CubesatCell cell;
+      cell.condition = c;
+      cell.perturbation = p;
+      for (std::size_t j = 0; j < study.jobs.size(); ++j) {
+        const CubesatJob& job = study.jobs[j];
+        if (job.ablation_off || job.condition != c || job.perturbation != p) continue;
+        const sim::TrialResult& t = study.results[j].trial;
+        cell.success.push_back(t.success ? 1.0 : 0.0);
+        cell.completion_time_s.push_back(t.completion_time_s);
+        cell.force_mean_n.push_back(t.force_mean_n);
+        cell.force_peak_n.push_back(t.force_peak_n);
+        cell.torque_mean_nm.push_back(t.torque_mean_nm);
+      }
+      cells.push_back(std::move(cell));
+    }
+  }
+  return cells;
+}
+
+double CubesatHandoverStep(const CubesatStudy& study) {
+  double step = 0.0;
+  for (std::size_t j = 0; j < study.jobs.size(); ++j) {
+    if (study.jobs[j].ablation_off || study.jobs[j].condition != kVisionCorrected) continue;
+    step = std::max(step, study.results[j].max_wrench_step_n);
+  }
+  return step;
+}
+
+std::vector<TableOneResult> CubesatTableOne(const CubesatStudy& study) {
+  std::vector<TableOneResult> rows;
+  const int trials = study.base.trials;
+  if (trials < 2) return rows;
+  const std::size_t perturbations = CubesatPerturbations().size();
+  for (const PaperTableOneRow& row : kTableOne) {
+    // y[participant][scenario][perturbation]
+    std::vector<std::vector<std::vector<double>>> y(
+        static_cast<std::size_t>(trials),
+        std::vector<std::vector<double>>(2, std::vector<double>(perturbations, 0.0)));
+    for (std::size_t j = 0; j < study.jobs.size(); ++j) {
+      const CubesatJob& job = study.jobs[j];
+      if (job.ablation_off || (job.condition != kVisionCorrected && job.condition != kStatic)) {
+        continue;
+      }
+      y[static_cast<std::size_t>(job.trial)][job.condition == kStatic ? 1 : 0][job.perturbation] =
+          study.results[j].trial.*row.value;
+    }
+    TableOneResult r;
+    r.row = &row;
+    r.ours = TwoWayRepeatedMeasuresAnova(y);
+    // Cohen's d of static - vision_corrected on each participant's mean over the perturbations.
+    std::vector<double> vc, st;
+    for (const auto& person : y) {
+      vc.push_back(Mean(person[0]));
+      st.push_back(Mean(person[1]));
+    }
+    r.cohens_d = PairedCohensD(st, vc);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+CubesatAblation CubesatLatencyAblation(const CubesatStudy& study) {
+  std::size_t j_on = 0;
+  for (std::size_t j = 0; j < study.jobs.size(); ++j) {
+    const CubesatJob& job = study.jobs[j];
+    if (!job.ablation_off && job.condition == kVisionCorrected && job.perturbation == 1 &&
+        job.trial == 0) {
+      j_on = j;
+    }
+  }
+  return {MeasureStability(study.results[j_on]), MeasureStability(study.results.back())};
+}
+
+}  // namespace vsfix::studies

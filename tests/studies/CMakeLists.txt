@@ -1,0 +1,8 @@
+# tests of the studies module
+vsfix_add_test(studies_cubesat_graph_test SOURCES cubesat_graph_test.cpp LIBS vsfix::studies
+               LABEL integration)
+# Also replays a recording through the command (`vsfix replay` of a micron dataset).
+vsfix_add_test(studies_micron_vision_test SOURCES micron_vision_test.cpp
+               LIBS vsfix::studies vsfix_apps_commands LABEL integration)
+vsfix_add_test(studies_statistics_test SOURCES statistics_test.cpp LIBS vsfix::studies LABEL unit)
+vsfix_add_test(studies_plotting_test SOURCES plotting_test.cpp LIBS vsfix::studies LABEL unit)
