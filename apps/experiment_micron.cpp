@@ -1,219 +1,32 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // `vsfix experiment micron`: the study of paper 003 section IV (Table I, Figs. 9-14) in simulation.
-#include <unistd.h>
-
-#include <algorithm>
-#include <array>
-#include <atomic>
-#include <chrono>
-#include <cmath>
-#include <cstdio>
+// The study is studies/micron/protocol; this prints it beside the paper and writes the plots.
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <map>
-#include <memory>
-#include <mutex>
-#include <numbers>
-#include <random>
 #include <sstream>
-#include <thread>
 
 #include "commands.h"
-#include "vsfix/studies/micron/vision.h"
-#include "vsfix/studies/parallel_trials.h"
-#include "vsfix/studies/plotting.h"
-#include "vsfix/studies/statistics.h"
 #include "vsfix/core/config.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/core/report.h"
-#include "vsfix/registration/bspline_fit.h"
-#include "vsfix/sim/micron_experiment.h"
+#include "vsfix/studies/micron/protocol.h"
+#include "vsfix/studies/plotting.h"
+#include "vsfix/studies/statistics.h"
 
 namespace vsfix::apps {
 
 using namespace vsfix::studies;
-namespace {
-
 namespace fs = std::filesystem;
-using sim::MicronCondition;
-
-struct MicronStudy {
-  int trials = 7;
-  std::uint64_t seed = 1;
-  int threads = 2;
-  sim::MicronTrialConfig trial;
-  sim::MicronTaskConfig tasks;
-  int vein_samples = 40;
-  double vein_sample_noise_m = 20e-6;
-  registration::BSplineFitConfig vein_fit;
-  // The vein task again with the fixture from the vision path (task "vein_vision").
-  bool vision = true;
-  int vision_trials = 0;  // 0 = trials
-  // Unaided and shelving do not use the fixture; false runs vein_vision for soft and hard only.
-  bool vision_all_conditions = true;
-  MicronVisionConfig vision_config;
-};
-
-Eigen::Vector3d ReadVector3(const core::Config& c, const std::string& key) {
-  const std::vector<double> v = c.GetDoubles(key);
-  if (v.size() != 3) c.Fail(key, "must have 3 numbers (x, y, z), got " + std::to_string(v.size()));
-  return {v[0], v[1], v[2]};
-}
-
-fixtures::TremorFilterConfig ReadFilter(const core::Config& c, fixtures::TremorFilterKind kind) {
-  fixtures::TremorFilterConfig f;
-  f.kind =
-      c.Has("kind") ? fixtures::ParseTremorFilterKind(c.GetString("kind"), c.Where("kind")) : kind;
-  f.cutoff_hz = c.GetDouble("cutoff_hz", f.cutoff_hz);
-  f.high_frequency_gain = c.GetDouble("high_frequency_gain", f.high_frequency_gain);
-  return f;
-}
-
-MicronStudy LoadStudy(core::Config& cfg) {
-  MicronStudy s;
-  s.trials = static_cast<int>(cfg.GetInt("trials", s.trials));
-  if (s.trials < 1 || s.trials > 1000) cfg.Fail("trials", "must be in [1, 1000]");
-  s.seed = static_cast<std::uint64_t>(cfg.GetInt("seed", 1));
-  s.threads = static_cast<int>(cfg.GetInt("threads", s.threads));
-  if (s.threads < 1 || s.threads > 64) cfg.Fail("threads", "must be in [1, 64]");
-
-  const core::Config tool = cfg.Section("tool");
-  auto& t = s.trial.tool;
-  t.rate_hz = tool.GetDouble("rate_hz", t.rate_hz);
-  if (tool.Has("range_m")) t.range_m = ReadVector3(tool, "range_m");
-  t.sensor_noise_m = tool.GetDouble("sensor_noise_m", t.sensor_noise_m);
-  t.latency_s = tool.GetDouble("latency_s", t.latency_s);
-  t.actuator_time_constant_s =
-      tool.GetDouble("actuator_time_constant_s", t.actuator_time_constant_s);
-  t.feedforward = tool.GetBool("feedforward", t.feedforward);
-  t.kalman.jerk_psd = tool.GetDouble("kalman_jerk_psd", t.kalman.jerk_psd);
-  t.kalman.measurement_noise_m = std::max(1e-9, t.sensor_noise_m);
-  t.Validate();
-
-  const core::Config op = cfg.Section("operator");
-  auto& o = s.trial.op;
-  o.tremor_rms_m = op.GetDouble("tremor_rms_m", o.tremor_rms_m);
-  o.tremor_low_hz = op.GetDouble("tremor_low_hz", o.tremor_low_hz);
-  o.tremor_high_hz = op.GetDouble("tremor_high_hz", o.tremor_high_hz);
-  o.tremor_rolloff_hz = op.GetDouble("tremor_rolloff_hz", o.tremor_rolloff_hz);
-  o.drift_velocity_rms_m_per_s =
-      op.GetDouble("drift_velocity_rms_m_per_s", o.drift_velocity_rms_m_per_s);
-  o.drift_time_constant_s = op.GetDouble("drift_time_constant_s", o.drift_time_constant_s);
-  o.visual_rate_hz = op.GetDouble("visual_rate_hz", o.visual_rate_hz);
-  o.visual_delay_s = op.GetDouble("visual_delay_s", o.visual_delay_s);
-  o.visual_gain_per_s = op.GetDouble("visual_gain_per_s", o.visual_gain_per_s);
-  o.lateral_perception_noise_m =
-      op.GetDouble("lateral_perception_noise_m", o.lateral_perception_noise_m);
-  o.depth_perception_noise_m = op.GetDouble("depth_perception_noise_m", o.depth_perception_noise_m);
-  o.aim_error_m = op.GetDouble("aim_error_m", o.aim_error_m);
-  o.Validate();
-
-  const core::Config control = cfg.Section("control");
-  auto& c = s.trial.control;
-  c.shelving = ReadFilter(control.Section("shelving"), fixtures::TremorFilterKind::kShelving);
-  const fixtures::TremorFilterConfig fixture_filter =
-      ReadFilter(control.Section("fixture_filter"), fixtures::TremorFilterKind::kLowPass);
-  c.soft.filter = c.hard.filter = fixture_filter;
-  c.soft.lambda = control.GetDouble("soft_lambda", 0.2);
-  c.hard.lambda = control.GetDouble("hard_lambda", 0.0);
-  for (auto* f : {&c.shelving, &c.soft.filter, &c.hard.filter}) f->sample_rate_hz = t.rate_hz;
-  c.shelving.Validate();
-  c.soft.Validate();
-  c.hard.Validate();
-
-  const core::Config tasks = cfg.Section("tasks");
-  auto& k = s.tasks;
-  k.standoff_m = tasks.GetDouble("standoff_m", k.standoff_m);
-  k.hold_still_s = tasks.GetDouble("hold_still_s", k.hold_still_s);
-  k.circle_diameter_m = tasks.GetDouble("circle_diameter_m", k.circle_diameter_m);
-  k.circle_turns = static_cast<int>(tasks.GetInt("circle_turns", k.circle_turns));
-  k.circle_speed_m_per_s = tasks.GetDouble("circle_speed_m_per_s", k.circle_speed_m_per_s);
-  k.square_side_m = tasks.GetDouble("square_side_m", k.square_side_m);
-  k.wall_height_m = tasks.GetDouble("wall_height_m", k.wall_height_m);
-  k.reach_s = tasks.GetDouble("reach_s", k.reach_s);
-  k.corner_hold_s = tasks.GetDouble("corner_hold_s", k.corner_hold_s);
-  k.sphere_diameter_m = tasks.GetDouble("sphere_diameter_m", k.sphere_diameter_m);
-  k.vein_length_m = tasks.GetDouble("vein_length_m", k.vein_length_m);
-  k.vein_speed_m_per_s = tasks.GetDouble("vein_speed_m_per_s", k.vein_speed_m_per_s);
-  k.Validate();
-
-  const core::Config vein = cfg.Section("vein_fixture");
-  s.vein_samples = static_cast<int>(vein.GetInt("samples", s.vein_samples));
-  s.vein_sample_noise_m = vein.GetDouble("sample_noise_m", s.vein_sample_noise_m);
-  s.vein_fit.control_points = static_cast<int>(vein.GetInt("control_points", 12));
-  s.vein_fit.smoothness = vein.GetDouble("smoothness", 1e-3);
-  s.vein_fit.Validate();
-  if (s.vein_samples < s.vein_fit.control_points) {
-    vein.Fail("samples",
-              "must be >= control_points (" + std::to_string(s.vein_fit.control_points) + ")");
-  }
-  const core::Config vision = cfg.Section("vision");
-  s.vision = vision.GetBool("enabled", s.vision);
-  s.vision_trials = static_cast<int>(vision.GetInt("trials", 0));
-  s.vision_all_conditions = vision.GetBool("all_conditions", s.vision_all_conditions);
-  if (s.vision_trials < 0 || s.vision_trials > 1000) vision.Fail("trials", "must be in [0, 1000]");
-  auto& v = s.vision_config;
-  v.camera_rate_hz = vision.GetDouble("camera_rate_hz", v.camera_rate_hz);
-  v.vein_rate_hz = vision.GetDouble("vein_rate_hz", v.vein_rate_hz);
-  v.vein_latency_s = vision.GetDouble("vein_latency_s", v.vein_latency_s);
-  v.record_duration_s = vision.GetDouble("record_duration_s", v.record_duration_s);
-  v.standoff_m = k.standoff_m;
-  v.Validate();
-  cfg.RejectUnknownKeys();
-  return s;
-}
-
-// Paper 003, Table I: mean of the 3D max error over seven trials (um), unaided / shelving / soft /
-// hard.
-const std::map<std::string, std::array<double, 4>> kPaperMaxUm = {
-    {"hold_still", {480, 261, 99, 87}},  {"circle", {710, 711, 302, 105}},
-    {"move_hold", {326, 305, 132, 126}}, {"vein", {701, 492, 415, 383}},
-    {"vein_gt", {701, 492, 415, 383}},   {"vein_vision", {701, 492, 415, 383}}};
-
-struct Cell {
-  std::vector<sim::MicronTrialResult> trials;
-};
-
-// Points of a fixture's geometry in the x-y plane, for the trace plots.
-std::vector<std::vector<double>> TargetPolyline(const sim::MicronTask& task) {
-  std::vector<std::vector<double>> rows;
-  for (std::size_t i = 0; i < task.fixture.Size(); ++i) {
-    const fixtures::Fixture& f = task.fixture.At(i);
-    const double id = static_cast<double>(i);
-    if (const auto* p = std::get_if<fixtures::PointFixture>(&f)) {
-      rows.push_back({id, p->Position().x(), p->Position().y()});
-    } else if (const auto* c = std::get_if<fixtures::Circle>(&f)) {
-      for (int k = 0; k <= 200; ++k) {
-        const double a = 2.0 * std::numbers::pi * k / 200;
-        const Eigen::Vector3d q =
-            c->Centre() + c->Radius() * (std::cos(a) * c->Basis0() + std::sin(a) * c->Basis1());
-        rows.push_back({id, q.x(), q.y()});
-      }
-    } else if (const auto* s = std::get_if<fixtures::PlaneSegment>(&f)) {
-      const Eigen::Vector3d a = s->Corner(), b = s->Corner() + s->EdgeU();
-      rows.push_back({id, a.x(), a.y()});
-      rows.push_back({id, b.x(), b.y()});
-    } else if (const auto* b = std::get_if<fixtures::BSplineCurve>(&f)) {
-      for (int k = 0; k <= 400; ++k) {
-        const double u = b->MinParameter() + (b->MaxParameter() - b->MinParameter()) * k / 400;
-        const Eigen::Vector3d q = b->Evaluate(u);
-        rows.push_back({id, q.x(), q.y()});
-      }
-    }
-  }
-  return rows;
-}
-
-}  // namespace
 
 int RunExperimentMicron(const ExperimentOptions& options) {
   core::Config cfg = core::Config::LoadFile(options.scenario.empty()
                                                 ? std::string(VSFIX_SCENARIOS_DIR) + "/micron.yaml"
                                                 : options.scenario);
   cfg.ApplyOverrides(options.set);
-  MicronStudy study = core::ReadConfig(cfg, LoadStudy);
+  MicronStudyConfig study = core::ReadConfig(cfg, LoadMicronStudy);
   if (options.trials > 0) study.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/micron") : fs::path(options.out);
   if (!options.record.empty() && fs::exists(options.record) &&
@@ -222,111 +35,16 @@ int RunExperimentMicron(const ExperimentOptions& options) {
                            ": exists and is not an empty folder (the recording would not start)");
   }
 
-  // Tasks. The vein fixture: a B-spline fitted to noisy samples of the true vein (the vision path
-  // replaces these samples with a stereo reconstruction when it lands).
-  std::vector<sim::MicronTask> tasks = {sim::MakeHoldStillTask(study.tasks),
-                                        sim::MakeCircleTask(study.tasks),
-                                        sim::MakeMoveHoldTask(study.tasks)};
-  const std::vector<Eigen::Vector3d> vein = sim::MakeVeinPolyline(study.tasks);
-  std::mt19937_64 vein_rng(study.seed * 7919 + 13);
-  std::normal_distribution<double> vein_noise(0.0, study.vein_sample_noise_m);
-  std::vector<Eigen::Vector3d> samples;
-  for (int i = 0; i < study.vein_samples; ++i) {
-    const std::size_t j = static_cast<std::size_t>(
-        std::lround(static_cast<double>(i) * (vein.size() - 1) / (study.vein_samples - 1)));
-    samples.push_back(
-        vein[j] + Eigen::Vector3d(0, 0, study.tasks.standoff_m) +
-        Eigen::Vector3d(vein_noise(vein_rng), vein_noise(vein_rng), vein_noise(vein_rng)));
-  }
-  const registration::BSplineFitResult fit = registration::FitBSplineCurve(samples, study.vein_fit);
-  double fit_max = 0.0, fit_sum2 = 0.0;
-  for (const Eigen::Vector3d& v : vein) {
-    const double d =
-        fixtures::Project(fit.curve, v + Eigen::Vector3d(0, 0, study.tasks.standoff_m)).distance;
-    fit_max = std::max(fit_max, d);
-    fit_sum2 += d * d;
-  }
-  const double fit_rms = std::sqrt(fit_sum2 / vein.size());
-  tasks.push_back(sim::MakeVeinTask(study.tasks, vein, fit.curve));
-
-  // The vision path: one stereo microscope shared by all trials (Render is const), a vision source
-  // per trial. The vein_vision task is the vein task (same error reference: the fixture fitted to
-  // ground-truth samples) whose law takes its fixture from vision.
-  std::unique_ptr<sim::StereoMicroscope> scope;
-  const std::vector<Eigen::Vector3d> vein_truth = sim::MakeVeinPolyline(study.tasks, 2000);
-  const int vision_trials = study.vision_trials > 0 ? study.vision_trials : study.trials;
-  if (study.vision || !options.record.empty()) {
-    sim::StereoMicroscopeConfig scope_config;
-    scope_config.sphere_radius_m = 0.5 * study.tasks.sphere_diameter_m;
-    scope = std::make_unique<sim::StereoMicroscope>(scope_config, vein_truth);
-  }
-  // The true vein raised by the standoff, as a B-spline fitted to the exact polyline (its own error
-  // against the polyline is reported): the error reference of vein_gt and vein_vision, so the
-  // fixture from vision and the one from ground-truth samples are scored against the same truth.
-  std::vector<Eigen::Vector3d> raised_truth;
-  for (std::size_t i = 0; i < vein_truth.size(); i += 5) {
-    raised_truth.push_back(vein_truth[i] + Eigen::Vector3d(0, 0, study.tasks.standoff_m));
-  }
-  const fixtures::BSplineCurve truth_curve =
-      registration::FitBSplineCurve(raised_truth, {3, 40, 1e-9}).curve;
-  double truth_curve_max = 0.0;
-  for (int i = 0; i <= 1000; ++i) {
-    const double u = truth_curve.MinParameter() +
-                     (truth_curve.MaxParameter() - truth_curve.MinParameter()) * i / 1000;
-    truth_curve_max =
-        std::max(truth_curve_max, DistanceToPolyline(raised_truth, truth_curve.Evaluate(u)));
-  }
-  if (study.vision) {
-    sim::MicronTask gt_task = tasks.back();
-    gt_task.name = "vein_gt";
-    gt_task.law_fixture = gt_task.fixture;
-    gt_task.fixture = fixtures::CompoundFixture({truth_curve});
-    sim::MicronTask vision_task = gt_task;
-    vision_task.name = "vein_vision";
-    vision_task.law_fixture.reset();
-    tasks.push_back(std::move(gt_task));
-    tasks.push_back(std::move(vision_task));
-  }
-  std::array<MicronVisionStats, 4> vision_stats;
-
-  // Jobs: every task x condition x trial, run on `threads` workers; results land by index.
-  struct Job {
-    std::size_t task, condition;
-    int trial;
-  };
-  std::vector<Job> jobs;
-  for (std::size_t t = 0; t < tasks.size(); ++t) {
-    const bool vision_pair = tasks[t].name == "vein_vision" || tasks[t].name == "vein_gt";
-    const int n = vision_pair ? vision_trials : study.trials;
-    for (std::size_t c = 0; c < 4; ++c) {
-      const bool law_in_loop = sim::kMicronConditions[c] == MicronCondition::kSoft ||
-                               sim::kMicronConditions[c] == MicronCondition::kHard;
-      if (tasks[t].name == "vein_vision" && !study.vision_all_conditions && !law_in_loop) continue;
-      for (int i = 0; i < n; ++i) jobs.push_back({t, c, i});
-    }
-  }
-  // The vision trials are the longest: start them first so that the two workers end together.
-  std::stable_partition(jobs.begin(), jobs.end(),
-                        [&](const Job& job) { return tasks[job.task].name == "vein_vision"; });
-  std::vector<sim::MicronTrialResult> results(jobs.size());
-  std::mutex stats_mutex;
-  const double wall_s =
-      RunTrialsInParallel(jobs.size(), study.threads, "micron", [&](std::size_t j) {
-        const Job& job = jobs[j];
-        // The seed depends on the trial only, so every condition of a trial meets the same
-        // operator.
-        const std::uint64_t seed = study.seed + static_cast<std::uint64_t>(job.trial);
-        if (tasks[job.task].name == "vein_vision") {
-          MicronVisionSource source(*scope, vein_truth, study.vision_config, seed);
-          results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
-                                           study.trial, seed, &source);
-          std::lock_guard<std::mutex> lock(stats_mutex);
-          vision_stats[job.condition].Merge(source.stats());
-        } else {
-          results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
-                                           study.trial, seed);
-        }
-      });
+  const MicronStudy result = RunMicronStudy(study, !options.record.empty());
+  const std::vector<sim::MicronTask>& tasks = result.tasks;
+  const std::vector<MicronJob>& jobs = result.jobs;
+  const std::vector<sim::MicronTrialResult>& results = result.results;
+  const auto& vision_stats = result.vision_stats;
+  const int vision_trials = result.vision_trials;
+  const double wall_s = result.wall_time_s;
+  const double fit_rms = result.fit_rms_m, fit_max = result.fit_max_m;
+  const double truth_curve_max = result.reference_max_m;
+  const auto& kPaperMaxUm = MicronPaperMaxUm();
 
   // Table.
   core::Figures fig;
@@ -483,24 +201,11 @@ int RunExperimentMicron(const ExperimentOptions& options) {
     fig.Set("vein_vision.vein_rate_hz", study.vision_config.vein_rate_hz);
   }
   if (!options.record.empty()) {
-    // One vein-tracing trial (hard fixture, trial 0) with the vision fixture, recorded as a v1
-    // dataset: stereo frames, the true tip ("tip") and the true vein ("vein") as ground truth.
-    const auto r0 = std::chrono::steady_clock::now();
-    sim::MicronTask record_task = tasks[3];
-    record_task.name = "vein_vision";
-    record_task.fixture = fixtures::CompoundFixture({truth_curve});
-    datasets::DatasetWriter writer(options.record,
-                                   MicronDatasetInfo(*scope, study.vision_config, study.seed));
-    MicronVisionSource source(*scope, vein_truth, study.vision_config, study.seed, &writer);
-    const sim::MicronTrialResult r =
-        sim::RunMicronTrial(record_task, MicronCondition::kHard, study.trial, study.seed, &source);
-    writer.Close();
-    std::cout << "recorded " << writer.frames_written() << " stereo frames of a hard-fixture "
-              << "vein trial (max 3D error " << r.max_3d_m * 1e6 << " um) to " << options.record
-              << " in "
-              << std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count()
-              << " s\n";
-    fig.Set("record.frames", writer.frames_written());
+    const MicronRecording rec = RecordMicronVeinTrial(result, options.record);
+    std::cout << "recorded " << rec.frames << " stereo frames of a hard-fixture "
+              << "vein trial (max 3D error " << rec.max_3d_m * 1e6 << " um) to " << options.record
+              << " in " << rec.wall_time_s << " s\n";
+    fig.Set("record.frames", static_cast<std::int64_t>(rec.frames));
   }
 
   // Traces of trial 0 and the summary, for the plots (each file written atomically).
@@ -521,7 +226,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
   }
   for (const auto& task : tasks) {
     core::WriteFileAtomic(out_dir / ("target_" + task.name + ".csv"),
-                          Csv(TargetPolyline(task), "part,x_m,y_m"));
+                          Csv(MicronTargetPolyline(task), "part,x_m,y_m"));
   }
   core::WriteFileAtomic(out_dir / "summary.csv",
                         Csv(summary_rows,

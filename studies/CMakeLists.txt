@@ -10,6 +10,7 @@ vsfix_add_module(studies
     src/cubesat/graph.cpp
     src/cubesat/protocol.cpp
     src/cubesat/replay.cpp
+    src/micron/protocol.cpp
     src/micron/vision.cpp
   PUBLIC_DEPS vsfix::core vsfix::datasets vsfix::fixtures vsfix::perception vsfix::registration
               vsfix::servo vsfix::sim

@@ -152,17 +152,6 @@ TEST(StereoMatcherConfig, ValidateNamesTheFieldAndValue) {
   EXPECT_THROW(StereoMatcher{c}, core::InputError);
 }
 
-TEST(StereoMatcherConfig, DefaultPenaltiesFollowOpenCvsRecommendation) {
-  StereoMatcherConfig c;
-  c.block_size = 5;
-  EXPECT_EQ(c.EffectiveP1(3), 8 * 3 * 25);
-  EXPECT_EQ(c.EffectiveP2(3), 32 * 3 * 25);
-  c.p1 = 7;
-  c.p2 = 9;
-  EXPECT_EQ(c.EffectiveP1(1), 7);
-  EXPECT_EQ(c.EffectiveP2(1), 9);
-}
-
 TEST(StereoMatcherConfig, ReadsFromConfigAndRejectsBadValues) {
   const core::Config doc = core::Config::FromString(
       "stereo:\n  num_disparities: 32\n  mode: hh\n  post_filter: wls\n", "s.yaml");

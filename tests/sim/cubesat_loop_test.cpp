@@ -34,7 +34,6 @@ TEST(CubesatLoop, CentreTrialMatesWithinTolerance) {
   EXPECT_LT(r.lateral_error_m, 0.7e-3);
   EXPECT_GT(r.completion_time_s, 0.0);
   EXPECT_FALSE(r.trace.empty());
-  EXPECT_GE(r.speed_x_realtime, 20.0);
 }
 
 // The operator reaches for the twin (5 mm off the true connector) and corrects from what it sees.

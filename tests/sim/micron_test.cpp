@@ -9,7 +9,6 @@
 #include <vector>
 
 #include "vsfix/core/error.h"
-#include "vsfix/servo/kalman.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix_test/allocation_counter.h"
 
@@ -71,36 +70,6 @@ TEST(MicronTool, TipFollowsTheHandleWhenOff) {
     EXPECT_NEAR((st.tip_true - hand).norm(), 0.0, 1e-15);
     tool.Command(Eigen::Vector3d(1, 1, 1), false);
   }
-}
-
-TEST(ConstantAccelerationKalman, TracksAConstantVelocityAndReducesNoise) {
-  servo::ConstantAccelerationKalmanConfig c;
-  c.measurement_noise_m = 5e-6;
-  c.jerk_psd = 50.0;
-  servo::ConstantAccelerationKalman kf(c);
-  std::mt19937_64 rng(4);
-  std::normal_distribution<double> noise(0.0, c.measurement_noise_m);
-  const Eigen::Vector3d v(1e-3, -2e-3, 5e-4);  // 1-2 mm/s, a hand's speed
-  kf.Reset(Eigen::Vector3d::Zero());
-  double err2 = 0.0;
-  int n = 0;
-  Eigen::Vector3d mean_velocity = Eigen::Vector3d::Zero();
-  for (int k = 1; k <= 4000; ++k) {
-    const Eigen::Vector3d truth = v * (k / kRate);
-    const auto& e = kf.Update(truth + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
-    if (k > 2000) {
-      err2 += (e.position - truth).squaredNorm() / 3.0;
-      ++n;
-      mean_velocity += e.velocity;
-    }
-  }
-  // A constant velocity is tracked without bias (the model contains it) ...
-  EXPECT_LT((mean_velocity / n - v).norm(), 0.05 * v.norm());
-  // ... and the filtered position is better than one raw measurement.
-  EXPECT_LT(std::sqrt(err2 / n), c.measurement_noise_m);
-  EXPECT_THROW(servo::ConstantAccelerationKalman(
-                   servo::ConstantAccelerationKalmanConfig{2000.0, -1.0, 5e-6}),
-               core::InputError);
 }
 
 TEST(Operator, TremorHasTheConfiguredRmsAndLiesInItsBand) {

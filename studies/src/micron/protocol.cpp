@@ -1,0 +1,312 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/studies/micron/protocol.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+
+#include "vsfix/core/error.h"
+#include "vsfix/datasets/writer.h"
+#include "vsfix/studies/parallel_trials.h"
+
+namespace vsfix::studies {
+namespace {
+
+using sim::MicronCondition;
+
+Eigen::Vector3d ReadVector3(const core::Config& c, const std::string& key) {
+  const std::vector<double> v = c.GetDoubles(key);
+  if (v.size() != 3) c.Fail(key, "must have 3 numbers (x, y, z), got " + std::to_string(v.size()));
+  return {v[0], v[1], v[2]};
+}
+
+fixtures::TremorFilterConfig ReadFilter(const core::Config& c, fixtures::TremorFilterKind kind) {
+  fixtures::TremorFilterConfig f;
+  f.kind =
+      c.Has("kind") ? fixtures::ParseTremorFilterKind(c.GetString("kind"), c.Where("kind")) : kind;
+  f.cutoff_hz = c.GetDouble("cutoff_hz", f.cutoff_hz);
+  f.high_frequency_gain = c.GetDouble("high_frequency_gain", f.high_frequency_gain);
+  return f;
+}
+
+}  // namespace
+
+MicronStudyConfig LoadMicronStudy(core::Config& cfg) {
+  MicronStudyConfig s;
+  s.trials = static_cast<int>(cfg.GetInt("trials", s.trials));
+  if (s.trials < 1 || s.trials > 1000) cfg.Fail("trials", "must be in [1, 1000]");
+  s.seed = static_cast<std::uint64_t>(cfg.GetInt("seed", 1));
+  s.threads = static_cast<int>(cfg.GetInt("threads", s.threads));
+  if (s.threads < 1 || s.threads > 64) cfg.Fail("threads", "must be in [1, 64]");
+
+  const core::Config tool = cfg.Section("tool");
+  auto& t = s.trial.tool;
+  t.rate_hz = tool.GetDouble("rate_hz", t.rate_hz);
+  if (tool.Has("range_m")) t.range_m = ReadVector3(tool, "range_m");
+  t.sensor_noise_m = tool.GetDouble("sensor_noise_m", t.sensor_noise_m);
+  t.latency_s = tool.GetDouble("latency_s", t.latency_s);
+  t.actuator_time_constant_s =
+      tool.GetDouble("actuator_time_constant_s", t.actuator_time_constant_s);
+  t.feedforward = tool.GetBool("feedforward", t.feedforward);
+  t.kalman.jerk_psd = tool.GetDouble("kalman_jerk_psd", t.kalman.jerk_psd);
+  t.kalman.measurement_noise_m = std::max(1e-9, t.sensor_noise_m);
+  t.Validate();
+
+  const core::Config op = cfg.Section("operator");
+  auto& o = s.trial.op;
+  o.tremor_rms_m = op.GetDouble("tremor_rms_m", o.tremor_rms_m);
+  o.tremor_low_hz = op.GetDouble("tremor_low_hz", o.tremor_low_hz);
+  o.tremor_high_hz = op.GetDouble("tremor_high_hz", o.tremor_high_hz);
+  o.tremor_rolloff_hz = op.GetDouble("tremor_rolloff_hz", o.tremor_rolloff_hz);
+  o.drift_velocity_rms_m_per_s =
+      op.GetDouble("drift_velocity_rms_m_per_s", o.drift_velocity_rms_m_per_s);
+  o.drift_time_constant_s = op.GetDouble("drift_time_constant_s", o.drift_time_constant_s);
+  o.visual_rate_hz = op.GetDouble("visual_rate_hz", o.visual_rate_hz);
+  o.visual_delay_s = op.GetDouble("visual_delay_s", o.visual_delay_s);
+  o.visual_gain_per_s = op.GetDouble("visual_gain_per_s", o.visual_gain_per_s);
+  o.lateral_perception_noise_m =
+      op.GetDouble("lateral_perception_noise_m", o.lateral_perception_noise_m);
+  o.depth_perception_noise_m = op.GetDouble("depth_perception_noise_m", o.depth_perception_noise_m);
+  o.aim_error_m = op.GetDouble("aim_error_m", o.aim_error_m);
+  o.Validate();
+
+  const core::Config control = cfg.Section("control");
+  auto& c = s.trial.control;
+  c.shelving = ReadFilter(control.Section("shelving"), fixtures::TremorFilterKind::kShelving);
+  const fixtures::TremorFilterConfig fixture_filter =
+      ReadFilter(control.Section("fixture_filter"), fixtures::TremorFilterKind::kLowPass);
+  c.soft.filter = c.hard.filter = fixture_filter;
+  c.soft.lambda = control.GetDouble("soft_lambda", 0.2);
+  c.hard.lambda = control.GetDouble("hard_lambda", 0.0);
+  for (auto* f : {&c.shelving, &c.soft.filter, &c.hard.filter}) f->sample_rate_hz = t.rate_hz;
+  c.shelving.Validate();
+  c.soft.Validate();
+  c.hard.Validate();
+
+  const core::Config tasks = cfg.Section("tasks");
+  auto& k = s.tasks;
+  k.standoff_m = tasks.GetDouble("standoff_m", k.standoff_m);
+  k.hold_still_s = tasks.GetDouble("hold_still_s", k.hold_still_s);
+  k.circle_diameter_m = tasks.GetDouble("circle_diameter_m", k.circle_diameter_m);
+  k.circle_turns = static_cast<int>(tasks.GetInt("circle_turns", k.circle_turns));
+  k.circle_speed_m_per_s = tasks.GetDouble("circle_speed_m_per_s", k.circle_speed_m_per_s);
+  k.square_side_m = tasks.GetDouble("square_side_m", k.square_side_m);
+  k.wall_height_m = tasks.GetDouble("wall_height_m", k.wall_height_m);
+  k.reach_s = tasks.GetDouble("reach_s", k.reach_s);
+  k.corner_hold_s = tasks.GetDouble("corner_hold_s", k.corner_hold_s);
+  k.sphere_diameter_m = tasks.GetDouble("sphere_diameter_m", k.sphere_diameter_m);
+  k.vein_length_m = tasks.GetDouble("vein_length_m", k.vein_length_m);
+  k.vein_speed_m_per_s = tasks.GetDouble("vein_speed_m_per_s", k.vein_speed_m_per_s);
+  k.Validate();
+
+  const core::Config vein = cfg.Section("vein_fixture");
+  s.vein_samples = static_cast<int>(vein.GetInt("samples", s.vein_samples));
+  s.vein_sample_noise_m = vein.GetDouble("sample_noise_m", s.vein_sample_noise_m);
+  s.vein_fit.control_points = static_cast<int>(vein.GetInt("control_points", 12));
+  s.vein_fit.smoothness = vein.GetDouble("smoothness", 1e-3);
+  s.vein_fit.Validate();
+  if (s.vein_samples < s.vein_fit.control_points) {
+    vein.Fail("samples",
+              "must be >= control_points (" + std::to_string(s.vein_fit.control_points) + ")");
+  }
+  const core::Config vision = cfg.Section("vision");
+  s.vision = vision.GetBool("enabled", s.vision);
+  s.vision_trials = static_cast<int>(vision.GetInt("trials", 0));
+  s.vision_all_conditions = vision.GetBool("all_conditions", s.vision_all_conditions);
+  if (s.vision_trials < 0 || s.vision_trials > 1000) vision.Fail("trials", "must be in [0, 1000]");
+  auto& v = s.vision_config;
+  v.camera_rate_hz = vision.GetDouble("camera_rate_hz", v.camera_rate_hz);
+  v.vein_rate_hz = vision.GetDouble("vein_rate_hz", v.vein_rate_hz);
+  v.vein_latency_s = vision.GetDouble("vein_latency_s", v.vein_latency_s);
+  v.record_duration_s = vision.GetDouble("record_duration_s", v.record_duration_s);
+  v.standoff_m = k.standoff_m;
+  v.Validate();
+  cfg.RejectUnknownKeys();
+  return s;
+}
+
+const std::map<std::string, std::array<double, 4>>& MicronPaperMaxUm() {
+  // Paper 003, Table I: mean of the 3D max error over seven trials (um), unaided / shelving / soft /
+  // hard.
+  static const std::map<std::string, std::array<double, 4>> kPaperMaxUm = {
+      {"hold_still", {480, 261, 99, 87}},  {"circle", {710, 711, 302, 105}},
+      {"move_hold", {326, 305, 132, 126}}, {"vein", {701, 492, 415, 383}},
+      {"vein_gt", {701, 492, 415, 383}},   {"vein_vision", {701, 492, 415, 383}}};
+  return kPaperMaxUm;
+}
+
+// Points of a fixture's geometry in the x-y plane, for the trace plots.
+std::vector<std::vector<double>> MicronTargetPolyline(const sim::MicronTask& task) {
+  std::vector<std::vector<double>> rows;
+  for (std::size_t i = 0; i < task.fixture.Size(); ++i) {
+    const fixtures::Fixture& f = task.fixture.At(i);
+    const double id = static_cast<double>(i);
+    if (const auto* p = std::get_if<fixtures::PointFixture>(&f)) {
+      rows.push_back({id, p->Position().x(), p->Position().y()});
+    } else if (const auto* c = std::get_if<fixtures::Circle>(&f)) {
+      for (int k = 0; k <= 200; ++k) {
+        const double a = 2.0 * std::numbers::pi * k / 200;
+        const Eigen::Vector3d q =
+            c->Centre() + c->Radius() * (std::cos(a) * c->Basis0() + std::sin(a) * c->Basis1());
+        rows.push_back({id, q.x(), q.y()});
+      }
+    } else if (const auto* s = std::get_if<fixtures::PlaneSegment>(&f)) {
+      const Eigen::Vector3d a = s->Corner(), b = s->Corner() + s->EdgeU();
+      rows.push_back({id, a.x(), a.y()});
+      rows.push_back({id, b.x(), b.y()});
+    } else if (const auto* b = std::get_if<fixtures::BSplineCurve>(&f)) {
+      for (int k = 0; k <= 400; ++k) {
+        const double u = b->MinParameter() + (b->MaxParameter() - b->MinParameter()) * k / 400;
+        const Eigen::Vector3d q = b->Evaluate(u);
+        rows.push_back({id, q.x(), q.y()});
+      }
+    }
+  }
+  return rows;
+}
+
+MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
+  MicronStudy study;
+  study.config = config;
+  // Tasks. The vein fixture: a B-spline fitted to noisy samples of the true vein (the vision path
+  // replaces these samples with a stereo reconstruction when it lands).
+  std::vector<sim::MicronTask> tasks = {sim::MakeHoldStillTask(config.tasks),
+                                        sim::MakeCircleTask(config.tasks),
+                                        sim::MakeMoveHoldTask(config.tasks)};
+  const std::vector<Eigen::Vector3d> vein = sim::MakeVeinPolyline(config.tasks);
+  std::mt19937_64 vein_rng(config.seed * 7919 + 13);
+  std::normal_distribution<double> vein_noise(0.0, config.vein_sample_noise_m);
+  std::vector<Eigen::Vector3d> samples;
+  for (int i = 0; i < config.vein_samples; ++i) {
+    const std::size_t j = static_cast<std::size_t>(
+        std::lround(static_cast<double>(i) * (vein.size() - 1) / (config.vein_samples - 1)));
+    samples.push_back(
+        vein[j] + Eigen::Vector3d(0, 0, config.tasks.standoff_m) +
+        Eigen::Vector3d(vein_noise(vein_rng), vein_noise(vein_rng), vein_noise(vein_rng)));
+  }
+  const registration::BSplineFitResult fit = registration::FitBSplineCurve(samples, config.vein_fit);
+  double fit_max = 0.0, fit_sum2 = 0.0;
+  for (const Eigen::Vector3d& v : vein) {
+    const double d =
+        fixtures::Project(fit.curve, v + Eigen::Vector3d(0, 0, config.tasks.standoff_m)).distance;
+    fit_max = std::max(fit_max, d);
+    fit_sum2 += d * d;
+  }
+  const double fit_rms = std::sqrt(fit_sum2 / vein.size());
+  tasks.push_back(sim::MakeVeinTask(config.tasks, vein, fit.curve));
+
+  // The vision path: one stereo microscope shared by all trials (Render is const), a vision source
+  // per trial. The vein_vision task is the vein task (same error reference: the fixture fitted to
+  // ground-truth samples) whose law takes its fixture from vision.
+  std::unique_ptr<sim::StereoMicroscope> scope;
+  const std::vector<Eigen::Vector3d> vein_truth = sim::MakeVeinPolyline(config.tasks, 2000);
+  const int vision_trials = config.vision_trials > 0 ? config.vision_trials : config.trials;
+  if (config.vision || with_scope) {
+    sim::StereoMicroscopeConfig scope_config;
+    scope_config.sphere_radius_m = 0.5 * config.tasks.sphere_diameter_m;
+    scope = std::make_unique<sim::StereoMicroscope>(scope_config, vein_truth);
+  }
+  // The true vein raised by the standoff, as a B-spline fitted to the exact polyline (its own error
+  // against the polyline is reported): the error reference of vein_gt and vein_vision, so the
+  // fixture from vision and the one from ground-truth samples are scored against the same truth.
+  std::vector<Eigen::Vector3d> raised_truth;
+  for (std::size_t i = 0; i < vein_truth.size(); i += 5) {
+    raised_truth.push_back(vein_truth[i] + Eigen::Vector3d(0, 0, config.tasks.standoff_m));
+  }
+  const fixtures::BSplineCurve truth_curve =
+      registration::FitBSplineCurve(raised_truth, {3, 40, 1e-9}).curve;
+  double truth_curve_max = 0.0;
+  for (int i = 0; i <= 1000; ++i) {
+    const double u = truth_curve.MinParameter() +
+                     (truth_curve.MaxParameter() - truth_curve.MinParameter()) * i / 1000;
+    truth_curve_max =
+        std::max(truth_curve_max, DistanceToPolyline(raised_truth, truth_curve.Evaluate(u)));
+  }
+  if (config.vision) {
+    sim::MicronTask gt_task = tasks.back();
+    gt_task.name = "vein_gt";
+    gt_task.law_fixture = gt_task.fixture;
+    gt_task.fixture = fixtures::CompoundFixture({truth_curve});
+    sim::MicronTask vision_task = gt_task;
+    vision_task.name = "vein_vision";
+    vision_task.law_fixture.reset();
+    tasks.push_back(std::move(gt_task));
+    tasks.push_back(std::move(vision_task));
+  }
+  std::array<MicronVisionStats, 4> vision_stats;
+
+  // Jobs: every task x condition x trial, run on `threads` workers; results land by index.
+  std::vector<MicronJob> jobs;
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    const bool vision_pair = tasks[t].name == "vein_vision" || tasks[t].name == "vein_gt";
+    const int n = vision_pair ? vision_trials : config.trials;
+    for (std::size_t c = 0; c < 4; ++c) {
+      const bool law_in_loop = sim::kMicronConditions[c] == MicronCondition::kSoft ||
+                               sim::kMicronConditions[c] == MicronCondition::kHard;
+      if (tasks[t].name == "vein_vision" && !config.vision_all_conditions && !law_in_loop) continue;
+      for (int i = 0; i < n; ++i) jobs.push_back({t, c, i});
+    }
+  }
+  // The vision trials are the longest: start them first so that the two workers end together.
+  std::stable_partition(jobs.begin(), jobs.end(),
+                        [&](const MicronJob& job) { return tasks[job.task].name == "vein_vision"; });
+  std::vector<sim::MicronTrialResult> results(jobs.size());
+  std::mutex stats_mutex;
+  study.wall_time_s =
+      RunTrialsInParallel(jobs.size(), config.threads, "micron", [&](std::size_t j) {
+        const MicronJob& job = jobs[j];
+        // The seed depends on the trial only, so every condition of a trial meets the same
+        // operator.
+        const std::uint64_t seed = config.seed + static_cast<std::uint64_t>(job.trial);
+        if (tasks[job.task].name == "vein_vision") {
+          MicronVisionSource source(*scope, vein_truth, config.vision_config, seed);
+          results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
+                                           config.trial, seed, &source);
+          std::lock_guard<std::mutex> lock(stats_mutex);
+          vision_stats[job.condition].Merge(source.stats());
+        } else {
+          results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
+                                           config.trial, seed);
+        }
+      });
+
+  study.tasks = std::move(tasks);
+  study.jobs = std::move(jobs);
+  study.results = std::move(results);
+  study.vision_stats = vision_stats;
+  study.vision_trials = vision_trials;
+  study.fit_rms_m = fit_rms;
+  study.fit_max_m = fit_max;
+  study.reference_max_m = truth_curve_max;
+  study.scope = std::move(scope);
+  study.vein_truth = vein_truth;
+  study.truth_curve = truth_curve;
+  return study;
+}
+
+MicronRecording RecordMicronVeinTrial(const MicronStudy& study, const std::string& dir) {
+  if (!study.scope) throw std::logic_error("RecordMicronVeinTrial: the study has no microscope");
+  const MicronStudyConfig& config = study.config;
+  const auto r0 = std::chrono::steady_clock::now();
+  sim::MicronTask record_task = study.tasks[3];
+  record_task.name = "vein_vision";
+  record_task.fixture = fixtures::CompoundFixture({*study.truth_curve});
+  datasets::DatasetWriter writer(dir, MicronDatasetInfo(*study.scope, config.vision_config,
+                                                        config.seed));
+  MicronVisionSource source(*study.scope, study.vein_truth, config.vision_config, config.seed,
+                            &writer);
+  const sim::MicronTrialResult r =
+      sim::RunMicronTrial(record_task, MicronCondition::kHard, config.trial, config.seed, &source);
+  writer.Close();
+  MicronRecording out;
+  out.frames = writer.frames_written();
+  out.max_3d_m = r.max_3d_m;
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+  return out;
+}
+
+}  // namespace vsfix::studies
