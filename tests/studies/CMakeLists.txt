@@ -6,3 +6,7 @@ vsfix_add_test(studies_micron_vision_test SOURCES micron_vision_test.cpp
                LIBS vsfix::studies vsfix_apps_commands LABEL integration)
 vsfix_add_test(studies_statistics_test SOURCES statistics_test.cpp LIBS vsfix::studies LABEL unit)
 vsfix_add_test(studies_plotting_test SOURCES plotting_test.cpp LIBS vsfix::studies LABEL unit)
+vsfix_add_test(studies_paper_claims_test SOURCES paper_claims_test.cpp LIBS vsfix::studies
+               LABEL integration)
+target_compile_definitions(studies_paper_claims_test PRIVATE
+                           VSFIX_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
