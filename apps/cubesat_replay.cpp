@@ -25,7 +25,8 @@ int RunCubesatReplay(const CubesatReplayOptions& options) {
   const CubesatReplayResult r = ReplayCubesat(*ds, dir.string(), tuning);
 
   std::cout << std::fixed << std::setprecision(3) << "replay " << dir.string() << ": " << r.frames
-            << " frames, " << r.robot_poses << " robot poses\n";
+            << " frames, " << r.robot_poses << " robot poses, condition " << ToString(r.condition)
+            << " (its fixture replayed)\n";
   std::cout << "per frame (every 10th; all in frames.csv):\n  frame   t s  status visible  "
                "lateral mm  yaw deg\n";
   for (std::size_t i = 0; i < r.frame_rows.size(); i += 10) {
@@ -55,7 +56,10 @@ int RunCubesatReplay(const CubesatReplayOptions& options) {
   core::CreateOutputFolder(out_dir);
   core::WriteFileAtomic(out_dir / "frames.csv", Csv(r.frame_rows, kCubesatReplayFramesHeader));
   core::WriteFileAtomic(out_dir / "wrench.csv", Csv(r.wrench_rows, kCubesatReplayWrenchHeader));
-  std::cout << " (" << (out_dir / "wrench.csv").string() << ")\n";
+  std::cout << " (" << (out_dir / "wrench.csv").string() << ")\n"
+            << std::setprecision(2) << "replay speed: " << r.recording_s << " s recorded in "
+            << r.wall_time_s << " s wall (" << std::setprecision(1) << r.SpeedXRealtime()
+            << "x real time; frames decoded ahead on 2 threads)\n";
   core::Figures fig;
   fig.Set("frames", static_cast<std::int64_t>(r.frames));
   fig.Set("connector.detected_fraction", r.DetectedFraction());
@@ -66,6 +70,10 @@ int RunCubesatReplay(const CubesatReplayOptions& options) {
   fig.Set("connector.frames_used", static_cast<int>(r.lateral_m.count));
   fig.Set("latency.target_p50_s", Median(r.target_latency_s));
   fig.Set("fixture.peak_force_n", r.max_force_n);
+  fig.Set("condition", ToString(r.condition));
+  fig.Set("replay.recording_s", r.recording_s);
+  fig.Set("replay.wall_time_s", r.wall_time_s);
+  fig.Set("replay.speed_x_realtime", r.SpeedXRealtime());
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;
 }

@@ -6,6 +6,7 @@ vsfix_add_module(datasets
     src/info_yaml.cpp
     src/tables.cpp
     src/validate.cpp
+    src/prefetch.cpp
     src/reader.cpp
     src/writer.cpp
     src/summary.cpp

@@ -17,8 +17,8 @@ namespace vsfix::datasets::internal {
 namespace {
 
 // The keys of format v1, in the order the writer emits them.
-constexpr std::array kTopKeys = {"format_version", "name",     "scenario", "seed",
-                                 "cameras",        "rates_hz", "objects"};
+constexpr std::array kTopKeys = {"format_version", "name",    "scenario", "condition",
+                                 "seed",           "cameras", "rates_hz", "objects"};
 constexpr std::array kTopRequired = {"format_version", "name", "cameras"};
 constexpr std::array kCameraKeys = {"name",       "width_px", "height_px", "K",
                                     "distortion", "stereo",   "X_LR",      "X_TC"};
@@ -361,6 +361,9 @@ ParsedInfo ParseInfoYaml(const std::string& text, FileProblems& problems) {
   if (root["scenario"]) {
     if (auto s = r.String(root["scenario"], "scenario")) info.scenario = *s;
   }
+  if (root["condition"]) {
+    if (auto s = r.String(root["condition"], "condition")) info.condition = *s;
+  }
   if (root["seed"] && !root["seed"].IsNull()) {
     const YAML::Node& seed = root["seed"];
     if (seed.IsScalar() && ParseUint64(seed.Scalar())) {
@@ -415,6 +418,7 @@ std::string EmitInfoYaml(const DatasetInfo& info) {
   out << YAML::Key << "format_version" << YAML::Value << info.format_version;
   out << YAML::Key << "name" << YAML::Value << info.name;
   out << YAML::Key << "scenario" << YAML::Value << info.scenario;
+  if (!info.condition.empty()) out << YAML::Key << "condition" << YAML::Value << info.condition;
   out << YAML::Key << "seed" << YAML::Value << std::to_string(info.seed);
   out << YAML::Key << "cameras" << YAML::Value << YAML::BeginSeq;
   for (const CameraInfo& cam : info.cameras) {

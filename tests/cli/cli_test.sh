@@ -95,7 +95,20 @@ check "SIGINT summary says interrupted" out_has "interrupted"
 check "replay 1" run 0 replay "$TMP/cs" --out "$TMP/cs_r1" --json "$TMP/cs_r1.json"
 check "replay json keys" grep -q '"lateral_rms_m_visible65"' "$TMP/cs_r1.json"
 check "replay 2" run 0 replay "$TMP/cs" --out "$TMP/cs_r2" --json "$TMP/cs_r2.json"
-check "two replays give identical figures" cmp -s "$TMP/cs_r1.json" "$TMP/cs_r2.json"
+same_figures() {  # the JSON of two replays without their wall-clock timing
+  python3 -c "import json,sys
+a,b=(json.load(open(f)) for f in sys.argv[1:3])
+for d in (a,b): d.pop('replay',None)
+sys.exit(0 if a==b else 1)" "$1" "$2"
+}
+check "two replays give identical figures" same_figures "$TMP/cs_r1.json" "$TMP/cs_r2.json"
+check "replay prints its speed" out_has "x real time"
+rm -rf "$TMP/cs_nocond" && cp -r "$TMP/cs" "$TMP/cs_nocond" && sed -i '/^condition:/d' "$TMP/cs_nocond/dataset.yaml"
+check "replay of a recording without its condition exits 2" run 2 replay "$TMP/cs_nocond" --out "$TMP/cs_r5"
+check "no condition: one line naming dataset.yaml" one_line_err "dataset.yaml: condition missing"
+rm -rf "$TMP/cs_badcond" && cp -r "$TMP/cs" "$TMP/cs_badcond" && sed -i 's/^condition:.*/condition: wobbly/' "$TMP/cs_badcond/dataset.yaml"
+check "replay of an unknown condition exits 2" run 2 replay "$TMP/cs_badcond" --out "$TMP/cs_r6"
+check "unknown condition: one line" one_line_err "condition 'wobbly' is not a CubeSat condition"
 check "two replays give identical wrench traces" cmp -s "$TMP/cs_r1/wrench.csv" "$TMP/cs_r2/wrench.csv"
 rm -rf "$TMP/cs_norobot" && cp -r "$TMP/cs" "$TMP/cs_norobot" && head -1 "$TMP/cs/robot.csv" >"$TMP/cs_norobot/robot.csv"
 check "replay without robot poses exits 2" run 2 replay "$TMP/cs_norobot" --out "$TMP/cs_r3"

@@ -20,45 +20,13 @@
 #include "vsfix/datasets/writer.h"
 #include "vsfix/servo/robot_state_buffer.h"
 #include "vsfix/servo/visp_servo_fixture.h"
+#include "nodes.h"
 
 namespace vsfix::studies {
 
 namespace {
 
-using core::Duration;
-using core::Isometry3d;
-using core::Stamp;
-
-constexpr Duration kControlPeriod{1'000'000};  // 1 kHz
-
-// --- messages of the scenario graph (copyable values) ---
-
-/// What the simulation knows and perception must not: the true poses at a tick.
-struct SceneTruth {
-  Stamp stamp;
-  Isometry3d X_WT = Isometry3d::Identity();   ///< true tool pose
-  Isometry3d X_WBp = Isometry3d::Identity();  ///< true target B' (insertion convention)
-};
-
-/// One image's detection, in the camera frame, with its exposure stamp.
-struct ConnectorMeasurement {
-  Stamp stamp;
-  std::int64_t frame_index = -1;
-  perception::ConnectorDetection detection;
-};
-
-/// The grasped subsystem's offset as perception measured it: S' in T'.
-struct InHandEstimate {
-  Stamp stamp;
-  bool found = false;
-  Isometry3d X_TpSp = Isometry3d::Identity();
-};
-
-/// Ground truth of one rendered frame, for the recorder.
-struct FrameTruth {
-  std::int64_t index = -1;
-  sim::CubesatGroundTruth truth;
-};
+using namespace internal;
 
 // --- nodes ---
 
@@ -86,31 +54,10 @@ class PlantNode final : public core::Node {
         in_hand(DeclareInput<InHandEstimate>("in_hand")),
         robot_state(DeclareOutput<core::RobotState>("robot_state")),
         truth(DeclareOutput<SceneTruth>("truth")),
-        scenario_(s),
-        loop_(TrialLoop(s), [this](const sim::FixtureQuery& q) { return Fixture(q); }) {
+        loop_(TrialLoop(s), [this](const sim::FixtureQuery& q) { return Fixture(q); }),
+        fixture_(s, loop_.arm().state().X_WT) {
     RunPeriodically(kControlPeriod);
-    const Isometry3d F = FlipX();
-    X_TC_ = s.loop.arm.X_TC;
-    X_TpSp_nominal_ = F * X_TC_ * s.scene.X_CS_nominal;
-    X_TpSp_ = X_TpSp_nominal_;
-    // The trajectory fixture from the start to the digital twin's plugging pose (with the
-    // designed in-hand offset; 000 section IV-A).
-    fixtures::TrajectoryFixtureConfig tc = s.trajectory;
-    tc.X_WT_start = loop_.arm().state().X_WT * F;
-    tc.X_WG = s.loop.X_WB_twin * F * X_TpSp_nominal_.inverse();
-    fixture_.emplace(tc, s.visual_servoing, s.arbitrator);
-    if (s.condition == CubesatCondition::kVispServo) {
-      // Same spring as the VS fixture at the feature level: D * lambda = stiffness.
-      servo::VispServoFixtureConfig vc;
-      vc.K = s.scene.camera.K();
-      vc.X_TC = F * X_TC_;  // C on T'
-      vc.damping_n_s_per_m = s.visual_servoing.stiffness_n_per_m / vc.gain_per_s;
-      vc.rotational_damping_nm_s_per_rad =
-          s.visual_servoing.rotational_stiffness_nm_per_rad / vc.gain_per_s;
-      visp_.emplace(vc);
-      K_ = vc.K;
-      visp_arbitrator_.emplace(s.arbitrator);
-    }
+    X_TpSp_ = fixture_.X_TpSp_nominal();
     trace_.reserve(static_cast<std::size_t>(s.loop.timeout_s * 100) + 8);
   }
 
@@ -165,60 +112,13 @@ class PlantNode final : public core::Node {
  private:
   // The 1 kHz fixture, called inside CubesatLoop::Tick: allocation-free.
   sim::FixtureWrench Fixture(const sim::FixtureQuery& q) {
-    const Isometry3d F = FlipX();
-    const Isometry3d X_WTp = q.X_WT * F;
     core::Vector6d V_WT_W;
     V_WT_W.head<3>() = q.X_WT.linear() * q.V_WT_T.head<3>();
     V_WT_W.tail<3>() = q.X_WT.linear() * q.V_WT_T.tail<3>();
-    core::Vector6d w_Tp = core::Vector6d::Zero();
-    double beta_pb = 1.0, d_m = 0.0;
-    if (scenario_.condition == CubesatCondition::kVisionCorrected) {
-      fixtures::MultiModalInput in;
-      in.X_WT = X_WTp;
-      in.V_WT_W = V_WT_W;
-      in.X_TS = X_TpSp_;
-      in.X_WB = target_.X_WB;
-      in.target_valid = target_.valid;
-      const fixtures::MultiModalOutput out = fixture_->Update(in);
-      w_Tp = out.w_T;
-      beta_pb = out.weights.beta_PB(3);
-      d_m = out.d_m;
-    } else if (scenario_.condition == CubesatCondition::kVispServo) {
-      // The multi-modal fixture with the VS fixture replaced by vpServo on the corners: the
-      // same arbitration (d from the tracked target, as the VS fixture measures it) in S'.
-      const fixtures::TrajectoryFixtureOutput traj = fixture_->trajectory().Update({X_WTp, V_WT_W});
-      servo::VispServoInput vi;
-      vi.X_WT = X_WTp;
-      vi.V_WT_W = V_WT_W;
-      vi.X_TS = X_TpSp_;
-      if (target_.valid) {
-        // The corners where the tracked (latency-compensated) target appears from the current
-        // camera pose; the desired ones at the same approach distance.
-        const Isometry3d X_TpC = F * X_TC_;
-        const Isometry3d X_CBp = (X_WTp * X_TpC).inverse() * target_.X_WB;
-        const double w = scenario_.scene.connector_width_m;
-        const double h = scenario_.scene.connector_height_m;
-        vi.current = servo::ProjectConnectorCorners(K_, X_CBp, w, h);
-        const Isometry3d X_SpBp = X_TpSp_.inverse() * X_TpC * X_CBp;
-        vi.desired =
-            servo::DesiredConnectorCorners(K_, X_TpC, X_TpSp_, w, h, X_SpBp.translation().z());
-      }
-      vi.target_valid = target_.valid;
-      const servo::VispServoOutput vo = visp_->Update(vi);
-      const bool found = vo.status == servo::VispServoStatus::kOk;
-      const Isometry3d X_SpBp = (X_WTp * X_TpSp_).inverse() * target_.X_WB;
-      d_m = found ? std::abs(X_SpBp.translation().z()) : 0.0;
-      const fixtures::ArbitrationWeights weights = visp_arbitrator_->Update(d_m, found);
-      w_Tp =
-          core::TransformWrench(X_TpSp_, fixtures::CombineInS(traj.w_T, vo.w_S, X_TpSp_, weights));
-      beta_pb = weights.beta_PB(3);
-    } else {
-      const fixtures::TrajectoryFixtureOutput out = fixture_->trajectory().Update({X_WTp, V_WT_W});
-      w_Tp = out.w_T;
-      if (scenario_.condition == CubesatCondition::kRotational) w_Tp.tail<3>().setZero();
-    }
+    const FixtureCommand c = fixture_.Update(Stamp{}, q.X_WT, V_WT_W, X_TpSp_, target_);
+    const double beta_pb = c.beta_pb, d_m = c.d_m;
     sim::FixtureWrench w;
-    w.w = core::TransformWrench(F, w_Tp);  // T' -> T (X_TT' = F)
+    w.w = c.w_T;
     const Eigen::Vector3d f_W = q.X_WT.linear() * w.w.tail<3>();
     const bool handover = (beta_pb > 0.0 && beta_pb < 1.0) || beta_pb != last_beta_;
     if (has_last_ && handover) max_step_n_ = std::max(max_step_n_, (f_W - last_f_W_).norm());
@@ -243,14 +143,8 @@ class PlantNode final : public core::Node {
     return w;
   }
 
-  CubesatScenario scenario_;
   sim::CubesatLoop loop_;
-  std::optional<fixtures::MultiModalFixture> fixture_;
-  std::optional<servo::VispServoFixture> visp_;
-  std::optional<fixtures::Arbitrator> visp_arbitrator_;
-  Eigen::Matrix3d K_ = Eigen::Matrix3d::Identity();
-  Isometry3d X_TC_ = Isometry3d::Identity();
-  Isometry3d X_TpSp_nominal_ = Isometry3d::Identity();
+  CubesatFixture fixture_;
   Isometry3d X_TpSp_ = Isometry3d::Identity();
   core::TargetPose target_;
   std::vector<CubesatTraceSample> trace_;
@@ -309,122 +203,6 @@ class CameraNode final : public core::Node {
   std::uint64_t seed_;
   std::int64_t index_ = 0;
   Stamp last_stamp_{-1};
-};
-
-class DetectorNode final : public core::Node {
- public:
-  DetectorNode(const CubesatScenario& s)
-      : core::Node("detector"),
-        image(DeclareInput<core::ImageFrame>("image")),
-        robot_state(DeclareInput<core::RobotState>("robot_state")),
-        measurement(DeclareOutput<ConnectorMeasurement>("measurement")),
-        in_hand(DeclareOutput<InHandEstimate>("in_hand")),
-        detector_(s.detector),
-        model_(SubsystemModelOf(s.scene)),
-        K_(s.scene.camera.K()),
-        X_TC_(s.loop.arm.X_TC),
-        X_WBp_twin_(s.loop.X_WB_twin * FlipX()) {
-    RunOnInput(image);
-    SetModelledLatency(core::DurationFromSeconds(s.latency_min_s),
-                       core::DurationFromSeconds(s.latency_max_s), s.seed * 7919 + 3);
-  }
-  void Process(const core::TickContext&) override {
-    const core::ImageFrame& f = image.value();
-    if (!subsystem_found_) {
-      const perception::GraspedSubsystem g = detector_.DetectGraspedSubsystem(f.left, K_, model_);
-      if (g.status == core::DetectionStatus::kOk) {
-        subsystem_found_ = true;
-        InHandEstimate e;
-        e.stamp = f.stamp;
-        e.found = true;
-        e.X_TpSp = FlipX() * X_TC_ * g.X_CS;
-        in_hand.Send(e);
-      }
-    }
-    perception::DetectorContext ctx;
-    ctx.K = K_;
-    ctx.connector = model_.connector;
-    ctx.stamp = f.stamp;
-    ctx.frame_index = f.index;
-    if (robot_state.has_value()) {
-      ctx.X_CB_expected = (robot_state.value().X_WT * X_TC_).inverse() * X_WBp_twin_;
-    }
-    ConnectorMeasurement m;
-    m.stamp = f.stamp;
-    m.frame_index = f.index;
-    m.detection = detector_.Detect(f.left, ctx);
-    measurement.Send(m);
-  }
-
-  core::InputPort<core::ImageFrame>& image;
-  core::InputPort<core::RobotState>& robot_state;
-  core::OutputPort<ConnectorMeasurement>& measurement;
-  core::OutputPort<InHandEstimate>& in_hand;
-
- private:
-  perception::ConnectorDetector detector_;
-  perception::SubsystemModel model_;
-  Eigen::Matrix3d K_;
-  Isometry3d X_TC_;
-  Isometry3d X_WBp_twin_;
-  bool subsystem_found_ = false;
-};
-
-class LocaliserNode final : public core::Node {
- public:
-  LocaliserNode(const CubesatScenario& s)
-      : core::Node("localiser"),
-        robot_state(DeclareInput<core::RobotState>("robot_state")),
-        measurement(DeclareInput<ConnectorMeasurement>("measurement")),
-        target(DeclareOutput<core::TargetPose>("target")),
-        buffer_(1000),
-        tracker_(s.tracker),
-        X_TC_(s.loop.arm.X_TC),
-        X_WBp_twin_(s.loop.X_WB_twin * FlipX()),
-        compensate_(s.latency_compensation) {
-    RunOnInput(robot_state);
-    latencies_.reserve(4096);
-  }
-  void Process(const core::TickContext& ctx) override {
-    buffer_.Push(robot_state.value());
-    if (!measurement.has_value() || measurement.value().frame_index == last_index_) return;
-    const ConnectorMeasurement& m = measurement.value();
-    last_index_ = m.frame_index;
-    // Time synchronisation: the tool pose when the image was exposed (or, in the ablation, when
-    // the detection arrived).
-    std::optional<Isometry3d> X_WT = compensate_ ? buffer_.PoseAt(m.stamp) : std::nullopt;
-    if (!X_WT) X_WT = robot_state.value().X_WT;
-    const Isometry3d X_WC = *X_WT * X_TC_;
-    const perception::TrackedConnector tc = tracker_.Update(m.detection, X_WBp_twin_, X_WC);
-    if (m.detection.status == core::DetectionStatus::kOk) {
-      ++detections_ok_;
-      if (latencies_.size() < latencies_.capacity()) {
-        latencies_.push_back(core::ToSeconds(ctx.now - m.stamp));
-      }
-    }
-    core::TargetPose t;
-    t.stamp = tc.valid ? tc.stamp : m.stamp;
-    t.valid = tc.valid;
-    t.X_WB = tc.X_AB;
-    t.quality = tc.quality;
-    target.Send(t);
-  }
-  int detections_ok() const { return detections_ok_; }
-  const std::vector<double>& latencies() const { return latencies_; }
-
-  core::InputPort<core::RobotState>& robot_state;
-  core::InputPort<ConnectorMeasurement>& measurement;
-  core::OutputPort<core::TargetPose>& target;
-
- private:
-  servo::RobotStateBuffer buffer_;
-  perception::ConnectorTracker tracker_;
-  Isometry3d X_TC_;
-  Isometry3d X_WBp_twin_;
-  bool compensate_;
-  std::int64_t last_index_ = -1;
-  int detections_ok_ = 0;
-  std::vector<double> latencies_;
 };
 
 /// Writes robot poses at 1 kHz and each new image with its ground truth into a DatasetWriter.
@@ -703,6 +481,7 @@ datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& s) {
   datasets::DatasetInfo info;
   info.name = std::string("cubesat-") + ToString(s.condition) + "-" + s.perturbation;
   info.scenario = "cubesat";
+  info.condition = ToString(s.condition);
   info.seed = s.seed;
   datasets::CameraInfo cam;
   cam.name = "left";
@@ -784,6 +563,7 @@ CubesatRunResult CollectResult(const CubesatGraph& g, double wall_time_s) {
   r.frames = g.camera->frames();
   r.detections_ok = g.localiser->detections_ok();
   r.target_latency_s = g.localiser->latencies();
+  r.detections = g.localiser->log();
   r.max_wrench_step_n = g.plant->max_wrench_step_n();
   r.X_WB_true_scene = g.plant->loop().X_WB_true() * FlipX();
   return r;

@@ -48,6 +48,9 @@ struct DatasetInfo {
   int format_version = kFormatVersion;
   std::string name;
   std::string scenario;
+  /// The study's condition recorded (e.g. CubeSat `vision_corrected`, `static`): replay runs the
+  /// fixture of that condition. Empty when the scenario has none.
+  std::string condition;
   std::uint64_t seed = 0;
   std::vector<CameraInfo> cameras;
   std::map<std::string, double> rates_hz;  ///< e.g. camera, robot, ground_truth

@@ -119,6 +119,18 @@ struct CubesatTraceSample {
   double height_m = 0.0;
 };
 
+/// One measurement the localiser used (in the order it used them) and the target it gave: what a
+/// replay of the recording reproduces.
+struct CubesatDetectionSample {
+  std::int64_t frame_index = -1;
+  core::Stamp stamp;  ///< the image's exposure
+  core::DetectionStatus status = core::DetectionStatus::kNotFound;
+  core::Isometry3d X_CB = core::Isometry3d::Identity();  ///< B' in C, as detected
+  double visible_fraction = 0.0;                         ///< as estimated from the image
+  core::TargetPose target;  ///< the localiser's output for it (B' in W)
+  double latency_s = 0.0;   ///< image stamp -> used by the localiser
+};
+
 /// The outcome of a closed-loop trial on the graph.
 struct CubesatRunResult {
   sim::TrialResult trial;
@@ -126,6 +138,7 @@ struct CubesatRunResult {
   int frames = 0;                        ///< images rendered
   int detections_ok = 0;                 ///< target detections used (>= 65 % visible)
   std::vector<double> target_latency_s;  ///< image stamp -> target in the world, per detection
+  std::vector<CubesatDetectionSample> detections;  ///< every measurement used (first 4096)
   double max_wrench_step_n = 0.0;        ///< largest per-tick fixture force change during hand-over
   double wall_time_s = 0.0;
   double speed_x_realtime = 0.0;

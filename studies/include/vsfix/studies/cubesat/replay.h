@@ -1,8 +1,17 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
-// The CubeSat replay (000): perception, time synchronisation and fixture evaluation over a
-// recorded dataset, measured against the recording's ground truth. The command line prints it.
+// The CubeSat replay (000): the closed loop's graph with the dataset as its sources. robot.csv and
+// the frames are played as timed messages at their stamps on the replay scheduler (frames decoded
+// ahead on worker threads) into the same detector -> localiser (time sync) -> low-pass -> fixture
+// nodes as the closed loop, with the fixture of the condition the recording names; the result is
+// measured against the recording's ground truth. The command line prints it.
+//
+//   robot (robot.csv at its stamps; twist by backward difference) --robot_state--> detector,
+//         localiser, fixture
+//   camera (frames at their stamps) --image--> detector (modelled latency) --> localiser -->
+//         target_filter (1 kHz) --(1 ms)--> fixture (the condition's, per robot sample) --> log
+//   detector --in_hand--> in_hand_hold (1 kHz) --(1 ms)--> fixture
 
 #include <cstdint>
 #include <string>
@@ -23,7 +32,9 @@ inline constexpr const char* kCubesatReplayWrenchHeader =
     "t_s,beta_pb,d_m,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm";
 
 struct CubesatReplayResult {
+  CubesatCondition condition = CubesatCondition::kVisionCorrected;  ///< from dataset.yaml
   std::size_t frames = 0;
+  std::size_t frames_sent = 0;  ///< frames played before the robot data ended
   std::size_t robot_poses = 0;
   /// One row per frame (kCubesatReplayFramesHeader); -1 where a value is absent (no ground
   /// truth, not detected).
@@ -37,6 +48,11 @@ struct CubesatReplayResult {
   int detected_eligible_frames = 0;  ///< ... of which detected
   std::vector<double> target_latency_s;  ///< modelled latency of each detection used
   double max_force_n = 0.0;              ///< largest fixture force over the recording
+  /// Every measurement the localiser used, in order, with its target (as in CubesatRunResult).
+  std::vector<CubesatDetectionSample> detections;
+  double recording_s = 0.0;  ///< recorded time replayed
+  double wall_time_s = 0.0;  ///< wall time of the replay (decoding, perception, fixture)
+  double SpeedXRealtime() const { return wall_time_s > 0 ? recording_s / wall_time_s : 0.0; }
   double DetectedFraction() const {
     return eligible_frames ? static_cast<double>(detected_eligible_frames) / eligible_frames
                            : 0.0;
@@ -44,9 +60,10 @@ struct CubesatReplayResult {
 };
 
 /// Replays `dataset` (a CubeSat recording; `where` names it in errors) with the detector,
-/// tracker and fixture tuning of `tuning` and the geometry of the dataset. Throws
-/// core::InputError naming the file and field for a recording it cannot replay (no robot poses,
-/// no in-hand camera, missing objects, images of another size or not 8-bit grey).
+/// tracker, latency and fixture gains of `tuning`, and the geometry, camera, condition and seed
+/// of the recording. Throws core::InputError naming the file and field for a recording it cannot
+/// replay (no robot poses, no in-hand camera, no or an unknown condition, missing objects, images
+/// of another size or not 8-bit grey).
 CubesatReplayResult ReplayCubesat(const datasets::Dataset& dataset, const std::string& where,
                                   const CubesatScenario& tuning);
 

@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "nodes.h"
+
+#include <cmath>
+
+#include "vsfix/core/transform.h"
+
+namespace vsfix::studies::internal {
+
+CubesatFixture::CubesatFixture(const CubesatScenario& s, const Isometry3d& X_WT_start)
+    : condition_(s.condition),
+      connector_w_m_(s.scene.connector_width_m),
+      connector_h_m_(s.scene.connector_height_m),
+      X_TC_(s.loop.arm.X_TC) {
+  const Isometry3d F = FlipX();
+  X_TpSp_nominal_ = F * X_TC_ * s.scene.X_CS_nominal;
+  // The trajectory fixture from the start to the digital twin's plugging pose (with the designed
+  // in-hand offset; 000 section IV-A).
+  fixtures::TrajectoryFixtureConfig tc = s.trajectory;
+  tc.X_WT_start = X_WT_start * F;
+  tc.X_WG = s.loop.X_WB_twin * F * X_TpSp_nominal_.inverse();
+  fixture_.emplace(tc, s.visual_servoing, s.arbitrator);
+  if (condition_ == CubesatCondition::kVispServo) {
+    // Same spring as the VS fixture at the feature level: D * lambda = stiffness.
+    servo::VispServoFixtureConfig vc;
+    vc.K = s.scene.camera.K();
+    vc.X_TC = F * X_TC_;  // C on T'
+    vc.damping_n_s_per_m = s.visual_servoing.stiffness_n_per_m / vc.gain_per_s;
+    vc.rotational_damping_nm_s_per_rad =
+        s.visual_servoing.rotational_stiffness_nm_per_rad / vc.gain_per_s;
+    visp_.emplace(vc);
+    K_ = vc.K;
+    visp_arbitrator_.emplace(s.arbitrator);
+  }
+}
+
+FixtureCommand CubesatFixture::Update(Stamp stamp, const Isometry3d& X_WT,
+                                      const core::Vector6d& V_WT_W, const Isometry3d& X_TpSp,
+                                      const core::TargetPose& target) {
+  const Isometry3d F = FlipX();
+  const Isometry3d X_WTp = X_WT * F;
+  core::Vector6d w_Tp = core::Vector6d::Zero();
+  FixtureCommand c;
+  c.stamp = stamp;
+  if (condition_ == CubesatCondition::kVisionCorrected) {
+    fixtures::MultiModalInput in;
+    in.X_WT = X_WTp;
+    in.V_WT_W = V_WT_W;
+    in.X_TS = X_TpSp;
+    in.X_WB = target.X_WB;
+    in.target_valid = target.valid;
+    const fixtures::MultiModalOutput out = fixture_->Update(in);
+    w_Tp = out.w_T;
+    c.beta_pb = out.weights.beta_PB(3);
+    c.d_m = out.d_m;
+  } else if (condition_ == CubesatCondition::kVispServo) {
+    // The multi-modal fixture with the VS fixture replaced by vpServo on the corners: the same
+    // arbitration (d from the tracked target, as the VS fixture measures it) in S'.
+    const fixtures::TrajectoryFixtureOutput traj = fixture_->trajectory().Update({X_WTp, V_WT_W});
+    servo::VispServoInput vi;
+    vi.X_WT = X_WTp;
+    vi.V_WT_W = V_WT_W;
+    vi.X_TS = X_TpSp;
+    if (target.valid) {
+      // The corners where the tracked (latency-compensated) target appears from the current
+      // camera pose; the desired ones at the same approach distance.
+      const Isometry3d X_TpC = F * X_TC_;
+      const Isometry3d X_CBp = (X_WTp * X_TpC).inverse() * target.X_WB;
+      vi.current = servo::ProjectConnectorCorners(K_, X_CBp, connector_w_m_, connector_h_m_);
+      const Isometry3d X_SpBp = X_TpSp.inverse() * X_TpC * X_CBp;
+      vi.desired = servo::DesiredConnectorCorners(K_, X_TpC, X_TpSp, connector_w_m_,
+                                                  connector_h_m_, X_SpBp.translation().z());
+    }
+    vi.target_valid = target.valid;
+    const servo::VispServoOutput vo = visp_->Update(vi);
+    const bool found = vo.status == servo::VispServoStatus::kOk;
+    const Isometry3d X_SpBp = (X_WTp * X_TpSp).inverse() * target.X_WB;
+    c.d_m = found ? std::abs(X_SpBp.translation().z()) : 0.0;
+    const fixtures::ArbitrationWeights weights = visp_arbitrator_->Update(c.d_m, found);
+    w_Tp = core::TransformWrench(X_TpSp, fixtures::CombineInS(traj.w_T, vo.w_S, X_TpSp, weights));
+    c.beta_pb = weights.beta_PB(3);
+  } else {
+    const fixtures::TrajectoryFixtureOutput out = fixture_->trajectory().Update({X_WTp, V_WT_W});
+    w_Tp = out.w_T;
+    if (condition_ == CubesatCondition::kRotational) w_Tp.tail<3>().setZero();
+  }
+  c.w_T = core::TransformWrench(F, w_Tp);  // T' -> T (X_TT' = F)
+  return c;
+}
+
+}  // namespace vsfix::studies::internal

@@ -1,0 +1,229 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// The nodes and messages the CubeSat graphs share: the closed loop (graph.cpp: plant, camera,
+// recorder around them) and the replay (replay.cpp: dataset sources and a fixture node around
+// them) run the same detector, localiser, rate transitions and fixture.
+//
+// Frames: the loop (sim/cubesat_loop.h) uses T, S with T's axes and B with z out of the backplane;
+// perception, the renderer and the fixtures use the insertion convention, written with a prime:
+// T' = T F, S' = S F, B' = B F with F = RotX(pi) (FlipX()).
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "vsfix/core/graph.h"
+#include "vsfix/core/messages.h"
+#include "vsfix/fixtures/arbitrator.h"
+#include "vsfix/perception/connector.h"
+#include "vsfix/servo/robot_state_buffer.h"
+#include "vsfix/servo/visp_servo_fixture.h"
+#include "vsfix/sim/cubesat_scene.h"
+#include "vsfix/studies/cubesat/graph.h"
+
+namespace vsfix::studies::internal {
+
+using core::Duration;
+using core::Isometry3d;
+using core::Stamp;
+
+inline constexpr Duration kControlPeriod{1'000'000};  // 1 kHz
+
+// --- messages (copyable values) ---
+
+/// What the simulation knows and perception must not: the true poses at a tick.
+struct SceneTruth {
+  Stamp stamp;
+  Isometry3d X_WT = Isometry3d::Identity();   ///< true tool pose
+  Isometry3d X_WBp = Isometry3d::Identity();  ///< true target B' (insertion convention)
+};
+
+/// One image's detection, in the camera frame, with its exposure stamp.
+struct ConnectorMeasurement {
+  Stamp stamp;
+  std::int64_t frame_index = -1;
+  perception::ConnectorDetection detection;
+};
+
+/// The grasped subsystem's offset as perception measured it: S' in T'.
+struct InHandEstimate {
+  Stamp stamp;
+  bool found = false;
+  Isometry3d X_TpSp = Isometry3d::Identity();
+};
+
+/// Ground truth of one rendered frame, for the recorder.
+struct FrameTruth {
+  std::int64_t index = -1;
+  sim::CubesatGroundTruth truth;
+};
+
+/// The fixture wrench of one control tick, in T (the loop's convention).
+struct FixtureCommand {
+  Stamp stamp;
+  core::Vector6d w_T = core::Vector6d::Zero();  ///< [torque; force] on the tool
+  double beta_pb = 1.0;  ///< translation weight of the trajectory fixture (1 - beta_VS)
+  double d_m = 0.0;      ///< approach distance of eq. (8) (0 without a target)
+};
+
+/// The fixture of a condition (000 section V): vision_corrected = MultiModalFixture; visp_servo =
+/// the same arbitration with vpServo IBVS as the visual-servoing leg; static = the trajectory
+/// fixture alone; rotational = its torque only. One allocation-free Update per control tick
+/// (except visp_servo: vpServo allocates).
+class CubesatFixture {
+ public:
+  /// `X_WT_start`: the tool's start pose (T, loop convention); the trajectory leads from it to
+  /// the digital twin's plugging pose with the designed in-hand offset (000 section IV-A).
+  CubesatFixture(const CubesatScenario& s, const Isometry3d& X_WT_start);
+  /// X_WT, V_WT_W: the tool (T, loop convention); X_TpSp: the in-hand offset as perception knows
+  /// it (S' in T'); target: the (low-passed) target B' in W.
+  FixtureCommand Update(Stamp stamp, const Isometry3d& X_WT, const core::Vector6d& V_WT_W,
+                        const Isometry3d& X_TpSp, const core::TargetPose& target);
+  const Isometry3d& X_TpSp_nominal() const { return X_TpSp_nominal_; }
+
+ private:
+  CubesatCondition condition_;
+  double connector_w_m_, connector_h_m_;
+  Isometry3d X_TC_;
+  Isometry3d X_TpSp_nominal_;
+  std::optional<fixtures::MultiModalFixture> fixture_;
+  std::optional<servo::VispServoFixture> visp_;
+  std::optional<fixtures::Arbitrator> visp_arbitrator_;
+  Eigen::Matrix3d K_ = Eigen::Matrix3d::Identity();
+};
+
+class DetectorNode final : public core::Node {
+ public:
+  DetectorNode(const CubesatScenario& s)
+      : core::Node("detector"),
+        image(DeclareInput<core::ImageFrame>("image")),
+        robot_state(DeclareInput<core::RobotState>("robot_state")),
+        measurement(DeclareOutput<ConnectorMeasurement>("measurement")),
+        in_hand(DeclareOutput<InHandEstimate>("in_hand")),
+        detector_(s.detector),
+        model_(SubsystemModelOf(s.scene)),
+        K_(s.scene.camera.K()),
+        X_TC_(s.loop.arm.X_TC),
+        X_WBp_twin_(s.loop.X_WB_twin * FlipX()) {
+    RunOnInput(image);
+    SetModelledLatency(core::DurationFromSeconds(s.latency_min_s),
+                       core::DurationFromSeconds(s.latency_max_s), s.seed * 7919 + 3);
+  }
+  void Process(const core::TickContext&) override {
+    const core::ImageFrame& f = image.value();
+    if (!subsystem_found_) {
+      const perception::GraspedSubsystem g = detector_.DetectGraspedSubsystem(f.left, K_, model_);
+      if (g.status == core::DetectionStatus::kOk) {
+        subsystem_found_ = true;
+        InHandEstimate e;
+        e.stamp = f.stamp;
+        e.found = true;
+        e.X_TpSp = FlipX() * X_TC_ * g.X_CS;
+        in_hand.Send(e);
+      }
+    }
+    perception::DetectorContext ctx;
+    ctx.K = K_;
+    ctx.connector = model_.connector;
+    ctx.stamp = f.stamp;
+    ctx.frame_index = f.index;
+    if (robot_state.has_value()) {
+      ctx.X_CB_expected = (robot_state.value().X_WT * X_TC_).inverse() * X_WBp_twin_;
+    }
+    ConnectorMeasurement m;
+    m.stamp = f.stamp;
+    m.frame_index = f.index;
+    m.detection = detector_.Detect(f.left, ctx);
+    measurement.Send(m);
+  }
+
+  core::InputPort<core::ImageFrame>& image;
+  core::InputPort<core::RobotState>& robot_state;
+  core::OutputPort<ConnectorMeasurement>& measurement;
+  core::OutputPort<InHandEstimate>& in_hand;
+
+ private:
+  perception::ConnectorDetector detector_;
+  perception::SubsystemModel model_;
+  Eigen::Matrix3d K_;
+  Isometry3d X_TC_;
+  Isometry3d X_WBp_twin_;
+  bool subsystem_found_ = false;
+};
+
+class LocaliserNode final : public core::Node {
+ public:
+  /// Keeps the first `log_capacity` measurements it uses in log() (allocated here).
+  LocaliserNode(const CubesatScenario& s, std::size_t log_capacity = 4096)
+      : core::Node("localiser"),
+        robot_state(DeclareInput<core::RobotState>("robot_state")),
+        measurement(DeclareInput<ConnectorMeasurement>("measurement")),
+        target(DeclareOutput<core::TargetPose>("target")),
+        buffer_(1000),
+        tracker_(s.tracker),
+        X_TC_(s.loop.arm.X_TC),
+        X_WBp_twin_(s.loop.X_WB_twin * FlipX()),
+        compensate_(s.latency_compensation) {
+    RunOnInput(robot_state);
+    latencies_.reserve(4096);
+    log_.reserve(log_capacity);
+  }
+  void Process(const core::TickContext& ctx) override {
+    buffer_.Push(robot_state.value());
+    if (!measurement.has_value() || measurement.value().frame_index == last_index_) return;
+    const ConnectorMeasurement& m = measurement.value();
+    last_index_ = m.frame_index;
+    // Time synchronisation: the tool pose when the image was exposed (or, in the ablation, when
+    // the detection arrived).
+    std::optional<Isometry3d> X_WT = compensate_ ? buffer_.PoseAt(m.stamp) : std::nullopt;
+    if (!X_WT) X_WT = robot_state.value().X_WT;
+    const Isometry3d X_WC = *X_WT * X_TC_;
+    const perception::TrackedConnector tc = tracker_.Update(m.detection, X_WBp_twin_, X_WC);
+    if (m.detection.status == core::DetectionStatus::kOk) {
+      ++detections_ok_;
+      if (latencies_.size() < latencies_.capacity()) {
+        latencies_.push_back(core::ToSeconds(ctx.now - m.stamp));
+      }
+    }
+    core::TargetPose t;
+    t.stamp = tc.valid ? tc.stamp : m.stamp;
+    t.valid = tc.valid;
+    t.X_WB = tc.X_AB;
+    t.quality = tc.quality;
+    target.Send(t);
+    if (log_.size() < log_.capacity()) {
+      CubesatDetectionSample d;
+      d.frame_index = m.frame_index;
+      d.stamp = m.stamp;
+      d.status = m.detection.status;
+      d.X_CB = m.detection.X_CB;
+      d.visible_fraction = m.detection.visible_fraction;
+      d.target = t;
+      d.latency_s = core::ToSeconds(ctx.now - m.stamp);
+      log_.push_back(d);
+    }
+  }
+  int detections_ok() const { return detections_ok_; }
+  const std::vector<double>& latencies() const { return latencies_; }
+  /// Every measurement used, with the target it gave (the first 4096).
+  const std::vector<CubesatDetectionSample>& log() const { return log_; }
+
+  core::InputPort<core::RobotState>& robot_state;
+  core::InputPort<ConnectorMeasurement>& measurement;
+  core::OutputPort<core::TargetPose>& target;
+
+ private:
+  servo::RobotStateBuffer buffer_;
+  perception::ConnectorTracker tracker_;
+  Isometry3d X_TC_;
+  Isometry3d X_WBp_twin_;
+  bool compensate_;
+  std::int64_t last_index_ = -1;
+  int detections_ok_ = 0;
+  std::vector<double> latencies_;
+  std::vector<CubesatDetectionSample> log_;
+};
+
+
+}  // namespace vsfix::studies::internal
