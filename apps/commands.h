@@ -58,6 +58,7 @@ struct CubesatRunOptions {
   std::string scenario;          ///< scenario YAML; empty = scenarios/cubesat.yaml
   std::vector<std::string> set;  ///< key.path=value overrides
   std::string record;            ///< write a v1 dataset here when non-empty
+  std::string record_images = "png";  ///< png | pgm (uncompressed netpbm, for fast replay)
   std::string json;
 };
 int RunCubesatRun(const CubesatRunOptions& options);
@@ -68,6 +69,7 @@ struct CubesatLiveCommandOptions {
   std::string scenario;
   std::vector<std::string> set;
   std::string record;       ///< write a v1 dataset here when non-empty
+  std::string record_images = "png";  ///< png | pgm
   double duration_s = 0.0;  ///< > 0 bounds the run (wall seconds); 0 = until the trial ends
   std::string json;
 };

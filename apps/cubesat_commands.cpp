@@ -41,7 +41,9 @@ int RunCubesatRun(const CubesatRunOptions& options) {
   const CubesatScenario s = LoadCubesatScenarioFile(options.scenario, options.set);
   std::unique_ptr<datasets::DatasetWriter> writer;
   if (!options.record.empty()) {
-    writer = std::make_unique<datasets::DatasetWriter>(options.record, CubesatDatasetInfo(s));
+    writer = std::make_unique<datasets::DatasetWriter>(
+        options.record, CubesatDatasetInfo(s),
+        datasets::ParseImageFormat(options.record_images, "--record-images"));
   }
   const CubesatRunResult r = RunCubesatTrial(s, writer.get());
   if (writer) writer->Close();
@@ -108,7 +110,9 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   const CubesatScenario s = LoadCubesatScenarioFile(options.scenario, options.set);
   std::unique_ptr<datasets::DatasetWriter> writer;
   if (!options.record.empty()) {
-    writer = std::make_unique<datasets::DatasetWriter>(options.record, CubesatDatasetInfo(s));
+    writer = std::make_unique<datasets::DatasetWriter>(
+        options.record, CubesatDatasetInfo(s),
+        datasets::ParseImageFormat(options.record_images, "--record-images"));
   }
   const bool tty = isatty(fileno(stderr));
   g_interrupted = 0;

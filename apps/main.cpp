@@ -106,6 +106,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("scenario", run.scenario, "scenario YAML (default: scenarios/cubesat.yaml)");
   run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
   run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
+  run_cmd->add_option("--record-images", run.record_images,
+                      "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
+      ->check(CLI::IsMember({"png", "pgm"}));
   run_cmd->add_option("--json", run.json, "also write the figures to this JSON file");
   CubesatLiveCommandOptions live;
   auto* live_cmd = app.add_subcommand(
@@ -115,6 +118,9 @@ int main(int argc, char** argv) {
   live_cmd->add_option("--set", live.set, "override a scenario value: key.path=value (repeatable)");
   live_cmd->add_option("--record", live.record,
                        "write a v1 dataset into this (new or empty) folder");
+  live_cmd->add_option("--record-images", live.record_images,
+                       "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
+      ->check(CLI::IsMember({"png", "pgm"}));
   live_cmd->add_option("--duration", live.duration_s, "stop after this many wall seconds")
       ->check(CLI::NonNegativeNumber);
   live_cmd->add_option("--json", live.json, "also write the summary figures to this JSON file");

@@ -27,3 +27,4 @@ vsfix_add_bench(bench_visp_servo SOURCES visp_servo_bench.cpp LIBS vsfix::servo 
 target_include_directories(bench_visp_servo PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 vsfix_add_bench(bench_slide_target SOURCES slide_target_bench.cpp LIBS vsfix::perception vsfix::sim)
 vsfix_add_bench(bench_cubesat_loop SOURCES cubesat_loop_bench.cpp LIBS vsfix::studies)
+vsfix_add_bench(bench_cubesat_replay SOURCES cubesat_replay_bench.cpp LIBS vsfix::studies)

@@ -16,7 +16,8 @@ mkdir -p "$BUILD_DIR/data" "$OUT"
 if [ ! -f "$CUBESAT/dataset.yaml" ] || [ "$VSFIX" -nt "$CUBESAT/dataset.yaml" ] ||
   ! "$VSFIX" validate --shallow "$CUBESAT" >/dev/null 2>&1; then
   rm -rf "$CUBESAT"
-  "$VSFIX" run --record "$CUBESAT" --json "$OUT/run.json"
+  # Uncompressed netpbm images: the replay below decodes them ~20x faster than PNG.
+  "$VSFIX" run --record "$CUBESAT" --record-images pgm --json "$OUT/run.json"
 else
   echo "reusing $CUBESAT"
   "$VSFIX" run --json "$OUT/run.json"

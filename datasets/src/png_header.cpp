@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cstdint>
 #include <fstream>
 
@@ -95,6 +96,60 @@ std::string DescribePngFormat(int bit_depth, int color_type) {
       break;
   }
   return std::to_string(bit_depth) + "-bit " + kind;
+}
+
+PngHeader ReadNetpbmHeader(const std::string& path, bool* exists) {
+  PngHeader h;
+  std::ifstream in(path, std::ios::binary);
+  *exists = static_cast<bool>(in);
+  if (!in) return h;
+  char magic[2] = {0, 0};
+  in.read(magic, 2);
+  if (!in || magic[0] != 'P' || (magic[1] != '5' && magic[1] != '6')) {
+    h.error = "bad netpbm magic (expected binary P5 or P6)";
+    return h;
+  }
+  // Three decimal fields separated by whitespace or '#' comments, then one whitespace byte.
+  long long fields[3] = {0, 0, 0};
+  for (long long& field : fields) {
+    int c = in.get();
+    while (c == '#' || std::isspace(c)) {
+      if (c == '#') {
+        while (c != '\n' && c != EOF) c = in.get();
+      }
+      c = in.get();
+    }
+    int digits = 0;
+    while (c >= '0' && c <= '9' && digits < 9) {
+      field = field * 10 + (c - '0');
+      ++digits;
+      c = in.get();
+    }
+    if (digits == 0 || digits == 9 || !std::isspace(c)) {
+      h.error = "malformed netpbm header";
+      return h;
+    }
+  }
+  if (fields[0] <= 0 || fields[1] <= 0 || fields[2] <= 0 || fields[2] > 65535) {
+    h.error = "netpbm width, height and maxval must be > 0 (maxval <= 65535)";
+    return h;
+  }
+  h.width_px = static_cast<int>(fields[0]);
+  h.height_px = static_cast<int>(fields[1]);
+  h.bit_depth = fields[2] < 256 ? 8 : 16;
+  h.color_type = magic[1] == '5' ? 0 : 2;
+  const long long pixel_bytes = fields[0] * fields[1] * (magic[1] == '5' ? 1 : 3) *
+                                (h.bit_depth / 8);
+  const std::streamoff header = in.tellg();
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size - header < pixel_bytes) {
+    h.error = "truncated: " + std::to_string(size - header) + " bytes of pixels, expected " +
+              std::to_string(pixel_bytes);
+    return h;
+  }
+  h.ok = true;
+  return h;
 }
 
 }  // namespace vsfix::datasets::internal

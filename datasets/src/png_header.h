@@ -21,6 +21,11 @@ struct PngHeader {
 /// `exists` is false when the file cannot be opened.
 PngHeader ReadPngHeader(const std::string& path, bool* exists);
 
+/// The same check for a binary netpbm file (P5 grey / P6 RGB: magic, width, height, maxval, and a
+/// file long enough for its pixels), in PNG terms (color_type 0 or 2, bit_depth 8 or 16).
+/// Written here because no Debian library exposes a header-only netpbm read.
+PngHeader ReadNetpbmHeader(const std::string& path, bool* exists);
+
 /// "8-bit gray", "16-bit RGBA", ...
 std::string DescribePngFormat(int bit_depth, int color_type);
 

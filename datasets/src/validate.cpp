@@ -25,19 +25,21 @@ void CheckImage(const fs::path& dir, const std::string& rel, const char* which,
   const std::string path = (dir / rel).string();
   const std::string name = std::string(which) + " image " + Quoted(rel);
   bool exists = false;
-  const PngHeader h = ReadPngHeader(path, &exists);
+  const bool netpbm = rel.ends_with(".pgm") || rel.ends_with(".ppm");
+  const char* kind = netpbm ? "netpbm" : "PNG";
+  const PngHeader h = netpbm ? ReadNetpbmHeader(path, &exists) : ReadPngHeader(path, &exists);
   if (!exists) {
     std::error_code ec;
     problems.Add(line, name + (fs::exists(path, ec) ? " cannot be read" : " is missing"));
     return;
   }
   if (!h.ok) {
-    problems.Add(line, name + " is not a valid PNG: " + h.error);
+    problems.Add(line, name + " is not a valid " + kind + ": " + h.error);
     return;
   }
   if (h.bit_depth != 8 || (h.color_type != 0 && h.color_type != 2)) {
     problems.Add(line, name + " is " + DescribePngFormat(h.bit_depth, h.color_type) +
-                           ", expected an 8-bit gray or RGB PNG");
+                           ", expected an 8-bit gray or RGB " + kind);
     return;
   }
   if (camera != nullptr && camera->width_px > 0 && camera->height_px > 0 &&
@@ -52,9 +54,9 @@ void CheckImage(const fs::path& dir, const std::string& rel, const char* which,
   if (decode) {
     const cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
     if (image.empty()) {
-      problems.Add(line, name + " cannot be decoded (corrupt or truncated PNG data)");
+      problems.Add(line, name + " cannot be decoded (corrupt or truncated " + kind + " data)");
     } else if (image.cols != h.width_px || image.rows != h.height_px) {
-      problems.Add(line, name + " decodes to a size that differs from its PNG header");
+      problems.Add(line, name + " decodes to a size that differs from its " + kind + " header");
     }
   }
 }

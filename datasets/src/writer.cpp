@@ -32,9 +32,9 @@ constexpr std::size_t kRobotFlushBytes = 64 * 1024;
 
 std::string Quoted(const std::string& s) { return "'" + s + "'"; }
 
-std::string ImageName(std::int64_t index) {
+std::string ImageName(std::int64_t index, const char* extension) {
   char buf[32];
-  std::snprintf(buf, sizeof(buf), "%06lld.png", static_cast<long long>(index));
+  std::snprintf(buf, sizeof(buf), "%06lld%s", static_cast<long long>(index), extension);
   return buf;
 }
 
@@ -59,6 +59,7 @@ void CheckFinite(double v, const std::string& where, const std::string& what) {
 struct DatasetWriter::Impl {
   fs::path dir;
   DatasetInfo info;
+  ImageFormat images = ImageFormat::kPng;
   std::set<std::string> cameras;
   std::set<std::string> objects;
   AppendFile frames;
@@ -97,12 +98,17 @@ struct DatasetWriter::Impl {
     }
   }
 
-  // Encodes to "<final>.tmp-<pid>" and renames, so the final name is always a complete PNG.
+  // Encodes to "<final>.tmp-<pid>" and renames, so the final name is always a complete file.
   std::string WriteImage(const cv::Mat& image, const char* which, std::int64_t index) const {
-    const std::string rel = std::string("images/") + which + "/" + ImageName(index);
+    const char* extension =
+        images == ImageFormat::kPng ? ".png" : (image.channels() == 1 ? ".pgm" : ".ppm");
+    const std::string rel = std::string("images/") + which + "/" + ImageName(index, extension);
     std::vector<uchar> png;
-    if (!cv::imencode(".png", image, png)) {
-      throw std::runtime_error((dir / rel).string() + ": PNG encoding failed");
+    // Binary netpbm (P5 / P6), not OpenCV's ASCII default.
+    const std::vector<int> params =
+        images == ImageFormat::kPng ? std::vector<int>{} : std::vector<int>{cv::IMWRITE_PXM_BINARY, 1};
+    if (!cv::imencode(extension, image, png, params)) {
+      throw std::runtime_error((dir / rel).string() + ": image encoding failed");
     }
     internal::WriteFileAtomically(
         (dir / rel).string(),
@@ -123,11 +129,20 @@ struct DatasetWriter::Impl {
   }
 };
 
-DatasetWriter::DatasetWriter(const fs::path& dir, const DatasetInfo& info)
+const char* ToString(ImageFormat format) { return format == ImageFormat::kPng ? "png" : "pgm"; }
+
+ImageFormat ParseImageFormat(const std::string& name, const std::string& field) {
+  if (name == "png") return ImageFormat::kPng;
+  if (name == "pgm") return ImageFormat::kNetpbm;
+  throw core::InputError(field + " must be png or pgm, got '" + name + "'");
+}
+
+DatasetWriter::DatasetWriter(const fs::path& dir, const DatasetInfo& info, ImageFormat images)
     : impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;
   d.dir = dir;
   d.info = info;
+  d.images = images;
   core::CheckOutputPath(dir, "a dataset", core::OutputKind::kReplaceFolder);
   std::error_code ec;
   if (fs::exists(dir, ec)) {

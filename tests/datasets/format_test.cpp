@@ -90,11 +90,12 @@ RobotSample MakeRobotSample(std::int64_t stamp_ns, std::mt19937& rng) {
 
 // Records `n` frames (with 5 robot samples per frame, ground truth in world and camera frame and
 // 4 keypoints per frame) through DatasetWriter and returns what it wrote.
-Recording Record(const fs::path& dir, int n, bool stereo, int channels = 3) {
+Recording Record(const fs::path& dir, int n, bool stereo, int channels = 3,
+                 ImageFormat images = ImageFormat::kPng) {
   Recording rec;
   rec.info = MakeInfo(stereo);
   std::mt19937 rng(5);
-  DatasetWriter writer(dir, rec.info);
+  DatasetWriter writer(dir, rec.info, images);
   for (int i = 0; i < n; ++i) {
     const std::int64_t t = 1'000'000'000 + i * kFramePeriodNs;
     for (int k = 0; k < 5; ++k) {
@@ -234,6 +235,56 @@ TEST(DatasetWriter, RoundTripGivesIdenticalTablesAndImagesForMonoGray) {
     EXPECT_FALSE(f.is_stereo());
     EXPECT_EQ(f.left.channels(), 1);
     EXPECT_TRUE(ImagesEqual(f.left, rec.frames[i].left)) << "frame " << i;
+  }
+}
+
+TEST(DatasetWriter, NetpbmRecordingIsLosslessAndValidates) {
+  for (const int channels : {1, 3}) {
+    const fs::path dir = ScratchDir("netpbm_" + std::to_string(channels)) / "data";
+    const Recording rec = Record(dir, 4, /*stereo=*/true, channels, ImageFormat::kNetpbm);
+    const char* extension = channels == 1 ? ".pgm" : ".ppm";
+    EXPECT_TRUE(fs::exists(dir / (std::string("images/left/000002") + extension)));
+    EXPECT_TRUE(ValidateDataset(dir).empty()) << test::Describe(ValidateDataset(dir));
+    EXPECT_TRUE(ValidateDataset(dir, {.decode_images = false}).empty());
+    const std::unique_ptr<Dataset> d = OpenDataset(dir);
+    ExpectSameTables(*d, rec);
+    for (std::size_t i = 0; i < rec.frames.size(); ++i) {
+      const core::ImageFrame f = d->LoadFrame(i);
+      EXPECT_TRUE(ImagesEqual(f.left, rec.frames[i].left)) << "frame " << i << " left";
+      EXPECT_TRUE(ImagesEqual(f.right, rec.frames[i].right)) << "frame " << i << " right";
+    }
+  }
+}
+
+TEST(ValidateDataset, ReportsTruncatedAndCorruptNetpbmFromTheHeader) {
+  const fs::path dir = ScratchDir("bad_netpbm") / "data";
+  Record(dir, 5, /*stereo=*/false, 1, ImageFormat::kNetpbm);
+  const fs::path pgm = dir / "images/left/000003.pgm";
+  fs::resize_file(pgm, fs::file_size(pgm) - 10);  // header intact, the last pixels cut
+  std::ofstream(dir / "images/left/000001.pgm", std::ios::trunc) << "P2 4 4 255\n1 2 3";
+  // Unlike PNG's 33-byte header, a netpbm header gives the pixel count: shallow checks see a cut.
+  for (bool decode : {true, false}) {
+    const std::vector<Problem> problems = ValidateDataset(dir, {.decode_images = decode});
+    EXPECT_TRUE(HasProblem(problems, "frames.csv", 5,
+                           {"left image 'images/left/000003.pgm'", "not a valid netpbm",
+                            "truncated"}))
+        << test::Describe(problems);
+    EXPECT_TRUE(HasProblem(problems, "frames.csv", 3,
+                           {"images/left/000001.pgm", "bad netpbm magic"}))
+        << test::Describe(problems);
+  }
+}
+
+TEST(DatasetWriter, ImageFormatNamesAreParsedOrRefusedNamingTheField) {
+  EXPECT_EQ(ParseImageFormat("png", "f"), ImageFormat::kPng);
+  EXPECT_EQ(ParseImageFormat("pgm", "f"), ImageFormat::kNetpbm);
+  try {
+    ParseImageFormat("jpg", "--record-images");
+    ADD_FAILURE() << "jpg (lossy) accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--record-images must be png or pgm, got 'jpg'"),
+              std::string::npos)
+        << e.what();
   }
 }
 

@@ -30,12 +30,22 @@ namespace vsfix::datasets {
 /// orthonormal (quaternion norm off by more than 1e-6), a name that is not a camera / object of
 /// the DatasetInfo, an image whose size or type does not match the camera. I/O failures throw
 /// std::system_error naming the file.
+/// How a writer stores images: lossless PNG (compact: a noisy 1024x768 frame ~350 kB, ~6 ms to
+/// decode), or binary netpbm (uncompressed PGM for grey / PPM for RGB: 768 kB, a fraction of a
+/// millisecond to decode) for recordings replayed many times.
+enum class ImageFormat { kPng, kNetpbm };
+
+/// "png" or "pgm"; ParseImageFormat throws core::InputError naming `field` for another name.
+const char* ToString(ImageFormat format);
+ImageFormat ParseImageFormat(const std::string& name, const std::string& field);
+
 class DatasetWriter {
  public:
   /// Creates `dir` (and its parents) or uses it when it exists and is empty, writes dataset.yaml
   /// and the CSV headers. Throws core::InputError when `dir` exists and is not an empty folder, or
   /// when `info` would not validate (the message names the dataset.yaml field).
-  DatasetWriter(const std::filesystem::path& dir, const DatasetInfo& info);
+  DatasetWriter(const std::filesystem::path& dir, const DatasetInfo& info,
+                ImageFormat images = ImageFormat::kPng);
   /// Flushes buffered rows and closes the files (no fsync); never throws. A writer destroyed
   /// without Close leaves a valid dataset of the frames added.
   ~DatasetWriter();
@@ -44,7 +54,8 @@ class DatasetWriter {
 
   /// Writes the images of `frame` (of the first camera of the DatasetInfo: frame.camera must be
   /// 0; right image present iff that camera is stereo; 8-bit, 1 or 3 channels, the camera's size)
-  /// as images/left/NNNNNN.png (and images/right/...) with NNNNNN = frame.index (>= 0, strictly
+  /// as images/left/NNNNNN.png (.pgm / .ppm for kNetpbm; and images/right/...) with NNNNNN =
+  /// frame.index (>= 0, strictly
   /// increasing), then appends the frames.csv row. frame.stamp must strictly increase.
   void AddFrame(const core::ImageFrame& frame);
   /// Appends a robot.csv row (buffered). Stamps strictly increase; the number of joints
