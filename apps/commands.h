@@ -70,6 +70,9 @@ struct CubesatLiveCommandOptions {
   std::vector<std::string> set;
   std::string record;       ///< write a v1 dataset here when non-empty
   std::string record_images = "png";  ///< png | pgm
+  /// A recorded CubeSat dataset to play as the camera and robot-state source at its recorded rate
+  /// (no simulator); empty = the simulated plant and camera.
+  std::string source;
   double duration_s = 0.0;  ///< > 0 bounds the run (wall seconds); 0 = until the trial ends
   std::string json;
 };

@@ -12,6 +12,7 @@
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -25,6 +26,7 @@
 #include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/studies/cubesat/graph.h"
+#include "vsfix/studies/cubesat/replay.h"
 #include "vsfix/studies/statistics.h"
 
 namespace vsfix::apps {
@@ -104,85 +106,15 @@ const core::LiveNodeStats* FindNode(const core::LiveReport& r, const std::string
   return nullptr;
 }
 
-}  // namespace
-
-int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
-  const CubesatScenario s = LoadCubesatScenarioFile(options.scenario, options.set);
-  std::unique_ptr<datasets::DatasetWriter> writer;
-  if (!options.record.empty()) {
-    writer = std::make_unique<datasets::DatasetWriter>(
-        options.record, CubesatDatasetInfo(s),
-        datasets::ParseImageFormat(options.record_images, "--record-images"));
-  }
-  const bool tty = isatty(fileno(stderr));
-  g_interrupted = 0;
-  struct sigaction sa {};
-  sa.sa_handler = OnSigint;
-  sigemptyset(&sa.sa_mask);
-  struct sigaction previous {};
-  sigaction(SIGINT, &sa, &previous);
-  apps::CubesatLiveOptions lo;
-  lo.duration_s = options.duration_s;
-  lo.stop_requested = [] { return g_interrupted != 0; };
-  int calls = 0;
-  lo.on_status = [&](const CubesatLiveStatus& st, const core::LiveReport& rep) {
-    // A terminal gets a line refreshed 4 times a second; a log (CI) one line a second.
-    if (!tty && ++calls % 4 != 0) return;
-    const auto rate = [&](const char* node) {
-      const core::LiveNodeStats* n = FindNode(rep, node);
-      return n ? n->achieved_rate_hz : 0.0;
-    };
-    std::uint64_t dropped = 0, overruns = 0;
-    for (const auto& n : rep.nodes) {
-      dropped += n.dropped_queued;
-      overruns += n.overruns;
-    }
-    std::ostringstream line;
-    line << std::fixed << std::setprecision(1) << "t " << rep.elapsed_s << " s  " << std::setw(7)
-         << st.phase << "  beta_PB " << std::setprecision(2) << st.beta_pb << " beta_VS "
-         << 1.0 - st.beta_pb << "  d " << std::setprecision(1) << st.d_m * 1e3 << " mm  height "
-         << st.height_m * 1e3 << " mm  force " << std::setprecision(1) << st.hand_force_n
-         << " N  plant " << std::setprecision(0) << rate("plant") << " Hz camera " << rate("camera")
-         << " Hz detector " << rate("detector") << " Hz  dropped " << dropped << " overruns "
-         << overruns;
-    if (tty) {
-      std::cerr << "\r" << line.str() << "\033[K" << std::flush;
-    } else {
-      std::cerr << line.str() << "\n";
-    }
-  };
-  const CubesatLiveResult r = RunCubesatLive(s, writer.get(), lo);
-  sigaction(SIGINT, &previous, nullptr);
-  if (tty) std::cerr << "\n";
-  if (writer) writer->Close();
-  const sim::TrialResult& t = r.run.trial;
-  std::cout << std::fixed << std::setprecision(2) << "cubesat live: condition "
-            << ToString(s.condition) << ", perturbation " << s.perturbation << ", seed " << s.seed
-            << "; " << r.report.elapsed_s << " s wall, "
-            << (r.interrupted   ? "interrupted"
-                : r.status.done ? (t.success ? "trial ended: mated" : "trial ended: NOT mated")
-                                : "duration reached")
-            << "\n"
-            << "trial            " << (r.status.done ? t.duration_s : r.status.time_s)
-            << " s simulated, phase " << r.status.phase << ", " << r.run.frames << " frames, "
-            << r.run.detections_ok << " target detections used, latency p50 "
-            << std::setprecision(1) << Median(r.run.target_latency_s) * 1e3 << " ms (real)\n";
+// The per-node table of a live run, printed and set in `fig` (nodes.*, dropped).
+void PrintLiveNodes(const core::LiveReport& report, core::Figures& fig) {
   std::cout << std::left << std::setw(16) << "node" << std::right << std::setw(10) << "rate Hz"
             << std::setw(10) << "target" << std::setw(14) << "period err" << std::setw(10)
             << "p99 us" << std::setw(14) << "process p50" << std::setw(10) << "p99 us"
             << std::setw(10) << "overruns" << std::setw(9) << "dropped" << std::setw(13)
             << "overwritten\n";
-  core::Figures fig;
-  fig.Set("elapsed_s", r.report.elapsed_s);
-  fig.Set("interrupted", r.interrupted);
-  fig.Set("trial_done", r.status.done);
-  fig.Set("success", t.success);
-  fig.Set("duration_s", t.duration_s);
-  fig.Set("frames", r.run.frames);
-  fig.Set("detections", r.run.detections_ok);
-  fig.Set("latency.target_p50_s", Median(r.run.target_latency_s));
   std::uint64_t dropped = 0;
-  for (const core::LiveNodeStats& n : r.report.nodes) {
+  for (const core::LiveNodeStats& n : report.nodes) {
     std::cout << std::left << std::setw(16) << n.node << std::right << std::setprecision(1)
               << std::setw(10) << n.achieved_rate_hz << std::setw(10)
               << (n.period_s > 0 ? std::to_string(static_cast<int>(std::lround(1.0 / n.period_s)))
@@ -207,6 +139,157 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   std::cout << "(period error = |start - scheduled start| of periodic nodes; process = time in "
                "Process(); dropped = pushed out of a full trigger queue; overwritten = a "
                "latest-value mailbox sampled slower than its producer)\n";
+}
+
+double LiveRate(const core::LiveReport& report, const char* node) {
+  const core::LiveNodeStats* n = FindNode(report, node);
+  return n ? n->achieved_rate_hz : 0.0;
+}
+
+// SIGINT sets g_interrupted while in scope (the previous handler restored after).
+class SigintScope {
+ public:
+  SigintScope() {
+    g_interrupted = 0;
+    struct sigaction sa {};
+    sa.sa_handler = OnSigint;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &previous_);
+  }
+  ~SigintScope() { sigaction(SIGINT, &previous_, nullptr); }
+  SigintScope(const SigintScope&) = delete;
+  SigintScope& operator=(const SigintScope&) = delete;
+
+ private:
+  struct sigaction previous_ {};
+};
+
+// Prints a status line on stderr: refreshed on a terminal, one line in four otherwise (a log).
+void PrintStatusLine(bool tty, int& calls, const std::string& line) {
+  if (!tty && ++calls % 4 != 0) return;
+  if (tty) {
+    std::cerr << "\r" << line << "\033[K" << std::flush;
+  } else {
+    std::cerr << line << "\n";
+  }
+}
+
+// `vsfix live --source DIR`: the recording as the live camera and robot source.
+int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
+  if (!options.record.empty()) {
+    throw core::InputError("--record " + options.record +
+                           ": not with --source (the source is a recording already)");
+  }
+  const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(options.source);
+  const CubesatScenario tuning = LoadCubesatScenarioFile(options.scenario, options.set);
+  const bool tty = isatty(fileno(stderr));
+  const SigintScope sigint;
+  CubesatSourceLiveOptions lo;
+  lo.duration_s = options.duration_s;
+  lo.stop_requested = [] { return g_interrupted != 0; };
+  int calls = 0;
+  lo.on_status = [&](const CubesatSourceStatus& st, const core::LiveReport& rep) {
+    std::ostringstream line;
+    line << std::fixed << std::setprecision(1) << "t " << rep.elapsed_s << " s  played "
+         << st.time_s << " s  beta_PB " << std::setprecision(2) << st.beta_pb << " beta_VS "
+         << 1.0 - st.beta_pb << "  d " << std::setprecision(1) << st.d_m * 1e3
+         << " mm  fixture force " << st.force_n << " N  target "
+         << (st.target_valid ? "valid" : "none") << "  robot " << std::setprecision(0)
+         << LiveRate(rep, "robot") << " Hz detector " << LiveRate(rep, "detector") << " Hz";
+    PrintStatusLine(tty, calls, line.str());
+  };
+  const CubesatSourceLiveResult r =
+      RunCubesatLiveFromDataset(*ds, options.source, tuning, lo);
+  if (tty) std::cerr << "\n";
+  const CubesatReplayResult& p = r.replay;
+  std::cout << std::fixed << std::setprecision(2) << "cubesat live from " << options.source
+            << ": condition " << ToString(p.condition) << "; " << r.report.elapsed_s
+            << " s wall, "
+            << (r.interrupted ? "interrupted" : r.status.done ? "recording ended" : "duration reached")
+            << "\n"
+            << "played           " << p.recording_s << " s, " << p.frames_sent << " of "
+            << p.frames << " frames, " << p.lateral_m.count
+            << " detections with ground truth (lateral RMS " << std::setprecision(3)
+            << p.lateral_m.Rms() * 1e3 << " mm), target latency p50 " << std::setprecision(1)
+            << Median(p.target_latency_s) * 1e3 << " ms (real), fixture peak force "
+            << std::setprecision(2) << p.max_force_n << " N\n";
+  core::Figures fig;
+  fig.Set("elapsed_s", r.report.elapsed_s);
+  fig.Set("interrupted", r.interrupted);
+  fig.Set("recording_done", r.status.done);
+  fig.Set("played_s", p.recording_s);
+  fig.Set("frames", static_cast<std::int64_t>(p.frames_sent));
+  fig.Set("detections", static_cast<std::int64_t>(p.detections.size()));
+  fig.Set("connector.lateral_rms_m", p.lateral_m.Rms());
+  fig.Set("latency.target_p50_s", Median(p.target_latency_s));
+  fig.Set("fixture.peak_force_n", p.max_force_n);
+  PrintLiveNodes(r.report, fig);
+  if (!options.json.empty()) fig.WriteJson(options.json);
+  return kExitOk;
+}
+
+}  // namespace
+
+int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
+  if (!options.source.empty()) return RunLiveFromSource(options);
+  const CubesatScenario s = LoadCubesatScenarioFile(options.scenario, options.set);
+  std::unique_ptr<datasets::DatasetWriter> writer;
+  if (!options.record.empty()) {
+    writer = std::make_unique<datasets::DatasetWriter>(
+        options.record, CubesatDatasetInfo(s),
+        datasets::ParseImageFormat(options.record_images, "--record-images"));
+  }
+  const bool tty = isatty(fileno(stderr));
+  std::optional<SigintScope> sigint;
+  sigint.emplace();
+  apps::CubesatLiveOptions lo;
+  lo.duration_s = options.duration_s;
+  lo.stop_requested = [] { return g_interrupted != 0; };
+  int calls = 0;
+  lo.on_status = [&](const CubesatLiveStatus& st, const core::LiveReport& rep) {
+    const auto rate = [&](const char* node) { return LiveRate(rep, node); };
+    std::uint64_t dropped = 0, overruns = 0;
+    for (const auto& n : rep.nodes) {
+      dropped += n.dropped_queued;
+      overruns += n.overruns;
+    }
+    std::ostringstream line;
+    line << std::fixed << std::setprecision(1) << "t " << rep.elapsed_s << " s  " << std::setw(7)
+         << st.phase << "  beta_PB " << std::setprecision(2) << st.beta_pb << " beta_VS "
+         << 1.0 - st.beta_pb << "  d " << std::setprecision(1) << st.d_m * 1e3 << " mm  height "
+         << st.height_m * 1e3 << " mm  force " << std::setprecision(1) << st.hand_force_n
+         << " N  plant " << std::setprecision(0) << rate("plant") << " Hz camera " << rate("camera")
+         << " Hz detector " << rate("detector") << " Hz  dropped " << dropped << " overruns "
+         << overruns;
+    // A terminal gets a line refreshed 4 times a second; a log (CI) one line a second.
+    PrintStatusLine(tty, calls, line.str());
+  };
+  const CubesatLiveResult r = RunCubesatLive(s, writer.get(), lo);
+  sigint.reset();
+  if (tty) std::cerr << "\n";
+  if (writer) writer->Close();
+  const sim::TrialResult& t = r.run.trial;
+  std::cout << std::fixed << std::setprecision(2) << "cubesat live: condition "
+            << ToString(s.condition) << ", perturbation " << s.perturbation << ", seed " << s.seed
+            << "; " << r.report.elapsed_s << " s wall, "
+            << (r.interrupted   ? "interrupted"
+                : r.status.done ? (t.success ? "trial ended: mated" : "trial ended: NOT mated")
+                                : "duration reached")
+            << "\n"
+            << "trial            " << (r.status.done ? t.duration_s : r.status.time_s)
+            << " s simulated, phase " << r.status.phase << ", " << r.run.frames << " frames, "
+            << r.run.detections_ok << " target detections used, latency p50 "
+            << std::setprecision(1) << Median(r.run.target_latency_s) * 1e3 << " ms (real)\n";
+  core::Figures fig;
+  fig.Set("elapsed_s", r.report.elapsed_s);
+  fig.Set("interrupted", r.interrupted);
+  fig.Set("trial_done", r.status.done);
+  fig.Set("success", t.success);
+  fig.Set("duration_s", t.duration_s);
+  fig.Set("frames", r.run.frames);
+  fig.Set("detections", r.run.detections_ok);
+  fig.Set("latency.target_p50_s", Median(r.run.target_latency_s));
+  PrintLiveNodes(r.report, fig);
   if (writer) std::cout << "recorded         " << options.record << "\n";
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;

@@ -118,6 +118,9 @@ int main(int argc, char** argv) {
   live_cmd->add_option("--set", live.set, "override a scenario value: key.path=value (repeatable)");
   live_cmd->add_option("--record", live.record,
                        "write a v1 dataset into this (new or empty) folder");
+  live_cmd->add_option("--source", live.source,
+                       "play this recorded CubeSat dataset as the camera and robot source at its "
+                       "recorded rate, instead of the simulator");
   live_cmd->add_option("--record-images", live.record_images,
                        "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
       ->check(CLI::IsMember({"png", "pgm"}));
@@ -197,7 +200,7 @@ int main(int argc, char** argv) {
   try {
     GuardPaths({info.dataset, validate.dataset, import.source, experiment.scenario,
                 experiment_cubesat.scenario, run.scenario, live.scenario,
-                experiment_registration.scenario, eval_apriltag.dataset, eval_apriltag.image,
+                experiment_registration.scenario, live.source, eval_apriltag.dataset, eval_apriltag.image,
                 eval_stereo.left, eval_stereo.right, eval_stereo.gt, eval_stereo.gt_right,
                 replay.dataset, replay.scenario},
                {info.json, validate.json, import.json, experiment.json, experiment.out,

@@ -103,6 +103,13 @@ sys.exit(0 if a==b else 1)" "$1" "$2"
 }
 check "two replays give identical figures" same_figures "$TMP/cs_r1.json" "$TMP/cs_r2.json"
 check "replay prints its speed" out_has "x real time"
+# live --source: the recording as the live camera and robot source (no simulator), wall clock
+check "live --source plays a recording" run 0 live --source "$TMP/cs" --duration 2 --json "$TMP/cs_src.json"
+check "live --source summary lists the robot source" out_has "^robot "
+check "live --source played frames" [ "$(json_int "$TMP/cs_src.json" frames)" -gt 0 ]
+check "live --source with --record exits 2" run 2 live --source "$TMP/cs" --record "$TMP/cs_src_rec"
+check "live --source with --record: one line" one_line_err "not with --source"
+check "live --source of a missing folder exits 2" run 2 live --source "$TMP/nope"
 rm -rf "$TMP/cs_nocond" && cp -r "$TMP/cs" "$TMP/cs_nocond" && sed -i '/^condition:/d' "$TMP/cs_nocond/dataset.yaml"
 check "replay of a recording without its condition exits 2" run 2 replay "$TMP/cs_nocond" --out "$TMP/cs_r5"
 check "no condition: one line naming dataset.yaml" one_line_err "dataset.yaml: condition missing"

@@ -21,6 +21,7 @@
 #include "vsfix/servo/visp_servo_fixture.h"
 #include "vsfix/sim/cubesat_scene.h"
 #include "vsfix/studies/cubesat/graph.h"
+#include "vsfix/studies/cubesat/replay.h"
 
 namespace vsfix::studies::internal {
 

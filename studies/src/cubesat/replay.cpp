@@ -2,13 +2,19 @@
 #include "vsfix/studies/cubesat/replay.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
+#include <mutex>
 #include <numbers>
+#include <thread>
 
 #include "nodes.h"
 #include "vsfix/core/clock.h"
 #include "vsfix/core/error.h"
+#include "vsfix/core/live.h"
 #include "vsfix/core/rate_transition.h"
 #include "vsfix/core/replay.h"
 #include "vsfix/core/transform.h"
@@ -45,20 +51,47 @@ CubesatCondition ParseCondition(const std::string& name, const std::string& wher
 
 // --- the dataset's sources: robot.csv and the frames, played at their stamps ---
 
+/// Maps the recording's stamps onto the scheduler's clock, the same for every source: shift =
+/// scheduler start - recording start, set by the first source run (a source's first run is at
+/// scheduler start + its offset). 0 in replay (the scheduler starts at the recording's start);
+/// in live, the wall clock's start.
+class PlaybackClock {
+ public:
+  explicit PlaybackClock(Stamp recording_start) : recording_start_(recording_start) {}
+  Duration Shift(Stamp now, Duration node_offset) {
+    std::int64_t expected = kUnset;
+    const std::int64_t shift = (now - node_offset - recording_start_).count();
+    shift_.compare_exchange_strong(expected, shift);
+    return Duration(shift_.load());
+  }
+  /// The shift once a source has run (0 before).
+  Duration shift() const {
+    const std::int64_t s = shift_.load();
+    return Duration(s == kUnset ? 0 : s);
+  }
+
+ private:
+  static constexpr std::int64_t kUnset = std::numeric_limits<std::int64_t>::min();
+  Stamp recording_start_;
+  std::atomic<std::int64_t> shift_{kUnset};
+};
+
 /// Plays robot.csv: every sample at its stamp (polled at the control rate), with the twist
 /// estimated by a backward difference of the recorded poses (robot.csv holds no twist).
 class RobotSourceNode final : public core::Node {
  public:
-  RobotSourceNode(const std::vector<datasets::RobotSample>& robot, Duration offset)
+  RobotSourceNode(const std::vector<datasets::RobotSample>& robot, Duration offset,
+                  PlaybackClock& playback)
       : core::Node("robot"), robot_state(DeclareOutput<core::RobotState>("robot_state")),
-        robot_(robot) {
+        robot_(robot), offset_(offset), playback_(playback) {
     RunPeriodically(kControlPeriod, offset);
   }
   void Process(const core::TickContext& ctx) override {
-    while (next_ < robot_.size() && robot_[next_].stamp <= ctx.now) {
+    const Duration shift = playback_.Shift(ctx.now, offset_);
+    while (next_ < robot_.size() && robot_[next_].stamp + shift <= ctx.now) {
       const datasets::RobotSample& r = robot_[next_];
       core::RobotState s;
-      s.stamp = r.stamp;
+      s.stamp = r.stamp + shift;
       s.X_WT = r.X_WT;
       if (next_ > 0) {
         const datasets::RobotSample& p = robot_[next_ - 1];
@@ -67,16 +100,19 @@ class RobotSourceNode final : public core::Node {
         s.V_WT_W.head<3>() = core::LogSO3(r.X_WT.linear() * p.X_WT.linear().transpose()) / h;
       }
       robot_state.Send(s);
-      ++next_;
+      next_.store(next_.load() + 1);
     }
   }
-  bool done() const { return next_ >= robot_.size(); }
+  bool done() const { return next_.load() >= robot_.size(); }
+  std::size_t sent() const { return next_.load(); }
 
   core::OutputPort<core::RobotState>& robot_state;
 
  private:
   const std::vector<datasets::RobotSample>& robot_;
-  std::size_t next_ = 0;
+  Duration offset_;
+  PlaybackClock& playback_;
+  std::atomic<std::size_t> next_{0};
 };
 
 /// Plays the frames at their exposure stamps (polled at the control rate), decoded ahead on
@@ -84,27 +120,30 @@ class RobotSourceNode final : public core::Node {
 /// the camera it claims to come from before perception sees it.
 class DatasetCameraNode final : public core::Node {
  public:
-  DatasetCameraNode(const datasets::Dataset& ds, const std::string& where, Duration offset)
+  DatasetCameraNode(const datasets::Dataset& ds, const std::string& where, Duration offset,
+                    PlaybackClock& playback)
       : core::Node("camera"), image(DeclareOutput<core::ImageFrame>("image")),
-        ds_(ds), where_(where), prefetch_(ds) {
+        ds_(ds), where_(where), offset_(offset), playback_(playback), prefetch_(ds) {
     RunPeriodically(kControlPeriod, offset);
   }
   void Process(const core::TickContext& ctx) override {
+    const Duration shift = playback_.Shift(ctx.now, offset_);
     while (true) {
       if (!pending_) {
         if (next_ >= ds_.frames().size()) return;
         pending_ = prefetch_.Next();
         if (!pending_) return;
         Check(*pending_, ds_.frames()[next_]);
+        pending_->stamp += shift;
         ++next_;
       }
       if (pending_->stamp > ctx.now) return;
       image.Send(*pending_);
-      ++sent_;
+      sent_.store(sent_.load() + 1);
       pending_.reset();
     }
   }
-  std::size_t sent() const { return sent_; }
+  std::size_t sent() const { return sent_.load(); }
 
   core::OutputPort<core::ImageFrame>& image;
 
@@ -124,10 +163,12 @@ class DatasetCameraNode final : public core::Node {
 
   const datasets::Dataset& ds_;
   std::string where_;
+  Duration offset_;
+  PlaybackClock& playback_;
   datasets::FramePrefetcher prefetch_;
   std::optional<core::ImageFrame> pending_;
   std::size_t next_ = 0;
-  std::size_t sent_ = 0;
+  std::atomic<std::size_t> sent_{0};
 };
 
 /// The condition's fixture on the recorded tool pose, one run per robot sample: what the operator
@@ -152,8 +193,25 @@ class FixtureNode final : public core::Node {
     }
     if (in_hand.has_value() && in_hand.value().found) X_TpSp_ = in_hand.value().X_TpSp;
     const core::TargetPose none;
-    command.Send(fixture_->Update(rs.stamp, rs.X_WT, rs.V_WT_W, X_TpSp_,
-                                  target.has_value() ? target.value() : none));
+    const core::TargetPose& t = target.has_value() ? target.value() : none;
+    const FixtureCommand c = fixture_->Update(rs.stamp, rs.X_WT, rs.V_WT_W, X_TpSp_, t);
+    command.Send(c);
+    // The status for a live display: published without ever waiting on the reader.
+    if (ticks_++ % 20 == 0) {
+      std::unique_lock<std::mutex> lock(status_mutex_, std::try_to_lock);
+      if (lock.owns_lock()) {
+        status_.stamp = rs.stamp;
+        status_.beta_pb = c.beta_pb;
+        status_.d_m = c.d_m;
+        status_.force_n = c.w_T.tail<3>().norm();
+        status_.target_valid = t.valid;
+      }
+    }
+  }
+  /// Thread-safe copy of the latest status (time_s relative to nothing: set by the caller).
+  CubesatSourceStatus status() const {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    return status_;
   }
 
   core::InputPort<core::RobotState>& robot_state;
@@ -165,6 +223,9 @@ class FixtureNode final : public core::Node {
   CubesatScenario scenario_;
   std::optional<CubesatFixture> fixture_;
   Isometry3d X_TpSp_ = Isometry3d::Identity();
+  std::int64_t ticks_ = 0;
+  mutable std::mutex status_mutex_;
+  CubesatSourceStatus status_;
 };
 
 /// Collects the fixture's wrench (every 10th tick) and its peak: a sink, read after the run.
@@ -194,12 +255,23 @@ class WrenchLogNode final : public core::Node {
   std::int64_t tick_ = 0;
 };
 
-}  // namespace
 
-CubesatReplayResult ReplayCubesat(const datasets::Dataset& ds, const std::string& where,
-                                  const CubesatScenario& tuning) {
-  const core::SteadyClock clock;
-  const core::Stamp wall0 = clock.Now();
+/// The replay graph of a recording: built once for either scheduler.
+struct ReplayGraph {
+  CubesatScenario scenario;
+  Stamp start;
+  std::unique_ptr<PlaybackClock> playback;
+  std::optional<core::Graph> graph;
+  RobotSourceNode* robot = nullptr;
+  DatasetCameraNode* camera = nullptr;
+  LocaliserNode* localiser = nullptr;
+  FixtureNode* fixture = nullptr;
+  WrenchLogNode* log = nullptr;
+};
+
+std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds,
+                                              const std::string& where,
+                                              const CubesatScenario& tuning) {
   const datasets::DatasetInfo& info = ds.info();
   if (ds.robot().empty()) {
     throw core::InputError(where +
@@ -237,13 +309,17 @@ CubesatReplayResult ReplayCubesat(const datasets::Dataset& ds, const std::string
 
   const auto& robot = ds.robot();
   const auto& frames = ds.frames();
-  Stamp start = robot.front().stamp;
-  if (!frames.empty()) start = std::min(start, frames.front().stamp);
+  auto g = std::make_unique<ReplayGraph>();
+  g->scenario = s;
+  g->start = robot.front().stamp;
+  if (!frames.empty()) g->start = std::min(g->start, frames.front().stamp);
+  g->playback = std::make_unique<PlaybackClock>(g->start);
 
   core::GraphBuilder b;
-  RobotSourceNode& robot_source = b.Add<RobotSourceNode>(robot, robot.front().stamp - start);
+  RobotSourceNode& robot_source =
+      b.Add<RobotSourceNode>(robot, robot.front().stamp - g->start, *g->playback);
   DatasetCameraNode& camera = b.Add<DatasetCameraNode>(
-      ds, where, frames.empty() ? Duration{0} : frames.front().stamp - start);
+      ds, where, frames.empty() ? Duration{0} : frames.front().stamp - g->start, *g->playback);
   DetectorNode& detector = b.Add<DetectorNode>(s);
   LocaliserNode& localiser = b.Add<LocaliserNode>(s, frames.size() + 1);
   auto& filter = b.Add<core::LowPassNode<core::TargetPose>>("target_filter", kControlPeriod,
@@ -261,25 +337,35 @@ CubesatReplayResult ReplayCubesat(const datasets::Dataset& ds, const std::string
   b.Connect(hold.out, fixture.in_hand, kControlPeriod);
   b.Connect(robot_source.robot_state, fixture.robot_state);
   b.Connect(fixture.command, log.command);
-  core::Graph graph = std::move(b).Build();
-  core::ReplayScheduler scheduler(graph, start);
-  scheduler.RunUntil(robot.back().stamp);
+  g->graph.emplace(std::move(b).Build());
+  g->robot = &robot_source;
+  g->camera = &camera;
+  g->localiser = &localiser;
+  g->fixture = &fixture;
+  g->log = &log;
+  return g;
+}
 
-  // Perception against the recording's ground truth, per measurement the localiser used.
+// Perception against the recording's ground truth, per measurement the localiser used. Stamps of
+// the graph's messages are on the scheduler's clock: `shift` maps them back to the recording's.
+CubesatReplayResult Collect(const datasets::Dataset& ds, ReplayGraph& g, Duration shift) {
+  const datasets::CameraInfo& cam = ds.info().cameras[0];
   std::map<std::int64_t, core::Isometry3d> gt_X_CB;
   std::map<std::int64_t, double> gt_visible;
-  for (const auto& g : ds.ground_truth()) {
-    if (g.object == "target" && g.frame == cam.name) gt_X_CB[g.stamp.ns] = g.X_FO;
+  for (const auto& gt : ds.ground_truth()) {
+    if (gt.object == "target" && gt.frame == cam.name) gt_X_CB[gt.stamp.ns] = gt.X_FO;
   }
   for (const auto& k : ds.keypoints()) {
     if (k.object == "target" && k.index == 100) gt_visible[k.stamp.ns] = k.u_px;
   }
   CubesatReplayResult out;
-  out.condition = s.condition;
-  out.frames = frames.size();
-  out.robot_poses = robot.size();
-  out.detections = localiser.log();
-  for (const CubesatDetectionSample& d : out.detections) {
+  out.condition = g.scenario.condition;
+  out.frames = ds.frames().size();
+  out.robot_poses = ds.robot().size();
+  out.detections = g.localiser->log();
+  for (CubesatDetectionSample& d : out.detections) {
+    d.stamp -= shift;
+    d.target.stamp -= shift;
     const auto visible_it = gt_visible.find(d.stamp.ns);
     const double visible = visible_it != gt_visible.end() ? visible_it->second : -1.0;
     const bool ok = d.status == core::DetectionStatus::kOk;
@@ -301,17 +387,71 @@ CubesatReplayResult ReplayCubesat(const datasets::Dataset& ds, const std::string
       }
     }
     if (ok) out.target_latency_s.push_back(d.latency_s);
-    out.frame_rows.push_back({static_cast<double>(d.frame_index),
-                              d.stamp.seconds(),
+    out.frame_rows.push_back({static_cast<double>(d.frame_index), d.stamp.seconds(),
                               static_cast<double>(static_cast<int>(d.status)), visible,
                               d.visible_fraction, e_lat, e_yaw});
   }
-  out.frames_sent = camera.sent();
-  out.wrench_rows = std::move(log.rows());
-  out.max_force_n = log.max_force_n();
-  out.recording_s = core::ToSeconds(robot.back().stamp - start);
+  out.frames_sent = g.camera->sent();
+  out.wrench_rows = std::move(g.log->rows());
+  for (auto& row : out.wrench_rows) row[0] -= core::ToSeconds(shift);
+  out.max_force_n = g.log->max_force_n();
+  out.recording_s = core::ToSeconds(ds.robot().back().stamp - g.start);
+  return out;
+}
+
+}  // namespace
+
+CubesatReplayResult ReplayCubesat(const datasets::Dataset& ds, const std::string& where,
+                                  const CubesatScenario& tuning) {
+  const core::SteadyClock clock;
+  const core::Stamp wall0 = clock.Now();
+  const std::unique_ptr<ReplayGraph> g = BuildReplayGraph(ds, where, tuning);
+  {
+    core::ReplayScheduler scheduler(*g->graph, g->start);
+    scheduler.RunUntil(ds.robot().back().stamp);
+  }
+  CubesatReplayResult out = Collect(ds, *g, Duration{0});
   out.wall_time_s = core::ToSeconds(clock.Now() - wall0);
   return out;
+}
+
+CubesatSourceLiveResult RunCubesatLiveFromDataset(const datasets::Dataset& ds,
+                                                  const std::string& where,
+                                                  const CubesatScenario& tuning,
+                                                  const CubesatSourceLiveOptions& options) {
+  const std::unique_ptr<ReplayGraph> g = BuildReplayGraph(ds, where, tuning);
+  const core::SteadyClock clock;
+  core::LiveOptions lo;
+  lo.trigger_queue_capacity = 512;  // the 1 kHz robot states ride out a slow detection
+  core::LiveScheduler scheduler(*g->graph, clock, lo);
+  CubesatSourceLiveResult result;
+  const Stamp t0 = clock.Now();
+  scheduler.Start();
+  const auto period = std::chrono::duration<double>(options.status_period_s);
+  const double recording_s = core::ToSeconds(ds.robot().back().stamp - g->start);
+  while (true) {
+    std::this_thread::sleep_for(period);
+    result.status = g->fixture->status();
+    result.status.time_s = std::min(core::ToSeconds(clock.Now() - t0), recording_s);
+    result.status.done = g->robot->done();
+    if (options.on_status) options.on_status(result.status, scheduler.Report());
+    if (result.status.done) break;
+    if (options.duration_s > 0 && core::ToSeconds(clock.Now() - t0) >= options.duration_s) break;
+    if (options.stop_requested && options.stop_requested()) {
+      result.interrupted = true;
+      break;
+    }
+  }
+  // Let the last detections through (the modelled latency is replay's; here it is real).
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  scheduler.Stop();
+  result.report = scheduler.Report();
+  const Duration shift = g->playback->shift();
+  result.replay = Collect(ds, *g, shift);
+  result.replay.recording_s = core::ToSeconds(
+      ds.robot()[std::max<std::size_t>(g->robot->sent(), 1) - 1].stamp - g->start);
+  result.replay.wall_time_s = result.report.elapsed_s;
+  return result;
 }
 
 }  // namespace vsfix::studies

@@ -14,8 +14,11 @@
 //   detector --in_hand--> in_hand_hold (1 kHz) --(1 ms)--> fixture
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
+
+#include "vsfix/core/live.h"
 
 #include "vsfix/datasets/dataset.h"
 #include "vsfix/studies/cubesat/graph.h"
@@ -59,6 +62,31 @@ struct CubesatReplayResult {
   }
 };
 
+/// What a live display shows of a recording played as the live source.
+struct CubesatSourceStatus {
+  core::Stamp stamp;          ///< of the latest robot sample the fixture ran on (wall clock)
+  double time_s = 0.0;        ///< recording time played
+  double beta_pb = 1.0;       ///< trajectory fixture's translation weight
+  double d_m = 0.0;           ///< approach distance of eq. (8)
+  double force_n = 0.0;       ///< the fixture's force on the tool
+  bool target_valid = false;
+  bool done = false;  ///< every robot sample played
+};
+
+struct CubesatSourceLiveOptions {
+  double duration_s = 0.0;  ///< > 0: stop after this wall time; 0: at the recording's end
+  double status_period_s = 0.25;
+  std::function<bool()> stop_requested;  ///< polled each status period (e.g. SIGINT seen)
+  std::function<void(const CubesatSourceStatus&, const core::LiveReport&)> on_status;
+};
+
+struct CubesatSourceLiveResult {
+  CubesatReplayResult replay;  ///< as ReplayCubesat's, over what was played (real latencies)
+  core::LiveReport report;     ///< per-node rates, period errors, process times, drops
+  CubesatSourceStatus status;  ///< the last status
+  bool interrupted = false;
+};
+
 /// Replays `dataset` (a CubeSat recording; `where` names it in errors) with the detector,
 /// tracker, latency and fixture gains of `tuning`, and the geometry, camera, condition and seed
 /// of the recording. Throws core::InputError naming the file and field for a recording it cannot
@@ -66,5 +94,14 @@ struct CubesatReplayResult {
 /// of another size or not 8-bit grey).
 CubesatReplayResult ReplayCubesat(const datasets::Dataset& dataset, const std::string& where,
                                   const CubesatScenario& tuning);
+
+/// The same graph on the wall clock (core::LiveScheduler): the recording is the live camera and
+/// robot-state source, played at its recorded rate (no simulator), as a real camera and robot
+/// would feed it; latencies are the real ones. Returns at the recording's end, after duration_s,
+/// or when stop_requested() is true. Errors as ReplayCubesat.
+CubesatSourceLiveResult RunCubesatLiveFromDataset(const datasets::Dataset& dataset,
+                                                  const std::string& where,
+                                                  const CubesatScenario& tuning,
+                                                  const CubesatSourceLiveOptions& options);
 
 }  // namespace vsfix::studies
