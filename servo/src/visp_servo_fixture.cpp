@@ -124,4 +124,42 @@ VispServoOutput VispServoFixture::Update(const VispServoInput& input) {
   return out;
 }
 
+VispServoLeg::VispServoLeg(const VispServoFixtureConfig& config, double connector_width_m,
+                           double connector_height_m)
+    : fixture_(config), width_m_(connector_width_m), height_m_(connector_height_m) {
+  if (!(width_m_ > 0.0) || !(height_m_ > 0.0) || !std::isfinite(width_m_) ||
+      !std::isfinite(height_m_)) {
+    std::ostringstream msg;
+    msg << "servo.visp connector width_m and height_m must be > 0, got " << width_m_ << ", "
+        << height_m_;
+    throw core::InputError(msg.str());
+  }
+}
+
+fixtures::VisualServoingLegOutput VispServoLeg::Update(const fixtures::MultiModalInput& input) {
+  const Eigen::Matrix3d& K = fixture_.config().K;
+  const core::Isometry3d& X_TC = fixture_.config().X_TC;
+  VispServoInput vi;
+  vi.X_WT = input.X_WT;
+  vi.V_WT_W = input.V_WT_W;
+  vi.X_TS = input.X_TS;
+  if (input.target_valid) {
+    const core::Isometry3d X_CB = (input.X_WT * X_TC).inverse() * input.X_WB;
+    vi.current = ProjectConnectorCorners(K, X_CB, width_m_, height_m_);
+    const core::Isometry3d X_SB = input.X_TS.inverse() * X_TC * X_CB;
+    vi.desired =
+        DesiredConnectorCorners(K, X_TC, input.X_TS, width_m_, height_m_, X_SB.translation().z());
+  }
+  vi.target_valid = input.target_valid;
+  const VispServoOutput vo = fixture_.Update(vi);
+  fixtures::VisualServoingLegOutput out;
+  out.found = vo.status == VispServoStatus::kOk;
+  out.w_S = vo.w_S;
+  if (out.found) {
+    const core::Isometry3d X_SB = (input.X_WT * input.X_TS).inverse() * input.X_WB;
+    out.d_m = std::abs(X_SB.translation().z());
+  }
+  return out;
+}
+
 }  // namespace vsfix::servo

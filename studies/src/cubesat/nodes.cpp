@@ -28,9 +28,8 @@ CubesatFixture::CubesatFixture(const CubesatScenario& s, const Isometry3d& X_WT_
     vc.damping_n_s_per_m = s.visual_servoing.stiffness_n_per_m / vc.gain_per_s;
     vc.rotational_damping_nm_s_per_rad =
         s.visual_servoing.rotational_stiffness_nm_per_rad / vc.gain_per_s;
-    visp_.emplace(vc);
-    K_ = vc.K;
-    visp_arbitrator_.emplace(s.arbitrator);
+    visp_.emplace(vc, connector_w_m_, connector_h_m_);
+    fixture_->SetVisualServoingLeg(&*visp_);
   }
 }
 
@@ -42,7 +41,9 @@ FixtureCommand CubesatFixture::Update(Stamp stamp, const Isometry3d& X_WT,
   core::Vector6d w_Tp = core::Vector6d::Zero();
   FixtureCommand c;
   c.stamp = stamp;
-  if (condition_ == CubesatCondition::kVisionCorrected) {
+  if (condition_ == CubesatCondition::kVisionCorrected ||
+      condition_ == CubesatCondition::kVispServo) {
+    // visp_servo: the same multi-modal fixture and arbitration, vpServo as its VS leg.
     fixtures::MultiModalInput in;
     in.X_WT = X_WTp;
     in.V_WT_W = V_WT_W;
@@ -53,32 +54,6 @@ FixtureCommand CubesatFixture::Update(Stamp stamp, const Isometry3d& X_WT,
     w_Tp = out.w_T;
     c.beta_pb = out.weights.beta_PB(3);
     c.d_m = out.d_m;
-  } else if (condition_ == CubesatCondition::kVispServo) {
-    // The multi-modal fixture with the VS fixture replaced by vpServo on the corners: the same
-    // arbitration (d from the tracked target, as the VS fixture measures it) in S'.
-    const fixtures::TrajectoryFixtureOutput traj = fixture_->trajectory().Update({X_WTp, V_WT_W});
-    servo::VispServoInput vi;
-    vi.X_WT = X_WTp;
-    vi.V_WT_W = V_WT_W;
-    vi.X_TS = X_TpSp;
-    if (target.valid) {
-      // The corners where the tracked (latency-compensated) target appears from the current
-      // camera pose; the desired ones at the same approach distance.
-      const Isometry3d X_TpC = F * X_TC_;
-      const Isometry3d X_CBp = (X_WTp * X_TpC).inverse() * target.X_WB;
-      vi.current = servo::ProjectConnectorCorners(K_, X_CBp, connector_w_m_, connector_h_m_);
-      const Isometry3d X_SpBp = X_TpSp.inverse() * X_TpC * X_CBp;
-      vi.desired = servo::DesiredConnectorCorners(K_, X_TpC, X_TpSp, connector_w_m_,
-                                                  connector_h_m_, X_SpBp.translation().z());
-    }
-    vi.target_valid = target.valid;
-    const servo::VispServoOutput vo = visp_->Update(vi);
-    const bool found = vo.status == servo::VispServoStatus::kOk;
-    const Isometry3d X_SpBp = (X_WTp * X_TpSp).inverse() * target.X_WB;
-    c.d_m = found ? std::abs(X_SpBp.translation().z()) : 0.0;
-    const fixtures::ArbitrationWeights weights = visp_arbitrator_->Update(c.d_m, found);
-    w_Tp = core::TransformWrench(X_TpSp, fixtures::CombineInS(traj.w_T, vo.w_S, X_TpSp, weights));
-    c.beta_pb = weights.beta_PB(3);
   } else {
     const fixtures::TrajectoryFixtureOutput out = fixture_->trajectory().Update({X_WTp, V_WT_W});
     w_Tp = out.w_T;

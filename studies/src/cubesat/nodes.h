@@ -74,6 +74,8 @@ struct FixtureCommand {
 /// (except visp_servo: vpServo allocates).
 class CubesatFixture {
  public:
+  CubesatFixture(const CubesatFixture&) = delete;  // fixture_ points into visp_
+  CubesatFixture& operator=(const CubesatFixture&) = delete;
   /// `X_WT_start`: the tool's start pose (T, loop convention); the trajectory leads from it to
   /// the digital twin's plugging pose with the designed in-hand offset (000 section IV-A).
   CubesatFixture(const CubesatScenario& s, const Isometry3d& X_WT_start);
@@ -89,9 +91,7 @@ class CubesatFixture {
   Isometry3d X_TC_;
   Isometry3d X_TpSp_nominal_;
   std::optional<fixtures::MultiModalFixture> fixture_;
-  std::optional<servo::VispServoFixture> visp_;
-  std::optional<fixtures::Arbitrator> visp_arbitrator_;
-  Eigen::Matrix3d K_ = Eigen::Matrix3d::Identity();
+  std::optional<servo::VispServoLeg> visp_;  ///< the VS leg of visp_servo (fixture_ points to it)
 };
 
 class DetectorNode final : public core::Node {

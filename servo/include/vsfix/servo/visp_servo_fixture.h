@@ -26,6 +26,7 @@
 #include <memory>
 
 #include "vsfix/core/transform.h"
+#include "vsfix/fixtures/arbitrator.h"
 
 namespace vsfix::servo {
 
@@ -127,6 +128,24 @@ class VispServoFixture {
   VispServoFixtureConfig config_;
   Eigen::Matrix3d K_inv_;
   std::unique_ptr<internal::VispServoLaw> law_;
+};
+
+/// VispServoFixture as the visual-servoing leg of fixtures::MultiModalFixture (000's arbitration
+/// with vpServo IBVS in place of eq. 5): each tick, the corners of the tracked target as seen from
+/// the current camera pose (the latency-compensated target re-projected, with their depths; the
+/// last image's raw corners go stale as the camera moves), the desired ones at the same approach
+/// distance, and d = the target's distance along S's z. Not allocation-free (vpServo allocates).
+class VispServoLeg final : public fixtures::VisualServoingLeg {
+ public:
+  /// `config.X_TC`: the camera on the tool frame the multi-modal input's X_WT is in. Throws
+  /// core::InputError for a bad config or a non-positive connector size.
+  VispServoLeg(const VispServoFixtureConfig& config, double connector_width_m,
+               double connector_height_m);
+  fixtures::VisualServoingLegOutput Update(const fixtures::MultiModalInput& input) override;
+
+ private:
+  VispServoFixture fixture_;
+  double width_m_, height_m_;
 };
 
 }  // namespace vsfix::servo
