@@ -1,169 +1,21 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // `vsfix experiment registration`: static DLT vs LMS (003 eq. 1) vs Ceres sliding-window
-// registration of a stereo pair under a drifting focus (scenarios/registration.yaml).
+// registration of a stereo pair under a drifting focus (studies/registration), printed.
 #include <array>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
-#include <numbers>
-#include <random>
 #include <sstream>
 
 #include "commands.h"
 #include "vsfix/core/config.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/report.h"
-#include "vsfix/registration/adaptive.h"
-#include "vsfix/registration/dlt.h"
-#include "vsfix/registration/drift_simulation.h"
-#include "vsfix/registration/triangulation.h"
+#include "vsfix/studies/registration/drift_study.h"
 
 namespace vsfix::apps {
-namespace {
 
-using registration::CameraMatrix;
-
-struct Scenario {
-  unsigned seed = 7;
-  double duration_s = 90.0;
-  double rate_hz = 30.0;
-  double calibration_s = 30.0;
-  double report_window_s = 10.0;
-  double pixel_noise_px = 0.3;
-  double tracker_noise_m = 5e-6;
-  std::array<registration::DriftingCamera, 2> cameras;  // left, right
-  registration::TipTrajectory tip;
-  registration::DltConfig dlt;
-  double lms_eta = 0.01;
-  registration::CeresWindowConfig ceres;
-};
-
-Eigen::Vector2d Get2(const core::Config& c, const std::string& key) {
-  const std::vector<double> v = c.GetDoubles(key);
-  if (v.size() != 2) c.Fail(key, "must have 2 numbers, got " + std::to_string(v.size()));
-  return {v[0], v[1]};
-}
-Eigen::Vector3d Get3(const core::Config& c, const std::string& key) {
-  const std::vector<double> v = c.GetDoubles(key);
-  if (v.size() != 3) c.Fail(key, "must have 3 numbers, got " + std::to_string(v.size()));
-  return {v[0], v[1], v[2]};
-}
-double GetPositive(const core::Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0) || !std::isfinite(v)) {
-    std::ostringstream s;
-    s << "must be > 0, got " << v;
-    c.Fail(key, s.str());
-  }
-  return v;
-}
-registration::RobustLoss GetLoss(const core::Config& c, const std::string& key) {
-  const std::string name = c.GetString(key);
-  if (name == "none") return registration::RobustLoss::kNone;
-  if (name == "huber") return registration::RobustLoss::kHuber;
-  if (name == "cauchy") return registration::RobustLoss::kCauchy;
-  c.Fail(key, "must be none, huber or cauchy, got '" + name + "'");
-}
-
-Scenario ReadScenario(const core::Config& cfg, const std::string& file) {
-  Scenario s;
-  const std::int64_t seed = cfg.GetInt("seed");
-  if (seed < 0) cfg.Fail("seed", "must be >= 0");
-  s.seed = static_cast<unsigned>(seed);
-  s.duration_s = GetPositive(cfg, "duration_s");
-  s.rate_hz = GetPositive(cfg, "rate_hz");
-  s.calibration_s = GetPositive(cfg, "calibration_s");
-  if (s.calibration_s >= s.duration_s) cfg.Fail("calibration_s", "must be < duration_s");
-  s.report_window_s = GetPositive(cfg, "report_window_s");
-  s.pixel_noise_px = cfg.GetDoubleIn("pixel_noise_px", 0.0, 100.0, 0.3);
-  s.tracker_noise_m = cfg.GetDoubleIn("tracker_noise_m", 0.0, 0.01, 5e-6);
-
-  const core::Config cam = cfg.Section("camera");
-  const core::Config drift = cfg.Section("drift");
-  const core::Config tip = cfg.Section("tip");
-  s.tip.centre_W = Get3(tip, "centre_m");
-  s.tip.half_extent_m = Get3(tip, "half_extent_m");
-  s.tip.period_s = Get3(tip, "period_s");
-  s.tip.phase_rad = Get3(tip, "phase_rad");
-  if (!(s.tip.period_s.minCoeff() > 0.0)) tip.Fail("period_s", "must be > 0");
-  const double distance_m = GetPositive(cam, "distance_m");
-  const double half_angle =
-      cam.GetDoubleIn("stereo_half_angle_deg", 0.5, 45.0, 6.0) * std::numbers::pi / 180.0;
-  for (int k = 0; k < 2; ++k) {
-    registration::DriftingCamera& c = s.cameras[k];
-    c.f_px = GetPositive(cam, "f_px");
-    c.c_px = Get2(cam, "c_px");
-    c.k1 = cam.GetDoubleIn("k1", -1.0, 1.0, 0.0);
-    c.f_scale_per_s = drift.GetDoubleIn("f_scale_per_s", -0.1, 0.1, 0.0);
-    c.c_shift_px_per_s = Get2(drift, "c_shift_px_per_s");
-    const double a = (k == 0 ? -1.0 : 1.0) * half_angle;
-    const Eigen::Vector3d eye =
-        s.tip.centre_W + distance_m * Eigen::Vector3d(std::sin(a), 0.0, std::cos(a));
-    c.X_WC = registration::LookAt(eye, s.tip.centre_W, Eigen::Vector3d::UnitY());
-  }
-
-  const core::Config dlt = cfg.Section("dlt");
-  s.dlt.refine = dlt.GetBool("refine");
-  s.dlt.loss = GetLoss(dlt, "loss");
-  s.dlt.loss_scale_px = GetPositive(dlt, "loss_scale_px");
-  s.lms_eta = cfg.Section("lms").GetDouble("eta");
-  const core::Config ceres = cfg.Section("ceres");
-  s.ceres.window_length = static_cast<int>(ceres.GetInt("window_length"));
-  s.ceres.loss = GetLoss(ceres, "loss");
-  s.ceres.loss_scale_px = ceres.GetDouble("loss_scale_px");
-  s.ceres.forgetting_factor_per_s = ceres.GetDouble("forgetting_factor_per_s");
-  s.ceres.resolve_every = static_cast<int>(ceres.GetInt("resolve_every"));
-  s.ceres.min_samples = static_cast<int>(ceres.GetInt("min_samples"));
-  s.ceres.max_iterations = static_cast<int>(ceres.GetInt("max_iterations"));
-  cfg.RejectUnknownKeys();
-  try {
-    s.dlt.Validate();
-    registration::LmsConfig lms;
-    lms.eta = s.lms_eta;
-    lms.Validate();
-    s.ceres.Validate();
-  } catch (const core::InputError& e) {
-    throw core::InputError(file + ": " + e.what());
-  }
-  return s;
-}
-
-struct Frame {
-  double t_s;
-  Eigen::Vector3d P_true, P_meas;
-  std::array<Eigen::Vector2d, 2> p_true, p_meas;
-};
-
-std::vector<Frame> Simulate(const Scenario& s) {
-  std::mt19937 rng(s.seed);
-  std::normal_distribution<double> px(0.0, 1.0), tracker(0.0, 1.0);
-  std::vector<Frame> frames;
-  const int n = static_cast<int>(std::floor(s.duration_s * s.rate_hz));
-  frames.reserve(static_cast<std::size_t>(n));
-  for (int k = 0; k < n; ++k) {
-    Frame f;
-    f.t_s = k / s.rate_hz;
-    f.P_true = s.tip.At(f.t_s);
-    f.P_meas =
-        f.P_true + s.tracker_noise_m * Eigen::Vector3d(tracker(rng), tracker(rng), tracker(rng));
-    for (int c = 0; c < 2; ++c) {
-      f.p_true[c] = s.cameras[c].Project(f.P_true, f.t_s);
-      f.p_meas[c] = f.p_true[c] + s.pixel_noise_px * Eigen::Vector2d(px(rng), px(rng));
-    }
-    frames.push_back(f);
-  }
-  return frames;
-}
-
-// Squared-error sums of one method, overall and per report window.
-struct Errors {
-  std::vector<double> reproj_sq, tip_sq;
-  std::vector<int> reproj_n, tip_n;
-  double RmsReproj(std::size_t w) const { return std::sqrt(reproj_sq[w] / reproj_n[w]); }
-  double RmsTip(std::size_t w) const { return std::sqrt(tip_sq[w] / tip_n[w]); }
-};
-
-}  // namespace
+using namespace vsfix::studies;
 
 int RunExperimentRegistration(const ExperimentRegistrationOptions& options) {
   const std::string file = options.scenario.empty()
@@ -171,99 +23,29 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options) {
                                : options.scenario;
   core::Config cfg = core::Config::LoadFile(file);
   cfg.ApplyOverrides(options.overrides);
-  const Scenario s = core::ReadConfig(cfg, [&](core::Config& c) { return ReadScenario(c, file); });
-  const std::vector<Frame> frames = Simulate(s);
-
-  // Calibration: the DLT of each camera on the first calibration_s seconds.
-  std::array<registration::DltResult, 2> dlt;
-  for (int c = 0; c < 2; ++c) {
-    std::vector<Eigen::Vector2d> p;
-    std::vector<Eigen::Vector3d> P;
-    for (const Frame& f : frames) {
-      if (f.t_s >= s.calibration_s) break;
-      p.push_back(f.p_meas[c]);
-      P.push_back(f.P_meas);
-    }
-    dlt[c] = registration::EstimateDlt(p, P, s.dlt);
-    if (dlt[c].status != registration::DltStatus::kOk) {
-      throw core::InputError(file + ": calibration of the " + (c == 0 ? "left" : "right") +
-                             " camera failed: " + dlt[c].message);
-    }
-  }
-
-  // Methods 0 static, 1 LMS, 2 Ceres; one registration per camera each.
-  const std::array<const char*, 3> names = {"static", "lms", "ceres"};
-  std::array<std::array<std::unique_ptr<registration::AdaptiveRegistration>, 2>, 2> adaptive;
-  for (int c = 0; c < 2; ++c) {
-    registration::LmsConfig lms;
-    lms.eta = s.lms_eta;
-    lms.normalisation = dlt[c].normalisation;
-    registration::CeresWindowConfig ceres = s.ceres;
-    ceres.normalisation = dlt[c].normalisation;
-    adaptive[0][c] = std::make_unique<registration::LmsRegistration>(lms);
-    adaptive[1][c] = std::make_unique<registration::CeresWindowRegistration>(ceres);
-    for (auto& method : adaptive) method[c]->Reset(dlt[c].M);
-  }
-  auto matrix = [&](int method, int c) -> const CameraMatrix& {
-    return method == 0 ? dlt[c].M : adaptive[method - 1][c]->M();
-  };
-
-  const std::size_t windows = static_cast<std::size_t>(
-      std::ceil((s.duration_s - s.calibration_s) / s.report_window_s - 1e-9));
-  std::array<Errors, 3> errors;
-  for (Errors& e : errors) {
-    // Index `windows` holds the overall sums.
-    e.reproj_sq.assign(windows + 1, 0.0);
-    e.tip_sq.assign(windows + 1, 0.0);
-    e.reproj_n.assign(windows + 1, 0);
-    e.tip_n.assign(windows + 1, 0);
-  }
-  int failed_triangulations = 0;
-  for (const Frame& f : frames) {
-    if (f.t_s < s.calibration_s) continue;
-    const std::size_t w = std::min(
-        windows - 1, static_cast<std::size_t>((f.t_s - s.calibration_s) / s.report_window_s));
-    // A-priori figures: each method predicts with what it knew before this frame, against the
-    // simulation's truth (noise-free pixels, true tip), which no method sees.
-    for (int m = 0; m < 3; ++m) {
-      for (std::size_t slot : {w, windows}) {
-        for (int c = 0; c < 2; ++c) {
-          errors[m].reproj_sq[slot] +=
-              (registration::Project(matrix(m, c), f.P_true) - f.p_true[c]).squaredNorm();
-          errors[m].reproj_n[slot] += 1;
-        }
-      }
-      const registration::TriangulationResult tri =
-          registration::Triangulate(matrix(m, 0), matrix(m, 1), f.p_meas[0], f.p_meas[1]);
-      if (!tri.ok) {
-        ++failed_triangulations;
-        continue;
-      }
-      for (std::size_t slot : {w, windows}) {
-        errors[m].tip_sq[slot] += (tri.P_W - f.P_true).squaredNorm();
-        errors[m].tip_n[slot] += 1;
-      }
-    }
-    const core::Stamp t = core::Stamp::FromSeconds(f.t_s);
-    for (auto& method : adaptive) {
-      for (int c = 0; c < 2; ++c) method[c]->Update(f.p_meas[c], f.P_meas, t);
-    }
-  }
+  const RegistrationStudyConfig s =
+      core::ReadConfig(cfg, [&](core::Config& c) { return LoadRegistrationStudy(c, file); });
+  const RegistrationStudy study = RunRegistrationStudy(s, file);
+  const std::size_t windows = study.windows;
+  const auto& errors = study.methods;
+  const auto& names = kRegistrationMethods;
+  const std::array<double, 2>& dlt_rms = study.dlt_reprojection_rms_px;
+  const int failed_triangulations = study.failed_triangulations;
 
   std::cout << "scenario      " << file << "\n"
-            << "run           " << frames.size() << " stereo frames at " << s.rate_hz << " Hz over "
+            << "run           " << study.frames << " stereo frames at " << s.rate_hz << " Hz over "
             << s.duration_s << " s; calibration (DLT) on the first " << s.calibration_s << " s\n"
             << std::fixed << std::setprecision(3) << "DLT           left "
-            << dlt[0].reprojection_rms_px << " px, right " << dlt[1].reprojection_rms_px
+            << dlt_rms[0] << " px, right " << dlt_rms[1]
             << " px (in-sample RMS)\n\n"
             << "A-priori errors against the truth: reprojection RMS (px, both cameras) and "
                "triangulated tip RMS (um)\n"
             << "  window (s)      static px    LMS px  Ceres px   static um    LMS um  Ceres um\n";
   auto row = [&](const std::string& label, std::size_t w) {
     std::cout << "  " << std::left << std::setw(14) << label << std::right;
-    for (int m = 0; m < 3; ++m) std::cout << std::setw(m == 0 ? 11 : 10) << errors[m].RmsReproj(w);
+    for (int m = 0; m < 3; ++m) std::cout << std::setw(m == 0 ? 11 : 10) << errors[m].reproj_px[w].Rms();
     for (int m = 0; m < 3; ++m)
-      std::cout << std::setw(m == 0 ? 12 : 10) << errors[m].RmsTip(w) * 1e6;
+      std::cout << std::setw(m == 0 ? 12 : 10) << errors[m].tip_m[w].Rms() * 1e6;
     std::cout << "\n";
   };
   for (std::size_t w = 0; w < windows; ++w) {
@@ -279,10 +61,10 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options) {
 
   if (!options.json.empty()) {
     core::Figures figures;
-    figures.Set("frames", static_cast<std::int64_t>(frames.size()));
+    figures.Set("frames", static_cast<std::int64_t>(study.frames));
     figures.Set("calibration_s", s.calibration_s);
-    figures.Set("dlt.left.reprojection_rms_px", dlt[0].reprojection_rms_px);
-    figures.Set("dlt.right.reprojection_rms_px", dlt[1].reprojection_rms_px);
+    figures.Set("dlt.left.reprojection_rms_px", dlt_rms[0]);
+    figures.Set("dlt.right.reprojection_rms_px", dlt_rms[1]);
     std::vector<double> starts;
     for (std::size_t w = 0; w < windows; ++w)
       starts.push_back(s.calibration_s + w * s.report_window_s);
@@ -291,11 +73,11 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options) {
       const std::string key = names[m];
       std::vector<double> reproj, tip;
       for (std::size_t w = 0; w < windows; ++w) {
-        reproj.push_back(errors[m].RmsReproj(w));
-        tip.push_back(errors[m].RmsTip(w));
+        reproj.push_back(errors[m].reproj_px[w].Rms());
+        tip.push_back(errors[m].tip_m[w].Rms());
       }
-      figures.Set(key + ".reproj_rms_px", errors[m].RmsReproj(windows));
-      figures.Set(key + ".tip_3d_rms_m", errors[m].RmsTip(windows));
+      figures.Set(key + ".reproj_rms_px", errors[m].reproj_px[windows].Rms());
+      figures.Set(key + ".tip_3d_rms_m", errors[m].tip_m[windows].Rms());
       figures.Set(key + ".reproj_rms_px_by_window", reproj);
       figures.Set(key + ".tip_3d_rms_m_by_window", tip);
     }

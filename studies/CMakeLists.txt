@@ -12,7 +12,9 @@ vsfix_add_module(studies
     src/cubesat/protocol.cpp
     src/cubesat/replay.cpp
     src/micron/protocol.cpp
+    src/micron/replay.cpp
     src/micron/vision.cpp
+    src/registration/drift_study.cpp
   PUBLIC_DEPS vsfix::core vsfix::datasets vsfix::fixtures vsfix::perception vsfix::registration
               vsfix::servo vsfix::sim
   PRIVATE_DEPS opencv_imgproc)
