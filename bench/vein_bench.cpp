@@ -8,6 +8,7 @@
 #include <limits>
 #include <opencv2/core.hpp>
 
+#include "vsfix/perception/tip.h"
 #include "vsfix/perception/vein.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"

@@ -5,9 +5,11 @@ vsfix_add_module(perception
     src/apriltag_pose.cpp
     src/apriltag_visp.cpp
     src/connector.cpp
+    src/hsv.cpp
     src/stereo.cpp
     src/stereo_eval.cpp
     src/slide_target.cpp
+    src/tip.cpp
     src/vein.cpp
     src/visp_bridge.cpp
   PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::registration opencv_core

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "vsfix/registration/camera.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <Eigen/SVD>
 #include <cmath>
@@ -95,6 +96,38 @@ CameraMatrix HartleyNormalisation::FromNormalised(const CameraMatrix& M_n) const
   T2_inv(0, 0) = T2_inv(1, 1) = 1.0 / scale_2d;
   T2_inv.block<2, 1>(0, 2) = centre_px;
   return T2_inv * M_n * T3();
+}
+
+void DecomposeCameraMatrix(const CameraMatrix& M, Eigen::Matrix3d& K,
+                           Eigen::Isometry3d& X_WC) {
+  // M = s K [R | t]. With the exchange matrix P (reverses rows / columns), the Cholesky factor L of
+  // P (A A^T) P gives the upper-triangular factor P L P of A A^T = s^2 K K^T (an RQ decomposition).
+  const Eigen::Matrix3d A = M.leftCols<3>();
+  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
+  P(0, 2) = P(1, 1) = P(2, 0) = 1.0;
+  const Eigen::Matrix3d L = (P * (A * A.transpose()) * P).llt().matrixL();
+  Eigen::Matrix3d sK = P * L * P;
+  double s = sK(2, 2);
+  K = sK / s;
+  Eigen::Matrix3d R = K.inverse() * A / s;
+  Eigen::Vector3d t = K.inverse() * M.col(3) / s;
+  if (R.determinant() < 0) {
+    R = -R;
+    t = -t;
+  }
+  Eigen::Isometry3d X_CW = Eigen::Isometry3d::Identity();
+  X_CW.linear() = R;
+  X_CW.translation() = t;
+  X_WC = X_CW.inverse();
+}
+
+CameraMatrix ComposeCameraMatrix(const Eigen::Matrix3d& K,
+                                                const Eigen::Isometry3d& X_WC) {
+  const Eigen::Isometry3d X_CW = X_WC.inverse();
+  CameraMatrix Rt;
+  Rt.leftCols<3>() = X_CW.linear();
+  Rt.col(3) = X_CW.translation();
+  return K * Rt;
 }
 
 }  // namespace vsfix::registration

@@ -2,6 +2,7 @@
 // Vein and tool-tip tracking against the stereo microscope renderer's ground truth (the true vein
 // polyline and tip position, which the trackers never see: they get only pixels and the camera
 // matrices).
+#include "vsfix/perception/tip.h"
 #include "vsfix/perception/vein.h"
 
 #include <gtest/gtest.h>

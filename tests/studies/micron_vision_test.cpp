@@ -191,8 +191,8 @@ TEST_F(MicronVision, CameraMatricesSurviveTheDatasetYaml) {
   Eigen::Matrix3d K;
   Eigen::Isometry3d X_WC;
   for (const auto* M : {&scope_->CameraMatrixLeft(), &scope_->CameraMatrixRight()}) {
-    DecomposeCameraMatrix(*M, K, X_WC);
-    const Eigen::Matrix<double, 3, 4> again = ComposeCameraMatrix(K, X_WC);
+    registration::DecomposeCameraMatrix(*M, K, X_WC);
+    const Eigen::Matrix<double, 3, 4> again = registration::ComposeCameraMatrix(K, X_WC);
     EXPECT_LT((again - *M).norm(), 1e-9 * M->norm());
     EXPECT_NEAR(K(2, 2), 1.0, 1e-12);
     EXPECT_GT(K(0, 0), 0.0);

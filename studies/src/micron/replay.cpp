@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "vsfix/core/error.h"
+#include "vsfix/perception/tip.h"
 #include "vsfix/perception/vein.h"
 #include "vsfix/registration/camera.h"
 #include "vsfix/registration/triangulation.h"
@@ -53,8 +54,9 @@ MicronReplayResult ReplayMicron(const datasets::Dataset& ds, const std::string& 
     throw core::InputError(where + ": cameras.left must be stereo with X_LR");
   }
   const Eigen::Isometry3d X_WL = FindObject(info, "camera_left", where).X_WO_nominal;
-  const registration::CameraMatrix M_L = ComposeCameraMatrix(left.K, X_WL);
-  const registration::CameraMatrix M_R = ComposeCameraMatrix(right.K, X_WL * *left.X_LR);
+  const registration::CameraMatrix M_L = registration::ComposeCameraMatrix(left.K, X_WL);
+  const registration::CameraMatrix M_R =
+      registration::ComposeCameraMatrix(right.K, X_WL * *left.X_LR);
   FindObject(info, "tip", where);
   FindObject(info, "vein", where);
   const int frames_per_vein = std::max(

@@ -87,44 +87,12 @@ double DistanceToPolyline(const std::vector<Eigen::Vector3d>& line, const Eigen:
   return std::sqrt(best);
 }
 
-void DecomposeCameraMatrix(const Eigen::Matrix<double, 3, 4>& M, Eigen::Matrix3d& K,
-                           Eigen::Isometry3d& X_WC) {
-  // M = s K [R | t]. With the exchange matrix P (reverses rows / columns), the Cholesky factor L of
-  // P (A A^T) P gives the upper-triangular factor P L P of A A^T = s^2 K K^T (an RQ decomposition).
-  const Eigen::Matrix3d A = M.leftCols<3>();
-  Eigen::Matrix3d P = Eigen::Matrix3d::Zero();
-  P(0, 2) = P(1, 1) = P(2, 0) = 1.0;
-  const Eigen::Matrix3d L = (P * (A * A.transpose()) * P).llt().matrixL();
-  Eigen::Matrix3d sK = P * L * P;
-  double s = sK(2, 2);
-  K = sK / s;
-  Eigen::Matrix3d R = K.inverse() * A / s;
-  Eigen::Vector3d t = K.inverse() * M.col(3) / s;
-  if (R.determinant() < 0) {
-    R = -R;
-    t = -t;
-  }
-  Eigen::Isometry3d X_CW = Eigen::Isometry3d::Identity();
-  X_CW.linear() = R;
-  X_CW.translation() = t;
-  X_WC = X_CW.inverse();
-}
-
-Eigen::Matrix<double, 3, 4> ComposeCameraMatrix(const Eigen::Matrix3d& K,
-                                                const Eigen::Isometry3d& X_WC) {
-  const Eigen::Isometry3d X_CW = X_WC.inverse();
-  Eigen::Matrix<double, 3, 4> Rt;
-  Rt.leftCols<3>() = X_CW.linear();
-  Rt.col(3) = X_CW.translation();
-  return K * Rt;
-}
-
 datasets::DatasetInfo MicronDatasetInfo(const sim::StereoMicroscope& scope,
                                         const MicronVisionConfig& config, std::uint64_t seed) {
   Eigen::Matrix3d K_L, K_R;
   Eigen::Isometry3d X_WL, X_WR;
-  DecomposeCameraMatrix(scope.CameraMatrixLeft(), K_L, X_WL);
-  DecomposeCameraMatrix(scope.CameraMatrixRight(), K_R, X_WR);
+  registration::DecomposeCameraMatrix(scope.CameraMatrixLeft(), K_L, X_WL);
+  registration::DecomposeCameraMatrix(scope.CameraMatrixRight(), K_R, X_WR);
   datasets::DatasetInfo info;
   info.name = "micron_vein";
   info.scenario = "micron";

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
-// Vein and tool-tip tracking in a calibrated stereo pair (paper 003 section IV-B, eye phantom):
+// Vein tracking in a calibrated stereo pair (paper 003 section IV-B, eye phantom; the tool tip is
+// tip.h):
 //   colour threshold of the red vein (HSV) -> blob filter (elongated components above a minimum
 //   area) -> skeleton (Zhang-Suen thinning, ximgproc) and width (distance transform) -> the
 //   skeleton ordered into a path (longest path of each skeleton piece by a double breadth-first
@@ -34,19 +35,12 @@
 #include <vector>
 
 #include "vsfix/fixtures/bspline.h"
+#include "vsfix/perception/hsv.h"
 #include "vsfix/registration/bspline_fit.h"
 #include "vsfix/registration/camera.h"
 #include "vsfix/registration/icp.h"
 
 namespace vsfix::perception {
-
-/// HSV thresholds in OpenCV's 8-bit convention (H in [0, 180), S and V in [0, 255]).
-struct HsvRange {
-  int hue_min = 0;  ///< hue_min > hue_max means a range that wraps through 0 (red)
-  int hue_max = 0;
-  int saturation_min = 0;
-  int value_min = 0;
-};
 
 struct VeinTrackerConfig {
   HsvRange red{170, 10, 90, 25};
@@ -150,55 +144,6 @@ class VeinTracker {
   VeinTrackerConfig config_;
   std::optional<fixtures::BSplineCurve> reference_curve_;
   std::vector<Eigen::Vector3d> reference_points_;
-};
-
-struct TipTrackerConfig {
-  HsvRange paint{40, 85, 80, 40};  ///< the green-painted tip
-  int min_area_px = 30;
-  int search_radius_px = 160;  ///< around the last tip while tracked; the whole image when lost
-  double max_reprojection_px = 3.0;
-  void Validate() const;  ///< throws core::InputError naming the field
-};
-
-enum class TipStatus {
-  kOk,
-  kNotFound,
-  kTriangulationFailed,
-  kEmptyImage,
-  kSizeMismatch,
-  kUnsupportedType
-};
-std::string Describe(TipStatus status);
-
-struct TipResult {
-  TipStatus status = TipStatus::kNotFound;
-  Eigen::Vector3d tip_W = Eigen::Vector3d::Zero();  ///< m
-  Eigen::Vector2d tip_L_px = Eigen::Vector2d::Zero();
-  Eigen::Vector2d tip_R_px = Eigen::Vector2d::Zero();
-  double reprojection_rms_px = 0.0;
-  bool ok() const { return status == TipStatus::kOk; }
-};
-
-/// The painted tool tip in one image: largest paint-coloured blob (inside `roi` when not empty);
-/// the tip is the blob's extreme point along its principal axis at its narrower end. nullopt when
-/// no blob reaches min_area_px.
-std::optional<Eigen::Vector2d> DetectTipInImage(const cv::Mat& bgr, const TipTrackerConfig& config,
-                                                const cv::Rect& roi = {});
-
-/// Blob tracking of the painted tip in both images, triangulated (registration::Triangulate).
-class TipTracker {
- public:
-  TipTracker(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R,
-             const TipTrackerConfig& config = {});
-  TipResult Update(const cv::Mat& left, const cv::Mat& right);
-  void Reset();
-
- private:
-  registration::CameraMatrix M_L_;
-  registration::CameraMatrix M_R_;
-  TipTrackerConfig config_;
-  std::optional<Eigen::Vector2d> last_L_;
-  std::optional<Eigen::Vector2d> last_R_;
 };
 
 }  // namespace vsfix::perception

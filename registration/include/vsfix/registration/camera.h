@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <vector>
 
 namespace vsfix::registration {
@@ -51,5 +52,13 @@ struct HartleyNormalisation {
 
 /// Robust loss of a reprojection least-squares problem; its scale is in px.
 enum class RobustLoss { kNone, kHuber, kCauchy };
+
+/// Camera matrix M = K [R_CW | t_CW] split into K (upper triangular, K(2,2) = 1, positive
+/// diagonal) and X_WC (the camera's pose in W).
+void DecomposeCameraMatrix(const CameraMatrix& M, Eigen::Matrix3d& K,
+                           Eigen::Isometry3d& X_WC);
+/// K [R_CW | t_CW] from K and X_WC.
+CameraMatrix ComposeCameraMatrix(const Eigen::Matrix3d& K,
+                                                const Eigen::Isometry3d& X_WC);
 
 }  // namespace vsfix::registration

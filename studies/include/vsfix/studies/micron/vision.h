@@ -22,6 +22,7 @@
 
 #include "vsfix/datasets/dataset.h"
 #include "vsfix/datasets/writer.h"
+#include "vsfix/perception/tip.h"
 #include "vsfix/perception/vein.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
@@ -67,14 +68,6 @@ struct MicronVisionStats {
 
 /// Distance from p (m) to a polyline (m).
 double DistanceToPolyline(const std::vector<Eigen::Vector3d>& line, const Eigen::Vector3d& p);
-
-/// Camera matrix M = K [R_CW | t_CW] split into K (upper triangular, K(2,2) = 1, positive
-/// diagonal) and X_WC (the camera's pose in W).
-void DecomposeCameraMatrix(const Eigen::Matrix<double, 3, 4>& M, Eigen::Matrix3d& K,
-                           Eigen::Isometry3d& X_WC);
-/// K [R_CW | t_CW] from K and X_WC.
-Eigen::Matrix<double, 3, 4> ComposeCameraMatrix(const Eigen::Matrix3d& K,
-                                                const Eigen::Isometry3d& X_WC);
 
 /// The dataset.yaml of a recorded micron vein trial: cameras "left" (stereo, K_L, X_LR) and
 /// "right" (K_R; frames are of "left"), objects "tip", "vein" and "camera_left" (nominal pose

@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// Tool-tip tracking in a calibrated stereo pair (paper 003 section IV-B): the painted tip as the
+// largest paint-coloured blob of each image (searched near the last tip while tracked), its
+// extreme point along the blob's principal axis, triangulated (registration::Triangulate).
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+#include <optional>
+#include <string>
+
+#include "vsfix/perception/hsv.h"
+#include "vsfix/registration/camera.h"
+
+namespace vsfix::perception {
+
+struct TipTrackerConfig {
+  HsvRange paint{40, 85, 80, 40};  ///< the green-painted tip
+  int min_area_px = 30;
+  int search_radius_px = 160;  ///< around the last tip while tracked; the whole image when lost
+  double max_reprojection_px = 3.0;
+  void Validate() const;  ///< throws core::InputError naming the field
+};
+
+enum class TipStatus {
+  kOk,
+  kNotFound,
+  kTriangulationFailed,
+  kEmptyImage,
+  kSizeMismatch,
+  kUnsupportedType
+};
+std::string Describe(TipStatus status);
+
+struct TipResult {
+  TipStatus status = TipStatus::kNotFound;
+  Eigen::Vector3d tip_W = Eigen::Vector3d::Zero();  ///< m
+  Eigen::Vector2d tip_L_px = Eigen::Vector2d::Zero();
+  Eigen::Vector2d tip_R_px = Eigen::Vector2d::Zero();
+  double reprojection_rms_px = 0.0;
+  bool ok() const { return status == TipStatus::kOk; }
+};
+
+/// The painted tool tip in one image: largest paint-coloured blob (inside `roi` when not empty);
+/// the tip is the blob's extreme point along its principal axis at its narrower end. nullopt when
+/// no blob reaches min_area_px.
+std::optional<Eigen::Vector2d> DetectTipInImage(const cv::Mat& bgr, const TipTrackerConfig& config,
+                                                const cv::Rect& roi = {});
+
+/// Blob tracking of the painted tip in both images, triangulated (registration::Triangulate).
+class TipTracker {
+ public:
+  TipTracker(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R,
+             const TipTrackerConfig& config = {});
+  TipResult Update(const cv::Mat& left, const cv::Mat& right);
+  void Reset();
+
+ private:
+  registration::CameraMatrix M_L_;
+  registration::CameraMatrix M_R_;
+  TipTrackerConfig config_;
+  std::optional<Eigen::Vector2d> last_L_;
+  std::optional<Eigen::Vector2d> last_R_;
+};
+
+}  // namespace vsfix::perception
