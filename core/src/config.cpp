@@ -58,6 +58,58 @@ std::string Describe(const YAML::Node& node) {
   return "nothing";
 }
 
+constexpr int kMaxDepth = 64;
+constexpr std::size_t kMaxNodes = 1'000'000;
+
+// The checks every YAML document gets before anything reads it: nesting at most kMaxDepth deep
+// (an anchor whose alias sits inside itself is an infinitely deep tree: it would overflow the
+// stack of any recursive reader), at most kMaxNodes nodes (aliases can multiply a small file),
+// scalar map keys, and no key twice in one map (yaml-cpp keeps the first silently). Throws
+// InputError "<source>:<line>: <key> ...".
+void CheckTree(const YAML::Node& node, const std::string& source, const std::string& path,
+               int depth, std::size_t& nodes) {
+  const auto where = [&](const YAML::Node& n) {
+    const std::string shown = path.size() > 48 ? path.substr(0, 40) + "..." : path;
+    return source + ":" + std::to_string(n.Mark().line + 1) + ": " +
+           (shown.empty() ? "" : shown + " ");
+  };
+  if (depth > kMaxDepth) {
+    throw InputError(where(node) + "nested deeper than " + std::to_string(kMaxDepth) +
+                     " levels (an anchor that refers to itself?)");
+  }
+  if (++nodes > kMaxNodes) {
+    throw InputError(where(node) + "more than " + std::to_string(kMaxNodes) +
+                     " nodes (aliases expanding the document?)");
+  }
+  if (node.IsMap()) {
+    std::vector<std::pair<std::string, int>> seen;
+    for (const auto& kv : node) {
+      if (!kv.first.IsScalar()) {
+        throw InputError(where(kv.first) + "has a key that is not a plain name (expected "
+                         "key: value)");
+      }
+      const std::string& key = kv.first.Scalar();
+      for (const auto& [k, line] : seen) {
+        if (k == key) {
+          throw InputError(where(kv.first) + "key '" + key + "' appears twice (first at line " +
+                           std::to_string(line) + ")");
+        }
+      }
+      seen.emplace_back(key, kv.first.Mark().line + 1);
+      CheckTree(kv.second, source, path.empty() ? key : path + "." + key, depth + 1, nodes);
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      CheckTree(node[i], source, path + "[" + std::to_string(i) + "]", depth + 1, nodes);
+    }
+  }
+}
+
+void CheckTree(const YAML::Node& root, const std::string& source, const std::string& path = "") {
+  std::size_t nodes = 0;
+  CheckTree(root, source, path, 0, nodes);
+}
+
 }  // namespace
 
 Config::Config(std::shared_ptr<internal::ConfigState> state, std::string path)
@@ -77,6 +129,7 @@ Config Config::LoadFile(const std::filesystem::path& path) {
     throw InputError(path.string() + ":" + std::to_string(e.mark.line + 1) +
                      ": malformed YAML: " + e.msg);
   }
+  CheckTree(state->root, path.string());
   if (!state->root.IsMap()) {
     throw InputError(path.string() + ": expected a YAML map of settings at the top level");
   }
@@ -92,6 +145,7 @@ Config Config::FromString(const std::string& yaml, const std::string& source_nam
     throw InputError(source_name + ":" + std::to_string(e.mark.line + 1) +
                      ": malformed YAML: " + e.msg);
   }
+  CheckTree(state->root, source_name);
   if (state->root.IsNull()) state->root = YAML::Node(YAML::NodeType::Map);
   if (!state->root.IsMap()) {
     throw InputError(source_name + ": expected a YAML map of settings at the top level");
@@ -108,6 +162,7 @@ void Config::ApplyOverride(const std::string& dotted_key, const std::string& yam
   } catch (const YAML::Exception& e) {
     throw InputError("--set " + full + ": value '" + yaml_value + "' is not valid YAML: " + e.msg);
   }
+  CheckTree(value, "--set " + full + "=" + yaml_value);
   const std::vector<std::string> parts = SplitDotted(full);
   if (parts.empty()) throw InputError("--set: empty key (expected key.path=value)");
   YAML::Node node;

@@ -140,6 +140,10 @@ AprilTagDetector::AprilTagDetector(const AprilTagDetectorConfig& config)
 AprilTagDetector::~AprilTagDetector() = default;
 
 std::vector<TagDetection> AprilTagDetector::Detect(const cv::Mat& image) const {
+  if (internal::TooSmallForTags(image)) {
+    if (!image.empty()) internal::RequireGray(image);  // a wrong type is still an error
+    return {};
+  }
   const cv::Mat gray = internal::RequireGray(image);
   // The library reads rows through `stride` and never writes the input.
   image_u8_t im{gray.cols, gray.rows, static_cast<int32_t>(gray.step[0]),

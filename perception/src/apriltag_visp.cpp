@@ -19,6 +19,10 @@ std::vector<VispTagDetection> DetectTagsWithVisp(const cv::Mat& image, const std
                            "' is not available in the installed ViSP (built without "
                            "VISP_HAVE_APRILTAG_BIG_FAMILY)");
   }
+  if (internal::TooSmallForTags(image)) {
+    if (!image.empty()) internal::RequireGray(image);
+    return {};
+  }
   const cv::Mat gray = internal::RequireGray(image);
   const auto raw =
       internal::DetectWithVisp(gray.ptr<unsigned char>(), gray.rows, gray.cols, gray.step[0],

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <exception>
 #include <cstdio>
 #include <iostream>
 #include <mutex>
@@ -18,10 +19,21 @@ double RunTrialsInParallel(std::size_t count, int threads, const std::string& la
                            const std::function<void(std::size_t)>& job, std::size_t every) {
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex print_mutex;
+  // The first job's exception, rethrown on the calling thread once the workers have stopped
+  // (thrown on a worker thread it would end the process through std::terminate).
+  std::exception_ptr error;
+  std::mutex error_mutex;
   const bool tty = isatty(fileno(stderr));
   auto worker = [&] {
     for (std::size_t j = next++; j < count; j = next++) {
-      job(j);
+      try {
+        job(j);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = count;  // no new jobs; the running ones finish
+        return;
+      }
       const std::size_t n = ++done;
       std::lock_guard<std::mutex> lock(print_mutex);
       if (tty) {
@@ -36,6 +48,7 @@ double RunTrialsInParallel(std::size_t count, int threads, const std::string& la
   for (int i = 0; i < std::max(1, threads); ++i) pool.emplace_back(worker);
   for (auto& th : pool) th.join();
   if (tty) std::cerr << "\n";
+  if (error) std::rethrow_exception(error);
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 

@@ -59,6 +59,20 @@ check "negative stiffness: one line naming the field" one_line_err "stiffness_n_
 check "run zero connector width exits 2" run 2 run --set connector.width_m=0 --record "$TMP/cs_bad"
 check "zero width: one line naming the field" one_line_err "width_m"
 check "bad run leaves no dataset" test ! -e "$TMP/cs_bad"
+printf 'loop: &x\n  b: *x\n' >"$TMP/selfref.yaml"
+check "scenario with a self-referencing anchor exits 2 (was SIGSEGV)" run 2 run "$TMP/selfref.yaml"
+check "self-referencing anchor: one line" one_line_err "nested deeper than 64 levels"
+printf 'seed: 1\nseed: 2\n' >"$TMP/dupkey.yaml"
+check "scenario with a key twice exits 2 (the first won silently)" run 2 run "$TMP/dupkey.yaml"
+check "duplicate key: one line naming both lines" one_line_err "dupkey.yaml:2: key 'seed' appears twice (first at line 1)"
+check "--set with a self-referencing anchor exits 2" run 2 run --set 'seed=&x [*x]'
+(printf 'P5 1 1 255\n'; printf '\0') >"$TMP/one.pgm"
+(printf 'P5 100 1 255\n'; head -c 100 /dev/zero) >"$TMP/row.pgm"
+check "eval apriltag on a 1x1 image: no tags (was SIGSEGV)" run 0 eval apriltag --image "$TMP/one.pgm" \
+  --fx 500 --fy 500 --cx 0 --cy 0 --tag-size 0.1
+check "eval apriltag on a 100x1 image: no tags (was SIGSEGV)" run 0 eval apriltag --image "$TMP/row.pgm" \
+  --fx 500 --fy 500 --cx 50 --cy 0 --tag-size 0.1
+
 rm -rf "$TMP/cs"
 check "run short trial records (timed out: exit 1)" run 1 run --set timeout_s=2 --record "$TMP/cs" \
   --json "$TMP/cs_run.json"

@@ -353,5 +353,28 @@ TEST(Config, WhereAndFailNameSourceLineAndKey) {
   EXPECT_EQ(msg, "scn.yaml:2: frames must be even, got 300");
 }
 
+// A YAML document is checked before anything reads it: an anchor inside itself is an infinitely
+// deep tree (it overflowed the stack of RejectUnknownKeys: SIGSEGV), a key given twice was
+// silently the first, a non-scalar key was a yaml-cpp conversion error ("internal error").
+TEST(Config, RefusesSelfReferenceDuplicateKeysAndNonScalarKeysNamingTheLine) {
+  const std::string self = ErrorOf([] {
+    (void)Config::FromString("a: 1\nloop: &x\n  b: *x\n", "s.yaml");
+  });
+  EXPECT_TRUE(Contains(self, "s.yaml:2:")) << self;
+  EXPECT_TRUE(Contains(self, "nested deeper than 64 levels")) << self;
+  const std::string dup = ErrorOf([] {
+    (void)Config::FromString("seed: 1\nloop:\n  x: 2\n  x: 3\n", "d.yaml");
+  });
+  EXPECT_TRUE(Contains(dup, "d.yaml:4: loop key 'x' appears twice (first at line 3)")) << dup;
+  const std::string key = ErrorOf([] { (void)Config::FromString("? [a, b]\n: 1\n", "k.yaml"); });
+  EXPECT_TRUE(Contains(key, "k.yaml:1:")) << key;
+  EXPECT_TRUE(Contains(key, "not a plain name")) << key;
+  Config ok = Config::FromString("a: &v 1\nb: *v\n", "ok.yaml");  // a plain alias is fine
+  EXPECT_EQ(ok.GetInt("b"), 1);
+  const std::string set = ErrorOf([&] { ok.ApplyOverrides({"a=&x [*x]"}); });
+  EXPECT_TRUE(Contains(set, "--set a=&x [*x]")) << set;
+  EXPECT_TRUE(Contains(set, "nested deeper")) << set;
+}
+
 }  // namespace
 }  // namespace vsfix::core

@@ -152,7 +152,14 @@ TEST(AprilTagDetectorConfig, RejectsBadNumbersNamingTheField) {
 TEST(AprilTagDetector, FindsNothingInABlankImageAndRejectsBadPixels) {
   const AprilTagDetector detector(AprilTagDetectorConfig{});
   EXPECT_TRUE(detector.Detect(cv::Mat(120, 160, CV_8UC1, cv::Scalar(128))).empty());
-  EXPECT_THROW(detector.Detect(cv::Mat()), std::invalid_argument);
+  // No tag fits in an empty image or one thinner than a tag: no detections, an outcome (the
+  // library crashed on 1x1 and 100x1 images).
+  EXPECT_TRUE(detector.Detect(cv::Mat()).empty());
+  for (const cv::Size size : {cv::Size(1, 1), cv::Size(100, 1), cv::Size(1, 100), cv::Size(7, 7)}) {
+    EXPECT_TRUE(detector.Detect(cv::Mat(size, CV_8UC1, cv::Scalar(0))).empty())
+        << size.width << "x" << size.height;
+  }
+  EXPECT_THROW(detector.Detect(cv::Mat(1, 1, CV_32FC1)), std::invalid_argument);
   EXPECT_THROW(detector.Detect(cv::Mat(4, 4, CV_32FC1)), std::invalid_argument);
   EXPECT_EQ(detector.config().max_hamming, 2);
   EXPECT_EQ(DefaultMaxHamming("tagStandard52h13"), 1);

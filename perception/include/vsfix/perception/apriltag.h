@@ -70,8 +70,9 @@ class AprilTagDetector {
   AprilTagDetector& operator=(const AprilTagDetector&) = delete;
 
   /// Detects the tags in an 8-bit image (1 channel; a 3-channel BGR image is converted to gray).
-  /// Returns them in the library's order (none found = empty). Throws std::invalid_argument for an
-  /// empty image or another pixel type.
+  /// Returns them in the library's order (none found = empty; an empty image, or one with a side
+  /// under 8 px that no tag fits in, has none). Throws std::invalid_argument for another pixel
+  /// type.
   std::vector<TagDetection> Detect(const cv::Mat& gray) const;
 
   const AprilTagDetectorConfig& config() const { return config_; }
