@@ -2,6 +2,7 @@
 // The vsfix command-line tool: parses flags and dispatches to apps/commands.h. Nothing else here.
 #include <CLI/CLI.hpp>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
@@ -221,6 +222,12 @@ int main(int argc, char** argv) {
     if (*replay_cmd) return RunReplay(replay);
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // The file system refused a path the user gave (no space, no permission, a name too long,
+    // a loop of links): bad input with the path named, not a bug.
+    std::cerr << "vsfix: " << (e.path1().empty() ? std::string() : e.path1().string() + ": ")
+              << e.code().message() << "\n";
     return kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "vsfix: internal error: " << e.what() << "\n";

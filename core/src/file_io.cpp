@@ -31,8 +31,7 @@ ProtectedInputs& Inputs() {
 
 // The path with symlinks resolved as far as it exists (the rest appended lexically), so that two
 // spellings of one place compare equal. Empty when it cannot be resolved (a symlink loop).
-fs::path Resolved(const fs::path& path) {
-  std::error_code ec;
+fs::path Resolved(const fs::path& path, std::error_code& ec) {
   fs::path p = fs::weakly_canonical(fs::absolute(path, ec), ec);
   if (ec) return {};
   return p.lexically_normal();
@@ -53,7 +52,7 @@ bool IsWithin(const fs::path& inner, const fs::path& outer) {
 void ProtectInput(const fs::path& path) {
   std::error_code ec;
   if (path.empty() || !fs::exists(path, ec)) return;
-  fs::path p = Resolved(path);
+  fs::path p = Resolved(path, ec);
   if (p.empty()) return;
   ProtectedInputs& inputs = Inputs();
   const std::lock_guard<std::mutex> lock(inputs.mutex);
@@ -64,9 +63,10 @@ void ProtectInput(const fs::path& path) {
 }
 
 void CheckOutputPath(const fs::path& out, const std::string& what, OutputKind kind) {
-  const fs::path p = Resolved(out);
+  std::error_code ec;
+  const fs::path p = Resolved(out, ec);
   if (p.empty()) {
-    throw InputError(out.string() + ": cannot resolve the output path (a symlink loop?)");
+    throw InputError(out.string() + ": cannot use this output path (" + ec.message() + ")");
   }
   ProtectedInputs& inputs = Inputs();
   const std::lock_guard<std::mutex> lock(inputs.mutex);

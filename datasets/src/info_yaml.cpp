@@ -233,12 +233,19 @@ CameraInfo ParseCamera(YamlReader& r, const YAML::Node& node, const std::string&
     if (!node[key]) continue;
     const std::optional<std::int64_t> v = r.Integer(node[key], where + "." + key);
     if (!v) continue;
-    if (*v <= 0 || *v > 1'000'000) {
-      r.Add(YamlReader::Line(node[key]),
-            where + "." + key + " must be a positive integer, got " + std::to_string(*v));
+    if (*v <= 0 || *v > kMaxImageSidePx) {
+      r.Add(YamlReader::Line(node[key]), where + "." + key + " must be an integer in [1, " +
+                                             std::to_string(kMaxImageSidePx) + "], got " +
+                                             std::to_string(*v));
       continue;
     }
     (std::string(key) == "width_px" ? cam.width_px : cam.height_px) = static_cast<int>(*v);
+  }
+  if (static_cast<std::int64_t>(cam.width_px) * cam.height_px > kMaxImagePixels) {
+    r.Add(YamlReader::Line(node), where + " width_px x height_px must be at most " +
+                                      std::to_string(kMaxImagePixels) + " px, got " +
+                                      std::to_string(cam.width_px) + " x " +
+                                      std::to_string(cam.height_px));
   }
   if (node["K"]) {
     const std::string what = where + ".K";

@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "folder_parse.h"
+#include "png_header.h"
 #include "vsfix/core/error.h"
 #include "vsfix/datasets/validate.h"
 
@@ -48,6 +49,23 @@ class FolderDataset final : public Dataset {
     if (!fs::is_regular_file(path, ec)) {
       throw core::InputError(core::Located(path, "image file is missing"));
     }
+    // The header first: decoding allocates what it declares, which must be the camera's size.
+    const CameraInfo& camera = data_.info.cameras.front();
+    const bool netpbm = rel.ends_with(".pgm") || rel.ends_with(".ppm");
+    bool exists = false;
+    const internal::PngHeader h =
+        netpbm ? internal::ReadNetpbmHeader(path, &exists) : internal::ReadPngHeader(path, &exists);
+    if (!h.ok) {
+      throw core::InputError(core::Located(
+          path, std::string("not a valid ") + (netpbm ? "netpbm" : "PNG") + " image: " + h.error));
+    }
+    if (h.width_px != camera.width_px || h.height_px != camera.height_px) {
+      throw core::InputError(core::Located(
+          path, "image declares " + std::to_string(h.width_px) + "x" +
+                    std::to_string(h.height_px) + " px, camera '" + camera.name + "' is " +
+                    std::to_string(camera.width_px) + "x" + std::to_string(camera.height_px) +
+                    " (not decoded)"));
+    }
     cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
     if (image.empty()) {
       throw core::InputError(
@@ -56,7 +74,6 @@ class FolderDataset final : public Dataset {
     if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
       throw core::InputError(core::Located(path, "expected an 8-bit gray or BGR image"));
     }
-    const CameraInfo& camera = data_.info.cameras.front();
     if (image.cols != camera.width_px || image.rows != camera.height_px) {
       throw core::InputError(core::Located(
           path, "image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +

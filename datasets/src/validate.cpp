@@ -37,6 +37,14 @@ void CheckImage(const fs::path& dir, const std::string& rel, const char* which,
     problems.Add(line, name + " is not a valid " + kind + ": " + h.error);
     return;
   }
+  if (h.width_px > kMaxImageSidePx || h.height_px > kMaxImageSidePx ||
+      static_cast<std::int64_t>(h.width_px) * h.height_px > kMaxImagePixels) {
+    problems.Add(line, name + " declares " + std::to_string(h.width_px) + "x" +
+                           std::to_string(h.height_px) + " px, more than a frame may have (" +
+                           std::to_string(kMaxImagePixels) + " px, sides <= " +
+                           std::to_string(kMaxImageSidePx) + "); not decoded");
+    return;
+  }
   if (h.bit_depth != 8 || (h.color_type != 0 && h.color_type != 2)) {
     problems.Add(line, name + " is " + DescribePngFormat(h.bit_depth, h.color_type) +
                            ", expected an 8-bit gray or RGB " + kind);

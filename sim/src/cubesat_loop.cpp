@@ -43,7 +43,10 @@ void CubesatLoopConfig::Validate() const {
   if (!(start_offset_B.z() > completion_start_height_m)) {
     core::FailField("cubesat.start_offset_B.z", "> completion_start_height_m", start_offset_B.z());
   }
-  if (!Positive(timeout_s)) core::FailField("cubesat.timeout_s", "> 0", timeout_s);
+  // Bounded: the trace and the graph's logs are allocated for the whole trial up front.
+  if (!Positive(timeout_s) || timeout_s > 3600.0) {
+    core::FailField("cubesat.timeout_s", "in (0, 3600]", timeout_s);
+  }
   if (!Positive(completion_start_height_m)) {
     core::FailField("cubesat.completion_start_height_m", "> 0", completion_start_height_m);
   }

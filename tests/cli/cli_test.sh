@@ -59,6 +59,12 @@ check "negative stiffness: one line naming the field" one_line_err "stiffness_n_
 check "run zero connector width exits 2" run 2 run --set connector.width_m=0 --record "$TMP/cs_bad"
 check "zero width: one line naming the field" one_line_err "width_m"
 check "bad run leaves no dataset" test ! -e "$TMP/cs_bad"
+check "an out-of-range timeout exits 2 (was std::bad_alloc, internal error)" run 2 experiment cubesat \
+  --trials 1 --set timeout_s=1e12
+check "out-of-range timeout: one line naming the field" one_line_err "timeout_s must be in (0, 3600]"
+check "a too-long output name exits 2 (was internal error)" run 2 run --set timeout_s=0.5 \
+  --record "$TMP/$(printf 'a%.0s' $(seq 300))"
+check "too-long name: one line" one_line_err "File name too long"
 printf 'loop: &x\n  b: *x\n' >"$TMP/selfref.yaml"
 check "scenario with a self-referencing anchor exits 2 (was SIGSEGV)" run 2 run "$TMP/selfref.yaml"
 check "self-referencing anchor: one line" one_line_err "nested deeper than 64 levels"

@@ -275,6 +275,52 @@ TEST(ValidateDataset, ReportsTruncatedAndCorruptNetpbmFromTheHeader) {
   }
 }
 
+// A PNG that is only its signature and an IHDR chunk declaring width x height (8-bit gray), with a
+// correct CRC: what a hostile file needs to make a decoder allocate width x height bytes.
+std::string PngHeaderOnly(std::uint32_t width, std::uint32_t height) {
+  std::string chunk = "IHDR";
+  for (std::uint32_t v : {width, height}) {
+    for (int s = 24; s >= 0; s -= 8) chunk.push_back(static_cast<char>((v >> s) & 0xff));
+  }
+  chunk += std::string("\x08\x00\x00\x00\x00", 5);  // depth 8, gray, deflate, filter, no interlace
+  std::uint32_t crc = 0xffffffffu;
+  for (unsigned char c : chunk) {
+    crc ^= c;
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+  }
+  crc ^= 0xffffffffu;
+  std::string png = "\x89PNG\r\n\x1a\n";
+  png += std::string("\x00\x00\x00\x0d", 4) + chunk;
+  for (int s = 24; s >= 0; s -= 8) png.push_back(static_cast<char>((crc >> s) & 0xff));
+  return png;
+}
+
+TEST(ValidateDataset, RefusesAnImageThatDeclaresMorePixelsThanAFrameMayHaveWithoutDecodingIt) {
+  const fs::path dir = ScratchDir("bad_huge_png") / "data";
+  Record(dir, 3, /*stereo=*/false, 1);
+  std::ofstream(dir / "images/left/000001.png", std::ios::binary | std::ios::trunc)
+      << PngHeaderOnly(30000, 30000);  // 900 Mpx in 33 bytes
+  for (bool decode : {true, false}) {
+    EXPECT_TRUE(HasProblem(ValidateDataset(dir, {.decode_images = decode}), "frames.csv", 3,
+                           {"images/left/000001.png", "declares 30000x30000 px",
+                            "more than a frame may have"}))
+        << test::Describe(ValidateDataset(dir, {.decode_images = decode}));
+  }
+  // Swapped in after the dataset was opened: LoadFrame reads the header before decoding.
+  const fs::path ok = ScratchDir("huge_png_after_open") / "data";
+  Record(ok, 3, /*stereo=*/false, 1);
+  const std::unique_ptr<Dataset> d = OpenDataset(ok);
+  std::ofstream(ok / "images/left/000002.png", std::ios::binary | std::ios::trunc)
+      << PngHeaderOnly(30000, 30000);
+  try {
+    (void)d->LoadFrame(2);
+    ADD_FAILURE() << "a 30000x30000 header was decoded";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("declares 30000x30000 px"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not decoded"), std::string::npos) << e.what();
+  }
+}
+
 TEST(DatasetWriter, ImageFormatNamesAreParsedOrRefusedNamingTheField) {
   EXPECT_EQ(ParseImageFormat("png", "f"), ImageFormat::kPng);
   EXPECT_EQ(ParseImageFormat("pgm", "f"), ImageFormat::kNetpbm);

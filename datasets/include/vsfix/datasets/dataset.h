@@ -22,6 +22,13 @@ namespace vsfix::datasets {
 
 inline constexpr int kFormatVersion = 1;
 
+/// The largest image side and pixel count a dataset may declare or hold (16384 px, 64 Mpx: a
+/// 16-bit-depth stereo pair of that size is already 256 MB). Checked from dataset.yaml and from
+/// each image's header before anything is decoded: a PNG can declare 30000 x 30000 px in under
+/// 1 MB, which decoding would try to allocate.
+inline constexpr int kMaxImageSidePx = 16384;
+inline constexpr std::int64_t kMaxImagePixels = std::int64_t{1} << 26;
+
 /// A camera's calibration. Intrinsics K are in pixels; distortion is OpenCV's
 /// (k1 k2 p1 p2 [k3 ...]), empty for none.
 struct CameraInfo {
