@@ -2,6 +2,8 @@
 // `vsfix info`, `vsfix validate`, `vsfix import`: dataset inspection and conversion.
 #include <unistd.h>
 
+#include <csignal>
+
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
@@ -20,6 +22,10 @@
 
 namespace vsfix::apps {
 namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void OnStopSignal(int) { g_stop = 1; }
+
 
 namespace fs = std::filesystem;
 
@@ -109,6 +115,7 @@ int RunValidate(const ValidateOptions& options) {
     lines.push_back(datasets::FormatProblem(p));
     std::cout << lines.back() << "\n";
   }
+  const bool complete = datasets::IsRecordingComplete(options.dataset);
   if (problems.empty()) {
     std::cout << options.dataset << ": valid dataset (format v" << datasets::kFormatVersion
               << (options.shallow ? ", image headers checked" : ", every image decoded") << ")\n";
@@ -116,9 +123,15 @@ int RunValidate(const ValidateOptions& options) {
     std::cout << options.dataset << ": " << problems.size() << " problem"
               << (problems.size() == 1 ? "" : "s") << "\n";
   }
+  if (!complete) {
+    std::cout << options.dataset << ": cut short: no " << datasets::kCompletionMarker
+              << " (its writer never closed it: killed or interrupted); the rows written so far "
+                 "are readable\n";
+  }
   if (!options.json.empty()) {
     core::Figures f;
     f.Set("valid", problems.empty());
+    f.Set("complete", complete);
     f.Set("problem_count", problems.size());
     f.Set("problems", lines);
     f.WriteJson(options.json);
@@ -135,12 +148,38 @@ int RunImport(const ImportOptions& options) {
                                                : fs::path(options.source);
   const auto source = datasets::OpenVispAprilTagBenchmark(root);
   const bool tty = isatty(fileno(stderr));
-  datasets::WriteDataset(
-      *source, options.out, options.overwrite, [&](std::size_t done, std::size_t total) {
-        if (tty) {
-          std::cerr << "\rimport " << done << "/" << total << " frames" << std::flush;
-        }
-      });
+  const std::size_t stale = datasets::RemoveStaleStaging(options.out);
+  if (stale > 0) {
+    std::cerr << "import: removed " << stale << " staging folder" << (stale == 1 ? "" : "s")
+              << " of an interrupted import beside " << options.out << "\n";
+  }
+  // Ctrl-C / SIGTERM: the next frame throws, the staging folder is removed, nothing appears
+  // under --out (the handlers only set a flag).
+  g_stop = 0;
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction old_int {}, old_term {};
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  try {
+    datasets::WriteDataset(
+        *source, options.out, options.overwrite, [&](std::size_t done, std::size_t total) {
+          if (g_stop != 0) {
+            throw core::InputError("import interrupted by a signal; nothing written to " +
+                                   options.out);
+          }
+          if (tty) {
+            std::cerr << "\rimport " << done << "/" << total << " frames" << std::flush;
+          }
+        });
+  } catch (...) {
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    throw;
+  }
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
   if (tty) std::cerr << "\n";
   const datasets::DatasetSummary s = datasets::Summarize(*source);
   std::cout << "imported " << s.frames << " frames, " << s.ground_truth_samples

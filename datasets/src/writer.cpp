@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
@@ -334,8 +335,45 @@ void DatasetWriter::Close() {
     f->Sync();
     f->Close();
   }
+  // Last: its presence says every table was flushed and closed (a killed recording has none).
+  internal::WriteFileAtomically(d.File(kCompletionMarker),
+                                "frames: " + std::to_string(d.frames_written) + "\n");
   internal::SyncDirectory(d.dir.string());
   d.closed = true;
+}
+
+bool IsRecordingComplete(const fs::path& dir) {
+  std::error_code ec;
+  return fs::is_regular_file(dir / kCompletionMarker, ec);
+}
+
+std::size_t RemoveStaleStaging(const fs::path& dir_in) {
+  const fs::path dir = dir_in.lexically_normal().has_filename()
+                           ? dir_in.lexically_normal()
+                           : dir_in.lexically_normal().parent_path();
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
+  const std::string name = dir.filename().string();
+  std::size_t removed = 0;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(parent, ec)) {
+    const std::string n = entry.path().filename().string();
+    for (const std::string tag : {".partial-", ".old-"}) {
+      if (n.size() <= name.size() + tag.size() || n.compare(0, name.size(), name) != 0 ||
+          n.compare(name.size(), tag.size(), tag) != 0) {
+        continue;
+      }
+      const std::string pid_text = n.substr(name.size() + tag.size());
+      if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) break;
+      const long pid = std::stol(pid_text);
+      // Ours is never stale; another live process may be writing it.
+      if (pid == ::getpid() || (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM)) break;
+      std::error_code rm;
+      fs::remove_all(entry.path(), rm);
+      if (!rm) ++removed;
+      break;
+    }
+  }
+  return removed;
 }
 
 std::size_t DatasetWriter::frames_written() const { return impl_->frames_written; }
@@ -385,6 +423,7 @@ void WriteDataset(const Dataset& src, const fs::path& dir_in, bool overwrite,
     throw core::InputError(
         core::Located(dir.string(), "exists and is not empty; pass overwrite to replace it"));
   }
+  RemoveStaleStaging(dir);  // leftovers of interrupted runs whose process is gone
   const fs::path staging =
       dir.parent_path() / (dir.filename().string() + ".partial-" + std::to_string(::getpid()));
   fs::remove_all(staging);  // a leftover of an earlier attempt by a process with our pid

@@ -110,6 +110,20 @@ live_sigint() {
   kill -INT "$pid"
   wait "$pid"
 }
+check "validate a closed recording" run 0 validate "$TMP/cs_live" --json "$TMP/cs_live_v.json"
+check "a closed recording is complete" grep -q '"complete": true' "$TMP/cs_live_v.json"
+live_killed() {  # a recording killed with SIGKILL mid-run: readable, flagged as cut short
+  rm -rf "$TMP/cs_killed"
+  "$VSFIX" live --duration 60 --record "$TMP/cs_killed" >/dev/null 2>&1 &
+  local pid=$!
+  sleep 2.5
+  kill -KILL "$pid"
+  wait "$pid" 2>/dev/null
+  return 0
+}
+live_killed
+check "a killed recording still validates" run 0 validate "$TMP/cs_killed"
+check "a killed recording is reported as cut short" out_has "cut short: no recording.complete"
 check "live ends cleanly on SIGINT" live_sigint
 check "SIGINT summary says interrupted" out_has "interrupted"
 check "replay 1" run 0 replay "$TMP/cs" --out "$TMP/cs_r1" --json "$TMP/cs_r1.json"
@@ -186,6 +200,10 @@ else
   check "refused import left the dataset valid" run 0 validate "$D"
   check "import --overwrite" run 0 import visp-apriltag --out "$D" --overwrite
   check "no staging folders left" test -z "$(ls -d "$TMP"/visp.partial* 2>/dev/null)"
+  mkdir -p "$TMP/visp.partial-999999999/images"  # left by an import killed long ago
+  check "import over a stale staging folder" run 0 import visp-apriltag --out "$D" --overwrite
+  check "the stale staging folder was removed" test ! -e "$TMP/visp.partial-999999999"
+  check "and said so" grep -q "removed 1 staging folder of an interrupted import" "$TMP/err"
   # Onto its own source (a copy: a regression must not be able to delete the system's data).
   S="$TMP/holder/visp_src"
   mkdir -p "$S/AprilTag/benchmark" && cp -r "$VISP/AprilTag/benchmark/640x480" "$S/AprilTag/benchmark/"

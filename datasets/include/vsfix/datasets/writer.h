@@ -39,6 +39,17 @@ enum class ImageFormat { kPng, kNetpbm };
 const char* ToString(ImageFormat format);
 ImageFormat ParseImageFormat(const std::string& name, const std::string& field);
 
+/// The file DatasetWriter::Close writes last (frames: N): a recording without it was cut short
+/// (killed, power lost); its rows so far are still readable.
+inline constexpr const char* kCompletionMarker = "recording.complete";
+
+/// Whether the dataset folder `dir` was closed by its writer (kCompletionMarker present).
+bool IsRecordingComplete(const std::filesystem::path& dir);
+
+/// Removes `<dir>.partial-<pid>` and `<dir>.old-<pid>` folders beside `dir` left by a WriteDataset
+/// whose process is gone (killed mid-import); returns how many. WriteDataset calls it first.
+std::size_t RemoveStaleStaging(const std::filesystem::path& dir);
+
 class DatasetWriter {
  public:
   /// Creates `dir` (and its parents) or uses it when it exists and is empty, writes dataset.yaml
