@@ -6,7 +6,8 @@ set(VSFIX_SHARED_DATASETS "${PROJECT_SOURCE_DIR}/../shared/datasets" CACHE PATH
 set(VSFIX_VISP_IMAGES "/usr/share/visp-images-data/ViSP-images" CACHE PATH
     "ViSP images data (Debian package visp-images-data)")
 
-# vsfix_add_test(NAME SOURCES ... LIBS ... LABEL unit|integration|accuracy|realdata)
+# vsfix_add_test(NAME SOURCES ... LIBS ... LABEL unit|integration|accuracy|realdata); an executable
+# whose tests read real data made by others (../shared/datasets, visp-images-data) is realdata.
 function(vsfix_add_test name)
   cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})

@@ -1,7 +1,7 @@
 # tests of the perception module
 vsfix_add_test(perception_apriltag_test SOURCES apriltag_test.cpp LIBS vsfix::perception LABEL unit)
 vsfix_add_test(perception_apriltag_accuracy_test SOURCES apriltag_accuracy_test.cpp
-  LIBS vsfix::perception vsfix::datasets opencv_imgcodecs LABEL accuracy)
+  LIBS vsfix::perception vsfix::datasets opencv_imgcodecs LABEL realdata)
 vsfix_add_test(perception_stereo_test SOURCES stereo_test.cpp
                LIBS vsfix::perception opencv_imgcodecs LABEL unit)
 vsfix_add_test(perception_stereo_middlebury_test SOURCES stereo_middlebury_test.cpp

@@ -9,3 +9,5 @@ vsfix_add_test(registration_icp_bunny_test SOURCES icp_bunny_test.cpp
                LIBS vsfix::registration LABEL realdata)
 vsfix_add_test(registration_bspline_fit_test SOURCES bspline_fit_test.cpp
                LIBS vsfix::registration LABEL unit)
+vsfix_add_test(registration_bspline_fit_realdata_test SOURCES bspline_fit_realdata_test.cpp
+               LIBS vsfix::registration LABEL realdata)
