@@ -24,8 +24,12 @@
 #include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/visp_apriltag.h"
 #include "vsfix/perception/apriltag.h"
+#include "vsfix/studies/apriltag/eval.h"
 
 namespace vsfix::apps {
+
+using namespace vsfix::studies;
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -34,78 +38,6 @@ using perception::TagDetection;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-// Squared errors of one tag (or of a group of tags) accumulated over the frames it appears in.
-struct ErrorSums {
-  int expected = 0;  // ground-truth appearances
-  int found = 0;     // appearances detected (with a pose)
-  int corner_count = 0;
-  double corner_sq = 0.0;
-  double translation_sq = 0.0;
-  double rotation_sq = 0.0;
-
-  void Add(double corner_px, double translation_m, double rotation_rad) {
-    ++found;
-    if (std::isfinite(corner_px)) {
-      corner_sq += corner_px * corner_px;
-      ++corner_count;
-    }
-    translation_sq += translation_m * translation_m;
-    rotation_sq += rotation_rad * rotation_rad;
-  }
-  void Merge(const ErrorSums& o) {
-    expected += o.expected;
-    found += o.found;
-    corner_count += o.corner_count;
-    corner_sq += o.corner_sq;
-    translation_sq += o.translation_sq;
-    rotation_sq += o.rotation_sq;
-  }
-  double CornerRmsPx() const { return corner_count ? std::sqrt(corner_sq / corner_count) : kNaN; }
-  double TranslationRmsM() const { return found ? std::sqrt(translation_sq / found) : kNaN; }
-  double RotationRmsRad() const { return found ? std::sqrt(rotation_sq / found) : kNaN; }
-};
-
-struct TagKey {
-  std::string family;
-  int id = 0;
-  bool operator<(const TagKey& o) const {
-    return family != o.family ? family < o.family : id < o.id;
-  }
-};
-
-struct TagResults {
-  ErrorSums ours;
-  ErrorSums visp;
-  bool visp_available = true;  // the installed ViSP detects this family
-};
-
-// One ground-truth tag of one frame.
-struct TagTruth {
-  std::string object;
-  TagKey key;
-  double size_m = 0.0;
-  core::Isometry3d X_CT;
-  std::optional<std::array<Eigen::Vector2d, 4>> corners_px;
-};
-
-const TagDetection* FindById(const std::vector<TagDetection>& found, int id,
-                             const TagTruth& truth) {
-  // Several detections of one id (a repeated tag): take the one nearest to the true corners, or
-  // to the projection of the true pose.
-  const TagDetection* best = nullptr;
-  double best_d = std::numeric_limits<double>::infinity();
-  for (const auto& d : found) {
-    if (d.id != id) continue;
-    const double dist =
-        truth.corners_px ? perception::NearestCornerRmsPx(d.corners_px, *truth.corners_px) : 0.0;
-    if (dist < best_d) {
-      best_d = dist;
-      best = &d;
-    }
-  }
-  return best;
-}
-
 std::string Cell(double v, int precision) {
   if (!std::isfinite(v)) return "-";
   std::ostringstream s;
@@ -113,59 +45,30 @@ std::string Cell(double v, int precision) {
   return s.str();
 }
 
-void SetSums(core::Figures& f, const std::string& prefix, const ErrorSums& s) {
-  f.Set(prefix + "corner_rms_px", s.CornerRmsPx());
-  f.Set(prefix + "translation_error_m", s.TranslationRmsM());
-  f.Set(prefix + "rotation_error_rad", s.RotationRmsRad());
+// RMS of a figure, NaN (printed "-", JSON null) where nothing was measured.
+double Rms(const ErrorStats& s) { return s.count ? s.Rms() : kNaN; }
+
+void SetSums(core::Figures& f, const std::string& prefix, const TagErrors& s) {
+  f.Set(prefix + "corner_rms_px", Rms(s.corner_px));
+  f.Set(prefix + "translation_error_m", Rms(s.translation_m));
+  f.Set(prefix + "rotation_error_rad", Rms(s.rotation_rad));
   f.Set(prefix + "found", s.found);
   f.Set(prefix + "expected", s.expected);
 }
 
-void SetSummary(core::Figures& f, const std::string& prefix, const ErrorSums& s) {
-  f.Set(prefix + "corner_rms_px", s.CornerRmsPx());
-  f.Set(prefix + "translation_rms_m", s.TranslationRmsM());
-  f.Set(prefix + "rotation_rms_rad", s.RotationRmsRad());
+void SetSummary(core::Figures& f, const std::string& prefix, const TagErrors& s) {
+  f.Set(prefix + "corner_rms_px", Rms(s.corner_px));
+  f.Set(prefix + "translation_rms_m", Rms(s.translation_m));
+  f.Set(prefix + "rotation_rms_rad", Rms(s.rotation_rad));
   f.Set(prefix + "tags_found", s.found);
   f.Set(prefix + "tags_expected", s.expected);
 }
 
-void PrintSummary(const std::string& who, const ErrorSums& s) {
+void PrintSummary(const std::string& who, const TagErrors& s) {
   std::cout << who << ": " << s.found << "/" << s.expected << " tags found; corner RMS "
-            << Cell(s.CornerRmsPx(), 4) << " px, translation RMS "
-            << Cell(1e3 * s.TranslationRmsM(), 3) << " mm, rotation RMS "
-            << Cell(s.RotationRmsRad() * kRadToDeg, 4) << " deg\n";
-}
-
-// TagKey of a ground-truth object: `<family>/<id>`, the id from params `id` when present.
-TagKey ParseObject(const datasets::ObjectInfo& object, const std::string& where) {
-  const auto slash = object.name.find('/');
-  if (slash == std::string::npos || slash == 0) {
-    throw core::InputError(where + ": object '" + object.name +
-                           "' is not named <family>/<id> (e.g. tag36h11/0)");
-  }
-  TagKey key;
-  key.family = object.name.substr(0, slash);
-  try {
-    perception::AprilTagDetectorConfig config;
-    config.family = key.family;
-    config.Validate();
-  } catch (const core::InputError& e) {
-    throw core::InputError(where + ": object '" + object.name + "': " + e.what());
-  }
-  const auto id = object.params.find("id");
-  if (id != object.params.end()) {
-    key.id = static_cast<int>(std::lround(id->second));
-  } else {
-    try {
-      std::size_t used = 0;
-      key.id = std::stoi(object.name.substr(slash + 1), &used);
-      if (used != object.name.size() - slash - 1) throw std::invalid_argument("trailing");
-    } catch (const std::exception&) {
-      throw core::InputError(where + ": object '" + object.name +
-                             "' has no params.id and its name does not end in an integer id");
-    }
-  }
-  return key;
+            << Cell(Rms(s.corner_px), 4) << " px, translation RMS "
+            << Cell(1e3 * Rms(s.translation_m), 3) << " mm, rotation RMS "
+            << Cell(Rms(s.rotation_rad) * kRadToDeg, 4) << " deg\n";
 }
 
 int EvaluateDataset(const EvalAprilTagOptions& options) {
@@ -174,118 +77,23 @@ int EvaluateDataset(const EvalAprilTagOptions& options) {
   const std::string& where = opened.where;
   const std::string yaml =
       (options.dataset.empty() ? std::string("benchmark") : options.dataset) + "/dataset.yaml";
-  const datasets::DatasetInfo& info = dataset->info();
-  const datasets::CameraInfo& camera = info.cameras.at(0);
-  for (double k : camera.distortion) {
-    if (k != 0.0) {
-      throw core::InputError(yaml + ": camera '" + camera.name +
-                             "' has lens distortion; eval apriltag needs undistorted images");
-    }
-  }
-  const Eigen::Matrix3d K = camera.K;
-
-  std::map<std::string, const datasets::ObjectInfo*> objects;
-  for (const auto& o : info.objects) objects[o.name] = &o;
-
-  // Ground truth in the camera's frame, grouped by stamp.
-  std::map<std::int64_t, std::vector<TagTruth>> truth_at;
-  for (const auto& g : dataset->ground_truth()) {
-    if (g.frame != camera.name) continue;
-    const datasets::ObjectInfo& object = *objects.at(g.object);
-    TagTruth t;
-    t.object = g.object;
-    t.key = ParseObject(object, yaml);
-    const auto size = object.params.find("size_m");
-    if (size == object.params.end() || !(size->second > 0.0)) {
-      throw core::InputError(yaml + ": object '" + object.name +
-                             "' needs params.size_m > 0 (the tag's border edge, m)");
-    }
-    t.size_m = size->second;
-    t.X_CT = g.X_FO;
-    truth_at[g.stamp.ns].push_back(t);
-  }
-  if (truth_at.empty()) {
-    throw core::InputError(where +
-                           ": no ground truth to evaluate against (ground_truth.csv with "
-                           "tag poses in frame '" +
-                           camera.name + "')");
-  }
-  for (const auto& k : dataset->keypoints()) {
-    if (k.camera != camera.name || k.index < 0 || k.index > 3) continue;
-    auto it = truth_at.find(k.stamp.ns);
-    if (it == truth_at.end()) continue;
-    for (auto& t : it->second) {
-      if (t.object != k.object) continue;
-      if (!t.corners_px) t.corners_px.emplace();
-      (*t.corners_px)[static_cast<std::size_t>(k.index)] = Eigen::Vector2d(k.u_px, k.v_px);
-    }
-  }
-
-  std::map<std::string, std::unique_ptr<perception::AprilTagDetector>> detectors;
-  std::map<TagKey, TagResults> results;
-  for (std::size_t i = 0; i < dataset->frames().size(); ++i) {
-    const auto truth_it = truth_at.find(dataset->frames()[i].stamp.ns);
-    if (truth_it == truth_at.end()) continue;
-    const core::ImageFrame frame = dataset->LoadFrame(i);
-    std::set<std::string> families;
-    for (const auto& t : truth_it->second) families.insert(t.key.family);
-    for (const auto& family : families) {
-      auto& detector = detectors[family];
-      if (!detector) {
-        perception::AprilTagDetectorConfig config;
-        config.family = family;
-        detector = std::make_unique<perception::AprilTagDetector>(config);
-      }
-      const std::vector<TagDetection> ours = detector->Detect(frame.left);
-      const bool visp_available = perception::VispDetectsFamily(family);
-      // ViSP's pose scales with the tag size (pinhole): run it once for a unit size and scale the
-      // translation by each tag's size, since the tags of one image may differ in size.
-      std::vector<perception::VispTagDetection> visp;
-      if (visp_available) visp = perception::DetectTagsWithVisp(frame.left, family, 1.0, K);
-      std::vector<TagDetection> visp_detections;
-      for (const auto& v : visp) visp_detections.push_back(v.detection);
-
-      for (const auto& t : truth_it->second) {
-        if (t.key.family != family) continue;
-        TagResults& r = results[t.key];
-        r.visp_available = visp_available;
-        ++r.ours.expected;
-        if (const TagDetection* d = FindById(ours, t.key.id, t)) {
-          const perception::TagPose pose = perception::EstimateTagPose(d->corners_px, K, t.size_m);
-          if (pose.status != perception::TagPoseStatus::kDegenerate) {
-            r.ours.Add(
-                t.corners_px ? perception::NearestCornerRmsPx(d->corners_px, *t.corners_px) : kNaN,
-                core::TranslationDistance(pose.X_CT, t.X_CT),
-                core::RotationDistance(pose.X_CT, t.X_CT));
-          }
-        }
-        if (!visp_available) continue;
-        ++r.visp.expected;
-        if (const TagDetection* d = FindById(visp_detections, t.key.id, t)) {
-          core::Isometry3d X_CT = visp[static_cast<std::size_t>(d - visp_detections.data())].X_CT;
-          X_CT.translation() *= t.size_m;
-          r.visp.Add(
-              t.corners_px ? perception::NearestCornerRmsPx(d->corners_px, *t.corners_px) : kNaN,
-              core::TranslationDistance(X_CT, t.X_CT), core::RotationDistance(X_CT, t.X_CT));
-        }
-      }
-    }
-  }
+  const AprilTagEvaluation evaluation = EvaluateAprilTags(*dataset, yaml, where);
+  const auto& results = evaluation.tags;
 
   std::cout << "dataset " << where << "\n";
   std::printf("%-17s %3s | %10s %9s %9s | %10s %9s %9s\n", "family", "id", "ours px", "t mm",
               "rot deg", "visp px", "t mm", "rot deg");
-  ErrorSums ours_all, visp_all, ours_on_visp_families;
-  std::map<std::string, std::pair<ErrorSums, ErrorSums>> per_family;
+  TagErrors ours_all, visp_all, ours_on_visp_families;
+  std::map<std::string, std::pair<TagErrors, TagErrors>> per_family;
   std::set<std::string> without_visp;
   core::Figures f;
   for (const auto& [key, r] : results) {
     std::printf(
         "%-17s %3d | %10s %9s %9s | %10s %9s %9s\n", key.family.c_str(), key.id,
-        Cell(r.ours.CornerRmsPx(), 4).c_str(), Cell(1e3 * r.ours.TranslationRmsM(), 3).c_str(),
-        Cell(r.ours.RotationRmsRad() * kRadToDeg, 4).c_str(), Cell(r.visp.CornerRmsPx(), 4).c_str(),
-        Cell(1e3 * r.visp.TranslationRmsM(), 3).c_str(),
-        Cell(r.visp.RotationRmsRad() * kRadToDeg, 4).c_str());
+        Cell(Rms(r.ours.corner_px), 4).c_str(), Cell(1e3 * Rms(r.ours.translation_m), 3).c_str(),
+        Cell(Rms(r.ours.rotation_rad) * kRadToDeg, 4).c_str(),
+        Cell(Rms(r.visp.corner_px), 4).c_str(), Cell(1e3 * Rms(r.visp.translation_m), 3).c_str(),
+        Cell(Rms(r.visp.rotation_rad) * kRadToDeg, 4).c_str());
     const std::string tag = key.family + "." + std::to_string(key.id) + ".";
     SetSums(f, "tags." + tag, r.ours);
     ours_all.Merge(r.ours);

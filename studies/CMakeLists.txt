@@ -4,6 +4,7 @@
 # benchmarks link it.
 vsfix_add_module(studies
   SOURCES
+    src/apriltag/eval.cpp
     src/parallel_trials.cpp
     src/plotting.cpp
     src/statistics.cpp
