@@ -116,7 +116,12 @@ live_killed() {  # a recording killed with SIGKILL mid-run: readable, flagged as
   rm -rf "$TMP/cs_killed"
   "$VSFIX" live --duration 60 --record "$TMP/cs_killed" >/dev/null 2>&1 &
   local pid=$!
-  sleep 2.5
+  # Killed once a few frames are on disk (however loaded the machine), never before the first.
+  local i
+  for i in $(seq 200); do
+    [ "$(wc -l <"$TMP/cs_killed/frames.csv" 2>/dev/null || echo 0)" -gt 3 ] && break
+    sleep 0.1
+  done
   kill -KILL "$pid"
   wait "$pid" 2>/dev/null
   return 0

@@ -523,20 +523,10 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
   core::GraphBuilder b;
   PlantNode& plant = b.Add<PlantNode>(s);
   CameraNode& camera = b.Add<CameraNode>(s);
-  DetectorNode& detector = b.Add<DetectorNode>(s);
-  LocaliserNode& localiser = b.Add<LocaliserNode>(s);
-  auto& filter = b.Add<core::LowPassNode<core::TargetPose>>("target_filter", kControlPeriod,
-                                                            s.target_lowpass_tau_s);
-  auto& hold = b.Add<core::HoldNode<InHandEstimate>>("in_hand_hold", kControlPeriod);
+  const PerceptionChain chain = AddPerceptionChain(b, s, camera.image, plant.robot_state);
   b.Connect(plant.truth, camera.truth);
-  b.Connect(camera.image, detector.image);
-  b.Connect(plant.robot_state, detector.robot_state);
-  b.Connect(detector.measurement, localiser.measurement);
-  b.Connect(plant.robot_state, localiser.robot_state);
-  b.Connect(localiser.target, filter.in);
-  b.Connect(filter.out, plant.target, kControlPeriod);
-  b.Connect(detector.in_hand, hold.in);
-  b.Connect(hold.out, plant.in_hand, kControlPeriod);
+  b.Connect(chain.target_filter->out, plant.target, kControlPeriod);
+  b.Connect(chain.in_hand_hold->out, plant.in_hand, kControlPeriod);
   RecorderNode* rec = nullptr;
   if (recorder) {
     rec = &b.Add<RecorderNode>(*recorder);
@@ -547,7 +537,7 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
   auto g = std::make_unique<CubesatGraph>(CubesatGraph{std::move(b).Build()});
   g->plant = &plant;
   g->camera = &camera;
-  g->localiser = &localiser;
+  g->localiser = chain.localiser;
   g->recorder = rec;
   return g;
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "vsfix/core/graph.h"
+#include "vsfix/core/rate_transition.h"
 #include "vsfix/core/messages.h"
 #include "vsfix/fixtures/arbitrator.h"
 #include "vsfix/perception/connector.h"
@@ -226,5 +227,33 @@ class LocaliserNode final : public core::Node {
   std::vector<CubesatDetectionSample> log_;
 };
 
+
+/// The perception chain both CubeSat graphs run: detector -> localiser (time sync) -> the 30 Hz ->
+/// 1 kHz target low-pass, and the in-hand estimate's hold. Added to `b` in that order after the
+/// caller's sources (node order is the replay scheduler's tie rule, so both graphs keep it).
+struct PerceptionChain {
+  DetectorNode* detector = nullptr;
+  LocaliserNode* localiser = nullptr;
+  core::LowPassNode<core::TargetPose>* target_filter = nullptr;  ///< out: the fixture's target
+  core::HoldNode<InHandEstimate>* in_hand_hold = nullptr;        ///< out: the in-hand offset
+};
+inline PerceptionChain AddPerceptionChain(core::GraphBuilder& b, const CubesatScenario& s,
+                                          core::OutputPort<core::ImageFrame>& image,
+                                          core::OutputPort<core::RobotState>& robot_state,
+                                          std::size_t log_capacity = 4096) {
+  PerceptionChain c;
+  c.detector = &b.Add<DetectorNode>(s);
+  c.localiser = &b.Add<LocaliserNode>(s, log_capacity);
+  c.target_filter = &b.Add<core::LowPassNode<core::TargetPose>>("target_filter", kControlPeriod,
+                                                                s.target_lowpass_tau_s);
+  c.in_hand_hold = &b.Add<core::HoldNode<InHandEstimate>>("in_hand_hold", kControlPeriod);
+  b.Connect(image, c.detector->image);
+  b.Connect(robot_state, c.detector->robot_state);
+  b.Connect(c.detector->measurement, c.localiser->measurement);
+  b.Connect(robot_state, c.localiser->robot_state);
+  b.Connect(c.localiser->target, c.target_filter->in);
+  b.Connect(c.detector->in_hand, c.in_hand_hold->in);
+  return c;
+}
 
 }  // namespace vsfix::studies::internal

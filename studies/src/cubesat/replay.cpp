@@ -320,27 +320,18 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds,
       b.Add<RobotSourceNode>(robot, robot.front().stamp - g->start, *g->playback);
   DatasetCameraNode& camera = b.Add<DatasetCameraNode>(
       ds, where, frames.empty() ? Duration{0} : frames.front().stamp - g->start, *g->playback);
-  DetectorNode& detector = b.Add<DetectorNode>(s);
-  LocaliserNode& localiser = b.Add<LocaliserNode>(s, frames.size() + 1);
-  auto& filter = b.Add<core::LowPassNode<core::TargetPose>>("target_filter", kControlPeriod,
-                                                            s.target_lowpass_tau_s);
-  auto& hold = b.Add<core::HoldNode<InHandEstimate>>("in_hand_hold", kControlPeriod);
+  const PerceptionChain chain =
+      AddPerceptionChain(b, s, camera.image, robot_source.robot_state, frames.size() + 1);
   FixtureNode& fixture = b.Add<FixtureNode>(s);
   WrenchLogNode& log = b.Add<WrenchLogNode>(robot.size());
-  b.Connect(camera.image, detector.image);
-  b.Connect(robot_source.robot_state, detector.robot_state);
-  b.Connect(detector.measurement, localiser.measurement);
-  b.Connect(robot_source.robot_state, localiser.robot_state);
-  b.Connect(localiser.target, filter.in);
-  b.Connect(filter.out, fixture.target, kControlPeriod);
-  b.Connect(detector.in_hand, hold.in);
-  b.Connect(hold.out, fixture.in_hand, kControlPeriod);
+  b.Connect(chain.target_filter->out, fixture.target, kControlPeriod);
+  b.Connect(chain.in_hand_hold->out, fixture.in_hand, kControlPeriod);
   b.Connect(robot_source.robot_state, fixture.robot_state);
   b.Connect(fixture.command, log.command);
   g->graph.emplace(std::move(b).Build());
   g->robot = &robot_source;
   g->camera = &camera;
-  g->localiser = &localiser;
+  g->localiser = chain.localiser;
   g->fixture = &fixture;
   g->log = &log;
   return g;
