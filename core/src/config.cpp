@@ -6,6 +6,7 @@
 #include <cmath>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
@@ -82,20 +83,18 @@ void CheckTree(const YAML::Node& node, const std::string& source, const std::str
                      " nodes (aliases expanding the document?)");
   }
   if (node.IsMap()) {
-    std::vector<std::pair<std::string, int>> seen;
+    std::unordered_map<std::string, int> seen;  // key -> line
     for (const auto& kv : node) {
       if (!kv.first.IsScalar()) {
         throw InputError(where(kv.first) + "has a key that is not a plain name (expected "
                          "key: value)");
       }
       const std::string& key = kv.first.Scalar();
-      for (const auto& [k, line] : seen) {
-        if (k == key) {
-          throw InputError(where(kv.first) + "key '" + key + "' appears twice (first at line " +
-                           std::to_string(line) + ")");
-        }
+      const auto [it, fresh] = seen.emplace(key, kv.first.Mark().line + 1);
+      if (!fresh) {
+        throw InputError(where(kv.first) + "key '" + key + "' appears twice (first at line " +
+                         std::to_string(it->second) + ")");
       }
-      seen.emplace_back(key, kv.first.Mark().line + 1);
       CheckTree(kv.second, source, path.empty() ? key : path + "." + key, depth + 1, nodes);
     }
   } else if (node.IsSequence()) {

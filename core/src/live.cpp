@@ -86,7 +86,19 @@ LiveScheduler::LiveScheduler(Graph& graph, const SteadyClock& clock, LiveOptions
   }
 }
 
-LiveScheduler::~LiveScheduler() { Stop(); }
+LiveScheduler::~LiveScheduler() { StopThreads(); }
+
+bool LiveScheduler::Run(Node& n, const TickContext& ctx) {
+  try {
+    n.Process(ctx);
+    return true;
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (!error_) error_ = std::current_exception();
+    failed_.store(true);
+    return false;
+  }
+}
 
 void LiveScheduler::Start() {
   if (running_.exchange(true)) return;
@@ -109,6 +121,16 @@ void LiveScheduler::Start() {
 }
 
 void LiveScheduler::Stop() {
+  StopThreads();
+  std::exception_ptr error;
+  {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    std::swap(error, error_);
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+void LiveScheduler::StopThreads() {
   if (!running_.exchange(false)) return;
   for (auto& g : groups_) {
     std::lock_guard<std::mutex> lock(g->mutex);
@@ -168,7 +190,7 @@ void LiveScheduler::RunPeriodicGroup(Group& group) {
       Node& n = *group.nodes[i];
       LatchInputs(n);
       const Stamp t0 = clock_.Now();
-      n.Process(TickContext{target});
+      if (!Run(n, TickContext{target})) return;  // the error ends this group's thread
       const Stamp t1 = clock_.Now();
       group.samplers[i]->RecordPeriodError(error);
       group.samplers[i]->Record((t1 - t0).count());
@@ -201,7 +223,7 @@ void LiveScheduler::RunTriggered(Group& group) {
     while (running_.load(std::memory_order_relaxed) && n.trigger()->PopQueued()) {
       LatchInputs(n);
       const Stamp t0 = clock_.Now();
-      n.Process(TickContext{t0});
+      if (!Run(n, TickContext{t0})) return;
       sampler.Record((clock_.Now() - t0).count());
     }
   }

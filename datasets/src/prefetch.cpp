@@ -11,7 +11,17 @@ FramePrefetcher::FramePrefetcher(const Dataset& dataset, std::size_t in_flight, 
     throw std::invalid_argument("FramePrefetcher: in_flight and threads must be >= 1");
   }
   slots_.resize(in_flight);
-  for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { Work(); });
+  try {
+    for (int t = 0; t < threads; ++t) workers_.emplace_back([this] { Work(); });
+  } catch (...) {  // a thread could not start: stop and join the ones that did
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    claimable_.notify_all();
+    for (std::thread& w : workers_) w.join();
+    throw;
+  }
 }
 
 FramePrefetcher::~FramePrefetcher() {

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <charconv>
 #include <csignal>
 #include <cmath>
 #include <cstdio>
@@ -28,6 +29,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using internal::AppendFile;
+
+constexpr const char* kStagingMarker = ".vsfix-staging";
 
 constexpr std::size_t kRobotFlushBytes = 64 * 1024;
 
@@ -347,34 +350,6 @@ bool IsRecordingComplete(const fs::path& dir) {
   return fs::is_regular_file(dir / kCompletionMarker, ec);
 }
 
-std::size_t RemoveStaleStaging(const fs::path& dir_in) {
-  const fs::path dir = dir_in.lexically_normal().has_filename()
-                           ? dir_in.lexically_normal()
-                           : dir_in.lexically_normal().parent_path();
-  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
-  const std::string name = dir.filename().string();
-  std::size_t removed = 0;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(parent, ec)) {
-    const std::string n = entry.path().filename().string();
-    for (const std::string tag : {".partial-", ".old-"}) {
-      if (n.size() <= name.size() + tag.size() || n.compare(0, name.size(), name) != 0 ||
-          n.compare(name.size(), tag.size(), tag) != 0) {
-        continue;
-      }
-      const std::string pid_text = n.substr(name.size() + tag.size());
-      if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) break;
-      const long pid = std::stol(pid_text);
-      // Ours is never stale; another live process may be writing it.
-      if (pid == ::getpid() || (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM)) break;
-      std::error_code rm;
-      fs::remove_all(entry.path(), rm);
-      if (!rm) ++removed;
-      break;
-    }
-  }
-  return removed;
-}
 
 std::size_t DatasetWriter::frames_written() const { return impl_->frames_written; }
 const fs::path& DatasetWriter::dir() const { return impl_->dir; }
@@ -409,6 +384,31 @@ fs::path WithoutTrailingSlash(const fs::path& dir) {
 
 }  // namespace
 
+std::size_t RemoveStaleStaging(const fs::path& dir_in) {
+  const fs::path dir = WithoutTrailingSlash(dir_in);
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
+  const std::string prefix = dir.filename().string() + ".partial-";
+  std::size_t removed = 0;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(parent, ec)) {
+    const std::string n = entry.path().filename().string();
+    if (n.size() <= prefix.size() || n.compare(0, prefix.size(), prefix) != 0) continue;
+    // Only a folder WriteDataset made (it holds the staging marker), of a process that is gone.
+    std::error_code marker_ec;
+    if (!fs::is_regular_file(entry.path() / kStagingMarker, marker_ec)) continue;
+    pid_t pid = 0;
+    const char* first = n.data() + prefix.size();
+    const char* last = n.data() + n.size();
+    const auto [end, parse_ec] = std::from_chars(first, last, pid);
+    if (parse_ec != std::errc() || end != last || pid <= 0) continue;
+    if (pid == ::getpid() || ::kill(pid, 0) == 0 || errno == EPERM) continue;
+    std::error_code rm;
+    fs::remove_all(entry.path(), rm);
+    if (!rm) ++removed;
+  }
+  return removed;
+}
+
 void WriteDataset(const Dataset& src, const fs::path& dir_in, bool overwrite,
                   std::function<void(std::size_t done, std::size_t total)> progress) {
   const fs::path dir = WithoutTrailingSlash(dir_in);
@@ -430,6 +430,8 @@ void WriteDataset(const Dataset& src, const fs::path& dir_in, bool overwrite,
   StagingGuard guard(staging);
   {
     DatasetWriter writer(staging, src.info());
+    // Says "a WriteDataset staging folder" to RemoveStaleStaging; removed before the swap.
+    internal::WriteFileAtomically((staging / kStagingMarker).string(), std::to_string(::getpid()));
     for (const RobotSample& s : src.robot()) writer.AddRobot(s);
     for (const GroundTruthSample& s : src.ground_truth()) writer.AddGroundTruth(s);
     for (const KeypointSample& s : src.keypoints()) writer.AddKeypoint(s);
@@ -444,6 +446,7 @@ void WriteDataset(const Dataset& src, const fs::path& dir_in, bool overwrite,
     }
     writer.Close();
   }
+  fs::remove(staging / kStagingMarker);
   // The staging folder is complete: put it in place.
   if (dir_exists) {
     // Swap atomically, so that DIR is at every instant either the old or the new dataset.

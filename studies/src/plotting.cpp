@@ -13,6 +13,8 @@
 #include <sstream>
 #include <vector>
 
+#include "vsfix/core/file_io.h"
+
 extern char** environ;
 
 namespace vsfix::studies {
@@ -29,7 +31,7 @@ int Spawn(const std::vector<std::string>& argv, const fs::path& log, std::string
   posix_spawn_file_actions_init(&actions);
   // Not O_CLOEXEC: this descriptor is the child's stdout.
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+                                   O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW, 0644);
   posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   std::vector<char*> args;
@@ -68,6 +70,7 @@ std::string RunPlotScript(const std::string& script, const fs::path& dir) {
   // it).
   const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   const fs::path log = dir / "plot.log";
+  core::CheckOutputPath(log);  // the log is an output too (never over an input)
   std::string error;
   const int rc = Spawn({python, path.string(), dir.string()}, log, error);
   std::ifstream in(log);

@@ -149,6 +149,15 @@ check "live --source played frames" [ "$(json_int "$TMP/cs_src.json" frames)" -g
 check "live --source with --record exits 2" run 2 live --source "$TMP/cs" --record "$TMP/cs_src_rec"
 check "live --source with --record: one line" one_line_err "not with --source"
 check "live --source of a missing folder exits 2" run 2 live --source "$TMP/nope"
+rm -rf "$TMP/cs_corrupt" && cp -r "$TMP/cs" "$TMP/cs_corrupt"
+img=$(sed -n '12p' "$TMP/cs_corrupt/frames.csv" | cut -d, -f3)
+truncate -s 2000 "$TMP/cs_corrupt/$img"  # header intact (opens), pixels cut (fails to decode)
+check "replay of a frame that does not decode exits 2" run 2 replay "$TMP/cs_corrupt" --out "$TMP/cs_r7"
+# (libpng itself prints "libpng error: Read Error" first: our line is the last one)
+last_err() { tail -1 "$TMP/err" | grep -q "$1"; }
+check "undecodable frame: our line names it" last_err "$img: cannot read image"
+check "live --source meeting that frame exits 2 (was std::terminate)" run 2 live --source "$TMP/cs_corrupt"
+check "live --source undecodable frame: our line names it" last_err "$img: cannot read image"
 rm -rf "$TMP/cs_nocond" && cp -r "$TMP/cs" "$TMP/cs_nocond" && sed -i '/^condition:/d' "$TMP/cs_nocond/dataset.yaml"
 check "replay of a recording without its condition exits 2" run 2 replay "$TMP/cs_nocond" --out "$TMP/cs_r5"
 check "no condition: one line naming dataset.yaml" one_line_err "dataset.yaml: condition missing"
@@ -206,8 +215,11 @@ else
   check "import --overwrite" run 0 import visp-apriltag --out "$D" --overwrite
   check "no staging folders left" test -z "$(ls -d "$TMP"/visp.partial* 2>/dev/null)"
   mkdir -p "$TMP/visp.partial-999999999/images"  # left by an import killed long ago
+  echo 999999999 >"$TMP/visp.partial-999999999/.vsfix-staging"
+  mkdir -p "$TMP/visp.partial-2023"  # a folder of the user's, not a staging folder: kept
   check "import over a stale staging folder" run 0 import visp-apriltag --out "$D" --overwrite
   check "the stale staging folder was removed" test ! -e "$TMP/visp.partial-999999999"
+  check "a look-alike folder without the staging marker was kept" test -d "$TMP/visp.partial-2023"
   check "and said so" grep -q "removed 1 staging folder of an interrupted import" "$TMP/err"
   # Onto its own source (a copy: a regression must not be able to delete the system's data).
   S="$TMP/holder/visp_src"

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "vsfix/core/error.h"
 #include "vsfix/core/graph.h"
 #include "vsfix/core/rate_transition.h"
 
@@ -248,6 +249,46 @@ TEST(LiveScheduler, DestructorStopsARunningScheduler) {
   // The outputs are detached again: sending outside a run reaches no scheduler.
   rig.camera->out.Send(Sample{});
   EXPECT_EQ(rig.detector->image.received(), rig.camera->out.sent() - 1);
+}
+
+// A node that meets bad input mid-run (a corrupt recorded frame) throws; on a live thread that used
+// to end the process through std::terminate. Now its thread stops, failed() says so, the other
+// threads run on until Stop(), and Stop() rethrows the error on the caller's thread.
+class ThrowsOnThirdRun final : public Node {
+ public:
+  ThrowsOnThirdRun() : Node("bad_source"), out(DeclareOutput<Sample>("out")) {
+    RunPeriodically(milliseconds(2));
+  }
+  void Process(const TickContext& ctx) override {
+    if (++runs_ == 3) throw InputError("frames/000002.png: corrupt");
+    out.Send(Sample{ctx.now, runs_});
+  }
+  OutputPort<Sample>& out;
+
+ private:
+  std::int64_t runs_ = 0;
+};
+
+TEST(LiveScheduler, ANodesExceptionStopsItsThreadAndIsRethrownByStop) {
+  GraphBuilder b;
+  b.Add<ThrowsOnThirdRun>();
+  Source& other = b.Add<Source>("other", milliseconds(1));
+  Graph graph = std::move(b).Build();
+  const SteadyClock clock;
+  LiveScheduler live(graph, clock, Options());
+  live.Start();
+  RunFor(milliseconds(20), [&] { return live.failed(); });
+  ASSERT_TRUE(live.failed());
+  const std::uint64_t before = other.out.sent();
+  RunFor(milliseconds(20), [&] { return other.out.sent() > before + 5; });
+  EXPECT_GT(other.out.sent(), before) << "the other thread stopped too";
+  try {
+    live.Stop();
+    ADD_FAILURE() << "Stop() did not rethrow";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "frames/000002.png: corrupt");
+  }
+  EXPECT_NO_THROW(live.Stop()) << "the error is reported once";
 }
 
 }  // namespace

@@ -131,6 +131,8 @@ class DatasetCameraNode final : public core::Node {
     while (true) {
       if (!pending_) {
         if (next_ >= ds_.frames().size()) return;
+        // Not due yet: do not wait on the decoder (it would stall the 1 kHz group in live runs).
+        if (ds_.frames()[next_].stamp + shift > ctx.now) return;
         pending_ = prefetch_.Next();
         if (!pending_) return;
         Check(*pending_, ds_.frames()[next_]);
@@ -426,7 +428,7 @@ CubesatSourceLiveResult RunCubesatLiveFromDataset(const datasets::Dataset& ds,
     result.status.time_s = std::min(core::ToSeconds(clock.Now() - t0), recording_s);
     result.status.done = g->robot->done();
     if (options.on_status) options.on_status(result.status, scheduler.Report());
-    if (result.status.done) break;
+    if (result.status.done || scheduler.failed()) break;
     if (options.duration_s > 0 && core::ToSeconds(clock.Now() - t0) >= options.duration_s) break;
     if (options.stop_requested && options.stop_requested()) {
       result.interrupted = true;
@@ -434,8 +436,8 @@ CubesatSourceLiveResult RunCubesatLiveFromDataset(const datasets::Dataset& ds,
     }
   }
   // Let the last detections through (the modelled latency is replay's; here it is real).
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  scheduler.Stop();
+  if (!scheduler.failed()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  scheduler.Stop();  // rethrows a node's error (a corrupt frame: InputError naming the file)
   result.report = scheduler.Report();
   const Duration shift = g->playback->shift();
   result.replay = Collect(ds, *g, shift);

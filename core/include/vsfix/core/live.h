@@ -3,7 +3,9 @@
 
 #include <atomic>
 #include <cstdint>
+#include <exception>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <unordered_map>
@@ -64,9 +66,13 @@ class LiveScheduler final : private internal::Dispatcher {
 
   /// Calls Start() on every node and starts the threads. Returns at once.
   void Start();
-  /// Asks every thread to finish its current run and joins them. Idempotent.
+  /// Asks every thread to finish its current run and joins them. Idempotent. Rethrows the first
+  /// exception a node's Process() threw (bad input met mid-run, e.g. a corrupt recorded image): it
+  /// stopped that node's thread instead of ending the process through std::terminate.
   void Stop();
   bool running() const { return running_.load(); }
+  /// A node threw: its thread has stopped; call Stop() to end the run and get the error.
+  bool failed() const { return failed_.load(); }
   /// Statistics so far (safe to call while running; figures are approximate then).
   LiveReport Report() const;
 
@@ -80,6 +86,9 @@ class LiveScheduler final : private internal::Dispatcher {
   void Emit(OutputPortBase& port, const void* msg) override;
   void RunPeriodicGroup(Group& group);
   void RunTriggered(Group& group);
+  /// Runs n.Process(ctx); false (and the error kept) when it threw.
+  bool Run(Node& n, const TickContext& ctx);
+  void StopThreads();
 
   Graph& graph_;
   const SteadyClock& clock_;
@@ -89,6 +98,9 @@ class LiveScheduler final : private internal::Dispatcher {
   // Read-only once constructed, so Emit may use it from any thread.
   std::unordered_map<const OutputPortBase*, std::vector<Target>> fan_out_;
   std::atomic<bool> running_{false};
+  std::atomic<bool> failed_{false};
+  std::mutex error_mutex_;
+  std::exception_ptr error_;
   Stamp started_;
   Stamp stopped_;
 };

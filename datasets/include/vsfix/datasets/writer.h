@@ -46,8 +46,10 @@ inline constexpr const char* kCompletionMarker = "recording.complete";
 /// Whether the dataset folder `dir` was closed by its writer (kCompletionMarker present).
 bool IsRecordingComplete(const std::filesystem::path& dir);
 
-/// Removes `<dir>.partial-<pid>` and `<dir>.old-<pid>` folders beside `dir` left by a WriteDataset
-/// whose process is gone (killed mid-import); returns how many. WriteDataset calls it first.
+/// Removes the `<dir>.partial-<pid>` staging folders beside `dir` that a WriteDataset made (they
+/// hold its marker) and whose process is gone (killed mid-import); returns how many. WriteDataset
+/// calls it first. A `<dir>.old-<pid>` (the previous dataset, moved aside during a swap on a file
+/// system without RENAME_EXCHANGE) is never removed: it may be the only copy.
 std::size_t RemoveStaleStaging(const std::filesystem::path& dir);
 
 class DatasetWriter {
