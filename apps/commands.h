@@ -135,7 +135,7 @@ struct ReplayOptions {
   std::string json;
 };
 int RunReplay(const ReplayOptions& options);
-/// The micron scenario (apps/replay_micron.cpp): vein, tip and registration accuracy.
+/// The micron scenario (studies/micron/replay.h, printed): vein, tip and registration accuracy.
 int RunReplayMicron(const ReplayOptions& options);
 
 }  // namespace vsfix::apps
