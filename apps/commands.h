@@ -55,9 +55,9 @@ int RunExperimentCubesat(const ExperimentOptions& options);
 
 /// `vsfix run [SCENARIO]`: one closed-loop CubeSat trial on the dataflow graph.
 struct CubesatRunOptions {
-  std::string scenario;          ///< scenario YAML; empty = scenarios/cubesat.yaml
-  std::vector<std::string> set;  ///< key.path=value overrides
-  std::string record;            ///< write a v1 dataset here when non-empty
+  std::string scenario;               ///< scenario YAML; empty = scenarios/cubesat.yaml
+  std::vector<std::string> set;       ///< key.path=value overrides
+  std::string record;                 ///< write a v1 dataset here when non-empty
   std::string record_images = "png";  ///< png | pgm (uncompressed netpbm, for fast replay)
   std::string json;
 };
@@ -68,7 +68,7 @@ int RunCubesatRun(const CubesatRunOptions& options);
 struct CubesatLiveCommandOptions {
   std::string scenario;
   std::vector<std::string> set;
-  std::string record;       ///< write a v1 dataset here when non-empty
+  std::string record;                 ///< write a v1 dataset here when non-empty
   std::string record_images = "png";  ///< png | pgm
   /// A recorded CubeSat dataset to play as the camera and robot-state source at its recorded rate
   /// (no simulator); empty = the simulated plant and camera.

@@ -198,21 +198,20 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
          << LiveRate(rep, "robot") << " Hz detector " << LiveRate(rep, "detector") << " Hz";
     PrintStatusLine(tty, calls, line.str());
   };
-  const CubesatSourceLiveResult r =
-      RunCubesatLiveFromDataset(*ds, options.source, tuning, lo);
+  const CubesatSourceLiveResult r = RunCubesatLiveFromDataset(*ds, options.source, tuning, lo);
   if (tty) std::cerr << "\n";
   const CubesatReplayResult& p = r.replay;
   std::cout << std::fixed << std::setprecision(2) << "cubesat live from " << options.source
-            << ": condition " << ToString(p.condition) << "; " << r.report.elapsed_s
-            << " s wall, "
-            << (r.interrupted ? "interrupted" : r.status.done ? "recording ended" : "duration reached")
+            << ": condition " << ToString(p.condition) << "; " << r.report.elapsed_s << " s wall, "
+            << (r.interrupted   ? "interrupted"
+                : r.status.done ? "recording ended"
+                                : "duration reached")
             << "\n"
-            << "played           " << p.recording_s << " s, " << p.frames_sent << " of "
-            << p.frames << " frames, " << p.lateral_m.count
-            << " detections with ground truth (lateral RMS " << std::setprecision(3)
-            << p.lateral_m.Rms() * 1e3 << " mm), target latency p50 " << std::setprecision(1)
-            << Median(p.target_latency_s) * 1e3 << " ms (real), fixture peak force "
-            << std::setprecision(2) << p.max_force_n << " N\n";
+            << "played           " << p.recording_s << " s, " << p.frames_sent << " of " << p.frames
+            << " frames, " << p.lateral_m.count << " detections with ground truth (lateral RMS "
+            << std::setprecision(3) << p.lateral_m.Rms() * 1e3 << " mm), target latency p50 "
+            << std::setprecision(1) << Median(p.target_latency_s) * 1e3
+            << " ms (real), fixture peak force " << std::setprecision(2) << p.max_force_n << " N\n";
   core::Figures fig;
   fig.Set("elapsed_s", r.report.elapsed_s);
   fig.Set("interrupted", r.interrupted);

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-// The CubeSat replay (dispatched to by `vsfix replay`): studies/cubesat/replay, printed and written.
+// The CubeSat replay (dispatched to by `vsfix replay`): studies/cubesat/replay, printed and
+// written.
 #include <filesystem>
 #include <iomanip>
 #include <iostream>

@@ -117,8 +117,7 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
               << Mean(cell.success) * 100 << "%" << std::setprecision(2) << std::setw(12)
               << Mean(cell.completion_time_s) << std::setw(14) << Mean(cell.force_mean_n)
               << std::setw(13) << Mean(cell.force_peak_n) << std::setw(16) << std::setprecision(3)
-              << Mean(cell.torque_mean_nm) << std::setw(12) << (paper_cell ? "~20 N" : "")
-              << "\n";
+              << Mean(cell.torque_mean_nm) << std::setw(12) << (paper_cell ? "~20 N" : "") << "\n";
   }
   PrintTableOneBesideThePaper(study, fig);
   std::cout << "visp_servo = vision_corrected with the VS fixture replaced by vpServo IBVS on the "
@@ -152,9 +151,8 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
   fig.Set("handover.max_wrench_step_n", handover_step);
   fig.Set("trials", base.trials);
   fig.Set("wall_time_s", study.wall_time_s);
-  fig.Set("sim_speed_x_realtime", study.wall_time_s > 0
-                                      ? study.simulated_s / study.wall_time_s / base.threads
-                                      : 0.0);
+  fig.Set("sim_speed_x_realtime",
+          study.wall_time_s > 0 ? study.simulated_s / study.wall_time_s / base.threads : 0.0);
 
   core::CreateOutputFolder(out_dir);
   std::vector<std::vector<double>> summary_rows;

@@ -35,15 +35,15 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options) {
   std::cout << "scenario      " << file << "\n"
             << "run           " << study.frames << " stereo frames at " << s.rate_hz << " Hz over "
             << s.duration_s << " s; calibration (DLT) on the first " << s.calibration_s << " s\n"
-            << std::fixed << std::setprecision(3) << "DLT           left "
-            << dlt_rms[0] << " px, right " << dlt_rms[1]
-            << " px (in-sample RMS)\n\n"
+            << std::fixed << std::setprecision(3) << "DLT           left " << dlt_rms[0]
+            << " px, right " << dlt_rms[1] << " px (in-sample RMS)\n\n"
             << "A-priori errors against the truth: reprojection RMS (px, both cameras) and "
                "triangulated tip RMS (um)\n"
             << "  window (s)      static px    LMS px  Ceres px   static um    LMS um  Ceres um\n";
   auto row = [&](const std::string& label, std::size_t w) {
     std::cout << "  " << std::left << std::setw(14) << label << std::right;
-    for (int m = 0; m < 3; ++m) std::cout << std::setw(m == 0 ? 11 : 10) << errors[m].reproj_px[w].Rms();
+    for (int m = 0; m < 3; ++m)
+      std::cout << std::setw(m == 0 ? 11 : 10) << errors[m].reproj_px[w].Rms();
     for (int m = 0; m < 3; ++m)
       std::cout << std::setw(m == 0 ? 12 : 10) << errors[m].tip_m[w].Rms() * 1e6;
     std::cout << "\n";

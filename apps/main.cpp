@@ -15,7 +15,8 @@ namespace {
 // Registers a command's input paths and refuses, before any work is done, an output that would
 // overwrite one of them (`replay DIR --out DIR`, `--json DIR/frames.csv`, `import SRC --out SRC`).
 // The writers check again at every write (core::CheckOutputPath), so this is only the early line.
-void GuardPaths(std::initializer_list<std::string> inputs, std::initializer_list<std::string> outputs,
+void GuardPaths(std::initializer_list<std::string> inputs,
+                std::initializer_list<std::string> outputs,
                 std::initializer_list<std::string> replaced_folders = {}) {
   for (const std::string& in : inputs) vsfix::core::ProtectInput(in);
   for (const std::string& out : outputs) {
@@ -107,8 +108,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("scenario", run.scenario, "scenario YAML (default: scenarios/cubesat.yaml)");
   run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
   run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
-  run_cmd->add_option("--record-images", run.record_images,
-                      "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
+  run_cmd
+      ->add_option("--record-images", run.record_images,
+                   "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
       ->check(CLI::IsMember({"png", "pgm"}));
   run_cmd->add_option("--json", run.json, "also write the figures to this JSON file");
   CubesatLiveCommandOptions live;
@@ -122,8 +124,9 @@ int main(int argc, char** argv) {
   live_cmd->add_option("--source", live.source,
                        "play this recorded CubeSat dataset as the camera and robot source at its "
                        "recorded rate, instead of the simulator");
-  live_cmd->add_option("--record-images", live.record_images,
-                       "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
+  live_cmd
+      ->add_option("--record-images", live.record_images,
+                   "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
       ->check(CLI::IsMember({"png", "pgm"}));
   live_cmd->add_option("--duration", live.duration_s, "stop after this many wall seconds")
       ->check(CLI::NonNegativeNumber);
@@ -199,16 +202,16 @@ int main(int argc, char** argv) {
   }
 
   try {
-    GuardPaths({info.dataset, validate.dataset, import.source, experiment.scenario,
-                experiment_cubesat.scenario, run.scenario, live.scenario,
-                experiment_registration.scenario, live.source, eval_apriltag.dataset, eval_apriltag.image,
-                eval_stereo.left, eval_stereo.right, eval_stereo.gt, eval_stereo.gt_right,
-                replay.dataset, replay.scenario},
-               {info.json, validate.json, import.json, experiment.json, experiment.out,
-                experiment_cubesat.json, experiment_cubesat.out, run.json, live.json,
-                experiment_registration.json, eval_apriltag.json, eval_stereo.json, replay.json,
-                replay.out},
-               {import.out, experiment.record, run.record, live.record});
+    GuardPaths(
+        {info.dataset, validate.dataset, import.source, experiment.scenario,
+         experiment_cubesat.scenario, run.scenario, live.scenario, experiment_registration.scenario,
+         live.source, eval_apriltag.dataset, eval_apriltag.image, eval_stereo.left,
+         eval_stereo.right, eval_stereo.gt, eval_stereo.gt_right, replay.dataset, replay.scenario},
+        {info.json, validate.json, import.json, experiment.json, experiment.out,
+         experiment_cubesat.json, experiment_cubesat.out, run.json, live.json,
+         experiment_registration.json, eval_apriltag.json, eval_stereo.json, replay.json,
+         replay.out},
+        {import.out, experiment.record, run.record, live.record});
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);

@@ -42,9 +42,10 @@ int RunReplayMicron(const ReplayOptions& options) {
     fig.Set("registration.vein_projection_rms_px", vein_px);
     fig.Set("registration.tip_3d_rms_m", tip_3d);
     std::ostringstream line;
-    line << recorded_line.str() << std::fixed << std::setprecision(2) << "DLT from " << r.correspondences
-         << " tracked tips: reprojection " << dlt_L.reprojection_rms_px << " / "
-         << dlt_R.reprojection_rms_px << " px (left / right), true vein through DLT vs recorded "
+    line << recorded_line.str() << std::fixed << std::setprecision(2) << "DLT from "
+         << r.correspondences << " tracked tips: reprojection " << dlt_L.reprojection_rms_px
+         << " / " << dlt_R.reprojection_rms_px
+         << " px (left / right), true vein through DLT vs recorded "
          << "cameras " << vein_px << " px RMS (a trace along one curve constrains the DLT poorly "
          << "off it), tip triangulated through DLT (in-sample) " << std::setprecision(1)
          << tip_3d * 1e6 << " um RMS";

@@ -6,9 +6,9 @@
 #include <numbers>
 #include <opencv2/core/utility.hpp>
 
-#include "vsfix/studies/cubesat/graph.h"
 #include "vsfix/perception/connector.h"
 #include "vsfix/sim/cubesat_scene.h"
+#include "vsfix/studies/cubesat/graph.h"
 
 namespace {
 

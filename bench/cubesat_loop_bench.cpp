@@ -7,8 +7,8 @@
 
 #include <opencv2/core/utility.hpp>
 
-#include "vsfix/studies/cubesat/graph.h"
 #include "vsfix/sim/cubesat_loop.h"
+#include "vsfix/studies/cubesat/graph.h"
 
 namespace {
 

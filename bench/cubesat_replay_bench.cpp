@@ -53,7 +53,8 @@ void BM_CubesatReplay(benchmark::State& state) {
   tuning.Finalize();
   double recorded_s = 0.0, wall_s = 0.0;
   for (auto _ : state) {
-    const vsfix::studies::CubesatReplayResult r = vsfix::studies::ReplayCubesat(ds, "bench", tuning);
+    const vsfix::studies::CubesatReplayResult r =
+        vsfix::studies::ReplayCubesat(ds, "bench", tuning);
     benchmark::DoNotOptimize(r.max_force_n);
     recorded_s += r.recording_s;
     wall_s += r.wall_time_s;

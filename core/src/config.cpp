@@ -86,7 +86,8 @@ void CheckTree(const YAML::Node& node, const std::string& source, const std::str
     std::unordered_map<std::string, int> seen;  // key -> line
     for (const auto& kv : node) {
       if (!kv.first.IsScalar()) {
-        throw InputError(where(kv.first) + "has a key that is not a plain name (expected "
+        throw InputError(where(kv.first) +
+                         "has a key that is not a plain name (expected "
                          "key: value)");
       }
       const std::string& key = kv.first.Scalar();

@@ -242,10 +242,9 @@ CameraInfo ParseCamera(YamlReader& r, const YAML::Node& node, const std::string&
     (std::string(key) == "width_px" ? cam.width_px : cam.height_px) = static_cast<int>(*v);
   }
   if (static_cast<std::int64_t>(cam.width_px) * cam.height_px > kMaxImagePixels) {
-    r.Add(YamlReader::Line(node), where + " width_px x height_px must be at most " +
-                                      std::to_string(kMaxImagePixels) + " px, got " +
-                                      std::to_string(cam.width_px) + " x " +
-                                      std::to_string(cam.height_px));
+    r.Add(YamlReader::Line(node),
+          where + " width_px x height_px must be at most " + std::to_string(kMaxImagePixels) +
+              " px, got " + std::to_string(cam.width_px) + " x " + std::to_string(cam.height_px));
   }
   if (node["K"]) {
     const std::string what = where + ".K";

@@ -138,8 +138,8 @@ PngHeader ReadNetpbmHeader(const std::string& path, bool* exists) {
   h.height_px = static_cast<int>(fields[1]);
   h.bit_depth = fields[2] < 256 ? 8 : 16;
   h.color_type = magic[1] == '5' ? 0 : 2;
-  const long long pixel_bytes = fields[0] * fields[1] * (magic[1] == '5' ? 1 : 3) *
-                                (h.bit_depth / 8);
+  const long long pixel_bytes =
+      fields[0] * fields[1] * (magic[1] == '5' ? 1 : 3) * (h.bit_depth / 8);
   const std::streamoff header = in.tellg();
   in.seekg(0, std::ios::end);
   const std::streamoff size = in.tellg();

@@ -61,10 +61,9 @@ class FolderDataset final : public Dataset {
     }
     if (h.width_px != camera.width_px || h.height_px != camera.height_px) {
       throw core::InputError(core::Located(
-          path, "image declares " + std::to_string(h.width_px) + "x" +
-                    std::to_string(h.height_px) + " px, camera '" + camera.name + "' is " +
-                    std::to_string(camera.width_px) + "x" + std::to_string(camera.height_px) +
-                    " (not decoded)"));
+          path, "image declares " + std::to_string(h.width_px) + "x" + std::to_string(h.height_px) +
+                    " px, camera '" + camera.name + "' is " + std::to_string(camera.width_px) +
+                    "x" + std::to_string(camera.height_px) + " (not decoded)"));
     }
     cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
     if (image.empty()) {

@@ -41,8 +41,8 @@ void CheckImage(const fs::path& dir, const std::string& rel, const char* which,
       static_cast<std::int64_t>(h.width_px) * h.height_px > kMaxImagePixels) {
     problems.Add(line, name + " declares " + std::to_string(h.width_px) + "x" +
                            std::to_string(h.height_px) + " px, more than a frame may have (" +
-                           std::to_string(kMaxImagePixels) + " px, sides <= " +
-                           std::to_string(kMaxImageSidePx) + "); not decoded");
+                           std::to_string(kMaxImagePixels) +
+                           " px, sides <= " + std::to_string(kMaxImageSidePx) + "); not decoded");
     return;
   }
   if (h.bit_depth != 8 || (h.color_type != 0 && h.color_type != 2)) {

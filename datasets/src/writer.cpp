@@ -7,8 +7,8 @@
 
 #include <cerrno>
 #include <charconv>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
@@ -109,8 +109,9 @@ struct DatasetWriter::Impl {
     const std::string rel = std::string("images/") + which + "/" + ImageName(index, extension);
     std::vector<uchar> png;
     // Binary netpbm (P5 / P6), not OpenCV's ASCII default.
-    const std::vector<int> params =
-        images == ImageFormat::kPng ? std::vector<int>{} : std::vector<int>{cv::IMWRITE_PXM_BINARY, 1};
+    const std::vector<int> params = images == ImageFormat::kPng
+                                        ? std::vector<int>{}
+                                        : std::vector<int>{cv::IMWRITE_PXM_BINARY, 1};
     if (!cv::imencode(extension, image, png, params)) {
       throw std::runtime_error((dir / rel).string() + ": image encoding failed");
     }
@@ -349,7 +350,6 @@ bool IsRecordingComplete(const fs::path& dir) {
   std::error_code ec;
   return fs::is_regular_file(dir / kCompletionMarker, ec);
 }
-
 
 std::size_t DatasetWriter::frames_written() const { return impl_->frames_written; }
 const fs::path& DatasetWriter::dir() const { return impl_->dir; }

@@ -98,8 +98,7 @@ CameraMatrix HartleyNormalisation::FromNormalised(const CameraMatrix& M_n) const
   return T2_inv * M_n * T3();
 }
 
-void DecomposeCameraMatrix(const CameraMatrix& M, Eigen::Matrix3d& K,
-                           Eigen::Isometry3d& X_WC) {
+void DecomposeCameraMatrix(const CameraMatrix& M, Eigen::Matrix3d& K, Eigen::Isometry3d& X_WC) {
   // M = s K [R | t]. With the exchange matrix P (reverses rows / columns), the Cholesky factor L of
   // P (A A^T) P gives the upper-triangular factor P L P of A A^T = s^2 K K^T (an RQ decomposition).
   const Eigen::Matrix3d A = M.leftCols<3>();
@@ -121,8 +120,7 @@ void DecomposeCameraMatrix(const CameraMatrix& M, Eigen::Matrix3d& K,
   X_WC = X_CW.inverse();
 }
 
-CameraMatrix ComposeCameraMatrix(const Eigen::Matrix3d& K,
-                                                const Eigen::Isometry3d& X_WC) {
+CameraMatrix ComposeCameraMatrix(const Eigen::Matrix3d& K, const Eigen::Isometry3d& X_WC) {
   const Eigen::Isometry3d X_CW = X_WC.inverse();
   CameraMatrix Rt;
   Rt.leftCols<3>() = X_CW.linear();

@@ -357,14 +357,12 @@ TEST(Config, WhereAndFailNameSourceLineAndKey) {
 // deep tree (it overflowed the stack of RejectUnknownKeys: SIGSEGV), a key given twice was
 // silently the first, a non-scalar key was a yaml-cpp conversion error ("internal error").
 TEST(Config, RefusesSelfReferenceDuplicateKeysAndNonScalarKeysNamingTheLine) {
-  const std::string self = ErrorOf([] {
-    (void)Config::FromString("a: 1\nloop: &x\n  b: *x\n", "s.yaml");
-  });
+  const std::string self =
+      ErrorOf([] { (void)Config::FromString("a: 1\nloop: &x\n  b: *x\n", "s.yaml"); });
   EXPECT_TRUE(Contains(self, "s.yaml:2:")) << self;
   EXPECT_TRUE(Contains(self, "nested deeper than 64 levels")) << self;
-  const std::string dup = ErrorOf([] {
-    (void)Config::FromString("seed: 1\nloop:\n  x: 2\n  x: 3\n", "d.yaml");
-  });
+  const std::string dup =
+      ErrorOf([] { (void)Config::FromString("seed: 1\nloop:\n  x: 2\n  x: 3\n", "d.yaml"); });
   EXPECT_TRUE(Contains(dup, "d.yaml:4: loop key 'x' appears twice (first at line 3)")) << dup;
   const std::string key = ErrorOf([] { (void)Config::FromString("? [a, b]\n: 1\n", "k.yaml"); });
   EXPECT_TRUE(Contains(key, "k.yaml:1:")) << key;

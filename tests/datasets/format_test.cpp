@@ -265,12 +265,12 @@ TEST(ValidateDataset, ReportsTruncatedAndCorruptNetpbmFromTheHeader) {
   // Unlike PNG's 33-byte header, a netpbm header gives the pixel count: shallow checks see a cut.
   for (bool decode : {true, false}) {
     const std::vector<Problem> problems = ValidateDataset(dir, {.decode_images = decode});
-    EXPECT_TRUE(HasProblem(problems, "frames.csv", 5,
-                           {"left image 'images/left/000003.pgm'", "not a valid netpbm",
-                            "truncated"}))
+    EXPECT_TRUE(
+        HasProblem(problems, "frames.csv", 5,
+                   {"left image 'images/left/000003.pgm'", "not a valid netpbm", "truncated"}))
         << test::Describe(problems);
-    EXPECT_TRUE(HasProblem(problems, "frames.csv", 3,
-                           {"images/left/000001.pgm", "bad netpbm magic"}))
+    EXPECT_TRUE(
+        HasProblem(problems, "frames.csv", 3, {"images/left/000001.pgm", "bad netpbm magic"}))
         << test::Describe(problems);
   }
 }
@@ -301,9 +301,9 @@ TEST(ValidateDataset, RefusesAnImageThatDeclaresMorePixelsThanAFrameMayHaveWitho
   std::ofstream(dir / "images/left/000001.png", std::ios::binary | std::ios::trunc)
       << PngHeaderOnly(30000, 30000);  // 900 Mpx in 33 bytes
   for (bool decode : {true, false}) {
-    EXPECT_TRUE(HasProblem(ValidateDataset(dir, {.decode_images = decode}), "frames.csv", 3,
-                           {"images/left/000001.png", "declares 30000x30000 px",
-                            "more than a frame may have"}))
+    EXPECT_TRUE(HasProblem(
+        ValidateDataset(dir, {.decode_images = decode}), "frames.csv", 3,
+        {"images/left/000001.png", "declares 30000x30000 px", "more than a frame may have"}))
         << test::Describe(ValidateDataset(dir, {.decode_images = decode}));
   }
   // Swapped in after the dataset was opened: LoadFrame reads the header before decoding.

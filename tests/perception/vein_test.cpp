@@ -2,7 +2,6 @@
 // Vein and tool-tip tracking against the stereo microscope renderer's ground truth (the true vein
 // polyline and tip position, which the trackers never see: they get only pixels and the camera
 // matrices).
-#include "vsfix/perception/tip.h"
 #include "vsfix/perception/vein.h"
 
 #include <gtest/gtest.h>
@@ -13,6 +12,7 @@
 #include <opencv2/ximgproc.hpp>
 
 #include "vsfix/core/error.h"
+#include "vsfix/perception/tip.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
 

@@ -39,11 +39,9 @@ TEST(ConstantAccelerationKalman, TracksAConstantVelocityAndReducesNoise) {
   EXPECT_LT((mean_velocity / n - v).norm(), 0.05 * v.norm());
   // ... and the filtered position is better than one raw measurement.
   EXPECT_LT(std::sqrt(err2 / n), c.measurement_noise_m);
-  EXPECT_THROW(ConstantAccelerationKalman(
-                   ConstantAccelerationKalmanConfig{2000.0, -1.0, 5e-6}),
+  EXPECT_THROW(ConstantAccelerationKalman(ConstantAccelerationKalmanConfig{2000.0, -1.0, 5e-6}),
                core::InputError);
 }
-
 
 TEST(ConstantAccelerationKalman, TracksAConstantAccelerationWithoutBias) {
   ConstantAccelerationKalmanConfig c;

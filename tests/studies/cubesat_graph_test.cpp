@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // The CubeSat scenario closed on the dataflow graph (render -> detect -> time sync -> low-pass ->
 // multi-modal fixture -> teleoperated impedance arm), in simulated time.
-#include "vsfix/studies/cubesat/graph.h"
-
 #include <gtest/gtest.h>
 
 #include <cstdio>
+
+#include "vsfix/studies/cubesat/graph.h"
 
 namespace vsfix::studies {
 namespace {

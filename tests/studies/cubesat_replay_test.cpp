@@ -4,8 +4,6 @@
 // recorded condition gives the recorded trial's wrench up to what the replay cannot know (the
 // twist, estimated from recorded poses; a detection delivered up to one control tick earlier,
 // since a frame is played at its exposure stamp and the simulated camera ran up to 1 ms later).
-#include "vsfix/studies/cubesat/replay.h"
-
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -14,6 +12,7 @@
 
 #include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/writer.h"
+#include "vsfix/studies/cubesat/replay.h"
 
 namespace vsfix::studies {
 namespace {
@@ -91,12 +90,13 @@ TEST(CubesatReplay, SameDetectionsAndTargetsAsTheClosedLoopAndItsWrench) {
   double max_df = 0.0, peak = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
     const auto& row = replay.wrench_rows[k];
-    const Eigen::Vector3d f_W = robot[10 * k].X_WT.linear() * Eigen::Vector3d(row[3], row[4], row[5]);
+    const Eigen::Vector3d f_W =
+        robot[10 * k].X_WT.linear() * Eigen::Vector3d(row[3], row[4], row[5]);
     max_df = std::max(max_df, (f_W - rec.run.trace[k].fixture_f_W).norm());
     peak = std::max(peak, rec.run.trace[k].fixture_f_W.norm());
   }
-  std::printf("fixture force: replay vs closed loop max difference %.3g N (peak %.2f N)\n",
-              max_df, peak);
+  std::printf("fixture force: replay vs closed loop max difference %.3g N (peak %.2f N)\n", max_df,
+              peak);
   // The twist's backward difference lags the arm's by half a tick of its acceleration (a hand's
   // ~0.1 m/s^2: 5e-5 m/s, times the fixtures' damping, ~0.01 N); a target one tick early moves the
   // low-passed target by 1/50 of a sub-millimetre step (tau 50 ms, 4000 N/m: < 0.08 N). 0.05 N is

@@ -2,8 +2,6 @@
 // The Micron vein-tracing task with its fixture from the vision path (apps/micron_vision.h): the
 // fixture against the true vein, the task error against the ground-truth-sample fixture, and
 // record -> validate -> replay of one trial.
-#include "vsfix/studies/micron/vision.h"
-
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -21,6 +19,7 @@
 #include "vsfix/registration/bspline_fit.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
+#include "vsfix/studies/micron/vision.h"
 
 namespace vsfix::studies {
 namespace {

@@ -25,8 +25,8 @@ CubesatRunResult Trial(CubesatCondition condition, const char* perturbation) {
 
 // 000 section V-D: at +-5 mm the static fixture holds the misplaced spring against the operator
 // (K 4000 N/m x 5 mm x alpha 0.7 ~ 14 N on the hand) while vision_corrected moves its goal onto the
-// seen target. "At least twice" is far below the paper's effect (F = 224) and our own, and far above
-// what noise between two conditions of one participant can produce.
+// seen target. "At least twice" is far below the paper's effect (F = 224) and our own, and far
+// above what noise between two conditions of one participant can produce.
 TEST(PaperClaims, StaticFixtureCostsAtLeastTwiceTheForceOfVisionCorrectedAtFiveMillimetres) {
   for (const char* perturbation : {"front", "back"}) {
     const CubesatRunResult vc = Trial(CubesatCondition::kVisionCorrected, perturbation);

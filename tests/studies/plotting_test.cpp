@@ -44,10 +44,9 @@ class PlotScriptTest : public ::testing::Test {
 
 TEST_F(PlotScriptTest, FolderNameWithShellSyntaxIsOnlyAName) {
   const fs::path pwned = root_ / "pwned";
-  for (const std::string& name :
-       {std::string("a'; touch '") + pwned.string() + "'; '", std::string("b\"$(touch ") +
-                                                                  pwned.string() + ")\"",
-        std::string("c`touch ") + pwned.string() + "` ; & | > <"}) {
+  for (const std::string& name : {std::string("a'; touch '") + pwned.string() + "'; '",
+                                  std::string("b\"$(touch ") + pwned.string() + ")\"",
+                                  std::string("c`touch ") + pwned.string() + "` ; & | > <"}) {
     const fs::path dir = root_ / name;
     fs::create_directories(dir);
     const std::string status = RunPlotScript("probe.py", dir);

@@ -169,8 +169,8 @@ AprilTagEvaluation EvaluateAprilTags(const datasets::Dataset& dataset, const std
           const perception::TagPose pose = perception::EstimateTagPose(d->corners_px, K, t.size_m);
           if (pose.status != perception::TagPoseStatus::kDegenerate) {
             Add(r.ours,
-                t.corners_px ? std::optional<double>(perception::NearestCornerRmsPx(
-                                   d->corners_px, *t.corners_px))
+                t.corners_px ? std::optional<double>(
+                                   perception::NearestCornerRmsPx(d->corners_px, *t.corners_px))
                              : std::nullopt,
                 core::TranslationDistance(pose.X_CT, t.X_CT),
                 core::RotationDistance(pose.X_CT, t.X_CT));

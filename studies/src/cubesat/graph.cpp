@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "nodes.h"
 #include "vsfix/core/clock.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/graph.h"
@@ -20,7 +21,6 @@
 #include "vsfix/datasets/writer.h"
 #include "vsfix/servo/robot_state_buffer.h"
 #include "vsfix/servo/visp_servo_fixture.h"
-#include "nodes.h"
 
 namespace vsfix::studies {
 

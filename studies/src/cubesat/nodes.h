@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "vsfix/core/graph.h"
-#include "vsfix/core/rate_transition.h"
 #include "vsfix/core/messages.h"
+#include "vsfix/core/rate_transition.h"
 #include "vsfix/fixtures/arbitrator.h"
 #include "vsfix/perception/connector.h"
 #include "vsfix/servo/robot_state_buffer.h"
@@ -226,7 +226,6 @@ class LocaliserNode final : public core::Node {
   std::vector<double> latencies_;
   std::vector<CubesatDetectionSample> log_;
 };
-
 
 /// The perception chain both CubeSat graphs run: detector -> localiser (time sync) -> the 30 Hz ->
 /// 1 kHz target low-pass, and the in-hand estimate's hold. Added to `b` in that order after the

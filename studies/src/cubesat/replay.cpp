@@ -82,8 +82,11 @@ class RobotSourceNode final : public core::Node {
  public:
   RobotSourceNode(const std::vector<datasets::RobotSample>& robot, Duration offset,
                   PlaybackClock& playback)
-      : core::Node("robot"), robot_state(DeclareOutput<core::RobotState>("robot_state")),
-        robot_(robot), offset_(offset), playback_(playback) {
+      : core::Node("robot"),
+        robot_state(DeclareOutput<core::RobotState>("robot_state")),
+        robot_(robot),
+        offset_(offset),
+        playback_(playback) {
     RunPeriodically(kControlPeriod, offset);
   }
   void Process(const core::TickContext& ctx) override {
@@ -122,8 +125,13 @@ class DatasetCameraNode final : public core::Node {
  public:
   DatasetCameraNode(const datasets::Dataset& ds, const std::string& where, Duration offset,
                     PlaybackClock& playback)
-      : core::Node("camera"), image(DeclareOutput<core::ImageFrame>("image")),
-        ds_(ds), where_(where), offset_(offset), playback_(playback), prefetch_(ds) {
+      : core::Node("camera"),
+        image(DeclareOutput<core::ImageFrame>("image")),
+        ds_(ds),
+        where_(where),
+        offset_(offset),
+        playback_(playback),
+        prefetch_(ds) {
     RunPeriodically(kControlPeriod, offset);
   }
   void Process(const core::TickContext& ctx) override {
@@ -242,8 +250,8 @@ class WrenchLogNode final : public core::Node {
     const FixtureCommand& c = command.value();
     max_force_n_ = std::max(max_force_n_, c.w_T.tail<3>().norm());
     if (tick_++ % 10 == 0) {
-      rows_.push_back({c.stamp.seconds(), c.beta_pb, c.d_m, c.w_T(3),
-                       c.w_T(4), c.w_T(5), c.w_T(0), c.w_T(1), c.w_T(2)});
+      rows_.push_back({c.stamp.seconds(), c.beta_pb, c.d_m, c.w_T(3), c.w_T(4), c.w_T(5), c.w_T(0),
+                       c.w_T(1), c.w_T(2)});
     }
   }
   std::vector<std::vector<double>>& rows() { return rows_; }
@@ -256,7 +264,6 @@ class WrenchLogNode final : public core::Node {
   double max_force_n_ = 0.0;
   std::int64_t tick_ = 0;
 };
-
 
 /// The replay graph of a recording: built once for either scheduler.
 struct ReplayGraph {
@@ -271,8 +278,7 @@ struct ReplayGraph {
   WrenchLogNode* log = nullptr;
 };
 
-std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds,
-                                              const std::string& where,
+std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const std::string& where,
                                               const CubesatScenario& tuning) {
   const datasets::DatasetInfo& info = ds.info();
   if (ds.robot().empty()) {
@@ -441,8 +447,8 @@ CubesatSourceLiveResult RunCubesatLiveFromDataset(const datasets::Dataset& ds,
   result.report = scheduler.Report();
   const Duration shift = g->playback->shift();
   result.replay = Collect(ds, *g, shift);
-  result.replay.recording_s = core::ToSeconds(
-      ds.robot()[std::max<std::size_t>(g->robot->sent(), 1) - 1].stamp - g->start);
+  result.replay.recording_s =
+      core::ToSeconds(ds.robot()[std::max<std::size_t>(g->robot->sent(), 1) - 1].stamp - g->start);
   result.replay.wall_time_s = result.report.elapsed_s;
   return result;
 }

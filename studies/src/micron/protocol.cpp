@@ -130,8 +130,8 @@ MicronStudyConfig LoadMicronStudy(core::Config& cfg) {
 }
 
 const std::map<std::string, std::array<double, 4>>& MicronPaperMaxUm() {
-  // Paper 003, Table I: mean of the 3D max error over seven trials (um), unaided / shelving / soft /
-  // hard.
+  // Paper 003, Table I: mean of the 3D max error over seven trials (um), unaided / shelving / soft
+  // / hard.
   static const std::map<std::string, std::array<double, 4>> kPaperMaxUm = {
       {"hold_still", {480, 261, 99, 87}},  {"circle", {710, 711, 302, 105}},
       {"move_hold", {326, 305, 132, 126}}, {"vein", {701, 492, 415, 383}},
@@ -188,7 +188,8 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
         vein[j] + Eigen::Vector3d(0, 0, config.tasks.standoff_m) +
         Eigen::Vector3d(vein_noise(vein_rng), vein_noise(vein_rng), vein_noise(vein_rng)));
   }
-  const registration::BSplineFitResult fit = registration::FitBSplineCurve(samples, config.vein_fit);
+  const registration::BSplineFitResult fit =
+      registration::FitBSplineCurve(samples, config.vein_fit);
   double fit_max = 0.0, fit_sum2 = 0.0;
   for (const Eigen::Vector3d& v : vein) {
     const double d =
@@ -252,8 +253,9 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
     }
   }
   // The vision trials are the longest: start them first so that the two workers end together.
-  std::stable_partition(jobs.begin(), jobs.end(),
-                        [&](const MicronJob& job) { return tasks[job.task].name == "vein_vision"; });
+  std::stable_partition(jobs.begin(), jobs.end(), [&](const MicronJob& job) {
+    return tasks[job.task].name == "vein_vision";
+  });
   std::vector<sim::MicronTrialResult> results(jobs.size());
   std::mutex stats_mutex;
   study.wall_time_s =
@@ -295,8 +297,8 @@ MicronRecording RecordMicronVeinTrial(const MicronStudy& study, const std::strin
   sim::MicronTask record_task = study.tasks[3];
   record_task.name = "vein_vision";
   record_task.fixture = fixtures::CompoundFixture({*study.truth_curve});
-  datasets::DatasetWriter writer(dir, MicronDatasetInfo(*study.scope, config.vision_config,
-                                                        config.seed));
+  datasets::DatasetWriter writer(
+      dir, MicronDatasetInfo(*study.scope, config.vision_config, config.seed));
   MicronVisionSource source(*study.scope, study.vein_truth, config.vision_config, config.seed,
                             &writer);
   const sim::MicronTrialResult r =

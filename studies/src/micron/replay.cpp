@@ -135,10 +135,10 @@ MicronReplayResult ReplayMicron(const datasets::Dataset& ds, const std::string& 
   if (out.dlt_left.ok() && out.dlt_right.ok()) {
     double vein_px2 = 0;
     for (const Eigen::Vector3d& p : vein_truth) {
-      vein_px2 += (registration::Project(out.dlt_left.M, p) - registration::Project(M_L, p))
-                      .squaredNorm();
-      vein_px2 += (registration::Project(out.dlt_right.M, p) - registration::Project(M_R, p))
-                      .squaredNorm();
+      vein_px2 +=
+          (registration::Project(out.dlt_left.M, p) - registration::Project(M_L, p)).squaredNorm();
+      vein_px2 +=
+          (registration::Project(out.dlt_right.M, p) - registration::Project(M_R, p)).squaredNorm();
     }
     out.vein_projection_rms_px = std::sqrt(vein_px2 / (2.0 * vein_truth.size()));
     double tip2 = 0;

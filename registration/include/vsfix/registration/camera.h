@@ -55,10 +55,8 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 
 /// Camera matrix M = K [R_CW | t_CW] split into K (upper triangular, K(2,2) = 1, positive
 /// diagonal) and X_WC (the camera's pose in W).
-void DecomposeCameraMatrix(const CameraMatrix& M, Eigen::Matrix3d& K,
-                           Eigen::Isometry3d& X_WC);
+void DecomposeCameraMatrix(const CameraMatrix& M, Eigen::Matrix3d& K, Eigen::Isometry3d& X_WC);
 /// K [R_CW | t_CW] from K and X_WC.
-CameraMatrix ComposeCameraMatrix(const Eigen::Matrix3d& K,
-                                                const Eigen::Isometry3d& X_WC);
+CameraMatrix ComposeCameraMatrix(const Eigen::Matrix3d& K, const Eigen::Isometry3d& X_WC);
 
 }  // namespace vsfix::registration

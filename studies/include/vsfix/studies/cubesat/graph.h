@@ -139,7 +139,7 @@ struct CubesatRunResult {
   int detections_ok = 0;                 ///< target detections used (>= 65 % visible)
   std::vector<double> target_latency_s;  ///< image stamp -> target in the world, per detection
   std::vector<CubesatDetectionSample> detections;  ///< every measurement used (first 4096)
-  double max_wrench_step_n = 0.0;        ///< largest per-tick fixture force change during hand-over
+  double max_wrench_step_n = 0.0;  ///< largest per-tick fixture force change during hand-over
   double wall_time_s = 0.0;
   double speed_x_realtime = 0.0;
   core::Isometry3d X_WB_true_scene = core::Isometry3d::Identity();  ///< true B' in W

@@ -19,7 +19,6 @@
 #include <vector>
 
 #include "vsfix/core/live.h"
-
 #include "vsfix/datasets/dataset.h"
 #include "vsfix/studies/cubesat/graph.h"
 #include "vsfix/studies/statistics.h"
@@ -47,8 +46,8 @@ struct CubesatReplayResult {
   ErrorStats yaw_rad;
   ErrorStats lateral_visible65_m;  ///< ... of frames >= 65 % visible in truth
   ErrorStats yaw_visible65_rad;
-  int eligible_frames = 0;           ///< frames >= 65 % visible in truth
-  int detected_eligible_frames = 0;  ///< ... of which detected
+  int eligible_frames = 0;               ///< frames >= 65 % visible in truth
+  int detected_eligible_frames = 0;      ///< ... of which detected
   std::vector<double> target_latency_s;  ///< modelled latency of each detection used
   double max_force_n = 0.0;              ///< largest fixture force over the recording
   /// Every measurement the localiser used, in order, with its target (as in CubesatRunResult).
@@ -57,18 +56,17 @@ struct CubesatReplayResult {
   double wall_time_s = 0.0;  ///< wall time of the replay (decoding, perception, fixture)
   double SpeedXRealtime() const { return wall_time_s > 0 ? recording_s / wall_time_s : 0.0; }
   double DetectedFraction() const {
-    return eligible_frames ? static_cast<double>(detected_eligible_frames) / eligible_frames
-                           : 0.0;
+    return eligible_frames ? static_cast<double>(detected_eligible_frames) / eligible_frames : 0.0;
   }
 };
 
 /// What a live display shows of a recording played as the live source.
 struct CubesatSourceStatus {
-  core::Stamp stamp;          ///< of the latest robot sample the fixture ran on (wall clock)
-  double time_s = 0.0;        ///< recording time played
-  double beta_pb = 1.0;       ///< trajectory fixture's translation weight
-  double d_m = 0.0;           ///< approach distance of eq. (8)
-  double force_n = 0.0;       ///< the fixture's force on the tool
+  core::Stamp stamp;     ///< of the latest robot sample the fixture ran on (wall clock)
+  double time_s = 0.0;   ///< recording time played
+  double beta_pb = 1.0;  ///< trajectory fixture's translation weight
+  double d_m = 0.0;      ///< approach distance of eq. (8)
+  double force_n = 0.0;  ///< the fixture's force on the tool
   bool target_valid = false;
   bool done = false;  ///< every robot sample played
 };

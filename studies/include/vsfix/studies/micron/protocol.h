@@ -61,7 +61,7 @@ struct MicronStudy {
   MicronStudyConfig config;
   std::vector<sim::MicronTask> tasks;
   std::vector<MicronJob> jobs;
-  std::vector<sim::MicronTrialResult> results;  ///< by job
+  std::vector<sim::MicronTrialResult> results;    ///< by job
   std::array<MicronVisionStats, 4> vision_stats;  ///< vein_vision trials, by condition
   int vision_trials = 0;
   double wall_time_s = 0.0;
@@ -70,7 +70,7 @@ struct MicronStudy {
   double reference_max_m = 0.0;  ///< reference spline of vein_gt / vein_vision vs the true vein
   // What a recording of a vision trial needs (set when vision or `with_scope`).
   std::unique_ptr<sim::StereoMicroscope> scope;
-  std::vector<Eigen::Vector3d> vein_truth;  ///< dense true vein (m, W)
+  std::vector<Eigen::Vector3d> vein_truth;            ///< dense true vein (m, W)
   std::optional<fixtures::BSplineCurve> truth_curve;  ///< the true vein raised by the standoff
 };
 

@@ -18,11 +18,11 @@
 namespace vsfix::studies {
 
 struct MicronReplayResult {
-  MicronVisionStats stats;                  ///< vein and tip against the ground truth
+  MicronVisionStats stats;                   ///< vein and tip against the ground truth
   std::map<std::string, int> vein_statuses;  ///< VeinTracker outcome -> count
-  int frames_per_vein = 1;                  ///< camera frames per vein update (from the rates)
-  std::size_t correspondences = 0;          ///< tracked tips with a true tip (the DLT's input)
-  double recorded_tip_reproj_rms_px = 0.0;  ///< true tip through the recorded cameras vs tracked
+  int frames_per_vein = 1;                   ///< camera frames per vein update (from the rates)
+  std::size_t correspondences = 0;           ///< tracked tips with a true tip (the DLT's input)
+  double recorded_tip_reproj_rms_px = 0.0;   ///< true tip through the recorded cameras vs tracked
   registration::DltResult dlt_left, dlt_right;
   double vein_projection_rms_px = 0.0;  ///< true vein through DLT vs recorded cameras (DLT ok)
   double tip_3d_rms_m = 0.0;            ///< tip triangulated through the DLT pair (DLT ok)
