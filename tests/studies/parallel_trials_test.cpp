@@ -6,8 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <new>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "vsfix/core/error.h"
@@ -29,6 +31,8 @@ TEST(RunTrialsInParallel, RethrowsAJobsExceptionOnTheCallingThread) {
                                    [&](std::size_t j) {
                                      ++started;
                                      if (j == 3) throw core::InputError("duration_s: too long");
+                                     // Jobs take time, as trials do: the stop has time to act.
+                                     std::this_thread::sleep_for(std::chrono::milliseconds(2));
                                    }),
                core::InputError);
   EXPECT_LT(started.load(), 100) << "jobs kept starting after one failed";
