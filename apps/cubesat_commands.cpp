@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "commands.h"
+#include "stop_signal.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/core/rate_transition.h"
@@ -96,9 +97,6 @@ int RunCubesatRun(const CubesatRunOptions& options) {
 
 namespace {
 
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void OnSigint(int) { g_interrupted = 1; }
-
 const core::LiveNodeStats* FindNode(const core::LiveReport& r, const std::string& name) {
   for (const auto& n : r.nodes) {
     if (n.node == name) return &n;
@@ -146,24 +144,6 @@ double LiveRate(const core::LiveReport& report, const char* node) {
   return n ? n->achieved_rate_hz : 0.0;
 }
 
-// SIGINT sets g_interrupted while in scope (the previous handler restored after).
-class SigintScope {
- public:
-  SigintScope() {
-    g_interrupted = 0;
-    struct sigaction sa {};
-    sa.sa_handler = OnSigint;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &previous_);
-  }
-  ~SigintScope() { sigaction(SIGINT, &previous_, nullptr); }
-  SigintScope(const SigintScope&) = delete;
-  SigintScope& operator=(const SigintScope&) = delete;
-
- private:
-  struct sigaction previous_ {};
-};
-
 // Prints a status line on stderr: refreshed on a terminal, one line in four otherwise (a log).
 void PrintStatusLine(bool tty, int& calls, const std::string& line) {
   if (!tty && ++calls % 4 != 0) return;
@@ -183,10 +163,10 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
   const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(options.source);
   const CubesatScenario tuning = LoadCubesatScenarioFile(options.scenario, options.set);
   const bool tty = isatty(fileno(stderr));
-  const SigintScope sigint;
+  const StopSignalScope stop({SIGINT});
   CubesatSourceLiveOptions lo;
   lo.duration_s = options.duration_s;
-  lo.stop_requested = [] { return g_interrupted != 0; };
+  lo.stop_requested = [] { return StopRequested(); };
   int calls = 0;
   lo.on_status = [&](const CubesatSourceStatus& st, const core::LiveReport& rep) {
     std::ostringstream line;
@@ -239,11 +219,11 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
         datasets::ParseImageFormat(options.record_images, "--record-images"));
   }
   const bool tty = isatty(fileno(stderr));
-  std::optional<SigintScope> sigint;
-  sigint.emplace();
+  std::optional<StopSignalScope> stop;
+  stop.emplace(std::initializer_list<int>{SIGINT});
   apps::CubesatLiveOptions lo;
   lo.duration_s = options.duration_s;
-  lo.stop_requested = [] { return g_interrupted != 0; };
+  lo.stop_requested = [] { return StopRequested(); };
   int calls = 0;
   lo.on_status = [&](const CubesatLiveStatus& st, const core::LiveReport& rep) {
     const auto rate = [&](const char* node) { return LiveRate(rep, node); };
@@ -264,7 +244,7 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
     PrintStatusLine(tty, calls, line.str());
   };
   const CubesatLiveResult r = RunCubesatLive(s, writer.get(), lo);
-  sigint.reset();
+  stop.reset();
   if (tty) std::cerr << "\n";
   if (writer) writer->Close();
   const sim::TrialResult& t = r.run.trial;

@@ -2,7 +2,6 @@
 // `vsfix info`, `vsfix validate`, `vsfix import`: dataset inspection and conversion.
 #include <unistd.h>
 
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
@@ -11,6 +10,7 @@
 
 #include "commands.h"
 #include "dataset_source.h"
+#include "stop_signal.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/report.h"
 #include "vsfix/datasets/reader.h"
@@ -21,9 +21,6 @@
 
 namespace vsfix::apps {
 namespace {
-
-volatile std::sig_atomic_t g_stop = 0;
-extern "C" void OnStopSignal(int) { g_stop = 1; }
 
 namespace fs = std::filesystem;
 
@@ -153,18 +150,11 @@ int RunImport(const ImportOptions& options) {
   }
   // Ctrl-C / SIGTERM: the next frame throws, the staging folder is removed, nothing appears
   // under --out (the handlers only set a flag).
-  g_stop = 0;
-  struct sigaction sa {};
-  sa.sa_handler = OnStopSignal;
-  sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {
-  }, old_term{};
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
-  try {
+  {
+    const StopSignalScope stop({SIGINT, SIGTERM});
     datasets::WriteDataset(
         *source, options.out, options.overwrite, [&](std::size_t done, std::size_t total) {
-          if (g_stop != 0) {
+          if (StopRequested()) {
             throw core::InputError("import interrupted by a signal; nothing written to " +
                                    options.out);
           }
@@ -172,13 +162,7 @@ int RunImport(const ImportOptions& options) {
             std::cerr << "\rimport " << done << "/" << total << " frames" << std::flush;
           }
         });
-  } catch (...) {
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGTERM, &old_term, nullptr);
-    throw;
   }
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
   if (tty) std::cerr << "\n";
   const datasets::DatasetSummary s = datasets::Summarize(*source);
   std::cout << "imported " << s.frames << " frames, " << s.ground_truth_samples
