@@ -237,7 +237,7 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
          << st.phase << "  beta_PB " << std::setprecision(2) << st.beta_pb << " beta_VS "
          << 1.0 - st.beta_pb << "  d " << std::setprecision(1) << st.d_m * 1e3 << " mm  height "
          << st.height_m * 1e3 << " mm  force " << std::setprecision(1) << st.hand_force_n
-         << " N  plant " << std::setprecision(0) << rate("plant") << " Hz camera " << rate("camera")
+         << " N  world " << std::setprecision(0) << rate("world") << " Hz camera " << rate("camera")
          << " Hz detector " << rate("detector") << " Hz  dropped " << dropped << " overruns "
          << overruns;
     // A terminal gets a line refreshed 4 times a second; a log (CI) one line a second.

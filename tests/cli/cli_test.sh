@@ -93,12 +93,13 @@ rm -rf "$TMP/cs_live"
 check "live --duration 2 --record" run 0 live --duration 2 --record "$TMP/cs_live" \
   --json "$TMP/cs_live.json"
 check "live summary printed" out_has "period err"
-check "live summary lists the plant" out_has "^plant "
-check "live plant ran" [ "$(json_int "$TMP/cs_live.json" runs)" -gt 0 ]
+check "live summary lists the world" out_has "^world "
+check "live summary lists the controller" out_has "^controller "
+check "live world ran" [ "$(json_int "$TMP/cs_live.json" runs)" -gt 0 ]
 positive_rate() {
   python3 -c "import json,sys; sys.exit(0 if json.load(open('$2'))['nodes']['$1']['achieved_rate_hz'] > 0 else 1)"
 }
-check "live plant rate > 0" positive_rate plant "$TMP/cs_live.json"
+check "live world rate > 0" positive_rate world "$TMP/cs_live.json"
 check "live camera rate > 0" positive_rate camera "$TMP/cs_live.json"
 check "live detector rate > 0" positive_rate detector "$TMP/cs_live.json"
 check "live recorded dataset validates" run 0 validate "$TMP/cs_live"

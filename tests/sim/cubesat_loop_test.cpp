@@ -93,7 +93,7 @@ TEST(CubesatLoop, StaticFixtureAtFiveMillimetresCostsSteadyForce) {
   }
   ASSERT_GT(n, 0);
   fy /= n;
-  const double expected = loop.coupling().config().force_feedback_scale * 4000 * 0.005;
+  const double expected = config.coupling.force_feedback_scale * 4000 * 0.005;
   std::printf("steady lateral hand force %.2f N (eq. 3 with alpha: %.1f N; 000: ~20 N)\n", fy,
               expected);
   EXPECT_NEAR(std::abs(fy), expected, 0.15 * expected);

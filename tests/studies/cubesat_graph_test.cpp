@@ -85,7 +85,8 @@ TEST(CubesatGraph, LiveRunOnTheWallClockTicksEveryNode) {
   EXPECT_GT(statuses, 0);
   EXPECT_FALSE(r.interrupted);
   EXPECT_GT(r.run.frames, 0);
-  for (const char* node : {"plant", "camera", "detector", "localiser", "target_filter"}) {
+  for (const char* node :
+       {"world", "fixture", "controller", "camera", "detector", "localiser", "target_filter"}) {
     bool found = false;
     for (const core::LiveNodeStats& n : r.report.nodes) {
       if (n.node != node) continue;

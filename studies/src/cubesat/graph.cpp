@@ -5,6 +5,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <numbers>
@@ -46,115 +47,191 @@ sim::CubesatLoopConfig TrialLoop(const CubesatScenario& s) {
   return loop;
 }
 
-class PlantNode final : public core::Node {
+// What the world node publishes besides its sensors (messages of this file's graph only).
+struct WorldSensorsMessage {
+  Stamp stamp;
+  sim::WorldSensors sensors;
+};
+struct WorldCommandMessage {
+  Stamp stamp;
+  sim::WorldCommand command;
+};
+/// The world's truth at a tick, after its step: for the trial's trace and the live display.
+struct WorldStatus {
+  Stamp stamp;
+  double height_m = 0.0;
+  double hand_force_n = 0.0;
+  const char* phase = "reach";
+  bool done = false;
+};
+
+/// The world (1 kHz): arm, mating, haptic device, operator. Each tick it publishes what its sensors
+/// measure and the truth, then steps under the newest command it has (the controller's, one tick
+/// old: the closing edge's delay), and publishes its status.
+class WorldNode final : public core::Node {
  public:
-  PlantNode(const CubesatScenario& s)
-      : core::Node("plant"),
-        target(DeclareInput<core::TargetPose>("target")),
-        in_hand(DeclareInput<InHandEstimate>("in_hand")),
+  WorldNode(const CubesatScenario& s)
+      : core::Node("world"),
+        command(DeclareInput<WorldCommandMessage>("command")),
+        sensors(DeclareOutput<WorldSensorsMessage>("sensors")),
         robot_state(DeclareOutput<core::RobotState>("robot_state")),
         truth(DeclareOutput<SceneTruth>("truth")),
-        loop_(TrialLoop(s), [this](const sim::FixtureQuery& q) { return Fixture(q); }),
-        fixture_(s, loop_.arm().state().X_WT) {
+        status(DeclareOutput<WorldStatus>("status")),
+        world_(TrialLoop(s)),
+        hold_(world_.HoldCommand()) {
     RunPeriodically(kControlPeriod);
-    X_TpSp_ = fixture_.X_TpSp_nominal();
-    trace_.reserve(static_cast<std::size_t>(s.loop.timeout_s * 100) + 8);
   }
 
   void Process(const core::TickContext& ctx) override {
     if (done_) return;
-    const sim::ArmState& arm = loop_.arm().state();
+    const sim::WorldSensors& ws = world_.sensors();
     core::RobotState rs;
     rs.stamp = ctx.now;
-    rs.X_WT = arm.X_WT;
-    rs.V_WT_W.head<3>() = arm.X_WT.linear() * arm.V_WT_T.head<3>();
-    rs.V_WT_W.tail<3>() = arm.X_WT.linear() * arm.V_WT_T.tail<3>();
+    rs.X_WT = ws.X_WT;
+    rs.V_WT_W.head<3>() = ws.X_WT.linear() * ws.V_WT_T.head<3>();
+    rs.V_WT_W.tail<3>() = ws.X_WT.linear() * ws.V_WT_T.tail<3>();
     robot_state.Send(rs);
+    sensors.Send({ctx.now, ws});
     SceneTruth t;
     t.stamp = ctx.now;
-    t.X_WT = arm.X_WT;
-    t.X_WBp = loop_.X_WB_true() * FlipX();
+    t.X_WT = ws.X_WT;
+    t.X_WBp = world_.X_WB_true() * FlipX();
     truth.Send(t);
-    if (target.has_value()) target_ = target.value();
-    if (in_hand.has_value() && in_hand.value().found) X_TpSp_ = in_hand.value().X_TpSp;
-    if (!loop_.Tick()) done_.store(true);
-    // The status for a live display: published without ever waiting on the reader.
-    if (tick_ % 20 == 0 || done_.load(std::memory_order_relaxed)) {
-      std::unique_lock<std::mutex> lock(status_mutex_, std::try_to_lock);
-      if (lock.owns_lock()) {
-        status_.time_s = static_cast<double>(tick_) * 1e-3;
-        status_.phase = sim::ToString(loop_.op().phase());
-        status_.beta_pb = last_beta_;
-        status_.d_m = last_d_m_;
-        status_.height_m = loop_.mating().state().height_m;
-        status_.hand_force_n = loop_.op().w_hand_I().tail<3>().norm();
-        status_.target_valid = target_.valid;
-        status_.done = done_.load(std::memory_order_relaxed);
-      }
-    }
+    // Before the controller's first command arrives, the arm holds its start pose.
+    if (!world_.Step(command.has_value() ? command.value().command : hold_)) done_.store(true);
+    WorldStatus st;
+    st.stamp = ctx.now;
+    st.height_m = world_.mating().state().height_m;
+    st.hand_force_n = world_.op().w_hand_I().tail<3>().norm();
+    st.phase = sim::ToString(world_.op().phase());
+    st.done = done_.load(std::memory_order_relaxed);
+    status.Send(st);
   }
 
   bool done() const { return done_.load(); }
+  const sim::CubesatWorld& world() const { return world_; }
+
+  core::InputPort<WorldCommandMessage>& command;
+  core::OutputPort<WorldSensorsMessage>& sensors;
+  core::OutputPort<core::RobotState>& robot_state;
+  core::OutputPort<SceneTruth>& truth;
+  core::OutputPort<WorldStatus>& status;
+
+ private:
+  sim::CubesatWorld world_;
+  sim::WorldCommand hold_;
+  std::atomic<bool> done_{false};
+};
+
+/// The controller (1 kHz, after the fixture in the plant's rate group): the coupling of eq. (2)-(3)
+/// with the fixture's wrench as the arm's feed-forward. Allocation-free.
+class ControllerNode final : public core::Node {
+ public:
+  ControllerNode(const CubesatScenario& s)
+      : core::Node("controller"),
+        sensors(DeclareInput<WorldSensorsMessage>("sensors")),
+        fixture(DeclareInput<FixtureCommand>("fixture")),
+        command(DeclareOutput<WorldCommandMessage>("command")),
+        controller_(TrialLoop(s)) {
+    RunPeriodically(kControlPeriod);
+  }
+  void Process(const core::TickContext& ctx) override {
+    if (!sensors.has_value() || sensors.value().stamp <= last_stamp_) return;
+    const sim::WorldSensors& ws = sensors.value().sensors;
+    if (last_stamp_ == kNever) controller_.Reset(ws);  // anchored at the world's start
+    last_stamp_ = sensors.value().stamp;
+    const core::Vector6d w_VF_T =
+        fixture.has_value() ? fixture.value().w_T : core::Vector6d::Zero().eval();
+    command.Send({ctx.now, controller_.Update(ws, w_VF_T)});
+  }
+
+  core::InputPort<WorldSensorsMessage>& sensors;
+  core::InputPort<FixtureCommand>& fixture;
+  core::OutputPort<WorldCommandMessage>& command;
+
+ private:
+  static constexpr Stamp kNever{std::numeric_limits<std::int64_t>::min()};
+  sim::CubesatController controller_;
+  Stamp last_stamp_ = kNever;
+};
+
+/// The trial's trace (every 10th tick), the fixture's largest hand-over step and the live status:
+/// the fixture's command beside the world's status of the same tick. A sink.
+class TrialLogNode final : public core::Node {
+ public:
+  TrialLogNode(const CubesatScenario& s)
+      : core::Node("trial_log"),
+        command(DeclareInput<FixtureCommand>("command")),
+        robot_state(DeclareInput<core::RobotState>("robot_state")),
+        world(DeclareInput<WorldStatus>("world")),
+        target(DeclareInput<core::TargetPose>("target", false)) {
+    RunPeriodically(kControlPeriod);
+    trace_.reserve(static_cast<std::size_t>(s.loop.timeout_s * 100) + 8);
+  }
+
+  void Process(const core::TickContext&) override {
+    if (!command.has_value() || !world.has_value() || !robot_state.has_value()) return;
+    const FixtureCommand& c = command.value();
+    if (c.stamp <= last_stamp_) return;
+    last_stamp_ = c.stamp;
+    const WorldStatus& w = world.value();
+    const core::TargetPose none;
+    const core::TargetPose& t = target.has_value() ? target.value() : none;
+    const Eigen::Vector3d f_W = robot_state.value().X_WT.linear() * c.w_T.tail<3>();
+    const bool handover = (c.beta_pb > 0.0 && c.beta_pb < 1.0) || c.beta_pb != last_beta_;
+    if (tick_ > 0 && handover) max_step_n_ = std::max(max_step_n_, (f_W - last_f_W_).norm());
+    last_f_W_ = f_W;
+    last_beta_ = c.beta_pb;
+    if (tick_ % 10 == 0 && trace_.size() < trace_.capacity()) {
+      CubesatTraceSample s;
+      s.time_s = c.stamp.seconds();
+      s.target_valid = t.valid;
+      s.target_p_W = t.X_WB.translation();
+      s.target_yaw_rad = std::atan2(t.X_WB.linear()(1, 0), t.X_WB.linear()(0, 0));
+      s.fixture_f_W = f_W;
+      s.hand_force_n = w.hand_force_n;
+      s.beta_pb = c.beta_pb;
+      s.d_m = c.d_m;
+      s.height_m = w.height_m;
+      trace_.push_back(s);
+    }
+    // The status for a live display: published without ever waiting on the reader.
+    if (tick_ % 20 == 0 || w.done) {
+      std::unique_lock<std::mutex> lock(status_mutex_, std::try_to_lock);
+      if (lock.owns_lock()) {
+        status_.time_s = w.stamp.seconds();
+        status_.phase = w.phase;
+        status_.beta_pb = c.beta_pb;
+        status_.d_m = c.d_m;
+        status_.height_m = w.height_m;
+        status_.hand_force_n = w.hand_force_n;
+        status_.target_valid = t.valid;
+        status_.done = w.done;
+      }
+    }
+    ++tick_;
+  }
+
   /// Thread-safe copy of the latest status.
   CubesatLiveStatus status() const {
     std::lock_guard<std::mutex> lock(status_mutex_);
     return status_;
   }
-  const sim::CubesatLoop& loop() const { return loop_; }
   const std::vector<CubesatTraceSample>& trace() const { return trace_; }
   double max_wrench_step_n() const { return max_step_n_; }
 
+  core::InputPort<FixtureCommand>& command;
+  core::InputPort<core::RobotState>& robot_state;
+  core::InputPort<WorldStatus>& world;
   core::InputPort<core::TargetPose>& target;
-  core::InputPort<InHandEstimate>& in_hand;
-  core::OutputPort<core::RobotState>& robot_state;
-  core::OutputPort<SceneTruth>& truth;
 
  private:
-  // The 1 kHz fixture, called inside CubesatLoop::Tick: allocation-free.
-  sim::FixtureWrench Fixture(const sim::FixtureQuery& q) {
-    core::Vector6d V_WT_W;
-    V_WT_W.head<3>() = q.X_WT.linear() * q.V_WT_T.head<3>();
-    V_WT_W.tail<3>() = q.X_WT.linear() * q.V_WT_T.tail<3>();
-    const FixtureCommand c = fixture_.Update(Stamp{}, q.X_WT, V_WT_W, X_TpSp_, target_);
-    const double beta_pb = c.beta_pb, d_m = c.d_m;
-    sim::FixtureWrench w;
-    w.w = c.w_T;
-    const Eigen::Vector3d f_W = q.X_WT.linear() * w.w.tail<3>();
-    const bool handover = (beta_pb > 0.0 && beta_pb < 1.0) || beta_pb != last_beta_;
-    if (has_last_ && handover) max_step_n_ = std::max(max_step_n_, (f_W - last_f_W_).norm());
-    last_f_W_ = f_W;
-    last_beta_ = beta_pb;
-    last_d_m_ = d_m;
-    has_last_ = true;
-    if (tick_++ % 10 == 0 && trace_.size() < trace_.capacity()) {
-      CubesatTraceSample s;
-      s.time_s = q.time_s;
-      s.target_valid = target_.valid;
-      s.target_p_W = target_.X_WB.translation();
-      s.target_yaw_rad = std::atan2(target_.X_WB.linear()(1, 0), target_.X_WB.linear()(0, 0));
-      s.fixture_f_W = f_W;
-      s.hand_force_n =
-          loop_.result().trace.empty() ? 0.0 : loop_.result().trace.back().f_hand_I.norm();
-      s.beta_pb = beta_pb;
-      s.d_m = d_m;
-      s.height_m = loop_.mating().state().height_m;
-      trace_.push_back(s);
-    }
-    return w;
-  }
-
-  sim::CubesatLoop loop_;
-  CubesatFixture fixture_;
-  Isometry3d X_TpSp_ = Isometry3d::Identity();
-  core::TargetPose target_;
   std::vector<CubesatTraceSample> trace_;
   Eigen::Vector3d last_f_W_ = Eigen::Vector3d::Zero();
   double last_beta_ = 1.0;
-  bool has_last_ = false;
   double max_step_n_ = 0.0;
-  double last_d_m_ = 0.0;
   std::int64_t tick_ = 0;
-  std::atomic<bool> done_{false};
+  Stamp last_stamp_{std::numeric_limits<std::int64_t>::min()};
   mutable std::mutex status_mutex_;
   CubesatLiveStatus status_;
 };
@@ -512,7 +589,8 @@ namespace {
 /// The scenario graph, built once for either scheduler.
 struct CubesatGraph {
   core::Graph graph;
-  PlantNode* plant = nullptr;
+  WorldNode* world = nullptr;
+  TrialLogNode* log = nullptr;
   CameraNode* camera = nullptr;
   LocaliserNode* localiser = nullptr;
   RecorderNode* recorder = nullptr;
@@ -521,21 +599,31 @@ struct CubesatGraph {
 std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
                                                 datasets::DatasetWriter* recorder) {
   core::GraphBuilder b;
-  PlantNode& plant = b.Add<PlantNode>(s);
+  WorldNode& world = b.Add<WorldNode>(s);
   CameraNode& camera = b.Add<CameraNode>(s);
-  const PerceptionChain chain = AddPerceptionChain(b, s, camera.image, plant.robot_state);
-  b.Connect(plant.truth, camera.truth);
-  b.Connect(chain.target_filter->out, plant.target, kControlPeriod);
-  b.Connect(chain.in_hand_hold->out, plant.in_hand, kControlPeriod);
+  const PerceptionChain chain = AddPerceptionChain(b, s, camera.image, world.robot_state);
+  b.Connect(world.truth, camera.truth);
+  FixtureNode& fixture = AddFixture(b, s, chain, world.robot_state, kControlPeriod);
+  ControllerNode& controller = b.Add<ControllerNode>(s);
+  b.Connect(world.sensors, controller.sensors);
+  b.Connect(fixture.command, controller.fixture);
+  // The closing edge: the command computed from tick k's sensors acts during tick k + 1.
+  b.Connect(controller.command, world.command, kControlPeriod);
+  TrialLogNode& log = b.Add<TrialLogNode>(s);
+  b.Connect(fixture.command, log.command);
+  b.Connect(world.robot_state, log.robot_state);
+  b.Connect(world.status, log.world);
+  b.Connect(chain.target_filter->out, log.target, kControlPeriod);
   RecorderNode* rec = nullptr;
   if (recorder) {
     rec = &b.Add<RecorderNode>(*recorder);
-    b.Connect(plant.robot_state, rec->robot_state);
+    b.Connect(world.robot_state, rec->robot_state);
     b.Connect(camera.image, rec->image);
     b.Connect(camera.frame_truth, rec->frame_truth);
   }
   auto g = std::make_unique<CubesatGraph>(CubesatGraph{std::move(b).Build()});
-  g->plant = &plant;
+  g->world = &world;
+  g->log = &log;
   g->camera = &camera;
   g->localiser = chain.localiser;
   g->recorder = rec;
@@ -545,17 +633,17 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
 CubesatRunResult CollectResult(const CubesatGraph& g, double wall_time_s) {
   CubesatRunResult r;
   r.wall_time_s = wall_time_s;
-  r.trial = g.plant->loop().result();
+  r.trial = g.world->world().result();
   r.trial.wall_time_s = r.wall_time_s;
   r.speed_x_realtime = r.wall_time_s > 0 ? r.trial.duration_s / r.wall_time_s : 0.0;
   r.trial.speed_x_realtime = r.speed_x_realtime;
-  r.trace = g.plant->trace();
+  r.trace = g.log->trace();
   r.frames = g.camera->frames();
   r.detections_ok = g.localiser->detections_ok();
   r.target_latency_s = g.localiser->latencies();
   r.detections = g.localiser->log();
-  r.max_wrench_step_n = g.plant->max_wrench_step_n();
-  r.X_WB_true_scene = g.plant->loop().X_WB_true() * FlipX();
+  r.max_wrench_step_n = g.log->max_wrench_step_n();
+  r.X_WB_true_scene = g.world->world().X_WB_true() * FlipX();
   return r;
 }
 
@@ -567,7 +655,7 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWrit
   const core::SteadyClock clock;
   const Stamp wall0 = clock.Now();
   Stamp t;
-  while (!g->plant->done()) {
+  while (!g->world->done()) {
     t += Duration(100'000'000);
     scheduler.RunUntil(t);
   }
@@ -590,9 +678,9 @@ CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWrit
   const auto period = std::chrono::duration<double>(options.status_period_s);
   while (true) {
     std::this_thread::sleep_for(period);
-    result.status = g->plant->status();
+    result.status = g->log->status();
     if (options.on_status) options.on_status(result.status, scheduler.Report());
-    if (g->plant->done()) break;
+    if (g->world->done()) break;
     if (options.duration_s > 0 && core::ToSeconds(clock.Now() - t0) >= options.duration_s) break;
     if (options.stop_requested && options.stop_requested()) {
       result.interrupted = true;
@@ -602,7 +690,7 @@ CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWrit
   scheduler.Stop();
   const double wall_s = core::ToSeconds(clock.Now() - t0);
   if (g->recorder) g->recorder->FinishLive();
-  result.status = g->plant->status();
+  result.status = g->log->status();
   result.report = scheduler.Report();
   result.run = CollectResult(*g, wall_s);
   return result;

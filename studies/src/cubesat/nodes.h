@@ -1,15 +1,17 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
-// The nodes and messages the CubeSat graphs share: the closed loop (graph.cpp: plant, camera,
-// recorder around them) and the replay (replay.cpp: dataset sources and a fixture node around
-// them) run the same detector, localiser, rate transitions and fixture.
+// The nodes and messages the CubeSat graphs share: the closed loop (graph.cpp: world, controller,
+// camera, recorder around them) and the replay (replay.cpp: dataset sources around them) run the
+// same detector, localiser, rate transitions and fixture node.
 //
-// Frames: the loop (sim/cubesat_loop.h) uses T, S with T's axes and B with z out of the backplane;
+// Frames: the loop (sim/cubesat_world.h) uses T, S with T's axes and B with z out of the backplane;
 // perception, the renderer and the fixtures use the insertion convention, written with a prime:
 // T' = T F, S' = S F, B' = B F with F = RotX(pi) (FlipX()).
 
 #include <cstdint>
+#include <limits>
+#include <mutex>
 #include <optional>
 #include <vector>
 
@@ -227,6 +229,71 @@ class LocaliserNode final : public core::Node {
   std::vector<CubesatDetectionSample> log_;
 };
 
+/// The fixture of the scenario's condition on the newest robot state, target and in-hand offset.
+class FixtureNode final : public core::Node {
+ public:
+  /// `period` > 0: runs at that period on the newest robot state (the closed loop, in the plant's
+  /// rate group); 0: runs on every robot state that arrives (a recording's, at its stamps).
+  explicit FixtureNode(const CubesatScenario& s, Duration period = Duration{0})
+      : core::Node("fixture"),
+        robot_state(DeclareInput<core::RobotState>("robot_state")),
+        target(DeclareInput<core::TargetPose>("target")),
+        in_hand(DeclareInput<InHandEstimate>("in_hand")),
+        command(DeclareOutput<FixtureCommand>("command")),
+        scenario_(s) {
+    if (period > Duration{0}) {
+      RunPeriodically(period);
+    } else {
+      RunOnInput(robot_state);
+    }
+  }
+  void Process(const core::TickContext&) override {
+    if (!robot_state.has_value() || robot_state.value().stamp <= last_stamp_) return;
+    const core::RobotState& rs = robot_state.value();
+    last_stamp_ = rs.stamp;
+    // Built at the first sample: the trajectory starts at the recorded start pose.
+    if (!fixture_) {
+      fixture_.emplace(scenario_, rs.X_WT);
+      X_TpSp_ = fixture_->X_TpSp_nominal();
+    }
+    if (in_hand.has_value() && in_hand.value().found) X_TpSp_ = in_hand.value().X_TpSp;
+    const core::TargetPose none;
+    const core::TargetPose& t = target.has_value() ? target.value() : none;
+    const FixtureCommand c = fixture_->Update(rs.stamp, rs.X_WT, rs.V_WT_W, X_TpSp_, t);
+    command.Send(c);
+    // The status for a live display: published without ever waiting on the reader.
+    if (ticks_++ % 20 == 0) {
+      std::unique_lock<std::mutex> lock(status_mutex_, std::try_to_lock);
+      if (lock.owns_lock()) {
+        status_.stamp = rs.stamp;
+        status_.beta_pb = c.beta_pb;
+        status_.d_m = c.d_m;
+        status_.force_n = c.w_T.tail<3>().norm();
+        status_.target_valid = t.valid;
+      }
+    }
+  }
+  /// Thread-safe copy of the latest status (time_s relative to nothing: set by the caller).
+  CubesatSourceStatus status() const {
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    return status_;
+  }
+
+  core::InputPort<core::RobotState>& robot_state;
+  core::InputPort<core::TargetPose>& target;
+  core::InputPort<InHandEstimate>& in_hand;
+  core::OutputPort<FixtureCommand>& command;
+
+ private:
+  CubesatScenario scenario_;
+  std::optional<CubesatFixture> fixture_;
+  Isometry3d X_TpSp_ = Isometry3d::Identity();
+  Stamp last_stamp_{std::numeric_limits<std::int64_t>::min()};
+  std::int64_t ticks_ = 0;
+  mutable std::mutex status_mutex_;
+  CubesatSourceStatus status_;
+};
+
 /// The perception chain both CubeSat graphs run: detector -> localiser (time sync) -> the 30 Hz ->
 /// 1 kHz target low-pass, and the in-hand estimate's hold. Added to `b` in that order after the
 /// caller's sources (node order is the replay scheduler's tie rule, so both graphs keep it).
@@ -253,6 +320,19 @@ inline PerceptionChain AddPerceptionChain(core::GraphBuilder& b, const CubesatSc
   b.Connect(c.localiser->target, c.target_filter->in);
   b.Connect(c.detector->in_hand, c.in_hand_hold->in);
   return c;
+}
+
+/// The fixture node fed by `robot_state` and the chain's target and in-hand offset (one control
+/// period of transport delay on both, so the two graphs hand them over alike).
+inline FixtureNode& AddFixture(core::GraphBuilder& b, const CubesatScenario& s,
+                               const PerceptionChain& chain,
+                               core::OutputPort<core::RobotState>& robot_state,
+                               Duration period = Duration{0}) {
+  FixtureNode& f = b.Add<FixtureNode>(s, period);
+  b.Connect(chain.target_filter->out, f.target, kControlPeriod);
+  b.Connect(chain.in_hand_hold->out, f.in_hand, kControlPeriod);
+  b.Connect(robot_state, f.robot_state);
+  return f;
 }
 
 }  // namespace vsfix::studies::internal

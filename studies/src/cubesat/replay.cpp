@@ -183,61 +183,6 @@ class DatasetCameraNode final : public core::Node {
 
 /// The condition's fixture on the recorded tool pose, one run per robot sample: what the operator
 /// would have felt at that pose with this perception.
-class FixtureNode final : public core::Node {
- public:
-  explicit FixtureNode(const CubesatScenario& s)
-      : core::Node("fixture"),
-        robot_state(DeclareInput<core::RobotState>("robot_state")),
-        target(DeclareInput<core::TargetPose>("target")),
-        in_hand(DeclareInput<InHandEstimate>("in_hand")),
-        command(DeclareOutput<FixtureCommand>("command")),
-        scenario_(s) {
-    RunOnInput(robot_state);
-  }
-  void Process(const core::TickContext&) override {
-    const core::RobotState& rs = robot_state.value();
-    // Built at the first sample: the trajectory starts at the recorded start pose.
-    if (!fixture_) {
-      fixture_.emplace(scenario_, rs.X_WT);
-      X_TpSp_ = fixture_->X_TpSp_nominal();
-    }
-    if (in_hand.has_value() && in_hand.value().found) X_TpSp_ = in_hand.value().X_TpSp;
-    const core::TargetPose none;
-    const core::TargetPose& t = target.has_value() ? target.value() : none;
-    const FixtureCommand c = fixture_->Update(rs.stamp, rs.X_WT, rs.V_WT_W, X_TpSp_, t);
-    command.Send(c);
-    // The status for a live display: published without ever waiting on the reader.
-    if (ticks_++ % 20 == 0) {
-      std::unique_lock<std::mutex> lock(status_mutex_, std::try_to_lock);
-      if (lock.owns_lock()) {
-        status_.stamp = rs.stamp;
-        status_.beta_pb = c.beta_pb;
-        status_.d_m = c.d_m;
-        status_.force_n = c.w_T.tail<3>().norm();
-        status_.target_valid = t.valid;
-      }
-    }
-  }
-  /// Thread-safe copy of the latest status (time_s relative to nothing: set by the caller).
-  CubesatSourceStatus status() const {
-    std::lock_guard<std::mutex> lock(status_mutex_);
-    return status_;
-  }
-
-  core::InputPort<core::RobotState>& robot_state;
-  core::InputPort<core::TargetPose>& target;
-  core::InputPort<InHandEstimate>& in_hand;
-  core::OutputPort<FixtureCommand>& command;
-
- private:
-  CubesatScenario scenario_;
-  std::optional<CubesatFixture> fixture_;
-  Isometry3d X_TpSp_ = Isometry3d::Identity();
-  std::int64_t ticks_ = 0;
-  mutable std::mutex status_mutex_;
-  CubesatSourceStatus status_;
-};
-
 /// Collects the fixture's wrench (every 10th tick) and its peak: a sink, read after the run.
 class WrenchLogNode final : public core::Node {
  public:
@@ -330,11 +275,8 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
       ds, where, frames.empty() ? Duration{0} : frames.front().stamp - g->start, *g->playback);
   const PerceptionChain chain =
       AddPerceptionChain(b, s, camera.image, robot_source.robot_state, frames.size() + 1);
-  FixtureNode& fixture = b.Add<FixtureNode>(s);
+  FixtureNode& fixture = AddFixture(b, s, chain, robot_source.robot_state);
   WrenchLogNode& log = b.Add<WrenchLogNode>(robot.size());
-  b.Connect(chain.target_filter->out, fixture.target, kControlPeriod);
-  b.Connect(chain.in_hand_hold->out, fixture.in_hand, kControlPeriod);
-  b.Connect(robot_source.robot_state, fixture.robot_state);
   b.Connect(fixture.command, log.command);
   g->graph.emplace(std::move(b).Build());
   g->robot = &robot_source;

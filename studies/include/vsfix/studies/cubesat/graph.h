@@ -4,15 +4,16 @@
 // The CubeSat scenario of paper 000 (DESIGN.md section 5, scenario 1) as a dataflow graph run by
 // core::ReplayScheduler in simulated time:
 //
-//   plant (1 kHz: CubesatLoop::Tick, fixture inside) --robot_state--> localiser --> target_filter
-//     |   ^                                                 ^            (LowPassNode, 1 kHz)
-//     |   '---------------- target (1 ms edge delay) -------------------------'
+//   world (1 kHz: sim::CubesatWorld) --robot_state--> localiser --> target_filter (LowPassNode)
+//     |  ^  |                                                           '-- 1 ms --> fixture
+//     |  |  '--robot_state--> fixture (1 kHz, the condition's) --> controller (1 kHz, coupling)
+//     |  '------------- command (1 ms edge: the closing edge's one-tick delay) ----'
 //     '--truth--> camera (30 Hz, renders from the TRUE poses) --image--> detector (15-30 ms
 //                 modelled latency: grasped subsystem + ConnectorDetector) --measurement-->
 //                 localiser (RobotStateBuffer: X_WT at the IMAGE stamp, ConnectorTracker in W)
-//     detector --in_hand--> in_hand_hold (HoldNode, 1 kHz) --> plant
+//     detector --in_hand--> in_hand_hold (HoldNode, 1 kHz) -- 1 ms --> fixture
 //
-// Frames: the loop (sim/cubesat_loop.h) uses T, S with T's axes and B with z out of the backplane;
+// Frames: the loop (sim/cubesat_world.h) uses T, S with T's axes and B with z out of the backplane;
 // perception, the renderer and the fixtures use the insertion convention (z along the insertion
 // direction, away from the camera), written here with a prime: T' = T F, S' = S F, B' = B F with
 // F = RotX(pi). The fixture wrench is computed in T' and returned in T.
@@ -29,8 +30,8 @@
 #include "vsfix/datasets/dataset.h"
 #include "vsfix/fixtures/arbitrator.h"
 #include "vsfix/perception/connector.h"
-#include "vsfix/sim/cubesat_loop.h"
 #include "vsfix/sim/cubesat_scene.h"
+#include "vsfix/sim/cubesat_world.h"
 
 namespace vsfix::datasets {
 class DatasetWriter;
