@@ -125,6 +125,16 @@ struct EvalStereoOptions {
 };
 int RunEvalStereo(const EvalStereoOptions& options);
 
+/// `vsfix keys [STUDY]`: every key of a study's scenario file with its type, range, value (the
+/// scenario's, after --set) and meaning, from the study's schema (core/schema.h).
+struct KeysOptions {
+  std::string study = "cubesat";
+  std::string scenario;  ///< empty = the study's scenarios/*.yaml
+  std::vector<std::string> set;
+  bool markdown = false;  ///< a Markdown table (docs/scenario-keys.md is this output)
+};
+int RunKeys(const KeysOptions& options);
+
 /// `vsfix replay DIR`: runs the perception of a recorded dataset's scenario on its frames and
 /// reports it against the dataset's ground truth. Dispatches on dataset.yaml's `scenario`.
 struct ReplayOptions {

@@ -102,6 +102,13 @@ int main(int argc, char** argv) {
                                           "override a scenario value: key.path=value (repeatable)");
   experiment_registration_cmd->add_option("--json", experiment_registration.json,
                                           "also write the figures to this JSON file");
+  KeysOptions keys;
+  auto* keys_cmd = app.add_subcommand(
+      "keys", "List a study's scenario keys: type, range, value and meaning (from its schema)");
+  keys_cmd->add_option("STUDY", keys.study, "study (cubesat)")->check(CLI::IsMember({"cubesat"}));
+  keys_cmd->add_option("--scenario", keys.scenario, "scenario YAML (default: the study's)");
+  keys_cmd->add_option("--set", keys.set, "override a scenario value: key.path=value (repeatable)");
+  keys_cmd->add_flag("--markdown", keys.markdown, "print a Markdown table (as in docs/)");
   CubesatRunOptions run;
   auto* run_cmd = app.add_subcommand(
       "run", "One closed-loop CubeSat trial in simulated time (paper 000), optionally recorded");
@@ -218,6 +225,7 @@ int main(int argc, char** argv) {
     if (*experiment_micron_cmd) return RunExperimentMicron(experiment);
     if (*experiment_cubesat_cmd) return RunExperimentCubesat(experiment_cubesat);
     if (*run_cmd) return RunCubesatRun(run);
+    if (*keys_cmd) return RunKeys(keys);
     if (*live_cmd) return RunCubesatLiveCommand(live);
     if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
     if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);

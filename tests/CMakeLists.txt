@@ -39,6 +39,12 @@ add_test(NAME cli.end_to_end
           ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli ${VSFIX_VISP_IMAGES})
 set_tests_properties(cli.end_to_end PROPERTIES LABELS integration)
 
+# The scenario key list in docs/ is the schema's own (vsfix keys STUDY --markdown).
+add_test(NAME docs.scenario_keys
+  COMMAND ${CMAKE_COMMAND} -DVSFIX=$<TARGET_FILE:vsfix> -DROOT=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_scenario_keys.cmake)
+set_tests_properties(docs.scenario_keys PROPERTIES LABELS unit)
+
 # Module dependency directions of DESIGN.md section 1, checked on the sources.
 add_test(NAME architecture.include_directions
   COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}

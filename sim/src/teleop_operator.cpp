@@ -58,57 +58,13 @@ void HapticDevice::Step(const core::Vector6d& w_hand_I, const core::Vector6d& w_
 
 void TeleopOperatorConfig::Validate() const {
   if (!Positive(rate_hz)) core::FailField("operator.rate_hz", "> 0", rate_hz);
-  if (!NonNegative(reaction_latency_s) || reaction_latency_s > 2.0) {
-    core::FailField("operator.reaction_latency_s", "in [0, 2]", reaction_latency_s);
-  }
-  if (!Positive(camera_rate_hz) || camera_rate_hz > rate_hz) {
+  core::CheckSchema(*this, "operator");
+  if (camera_rate_hz > rate_hz) {
     core::FailField("operator.camera_rate_hz", "in (0, rate_hz]", camera_rate_hz);
   }
-  if (!Positive(hand_stiffness_n_per_m)) {
-    core::FailField("operator.hand_stiffness_n_per_m", "> 0", hand_stiffness_n_per_m);
-  }
-  if (!NonNegative(hand_damping_n_s_per_m)) {
-    core::FailField("operator.hand_damping_n_s_per_m", ">= 0", hand_damping_n_s_per_m);
-  }
-  if (!Positive(hand_stiffness_nm_per_rad)) {
-    core::FailField("operator.hand_stiffness_nm_per_rad", "> 0", hand_stiffness_nm_per_rad);
-  }
-  if (!NonNegative(hand_damping_nm_s_per_rad)) {
-    core::FailField("operator.hand_damping_nm_s_per_rad", ">= 0", hand_damping_nm_s_per_rad);
-  }
-  if (!Positive(reach_mean_speed_m_per_s)) {
-    core::FailField("operator.reach_mean_speed_m_per_s", "> 0", reach_mean_speed_m_per_s);
-  }
-  if (!Positive(reach_min_duration_s)) {
-    core::FailField("operator.reach_min_duration_s", "> 0", reach_min_duration_s);
-  }
-  if (!NonNegative(yield_rate_per_s) || yield_rate_per_s * 1.0 / rate_hz > 1.0) {
+  if (yield_rate_per_s / rate_hz > 1.0) {
     core::FailField("operator.yield_rate_per_s", "in [0, rate_hz]", yield_rate_per_s);
   }
-  if (!Positive(hover_height_m)) core::FailField("operator.hover_height_m", "> 0", hover_height_m);
-  if (!Positive(descent_duration_s))
-    core::FailField("operator.descent_duration_s", "> 0", descent_duration_s);
-  if (!NonNegative(visual_gain_per_s))
-    core::FailField("operator.visual_gain_per_s", ">= 0", visual_gain_per_s);
-  if (!NonNegative(lateral_noise_m))
-    core::FailField("operator.lateral_noise_m", ">= 0", lateral_noise_m);
-  if (!NonNegative(yaw_noise_rad)) core::FailField("operator.yaw_noise_rad", ">= 0", yaw_noise_rad);
-  if (!NonNegative(tilt_noise_rad))
-    core::FailField("operator.tilt_noise_rad", ">= 0", tilt_noise_rad);
-  if (!Positive(stiffening_force_n))
-    core::FailField("operator.stiffening_force_n", "> 0", stiffening_force_n);
-  if (!Positive(stiffening_time_constant_s)) {
-    core::FailField("operator.stiffening_time_constant_s", "> 0", stiffening_time_constant_s);
-  }
-  if (!Positive(align_lateral_m))
-    core::FailField("operator.align_lateral_m", "> 0", align_lateral_m);
-  if (!Positive(align_yaw_rad)) core::FailField("operator.align_yaw_rad", "> 0", align_yaw_rad);
-  if (!NonNegative(settle_s)) core::FailField("operator.settle_s", ">= 0", settle_s);
-  if (!Positive(push_rate_n_per_s))
-    core::FailField("operator.push_rate_n_per_s", "> 0", push_rate_n_per_s);
-  if (!Positive(push_max_n)) core::FailField("operator.push_max_n", "> 0", push_max_n);
-  if (!Positive(give_up_s)) core::FailField("operator.give_up_s", "> 0", give_up_s);
-  if (!Positive(retry_lift_m)) core::FailField("operator.retry_lift_m", "> 0", retry_lift_m);
 }
 
 TeleopOperatorConfig DrawParticipant(const TeleopOperatorConfig& mean, double spread,

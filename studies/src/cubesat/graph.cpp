@@ -31,14 +31,6 @@ using namespace internal;
 
 // --- nodes ---
 
-// A double as core::FailField prints it (stream default: -5, 0.001, 1e+30), not std::to_string's
-// fixed six decimals.
-std::string Shortest(double v) {
-  std::ostringstream out;
-  out << v;
-  return out.str();
-}
-
 // The loop of one trial: the scenario's seed drives the participant and the operator's noise.
 sim::CubesatLoopConfig TrialLoop(const CubesatScenario& s) {
   sim::CubesatLoopConfig loop = s.loop;
@@ -384,6 +376,7 @@ sim::TeleopOperatorConfig CubesatParticipant(const CubesatScenario& s) {
 }
 
 void CubesatScenario::Finalize() {
+  core::CheckSchema(*this, "cubesat");
   bool found = false;
   for (const CubesatPerturbation& p : CubesatPerturbations()) {
     if (perturbation == p.name) {
@@ -398,18 +391,22 @@ void CubesatScenario::Finalize() {
         "got '" +
         perturbation + "'");
   }
-  if (!(camera_rate_hz > 0.0 && camera_rate_hz <= 200.0)) {
-    core::FailField("cubesat.camera.rate_hz", "in (0, 200]", camera_rate_hz);
+  if (!(latency_max_s >= latency_min_s && latency_max_s < 1.0)) {
+    core::FailField("cubesat.vision.latency_max_s", ">= latency_min_s and < 1", latency_max_s);
   }
-  if (!(latency_min_s >= 0.0 && latency_max_s >= latency_min_s && latency_max_s < 1.0)) {
-    core::FailField("cubesat.vision.latency_max_s", ">= latency_min_s >= 0 and < 1", latency_max_s);
-  }
-  if (!(target_lowpass_tau_s > 0.0)) {
-    core::FailField("cubesat.vision.target_lowpass_tau_s", "> 0", target_lowpass_tau_s);
-  }
-  if (trials < 1 || trials > 1000) core::FailField("cubesat.trials", "in [1, 1000]", trials);
-  (void)CubesatParticipant(*this);  // throws for a participant_spread outside [0, 1]
-  if (threads < 1 || threads > 64) core::FailField("cubesat.threads", "in [1, 64]", threads);
+  // The gains 000 shares between the two fixtures.
+  trajectory.stiffness.start_stiffness_n_per_m = fixtures.stiffness_n_per_m;
+  trajectory.stiffness.end_stiffness_n_per_m = fixtures.stiffness_n_per_m;
+  visual_servoing.stiffness_n_per_m = fixtures.stiffness_n_per_m;
+  trajectory.stiffness.middle_stiffness_n_per_m = fixtures.middle_stiffness_n_per_m;
+  trajectory.damping_n_s_per_m = fixtures.damping_n_s_per_m;
+  visual_servoing.damping_n_s_per_m = fixtures.damping_n_s_per_m;
+  trajectory.rotational_stiffness_nm_per_rad = fixtures.rotational_stiffness_nm_per_rad;
+  visual_servoing.rotational_stiffness_nm_per_rad = fixtures.rotational_stiffness_nm_per_rad;
+  trajectory.rotational_damping_nm_s_per_rad = fixtures.rotational_damping_nm_s_per_rad;
+  visual_servoing.rotational_damping_nm_s_per_rad = fixtures.rotational_damping_nm_s_per_rad;
+  trajectory.approach_length_m = fixtures.approach_length_m;
+  arbitrator.max_beta_rate_per_s = fixtures.max_beta_rate_per_s;
   scene.Validate();
   perception::ConnectorModel{scene.connector_width_m, scene.connector_height_m}.Validate();
   detector.Validate();
@@ -430,118 +427,7 @@ void CubesatScenario::Finalize() {
 
 CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
   CubesatScenario s;
-  const std::string cond = cfg.GetString("condition", "vision_corrected");
-  bool cond_found = false;
-  for (CubesatCondition c : kCubesatConditions) {
-    if (cond == ToString(c)) {
-      s.condition = c;
-      cond_found = true;
-    }
-  }
-  if (!cond_found)
-    cfg.Fail("condition", "must be vision_corrected, static, rotational or visp_servo");
-  s.perturbation = cfg.GetString("perturbation", s.perturbation);
-  s.seed = static_cast<std::uint64_t>(cfg.GetInt("seed", 1));
-  s.trials = static_cast<int>(cfg.GetInt("trials", s.trials));
-  s.threads = static_cast<int>(cfg.GetInt("threads", s.threads));
-  s.loop.timeout_s = cfg.GetDouble("timeout_s", s.loop.timeout_s);
-  const auto positive = [](const core::Config& c, const std::string& key, double fallback) {
-    const double v = c.GetDouble(key, fallback);
-    if (!(v > 0.0) || !std::isfinite(v)) c.Fail(key, "must be > 0, got " + Shortest(v));
-    return v;
-  };
-  const auto non_negative = [](const core::Config& c, const std::string& key, double fallback) {
-    const double v = c.GetDouble(key, fallback);
-    if (!(v >= 0.0) || !std::isfinite(v)) c.Fail(key, "must be >= 0, got " + Shortest(v));
-    return v;
-  };
-  if (cfg.Has("camera")) {
-    const core::Config c = cfg.Section("camera");
-    auto& cam = s.scene.camera;
-    s.camera_rate_hz = positive(c, "rate_hz", s.camera_rate_hz);
-    cam.width_px = static_cast<int>(c.GetInt("width_px", cam.width_px));
-    cam.height_px = static_cast<int>(c.GetInt("height_px", cam.height_px));
-    cam.fx_px = positive(c, "fx_px", cam.fx_px);
-    cam.fy_px = positive(c, "fy_px", cam.fy_px);
-    cam.cx_px = c.GetDouble("cx_px", cam.cx_px);
-    cam.cy_px = c.GetDouble("cy_px", cam.cy_px);
-    s.scene.noise_sigma_gray = non_negative(c, "noise_sigma_gray", s.scene.noise_sigma_gray);
-    s.scene.blur_sigma_px = non_negative(c, "blur_sigma_px", s.scene.blur_sigma_px);
-    s.scene.illumination_gain_range =
-        non_negative(c, "illumination_gain_range", s.scene.illumination_gain_range);
-    s.scene.illumination_gradient =
-        non_negative(c, "illumination_gradient", s.scene.illumination_gradient);
-    s.scene.vignetting = non_negative(c, "vignetting", s.scene.vignetting);
-  }
-  if (cfg.Has("connector")) {
-    const core::Config c = cfg.Section("connector");
-    s.scene.connector_width_m = positive(c, "width_m", s.scene.connector_width_m);
-    s.scene.connector_height_m = positive(c, "height_m", s.scene.connector_height_m);
-    s.scene.connector_corner_radius_m =
-        non_negative(c, "corner_radius_m", s.scene.connector_corner_radius_m);
-  }
-  if (cfg.Has("in_hand")) {
-    const core::Config c = cfg.Section("in_hand");
-    s.in_hand.dz_m = c.GetDoubleIn("dz_m", -0.005, 0.005, s.in_hand.dz_m);
-    s.in_hand.ry_rad = c.GetDoubleIn("ry_rad", -0.05, 0.05, s.in_hand.ry_rad);
-  }
-  if (cfg.Has("vision")) {
-    const core::Config c = cfg.Section("vision");
-    s.latency_min_s = non_negative(c, "latency_min_s", s.latency_min_s);
-    s.latency_max_s = non_negative(c, "latency_max_s", s.latency_max_s);
-    s.latency_compensation = c.GetBool("latency_compensation", s.latency_compensation);
-    s.target_lowpass_tau_s = positive(c, "target_lowpass_tau_s", s.target_lowpass_tau_s);
-    s.detector.gate_translation_m =
-        positive(c, "gate_translation_m", s.detector.gate_translation_m);
-    s.detector.gate_rotation_rad = positive(c, "gate_rotation_rad", s.detector.gate_rotation_rad);
-    s.detector.min_visible_fraction =
-        c.GetDoubleIn("min_visible_fraction", 0.0, 1.0, s.detector.min_visible_fraction);
-    s.tracker.alpha = c.GetDoubleIn("tracker_alpha", 1e-6, 1.0, s.tracker.alpha);
-  }
-  if (cfg.Has("fixtures")) {
-    const core::Config c = cfg.Section("fixtures");
-    const double k = positive(c, "stiffness_n_per_m", 4000.0);
-    s.trajectory.stiffness.start_stiffness_n_per_m = k;
-    s.trajectory.stiffness.end_stiffness_n_per_m = k;
-    s.visual_servoing.stiffness_n_per_m = k;
-    s.trajectory.stiffness.middle_stiffness_n_per_m =
-        positive(c, "middle_stiffness_n_per_m", s.trajectory.stiffness.middle_stiffness_n_per_m);
-    const double d = non_negative(c, "damping_n_s_per_m", s.trajectory.damping_n_s_per_m);
-    s.trajectory.damping_n_s_per_m = d;
-    s.visual_servoing.damping_n_s_per_m = d;
-    const double kr = non_negative(c, "rotational_stiffness_nm_per_rad",
-                                   s.trajectory.rotational_stiffness_nm_per_rad);
-    s.trajectory.rotational_stiffness_nm_per_rad = kr;
-    s.visual_servoing.rotational_stiffness_nm_per_rad = kr;
-    const double dr = non_negative(c, "rotational_damping_nm_s_per_rad",
-                                   s.trajectory.rotational_damping_nm_s_per_rad);
-    s.trajectory.rotational_damping_nm_s_per_rad = dr;
-    s.visual_servoing.rotational_damping_nm_s_per_rad = dr;
-    s.trajectory.approach_length_m =
-        non_negative(c, "approach_length_m", s.trajectory.approach_length_m);
-    s.arbitrator.max_beta_rate_per_s =
-        non_negative(c, "max_beta_rate_per_s", s.arbitrator.max_beta_rate_per_s);
-  }
-  if (cfg.Has("coupling")) {
-    const core::Config c = cfg.Section("coupling");
-    s.loop.coupling.motion_scale = positive(c, "motion_scale", s.loop.coupling.motion_scale);
-    s.loop.coupling.force_feedback_scale =
-        non_negative(c, "force_feedback_scale", s.loop.coupling.force_feedback_scale);
-  }
-  if (cfg.Has("operator")) {
-    const core::Config c = cfg.Section("operator");
-    auto& o = s.loop.op;
-    o.reaction_latency_s = non_negative(c, "reaction_latency_s", o.reaction_latency_s);
-    o.hand_stiffness_n_per_m = positive(c, "hand_stiffness_n_per_m", o.hand_stiffness_n_per_m);
-    o.hand_damping_n_s_per_m = positive(c, "hand_damping_n_s_per_m", o.hand_damping_n_s_per_m);
-    o.visual_gain_per_s = positive(c, "visual_gain_per_s", o.visual_gain_per_s);
-    o.lateral_noise_m = non_negative(c, "lateral_noise_m", o.lateral_noise_m);
-    o.reach_mean_speed_m_per_s =
-        positive(c, "reach_mean_speed_m_per_s", o.reach_mean_speed_m_per_s);
-    o.yield_rate_per_s = non_negative(c, "yield_rate_per_s", o.yield_rate_per_s);
-    s.participant_spread = non_negative(c, "participant_spread", s.participant_spread);
-  }
-  cfg.RejectUnknownKeys();
+  core::ReadSchema(cfg, s);
   s.Finalize();
   return s;
 }
@@ -550,7 +436,7 @@ CubesatScenario LoadCubesatScenarioFile(const std::string& path,
                                         const std::vector<std::string>& overrides) {
   core::Config cfg = core::Config::LoadFile(
       path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/cubesat.yaml" : path);
-  cfg.ApplyOverrides(overrides);
+  core::ApplySchemaOverrides(cfg, CubesatScenario{}, overrides);
   return core::ReadConfig(cfg, [](core::Config& c) { return LoadCubesatScenario(c); });
 }
 

@@ -15,6 +15,7 @@
 #include <random>
 #include <vector>
 
+#include "vsfix/core/schema.h"
 #include "vsfix/core/transform.h"
 
 namespace vsfix::sim {
@@ -102,6 +103,53 @@ struct TeleopOperatorConfig {
   double push_max_n = 45.0;
   double give_up_s = 1.0;
   double retry_lift_m = 0.004;
+
+  /// The fields a scenario may set, with their ranges (core/schema.h); rate_hz is the loop's.
+  template <class Archive>
+  void Serialize(Archive& a) {
+    a.Field("reaction_latency_s", reaction_latency_s, core::In(0.0, 2.0),
+            "visuomotor reaction latency (s)");
+    a.Field("camera_rate_hz", camera_rate_hz, core::Positive(),
+            "rate of the operator's scene cameras (Hz, <= rate_hz)");
+    a.Field("hand_stiffness_n_per_m", hand_stiffness_n_per_m, core::Positive(),
+            "hand endpoint stiffness, translation (N/m)");
+    a.Field("hand_damping_n_s_per_m", hand_damping_n_s_per_m, core::NonNegative(),
+            "hand endpoint damping, translation (N s/m)");
+    a.Field("hand_stiffness_nm_per_rad", hand_stiffness_nm_per_rad, core::Positive(),
+            "grip and wrist stiffness (N m/rad)");
+    a.Field("hand_damping_nm_s_per_rad", hand_damping_nm_s_per_rad, core::NonNegative(),
+            "grip and wrist damping (N m s/rad)");
+    a.Field("stiffening_force_n", stiffening_force_n, core::Positive(),
+            "co-contraction: K = K0 (1 + |f| / this) (N)");
+    a.Field("stiffening_time_constant_s", stiffening_time_constant_s, core::Positive(),
+            "low-pass of the felt force for co-contraction (s)");
+    a.Field("reach_mean_speed_m_per_s", reach_mean_speed_m_per_s, core::Positive(),
+            "minimum-jerk reach: mean speed (m/s)");
+    a.Field("reach_min_duration_s", reach_min_duration_s, core::Positive(),
+            "minimum-jerk reach: shortest duration (s)");
+    a.Field("yield_rate_per_s", yield_rate_per_s, core::NonNegative(),
+            "minimum intervention: rate at which guidance that helps is folded into the plan "
+            "(1/s, <= rate_hz; 0 = stiff)");
+    a.Field("hover_height_m", hover_height_m, core::Positive(), "hover above the target (m)");
+    a.Field("descent_duration_s", descent_duration_s, core::Positive(),
+            "descent from the hover to the face (s)");
+    a.Field("visual_gain_per_s", visual_gain_per_s, core::NonNegative(),
+            "visual correction gain (1/s)");
+    a.Field("lateral_noise_m", lateral_noise_m, core::NonNegative(),
+            "seen lateral error noise per frame and axis (m)");
+    a.Field("yaw_noise_rad", yaw_noise_rad, core::NonNegative(), "seen yaw noise (rad)");
+    a.Field("tilt_noise_rad", tilt_noise_rad, core::NonNegative(), "seen tilt noise (rad)");
+    a.Field("align_lateral_m", align_lateral_m, core::Positive(),
+            "aligned enough to descend: seen lateral error below (m)");
+    a.Field("align_yaw_rad", align_yaw_rad, core::Positive(),
+            "aligned enough to descend: seen angles below (rad)");
+    a.Field("settle_s", settle_s, core::NonNegative(), "alignment held this long (s)");
+    a.Field("push_rate_n_per_s", push_rate_n_per_s, core::Positive(), "insertion push ramp (N/s)");
+    a.Field("push_max_n", push_max_n, core::Positive(), "insertion push cap (N)");
+    a.Field("give_up_s", give_up_s, core::Positive(),
+            "at the cap this long without going in: lift and retry (s)");
+    a.Field("retry_lift_m", retry_lift_m, core::Positive(), "lift before a retry (m)");
+  }
 
   void Validate() const;  ///< throws core::InputError naming the field
 };

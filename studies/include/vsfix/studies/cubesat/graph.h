@@ -26,6 +26,7 @@
 
 #include "vsfix/core/config.h"
 #include "vsfix/core/live.h"
+#include "vsfix/core/schema.h"
 #include "vsfix/core/transform.h"
 #include "vsfix/datasets/dataset.h"
 #include "vsfix/fixtures/arbitrator.h"
@@ -62,6 +63,37 @@ struct CubesatPerturbation {
 /// centre, front (+5 mm), back (-5 mm), left (+6 deg), right (-6 deg).
 const std::vector<CubesatPerturbation>& CubesatPerturbations();
 
+/// The fixture gains 000 shares between its trajectory and visual-servoing fixtures (one stiffness
+/// for both ends of the trajectory and the VS spring, one damping, ...); Finalize() hands them to
+/// CubesatScenario::trajectory, visual_servoing and arbitrator.
+struct CubesatFixtureGains {
+  double stiffness_n_per_m = 4000.0;
+  double middle_stiffness_n_per_m = 1500.0;
+  double damping_n_s_per_m = 80.0;
+  double rotational_stiffness_nm_per_rad = 50.0;
+  double rotational_damping_nm_s_per_rad = 2.0;
+  double approach_length_m = 0.1;
+  double max_beta_rate_per_s = 0.0;
+
+  template <class Archive>
+  void Serialize(Archive& a) {
+    a.Field("stiffness_n_per_m", stiffness_n_per_m, core::Positive(),
+            "trajectory fixture ends and visual-servoing spring (N/m; 000: 4000)");
+    a.Field("middle_stiffness_n_per_m", middle_stiffness_n_per_m, core::Positive(),
+            "trajectory fixture stiffness mid-way (N/m)");
+    a.Field("damping_n_s_per_m", damping_n_s_per_m, core::NonNegative(),
+            "translational damping of both fixtures (N s/m)");
+    a.Field("rotational_stiffness_nm_per_rad", rotational_stiffness_nm_per_rad, core::NonNegative(),
+            "orientation spring of both fixtures (N m/rad)");
+    a.Field("rotational_damping_nm_s_per_rad", rotational_damping_nm_s_per_rad, core::NonNegative(),
+            "orientation damping of both fixtures (N m s/rad)");
+    a.Field("approach_length_m", approach_length_m, core::NonNegative(),
+            "straight final approach along the insertion axis (m)");
+    a.Field("max_beta_rate_per_s", max_beta_rate_per_s, core::NonNegative(),
+            "arbitrator slew limit on the weights (1/s; 0 = eq. (8) as is)");
+  }
+};
+
 /// Every parameter of one trial (scenarios/cubesat.yaml). Geometry is made consistent by
 /// Finalize(): the loop's camera and in-hand connector are derived from the scene's.
 struct CubesatScenario {
@@ -89,9 +121,88 @@ struct CubesatScenario {
   double latency_max_s = 0.030;
   bool latency_compensation = true;    ///< X_WT at the image stamp (true) or at arrival (ablation)
   double target_lowpass_tau_s = 0.05;  ///< 30 Hz target -> 1 kHz fixture low-pass
+  CubesatFixtureGains fixtures;        ///< handed to trajectory, visual_servoing, arbitrator
 
-  /// Applies the perturbation and the consistent geometry. Throws core::InputError (field named)
-  /// for an unknown perturbation or an invalid part.
+  /// The scenario file's keys (core/schema.h): every key, its range and its meaning, once.
+  template <class Archive>
+  void Serialize(Archive& a) {
+    a.Field("condition", condition,
+            {{"vision_corrected", CubesatCondition::kVisionCorrected},
+             {"static", CubesatCondition::kStatic},
+             {"rotational", CubesatCondition::kRotational},
+             {"visp_servo", CubesatCondition::kVispServo}},
+            "the fixture of the trial (000 section V; visp_servo: vpServo as the VS leg)");
+    a.Field("perturbation", perturbation,
+            "true target against the twin: centre, front (+5 mm), back (-5 mm), left (+6 deg), "
+            "right (-6 deg)");
+    a.Field("seed", seed, core::NonNegative(), "participant and every noise seed");
+    a.Field("trials", trials, core::In(1, 1000),
+            "experiment: trials per condition x perturbation (participants)");
+    a.Field("threads", threads, core::In(1, 64), "experiment: worker threads");
+    a.Field("timeout_s", loop.timeout_s, core::AboveUpTo(0.0, 3600.0),
+            "a trial ends unmated after this long (s)");
+    a.Section("camera", [&](auto& c) {
+      c.Field("rate_hz", camera_rate_hz, core::AboveUpTo(0.0, 200.0), "in-hand camera rate (Hz)");
+      c.Field("width_px", scene.camera.width_px, core::In(1, 16384), "image width (px)");
+      c.Field("height_px", scene.camera.height_px, core::In(1, 16384), "image height (px)");
+      c.Field("fx_px", scene.camera.fx_px, core::Positive(), "focal length x (px)");
+      c.Field("fy_px", scene.camera.fy_px, core::Positive(), "focal length y (px)");
+      c.Field("cx_px", scene.camera.cx_px, core::Finite(), "principal point x (px)");
+      c.Field("cy_px", scene.camera.cy_px, core::Finite(), "principal point y (px)");
+      c.Field("noise_sigma_gray", scene.noise_sigma_gray, core::NonNegative(),
+              "sensor noise (gray levels)");
+      c.Field("blur_sigma_px", scene.blur_sigma_px, core::NonNegative(), "optical blur (px)");
+      c.Field("illumination_gain_range", scene.illumination_gain_range, core::In(0.0, 1.0),
+              "lighting gain uniform in [1 - r, 1 + r] per frame");
+      c.Field("illumination_gradient", scene.illumination_gradient, core::NonNegative(),
+              "lighting gradient across the image");
+      c.Field("vignetting", scene.vignetting, core::In(0.0, 1.0),
+              "the image corners get 1 - this of the centre's light");
+    });
+    a.Section("connector", [&](auto& c) {
+      c.Field("width_m", scene.connector_width_m, core::Positive(), "housing width (m)");
+      c.Field("height_m", scene.connector_height_m, core::Positive(), "housing height (m)");
+      c.Field("corner_radius_m", scene.connector_corner_radius_m, core::NonNegative(),
+              "rendered corner radius (m; the detector assumes sharp corners)");
+    });
+    a.Section("in_hand", [&](auto& c) {
+      c.Field("dz_m", in_hand.dz_m, core::In(-0.005, 0.005),
+              "true displacement of the grasped subsystem along camera z (m)");
+      c.Field("ry_rad", in_hand.ry_rad, core::In(-0.05, 0.05),
+              "true rotation of the grasped subsystem about the connector's y (rad)");
+    });
+    a.Section("vision", [&](auto& c) {
+      c.Field("latency_min_s", latency_min_s, core::In(0.0, 1.0),
+              "detector latency, uniform in [min, max] (s)");
+      c.Field("latency_max_s", latency_max_s, core::In(0.0, 1.0), "(s, >= latency_min_s, < 1)");
+      c.Field("latency_compensation", latency_compensation,
+              "X_WT at the image stamp (true) or at arrival (the ablation)");
+      c.Field("target_lowpass_tau_s", target_lowpass_tau_s, core::Positive(),
+              "30 Hz target -> 1 kHz fixture low-pass (s)");
+      c.Field("gate_translation_m", detector.gate_translation_m, core::Positive(),
+              "candidate gate around the twin's target (m)");
+      c.Field("gate_rotation_rad", detector.gate_rotation_rad, core::Positive(),
+              "candidate gate around the twin's target (rad)");
+      c.Field("min_visible_fraction", detector.min_visible_fraction, core::In(0.0, 1.0),
+              "no update below this visible fraction (000: 0.65)");
+      c.Field("tracker_alpha", tracker.alpha, core::In(1e-6, 1.0),
+              "exponential smoothing of the target (000: 1/7)");
+    });
+    a.Section("fixtures", [&](auto& c) { fixtures.Serialize(c); });
+    a.Section("coupling", [&](auto& c) {
+      c.Field("motion_scale", loop.coupling.motion_scale, core::Positive(), "alpha of 000 eq. (2)");
+      c.Field("force_feedback_scale", loop.coupling.force_feedback_scale, core::NonNegative(),
+              "eq. (3): the fixture force reflected to the hand x this");
+    });
+    a.Section("operator", [&](auto& c) {
+      loop.op.Serialize(c);
+      c.Field("participant_spread", participant_spread, core::In(0.0, 1.0),
+              "between-person CV of latency, hand impedance, speed, gains (0 = all alike)");
+    });
+  }
+
+  /// Applies the perturbation, the fixture gains and the consistent geometry. Throws
+  /// core::InputError (field named) for an unknown perturbation or an invalid part.
   void Finalize();
 };
 

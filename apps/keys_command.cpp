@@ -1,0 +1,44 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// `vsfix keys`: a study's scenario keys as its schema declares them.
+
+#include <algorithm>
+#include <iostream>
+#include <vector>
+
+#include "commands.h"
+#include "vsfix/core/error.h"
+#include "vsfix/core/schema.h"
+#include "vsfix/studies/cubesat/graph.h"
+
+namespace vsfix::apps {
+
+int RunKeys(const KeysOptions& options) {
+  std::vector<core::SchemaKey> keys;
+  if (options.study == "cubesat") {
+    keys = core::ListSchema(studies::LoadCubesatScenarioFile(options.scenario, options.set));
+  } else {
+    throw core::InputError("keys: unknown study '" + options.study + "' (expected cubesat)");
+  }
+  if (options.markdown) {
+    std::cout << core::SchemaMarkdown(keys);
+    return 0;
+  }
+  std::size_t w_key = 3, w_value = 5, w_range = 5;
+  for (const core::SchemaKey& k : keys) {
+    w_key = std::max(w_key, k.key.size());
+    w_value = std::max(w_value, k.value.size());
+    w_range = std::max(w_range, k.range.size());
+  }
+  const auto pad = [](const std::string& s, std::size_t w) {
+    return s + std::string(w > s.size() ? w - s.size() : 0, ' ');
+  };
+  std::cout << pad("key", w_key) << "  " << pad("value", w_value) << "  " << pad("range", w_range)
+            << "  meaning\n";
+  for (const core::SchemaKey& k : keys) {
+    std::cout << pad(k.key, w_key) << "  " << pad(k.value, w_value) << "  "
+              << pad(k.range.empty() ? k.type : k.range, w_range) << "  " << k.doc << "\n";
+  }
+  return 0;
+}
+
+}  // namespace vsfix::apps
