@@ -22,11 +22,7 @@ using namespace vsfix::studies;
 namespace fs = std::filesystem;
 
 int RunExperimentMicron(const ExperimentOptions& options) {
-  core::Config cfg = core::Config::LoadFile(options.scenario.empty()
-                                                ? std::string(VSFIX_SCENARIOS_DIR) + "/micron.yaml"
-                                                : options.scenario);
-  cfg.ApplyOverrides(options.set);
-  MicronStudyConfig study = core::ReadConfig(cfg, LoadMicronStudy);
+  MicronStudyConfig study = LoadMicronStudyFile(options.scenario, options.set);
   if (options.trials > 0) study.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/micron") : fs::path(options.out);
   if (!options.record.empty() && fs::exists(options.record) &&

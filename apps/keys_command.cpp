@@ -9,6 +9,7 @@
 #include "vsfix/core/error.h"
 #include "vsfix/core/schema.h"
 #include "vsfix/studies/cubesat/graph.h"
+#include "vsfix/studies/micron/protocol.h"
 
 namespace vsfix::apps {
 
@@ -16,8 +17,11 @@ int RunKeys(const KeysOptions& options) {
   std::vector<core::SchemaKey> keys;
   if (options.study == "cubesat") {
     keys = core::ListSchema(studies::LoadCubesatScenarioFile(options.scenario, options.set));
+  } else if (options.study == "micron") {
+    keys = core::ListSchema(studies::LoadMicronStudyFile(options.scenario, options.set));
   } else {
-    throw core::InputError("keys: unknown study '" + options.study + "' (expected cubesat)");
+    throw core::InputError("keys: unknown study '" + options.study +
+                           "' (expected cubesat or micron)");
   }
   if (options.markdown) {
     std::cout << core::SchemaMarkdown(keys);

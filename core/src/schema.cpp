@@ -24,6 +24,12 @@ std::string RangeSuffix(const Bounds& b) {
   return std::isfinite(b.lo) || std::isfinite(b.hi) ? " " + b.Text() : "";
 }
 
+std::string ListText(const std::vector<double>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + ShortestNumber(v[i]);
+  return out + "]";
+}
+
 }  // namespace internal
 
 bool Bounds::Contains(double v) const {

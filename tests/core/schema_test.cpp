@@ -161,5 +161,33 @@ TEST(SchemaLister, ListsEveryKeyWithItsPathTypeRangeAndValue) {
   EXPECT_NE(md.find("one of fast \\| slow"), std::string::npos) << md;
 }
 
+struct WithVector {
+  Eigen::Vector3d range_m{1e-3, 1e-3, 5e-4};
+  template <class A>
+  void Serialize(A& a) {
+    a.Field("range_m", range_m, Positive(), "travel");
+  }
+};
+
+TEST(SchemaReader, VectorsNeedTheirLengthAndEveryComponentInRange) {
+  const auto read = [](const std::string& yaml) {
+    WithVector w;
+    ReadSchema(Config::FromString(yaml, "v.yaml"), w);
+    return w;
+  };
+  EXPECT_EQ(read("range_m: [1, 2, 3]\n").range_m, Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(ErrorOf([&] { read("range_m: [1, 2]\n"); }),
+            "v.yaml:1: range_m must be a list of 3 numbers, each > 0, got [1, 2]");
+  EXPECT_EQ(ErrorOf([&] { read("range_m: [1, 0, 3]\n"); }),
+            "v.yaml:1: range_m must be a list of 3 numbers, each > 0, got [1, 0, 3]");
+  WithVector bad;
+  bad.range_m.z() = -1;
+  EXPECT_EQ(ErrorOf([&] { CheckSchema(bad, "tool"); }), "tool.range_m[2] must be > 0, got -1");
+  const auto keys = ListSchema(WithVector{});
+  ASSERT_EQ(keys.size(), 1u);
+  EXPECT_EQ(keys[0].type, "3 numbers");
+  EXPECT_EQ(keys[0].value, "[0.001, 0.001, 0.0005]");
+}
+
 }  // namespace
 }  // namespace vsfix::core

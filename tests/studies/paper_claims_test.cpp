@@ -54,9 +54,8 @@ TEST(PaperClaims, StaticAndRotationalConditionsRunToTheEnd) {
 // 003 Table I: unaided > shelving > soft > hard (max 3D error) in all four tasks, one trial each
 // (the vision task is off; tasks shortened where the paper's length only adds samples).
 TEST(PaperClaims, MicronOrderingHoldsInAllFourTasks) {
-  core::Config cfg = core::Config::LoadFile(std::string(VSFIX_SCENARIOS_DIR) + "/micron.yaml");
-  cfg.ApplyOverrides({"trials=1", "vision.enabled=false", "tasks.hold_still_s=10"});
-  const MicronStudyConfig config = core::ReadConfig(cfg, LoadMicronStudy);
+  const MicronStudyConfig config =
+      LoadMicronStudyFile("", {"trials=1", "vision.enabled=false", "tasks.hold_still_s=10"});
   const MicronStudy study = RunMicronStudy(config);
   ASSERT_EQ(study.tasks.size(), 4u);
   for (std::size_t t = 0; t < study.tasks.size(); ++t) {

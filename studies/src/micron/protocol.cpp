@@ -18,115 +18,45 @@ namespace {
 
 using sim::MicronCondition;
 
-Eigen::Vector3d ReadVector3(const core::Config& c, const std::string& key) {
-  const std::vector<double> v = c.GetDoubles(key);
-  if (v.size() != 3) c.Fail(key, "must have 3 numbers (x, y, z), got " + std::to_string(v.size()));
-  return {v[0], v[1], v[2]};
-}
-
-fixtures::TremorFilterConfig ReadFilter(const core::Config& c, fixtures::TremorFilterKind kind) {
-  fixtures::TremorFilterConfig f;
-  f.kind =
-      c.Has("kind") ? fixtures::ParseTremorFilterKind(c.GetString("kind"), c.Where("kind")) : kind;
-  f.cutoff_hz = c.GetDouble("cutoff_hz", f.cutoff_hz);
-  f.high_frequency_gain = c.GetDouble("high_frequency_gain", f.high_frequency_gain);
-  return f;
-}
-
 }  // namespace
 
-MicronStudyConfig LoadMicronStudy(core::Config& cfg) {
-  MicronStudyConfig s;
-  s.trials = static_cast<int>(cfg.GetInt("trials", s.trials));
-  if (s.trials < 1 || s.trials > 1000) cfg.Fail("trials", "must be in [1, 1000]");
-  s.seed = static_cast<std::uint64_t>(cfg.GetInt("seed", 1));
-  s.threads = static_cast<int>(cfg.GetInt("threads", s.threads));
-  if (s.threads < 1 || s.threads > 64) cfg.Fail("threads", "must be in [1, 64]");
-
-  const core::Config tool = cfg.Section("tool");
-  auto& t = s.trial.tool;
-  t.rate_hz = tool.GetDouble("rate_hz", t.rate_hz);
-  if (tool.Has("range_m")) t.range_m = ReadVector3(tool, "range_m");
-  t.sensor_noise_m = tool.GetDouble("sensor_noise_m", t.sensor_noise_m);
-  t.latency_s = tool.GetDouble("latency_s", t.latency_s);
-  t.actuator_time_constant_s =
-      tool.GetDouble("actuator_time_constant_s", t.actuator_time_constant_s);
-  t.feedforward = tool.GetBool("feedforward", t.feedforward);
-  t.kalman.jerk_psd = tool.GetDouble("kalman_jerk_psd", t.kalman.jerk_psd);
+void MicronStudyConfig::Finalize() {
+  core::CheckSchema(*this, "micron");
+  auto& t = trial.tool;
   t.kalman.measurement_noise_m = std::max(1e-9, t.sensor_noise_m);
   t.Validate();
-
-  const core::Config op = cfg.Section("operator");
-  auto& o = s.trial.op;
-  o.tremor_rms_m = op.GetDouble("tremor_rms_m", o.tremor_rms_m);
-  o.tremor_low_hz = op.GetDouble("tremor_low_hz", o.tremor_low_hz);
-  o.tremor_high_hz = op.GetDouble("tremor_high_hz", o.tremor_high_hz);
-  o.tremor_rolloff_hz = op.GetDouble("tremor_rolloff_hz", o.tremor_rolloff_hz);
-  o.drift_velocity_rms_m_per_s =
-      op.GetDouble("drift_velocity_rms_m_per_s", o.drift_velocity_rms_m_per_s);
-  o.drift_time_constant_s = op.GetDouble("drift_time_constant_s", o.drift_time_constant_s);
-  o.visual_rate_hz = op.GetDouble("visual_rate_hz", o.visual_rate_hz);
-  o.visual_delay_s = op.GetDouble("visual_delay_s", o.visual_delay_s);
-  o.visual_gain_per_s = op.GetDouble("visual_gain_per_s", o.visual_gain_per_s);
-  o.lateral_perception_noise_m =
-      op.GetDouble("lateral_perception_noise_m", o.lateral_perception_noise_m);
-  o.depth_perception_noise_m = op.GetDouble("depth_perception_noise_m", o.depth_perception_noise_m);
-  o.aim_error_m = op.GetDouble("aim_error_m", o.aim_error_m);
-  o.Validate();
-
-  const core::Config control = cfg.Section("control");
-  auto& c = s.trial.control;
-  c.shelving = ReadFilter(control.Section("shelving"), fixtures::TremorFilterKind::kShelving);
-  const fixtures::TremorFilterConfig fixture_filter =
-      ReadFilter(control.Section("fixture_filter"), fixtures::TremorFilterKind::kLowPass);
+  trial.op.Validate();
+  auto& c = trial.control;
+  c.shelving = shelving;
   c.soft.filter = c.hard.filter = fixture_filter;
-  c.soft.lambda = control.GetDouble("soft_lambda", 0.2);
-  c.hard.lambda = control.GetDouble("hard_lambda", 0.0);
+  c.soft.lambda = soft_lambda;
+  c.hard.lambda = hard_lambda;
   for (auto* f : {&c.shelving, &c.soft.filter, &c.hard.filter}) f->sample_rate_hz = t.rate_hz;
   c.shelving.Validate();
   c.soft.Validate();
   c.hard.Validate();
-
-  const core::Config tasks = cfg.Section("tasks");
-  auto& k = s.tasks;
-  k.standoff_m = tasks.GetDouble("standoff_m", k.standoff_m);
-  k.hold_still_s = tasks.GetDouble("hold_still_s", k.hold_still_s);
-  k.circle_diameter_m = tasks.GetDouble("circle_diameter_m", k.circle_diameter_m);
-  k.circle_turns = static_cast<int>(tasks.GetInt("circle_turns", k.circle_turns));
-  k.circle_speed_m_per_s = tasks.GetDouble("circle_speed_m_per_s", k.circle_speed_m_per_s);
-  k.square_side_m = tasks.GetDouble("square_side_m", k.square_side_m);
-  k.wall_height_m = tasks.GetDouble("wall_height_m", k.wall_height_m);
-  k.reach_s = tasks.GetDouble("reach_s", k.reach_s);
-  k.corner_hold_s = tasks.GetDouble("corner_hold_s", k.corner_hold_s);
-  k.sphere_diameter_m = tasks.GetDouble("sphere_diameter_m", k.sphere_diameter_m);
-  k.vein_length_m = tasks.GetDouble("vein_length_m", k.vein_length_m);
-  k.vein_speed_m_per_s = tasks.GetDouble("vein_speed_m_per_s", k.vein_speed_m_per_s);
-  k.Validate();
-
-  const core::Config vein = cfg.Section("vein_fixture");
-  s.vein_samples = static_cast<int>(vein.GetInt("samples", s.vein_samples));
-  s.vein_sample_noise_m = vein.GetDouble("sample_noise_m", s.vein_sample_noise_m);
-  s.vein_fit.control_points = static_cast<int>(vein.GetInt("control_points", 12));
-  s.vein_fit.smoothness = vein.GetDouble("smoothness", 1e-3);
-  s.vein_fit.Validate();
-  if (s.vein_samples < s.vein_fit.control_points) {
-    vein.Fail("samples",
-              "must be >= control_points (" + std::to_string(s.vein_fit.control_points) + ")");
+  tasks.Validate();
+  vein_fit.Validate();
+  if (vein_samples < vein_fit.control_points) {
+    core::FailField("micron.vein_fixture.samples", ">= vein_fixture.control_points", vein_samples);
   }
-  const core::Config vision = cfg.Section("vision");
-  s.vision = vision.GetBool("enabled", s.vision);
-  s.vision_trials = static_cast<int>(vision.GetInt("trials", 0));
-  s.vision_all_conditions = vision.GetBool("all_conditions", s.vision_all_conditions);
-  if (s.vision_trials < 0 || s.vision_trials > 1000) vision.Fail("trials", "must be in [0, 1000]");
-  auto& v = s.vision_config;
-  v.camera_rate_hz = vision.GetDouble("camera_rate_hz", v.camera_rate_hz);
-  v.vein_rate_hz = vision.GetDouble("vein_rate_hz", v.vein_rate_hz);
-  v.vein_latency_s = vision.GetDouble("vein_latency_s", v.vein_latency_s);
-  v.record_duration_s = vision.GetDouble("record_duration_s", v.record_duration_s);
-  v.standoff_m = k.standoff_m;
-  v.Validate();
-  cfg.RejectUnknownKeys();
+  vision_config.standoff_m = tasks.standoff_m;
+  vision_config.Validate();
+}
+
+MicronStudyConfig LoadMicronStudy(core::Config& cfg) {
+  MicronStudyConfig s;
+  core::ReadSchema(cfg, s);
+  s.Finalize();
   return s;
+}
+
+MicronStudyConfig LoadMicronStudyFile(const std::string& path,
+                                      const std::vector<std::string>& overrides) {
+  core::Config cfg = core::Config::LoadFile(
+      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/micron.yaml" : path);
+  core::ApplySchemaOverrides(cfg, MicronStudyConfig{}, overrides);
+  return core::ReadConfig(cfg, LoadMicronStudy);
 }
 
 const std::map<std::string, std::array<double, 4>>& MicronPaperMaxUm() {

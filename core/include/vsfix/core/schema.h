@@ -18,6 +18,7 @@
 // Written here because yaml-cpp binds types, not named fields with ranges, and no Debian-packaged
 // library does the latter for plain structs.
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
@@ -73,6 +74,8 @@ inline constexpr bool kIsInteger = std::is_integral_v<T> && !std::is_same_v<T, b
 std::string ShortestNumber(double v);
 /// " in [a, b]" / " > 0", or "" for Finite().
 std::string RangeSuffix(const Bounds& b);
+/// "[1, 2, 3]"
+std::string ListText(const std::vector<double>& v);
 }  // namespace internal
 
 /// Reads the fields a configuration section has, checking each against its bounds; absent keys
@@ -104,6 +107,22 @@ class SchemaReader {
   }
   void Field(const char* key, bool& v, const char* doc = "");
   void Field(const char* key, std::string& v, const char* doc = "");
+  /// A fixed-size vector: a YAML list of exactly N numbers, each within `b`.
+  template <int N>
+  void Field(const char* key, Eigen::Matrix<double, N, 1>& v, const Bounds& b,
+             const char* doc = "") {
+    (void)doc;
+    if (!config_.Has(key)) return;
+    const std::vector<double> got = config_.GetDoubles(key);
+    bool ok = got.size() == static_cast<std::size_t>(N);
+    for (double x : got) ok = ok && b.Contains(x);
+    if (!ok) {
+      config_.Fail(key, "must be a list of " + std::to_string(N) + " numbers" +
+                            (internal::RangeSuffix(b).empty() ? "" : ", each") +
+                            internal::RangeSuffix(b) + ", got " + internal::ListText(got));
+    }
+    for (int i = 0; i < N; ++i) v[i] = got[static_cast<std::size_t>(i)];
+  }
   template <class E>
   void Field(const char* key, E& v, std::initializer_list<Choice<E>> choices,
              const char* doc = "") {
@@ -145,6 +164,14 @@ class SchemaChecker {
   }
   void Field(const char*, const bool&, const char* = "") {}
   void Field(const char*, const std::string&, const char* = "") {}
+  template <int N>
+  void Field(const char* key, const Eigen::Matrix<double, N, 1>& v, const Bounds& b,
+             const char* doc = "") {
+    (void)doc;
+    for (int i = 0; i < N; ++i) {
+      if (!b.Contains(v[i])) FailField(Path(key) + "[" + std::to_string(i) + "]", b.Text(), v[i]);
+    }
+  }
   template <class E>
   void Field(const char*, const E&, std::initializer_list<Choice<E>>, const char* = "") {}
   template <class F>
@@ -170,6 +197,12 @@ class SchemaLister {
   }
   void Field(const char* key, const bool& v, const char* doc = "");
   void Field(const char* key, const std::string& v, const char* doc = "");
+  template <int N>
+  void Field(const char* key, const Eigen::Matrix<double, N, 1>& v, const Bounds& b,
+             const char* doc = "") {
+    Add(key, std::to_string(N) + " numbers", b.Text(),
+        internal::ListText(std::vector<double>(v.data(), v.data() + N)), doc);
+  }
   template <class E>
   void Field(const char* key, const E& v, std::initializer_list<Choice<E>> choices,
              const char* doc = "") {

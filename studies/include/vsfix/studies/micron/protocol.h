@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "vsfix/core/config.h"
+#include "vsfix/core/schema.h"
 #include "vsfix/registration/bspline_fit.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
@@ -28,22 +29,118 @@ struct MicronStudyConfig {
   int trials = 7;
   std::uint64_t seed = 1;
   int threads = 2;
-  sim::MicronTrialConfig trial;
+  sim::MicronTrialConfig trial;  ///< trial.control is made from the four below by Finalize()
+  fixtures::TremorFilterConfig shelving{fixtures::TremorFilterKind::kShelving, 2.0, 0.2};
+  fixtures::TremorFilterConfig fixture_filter;  ///< F_T of eq. (4)/(5), soft and hard alike
+  double soft_lambda = 0.2;                     ///< 003: soft fixtures, lambda = 1/5
+  double hard_lambda = 0.0;                     ///< 003: hard fixtures
   sim::MicronTaskConfig tasks;
   int vein_samples = 40;
   double vein_sample_noise_m = 20e-6;
-  registration::BSplineFitConfig vein_fit;
+  registration::BSplineFitConfig vein_fit{3, 12, 1e-3};
   // The vein task again with the fixture from the vision path (task "vein_vision").
   bool vision = true;
   int vision_trials = 0;  // 0 = trials
   // Unaided and shelving do not use the fixture; false runs vein_vision for soft and hard only.
   bool vision_all_conditions = true;
   MicronVisionConfig vision_config;
+
+  /// The keys of scenarios/micron.yaml (core/schema.h).
+  template <class Archive>
+  void Serialize(Archive& a) {
+    a.Field("trials", trials, core::In(1, 1000), "per task and condition (003: seven)");
+    a.Field("seed", seed, core::NonNegative(), "trial i of every task and condition: seed + i");
+    a.Field("threads", threads, core::In(1, 64), "worker threads (results do not depend on it)");
+    a.Section("tool", [&](auto& c) {
+      auto& t = trial.tool;
+      c.Field("rate_hz", t.rate_hz, core::Positive(), "sensing and control rate (Hz)");
+      c.Field("range_m", t.range_m, core::Positive(), "tip travel relative to the handle (m)");
+      c.Field("sensor_noise_m", t.sensor_noise_m, core::NonNegative(),
+              "position sensor noise per axis, white (m)");
+      c.Field("latency_s", t.latency_s, core::In(0.0, 0.1), "position-controller latency (s)");
+      c.Field("actuator_time_constant_s", t.actuator_time_constant_s, core::Positive(),
+              "first-order actuator lag (s)");
+      c.Field("feedforward", t.feedforward, "Kalman velocity feedforward (003 II-C)");
+      c.Field("kalman_jerk_psd", t.kalman.jerk_psd, core::Positive(),
+              "jerk PSD of the Kalman model (m^2/s^5)");
+    });
+    a.Section("operator", [&](auto& c) {
+      auto& o = trial.op;
+      c.Field("tremor_rms_m", o.tremor_rms_m, core::NonNegative(), "tremor per axis (m RMS)");
+      c.Field("tremor_low_hz", o.tremor_low_hz, core::Positive(), "tremor band low edge (Hz)");
+      c.Field("tremor_high_hz", o.tremor_high_hz, core::Positive(), "tremor band high edge (Hz)");
+      c.Field("tremor_rolloff_hz", o.tremor_rolloff_hz, core::Positive(),
+              "limb low-pass above the tremor band (Hz)");
+      c.Field("drift_velocity_rms_m_per_s", o.drift_velocity_rms_m_per_s, core::NonNegative(),
+              "slow drift of the gross hand position (m/s RMS)");
+      c.Field("drift_time_constant_s", o.drift_time_constant_s, core::Positive(),
+              "correlation time of the drift (s)");
+      c.Field("visual_rate_hz", o.visual_rate_hz, core::Positive(), "camera / display rate (Hz)");
+      c.Field("visual_delay_s", o.visual_delay_s, core::NonNegative(),
+              "visuomotor reaction time (s)");
+      c.Field("visual_gain_per_s", o.visual_gain_per_s, core::NonNegative(),
+              "correction rate of a seen error (1/s)");
+      c.Field("lateral_perception_noise_m", o.lateral_perception_noise_m, core::NonNegative(),
+              "what one resolves in x-y through the microscope (m)");
+      c.Field("depth_perception_noise_m", o.depth_perception_noise_m, core::NonNegative(),
+              "depth judged through the microscope (m)");
+      c.Field("aim_error_m", o.aim_error_m, core::NonNegative(),
+              "first aim off by this per axis (m)");
+    });
+    a.Section("control", [&](auto& c) {
+      c.Section("shelving", [&](auto& f) { shelving.Serialize(f); });
+      c.Section("fixture_filter", [&](auto& f) { fixture_filter.Serialize(f); });
+      c.Field("soft_lambda", soft_lambda, core::In(0.0, 1.0), "soft fixtures (003: 1/5)");
+      c.Field("hard_lambda", hard_lambda, core::In(0.0, 1.0), "hard fixtures (003: 0)");
+    });
+    a.Section("tasks", [&](auto& c) {
+      c.Field("standoff_m", tasks.standoff_m, core::Positive(), "tip above the surface (m)");
+      c.Field("hold_still_s", tasks.hold_still_s, core::Positive(), "hold-still duration (s)");
+      c.Field("circle_diameter_m", tasks.circle_diameter_m, core::Positive(), "(m)");
+      c.Field("circle_turns", tasks.circle_turns, core::In(1, 100), "turns traced");
+      c.Field("circle_speed_m_per_s", tasks.circle_speed_m_per_s, core::Positive(), "(m/s)");
+      c.Field("square_side_m", tasks.square_side_m, core::Positive(), "move-and-hold square (m)");
+      c.Field("wall_height_m", tasks.wall_height_m, core::Positive(), "box walls (m)");
+      c.Field("reach_s", tasks.reach_s, core::Positive(), "time to reach a corner (s)");
+      c.Field("corner_hold_s", tasks.corner_hold_s, core::Positive(), "hold at a corner (s)");
+      c.Field("sphere_diameter_m", tasks.sphere_diameter_m, core::Positive(), "eye phantom (m)");
+      c.Field("vein_length_m", tasks.vein_length_m, core::Positive(), "(m)");
+      c.Field("vein_speed_m_per_s", tasks.vein_speed_m_per_s, core::Positive(), "(m/s)");
+    });
+    a.Section("vein_fixture", [&](auto& c) {
+      c.Field("samples", vein_samples, core::In(1, 100000),
+              "noisy samples of the true vein the B-spline is fitted to (>= control_points)");
+      c.Field("sample_noise_m", vein_sample_noise_m, core::NonNegative(), "(m)");
+      c.Field("control_points", vein_fit.control_points, core::In(2, 1000), "of the B-spline");
+      c.Field("smoothness", vein_fit.smoothness, core::NonNegative(), "second-difference penalty");
+    });
+    a.Section("vision", [&](auto& c) {
+      c.Field("enabled", vision, "run task vein_vision (the fixture from the stereo microscope)");
+      c.Field("camera_rate_hz", vision_config.camera_rate_hz, core::Positive(),
+              "video rate: tip tracking (Hz)");
+      c.Field("vein_rate_hz", vision_config.vein_rate_hz, core::Positive(),
+              "vein depth + spline rate (Hz, <= camera_rate_hz; 003: >= 2)");
+      c.Field("vein_latency_s", vision_config.vein_latency_s, core::NonNegative(),
+              "frame exposure -> new fixture in force (s)");
+      c.Field("trials", vision_trials, core::In(0, 1000), "per condition; 0 = `trials`");
+      c.Field("all_conditions", vision_all_conditions,
+              "also unaided and shelving (no fixture in their loop)");
+      c.Field("record_duration_s", vision_config.record_duration_s, core::NonNegative(),
+              "--record: frames after this trial time are not recorded (0 = all)");
+    });
+  }
+
+  /// Checks the ranges, hands the filters and lambdas to trial.control and the rates to the
+  /// filters, and checks every part. Throws core::InputError naming the field.
+  void Finalize();
 };
 
 /// Reads the study (every key optional over the defaults; unknown keys refused). Throws
 /// core::InputError `FILE:LINE: KEY ...`.
 MicronStudyConfig LoadMicronStudy(core::Config& cfg);
+/// scenarios/micron.yaml (or `path`) with `overrides` (--set) applied: any schema key may be set.
+MicronStudyConfig LoadMicronStudyFile(const std::string& path,
+                                      const std::vector<std::string>& overrides);
 
 /// 003 Table I: mean of the 3D max error over seven trials (um) per task, in the order unaided,
 /// shelving, soft, hard (vein_gt and vein_vision are compared with the vein row).
