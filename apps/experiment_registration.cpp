@@ -21,10 +21,7 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options) {
   const std::string file = options.scenario.empty()
                                ? std::string(VSFIX_SCENARIOS_DIR) + "/registration.yaml"
                                : options.scenario;
-  core::Config cfg = core::Config::LoadFile(file);
-  cfg.ApplyOverrides(options.overrides);
-  const RegistrationStudyConfig s =
-      core::ReadConfig(cfg, [&](core::Config& c) { return LoadRegistrationStudy(c, file); });
+  const RegistrationStudyConfig s = LoadRegistrationStudyFile(file, options.overrides);
   const RegistrationStudy study = RunRegistrationStudy(s, file);
   const std::size_t windows = study.windows;
   const auto& errors = study.methods;

@@ -8,8 +8,10 @@
 #include "commands.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/schema.h"
+#include "vsfix/perception/stereo.h"
 #include "vsfix/studies/cubesat/graph.h"
 #include "vsfix/studies/micron/protocol.h"
+#include "vsfix/studies/registration/drift_study.h"
 
 namespace vsfix::apps {
 
@@ -19,9 +21,13 @@ int RunKeys(const KeysOptions& options) {
     keys = core::ListSchema(studies::LoadCubesatScenarioFile(options.scenario, options.set));
   } else if (options.study == "micron") {
     keys = core::ListSchema(studies::LoadMicronStudyFile(options.scenario, options.set));
+  } else if (options.study == "registration") {
+    keys = core::ListSchema(studies::LoadRegistrationStudyFile(options.scenario, options.set));
+  } else if (options.study == "stereo") {
+    keys = core::ListSchema(perception::StereoMatcherConfig{}, "stereo");
   } else {
     throw core::InputError("keys: unknown study '" + options.study +
-                           "' (expected cubesat or micron)");
+                           "' (expected cubesat, micron, registration or stereo)");
   }
   if (options.markdown) {
     std::cout << core::SchemaMarkdown(keys);

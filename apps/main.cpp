@@ -105,8 +105,10 @@ int main(int argc, char** argv) {
   KeysOptions keys;
   auto* keys_cmd = app.add_subcommand(
       "keys", "List a study's scenario keys: type, range, value and meaning (from its schema)");
-  keys_cmd->add_option("STUDY", keys.study, "study (cubesat, micron)")
-      ->check(CLI::IsMember({"cubesat", "micron"}));
+  keys_cmd
+      ->add_option("STUDY", keys.study,
+                   "cubesat, micron, registration, or stereo (eval stereo's matcher)")
+      ->check(CLI::IsMember({"cubesat", "micron", "registration", "stereo"}));
   keys_cmd->add_option("--scenario", keys.scenario, "scenario YAML (default: the study's)");
   keys_cmd->add_option("--set", keys.set, "override a scenario value: key.path=value (repeatable)");
   keys_cmd->add_flag("--markdown", keys.markdown, "print a Markdown table (as in docs/)");

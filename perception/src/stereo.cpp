@@ -196,34 +196,8 @@ StereoPostFilter ParseStereoPostFilter(const std::string& text, const std::strin
 StereoMatcherConfig ReadStereoMatcherConfig(const core::Config& section,
                                             const StereoMatcherConfig& defaults) {
   StereoMatcherConfig c = defaults;
-  const auto get_int = [&](const char* key, int fallback) {
-    const std::int64_t v = section.GetInt(key, fallback);
-    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) {
-      section.Fail(key, "is out of range, got " + std::to_string(v));
-    }
-    return static_cast<int>(v);
-  };
-  c.min_disparity = get_int("min_disparity", c.min_disparity);
-  c.num_disparities = get_int("num_disparities", c.num_disparities);
-  c.block_size = get_int("block_size", c.block_size);
-  c.p1 = get_int("p1", c.p1);
-  c.p2 = get_int("p2", c.p2);
-  c.uniqueness_ratio = get_int("uniqueness_ratio", c.uniqueness_ratio);
-  c.speckle_window_size = get_int("speckle_window_size", c.speckle_window_size);
-  c.speckle_range = get_int("speckle_range", c.speckle_range);
-  c.disp12_max_diff = get_int("disp12_max_diff", c.disp12_max_diff);
-  c.pre_filter_cap = get_int("pre_filter_cap", c.pre_filter_cap);
-  if (section.Has("mode")) {
-    c.mode = ParseStereoMode(section.GetString("mode"), section.Where("mode"));
-  }
-  if (section.Has("post_filter")) {
-    c.post_filter =
-        ParseStereoPostFilter(section.GetString("post_filter"), section.Where("post_filter"));
-  }
-  c.wls_lambda = section.GetDouble("wls_lambda", c.wls_lambda);
-  c.wls_sigma = section.GetDouble("wls_sigma", c.wls_sigma);
-  c.fill_invalid = section.GetBool("fill_invalid", c.fill_invalid);
-  c.extend_left_border = section.GetBool("extend_left_border", c.extend_left_border);
+  core::SchemaReader reader(section);
+  c.Serialize(reader);
   c.Validate();
   return c;
 }

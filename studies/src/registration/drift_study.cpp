@@ -15,96 +15,44 @@ namespace {
 
 using registration::CameraMatrix;
 
-Eigen::Vector2d Get2(const core::Config& c, const std::string& key) {
-  const std::vector<double> v = c.GetDoubles(key);
-  if (v.size() != 2) c.Fail(key, "must have 2 numbers, got " + std::to_string(v.size()));
-  return {v[0], v[1]};
-}
-Eigen::Vector3d Get3(const core::Config& c, const std::string& key) {
-  const std::vector<double> v = c.GetDoubles(key);
-  if (v.size() != 3) c.Fail(key, "must have 3 numbers, got " + std::to_string(v.size()));
-  return {v[0], v[1], v[2]};
-}
-double GetPositive(const core::Config& c, const std::string& key) {
-  const double v = c.GetDouble(key);
-  if (!(v > 0.0) || !std::isfinite(v)) {
-    std::ostringstream s;
-    s << "must be > 0, got " << v;
-    c.Fail(key, s.str());
-  }
-  return v;
-}
-registration::RobustLoss GetLoss(const core::Config& c, const std::string& key) {
-  const std::string name = c.GetString(key);
-  if (name == "none") return registration::RobustLoss::kNone;
-  if (name == "huber") return registration::RobustLoss::kHuber;
-  if (name == "cauchy") return registration::RobustLoss::kCauchy;
-  c.Fail(key, "must be none, huber or cauchy, got '" + name + "'");
-}
-
 }  // namespace
 
-RegistrationStudyConfig LoadRegistrationStudy(const core::Config& cfg, const std::string& file) {
-  RegistrationStudyConfig s;
-  const std::int64_t seed = cfg.GetInt("seed");
-  if (seed < 0) cfg.Fail("seed", "must be >= 0");
-  s.seed = static_cast<unsigned>(seed);
-  s.duration_s = GetPositive(cfg, "duration_s");
-  s.rate_hz = GetPositive(cfg, "rate_hz");
-  s.calibration_s = GetPositive(cfg, "calibration_s");
-  if (s.calibration_s >= s.duration_s) cfg.Fail("calibration_s", "must be < duration_s");
-  s.report_window_s = GetPositive(cfg, "report_window_s");
-  s.pixel_noise_px = cfg.GetDoubleIn("pixel_noise_px", 0.0, 100.0, 0.3);
-  s.tracker_noise_m = cfg.GetDoubleIn("tracker_noise_m", 0.0, 0.01, 5e-6);
-
-  const core::Config cam = cfg.Section("camera");
-  const core::Config drift = cfg.Section("drift");
-  const core::Config tip = cfg.Section("tip");
-  s.tip.centre_W = Get3(tip, "centre_m");
-  s.tip.half_extent_m = Get3(tip, "half_extent_m");
-  s.tip.period_s = Get3(tip, "period_s");
-  s.tip.phase_rad = Get3(tip, "phase_rad");
-  if (!(s.tip.period_s.minCoeff() > 0.0)) tip.Fail("period_s", "must be > 0");
-  const double distance_m = GetPositive(cam, "distance_m");
-  const double half_angle =
-      cam.GetDoubleIn("stereo_half_angle_deg", 0.5, 45.0, 6.0) * std::numbers::pi / 180.0;
+void RegistrationStudyConfig::Finalize() {
+  core::CheckSchema(*this, "registration");
+  if (calibration_s >= duration_s) {
+    core::FailField("registration.calibration_s", "< duration_s", calibration_s);
+  }
+  const double half_angle = stereo_half_angle_deg * std::numbers::pi / 180.0;
   for (int k = 0; k < 2; ++k) {
-    registration::DriftingCamera& c = s.cameras[k];
-    c.f_px = GetPositive(cam, "f_px");
-    c.c_px = Get2(cam, "c_px");
-    c.k1 = cam.GetDoubleIn("k1", -1.0, 1.0, 0.0);
-    c.f_scale_per_s = drift.GetDoubleIn("f_scale_per_s", -0.1, 0.1, 0.0);
-    c.c_shift_px_per_s = Get2(drift, "c_shift_px_per_s");
+    registration::DriftingCamera& c = cameras[static_cast<std::size_t>(k)];
+    c.f_px = f_px;
+    c.c_px = c_px;
+    c.k1 = k1;
+    c.f_scale_per_s = f_scale_per_s;
+    c.c_shift_px_per_s = c_shift_px_per_s;
     const double a = (k == 0 ? -1.0 : 1.0) * half_angle;
     const Eigen::Vector3d eye =
-        s.tip.centre_W + distance_m * Eigen::Vector3d(std::sin(a), 0.0, std::cos(a));
-    c.X_WC = registration::LookAt(eye, s.tip.centre_W, Eigen::Vector3d::UnitY());
+        tip.centre_W + distance_m * Eigen::Vector3d(std::sin(a), 0.0, std::cos(a));
+    c.X_WC = registration::LookAt(eye, tip.centre_W, Eigen::Vector3d::UnitY());
   }
+  dlt.Validate();
+  registration::LmsConfig lms;
+  lms.eta = lms_eta;
+  lms.Validate();
+  ceres.Validate();
+}
 
-  const core::Config dlt = cfg.Section("dlt");
-  s.dlt.refine = dlt.GetBool("refine");
-  s.dlt.loss = GetLoss(dlt, "loss");
-  s.dlt.loss_scale_px = GetPositive(dlt, "loss_scale_px");
-  s.lms_eta = cfg.Section("lms").GetDouble("eta");
-  const core::Config ceres = cfg.Section("ceres");
-  s.ceres.window_length = static_cast<int>(ceres.GetInt("window_length"));
-  s.ceres.loss = GetLoss(ceres, "loss");
-  s.ceres.loss_scale_px = ceres.GetDouble("loss_scale_px");
-  s.ceres.forgetting_factor_per_s = ceres.GetDouble("forgetting_factor_per_s");
-  s.ceres.resolve_every = static_cast<int>(ceres.GetInt("resolve_every"));
-  s.ceres.min_samples = static_cast<int>(ceres.GetInt("min_samples"));
-  s.ceres.max_iterations = static_cast<int>(ceres.GetInt("max_iterations"));
-  cfg.RejectUnknownKeys();
-  try {
-    s.dlt.Validate();
-    registration::LmsConfig lms;
-    lms.eta = s.lms_eta;
-    lms.Validate();
-    s.ceres.Validate();
-  } catch (const core::InputError& e) {
-    throw core::InputError(file + ": " + e.what());
-  }
-  return s;
+RegistrationStudyConfig LoadRegistrationStudyFile(const std::string& path,
+                                                  const std::vector<std::string>& overrides) {
+  core::Config cfg = core::Config::LoadFile(
+      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/registration.yaml" : path);
+  core::ApplySchemaOverrides(cfg, RegistrationStudyConfig{}, overrides);
+  return core::ReadConfig(cfg, [](core::Config& c) {
+    RegistrationStudyConfig s;
+    core::ReadSchema(c, s);
+    s.Finalize();
+    return s;
+  });
 }
 
 namespace {

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "vsfix/core/config.h"
+#include "vsfix/core/schema.h"
 
 namespace vsfix::perception {
 
@@ -95,6 +96,40 @@ struct StereoMatcherConfig {
   /// the left by that many replicated columns, so those columns are matched over the disparities
   /// that stay inside the right image; costs (width + range) / width of the matching time.
   bool extend_left_border = true;
+
+  /// The keys of `vsfix eval stereo --set stereo.KEY=V` and of a `stereo:` section (core/schema.h).
+  template <class Archive>
+  void Serialize(Archive& a) {
+    a.Field("min_disparity", min_disparity, core::In(-16384, 16384), "smallest disparity (px)");
+    a.Field("num_disparities", num_disparities, core::In(16, 16384),
+            "disparity range searched (px, a multiple of 16)");
+    a.Field("block_size", block_size, core::In(1, 255), "matched block (px, odd)");
+    a.Field("p1", p1, core::NonNegative(), "SGM penalty P1 (0 = 8 cn block_size^2)");
+    a.Field("p2", p2, core::NonNegative(), "SGM penalty P2 (0 = 32 cn block_size^2; > p1)");
+    a.Field("uniqueness_ratio", uniqueness_ratio, core::In(0, 100),
+            "margin of the best cost over the second best (%)");
+    a.Field("speckle_window_size", speckle_window_size, core::NonNegative(),
+            "speckle filter window (0 = off)");
+    a.Field("speckle_range", speckle_range, core::NonNegative(),
+            "disparity variation within a speckle (px)");
+    a.Field("disp12_max_diff", disp12_max_diff, core::In(-1, 16384),
+            "left-right check tolerance (px; -1 = no check)");
+    a.Field("pre_filter_cap", pre_filter_cap, core::In(1, 63), "x-derivative prefilter clip");
+    a.Field("mode", mode,
+            {{"sgbm", StereoMode::kSgbm},
+             {"hh", StereoMode::kHh},
+             {"3way", StereoMode::kSgbm3Way},
+             {"hh4", StereoMode::kHh4}},
+            "cv::StereoSGBM variant");
+    a.Field("post_filter", post_filter,
+            {{"none", StereoPostFilter::kNone}, {"wls", StereoPostFilter::kWls}},
+            "WLS filtering of the disparity (ximgproc)");
+    a.Field("wls_lambda", wls_lambda, core::Positive(), "WLS smoothness weight");
+    a.Field("wls_sigma", wls_sigma, core::Positive(), "WLS colour sensitivity");
+    a.Field("fill_invalid", fill_invalid, "interpolate invalid patches");
+    a.Field("extend_left_border", extend_left_border,
+            "match the left columns StereoSGBM leaves out (replicated border)");
+  }
 
   /// Throws core::InputError naming the field, e.g.
   /// `stereo.num_disparities must be a positive multiple of 16, got 20`.
