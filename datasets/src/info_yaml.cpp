@@ -17,8 +17,8 @@ namespace vsfix::datasets::internal {
 namespace {
 
 // The keys of format v1, in the order the writer emits them.
-constexpr std::array kTopKeys = {"format_version", "name",    "scenario", "condition",
-                                 "seed",           "cameras", "rates_hz", "objects"};
+constexpr std::array kTopKeys = {"format_version", "name",     "scenario", "condition", "tool_frame",
+                                 "seed",           "cameras",  "rates_hz", "objects"};
 constexpr std::array kTopRequired = {"format_version", "name", "cameras"};
 constexpr std::array kCameraKeys = {"name",       "width_px", "height_px", "K",
                                     "distortion", "stereo",   "X_LR",      "X_TC"};
@@ -370,6 +370,9 @@ ParsedInfo ParseInfoYaml(const std::string& text, FileProblems& problems) {
   if (root["condition"]) {
     if (auto s = r.String(root["condition"], "condition")) info.condition = *s;
   }
+  if (root["tool_frame"]) {
+    if (auto s = r.String(root["tool_frame"], "tool_frame")) info.tool_frame = *s;
+  }
   if (root["seed"] && !root["seed"].IsNull()) {
     const YAML::Node& seed = root["seed"];
     if (seed.IsScalar() && ParseUint64(seed.Scalar())) {
@@ -425,6 +428,9 @@ std::string EmitInfoYaml(const DatasetInfo& info) {
   out << YAML::Key << "name" << YAML::Value << info.name;
   out << YAML::Key << "scenario" << YAML::Value << info.scenario;
   if (!info.condition.empty()) out << YAML::Key << "condition" << YAML::Value << info.condition;
+  if (!info.tool_frame.empty()) {
+    out << YAML::Key << "tool_frame" << YAML::Value << info.tool_frame;
+  }
   out << YAML::Key << "seed" << YAML::Value << std::to_string(info.seed);
   out << YAML::Key << "cameras" << YAML::Value << YAML::BeginSeq;
   for (const CameraInfo& cam : info.cameras) {

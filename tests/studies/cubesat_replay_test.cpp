@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 
+#include "vsfix/core/error.h"
 #include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/studies/cubesat/replay.h"
@@ -24,18 +25,21 @@ struct Recorded {
   std::unique_ptr<datasets::Dataset> dataset;
 };
 
-Recorded RecordTrial(CubesatCondition condition, const char* perturbation, const char* name) {
+Recorded RecordTrial(CubesatCondition condition, const char* perturbation, const char* name,
+                     double timeout_s = 30.0, const char* tool_frame = nullptr) {
   CubesatScenario s;
   s.condition = condition;
   s.perturbation = perturbation;
-  s.loop.timeout_s = 30.0;
+  s.loop.timeout_s = timeout_s;
   s.Finalize();
   const fs::path dir = fs::path(VSFIX_TEST_TMP) / "cubesat_replay" / name;
   fs::remove_all(dir);
   fs::create_directories(dir.parent_path());
   Recorded r;
   {
-    datasets::DatasetWriter writer(dir, CubesatDatasetInfo(s));
+    datasets::DatasetInfo info = CubesatDatasetInfo(s);
+    if (tool_frame) info.tool_frame = tool_frame;
+    datasets::DatasetWriter writer(dir, info);
     r.run = RunCubesatTrial(s, &writer);
     writer.Close();
   }
@@ -118,6 +122,46 @@ TEST(CubesatReplay, ReplaysTheFixtureOfTheRecordedCondition) {
   double min_beta_vc = 1.0;
   for (const auto& row : rv.wrench_rows) min_beta_vc = std::min(min_beta_vc, row[1]);
   EXPECT_LT(min_beta_vc, 0.5) << "vision_corrected hands over to the VS fixture";
+}
+
+// One convention in the recording: the robot's tool pose (robot.csv), the camera on the tool
+// (dataset.yaml X_TC) and the ground truth in the camera compose to the ground truth in the world.
+TEST(CubesatReplay, RecordingHoldsOneFrameConvention) {
+  const Recorded rec = RecordTrial(CubesatCondition::kVisionCorrected, "front", "frames", 1.0);
+  const datasets::Dataset& ds = *rec.dataset;
+  EXPECT_EQ(ds.info().tool_frame, "insertion");
+  const core::Isometry3d X_TC = *ds.info().cameras[0].X_TC;
+  std::map<std::int64_t, core::Isometry3d> X_WT, X_WB;
+  for (const auto& r : ds.robot()) X_WT[r.stamp.ns] = r.X_WT;
+  for (const auto& g : ds.ground_truth()) {
+    if (g.object == "target" && g.frame == "world") X_WB[g.stamp.ns] = g.X_FO;
+  }
+  int compared = 0;
+  for (const auto& g : ds.ground_truth()) {
+    if (g.object != "target" || g.frame != "left") continue;
+    ASSERT_TRUE(X_WT.count(g.stamp.ns) && X_WB.count(g.stamp.ns));
+    const core::Isometry3d X_WB_composed = X_WT[g.stamp.ns] * X_TC * g.X_FO;
+    EXPECT_LT((X_WB_composed.translation() - X_WB[g.stamp.ns].translation()).norm(), 1e-9);
+    EXPECT_LT((X_WB_composed.linear() - X_WB[g.stamp.ns].linear()).norm(), 1e-9);
+    // The insertion convention: the tool's z and the target's z both point along the insertion
+    // (the trial starts lined up to within its yaw, so they are parallel, not opposite).
+    EXPECT_GT(X_WT[g.stamp.ns].linear().col(2).dot(X_WB[g.stamp.ns].linear().col(2)), 0.99);
+    ++compared;
+  }
+  EXPECT_GT(compared, 20);
+}
+
+TEST(CubesatReplay, RefusesARecordingThatDoesNotNameItsToolFrame) {
+  const Recorded old = RecordTrial(CubesatCondition::kVisionCorrected, "centre", "old_frames", 0.2,
+                                   "");
+  try {
+    ReplayCubesat(*old.dataset, "old_frames", Tuning());
+    FAIL() << "expected InputError";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("old_frames/dataset.yaml: tool_frame is missing"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

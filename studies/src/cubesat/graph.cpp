@@ -77,9 +77,11 @@ class WorldNode final : public core::Node {
   void Process(const core::TickContext& ctx) override {
     if (done_) return;
     const sim::WorldSensors& ws = world_.sensors();
+    // Published in the insertion convention (T' = T F); the twist is of T's origin in W axes,
+    // the same for T'.
     core::RobotState rs;
     rs.stamp = ctx.now;
-    rs.X_WT = ws.X_WT;
+    rs.X_WT = ws.X_WT * FlipX();
     rs.V_WT_W.head<3>() = ws.X_WT.linear() * ws.V_WT_T.head<3>();
     rs.V_WT_W.tail<3>() = ws.X_WT.linear() * ws.V_WT_T.tail<3>();
     robot_state.Send(rs);
@@ -132,8 +134,10 @@ class ControllerNode final : public core::Node {
     const sim::WorldSensors& ws = sensors.value().sensors;
     if (last_stamp_ == kNever) controller_.Reset(ws);  // anchored at the world's start
     last_stamp_ = sensors.value().stamp;
-    const core::Vector6d w_VF_T =
-        fixture.has_value() ? fixture.value().w_T : core::Vector6d::Zero().eval();
+    // The fixture's wrench on T' to the simulator's T (X_TT' = F).
+    const core::Vector6d w_VF_T = fixture.has_value()
+                                      ? core::TransformWrench(FlipX(), fixture.value().w_Tp)
+                                      : core::Vector6d::Zero().eval();
     command.Send({ctx.now, controller_.Update(ws, w_VF_T)});
   }
 
@@ -169,7 +173,7 @@ class TrialLogNode final : public core::Node {
     const WorldStatus& w = world.value();
     const core::TargetPose none;
     const core::TargetPose& t = target.has_value() ? target.value() : none;
-    const Eigen::Vector3d f_W = robot_state.value().X_WT.linear() * c.w_T.tail<3>();
+    const Eigen::Vector3d f_W = robot_state.value().X_WT.linear() * c.w_Tp.tail<3>();
     const bool handover = (c.beta_pb > 0.0 && c.beta_pb < 1.0) || c.beta_pb != last_beta_;
     if (tick_ > 0 && handover) max_step_n_ = std::max(max_step_n_, (f_W - last_f_W_).norm());
     last_f_W_ = f_W;
@@ -422,6 +426,10 @@ void CubesatScenario::Finalize() {
   loop.arm.X_TC = X_TS0 * F * scene.X_CS_nominal.inverse();
   scene.X_TC = loop.arm.X_TC;
   loop.arm.X_TS = loop.arm.X_TC * sim::ApplyInHandOffset(scene.X_CS_nominal, in_hand) * F;
+  // The simulator's frames in the insertion convention (the one place, with the world and
+  // controller nodes, where the two meet).
+  X_TpC = F * loop.arm.X_TC;
+  X_WBp_twin = loop.X_WB_twin * F;
   loop.Validate();
 }
 
@@ -445,19 +453,20 @@ datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& s) {
   info.name = std::string("cubesat-") + ToString(s.condition) + "-" + s.perturbation;
   info.scenario = "cubesat";
   info.condition = ToString(s.condition);
+  info.tool_frame = "insertion";
   info.seed = s.seed;
   datasets::CameraInfo cam;
   cam.name = "left";
   cam.width_px = s.scene.camera.width_px;
   cam.height_px = s.scene.camera.height_px;
   cam.K = s.scene.camera.K();
-  cam.X_TC = s.loop.arm.X_TC;
+  cam.X_TC = s.X_TpC;  // on T', the tool frame robot.csv holds
   info.cameras.push_back(cam);
   info.rates_hz["camera"] = s.camera_rate_hz;
   info.rates_hz["robot"] = s.loop.rate_hz;
   datasets::ObjectInfo target;
   target.name = "target";
-  target.X_WO_nominal = s.loop.X_WB_twin * FlipX();
+  target.X_WO_nominal = s.X_WBp_twin;
   target.params["width_m"] = s.scene.connector_width_m;
   target.params["height_m"] = s.scene.connector_height_m;
   target.params["corner_radius_m"] = s.scene.connector_corner_radius_m;

@@ -7,24 +7,23 @@
 
 namespace vsfix::studies::internal {
 
-CubesatFixture::CubesatFixture(const CubesatScenario& s, const Isometry3d& X_WT_start)
+CubesatFixture::CubesatFixture(const CubesatScenario& s, const Isometry3d& X_WTp_start)
     : condition_(s.condition),
       connector_w_m_(s.scene.connector_width_m),
       connector_h_m_(s.scene.connector_height_m),
-      X_TC_(s.loop.arm.X_TC) {
-  const Isometry3d F = FlipX();
-  X_TpSp_nominal_ = F * X_TC_ * s.scene.X_CS_nominal;
+      X_TpC_(s.X_TpC) {
+  X_TpSp_nominal_ = X_TpC_ * s.scene.X_CS_nominal;
   // The trajectory fixture from the start to the digital twin's plugging pose (with the designed
   // in-hand offset; 000 section IV-A).
   fixtures::TrajectoryFixtureConfig tc = s.trajectory;
-  tc.X_WT_start = X_WT_start * F;
-  tc.X_WG = s.loop.X_WB_twin * F * X_TpSp_nominal_.inverse();
+  tc.X_WT_start = X_WTp_start;
+  tc.X_WG = s.X_WBp_twin * X_TpSp_nominal_.inverse();
   fixture_.emplace(tc, s.visual_servoing, s.arbitrator);
   if (condition_ == CubesatCondition::kVispServo) {
     // Same spring as the VS fixture at the feature level: D * lambda = stiffness.
     servo::VispServoFixtureConfig vc;
     vc.K = s.scene.camera.K();
-    vc.X_TC = F * X_TC_;  // C on T'
+    vc.X_TC = X_TpC_;  // C on T'
     vc.damping_n_s_per_m = s.visual_servoing.stiffness_n_per_m / vc.gain_per_s;
     vc.rotational_damping_nm_s_per_rad =
         s.visual_servoing.rotational_stiffness_nm_per_rad / vc.gain_per_s;
@@ -33,11 +32,9 @@ CubesatFixture::CubesatFixture(const CubesatScenario& s, const Isometry3d& X_WT_
   }
 }
 
-FixtureCommand CubesatFixture::Update(Stamp stamp, const Isometry3d& X_WT,
+FixtureCommand CubesatFixture::Update(Stamp stamp, const Isometry3d& X_WTp,
                                       const core::Vector6d& V_WT_W, const Isometry3d& X_TpSp,
                                       const core::TargetPose& target) {
-  const Isometry3d F = FlipX();
-  const Isometry3d X_WTp = X_WT * F;
   core::Vector6d w_Tp = core::Vector6d::Zero();
   FixtureCommand c;
   c.stamp = stamp;
@@ -59,7 +56,7 @@ FixtureCommand CubesatFixture::Update(Stamp stamp, const Isometry3d& X_WT,
     w_Tp = out.w_T;
     if (condition_ == CubesatCondition::kRotational) w_Tp.tail<3>().setZero();
   }
-  c.w_T = core::TransformWrench(F, w_Tp);  // T' -> T (X_TT' = F)
+  c.w_Tp = w_Tp;
   return c;
 }
 

@@ -5,9 +5,7 @@
 // camera, recorder around them) and the replay (replay.cpp: dataset sources around them) run the
 // same detector, localiser, rate transitions and fixture node.
 //
-// Frames: the loop (sim/cubesat_world.h) uses T, S with T's axes and B with z out of the backplane;
-// perception, the renderer and the fixtures use the insertion convention, written with a prime:
-// T' = T F, S' = S F, B' = B F with F = RotX(pi) (FlipX()).
+// Frames: all in the insertion convention (T', S', B'; see graph.h): robot states carry X_WT'.
 
 #include <cstdint>
 #include <limits>
@@ -66,7 +64,7 @@ struct FrameTruth {
 /// The fixture wrench of one control tick, in T (the loop's convention).
 struct FixtureCommand {
   Stamp stamp;
-  core::Vector6d w_T = core::Vector6d::Zero();  ///< [torque; force] on the tool
+  core::Vector6d w_Tp = core::Vector6d::Zero();  ///< [torque; force] on the tool, about T' (T' axes)
   double beta_pb = 1.0;  ///< translation weight of the trajectory fixture (1 - beta_VS)
   double d_m = 0.0;      ///< approach distance of eq. (8) (0 without a target)
 };
@@ -79,19 +77,19 @@ class CubesatFixture {
  public:
   CubesatFixture(const CubesatFixture&) = delete;  // fixture_ points into visp_
   CubesatFixture& operator=(const CubesatFixture&) = delete;
-  /// `X_WT_start`: the tool's start pose (T, loop convention); the trajectory leads from it to
-  /// the digital twin's plugging pose with the designed in-hand offset (000 section IV-A).
-  CubesatFixture(const CubesatScenario& s, const Isometry3d& X_WT_start);
-  /// X_WT, V_WT_W: the tool (T, loop convention); X_TpSp: the in-hand offset as perception knows
-  /// it (S' in T'); target: the (low-passed) target B' in W.
-  FixtureCommand Update(Stamp stamp, const Isometry3d& X_WT, const core::Vector6d& V_WT_W,
+  /// `X_WTp_start`: the tool's start pose (T'); the trajectory leads from it to the digital
+  /// twin's plugging pose with the designed in-hand offset (000 section IV-A).
+  CubesatFixture(const CubesatScenario& s, const Isometry3d& X_WTp_start);
+  /// X_WTp, V_WT_W: the tool (T', as robot states carry it); X_TpSp: the in-hand offset as
+  /// perception knows it (S' in T'); target: the (low-passed) target B' in W. The wrench is on T'.
+  FixtureCommand Update(Stamp stamp, const Isometry3d& X_WTp, const core::Vector6d& V_WT_W,
                         const Isometry3d& X_TpSp, const core::TargetPose& target);
   const Isometry3d& X_TpSp_nominal() const { return X_TpSp_nominal_; }
 
  private:
   CubesatCondition condition_;
   double connector_w_m_, connector_h_m_;
-  Isometry3d X_TC_;
+  Isometry3d X_TpC_;  ///< the camera on T'
   Isometry3d X_TpSp_nominal_;
   std::optional<fixtures::MultiModalFixture> fixture_;
   std::optional<servo::VispServoLeg> visp_;  ///< the VS leg of visp_servo (fixture_ points to it)
@@ -108,8 +106,8 @@ class DetectorNode final : public core::Node {
         detector_(s.detector),
         model_(SubsystemModelOf(s.scene)),
         K_(s.scene.camera.K()),
-        X_TC_(s.loop.arm.X_TC),
-        X_WBp_twin_(s.loop.X_WB_twin * FlipX()) {
+        X_TpC_(s.X_TpC),
+        X_WBp_twin_(s.X_WBp_twin) {
     RunOnInput(image);
     SetModelledLatency(core::DurationFromSeconds(s.latency_min_s),
                        core::DurationFromSeconds(s.latency_max_s), s.seed * 7919 + 3);
@@ -123,7 +121,7 @@ class DetectorNode final : public core::Node {
         InHandEstimate e;
         e.stamp = f.stamp;
         e.found = true;
-        e.X_TpSp = FlipX() * X_TC_ * g.X_CS;
+        e.X_TpSp = X_TpC_ * g.X_CS;
         in_hand.Send(e);
       }
     }
@@ -133,7 +131,7 @@ class DetectorNode final : public core::Node {
     ctx.stamp = f.stamp;
     ctx.frame_index = f.index;
     if (robot_state.has_value()) {
-      ctx.X_CB_expected = (robot_state.value().X_WT * X_TC_).inverse() * X_WBp_twin_;
+      ctx.X_CB_expected = (robot_state.value().X_WT * X_TpC_).inverse() * X_WBp_twin_;
     }
     ConnectorMeasurement m;
     m.stamp = f.stamp;
@@ -151,7 +149,7 @@ class DetectorNode final : public core::Node {
   perception::ConnectorDetector detector_;
   perception::SubsystemModel model_;
   Eigen::Matrix3d K_;
-  Isometry3d X_TC_;
+  Isometry3d X_TpC_;  ///< the camera on T'
   Isometry3d X_WBp_twin_;
   bool subsystem_found_ = false;
 };
@@ -166,8 +164,8 @@ class LocaliserNode final : public core::Node {
         target(DeclareOutput<core::TargetPose>("target")),
         buffer_(1000),
         tracker_(s.tracker),
-        X_TC_(s.loop.arm.X_TC),
-        X_WBp_twin_(s.loop.X_WB_twin * FlipX()),
+        X_TpC_(s.X_TpC),
+        X_WBp_twin_(s.X_WBp_twin),
         compensate_(s.latency_compensation) {
     RunOnInput(robot_state);
     latencies_.reserve(4096);
@@ -182,7 +180,7 @@ class LocaliserNode final : public core::Node {
     // the detection arrived).
     std::optional<Isometry3d> X_WT = compensate_ ? buffer_.PoseAt(m.stamp) : std::nullopt;
     if (!X_WT) X_WT = robot_state.value().X_WT;
-    const Isometry3d X_WC = *X_WT * X_TC_;
+    const Isometry3d X_WC = *X_WT * X_TpC_;
     const perception::TrackedConnector tc = tracker_.Update(m.detection, X_WBp_twin_, X_WC);
     if (m.detection.status == core::DetectionStatus::kOk) {
       ++detections_ok_;
@@ -220,7 +218,7 @@ class LocaliserNode final : public core::Node {
  private:
   servo::RobotStateBuffer buffer_;
   perception::ConnectorTracker tracker_;
-  Isometry3d X_TC_;
+  Isometry3d X_TpC_;  ///< the camera on T'
   Isometry3d X_WBp_twin_;
   bool compensate_;
   std::int64_t last_index_ = -1;
@@ -268,7 +266,7 @@ class FixtureNode final : public core::Node {
         status_.stamp = rs.stamp;
         status_.beta_pb = c.beta_pb;
         status_.d_m = c.d_m;
-        status_.force_n = c.w_T.tail<3>().norm();
+        status_.force_n = c.w_Tp.tail<3>().norm();
         status_.target_valid = t.valid;
       }
     }

@@ -193,10 +193,10 @@ class WrenchLogNode final : public core::Node {
   }
   void Process(const core::TickContext&) override {
     const FixtureCommand& c = command.value();
-    max_force_n_ = std::max(max_force_n_, c.w_T.tail<3>().norm());
+    max_force_n_ = std::max(max_force_n_, c.w_Tp.tail<3>().norm());
     if (tick_++ % 10 == 0) {
-      rows_.push_back({c.stamp.seconds(), c.beta_pb, c.d_m, c.w_T(3), c.w_T(4), c.w_T(5), c.w_T(0),
-                       c.w_T(1), c.w_T(2)});
+      rows_.push_back({c.stamp.seconds(), c.beta_pb, c.d_m, c.w_Tp(3), c.w_Tp(4), c.w_Tp(5),
+                       c.w_Tp(0), c.w_Tp(1), c.w_Tp(2)});
     }
   }
   std::vector<std::vector<double>>& rows() { return rows_; }
@@ -234,6 +234,14 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
   if (info.cameras.empty() || !info.cameras[0].X_TC) {
     throw core::InputError(where + "/dataset.yaml: cameras[0] needs X_TC (in-hand camera)");
   }
+  if (info.tool_frame != "insertion") {
+    throw core::InputError(
+        where + "/dataset.yaml: tool_frame is " +
+        (info.tool_frame.empty() ? std::string("missing") : "'" + info.tool_frame + "'") +
+        ", expected 'insertion' (robot.csv's T with z along the insertion direction; a CubeSat "
+        "recording without it holds the simulator's old tool frame: record it again with "
+        "`vsfix run --record`)");
+  }
   if (info.condition.empty()) {
     throw core::InputError(where + "/dataset.yaml: condition missing (the fixture to replay: " +
                            "vision_corrected, static, rotational or visp_servo)");
@@ -253,9 +261,9 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
   s.scene.camera.fy_px = cam.K(1, 1);
   s.scene.camera.cx_px = cam.K(0, 2);
   s.scene.camera.cy_px = cam.K(1, 2);
-  s.loop.arm.X_TC = *cam.X_TC;
+  s.X_TpC = *cam.X_TC;
   s.scene.X_CS_nominal = subsystem.X_WO_nominal;
-  s.loop.X_WB_twin = target.X_WO_nominal * FlipX();  // B' -> B (F is its own inverse)
+  s.X_WBp_twin = target.X_WO_nominal;
   if (target.params.count("width_m")) s.scene.connector_width_m = target.params.at("width_m");
   if (target.params.count("height_m")) s.scene.connector_height_m = target.params.at("height_m");
   SubsystemModelOf(s.scene).connector.Validate();

@@ -58,6 +58,10 @@ struct DatasetInfo {
   /// The study's condition recorded (e.g. CubeSat `vision_corrected`, `static`): replay runs the
   /// fixture of that condition. Empty when the scenario has none.
   std::string condition;
+  /// The convention of robot.csv's tool frame T and of the cameras' X_TC: `insertion` = T's z
+  /// along the insertion direction, like the camera's and the objects' frames (CubeSat
+  /// recordings). Empty when the dataset does not say (replay refuses such a CubeSat recording).
+  std::string tool_frame;
   std::uint64_t seed = 0;
   std::vector<CameraInfo> cameras;
   std::map<std::string, double> rates_hz;  ///< e.g. camera, robot, ground_truth

@@ -13,10 +13,13 @@
 //                 localiser (RobotStateBuffer: X_WT at the IMAGE stamp, ConnectorTracker in W)
 //     detector --in_hand--> in_hand_hold (HoldNode, 1 kHz) -- 1 ms --> fixture
 //
-// Frames: the loop (sim/cubesat_world.h) uses T, S with T's axes and B with z out of the backplane;
-// perception, the renderer and the fixtures use the insertion convention (z along the insertion
-// direction, away from the camera), written here with a prime: T' = T F, S' = S F, B' = B F with
-// F = RotX(pi). The fixture wrench is computed in T' and returned in T.
+// Frames: one convention outside the simulator, the insertion convention (z along the insertion
+// direction, away from the camera; written with a prime where the simulator's own frames are
+// near): robot states, perception, the fixtures, the recordings and the replay all use T', S', B'.
+// The simulator's rigid-body world (sim/cubesat_world.h: arm, mating, operator) keeps its internal
+// T, S, B with z out of the backplane (T' = T F, F = RotX(pi)); the conversion happens in one
+// place: the world node publishes X_WT' and the controller node turns the fixture's wrench on T'
+// into the arm's on T (and CubesatScenario::Finalize derives X_TpC and X_WBp_twin once).
 
 #include <cstdint>
 #include <functional>
@@ -122,6 +125,11 @@ struct CubesatScenario {
   bool latency_compensation = true;    ///< X_WT at the image stamp (true) or at arrival (ablation)
   double target_lowpass_tau_s = 0.05;  ///< 30 Hz target -> 1 kHz fixture low-pass
   CubesatFixtureGains fixtures;        ///< handed to trajectory, visual_servoing, arbitrator
+  /// Derived (Finalize(); replay: from the recording), in the insertion convention that every
+  /// frame outside the simulator's rigid-body world uses: the camera on the tool, X_T'C, and the
+  /// digital twin's target B' in W.
+  core::Isometry3d X_TpC = core::Isometry3d::Identity();
+  core::Isometry3d X_WBp_twin = core::Isometry3d::Identity();
 
   /// The scenario file's keys (core/schema.h): every key, its range and its meaning, once.
   template <class Archive>
@@ -215,7 +223,8 @@ CubesatScenario LoadCubesatScenarioFile(const std::string& path,
 
 /// The designed grasped subsystem as the perception knows it (never the true in-hand offset).
 perception::SubsystemModel SubsystemModelOf(const sim::CubesatSceneConfig& scene);
-/// The fixed frame flip F = RotX(pi) between the loop's and the insertion convention.
+/// The fixed frame flip F = RotX(pi) between the simulator's internal frames and the insertion
+/// convention (used only at the simulator's boundary: Finalize, the world and controller nodes).
 core::Isometry3d FlipX();
 
 /// A decimated (10 ms) sample of the run.

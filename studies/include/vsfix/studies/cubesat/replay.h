@@ -28,8 +28,8 @@ namespace vsfix::studies {
 /// Columns of CubesatReplayResult::frame_rows (frames.csv of the report).
 inline constexpr const char* kCubesatReplayFramesHeader =
     "index,t_s,status,visible_true,visible_estimated,lateral_error_m,yaw_error_rad";
-/// Columns of CubesatReplayResult::wrench_rows (wrench.csv; force and torque in T, every 10th
-/// robot sample).
+/// Columns of CubesatReplayResult::wrench_rows (wrench.csv; force and torque on the tool in
+/// T' axes, robot.csv's tool frame, every 10th robot sample).
 inline constexpr const char* kCubesatReplayWrenchHeader =
     "t_s,beta_pb,d_m,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm";
 
