@@ -17,8 +17,8 @@ namespace vsfix::datasets::internal {
 namespace {
 
 // The keys of format v1, in the order the writer emits them.
-constexpr std::array kTopKeys = {"format_version", "name",     "scenario", "condition", "tool_frame",
-                                 "seed",           "cameras",  "rates_hz", "objects"};
+constexpr std::array kTopKeys = {"format_version", "name",    "scenario", "condition", "tool_frame",
+                                 "seed",           "cameras", "rates_hz", "objects"};
 constexpr std::array kTopRequired = {"format_version", "name", "cameras"};
 constexpr std::array kCameraKeys = {"name",       "width_px", "height_px", "K",
                                     "distortion", "stereo",   "X_LR",      "X_TC"};

@@ -152,8 +152,8 @@ TEST(CubesatReplay, RecordingHoldsOneFrameConvention) {
 }
 
 TEST(CubesatReplay, RefusesARecordingThatDoesNotNameItsToolFrame) {
-  const Recorded old = RecordTrial(CubesatCondition::kVisionCorrected, "centre", "old_frames", 0.2,
-                                   "");
+  const Recorded old =
+      RecordTrial(CubesatCondition::kVisionCorrected, "centre", "old_frames", 0.2, "");
   try {
     ReplayCubesat(*old.dataset, "old_frames", Tuning());
     FAIL() << "expected InputError";

@@ -64,9 +64,10 @@ struct FrameTruth {
 /// The fixture wrench of one control tick, in T (the loop's convention).
 struct FixtureCommand {
   Stamp stamp;
-  core::Vector6d w_Tp = core::Vector6d::Zero();  ///< [torque; force] on the tool, about T' (T' axes)
-  double beta_pb = 1.0;  ///< translation weight of the trajectory fixture (1 - beta_VS)
-  double d_m = 0.0;      ///< approach distance of eq. (8) (0 without a target)
+  core::Vector6d w_Tp =
+      core::Vector6d::Zero();  ///< [torque; force] on the tool, about T' (T' axes)
+  double beta_pb = 1.0;        ///< translation weight of the trajectory fixture (1 - beta_VS)
+  double d_m = 0.0;            ///< approach distance of eq. (8) (0 without a target)
 };
 
 /// The fixture of a condition (000 section V): vision_corrected = MultiModalFixture; visp_servo =
