@@ -5,12 +5,14 @@ vsfix_add_module(perception
     src/apriltag_pose.cpp
     src/apriltag_visp.cpp
     src/connector.cpp
+    src/connector_tracker.cpp
     src/hsv.cpp
     src/stereo.cpp
     src/stereo_eval.cpp
     src/slide_target.cpp
     src/tip.cpp
     src/vein.cpp
+    src/vein_image.cpp
     src/visp_bridge.cpp
   PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::registration opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_calib3d opencv_ximgproc apriltag::apriltag
