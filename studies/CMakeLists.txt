@@ -9,6 +9,7 @@ vsfix_add_module(studies
     src/plotting.cpp
     src/statistics.cpp
     src/cubesat/graph.cpp
+    src/cubesat/scenario.cpp
     src/cubesat/nodes.cpp
     src/cubesat/protocol.cpp
     src/cubesat/replay.cpp

@@ -1,0 +1,162 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// The CubeSat scenario: its names, consistent geometry (Finalize), YAML read through its schema,
+// and the dataset.yaml of a recording of it.
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "vsfix/core/error.h"
+#include "vsfix/core/schema.h"
+#include "vsfix/studies/cubesat/graph.h"
+
+namespace vsfix::studies {
+
+using core::Isometry3d;
+
+const char* ToString(CubesatCondition condition) {
+  switch (condition) {
+    case CubesatCondition::kVisionCorrected:
+      return "vision_corrected";
+    case CubesatCondition::kStatic:
+      return "static";
+    case CubesatCondition::kRotational:
+      return "rotational";
+    case CubesatCondition::kVispServo:
+      return "visp_servo";
+  }
+  return "?";
+}
+
+const std::vector<CubesatPerturbation>& CubesatPerturbations() {
+  static const std::vector<CubesatPerturbation> kAll = {
+      {"centre", 0.0, 0.0},
+      {"front", 0.005, 0.0},
+      {"back", -0.005, 0.0},
+      {"left", 0.0, 6.0 * std::numbers::pi / 180.0},
+      {"right", 0.0, -6.0 * std::numbers::pi / 180.0}};
+  return kAll;
+}
+
+core::Isometry3d FlipX() {
+  Isometry3d F = Isometry3d::Identity();
+  F.linear() = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  return F;
+}
+
+perception::SubsystemModel SubsystemModelOf(const sim::CubesatSceneConfig& c) {
+  perception::SubsystemModel m;
+  m.X_CS_nominal = c.X_CS_nominal;
+  m.connector = {c.connector_width_m, c.connector_height_m};
+  m.pcb_width_m = c.pcb_width_m;
+  m.pcb_height_m = c.pcb_height_m;
+  m.holes_S = c.holes_S;
+  m.hole_diameter_m = c.hole_diameter_m;
+  return m;
+}
+
+sim::TeleopOperatorConfig CubesatParticipant(const CubesatScenario& s) {
+  return sim::DrawParticipant(s.loop.op, s.participant_spread, s.seed);
+}
+
+void CubesatScenario::Finalize() {
+  core::CheckSchema(*this, "cubesat");
+  bool found = false;
+  for (const CubesatPerturbation& p : CubesatPerturbations()) {
+    if (perturbation == p.name) {
+      loop.perturbation_m = p.offset_m;
+      loop.perturbation_yaw_rad = p.yaw_rad;
+      found = true;
+    }
+  }
+  if (!found) {
+    throw core::InputError(
+        "cubesat.perturbation must be one of centre, front, back, left, right, "
+        "got '" +
+        perturbation + "'");
+  }
+  if (!(latency_max_s >= latency_min_s && latency_max_s < 1.0)) {
+    core::FailField("cubesat.vision.latency_max_s", ">= latency_min_s and < 1", latency_max_s);
+  }
+  // The gains 000 shares between the two fixtures.
+  trajectory.stiffness.start_stiffness_n_per_m = fixtures.stiffness_n_per_m;
+  trajectory.stiffness.end_stiffness_n_per_m = fixtures.stiffness_n_per_m;
+  visual_servoing.stiffness_n_per_m = fixtures.stiffness_n_per_m;
+  trajectory.stiffness.middle_stiffness_n_per_m = fixtures.middle_stiffness_n_per_m;
+  trajectory.damping_n_s_per_m = fixtures.damping_n_s_per_m;
+  visual_servoing.damping_n_s_per_m = fixtures.damping_n_s_per_m;
+  trajectory.rotational_stiffness_nm_per_rad = fixtures.rotational_stiffness_nm_per_rad;
+  visual_servoing.rotational_stiffness_nm_per_rad = fixtures.rotational_stiffness_nm_per_rad;
+  trajectory.rotational_damping_nm_s_per_rad = fixtures.rotational_damping_nm_s_per_rad;
+  visual_servoing.rotational_damping_nm_s_per_rad = fixtures.rotational_damping_nm_s_per_rad;
+  trajectory.approach_length_m = fixtures.approach_length_m;
+  arbitrator.max_beta_rate_per_s = fixtures.max_beta_rate_per_s;
+  scene.Validate();
+  perception::ConnectorModel{scene.connector_width_m, scene.connector_height_m}.Validate();
+  detector.Validate();
+  tracker.Validate();
+  trajectory.stiffness.Validate();
+  visual_servoing.Validate();
+  arbitrator.Validate();
+  // One geometry: the camera on the tool is where the scene has it relative to the in-hand
+  // connector (X_TC = X_TS0 F X_CS_nominal^-1, X_TS0 the designed grasp), and the true in-hand
+  // connector carries the in-hand displacement the perception must find.
+  const Isometry3d F = FlipX();
+  const Isometry3d X_TS0 = sim::ImpedanceArmConfig{}.X_TS;
+  loop.arm.X_TC = X_TS0 * F * scene.X_CS_nominal.inverse();
+  scene.X_TC = loop.arm.X_TC;
+  loop.arm.X_TS = loop.arm.X_TC * sim::ApplyInHandOffset(scene.X_CS_nominal, in_hand) * F;
+  // The simulator's frames in the insertion convention (the one place, with the world and
+  // controller nodes, where the two meet).
+  X_TpC = F * loop.arm.X_TC;
+  X_WBp_twin = loop.X_WB_twin * F;
+  loop.Validate();
+}
+
+CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
+  CubesatScenario s;
+  core::ReadSchema(cfg, s);
+  s.Finalize();
+  return s;
+}
+
+CubesatScenario LoadCubesatScenarioFile(const std::string& path,
+                                        const std::vector<std::string>& overrides) {
+  core::Config cfg = core::Config::LoadFile(
+      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/cubesat.yaml" : path);
+  core::ApplySchemaOverrides(cfg, CubesatScenario{}, overrides);
+  return core::ReadConfig(cfg, [](core::Config& c) { return LoadCubesatScenario(c); });
+}
+
+datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& s) {
+  datasets::DatasetInfo info;
+  info.name = std::string("cubesat-") + ToString(s.condition) + "-" + s.perturbation;
+  info.scenario = "cubesat";
+  info.condition = ToString(s.condition);
+  info.tool_frame = "insertion";
+  info.seed = s.seed;
+  datasets::CameraInfo cam;
+  cam.name = "left";
+  cam.width_px = s.scene.camera.width_px;
+  cam.height_px = s.scene.camera.height_px;
+  cam.K = s.scene.camera.K();
+  cam.X_TC = s.X_TpC;  // on T', the tool frame robot.csv holds
+  info.cameras.push_back(cam);
+  info.rates_hz["camera"] = s.camera_rate_hz;
+  info.rates_hz["robot"] = s.loop.rate_hz;
+  datasets::ObjectInfo target;
+  target.name = "target";
+  target.X_WO_nominal = s.X_WBp_twin;
+  target.params["width_m"] = s.scene.connector_width_m;
+  target.params["height_m"] = s.scene.connector_height_m;
+  target.params["corner_radius_m"] = s.scene.connector_corner_radius_m;
+  info.objects.push_back(target);
+  datasets::ObjectInfo subsystem;
+  subsystem.name = "subsystem";
+  // Rides in the hand: its nominal pose is given in the camera frame (X_CS_nominal).
+  subsystem.X_WO_nominal = s.scene.X_CS_nominal;
+  info.objects.push_back(subsystem);
+  return info;
+}
+
+}  // namespace vsfix::studies
