@@ -41,18 +41,29 @@ int RunCubesatReplay(const CubesatReplayOptions& options) {
     std::cout << std::setw(12) << (row[5] < 0 ? "-" : lat.str()) << std::setw(9)
               << (row[6] < 0 ? "-" : yaw.str()) << "\n";
   }
-  std::cout << "connector pose vs ground truth (detections used, >= 65 % visible estimated):\n"
-            << "  all:            lateral RMS " << r.lateral_m.Rms() * 1e3 << " mm, yaw RMS "
-            << r.yaw_rad.Rms() * kDeg << " deg over " << r.lateral_m.count << " frames\n"
-            << "  >= 65 % visible: lateral RMS " << r.lateral_visible65_m.Rms() * 1e3
-            << " mm, yaw RMS " << r.yaw_visible65_rad.Rms() * kDeg << " deg over "
-            << r.lateral_visible65_m.count << " frames (goal <= 0.2 mm, <= 0.3 deg)\n"
-            << "  detected in " << std::setprecision(1) << r.DetectedFraction() * 100
-            << " % of the frames >= 65 % visible; target latency p50 "
-            << Median(r.target_latency_s) * 1e3
-            << " ms (modelled, compensated at the image stamp)\n"
-            << "fixture wrench trace: peak force " << std::setprecision(2) << r.max_force_n
-            << " N over " << r.wrench_rows.size() << " samples";
+  std::cout << "connector pose vs ground truth (detections used, >= 65 % visible estimated):\n";
+  if (r.has_pose_truth) {
+    std::cout << "  all:            lateral RMS " << r.lateral_m.Rms() * 1e3 << " mm, yaw RMS "
+              << r.yaw_rad.Rms() * kDeg << " deg over " << r.lateral_m.count << " frames\n";
+  } else {
+    std::cout << "  not measured: the recording has no ground truth of the target\n";
+  }
+  if (r.has_pose_truth && r.has_visible_truth) {
+    std::cout << "  >= 65 % visible: lateral RMS " << r.lateral_visible65_m.Rms() * 1e3
+              << " mm, yaw RMS " << r.yaw_visible65_rad.Rms() * kDeg << " deg over "
+              << r.lateral_visible65_m.count << " frames (goal <= 0.2 mm, <= 0.3 deg)\n";
+  }
+  if (r.has_visible_truth) {
+    std::cout << "  detected in " << std::setprecision(1) << r.DetectedFraction() * 100
+              << " % of the frames >= 65 % visible";
+  } else {
+    std::cout << "  detection rate not measured (no true visible fraction)";
+  }
+  std::cout << std::setprecision(1) << "; target latency p50 " << Median(r.target_latency_s) * 1e3
+            << " ms (modelled, compensated at the image stamp)\n";
+  for (const std::string& w : r.warnings) std::cerr << "vsfix: warning: " << w << "\n";
+  std::cout << std::fixed << "fixture wrench trace: peak force " << std::setprecision(2)
+            << r.max_force_n << " N over " << r.wrench_rows.size() << " samples";
   const fs::path out_dir = options.out.empty() ? fs::path("out/replay") : fs::path(options.out);
   core::CreateOutputFolder(out_dir);
   core::WriteFileAtomic(out_dir / "frames.csv", Csv(r.frame_rows, kCubesatReplayFramesHeader));
@@ -75,6 +86,8 @@ int RunCubesatReplay(const CubesatReplayOptions& options) {
   fig.Set("replay.recording_s", r.recording_s);
   fig.Set("replay.wall_time_s", r.wall_time_s);
   fig.Set("replay.speed_x_realtime", r.SpeedXRealtime());
+  fig.Set("replay.warnings", static_cast<int>(r.warnings.size()));
+  fig.Set("connector.measured", r.has_pose_truth);
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;
 }

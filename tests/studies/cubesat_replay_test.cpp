@@ -164,5 +164,52 @@ TEST(CubesatReplay, RefusesARecordingThatDoesNotNameItsToolFrame) {
   }
 }
 
+// A recording with its ground truth, visible fractions, target size and the robot's later samples
+// taken away: what replay can no longer measure or had to assume is said, not printed as zeros.
+class StrippedDataset final : public datasets::Dataset {
+ public:
+  StrippedDataset(const datasets::Dataset& inner, std::size_t robot_samples)
+      : inner_(inner),
+        info_(inner.info()),
+        robot_(inner.robot().begin(), inner.robot().begin() + robot_samples) {
+    for (datasets::ObjectInfo& o : info_.objects) o.params.clear();
+  }
+  const datasets::DatasetInfo& info() const override { return info_; }
+  const std::vector<datasets::FrameRecord>& frames() const override { return inner_.frames(); }
+  const std::vector<datasets::RobotSample>& robot() const override { return robot_; }
+  const std::vector<datasets::GroundTruthSample>& ground_truth() const override { return none_; }
+  const std::vector<datasets::KeypointSample>& keypoints() const override { return no_keys_; }
+  core::ImageFrame LoadFrame(std::size_t i) const override { return inner_.LoadFrame(i); }
+
+ private:
+  const datasets::Dataset& inner_;
+  datasets::DatasetInfo info_;
+  std::vector<datasets::RobotSample> robot_;
+  std::vector<datasets::GroundTruthSample> none_;
+  std::vector<datasets::KeypointSample> no_keys_;
+};
+
+TEST(CubesatReplay, SaysWhatTheRecordingLacksInsteadOfReportingZeros) {
+  const Recorded rec = RecordTrial(CubesatCondition::kVisionCorrected, "centre", "stripped", 1.0);
+  // Half the robot samples: the later frames have no tool pose around them.
+  const StrippedDataset stripped(*rec.dataset, rec.dataset->robot().size() / 2);
+  const CubesatReplayResult r = ReplayCubesat(stripped, "stripped", Tuning());
+  EXPECT_FALSE(r.has_pose_truth);
+  EXPECT_FALSE(r.has_visible_truth);
+  EXPECT_EQ(r.lateral_m.count, 0);
+  const auto said = [&](const std::string& part) {
+    for (const std::string& w : r.warnings) {
+      if (w.find(part) != std::string::npos) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(said("object 'target' has no params.width_m; the scenario's 24 mm is assumed"));
+  EXPECT_TRUE(said("no ground truth of object 'target' in camera 'left'"));
+  EXPECT_TRUE(said("keypoints.csv index 100"));
+  EXPECT_TRUE(said("frames lie outside its stamps"));
+  // The untouched recording says nothing.
+  EXPECT_TRUE(ReplayCubesat(*rec.dataset, "stripped", Tuning()).warnings.empty());
+}
+
 }  // namespace
 }  // namespace vsfix::studies

@@ -9,6 +9,7 @@
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <sstream>
 #include <thread>
 
 #include "nodes.h"
@@ -213,6 +214,7 @@ class WrenchLogNode final : public core::Node {
 /// The replay graph of a recording: built once for either scheduler.
 struct ReplayGraph {
   CubesatScenario scenario;
+  std::vector<std::string> warnings;  ///< what the recording lacks, said in the report
   Stamp start;
   std::unique_ptr<PlaybackClock> playback;
   std::optional<core::Graph> graph;
@@ -264,14 +266,45 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
   s.X_TpC = *cam.X_TC;
   s.scene.X_CS_nominal = subsystem.X_WO_nominal;
   s.X_WBp_twin = target.X_WO_nominal;
-  if (target.params.count("width_m")) s.scene.connector_width_m = target.params.at("width_m");
-  if (target.params.count("height_m")) s.scene.connector_height_m = target.params.at("height_m");
+  std::vector<std::string> warnings;
+  for (const char* key : {"width_m", "height_m"}) {
+    double& v = key[0] == 'w' ? s.scene.connector_width_m : s.scene.connector_height_m;
+    if (target.params.count(key)) {
+      v = target.params.at(key);
+    } else {
+      std::ostringstream w;
+      w << where << "/dataset.yaml: object 'target' has no params." << key << "; the scenario's "
+        << v * 1e3 << " mm is assumed (a part of another size is "
+        << "detected off by the difference)";
+      warnings.push_back(w.str());
+    }
+  }
   SubsystemModelOf(s.scene).connector.Validate();
 
   const auto& robot = ds.robot();
   const auto& frames = ds.frames();
+  // Frames without a robot pose around them get no expected-pose gate and no pose at their
+  // exposure: none covered is an error, some a warning.
+  std::size_t uncovered = 0;
+  for (const datasets::FrameRecord& f : frames) {
+    if (f.stamp < robot.front().stamp || f.stamp > robot.back().stamp) ++uncovered;
+  }
+  if (!frames.empty() && uncovered == frames.size()) {
+    throw core::InputError(where + "/robot.csv: its stamps (" +
+                           std::to_string(robot.front().stamp.seconds()) + " to " +
+                           std::to_string(robot.back().stamp.seconds()) +
+                           " s) cover none of the frames' exposures; replay needs the tool pose "
+                           "at each image");
+  }
+  if (uncovered > 0) {
+    warnings.push_back(where + "/robot.csv: " + std::to_string(uncovered) + " of " +
+                       std::to_string(frames.size()) +
+                       " frames lie outside its stamps; they have no tool pose at their exposure "
+                       "(no expected-pose gate, no place in the world)");
+  }
   auto g = std::make_unique<ReplayGraph>();
   g->scenario = s;
+  g->warnings = std::move(warnings);
   g->start = robot.front().stamp;
   if (!frames.empty()) g->start = std::min(g->start, frames.front().stamp);
   g->playback = std::make_unique<PlaybackClock>(g->start);
@@ -309,6 +342,18 @@ CubesatReplayResult Collect(const datasets::Dataset& ds, ReplayGraph& g, Duratio
   }
   CubesatReplayResult out;
   out.condition = g.scenario.condition;
+  out.warnings = g.warnings;
+  if (gt_X_CB.empty()) {
+    out.warnings.push_back("no ground truth of object 'target' in camera '" + cam.name +
+                           "' (ground_truth.csv): the connector's accuracy is not measured");
+  }
+  if (gt_visible.empty()) {
+    out.warnings.push_back(
+        "no true visible fraction of 'target' (keypoints.csv index 100): the detection rate over "
+        "frames >= 65 % visible is not measured");
+  }
+  out.has_pose_truth = !gt_X_CB.empty();
+  out.has_visible_truth = !gt_visible.empty();
   out.frames = ds.frames().size();
   out.robot_poses = ds.robot().size();
   out.detections = g.localiser->log();

@@ -52,8 +52,12 @@ struct CubesatReplayResult {
   double max_force_n = 0.0;              ///< largest fixture force over the recording
   /// Every measurement the localiser used, in order, with its target (as in CubesatRunResult).
   std::vector<CubesatDetectionSample> detections;
-  double recording_s = 0.0;  ///< recorded time replayed
-  double wall_time_s = 0.0;  ///< wall time of the replay (decoding, perception, fixture)
+  /// What the recording lacks and the report cannot measure or had to assume, one line each.
+  std::vector<std::string> warnings;
+  bool has_pose_truth = false;     ///< ground truth of the target in the camera
+  bool has_visible_truth = false;  ///< the target's true visible fraction (keypoint index 100)
+  double recording_s = 0.0;        ///< recorded time replayed
+  double wall_time_s = 0.0;        ///< wall time of the replay (decoding, perception, fixture)
   double SpeedXRealtime() const { return wall_time_s > 0 ? recording_s / wall_time_s : 0.0; }
   double DetectedFraction() const {
     return eligible_frames ? static_cast<double>(detected_eligible_frames) / eligible_frames : 0.0;
