@@ -2,6 +2,7 @@
 // `vsfix eval stereo`: our SGBM matcher against a Middlebury-style ground-truth disparity map,
 // measured as OpenCV's own SGBM regression test does (perception/stereo_eval.h).
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -145,6 +146,30 @@ int RunEvalStereo(const EvalStereoOptions& options) {
 
   const perception::DisparityErrors e =
       perception::EvaluateDisparity(result.disparity_px, gt, nonocc);
+  // The truth beyond the searched range cannot be matched: say so, with the range that covers it.
+  const double lo = config.min_disparity, hi = config.min_disparity + config.num_disparities - 1;
+  double gt_max = 0.0;
+  std::int64_t known = 0, beyond = 0;
+  for (int v = 0; v < gt.rows; ++v) {
+    for (int u = 0; u < gt.cols; ++u) {
+      const float d = gt.at<float>(v, u);
+      if (!(d > 0.0f) || !std::isfinite(d)) continue;  // 0: unknown truth (Middlebury)
+      ++known;
+      gt_max = std::max(gt_max, static_cast<double>(d));
+      if (d < lo || d > hi) ++beyond;
+    }
+  }
+  const double beyond_fraction = known ? static_cast<double>(beyond) / known : 0.0;
+  if (beyond > 0) {
+    const int needed = static_cast<int>(std::ceil((gt_max - lo + 1.0) / 16.0)) * 16;
+    std::ostringstream w;
+    w << std::fixed << std::setprecision(1) << "vsfix: warning: " << options.gt << ": "
+      << beyond_fraction * 100 << " % of the known truth lies outside the searched disparities "
+      << static_cast<int>(lo) << ".." << static_cast<int>(hi) << " (truth up to " << gt_max
+      << " px): those pixels cannot be matched; --set stereo.num_disparities=" << needed
+      << " covers them\n";
+    std::cerr << w.str();
+  }
 
   const int cn = left.channels();
   std::cout << std::fixed << std::setprecision(4);
@@ -183,6 +208,8 @@ int RunEvalStereo(const EvalStereoOptions& options) {
     f.Set("width_px", left.cols);
     f.Set("height_px", left.rows);
     f.Set("nonocc_mask", mask_text);
+    f.Set("ground_truth_max_disparity_px", gt_max);
+    f.Set("ground_truth_beyond_range", beyond_fraction);
     PutConfig(f, config, cn);
     f.WriteJson(options.json);
   }

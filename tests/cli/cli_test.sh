@@ -289,6 +289,16 @@ if [ -f "$VISP/AprilTag/AprilTag.pgm" ]; then
   check "eval stereo: colour/grey pair refused" run 2 eval stereo "$colour" "$VISP/AprilTag/AprilTag.pgm" "$VISP/AprilTag/AprilTag.pgm"
   check "eval stereo: type mismatch is one line" one_line_err "differ in type"
 fi
+# Truth beyond the searched disparities is said, with the range that covers it.
+CONES="$(dirname "$0")/../../../shared/datasets/middlebury/cones"
+if [ -f "$CONES/disp2.png" ]; then
+  check "eval stereo: narrow range runs" run 0 eval stereo "$CONES/im2.png" "$CONES/im6.png" \
+    "$CONES/disp2.png" --gt-scale 4 --set stereo.num_disparities=32 --repeat 1
+  check "eval stereo: truth beyond the range is said" grep -q \
+    "outside the searched disparities 0..31.*num_disparities=64 covers them" "$TMP/err"
+else
+  echo "skip: eval stereo range warning (../shared/datasets/middlebury/cones not found)"
+fi
 
 # experiment micron with the vision fixture (shortened tasks, 1 trial), --record, then validate and
 # replay the recorded vein trial: deterministic, with the accuracy keys.
