@@ -88,6 +88,7 @@ int RunCubesatReplay(const CubesatReplayOptions& options) {
   fig.Set("replay.speed_x_realtime", r.SpeedXRealtime());
   fig.Set("replay.warnings", static_cast<int>(r.warnings.size()));
   fig.Set("connector.measured", r.has_pose_truth);
+  fig.Set("connector.detection_rate_measured", r.has_visible_truth);
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;
 }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -148,7 +149,7 @@ int RunEvalStereo(const EvalStereoOptions& options) {
       perception::EvaluateDisparity(result.disparity_px, gt, nonocc);
   // The truth beyond the searched range cannot be matched: say so, with the range that covers it.
   const double lo = config.min_disparity, hi = config.min_disparity + config.num_disparities - 1;
-  double gt_max = 0.0;
+  double gt_max = 0.0, gt_min = std::numeric_limits<double>::infinity();
   std::int64_t known = 0, beyond = 0;
   for (int v = 0; v < gt.rows; ++v) {
     for (int u = 0; u < gt.cols; ++u) {
@@ -156,18 +157,22 @@ int RunEvalStereo(const EvalStereoOptions& options) {
       if (!(d > 0.0f) || !std::isfinite(d)) continue;  // 0: unknown truth (Middlebury)
       ++known;
       gt_max = std::max(gt_max, static_cast<double>(d));
+      gt_min = std::min(gt_min, static_cast<double>(d));
       if (d < lo || d > hi) ++beyond;
     }
   }
   const double beyond_fraction = known ? static_cast<double>(beyond) / known : 0.0;
   if (beyond > 0) {
+    // The range that covers it from the configured minimum (truth below the minimum needs a
+    // smaller min_disparity; said too).
     const int needed = static_cast<int>(std::ceil((gt_max - lo + 1.0) / 16.0)) * 16;
     std::ostringstream w;
     w << std::fixed << std::setprecision(1) << "vsfix: warning: " << options.gt << ": "
       << beyond_fraction * 100 << " % of the known truth lies outside the searched disparities "
       << static_cast<int>(lo) << ".." << static_cast<int>(hi) << " (truth up to " << gt_max
       << " px): those pixels cannot be matched; --set stereo.num_disparities=" << needed
-      << " covers them\n";
+      << " covers them" << (gt_min < lo ? " above; lower stereo.min_disparity for those below" : "")
+      << "\n";
     std::cerr << w.str();
   }
 

@@ -24,6 +24,11 @@ int RunKeys(const KeysOptions& options) {
   } else if (options.study == "registration") {
     keys = core::ListSchema(studies::LoadRegistrationStudyFile(options.scenario, options.set));
   } else if (options.study == "stereo") {
+    if (!options.scenario.empty() || !options.set.empty()) {
+      throw core::InputError(
+          "keys stereo: the matcher has no scenario file; --scenario and --set "
+          "apply to eval stereo itself");
+    }
     keys = core::ListSchema(perception::StereoMatcherConfig{}, "stereo");
   } else {
     throw core::InputError("keys: unknown study '" + options.study +

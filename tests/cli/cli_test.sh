@@ -192,7 +192,7 @@ check "experiment registration" run 0 experiment registration --set duration_s=4
 check "experiment registration table" out_has "overall"
 check "experiment registration json" grep -q '"tip_3d_rms_m"' "$TMP/registration.json"
 check "experiment registration bad eta exits 2" run 2 experiment registration --set lms.eta=2
-check "bad eta: one line naming the field" one_line_err "registration.lms.eta"
+check "bad eta: one line naming the file and field" one_line_err "registration.yaml (--set): lms.eta must be in (0, 1], got 2"
 check "experiment registration unknown key exits 2" run 2 experiment registration --set nope=1
 check "unknown key: one line naming it" one_line_err "nope"
 check "too short calibration exits 2" run 2 experiment registration --set calibration_s=0.1

@@ -98,8 +98,12 @@ TEST(SchemaReader, OutOfRangeNamesFileLineKeyRangeAndValue) {
 }
 
 TEST(SchemaReader, IntegersAreCheckedAgainstTheirTypeBeforeTheCast) {
-  EXPECT_EQ(ErrorOf([] { Read("small: 300\n"); }), "s.yaml:1: small must be an integer, got 300");
-  EXPECT_EQ(ErrorOf([] { Read("seed: -1\n"); }), "s.yaml:1: seed must be an integer >= 0, got -1");
+  EXPECT_EQ(ErrorOf([] { Read("small: 300\n"); }),
+            "s.yaml:1: small must be an integer in [-128, 127], got 300");
+  EXPECT_EQ(ErrorOf([] { Read("seed: -1\n"); }),
+            "s.yaml:1: seed must be an integer in [0, 18446744073709551615], got '-1'");
+  // The whole unsigned 64-bit range, beyond what a signed read holds.
+  EXPECT_EQ(Read("seed: 18446744073709551615\n").seed, 18446744073709551615ull);
   EXPECT_EQ(Read("small: -128\n").small, -128);
 }
 

@@ -204,8 +204,8 @@ TEST(CubesatReplay, SaysWhatTheRecordingLacksInsteadOfReportingZeros) {
     return false;
   };
   EXPECT_TRUE(said("object 'target' has no params.width_m; the scenario's 24 mm is assumed"));
-  EXPECT_TRUE(said("no ground truth of object 'target' in camera 'left'"));
-  EXPECT_TRUE(said("keypoints.csv index 100"));
+  EXPECT_TRUE(said("stripped/ground_truth.csv: no ground truth of object 'target' in camera"));
+  EXPECT_TRUE(said("stripped/keypoints.csv: no true visible fraction of 'target' (index 100)"));
   EXPECT_TRUE(said("frames lie outside its stamps"));
   // The untouched recording says nothing.
   EXPECT_TRUE(ReplayCubesat(*rec.dataset, "stripped", Tuning()).warnings.empty());

@@ -51,6 +51,7 @@ struct WorldCommandMessage {
 /// The world's truth at a tick, after its step: for the trial's trace and the live display.
 struct WorldStatus {
   Stamp stamp;
+  double time_s = 0.0;  ///< simulated trial time of the tick (1 ms per tick run, also live)
   double height_m = 0.0;
   double hand_force_n = 0.0;
   const char* phase = "reach";
@@ -77,6 +78,7 @@ class WorldNode final : public core::Node {
   void Process(const core::TickContext& ctx) override {
     if (done_) return;
     const sim::WorldSensors& ws = world_.sensors();
+    const double time_s = ws.time_s;  // before the step moves the sensors on
     // Published in the insertion convention (T' = T F); the twist is of T's origin in W axes,
     // the same for T'.
     core::RobotState rs;
@@ -95,6 +97,7 @@ class WorldNode final : public core::Node {
     if (!world_.Step(command.has_value() ? command.value().command : hold_)) done_.store(true);
     WorldStatus st;
     st.stamp = ctx.now;
+    st.time_s = time_s;
     st.height_m = world_.mating().state().height_m;
     st.hand_force_n = world_.op().w_hand_I().tail<3>().norm();
     st.phase = sim::ToString(world_.op().phase());
@@ -117,7 +120,7 @@ class WorldNode final : public core::Node {
   std::atomic<bool> done_{false};
 };
 
-/// The controller (1 kHz, after the fixture in the plant's rate group): the coupling of eq. (2)-(3)
+/// The controller (1 kHz, after the fixture in the world's rate group): the coupling of eq. (2)-(3)
 /// with the fixture's wrench as the arm's feed-forward. Allocation-free.
 class ControllerNode final : public core::Node {
  public:
@@ -180,7 +183,7 @@ class TrialLogNode final : public core::Node {
     last_beta_ = c.beta_pb;
     if (tick_ % 10 == 0 && trace_.size() < trace_.capacity()) {
       CubesatTraceSample s;
-      s.time_s = c.stamp.seconds();
+      s.time_s = w.time_s;
       s.target_valid = t.valid;
       s.target_p_W = t.X_WB.translation();
       s.target_yaw_rad = std::atan2(t.X_WB.linear()(1, 0), t.X_WB.linear()(0, 0));
@@ -195,7 +198,7 @@ class TrialLogNode final : public core::Node {
     if (tick_ % 20 == 0 || w.done) {
       std::unique_lock<std::mutex> lock(status_mutex_, std::try_to_lock);
       if (lock.owns_lock()) {
-        status_.time_s = w.stamp.seconds();
+        status_.time_s = w.time_s;
         status_.phase = w.phase;
         status_.beta_pb = c.beta_pb;
         status_.d_m = c.d_m;
@@ -247,8 +250,8 @@ class CameraNode final : public core::Node {
   void Process(const core::TickContext&) override {
     if (!truth.has_value()) return;
     const SceneTruth& t = truth.value();
-    // Only a new instant is a new image: once the plant stops (end of the trial, or a stalled
-    // live plant), re-rendering the frozen world would repeat the stamp of the last frame.
+    // Only a new instant is a new image: once the world stops (end of the trial, or a stalled
+    // live world), re-rendering the frozen world would repeat the stamp of the last frame.
     if (t.stamp <= last_stamp_) return;
     last_stamp_ = t.stamp;
     // The exposure is the instant of the newest true pose (at most one control period before
@@ -353,7 +356,8 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
   CameraNode& camera = b.Add<CameraNode>(s);
   const PerceptionChain chain = AddPerceptionChain(b, s, camera.image, world.robot_state);
   b.Connect(world.truth, camera.truth);
-  FixtureNode& fixture = AddFixture(b, s, chain, world.robot_state, kControlPeriod);
+  FixtureNode& fixture = AddFixture(b, s, chain, world.robot_state, kControlPeriod,
+                                    world.world().sensors().X_WT * FlipX());
   ControllerNode& controller = b.Add<ControllerNode>(s);
   b.Connect(world.sensors, controller.sensors);
   b.Connect(fixture.command, controller.fixture);
@@ -430,7 +434,7 @@ CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWrit
     std::this_thread::sleep_for(period);
     result.status = g->log->status();
     if (options.on_status) options.on_status(result.status, scheduler.Report());
-    if (g->world->done()) break;
+    if (g->world->done() || scheduler.failed()) break;
     if (options.duration_s > 0 && core::ToSeconds(clock.Now() - t0) >= options.duration_s) break;
     if (options.stop_requested && options.stop_requested()) {
       result.interrupted = true;

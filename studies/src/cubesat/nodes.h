@@ -37,7 +37,7 @@ inline constexpr Duration kControlPeriod{1'000'000};  // 1 kHz
 /// What the simulation knows and perception must not: the true poses at a tick.
 struct SceneTruth {
   Stamp stamp;
-  Isometry3d X_WT = Isometry3d::Identity();   ///< true tool pose
+  Isometry3d X_WT = Isometry3d::Identity();   ///< true tool pose, the simulator's T (renderer)
   Isometry3d X_WBp = Isometry3d::Identity();  ///< true target B' (insertion convention)
 };
 
@@ -61,7 +61,7 @@ struct FrameTruth {
   sim::CubesatGroundTruth truth;
 };
 
-/// The fixture wrench of one control tick, in T (the loop's convention).
+/// The fixture wrench of one control tick, on the tool T' (insertion convention).
 struct FixtureCommand {
   Stamp stamp;
   core::Vector6d w_Tp =
@@ -231,9 +231,12 @@ class LocaliserNode final : public core::Node {
 /// The fixture of the scenario's condition on the newest robot state, target and in-hand offset.
 class FixtureNode final : public core::Node {
  public:
-  /// `period` > 0: runs at that period on the newest robot state (the closed loop, in the plant's
+  /// `period` > 0: runs at that period on the newest robot state (the closed loop, in the world's
   /// rate group); 0: runs on every robot state that arrives (a recording's, at its stamps).
-  explicit FixtureNode(const CubesatScenario& s, Duration period = Duration{0})
+  /// `X_WTp_start` known (the closed loop): the fixture is built here, so its allocation and any
+  /// error happen at graph build, not in a tick; unknown (replay): built from the first sample.
+  explicit FixtureNode(const CubesatScenario& s, Duration period = Duration{0},
+                       const std::optional<Isometry3d>& X_WTp_start = std::nullopt)
       : core::Node("fixture"),
         robot_state(DeclareInput<core::RobotState>("robot_state")),
         target(DeclareInput<core::TargetPose>("target")),
@@ -244,6 +247,10 @@ class FixtureNode final : public core::Node {
       RunPeriodically(period);
     } else {
       RunOnInput(robot_state);
+    }
+    if (X_WTp_start) {
+      fixture_.emplace(scenario_, *X_WTp_start);
+      X_TpSp_ = fixture_->X_TpSp_nominal();
     }
   }
   void Process(const core::TickContext&) override {
@@ -326,8 +333,9 @@ inline PerceptionChain AddPerceptionChain(core::GraphBuilder& b, const CubesatSc
 inline FixtureNode& AddFixture(core::GraphBuilder& b, const CubesatScenario& s,
                                const PerceptionChain& chain,
                                core::OutputPort<core::RobotState>& robot_state,
-                               Duration period = Duration{0}) {
-  FixtureNode& f = b.Add<FixtureNode>(s, period);
+                               Duration period = Duration{0},
+                               const std::optional<Isometry3d>& X_WTp_start = std::nullopt) {
+  FixtureNode& f = b.Add<FixtureNode>(s, period, X_WTp_start);
   b.Connect(chain.target_filter->out, f.target, kControlPeriod);
   b.Connect(chain.in_hand_hold->out, f.in_hand, kControlPeriod);
   b.Connect(robot_state, f.robot_state);

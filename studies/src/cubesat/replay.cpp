@@ -215,6 +215,7 @@ class WrenchLogNode final : public core::Node {
 struct ReplayGraph {
   CubesatScenario scenario;
   std::vector<std::string> warnings;  ///< what the recording lacks, said in the report
+  std::string where;                  ///< the recording, as errors and warnings name it
   Stamp start;
   std::unique_ptr<PlaybackClock> playback;
   std::optional<core::Graph> graph;
@@ -305,6 +306,7 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
   auto g = std::make_unique<ReplayGraph>();
   g->scenario = s;
   g->warnings = std::move(warnings);
+  g->where = where;
   g->start = robot.front().stamp;
   if (!frames.empty()) g->start = std::min(g->start, frames.front().stamp);
   g->playback = std::make_unique<PlaybackClock>(g->start);
@@ -344,13 +346,15 @@ CubesatReplayResult Collect(const datasets::Dataset& ds, ReplayGraph& g, Duratio
   out.condition = g.scenario.condition;
   out.warnings = g.warnings;
   if (gt_X_CB.empty()) {
-    out.warnings.push_back("no ground truth of object 'target' in camera '" + cam.name +
-                           "' (ground_truth.csv): the connector's accuracy is not measured");
+    out.warnings.push_back(g.where +
+                           "/ground_truth.csv: no ground truth of object 'target' in "
+                           "camera '" +
+                           cam.name + "': the connector's accuracy is not measured");
   }
   if (gt_visible.empty()) {
-    out.warnings.push_back(
-        "no true visible fraction of 'target' (keypoints.csv index 100): the detection rate over "
-        "frames >= 65 % visible is not measured");
+    out.warnings.push_back(g.where +
+                           "/keypoints.csv: no true visible fraction of 'target' (index 100): the "
+                           "detection rate over frames >= 65 % visible is not measured");
   }
   out.has_pose_truth = !gt_X_CB.empty();
   out.has_visible_truth = !gt_visible.empty();

@@ -113,19 +113,10 @@ void CubesatScenario::Finalize() {
   loop.Validate();
 }
 
-CubesatScenario LoadCubesatScenario(const core::Config& cfg) {
-  CubesatScenario s;
-  core::ReadSchema(cfg, s);
-  s.Finalize();
-  return s;
-}
-
 CubesatScenario LoadCubesatScenarioFile(const std::string& path,
                                         const std::vector<std::string>& overrides) {
-  core::Config cfg = core::Config::LoadFile(
-      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/cubesat.yaml" : path);
-  core::ApplySchemaOverrides(cfg, CubesatScenario{}, overrides);
-  return core::ReadConfig(cfg, [](core::Config& c) { return LoadCubesatScenario(c); });
+  return core::LoadSchemaFile<CubesatScenario>(
+      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/cubesat.yaml" : path, overrides);
 }
 
 datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& s) {

@@ -44,19 +44,10 @@ void MicronStudyConfig::Finalize() {
   vision_config.Validate();
 }
 
-MicronStudyConfig LoadMicronStudy(core::Config& cfg) {
-  MicronStudyConfig s;
-  core::ReadSchema(cfg, s);
-  s.Finalize();
-  return s;
-}
-
 MicronStudyConfig LoadMicronStudyFile(const std::string& path,
                                       const std::vector<std::string>& overrides) {
-  core::Config cfg = core::Config::LoadFile(
-      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/micron.yaml" : path);
-  core::ApplySchemaOverrides(cfg, MicronStudyConfig{}, overrides);
-  return core::ReadConfig(cfg, LoadMicronStudy);
+  return core::LoadSchemaFile<MicronStudyConfig>(
+      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/micron.yaml" : path, overrides);
 }
 
 const std::map<std::string, std::array<double, 4>>& MicronPaperMaxUm() {

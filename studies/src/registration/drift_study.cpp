@@ -44,15 +44,8 @@ void RegistrationStudyConfig::Finalize() {
 
 RegistrationStudyConfig LoadRegistrationStudyFile(const std::string& path,
                                                   const std::vector<std::string>& overrides) {
-  core::Config cfg = core::Config::LoadFile(
-      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/registration.yaml" : path);
-  core::ApplySchemaOverrides(cfg, RegistrationStudyConfig{}, overrides);
-  return core::ReadConfig(cfg, [](core::Config& c) {
-    RegistrationStudyConfig s;
-    core::ReadSchema(c, s);
-    s.Finalize();
-    return s;
-  });
+  return core::LoadSchemaFile<RegistrationStudyConfig>(
+      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/registration.yaml" : path, overrides);
 }
 
 namespace {

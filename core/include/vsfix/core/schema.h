@@ -19,6 +19,7 @@
 // library does the latter for plain structs.
 
 #include <Eigen/Core>
+#include <charconv>
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
@@ -51,6 +52,8 @@ inline Bounds AtLeast(double lo) { return {lo, Bounds{}.hi, false, false}; }
 inline Bounds In(double lo, double hi) { return {lo, hi, false, false}; }
 /// (lo, hi]
 inline Bounds AboveUpTo(double lo, double hi) { return {lo, hi, true, false}; }
+/// [lo, hi)
+inline Bounds FromBelow(double lo, double hi) { return {lo, hi, false, true}; }
 
 /// A named value of an enum field.
 template <class E>
@@ -89,6 +92,20 @@ class SchemaReader {
   void Field(const char* key, T& v, const Bounds& b, const char* doc = "") {
     (void)doc;
     if (!config_.Has(key)) return;
+    if constexpr (std::is_unsigned_v<T> && sizeof(T) == sizeof(std::uint64_t)) {
+      // The whole unsigned range (GetInt stops at 2^63 - 1).
+      const std::string text = config_.GetString(key);
+      std::uint64_t got = 0;
+      const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), got);
+      if (ec != std::errc() || end != text.data() + text.size()) {
+        config_.Fail(key, "must be an integer in [0, 18446744073709551615], got '" + text + "'");
+      }
+      if (!b.Contains(static_cast<double>(got))) {
+        config_.Fail(key, "must be an integer" + internal::RangeSuffix(b) + ", got " + text);
+      }
+      v = static_cast<T>(got);
+      return;
+    }
     const std::int64_t got = config_.GetInt(key);
     // The declared bounds and the type's range, both before the cast.
     bool in_type = false;
@@ -99,7 +116,12 @@ class SchemaReader {
       in_type = got >= 0 && static_cast<std::uint64_t>(got) <=
                                 static_cast<std::uint64_t>(std::numeric_limits<T>::max());
     }
-    if (!in_type || !b.Contains(static_cast<double>(got))) {
+    if (!in_type) {
+      config_.Fail(key, "must be an integer in [" + std::to_string(+std::numeric_limits<T>::min()) +
+                            ", " + std::to_string(+std::numeric_limits<T>::max()) + "], got " +
+                            std::to_string(got));
+    }
+    if (!b.Contains(static_cast<double>(got))) {
       config_.Fail(
           key, "must be an integer" + internal::RangeSuffix(b) + ", got " + std::to_string(got));
     }
@@ -271,6 +293,20 @@ void ApplySchemaOverrides(Config& config, const T& obj, const std::vector<std::s
     for (const SchemaKey& k : keys) known = known || k.key == key;
     config.ApplyOverride(key, a.substr(eq + 1), /*allow_new=*/known);
   }
+}
+
+/// A scenario file read into T through its schema: the --set assignments (any schema key), the
+/// read with its range checks, unknown keys refused, then T::Finalize(). Errors name the file.
+template <class T>
+T LoadSchemaFile(const std::string& file, const std::vector<std::string>& overrides) {
+  Config config = Config::LoadFile(file);
+  ApplySchemaOverrides(config, T{}, overrides);
+  return ReadConfig(config, [](Config& c) {
+    T obj;
+    ReadSchema(c, obj);
+    obj.Finalize();
+    return obj;
+  });
 }
 
 /// The keys as a Markdown table (key, type, range, value, meaning).

@@ -100,8 +100,8 @@ struct StereoMatcherConfig {
   /// The keys of `vsfix eval stereo --set stereo.KEY=V` and of a `stereo:` section (core/schema.h).
   template <class Archive>
   void Serialize(Archive& a) {
-    a.Field("min_disparity", min_disparity, core::In(-16384, 16384), "smallest disparity (px)");
-    a.Field("num_disparities", num_disparities, core::In(16, 16384),
+    a.Field("min_disparity", min_disparity, core::Finite(), "smallest disparity (px)");
+    a.Field("num_disparities", num_disparities, core::Positive(),
             "disparity range searched (px, a multiple of 16)");
     a.Field("block_size", block_size, core::In(1, 255), "matched block (px, odd)");
     a.Field("p1", p1, core::NonNegative(), "SGM penalty P1 (0 = 8 cn block_size^2)");
@@ -112,8 +112,8 @@ struct StereoMatcherConfig {
             "speckle filter window (0 = off)");
     a.Field("speckle_range", speckle_range, core::NonNegative(),
             "disparity variation within a speckle (px)");
-    a.Field("disp12_max_diff", disp12_max_diff, core::In(-1, 16384),
-            "left-right check tolerance (px; -1 = no check)");
+    a.Field("disp12_max_diff", disp12_max_diff, core::Finite(),
+            "left-right check tolerance (px; < 0 = no check)");
     a.Field("pre_filter_cap", pre_filter_cap, core::In(1, 63), "x-derivative prefilter clip");
     a.Field("mode", mode,
             {{"sgbm", StereoMode::kSgbm},

@@ -4,7 +4,8 @@
 // The CubeSat closed loop in one process (paper 000 section V): the world (cubesat_world.h) and its
 // controller with a pluggable fixture wrench, with the one-tick command delay the scenario graph
 // puts on its closing edge (the command computed from tick k's sensors acts during tick k + 1).
-// For tests and benchmarks of the plant alone; the scenario runs the same parts as graph nodes.
+// For tests and benchmarks of the plant (world + controller) alone; the scenario runs the same
+// parts as graph nodes.
 
 #include <cstdint>
 #include <functional>

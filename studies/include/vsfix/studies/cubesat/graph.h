@@ -124,7 +124,9 @@ struct CubesatScenario {
   double latency_max_s = 0.030;
   bool latency_compensation = true;    ///< X_WT at the image stamp (true) or at arrival (ablation)
   double target_lowpass_tau_s = 0.05;  ///< 30 Hz target -> 1 kHz fixture low-pass
-  CubesatFixtureGains fixtures;        ///< handed to trajectory, visual_servoing, arbitrator
+  /// Handed to trajectory, visual_servoing and arbitrator by Finalize(), which overwrites their
+  /// gains (set these, not those).
+  CubesatFixtureGains fixtures;
   /// Derived (Finalize(); replay: from the recording), in the insertion convention that every
   /// frame outside the simulator's rigid-body world uses: the camera on the tool, X_T'C, and the
   /// digital twin's target B' in W.
@@ -159,12 +161,12 @@ struct CubesatScenario {
       c.Field("cy_px", scene.camera.cy_px, core::Finite(), "principal point y (px)");
       c.Field("noise_sigma_gray", scene.noise_sigma_gray, core::NonNegative(),
               "sensor noise (gray levels)");
-      c.Field("blur_sigma_px", scene.blur_sigma_px, core::NonNegative(), "optical blur (px)");
-      c.Field("illumination_gain_range", scene.illumination_gain_range, core::In(0.0, 1.0),
+      c.Field("blur_sigma_px", scene.blur_sigma_px, core::In(0.0, 10.0), "optical blur (px)");
+      c.Field("illumination_gain_range", scene.illumination_gain_range, core::FromBelow(0.0, 1.0),
               "lighting gain uniform in [1 - r, 1 + r] per frame");
-      c.Field("illumination_gradient", scene.illumination_gradient, core::NonNegative(),
+      c.Field("illumination_gradient", scene.illumination_gradient, core::FromBelow(0.0, 1.0),
               "lighting gradient across the image");
-      c.Field("vignetting", scene.vignetting, core::In(0.0, 1.0),
+      c.Field("vignetting", scene.vignetting, core::FromBelow(0.0, 1.0),
               "the image corners get 1 - this of the centre's light");
     });
     a.Section("connector", [&](auto& c) {
@@ -180,9 +182,9 @@ struct CubesatScenario {
               "true rotation of the grasped subsystem about the connector's y (rad)");
     });
     a.Section("vision", [&](auto& c) {
-      c.Field("latency_min_s", latency_min_s, core::In(0.0, 1.0),
+      c.Field("latency_min_s", latency_min_s, core::FromBelow(0.0, 1.0),
               "detector latency, uniform in [min, max] (s)");
-      c.Field("latency_max_s", latency_max_s, core::In(0.0, 1.0), "(s, >= latency_min_s, < 1)");
+      c.Field("latency_max_s", latency_max_s, core::FromBelow(0.0, 1.0), "(s, >= latency_min_s)");
       c.Field("latency_compensation", latency_compensation,
               "X_WT at the image stamp (true) or at arrival (the ablation)");
       c.Field("target_lowpass_tau_s", target_lowpass_tau_s, core::Positive(),
@@ -198,7 +200,8 @@ struct CubesatScenario {
     });
     a.Section("fixtures", [&](auto& c) { fixtures.Serialize(c); });
     a.Section("coupling", [&](auto& c) {
-      c.Field("motion_scale", loop.coupling.motion_scale, core::Positive(), "alpha of 000 eq. (2)");
+      c.Field("motion_scale", loop.coupling.motion_scale, core::AboveUpTo(0.0, 10.0),
+              "alpha of 000 eq. (2)");
       c.Field("force_feedback_scale", loop.coupling.force_feedback_scale, core::NonNegative(),
               "eq. (3): the fixture force reflected to the hand x this");
     });
@@ -214,9 +217,6 @@ struct CubesatScenario {
   void Finalize();
 };
 
-/// Reads a scenario (every key optional over the defaults; unknown keys rejected). Throws
-/// core::InputError `FILE:LINE: KEY ...`.
-CubesatScenario LoadCubesatScenario(const core::Config& cfg);
 /// scenarios/cubesat.yaml with `overrides` (--set) applied, finalized.
 CubesatScenario LoadCubesatScenarioFile(const std::string& path,
                                         const std::vector<std::string>& overrides);
@@ -277,9 +277,9 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& scenario,
 /// The dataset.yaml content of a recording of `scenario`.
 datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& scenario);
 
-/// What a live display shows of the plant (copied under a lock the plant only try-locks).
+/// What a live display shows of the trial (copied under a lock the trial log only try-locks).
 struct CubesatLiveStatus {
-  double time_s = 0.0;          ///< simulated trial time (1 ms per plant tick)
+  double time_s = 0.0;          ///< simulated trial time (1 ms per world tick run)
   const char* phase = "reach";  ///< the operator's phase (sim::ToString(OperatorPhase))
   double beta_pb = 1.0;         ///< trajectory fixture's translation weight (beta_VS = 1 - it)
   double d_m = 0.0;             ///< d of eq. (8): approach distance to the target (vision)
@@ -306,10 +306,10 @@ struct CubesatLiveResult {
 };
 
 /// The same graph as RunCubesatTrial on the wall clock through core::LiveScheduler (one thread per
-/// rate group: the 1 kHz plant + rate transitions, the 30 Hz camera, and one per triggered node:
-/// detector, localiser, recorder). Modelled latencies are replay-only; here the latencies are the
-/// real ones. Returns when the trial ends, duration_s passes or stop_requested() is true; the
-/// recorder's last frame is written before it returns.
+/// rate group: the 1 kHz world, fixture, controller, trial log + rate transitions, the 30 Hz
+/// camera, and one per triggered node: detector, localiser, recorder). Modelled latencies are
+/// replay-only; here the latencies are the real ones. Returns when the trial ends, duration_s
+/// passes or stop_requested() is true; the recorder's last frame is written before it returns.
 CubesatLiveResult RunCubesatLive(const CubesatScenario& scenario, datasets::DatasetWriter* recorder,
                                  const CubesatLiveOptions& options);
 

@@ -135,9 +135,6 @@ struct MicronStudyConfig {
   void Finalize();
 };
 
-/// Reads the study (every key optional over the defaults; unknown keys refused). Throws
-/// core::InputError `FILE:LINE: KEY ...`.
-MicronStudyConfig LoadMicronStudy(core::Config& cfg);
 /// scenarios/micron.yaml (or `path`) with `overrides` (--set) applied: any schema key may be set.
 MicronStudyConfig LoadMicronStudyFile(const std::string& path,
                                       const std::vector<std::string>& overrides);

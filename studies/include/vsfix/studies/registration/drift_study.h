@@ -88,17 +88,18 @@ struct RegistrationStudyConfig {
       c.Field("loss_scale_px", dlt.loss_scale_px, core::Positive(), "(px)");
     });
     a.Section("lms", [&](auto& c) {
-      c.Field("eta", lms_eta, core::Positive(),
+      c.Field("eta", lms_eta, core::AboveUpTo(0.0, 1.0),
               "LMS step (003 eq. 1), in Hartley-normalised coordinates");
     });
     a.Section("ceres", [&](auto& c) {
-      c.Field("window_length", ceres.window_length, core::In(1, 1000000), "samples kept");
+      c.Field("window_length", ceres.window_length, core::In(6, 1000000), "samples kept");
       c.Field("loss", ceres.loss, kLosses, "robust loss");
       c.Field("loss_scale_px", ceres.loss_scale_px, core::Positive(), "(px)");
       c.Field("forgetting_factor_per_s", ceres.forgetting_factor_per_s, core::AboveUpTo(0.0, 1.0),
               "weight of a sample this old, per second (1 = all equal)");
       c.Field("resolve_every", ceres.resolve_every, core::In(1, 1000000), "updates between solves");
-      c.Field("min_samples", ceres.min_samples, core::In(1, 1000000), "no solve before this many");
+      c.Field("min_samples", ceres.min_samples, core::In(6, 1000000),
+              "no solve before this many (<= window_length)");
       c.Field("max_iterations", ceres.max_iterations, core::In(1, 10000),
               "Levenberg-Marquardt iterations per solve");
     });
