@@ -100,4 +100,14 @@ std::unique_ptr<Dataset> OpenDataset(const std::filesystem::path& dir) {
   return std::make_unique<FolderDataset>(dir, std::move(parsed));
 }
 
+const ObjectInfo& FindObject(const DatasetInfo& info, const std::string& name,
+                             const std::string& where) {
+  for (const ObjectInfo& o : info.objects) {
+    if (o.name == name) return o;
+  }
+  throw core::InputError(where + "/dataset.yaml: objects has no '" + name + "' (" +
+                         (info.scenario.empty() ? std::string("the replay") : info.scenario) +
+                         " needs it)");
+}
+
 }  // namespace vsfix::datasets

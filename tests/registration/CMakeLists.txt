@@ -1,5 +1,6 @@
 # tests of the registration module
 vsfix_add_test(registration_dlt_test SOURCES dlt_test.cpp LIBS vsfix::registration LABEL unit)
+vsfix_add_test(registration_camera_test SOURCES camera_test.cpp LIBS vsfix::registration LABEL unit)
 vsfix_add_test(registration_triangulation_test SOURCES triangulation_test.cpp
                LIBS vsfix::registration LABEL unit)
 vsfix_add_test(registration_adaptive_test SOURCES adaptive_test.cpp

@@ -185,19 +185,5 @@ TEST_F(MicronVision, RecordedTrialValidatesAndReplaysDeterministically) {
   fs::remove_all(dir);
 }
 
-TEST_F(MicronVision, CameraMatricesSurviveTheDatasetYaml) {
-  // dataset.yaml stores K and the left camera's pose; replay recomposes M = K [R | t].
-  Eigen::Matrix3d K;
-  Eigen::Isometry3d X_WC;
-  for (const auto* M : {&scope_->CameraMatrixLeft(), &scope_->CameraMatrixRight()}) {
-    registration::DecomposeCameraMatrix(*M, K, X_WC);
-    const Eigen::Matrix<double, 3, 4> again = registration::ComposeCameraMatrix(K, X_WC);
-    EXPECT_LT((again - *M).norm(), 1e-9 * M->norm());
-    EXPECT_NEAR(K(2, 2), 1.0, 1e-12);
-    EXPECT_GT(K(0, 0), 0.0);
-    EXPECT_GT(K(1, 1), 0.0);
-  }
-}
-
 }  // namespace
 }  // namespace vsfix::studies

@@ -30,14 +30,6 @@ double YawInImage(const core::Isometry3d& X) {
   return std::atan2(X.linear()(1, 0), X.linear()(0, 0));
 }
 
-const datasets::ObjectInfo& FindObject(const datasets::DatasetInfo& info, const std::string& name,
-                                       const std::string& where) {
-  for (const auto& o : info.objects) {
-    if (o.name == name) return o;
-  }
-  throw core::InputError(where + "/dataset.yaml: objects has no '" + name + "'");
-}
-
 CubesatCondition ParseCondition(const std::string& name, const std::string& where) {
   for (const CubesatCondition c : kCubesatConditions) {
     if (name == ToString(c)) return c;
@@ -250,8 +242,8 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
                            "vision_corrected, static, rotational or visp_servo)");
   }
   const datasets::CameraInfo& cam = info.cameras[0];
-  const datasets::ObjectInfo& target = FindObject(info, "target", where);
-  const datasets::ObjectInfo& subsystem = FindObject(info, "subsystem", where);
+  const datasets::ObjectInfo& target = datasets::FindObject(info, "target", where);
+  const datasets::ObjectInfo& subsystem = datasets::FindObject(info, "subsystem", where);
 
   // The scenario the graph's nodes are built from: tuning (detector, tracker, fixture gains,
   // latency) from `tuning`; geometry, camera, condition and seed from the recording.

@@ -23,14 +23,6 @@ const datasets::CameraInfo& FindCamera(const datasets::DatasetInfo& info, const 
   throw core::InputError(where + ": cameras: a micron dataset needs a camera '" + name + "'");
 }
 
-const datasets::ObjectInfo& FindObject(const datasets::DatasetInfo& info, const std::string& name,
-                                       const std::string& where) {
-  for (const auto& o : info.objects) {
-    if (o.name == name) return o;
-  }
-  throw core::InputError(where + ": objects: a micron dataset needs an object '" + name + "'");
-}
-
 double Rate(const datasets::DatasetInfo& info, const std::string& key, const std::string& where) {
   const auto it = info.rates_hz.find(key);
   if (it == info.rates_hz.end() || !(it->second > 0.0)) {
@@ -53,12 +45,12 @@ MicronReplayResult ReplayMicron(const datasets::Dataset& ds, const std::string& 
   if (!left.stereo || !left.X_LR) {
     throw core::InputError(where + ": cameras.left must be stereo with X_LR");
   }
-  const Eigen::Isometry3d X_WL = FindObject(info, "camera_left", where).X_WO_nominal;
+  const Eigen::Isometry3d X_WL = datasets::FindObject(info, "camera_left", dir).X_WO_nominal;
   const registration::CameraMatrix M_L = registration::ComposeCameraMatrix(left.K, X_WL);
   const registration::CameraMatrix M_R =
       registration::ComposeCameraMatrix(right.K, X_WL * *left.X_LR);
-  FindObject(info, "tip", where);
-  FindObject(info, "vein", where);
+  datasets::FindObject(info, "tip", dir);
+  datasets::FindObject(info, "vein", dir);
   const int frames_per_vein = std::max(
       1, static_cast<int>(std::lround(Rate(info, "camera", where) / Rate(info, "vein", where))));
 

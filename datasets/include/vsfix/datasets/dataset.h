@@ -50,6 +50,12 @@ struct ObjectInfo {
   std::map<std::string, double> params;
 };
 
+struct DatasetInfo;
+/// The object called `name` of a dataset that a study needs; throws core::InputError
+/// `WHERE/dataset.yaml: objects has no 'NAME' (SCENARIO needs it)` when it is not there.
+const ObjectInfo& FindObject(const DatasetInfo& info, const std::string& name,
+                             const std::string& where);
+
 /// The content of dataset.yaml.
 struct DatasetInfo {
   int format_version = kFormatVersion;
