@@ -10,23 +10,12 @@
 
 #include "vsfix/core/error.h"
 #include "vsfix_test/compare.h"
+#include "vsfix_test/input_error.h"
 
 namespace vsfix::core {
 namespace {
 
 constexpr double kTol = 1e-12;
-
-// The message of the InputError `fn` throws; fails the test (and returns "") when it does not.
-template <class Fn>
-std::string ErrorOf(Fn&& fn) {
-  try {
-    fn();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected InputError";
-  return "";
-}
 
 bool Contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
@@ -95,24 +84,26 @@ TEST(Config, NestedSectionsAndDottedKeysReadTheSameValue) {
             (std::vector<std::string>{"stiffness_n_per_m", "damping_n_s_per_m"}));
 
   // Errors inside a section name the full dotted path.
-  const std::string missing = ErrorOf([&] { (void)trajectory.GetDouble("mass_kg"); });
+  const std::string missing = test::InputErrorOf([&] { (void)trajectory.GetDouble("mass_kg"); });
   EXPECT_TRUE(Contains(missing, "fixtures.trajectory.mass_kg")) << missing;
-  const std::string not_section = ErrorOf([&] { (void)cfg.Section("name"); });
+  const std::string not_section = test::InputErrorOf([&] { (void)cfg.Section("name"); });
   EXPECT_TRUE(Contains(not_section, "scn.yaml:1: name must be a section")) << not_section;
-  const std::string no_section = ErrorOf([&] { (void)cfg.Section("fixtures.contact"); });
+  const std::string no_section = test::InputErrorOf([&] { (void)cfg.Section("fixtures.contact"); });
   EXPECT_TRUE(Contains(no_section, "fixtures.contact is missing")) << no_section;
 }
 
 TEST(Config, MissingKeyNamesSourceAndDottedKey) {
   const Config cfg = Scenario();
-  const std::string msg = ErrorOf([&] { (void)cfg.GetDouble("fixtures.trajectory.max_force_n"); });
+  const std::string msg =
+      test::InputErrorOf([&] { (void)cfg.GetDouble("fixtures.trajectory.max_force_n"); });
   // A missing key has no line; the message starts with the source and names the dotted key.
   EXPECT_EQ(msg.rfind("scn.yaml: fixtures.trajectory.max_force_n is missing", 0), 0u) << msg;
   EXPECT_TRUE(Contains(msg, "a number")) << msg;
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetInt("count"); }), "scn.yaml: count"));
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetBool("flag"); }), "true or false"));
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetString("label"); }), "a string"));
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetDoubles("list"); }), "a list of numbers"));
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)cfg.GetInt("count"); }), "scn.yaml: count"));
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)cfg.GetBool("flag"); }), "true or false"));
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)cfg.GetString("label"); }), "a string"));
+  EXPECT_TRUE(
+      Contains(test::InputErrorOf([&] { (void)cfg.GetDoubles("list"); }), "a list of numbers"));
 }
 
 TEST(Config, WrongTypeNamesKeyLineOfValueAndExpectedType) {
@@ -134,23 +125,24 @@ TEST(Config, WrongTypeNamesKeyLineOfValueAndExpectedType) {
   };
   const std::vector<Case> cases = {
       {"scn.yaml:2: rate_hz must be a number, got 'fast'",
-       ErrorOf([&] { (void)cfg.GetDouble("rate_hz"); })},
+       test::InputErrorOf([&] { (void)cfg.GetDouble("rate_hz"); })},
       {"scn.yaml:3: count must be an integer, got '2.5'",
-       ErrorOf([&] { (void)cfg.GetInt("count"); })},
+       test::InputErrorOf([&] { (void)cfg.GetInt("count"); })},
       {"scn.yaml:4: enabled must be true or false, got 'maybe'",
-       ErrorOf([&] { (void)cfg.GetBool("enabled"); })},
+       test::InputErrorOf([&] { (void)cfg.GetBool("enabled"); })},
       {"scn.yaml:5: gains must be a list of numbers, got '3'",
-       ErrorOf([&] { (void)cfg.GetDoubles("gains"); })},
+       test::InputErrorOf([&] { (void)cfg.GetDoubles("gains"); })},
       {"scn.yaml:6: mixed [1] must be a number, got 'x'",
-       ErrorOf([&] { (void)cfg.GetDoubles("mixed"); })},
+       test::InputErrorOf([&] { (void)cfg.GetDoubles("mixed"); })},
       {"scn.yaml:7: label must be a string, got a list",
-       ErrorOf([&] { (void)cfg.GetString("label"); })},
-      {"scn.yaml:9: sub must be a number, got a map", ErrorOf([&] { (void)cfg.GetDouble("sub"); })},
+       test::InputErrorOf([&] { (void)cfg.GetString("label"); })},
+      {"scn.yaml:9: sub must be a number, got a map",
+       test::InputErrorOf([&] { (void)cfg.GetDouble("sub"); })},
       {"scn.yaml:10: sub.k must be an integer, got '2.0'",
-       ErrorOf([&] { (void)cfg.GetInt("sub.k"); })},
+       test::InputErrorOf([&] { (void)cfg.GetInt("sub.k"); })},
       // The optional form checks the type of a present key just the same.
       {"scn.yaml:2: rate_hz must be a number",
-       ErrorOf([&] { (void)cfg.GetDouble("rate_hz", 1.0); })},
+       test::InputErrorOf([&] { (void)cfg.GetDouble("rate_hz", 1.0); })},
   };
   for (const Case& c : cases) {
     EXPECT_TRUE(Contains(c.message, c.expected_part))
@@ -160,12 +152,14 @@ TEST(Config, WrongTypeNamesKeyLineOfValueAndExpectedType) {
 
 TEST(Config, NonFiniteNumbersAreRejected) {
   const Config cfg = Config::FromString("x: .nan\ny: -.inf\nv: [1, .nan]\nz: .NaN\n", "scn.yaml");
-  const std::string nan = ErrorOf([&] { (void)cfg.GetDouble("x"); });
+  const std::string nan = test::InputErrorOf([&] { (void)cfg.GetDouble("x"); });
   EXPECT_TRUE(Contains(nan, "scn.yaml:1: x must be a finite number")) << nan;
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetDouble("y"); }), "scn.yaml:2: y"));
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetDouble("z"); }), "finite"));
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetDoubles("v"); }), "v [1] must be finite"));
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetDoubleIn("x", 0.0, 1.0, 0.5); }), "finite"))
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)cfg.GetDouble("y"); }), "scn.yaml:2: y"));
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)cfg.GetDouble("z"); }), "finite"));
+  EXPECT_TRUE(
+      Contains(test::InputErrorOf([&] { (void)cfg.GetDoubles("v"); }), "v [1] must be finite"));
+  EXPECT_TRUE(
+      Contains(test::InputErrorOf([&] { (void)cfg.GetDoubleIn("x", 0.0, 1.0, 0.5); }), "finite"))
       << "NaN compares false with both bounds, so the finiteness check must come first";
 }
 
@@ -174,9 +168,11 @@ TEST(Config, GetDoubleInChecksInclusiveBounds) {
   EXPECT_NEAR(cfg.GetDoubleIn("lo", 0.0, 1.0, 0.5), 0.0, kTol);
   EXPECT_NEAR(cfg.GetDoubleIn("hi", 0.0, 1.0, 0.5), 1.0, kTol);
   EXPECT_NEAR(cfg.GetDoubleIn("absent", 0.0, 1.0, 0.5), 0.5, kTol);
-  const std::string over = ErrorOf([&] { (void)cfg.GetDoubleIn("over", 0.0, 1.0, 0.5); });
+  const std::string over =
+      test::InputErrorOf([&] { (void)cfg.GetDoubleIn("over", 0.0, 1.0, 0.5); });
   EXPECT_TRUE(Contains(over, "scn.yaml:3: over must be in [0, 1], got 1.5")) << over;
-  const std::string under = ErrorOf([&] { (void)cfg.GetDoubleIn("under", 0.0, 1.0, 0.5); });
+  const std::string under =
+      test::InputErrorOf([&] { (void)cfg.GetDoubleIn("under", 0.0, 1.0, 0.5); });
   EXPECT_TRUE(Contains(under, "scn.yaml:4: under must be in [0, 1], got -0.1")) << under;
 }
 
@@ -195,7 +191,7 @@ TEST(Config, RejectUnknownKeysNamesTheFirstUnreadKeyWithItsLine) {
   (void)cfg.Section("fixtures").Section("trajectory").GetDouble("stiffness_n_per_m");
   (void)cfg.GetBool("fixtures.guidance.enabled");
   (void)cfg.GetDoubles("seeds");
-  const std::string msg = ErrorOf([&] { cfg.RejectUnknownKeys(); });
+  const std::string msg = test::InputErrorOf([&] { cfg.RejectUnknownKeys(); });
   EXPECT_TRUE(Contains(msg, "scn.yaml:5: fixtures.trajectory.stifness_n_per_m unknown key")) << msg;
   EXPECT_FALSE(Contains(msg, "more")) << "only one key is unknown: " << msg;
 
@@ -213,13 +209,13 @@ TEST(Config, RejectUnknownKeysCountsTheOthersAndWorksPerSection) {
       "  x: 1\n"
       "  y: 2\n",
       "scn.yaml");
-  const std::string all = ErrorOf([&] { cfg.RejectUnknownKeys(); });
+  const std::string all = test::InputErrorOf([&] { cfg.RejectUnknownKeys(); });
   EXPECT_TRUE(Contains(all, "scn.yaml:1: a unknown key")) << all;
   EXPECT_TRUE(Contains(all, "4 more: b, c, s.x, s.y")) << all;
 
   const Config s = cfg.Section("s");
   (void)s.GetInt("x");
-  const std::string in_section = ErrorOf([&] { s.RejectUnknownKeys(); });
+  const std::string in_section = test::InputErrorOf([&] { s.RejectUnknownKeys(); });
   EXPECT_TRUE(Contains(in_section, "scn.yaml:6: s.y unknown key")) << in_section;
   (void)s.GetInt("y");
   EXPECT_NO_THROW(s.RejectUnknownKeys()) << "a section checks only the keys below it";
@@ -253,12 +249,13 @@ TEST(Config, ApplyOverridesReplacesValuesAndParsesThemAsYaml) {
 TEST(Config, ApplyOverrideRejectsUnknownKeysUnlessAllowed) {
   Config cfg = Scenario();
   const std::string unknown =
-      ErrorOf([&] { cfg.ApplyOverrides({"fixtures.trajectory.stifness_n_per_m=3"}); });
+      test::InputErrorOf([&] { cfg.ApplyOverrides({"fixtures.trajectory.stifness_n_per_m=3"}); });
   EXPECT_TRUE(Contains(unknown, "fixtures.trajectory.stifness_n_per_m")) << unknown;
   EXPECT_TRUE(Contains(unknown, "unknown key")) << unknown;
-  const std::string no_section = ErrorOf([&] { cfg.ApplyOverride("contact.k", "1"); });
+  const std::string no_section = test::InputErrorOf([&] { cfg.ApplyOverride("contact.k", "1"); });
   EXPECT_TRUE(Contains(no_section, "no section 'contact'")) << no_section;
-  const std::string through_scalar = ErrorOf([&] { cfg.ApplyOverride("name.first", "1"); });
+  const std::string through_scalar =
+      test::InputErrorOf([&] { cfg.ApplyOverride("name.first", "1"); });
   EXPECT_TRUE(Contains(through_scalar, "'name'")) << through_scalar;
   EXPECT_TRUE(Contains(through_scalar, "not a section")) << through_scalar;
   EXPECT_FALSE(cfg.Has("fixtures.trajectory.stifness_n_per_m"))
@@ -273,11 +270,12 @@ TEST(Config, ApplyOverrideRejectsUnknownKeysUnlessAllowed) {
 
 TEST(Config, ApplyOverridesRejectsMalformedAssignments) {
   Config cfg = Scenario();
-  const std::string no_eq = ErrorOf([&] { cfg.ApplyOverrides({"frames"}); });
+  const std::string no_eq = test::InputErrorOf([&] { cfg.ApplyOverrides({"frames"}); });
   EXPECT_TRUE(Contains(no_eq, "'frames'")) << no_eq;
   EXPECT_TRUE(Contains(no_eq, "expected key.path=value")) << no_eq;
-  EXPECT_TRUE(Contains(ErrorOf([&] { cfg.ApplyOverrides({"=3"}); }), "expected key.path=value"));
-  const std::string bad_yaml = ErrorOf([&] { cfg.ApplyOverrides({"seeds=[1,2"}); });
+  EXPECT_TRUE(
+      Contains(test::InputErrorOf([&] { cfg.ApplyOverrides({"=3"}); }), "expected key.path=value"));
+  const std::string bad_yaml = test::InputErrorOf([&] { cfg.ApplyOverrides({"seeds=[1,2"}); });
   EXPECT_TRUE(Contains(bad_yaml, "--set seeds")) << bad_yaml;
   EXPECT_TRUE(Contains(bad_yaml, "not valid YAML")) << bad_yaml;
   EXPECT_EQ(cfg.GetDoubles("seeds"), (std::vector<double>{1.0, 2.0, 3.0}));
@@ -287,7 +285,7 @@ TEST(Config, OverriddenValueOfWrongTypeIsBlamedOnTheOverrideNotAFileLine) {
   Config cfg = Scenario();
   cfg.ApplyOverrides({"fixtures.trajectory.stiffness_n_per_m=stiff"});
   const std::string msg =
-      ErrorOf([&] { (void)cfg.GetDouble("fixtures.trajectory.stiffness_n_per_m"); });
+      test::InputErrorOf([&] { (void)cfg.GetDouble("fixtures.trajectory.stiffness_n_per_m"); });
   // The value came from the command line: no line of scn.yaml holds it.
   EXPECT_TRUE(Contains(msg,
                        "scn.yaml (--set): fixtures.trajectory.stiffness_n_per_m must be a "
@@ -295,12 +293,13 @@ TEST(Config, OverriddenValueOfWrongTypeIsBlamedOnTheOverrideNotAFileLine) {
       << msg;
   // Keys that were not overridden keep their line.
   cfg.ApplyOverrides({"frames=many"});
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetInt("frames"); }), "scn.yaml (--set): frames"));
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)cfg.GetInt("name"); }), "scn.yaml:1: name"));
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)cfg.GetInt("frames"); }),
+                       "scn.yaml (--set): frames"));
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)cfg.GetInt("name"); }), "scn.yaml:1: name"));
 }
 
 TEST(Config, MalformedYamlNamesTheLine) {
-  const std::string msg = ErrorOf([] {
+  const std::string msg = test::InputErrorOf([] {
     (void)Config::FromString(
         "a: 1\n"       // 1
         "b: [1, 2\n"   // 2: the list is never closed
@@ -309,7 +308,7 @@ TEST(Config, MalformedYamlNamesTheLine) {
   });
   EXPECT_EQ(msg.rfind("scn.yaml:", 0), 0u) << msg;
   EXPECT_TRUE(Contains(msg, "malformed YAML")) << msg;
-  const std::string indent = ErrorOf([] {
+  const std::string indent = test::InputErrorOf([] {
     (void)Config::FromString(
         "a: 1\n"     // 1
         "b: 2\n"     // 2
@@ -317,7 +316,8 @@ TEST(Config, MalformedYamlNamesTheLine) {
         "scn.yaml");
   });
   EXPECT_EQ(indent.rfind("scn.yaml:3: malformed YAML", 0), 0u) << indent;
-  const std::string top = ErrorOf([] { (void)Config::FromString("- 1\n- 2\n", "scn.yaml"); });
+  const std::string top =
+      test::InputErrorOf([] { (void)Config::FromString("- 1\n- 2\n", "scn.yaml"); });
   EXPECT_TRUE(Contains(top, "scn.yaml: expected a YAML map")) << top;
 }
 
@@ -327,19 +327,19 @@ TEST(Config, LoadFileReadsAFileAndNamesItsPathInErrors) {
   WriteText(good, kScenario);
   const Config cfg = Config::LoadFile(good);
   EXPECT_NEAR(cfg.GetDouble("fixtures.trajectory.stiffness_n_per_m"), 800.0, kTol);
-  const std::string wrong = ErrorOf([&] { (void)cfg.GetBool("name"); });
+  const std::string wrong = test::InputErrorOf([&] { (void)cfg.GetBool("name"); });
   EXPECT_TRUE(Contains(wrong, good.string() + ":1: name must be true or false")) << wrong;
 
   const std::filesystem::path bad = dir / "bad.yaml";
   WriteText(bad, "a: 1\nb: 2\n  c: 3\n");
-  const std::string malformed = ErrorOf([&] { (void)Config::LoadFile(bad); });
+  const std::string malformed = test::InputErrorOf([&] { (void)Config::LoadFile(bad); });
   EXPECT_EQ(malformed.rfind(bad.string() + ":3: malformed YAML", 0), 0u) << malformed;
 
   const std::filesystem::path missing = dir / "no_such.yaml";
-  const std::string absent = ErrorOf([&] { (void)Config::LoadFile(missing); });
+  const std::string absent = test::InputErrorOf([&] { (void)Config::LoadFile(missing); });
   EXPECT_TRUE(Contains(absent, missing.string())) << absent;
   EXPECT_TRUE(Contains(absent, "no such config file")) << absent;
-  EXPECT_TRUE(Contains(ErrorOf([&] { (void)Config::LoadFile(dir); }), dir.string()))
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)Config::LoadFile(dir); }), dir.string()))
       << "a folder is not a config file";
 }
 
@@ -349,7 +349,7 @@ TEST(Config, WhereAndFailNameSourceLineAndKey) {
   EXPECT_EQ(cfg.Section("fixtures").Where("trajectory.stiffness_n_per_m"),
             "scn.yaml:8: fixtures.trajectory.stiffness_n_per_m");
   EXPECT_EQ(cfg.Where("absent"), "scn.yaml: absent");
-  const std::string msg = ErrorOf([&] { cfg.Fail("frames", "must be even, got 300"); });
+  const std::string msg = test::InputErrorOf([&] { cfg.Fail("frames", "must be even, got 300"); });
   EXPECT_EQ(msg, "scn.yaml:2: frames must be even, got 300");
 }
 
@@ -358,18 +358,19 @@ TEST(Config, WhereAndFailNameSourceLineAndKey) {
 // silently the first, a non-scalar key was a yaml-cpp conversion error ("internal error").
 TEST(Config, RefusesSelfReferenceDuplicateKeysAndNonScalarKeysNamingTheLine) {
   const std::string self =
-      ErrorOf([] { (void)Config::FromString("a: 1\nloop: &x\n  b: *x\n", "s.yaml"); });
+      test::InputErrorOf([] { (void)Config::FromString("a: 1\nloop: &x\n  b: *x\n", "s.yaml"); });
   EXPECT_TRUE(Contains(self, "s.yaml:2:")) << self;
   EXPECT_TRUE(Contains(self, "nested deeper than 64 levels")) << self;
-  const std::string dup =
-      ErrorOf([] { (void)Config::FromString("seed: 1\nloop:\n  x: 2\n  x: 3\n", "d.yaml"); });
+  const std::string dup = test::InputErrorOf(
+      [] { (void)Config::FromString("seed: 1\nloop:\n  x: 2\n  x: 3\n", "d.yaml"); });
   EXPECT_TRUE(Contains(dup, "d.yaml:4: loop key 'x' appears twice (first at line 3)")) << dup;
-  const std::string key = ErrorOf([] { (void)Config::FromString("? [a, b]\n: 1\n", "k.yaml"); });
+  const std::string key =
+      test::InputErrorOf([] { (void)Config::FromString("? [a, b]\n: 1\n", "k.yaml"); });
   EXPECT_TRUE(Contains(key, "k.yaml:1:")) << key;
   EXPECT_TRUE(Contains(key, "not a plain name")) << key;
   Config ok = Config::FromString("a: &v 1\nb: *v\n", "ok.yaml");  // a plain alias is fine
   EXPECT_EQ(ok.GetInt("b"), 1);
-  const std::string set = ErrorOf([&] { ok.ApplyOverrides({"a=&x [*x]"}); });
+  const std::string set = test::InputErrorOf([&] { ok.ApplyOverrides({"a=&x [*x]"}); });
   EXPECT_TRUE(Contains(set, "--set a=&x [*x]")) << set;
   EXPECT_TRUE(Contains(set, "nested deeper")) << set;
 }

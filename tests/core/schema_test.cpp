@@ -9,20 +9,10 @@
 
 #include "vsfix/core/config.h"
 #include "vsfix/core/error.h"
+#include "vsfix_test/input_error.h"
 
 namespace vsfix::core {
 namespace {
-
-template <class Fn>
-std::string ErrorOf(Fn&& fn) {
-  try {
-    fn();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected InputError";
-  return "";
-}
 
 enum class Mode { kFast, kSlow };
 
@@ -89,18 +79,18 @@ TEST(SchemaReader, AbsentKeysKeepTheirValuesAndPresentOnesAreRead) {
 }
 
 TEST(SchemaReader, OutOfRangeNamesFileLineKeyRangeAndValue) {
-  EXPECT_EQ(ErrorOf([] { Read("a: 1\nrate_hz: -3\n"); }),
+  EXPECT_EQ(test::InputErrorOf([] { Read("a: 1\nrate_hz: -3\n"); }),
             "s.yaml:2: rate_hz must be in (0, 1000], got -3");
-  EXPECT_EQ(ErrorOf([] { Read("inner:\n  gain: 0\n"); }),
+  EXPECT_EQ(test::InputErrorOf([] { Read("inner:\n  gain: 0\n"); }),
             "s.yaml:2: inner.gain must be > 0, got 0");
-  EXPECT_EQ(ErrorOf([] { Read("inner:\n  steps: 11\n"); }),
+  EXPECT_EQ(test::InputErrorOf([] { Read("inner:\n  steps: 11\n"); }),
             "s.yaml:2: inner.steps must be an integer in [1, 10], got 11");
 }
 
 TEST(SchemaReader, IntegersAreCheckedAgainstTheirTypeBeforeTheCast) {
-  EXPECT_EQ(ErrorOf([] { Read("small: 300\n"); }),
+  EXPECT_EQ(test::InputErrorOf([] { Read("small: 300\n"); }),
             "s.yaml:1: small must be an integer in [-128, 127], got 300");
-  EXPECT_EQ(ErrorOf([] { Read("seed: -1\n"); }),
+  EXPECT_EQ(test::InputErrorOf([] { Read("seed: -1\n"); }),
             "s.yaml:1: seed must be an integer in [0, 18446744073709551615], got '-1'");
   // The whole unsigned 64-bit range, beyond what a signed read holds.
   EXPECT_EQ(Read("seed: 18446744073709551615\n").seed, 18446744073709551615ull);
@@ -108,12 +98,12 @@ TEST(SchemaReader, IntegersAreCheckedAgainstTheirTypeBeforeTheCast) {
 }
 
 TEST(SchemaReader, ChoicesListTheNames) {
-  EXPECT_EQ(ErrorOf([] { Read("mode: medium\n"); }),
+  EXPECT_EQ(test::InputErrorOf([] { Read("mode: medium\n"); }),
             "s.yaml:1: mode must be one of fast, slow, got 'medium'");
 }
 
 TEST(SchemaReader, UnknownKeysAreRefusedAtAnyDepth) {
-  const std::string e = ErrorOf([] { Read("inner:\n  gian: 3\n"); });
+  const std::string e = test::InputErrorOf([] { Read("inner:\n  gian: 3\n"); });
   EXPECT_NE(e.find("s.yaml:2: inner.gian unknown key"), std::string::npos) << e;
 }
 
@@ -127,9 +117,9 @@ TEST(SchemaReader, SetOverridesGoThroughTheSameChecks) {
   EXPECT_EQ(o.mode, Mode::kSlow);
   Config bad = Config::FromString("rate_hz: 10\n", "s.yaml");
   ApplySchemaOverrides(bad, Outer{}, {"inner.gain=-1"});
-  const std::string e = ErrorOf([&] { ReadSchema(bad, o); });
+  const std::string e = test::InputErrorOf([&] { ReadSchema(bad, o); });
   EXPECT_NE(e.find("inner.gain must be > 0, got -1"), std::string::npos) << e;
-  EXPECT_NE(ErrorOf([] {
+  EXPECT_NE(test::InputErrorOf([] {
               Config c = Config::FromString("rate_hz: 10\n", "s.yaml");
               ApplySchemaOverrides(c, Outer{}, {"inner.gian=1"});
             }).find("inner.gian"),
@@ -139,7 +129,7 @@ TEST(SchemaReader, SetOverridesGoThroughTheSameChecks) {
 TEST(SchemaChecker, ValuesSetInCodeAreCheckedWithThePrefixedKey) {
   Outer o;
   o.inner.steps = 0;
-  EXPECT_EQ(ErrorOf([&] { CheckSchema(o, "study"); }),
+  EXPECT_EQ(test::InputErrorOf([&] { CheckSchema(o, "study"); }),
             "study.inner.steps must be in [1, 10], got 0");
   o = Outer{};
   EXPECT_NO_THROW(CheckSchema(o, "study"));
@@ -180,13 +170,14 @@ TEST(SchemaReader, VectorsNeedTheirLengthAndEveryComponentInRange) {
     return w;
   };
   EXPECT_EQ(read("range_m: [1, 2, 3]\n").range_m, Eigen::Vector3d(1, 2, 3));
-  EXPECT_EQ(ErrorOf([&] { read("range_m: [1, 2]\n"); }),
+  EXPECT_EQ(test::InputErrorOf([&] { read("range_m: [1, 2]\n"); }),
             "v.yaml:1: range_m must be a list of 3 numbers, each > 0, got [1, 2]");
-  EXPECT_EQ(ErrorOf([&] { read("range_m: [1, 0, 3]\n"); }),
+  EXPECT_EQ(test::InputErrorOf([&] { read("range_m: [1, 0, 3]\n"); }),
             "v.yaml:1: range_m must be a list of 3 numbers, each > 0, got [1, 0, 3]");
   WithVector bad;
   bad.range_m.z() = -1;
-  EXPECT_EQ(ErrorOf([&] { CheckSchema(bad, "tool"); }), "tool.range_m[2] must be > 0, got -1");
+  EXPECT_EQ(test::InputErrorOf([&] { CheckSchema(bad, "tool"); }),
+            "tool.range_m[2] must be > 0, got -1");
   const auto keys = ListSchema(WithVector{});
   ASSERT_EQ(keys.size(), 1u);
   EXPECT_EQ(keys[0].type, "3 numbers");
