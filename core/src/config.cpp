@@ -189,13 +189,15 @@ void Config::ApplyOverride(const std::string& dotted_key, const std::string& yam
   state_->overridden.insert(full);
 }
 
-void Config::ApplyOverrides(const std::vector<std::string>& assignments) {
+void Config::ApplyOverrides(const std::vector<std::string>& assignments,
+                            const std::function<bool(const std::string&)>& may_add) {
   for (const std::string& a : assignments) {
     const auto eq = a.find('=');
     if (eq == std::string::npos || eq == 0) {
       throw InputError("--set '" + a + "': expected key.path=value");
     }
-    ApplyOverride(a.substr(0, eq), a.substr(eq + 1));
+    const std::string key(a, 0, eq);
+    ApplyOverride(key, std::string(a, eq + 1), may_add && may_add(key));
   }
 }
 

@@ -7,7 +7,7 @@ vsfix_add_test(perception_stereo_test SOURCES stereo_test.cpp
 vsfix_add_test(perception_stereo_middlebury_test SOURCES stereo_middlebury_test.cpp
                LIBS vsfix::perception opencv_imgcodecs LABEL realdata)
 vsfix_add_test(perception_connector_test SOURCES connector_test.cpp
-               LIBS vsfix::perception vsfix::sim LABEL accuracy)
+               LIBS vsfix::perception vsfix::sim vsfix::studies LABEL accuracy)
 vsfix_add_test(perception_vein_test SOURCES vein_test.cpp
                LIBS vsfix::perception vsfix::sim opencv_ximgproc LABEL accuracy)
 vsfix_add_test(perception_slide_target_test SOURCES slide_target_test.cpp

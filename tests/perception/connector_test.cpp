@@ -17,6 +17,7 @@
 #include "vsfix/core/error.h"
 #include "vsfix/core/transform.h"
 #include "vsfix/sim/cubesat_scene.h"
+#include "vsfix/studies/cubesat/graph.h"
 
 namespace vsfix::perception {
 namespace {
@@ -31,16 +32,10 @@ constexpr double kYawRmsGoalRad = 0.3 * kDeg;
 constexpr double kCornerRmsTolPx = 0.3;
 constexpr double kVisibleFractionRmsTol = 0.06;  // estimate vs rendered truth
 
-// What the perception is told about the scene: the designed geometry, never the true poses.
+// What the perception is told about the scene: the designed geometry, never the true poses (the
+// same bridge the CubeSat study uses).
 SubsystemModel SubsystemFrom(const sim::CubesatSceneConfig& c) {
-  SubsystemModel m;
-  m.X_CS_nominal = c.X_CS_nominal;
-  m.connector = {c.connector_width_m, c.connector_height_m};
-  m.pcb_width_m = c.pcb_width_m;
-  m.pcb_height_m = c.pcb_height_m;
-  m.holes_S = c.holes_S;
-  m.hole_diameter_m = c.hole_diameter_m;
-  return m;
+  return studies::SubsystemModelOf(c);
 }
 
 Isometry3d Yaw(double yaw_rad) {

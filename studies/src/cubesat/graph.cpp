@@ -129,7 +129,7 @@ class ControllerNode final : public core::Node {
         sensors(DeclareInput<WorldSensorsMessage>("sensors")),
         fixture(DeclareInput<FixtureCommand>("fixture")),
         command(DeclareOutput<WorldCommandMessage>("command")),
-        controller_(TrialLoop(s)) {
+        controller_(s.loop) {  // the coupling and the arm's gains; the participant is the world's
     RunPeriodically(kControlPeriod);
   }
   void Process(const core::TickContext& ctx) override {

@@ -260,18 +260,18 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
   s.scene.X_CS_nominal = subsystem.X_WO_nominal;
   s.X_WBp_twin = target.X_WO_nominal;
   std::vector<std::string> warnings;
-  for (const char* key : {"width_m", "height_m"}) {
-    double& v = key[0] == 'w' ? s.scene.connector_width_m : s.scene.connector_height_m;
-    if (target.params.count(key)) {
-      v = target.params.at(key);
-    } else {
-      std::ostringstream w;
-      w << where << "/dataset.yaml: object 'target' has no params." << key << "; the scenario's "
-        << v * 1e3 << " mm is assumed (a part of another size is "
-        << "detected off by the difference)";
-      warnings.push_back(w.str());
+  const auto size = [&](const char* key, double& v) {
+    if (const auto it = target.params.find(key); it != target.params.end()) {
+      v = it->second;
+      return;
     }
-  }
+    std::ostringstream w;
+    w << where << "/dataset.yaml: object 'target' has no params." << key << "; the scenario's "
+      << v * 1e3 << " mm is assumed (a part of another size is detected off by the difference)";
+    warnings.push_back(w.str());
+  };
+  size("width_m", s.scene.connector_width_m);
+  size("height_m", s.scene.connector_height_m);
   SubsystemModelOf(s.scene).connector.Validate();
 
   const auto& robot = ds.robot();

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,8 +34,10 @@ class Config {
   /// Throws InputError when the path does not exist and allow_new is false.
   void ApplyOverride(const std::string& dotted_key, const std::string& yaml_value,
                      bool allow_new = false);
-  /// Applies `key=value` strings from the command line (--set), each with ApplyOverride.
-  void ApplyOverrides(const std::vector<std::string>& assignments);
+  /// Applies `key=value` strings from the command line (--set), each with ApplyOverride; a key
+  /// the file lacks is added when `may_add(key)` says so (a schema's key), refused otherwise.
+  void ApplyOverrides(const std::vector<std::string>& assignments,
+                      const std::function<bool(const std::string&)>& may_add = {});
 
   /// A sub-section; throws InputError when it is missing or not a map.
   Config Section(const std::string& key) const;

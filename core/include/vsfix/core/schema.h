@@ -19,6 +19,7 @@
 // library does the latter for plain structs.
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <initializer_list>
@@ -283,16 +284,9 @@ std::vector<SchemaKey> ListSchema(const T& obj, const std::string& prefix = "") 
 template <class T>
 void ApplySchemaOverrides(Config& config, const T& obj, const std::vector<std::string>& sets) {
   const std::vector<SchemaKey> keys = ListSchema(obj);
-  for (const std::string& a : sets) {
-    const auto eq = a.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      throw InputError("--set '" + a + "': expected key.path=value");
-    }
-    const std::string key = a.substr(0, eq);
-    bool known = false;
-    for (const SchemaKey& k : keys) known = known || k.key == key;
-    config.ApplyOverride(key, a.substr(eq + 1), /*allow_new=*/known);
-  }
+  config.ApplyOverrides(sets, [&keys](const std::string& key) {
+    return std::any_of(keys.begin(), keys.end(), [&](const SchemaKey& k) { return k.key == key; });
+  });
 }
 
 /// A scenario file read into T through its schema: the --set assignments (any schema key), the

@@ -47,10 +47,10 @@ struct RegistrationStudyConfig {
   /// The keys of scenarios/registration.yaml (core/schema.h).
   template <class Archive>
   void Serialize(Archive& a) {
-    static constexpr std::initializer_list<core::Choice<registration::RobustLoss>> kLosses = {
-        {"none", registration::RobustLoss::kNone},
-        {"huber", registration::RobustLoss::kHuber},
-        {"cauchy", registration::RobustLoss::kCauchy}};
+    [[maybe_unused]] static constexpr std::initializer_list<core::Choice<registration::RobustLoss>>
+        kLosses = {{"none", registration::RobustLoss::kNone},
+                   {"huber", registration::RobustLoss::kHuber},
+                   {"cauchy", registration::RobustLoss::kCauchy}};
     a.Field("seed", seed, core::NonNegative(), "noise seed");
     a.Field("duration_s", duration_s, core::AboveUpTo(0.0, 3600.0), "simulated run (s)");
     a.Field("rate_hz", rate_hz, core::AboveUpTo(0.0, 1000.0), "stereo frame rate (Hz)");
