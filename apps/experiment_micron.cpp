@@ -56,7 +56,9 @@ int RunExperimentMicron(const ExperimentOptions& options) {
               << study.vision_config.camera_rate_hz << " Hz, vein spline "
               << study.vision_config.vein_rate_hz << " Hz with "
               << study.vision_config.vein_latency_s * 1e3
-              << " ms latency, control 2 kHz (multi-rate loop); task vein_gt: the fixture of task "
+              << " ms latency, control 2 kHz (one graph), cameras registered from the tracked tip ("
+              << RegistrationName(study.vision_config.registration)
+              << "); task vein_gt: the fixture of task "
               << "vein; both scored against the true vein (reference spline within "
               << std::setprecision(2) << truth_curve_max * 1e6 << std::setprecision(1)
               << " um of it)\n";
@@ -184,6 +186,24 @@ int RunExperimentMicron(const ExperimentOptions& options) {
               << (all.frames ? all.render_seconds / all.frames * 1e3 : 0.0)
               << " ms/frame, vein update "
               << (all.vein_updates ? all.vein_seconds / all.vein_updates * 1e3 : 0.0) << " ms\n";
+    double calibration_px = 0.0;
+    for (const MicronCalibration& c : result.calibrations) calibration_px += c.truth_rms_px;
+    calibration_px /= std::max<std::size_t>(1, result.calibrations.size());
+    const MicronCalibration& c0 = result.calibrations.front();
+    std::cout << "registration (" << RegistrationName(study.vision_config.registration)
+              << "): per session a " << study.vision_config.calibration_s
+              << " s calibration motion (" << c0.correspondences << "/" << c0.frames
+              << " frames with the tip in both images), DLT vs the true cameras " << calibration_px
+              << " px RMS (mean of " << result.calibrations.size()
+              << " sessions); during the trials vs the true cameras over the true vein: RMS "
+              << all.CameraRms() << " px, max " << all.camera_max << " px ("
+              << all.registration_updates << " updates)\n";
+    fig.Set("vein_vision.registration.method",
+            std::string(RegistrationName(study.vision_config.registration)));
+    fig.Set("vein_vision.registration.calibration_truth_rms_px", calibration_px);
+    fig.Set("vein_vision.registration.camera_rms_px", all.CameraRms());
+    fig.Set("vein_vision.registration.camera_max_px", all.camera_max);
+    fig.Set("vein_vision.registration.updates", all.registration_updates);
     fig.Set("vein_vision.fixture_rms_3d_m", all.VeinRms());
     fig.Set("vein_vision.fixture_max_3d_m", all.vein_max);
     fig.Set("vein_vision.fixture_filled_rms_3d_m", all.FilledRms());

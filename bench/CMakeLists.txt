@@ -18,7 +18,7 @@ target_compile_definitions(bench_registration PRIVATE
   VSFIX_SHARED_DATASETS="${VSFIX_BENCH_SHARED_DATASETS}")
 vsfix_add_bench(bench_apriltag SOURCES apriltag_bench.cpp LIBS vsfix::perception vsfix::datasets opencv_imgcodecs)
 vsfix_add_bench(bench_stereo SOURCES stereo_bench.cpp LIBS vsfix::perception opencv_imgcodecs opencv_calib3d)
-vsfix_add_bench(bench_micron SOURCES micron_bench.cpp LIBS vsfix::sim)
+vsfix_add_bench(bench_micron SOURCES micron_bench.cpp LIBS vsfix::studies)
 vsfix_add_bench(bench_cubesat_sim SOURCES cubesat_sim_bench.cpp LIBS vsfix::sim)
 vsfix_add_bench(bench_connector SOURCES connector_bench.cpp LIBS vsfix::studies)
 vsfix_add_bench(bench_vein SOURCES vein_bench.cpp LIBS vsfix::perception vsfix::sim opencv_core)

@@ -8,6 +8,7 @@
 
 #include "vsfix/fixtures/position_law.h"
 #include "vsfix/sim/micron_experiment.h"
+#include "vsfix/studies/micron/graph.h"
 
 namespace {
 
@@ -62,7 +63,7 @@ void BM_ClosedLoopTrial(benchmark::State& state) {
   trial.tool.kalman.jerk_psd = 50.0;
   std::size_t ticks = 0;
   for (auto _ : state) {
-    const auto r = sim::RunMicronTrial(task, sim::MicronCondition::kHard, trial, 1);
+    const auto r = studies::RunMicronTrial(task, sim::MicronCondition::kHard, trial, 1).result;
     ticks += r.ticks;
     benchmark::DoNotOptimize(r.rms_3d_m);
   }

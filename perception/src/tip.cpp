@@ -105,6 +105,12 @@ TipTracker::TipTracker(const registration::CameraMatrix& M_L, const registration
   config_.Validate();
 }
 
+void TipTracker::SetCameras(const registration::CameraMatrix& M_L,
+                            const registration::CameraMatrix& M_R) {
+  M_L_ = M_L;
+  M_R_ = M_R;
+}
+
 void TipTracker::Reset() {
   last_L_.reset();
   last_R_.reset();

@@ -145,6 +145,15 @@ VeinTracker::VeinTracker(const registration::CameraMatrix& M_L,
                      0);
 }
 
+void VeinTracker::SetCameras(const registration::CameraMatrix& M_L,
+                             const registration::CameraMatrix& M_R) {
+  core::RequireField(M_L.allFinite() && M_R.allFinite(), "vein tracker camera matrices", "finite",
+                     0);
+  M_L_ = M_L;
+  M_R_ = M_R;
+  F_ = FundamentalMatrix(M_L, M_R);
+}
+
 void VeinTracker::Reset() {
   reference_curve_.reset();
   reference_points_.clear();

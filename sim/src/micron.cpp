@@ -38,57 +38,75 @@ void MicronToolConfig::Validate() const {
   kalman.Validate();
 }
 
-MicronTool::MicronTool(const MicronToolConfig& config, std::uint64_t seed)
-    : config_((config.Validate(), config)),
-      kalman_(KalmanFor(config)),
-      tip_kalman_(KalmanFor(config)),
-      rng_(seed),
-      noise_(0.0, config.sensor_noise_m) {
+MicronSensors::MicronSensors(const MicronToolConfig& config, std::uint64_t seed)
+    : rng_((config.Validate(), seed)), noise_(0.0, config.sensor_noise_m) {}
+
+MicronMeasurement MicronSensors::Sense(const Eigen::Vector3d& handle_true,
+                                       const Eigen::Vector3d& displacement) {
+  MicronMeasurement m;
+  m.handle_true = handle_true;
+  m.tip_true = handle_true + displacement;
+  const Eigen::Vector3d n1(noise_(rng_), noise_(rng_), noise_(rng_));
+  const Eigen::Vector3d n2(noise_(rng_), noise_(rng_), noise_(rng_));
+  m.handle_measured = handle_true + n1;
+  m.tip_measured = m.tip_true + n2;
+  return m;
+}
+
+MicronEstimator::MicronEstimator(const MicronToolConfig& config)
+    : handle_(KalmanFor((config.Validate(), config))), tip_(KalmanFor(config)) {
+  Reset(Eigen::Vector3d::Zero());
+}
+
+void MicronEstimator::Reset(const Eigen::Vector3d& handle) {
+  handle_.Reset(handle);
+  tip_.Reset(handle);
+  estimate_ = MicronEstimate{};
+  estimate_.null_position = estimate_.tip_estimate = handle;
+}
+
+const MicronEstimate& MicronEstimator::Update(const MicronMeasurement& m) {
+  const servo::KinematicEstimate& h = handle_.Update(m.handle_measured);
+  estimate_.null_position = h.position;
+  estimate_.handle_velocity = h.velocity;
+  estimate_.tip_estimate = tip_.Update(m.tip_measured).position;
+  return estimate_;
+}
+
+MicronActuator::MicronActuator(const MicronToolConfig& config)
+    : config_((config.Validate(), config)) {
   const std::size_t latency_ticks =
       static_cast<std::size_t>(std::lround(config_.latency_s * config_.rate_hz));
   delay_line_.assign(latency_ticks + 1, Eigen::Vector3d::Zero());
   actuator_alpha_ = 1.0 - std::exp(-1.0 / (config_.rate_hz * config_.actuator_time_constant_s));
-  Reset(Eigen::Vector3d::Zero());
+  Reset();
 }
 
-void MicronTool::Reset(const Eigen::Vector3d& handle) {
+void MicronActuator::Reset() {
   std::fill(delay_line_.begin(), delay_line_.end(), Eigen::Vector3d::Zero());
   delay_head_ = 0;
-  state_ = MicronToolState{};
-  state_.handle_true = state_.tip_true = state_.null_position = state_.tip_estimate = handle;
-  kalman_.Reset(handle);
-  tip_kalman_.Reset(handle);
+  actuation_ = MicronActuation{};
 }
 
-const MicronToolState& MicronTool::Sense(const Eigen::Vector3d& handle_true) {
-  state_.handle_true = handle_true;
-  state_.tip_true = handle_true + state_.displacement;
-  const Eigen::Vector3d n1(noise_(rng_), noise_(rng_), noise_(rng_));
-  const Eigen::Vector3d n2(noise_(rng_), noise_(rng_), noise_(rng_));
-  state_.handle_measured = handle_true + n1;
-  state_.tip_measured = state_.tip_true + n2;
-  state_.null_position = kalman_.Update(state_.handle_measured).position;
-  state_.tip_estimate = tip_kalman_.Update(state_.tip_measured).position;
-  return state_;
-}
-
-void MicronTool::Command(const Eigen::Vector3d& P_T, bool enabled) {
+const MicronActuation& MicronActuator::Command(const Eigen::Vector3d& P_T, bool enabled,
+                                               const MicronEstimate& estimate) {
   Eigen::Vector3d wanted = Eigen::Vector3d::Zero();
-  state_.saturated = false;
+  actuation_.saturated = false;
   if (enabled) {
     // Internal-model control: the displacement that puts the tip at P_T given where the handle
     // will be when the command takes effect (latency + actuator lag), predicted from the Kalman
     // velocity (feedforward) or taken as the current estimate (feedback only).
     const double horizon = config_.latency_s + config_.actuator_time_constant_s;
-    const servo::KinematicEstimate& k = kalman_.estimate();
     const Eigen::Vector3d handle_then =
-        config_.feedforward ? Eigen::Vector3d(k.position + horizon * k.velocity) : k.position;
+        config_.feedforward
+            ? Eigen::Vector3d(estimate.null_position + horizon * estimate.handle_velocity)
+            : estimate.null_position;
     wanted = P_T - handle_then;
     for (int i = 0; i < 3; ++i) {
       const double half = 0.5 * config_.range_m[i];
       if (std::abs(wanted[i]) > half) {
         wanted[i] = std::clamp(wanted[i], -half, half);
-        state_.saturated = true;
+        actuation_.saturated = true;
       }
     }
   }
@@ -96,7 +114,41 @@ void MicronTool::Command(const Eigen::Vector3d& P_T, bool enabled) {
   delay_line_[delay_head_] = wanted;
   delay_head_ = (delay_head_ + 1) % delay_line_.size();
   const Eigen::Vector3d& arriving = delay_line_[delay_head_];
-  state_.displacement += actuator_alpha_ * (arriving - state_.displacement);
+  actuation_.displacement += actuator_alpha_ * (arriving - actuation_.displacement);
+  return actuation_;
+}
+
+MicronTool::MicronTool(const MicronToolConfig& config, std::uint64_t seed)
+    : config_((config.Validate(), config)),
+      sensors_(config, seed),
+      estimator_(config),
+      actuator_(config) {
+  Reset(Eigen::Vector3d::Zero());
+}
+
+void MicronTool::Reset(const Eigen::Vector3d& handle) {
+  estimator_.Reset(handle);
+  actuator_.Reset();
+  state_ = MicronToolState{};
+  state_.handle_true = state_.tip_true = state_.null_position = state_.tip_estimate = handle;
+}
+
+const MicronToolState& MicronTool::Sense(const Eigen::Vector3d& handle_true) {
+  const MicronMeasurement m = sensors_.Sense(handle_true, actuator_.actuation().displacement);
+  const MicronEstimate& e = estimator_.Update(m);
+  state_.handle_true = m.handle_true;
+  state_.tip_true = m.tip_true;
+  state_.handle_measured = m.handle_measured;
+  state_.tip_measured = m.tip_measured;
+  state_.null_position = e.null_position;
+  state_.tip_estimate = e.tip_estimate;
+  return state_;
+}
+
+void MicronTool::Command(const Eigen::Vector3d& P_T, bool enabled) {
+  const MicronActuation& a = actuator_.Command(P_T, enabled, estimator_.estimate());
+  state_.displacement = a.displacement;
+  state_.saturated = a.saturated;
 }
 
 void OperatorConfig::Validate() const {

@@ -18,18 +18,6 @@ double MinimumJerk(double s) {
   return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
 }
 
-// The nearest projection over all fixtures of a compound (the error reference of a box is its
-// nearest wall, whichever the law has active).
-fixtures::ProjectionResult NearestProjection(const fixtures::CompoundFixture& compound,
-                                             const Eigen::Vector3d& p) {
-  fixtures::ProjectionResult best = fixtures::Project(compound.At(0), p);
-  for (std::size_t i = 1; i < compound.Size(); ++i) {
-    const fixtures::ProjectionResult r = fixtures::Project(compound.At(i), p);
-    if (r.distance < best.distance) best = r;
-  }
-  return best;
-}
-
 }  // namespace
 
 const char* ConditionName(MicronCondition condition) {
@@ -168,109 +156,6 @@ MicronTask MakeVeinTask(const MicronTaskConfig& config, const std::vector<Eigen:
     return Eigen::Vector3d(vein[j - 1] + w * (vein[j] - vein[j - 1]) + up);
   };
   return task;
-}
-
-MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition condition,
-                                 const MicronTrialConfig& config, std::uint64_t seed,
-                                 MicronFixtureSource* fixture_source) {
-  const double rate = config.tool.rate_hz;
-  const double dt = 1.0 / rate;
-  // Independent, reproducible streams for the tool's sensors and the operator.
-  MicronTool tool(config.tool, seed * 2 + 1);
-  Operator op(config.op, rate, seed * 2 + 2);
-  fixtures::TremorFilterConfig shelving_config = config.control.shelving;
-  shelving_config.sample_rate_hz = rate;
-  fixtures::TremorFilter3d shelving(shelving_config);
-  fixtures::PositionLawConfig law_config =
-      condition == MicronCondition::kSoft ? config.control.soft : config.control.hard;
-  law_config.filter.sample_rate_hz = rate;
-  law_config.reparameterise_curve = task.reparameterise_curve;
-  fixtures::PositionBasedLaw law(fixture_source     ? fixture_source->Initial()
-                                 : task.law_fixture ? *task.law_fixture
-                                                    : task.fixture,
-                                 law_config);
-  // Camera frames fall on the control tick nearest to k * camera period.
-  const double camera_period_s = fixture_source ? fixture_source->camera_period_s() : 0.0;
-  if (fixture_source && !(camera_period_s > dt)) {
-    throw core::InputError("micron fixture source: camera period must exceed the control period");
-  }
-  std::int64_t next_frame = 0;
-
-  const Eigen::Vector3d start = task.intended(0.0);
-  tool.Reset(start);
-  op.Reset();
-  law.Reset(start);
-  shelving.Reset(start);
-
-  MicronTrialResult result;
-  const auto ticks = static_cast<std::size_t>(task.duration_s * rate);
-  result.tip_trace.reserve(ticks / static_cast<std::size_t>(config.trace_every_ticks) + 1);
-  result.error_trace_m.reserve(result.tip_trace.capacity());
-  double sum2_2d = 0, sum2_3d = 0, sum2_sensed = 0, tremor2 = 0;
-  std::size_t counted = 0, saturated = 0;
-  Eigen::Vector3d visible = Eigen::Vector3d::Zero();
-  for (std::size_t k = 0; k < ticks; ++k) {
-    const double t = k * dt;
-    if (fixture_source &&
-        static_cast<double>(k) + 0.5 >= static_cast<double>(next_frame) * camera_period_s * rate) {
-      // Between ticks: the camera images the tip where the previous tick left it; a new fixture
-      // (allocated by the source) is swapped in before this tick's law update.
-      std::optional<fixtures::CompoundFixture> fixture =
-          fixture_source->OnCamera(next_frame * camera_period_s, tool.state().tip_true);
-      if (fixture) law.SetFixture(std::move(*fixture));
-      ++next_frame;
-    }
-    const Eigen::Vector3d hand = op.Step(task.intended(t), visible);
-    const MicronToolState& st = tool.Sense(hand);
-    const Eigen::Vector3d plan = task.intended(t);
-    bool enabled = true;
-    switch (condition) {
-      case MicronCondition::kUnaided:
-        enabled = false;
-        tool.Command(Eigen::Vector3d::Zero(), false);
-        break;
-      case MicronCondition::kShelving:
-        tool.Command(shelving.Update(st.null_position), true);
-        break;
-      case MicronCondition::kSoft:
-      case MicronCondition::kHard:
-        tool.Command(law.Update(st.null_position).P_T, true);
-        break;
-    }
-    const fixtures::ProjectionResult ref = NearestProjection(task.fixture, st.tip_true);
-    const Eigen::Vector3d r = st.tip_true - ref.point;
-    // What the operator steers by sight (003 section III-I): unaided or with the shelving filter,
-    // the tip against where it means the tip to be; with fixtures, the null-position cue (the blue
-    // circle: where the tip would be without the fixture) against that same plan.
-    visible = (condition == MicronCondition::kSoft || condition == MicronCondition::kHard)
-                  ? Eigen::Vector3d(st.null_position - plan)
-                  : Eigen::Vector3d(st.tip_true - plan);
-    if (t >= task.settle_s) {
-      const double e3 = r.norm(), e2 = r.head<2>().norm();
-      sum2_3d += e3 * e3;
-      sum2_2d += e2 * e2;
-      const double es = NearestProjection(task.fixture, st.tip_estimate).distance;
-      sum2_sensed += es * es;
-      result.max_3d_m = std::max(result.max_3d_m, e3);
-      result.max_2d_m = std::max(result.max_2d_m, e2);
-      tremor2 += op.tremor().squaredNorm();
-      saturated += (enabled && tool.state().saturated) ? 1 : 0;
-      ++counted;
-    }
-    if (k % static_cast<std::size_t>(config.trace_every_ticks) == 0) {
-      result.tip_trace.push_back(st.tip_true.cast<float>());
-      result.error_trace_m.push_back(static_cast<float>(r.norm()));
-    }
-  }
-  if (counted > 0) {
-    result.rms_3d_m = std::sqrt(sum2_3d / counted);
-    result.rms_2d_m = std::sqrt(sum2_2d / counted);
-    result.rms_3d_sensed_m = std::sqrt(sum2_sensed / counted);
-    result.hand_tremor_rms_m = std::sqrt(tremor2 / counted);
-    result.saturation_fraction = static_cast<double>(saturated) / counted;
-  }
-  result.ticks = ticks;
-  return result;
 }
 
 }  // namespace vsfix::sim

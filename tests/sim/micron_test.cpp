@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "vsfix/core/error.h"
-#include "vsfix/sim/micron_experiment.h"
+#include "vsfix/fixtures/position_law.h"
 #include "vsfix_test/allocation_counter.h"
 
 namespace vsfix::sim {
@@ -113,44 +113,6 @@ TEST(Operator, IsDeterministicForASeed) {
     differs |= pa != po;
   }
   EXPECT_TRUE(differs);
-}
-
-MicronTrialConfig DefaultTrial() {
-  MicronTrialConfig t;
-  t.control.shelving.kind = fixtures::TremorFilterKind::kShelving;
-  t.control.shelving.cutoff_hz = 2.0;
-  t.control.shelving.high_frequency_gain = 0.2;
-  t.control.soft.lambda = 0.2;
-  t.control.hard.lambda = 0.0;
-  t.tool.kalman.jerk_psd = 50.0;
-  return t;
-}
-
-TEST(MicronTrial, HardFixtureBeatsUnaidedAndShelvingOnHoldStill) {
-  // The claim of 003 (Table I): fixtures reduce the error well below the unaided operator's and
-  // the shelving filter's. Same operator (seed) in every condition.
-  MicronTaskConfig tasks;
-  tasks.hold_still_s = 10.0;
-  const MicronTask task = MakeHoldStillTask(tasks);
-  const MicronTrialConfig trial = DefaultTrial();
-  const auto unaided = RunMicronTrial(task, MicronCondition::kUnaided, trial, 1);
-  const auto shelving = RunMicronTrial(task, MicronCondition::kShelving, trial, 1);
-  const auto hard = RunMicronTrial(task, MicronCondition::kHard, trial, 1);
-  EXPECT_GT(unaided.rms_3d_m, shelving.rms_3d_m);
-  EXPECT_GT(shelving.rms_3d_m, 2.0 * hard.rms_3d_m);
-  // The hard fixture leaves the controller's residual: sensor noise (8.7 um 3D) plus latency.
-  EXPECT_LT(hard.rms_3d_m, 25e-6);
-  EXPECT_EQ(unaided.saturation_fraction, 0.0);
-}
-
-TEST(MicronTrial, IsDeterministicForASeed) {
-  MicronTaskConfig tasks;
-  const MicronTask task = MakeCircleTask(tasks);
-  const MicronTrialConfig trial = DefaultTrial();
-  const auto a = RunMicronTrial(task, MicronCondition::kSoft, trial, 3);
-  const auto b = RunMicronTrial(task, MicronCondition::kSoft, trial, 3);
-  EXPECT_EQ(a.rms_3d_m, b.rms_3d_m);
-  EXPECT_EQ(a.max_3d_m, b.max_3d_m);
 }
 
 TEST(MicronTool, ControlTickDoesNotAllocate) {

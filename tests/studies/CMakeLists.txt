@@ -4,6 +4,8 @@ vsfix_add_test(studies_cubesat_graph_test SOURCES cubesat_graph_test.cpp LIBS vs
 # Also replays a recording through the command (`vsfix replay` of a micron dataset).
 vsfix_add_test(studies_micron_vision_test SOURCES micron_vision_test.cpp
                LIBS vsfix::studies vsfix_apps_commands LABEL integration)
+vsfix_add_test(studies_micron_graph_test SOURCES micron_graph_test.cpp LIBS vsfix::studies
+               LABEL integration)
 vsfix_add_test(studies_statistics_test SOURCES statistics_test.cpp LIBS vsfix::studies LABEL unit)
 vsfix_add_test(studies_plotting_test SOURCES plotting_test.cpp LIBS vsfix::studies LABEL unit)
 vsfix_add_test(studies_paper_claims_test SOURCES paper_claims_test.cpp LIBS vsfix::studies

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-// The Micron vein-tracing task with its fixture from the vision path (apps/micron_vision.h): the
-// fixture against the true vein, the task error against the ground-truth-sample fixture, and
-// record -> validate -> replay of one trial.
+// The Micron vein-tracing task with its fixture from the vision nodes of the trial's graph
+// (studies/micron/graph.h), cameras registered from a calibration motion: the calibration and the
+// cameras against the true ones, the fixture against the true vein, the task error against the
+// ground-truth-sample fixture, and record -> validate -> replay of one trial.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include "vsfix/registration/bspline_fit.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
+#include "vsfix/studies/micron/graph.h"
 #include "vsfix/studies/micron/vision.h"
 
 namespace vsfix::studies {
@@ -27,10 +29,14 @@ namespace {
 namespace fs = std::filesystem;
 
 // Tolerances from the tracker's measured accuracy (tests/perception/vein_test.cpp): one frame's
-// vein is within 21 um RMS / 60 um max of the truth, a filled one within 1.5 x that. Over a whole
-// trial (every 2 Hz update, most of them filled while the tool covers the vein):
+// vein is within 21 um RMS / 60 um max of the truth with the true cameras, a filled one within
+// 1.5 x that. The cameras are registered here (within 1 px of the true ones over the calibrated
+// volume, tests/studies/micron_graph_test.cpp): 1 px is 16.7 um at the vein (0.1 m / 6000 px), in
+// each camera, so a triangulated point may move by up to twice that. Over a whole trial (every
+// 2 Hz update, most of them filled while the tool covers the vein):
+constexpr double kRegistrationTolM = 2.0 * 0.1 / 6000.0;
 constexpr double kFixtureRmsTolM = 25e-6;
-constexpr double kFixtureMaxTolM = 1.5 * 60e-6;
+constexpr double kFixtureMaxTolM = 1.5 * 60e-6 + kRegistrationTolM;
 // Tip: the extreme point of the painted blob, 40 um off the tip's centre, plus ~1 px of disparity.
 constexpr double kTipRmsTolM = 120e-6;
 // Hard fixture: the tip follows its fixture, so the task error with the vision fixture may exceed
@@ -85,6 +91,16 @@ class MicronVision : public ::testing::Test {
     return c;
   }
 
+  // The vision path of a trial of session `seed`, calibrated as the study does.
+  static MicronVisionInput VisionInput(const MicronVisionConfig& config, std::uint64_t seed) {
+    MicronVisionInput v;
+    v.scope = scope_;
+    v.vein_truth_W = truth_;
+    v.config = config;
+    v.calibration = CalibrateMicronCameras(*scope_, config, sim::MicronToolConfig{}, seed);
+    return v;
+  }
+
   static inline const sim::MicronTaskConfig tasks_{};
   static std::vector<Eigen::Vector3d>* truth_;
   static sim::StereoMicroscope* scope_;
@@ -98,11 +114,12 @@ TEST_F(MicronVision, HardFixtureFromVisionTracksTheTrueVeinAsWellAsTheGroundTrut
   const sim::MicronTrialConfig trial;
   constexpr std::uint64_t kSeed = 1;
   const sim::MicronTrialResult gt =
-      sim::RunMicronTrial(task, sim::MicronCondition::kHard, trial, kSeed);
-  MicronVisionSource source(*scope_, *truth_, Vision(), kSeed);
-  const sim::MicronTrialResult vision =
-      sim::RunMicronTrial(task, sim::MicronCondition::kHard, trial, kSeed, &source);
-  const MicronVisionStats& st = source.stats();
+      RunMicronTrial(task, sim::MicronCondition::kHard, trial, kSeed).result;
+  const MicronVisionInput input = VisionInput(Vision(), kSeed);
+  const MicronTrialRun run =
+      RunMicronTrial(task, sim::MicronCondition::kHard, trial, kSeed, &input);
+  const sim::MicronTrialResult& vision = run.result;
+  const MicronVisionStats& st = run.vision;
   std::printf(
       "vision fixture vs true vein: %lld updates (%lld filled, %lld failed), RMS %.1f um, max %.1f "
       "um; tip RMS %.1f um (%lld/%lld found)\nhard task error vs true vein: GT-sample fixture RMS "
@@ -135,16 +152,60 @@ TEST_F(MicronVision, HardFixtureFromVisionTracksTheTrueVeinAsWellAsTheGroundTrut
 TEST_F(MicronVision, AnUpdateMissingAnEndIsFilledNotStored) {
   const sim::MicronTask task = VeinTask(GroundTruthSampleFixture());
   constexpr std::uint64_t kSeed = 6;
-  MicronVisionSource source(*scope_, *truth_, Vision(), kSeed);
-  sim::RunMicronTrial(task, sim::MicronCondition::kShelving, sim::MicronTrialConfig{}, kSeed,
-                      &source);
-  const MicronVisionStats& st = source.stats();
+  const MicronVisionInput input = VisionInput(Vision(), kSeed);
+  const MicronVisionStats st =
+      RunMicronTrial(task, sim::MicronCondition::kShelving, sim::MicronTrialConfig{}, kSeed, &input)
+          .vision;
   std::printf("shelving seed 6: %lld updates (%lld filled), fixture RMS %.1f um, max %.1f um\n",
               static_cast<long long>(st.vein_updates), static_cast<long long>(st.vein_filled),
               st.VeinRms() * 1e6, st.vein_max * 1e6);
   EXPECT_EQ(st.vein_failed, 0);
   EXPECT_LT(st.VeinRms(), kFixtureRmsTolM);
   EXPECT_LT(st.vein_max, kFixtureMaxTolM);
+}
+
+// The registration node is in the loop: with a calibration whose left principal point is 4 px off
+// (a focus change after calibrating, 003's reason for adaptive registration), LMS follows the
+// tracked tip during the vein task and the vein fixture improves; the static DLT keeps the offset.
+// The task's tip moves in a near-plane 500 um above the vein, so LMS fits that plane (the
+// a-priori residual falls to the tracker's noise) but cannot tell the offset from the depth
+// column there: the cameras on the vein itself improve much less (printed, measured in the
+// README), which is why the calibration motion comes first.
+TEST_F(MicronVision, LmsFollowsAPrincipalPointShiftDuringTheTask) {
+  const sim::MicronTask task = VeinTask(GroundTruthSampleFixture());
+  constexpr std::uint64_t kSeed = 2;
+  constexpr double kShiftPx = 4.0;
+  MicronVisionInput lms = VisionInput(Vision(), kSeed);
+  Eigen::Matrix3d shift = Eigen::Matrix3d::Identity();
+  shift(0, 2) = kShiftPx;
+  const registration::CameraMatrix M = lms.calibration.left.M / lms.calibration.left.M(2, 3);
+  lms.calibration.left.M = shift * M;
+  MicronVisionInput fixed = lms;
+  fixed.config.registration = MicronRegistration::kStatic;
+  // The shifted calibration against the true cameras, over the same points the node scores.
+  std::vector<Eigen::Vector3d> points;
+  for (std::size_t i = 0; i < truth_->size(); i += 20) points.push_back((*truth_)[i]);
+  MicronVisionStats start;
+  start.AddCameraError(lms.calibration.left.M, lms.calibration.right.M, scope_->CameraMatrixLeft(),
+                       scope_->CameraMatrixRight(), points);
+
+  const MicronTrialRun a = RunMicronTrial(task, sim::MicronCondition::kHard, {}, kSeed, &lms);
+  const MicronTrialRun b = RunMicronTrial(task, sim::MicronCondition::kHard, {}, kSeed, &fixed);
+  std::printf(
+      "left principal point %.0f px off: cameras vs truth %.2f px at the start, %.2f px "
+      "mean over the trial with LMS; vein fixture RMS %.1f um (LMS) vs %.1f um (static); "
+      "a-priori residual %.2f px (LMS) vs %.2f px (static)\n",
+      kShiftPx, start.CameraRms(), a.vision.CameraRms(), a.vision.VeinRms() * 1e6,
+      b.vision.VeinRms() * 1e6, a.vision.ResidualRms(), b.vision.ResidualRms());
+  EXPECT_GT(a.vision.registration_updates, 100);
+  EXPECT_EQ(b.vision.registration_updates, 0);
+  // The shift is 4 px in one camera: 2.9 px RMS over both; LMS (time constant 1 / eta = 100
+  // frames, a third of the task) brings the tracked tip to within the calibration's 0.5 px noise,
+  // so over the whole task (transient included) the residual at least halves.
+  EXPECT_GT(b.vision.ResidualRms(), 0.9 * kShiftPx / std::sqrt(2.0));
+  EXPECT_LT(a.vision.ResidualRms(), 0.5 * b.vision.ResidualRms());
+  EXPECT_LT(a.vision.CameraRms(), start.CameraRms());
+  EXPECT_LT(a.vision.VeinRms(), b.vision.VeinRms());
 }
 
 std::string ReadFile(const fs::path& path) {
@@ -162,9 +223,10 @@ TEST_F(MicronVision, RecordedTrialValidatesAndReplaysDeterministically) {
   vision.record_duration_s = 1.5;  // 46 frames: enough for 4 vein updates with the tool in view
   {
     datasets::DatasetWriter writer(dir / "rec", MicronDatasetInfo(*scope_, vision, 3));
-    MicronVisionSource source(*scope_, *truth_, vision, 3, &writer);
+    MicronVisionInput input = VisionInput(vision, 3);
+    input.recorder = &writer;
     const sim::MicronTask task = VeinTask(GroundTruthSampleFixture());
-    sim::RunMicronTrial(task, sim::MicronCondition::kHard, sim::MicronTrialConfig{}, 3, &source);
+    RunMicronTrial(task, sim::MicronCondition::kHard, sim::MicronTrialConfig{}, 3, &input);
     writer.Close();
     EXPECT_EQ(writer.frames_written(), 1u + 46u);  // the unoccluded view + 1.5 s at 30 Hz
   }

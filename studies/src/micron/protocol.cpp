@@ -160,6 +160,17 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
     tasks.push_back(std::move(vision_task));
   }
   std::array<MicronVisionStats, 4> vision_stats;
+  // One calibration per session (operator seed), shared by its conditions: 003 calibrates the
+  // cameras before the trials, with a motion of the tool through the field of view.
+  std::vector<MicronCalibration> calibrations;
+  if (config.vision) {
+    calibrations.resize(static_cast<std::size_t>(vision_trials));
+    RunTrialsInParallel(
+        calibrations.size(), config.threads, "micron calibration", [&](std::size_t i) {
+          calibrations[i] = CalibrateMicronCameras(*scope, config.vision_config, config.trial.tool,
+                                                   config.seed + static_cast<std::uint64_t>(i));
+        });
+  }
 
   // Jobs: every task x condition x trial, run on `threads` workers; results land by index.
   std::vector<MicronJob> jobs;
@@ -186,14 +197,20 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
         // operator.
         const std::uint64_t seed = config.seed + static_cast<std::uint64_t>(job.trial);
         if (tasks[job.task].name == "vein_vision") {
-          MicronVisionSource source(*scope, vein_truth, config.vision_config, seed);
-          results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
-                                           config.trial, seed, &source);
+          MicronVisionInput vision;
+          vision.scope = scope.get();
+          vision.vein_truth_W = &vein_truth;
+          vision.config = config.vision_config;
+          vision.calibration = calibrations[static_cast<std::size_t>(job.trial)];
+          MicronTrialRun run = RunMicronTrial(
+              tasks[job.task], sim::kMicronConditions[job.condition], config.trial, seed, &vision);
+          results[j] = std::move(run.result);
           std::lock_guard<std::mutex> lock(stats_mutex);
-          vision_stats[job.condition].Merge(source.stats());
+          vision_stats[job.condition].Merge(run.vision);
         } else {
-          results[j] = sim::RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
-                                           config.trial, seed);
+          results[j] = RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
+                                      config.trial, seed)
+                           .result;
         }
       });
 
@@ -202,6 +219,7 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
   study.results = std::move(results);
   study.vision_stats = vision_stats;
   study.vision_trials = vision_trials;
+  study.calibrations = std::move(calibrations);
   study.fit_rms_m = fit_rms;
   study.fit_max_m = fit_max;
   study.reference_max_m = truth_curve_max;
@@ -220,10 +238,18 @@ MicronRecording RecordMicronVeinTrial(const MicronStudy& study, const std::strin
   record_task.fixture = fixtures::CompoundFixture({*study.truth_curve});
   datasets::DatasetWriter writer(
       dir, MicronDatasetInfo(*study.scope, config.vision_config, config.seed));
-  MicronVisionSource source(*study.scope, study.vein_truth, config.vision_config, config.seed,
-                            &writer);
+  MicronVisionInput vision;
+  vision.scope = study.scope.get();
+  vision.vein_truth_W = &study.vein_truth;
+  vision.config = config.vision_config;
+  vision.calibration = study.calibrations.empty()
+                           ? CalibrateMicronCameras(*study.scope, config.vision_config,
+                                                    config.trial.tool, config.seed)
+                           : study.calibrations.front();
+  vision.recorder = &writer;
   const sim::MicronTrialResult r =
-      sim::RunMicronTrial(record_task, MicronCondition::kHard, config.trial, config.seed, &source);
+      RunMicronTrial(record_task, MicronCondition::kHard, config.trial, config.seed, &vision)
+          .result;
   writer.Close();
   MicronRecording out;
   out.frames = writer.frames_written();

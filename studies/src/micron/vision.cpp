@@ -4,7 +4,6 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -18,11 +17,19 @@ namespace {
 
 constexpr int kCurveSamples = 200;  // samples of each vein curve scored against the truth
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
 }  // namespace
+
+const char* RegistrationName(MicronRegistration method) {
+  switch (method) {
+    case MicronRegistration::kStatic:
+      return "static";
+    case MicronRegistration::kLms:
+      return "lms";
+    case MicronRegistration::kCeres:
+      return "ceres";
+  }
+  return "?";
+}
 
 void MicronVisionConfig::Validate() const {
   auto positive = [](double v, const char* field) {
@@ -43,6 +50,19 @@ void MicronVisionConfig::Validate() const {
   if (!(record_duration_s >= 0.0)) {
     throw core::InputError("micron.vision.record_duration_s must be >= 0");
   }
+  positive(calibration_s, "calibration_s");
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(calibration_centre_m[i])) {
+      core::FailField("micron.vision.calibration_centre_m", "finite", calibration_centre_m[i]);
+    }
+    positive(calibration_half_extent_m[i], "calibration_half_extent_m");
+  }
+  if (!(lms_eta > 0.0) || lms_eta > 1.0)
+    core::FailField("micron.vision.lms_eta", "in (0, 1]", lms_eta);
+  if (!(registration_latency_s > 0.0) || registration_latency_s > 1.0) {
+    core::FailField("micron.vision.registration_latency_s", "in (0, 1]", registration_latency_s);
+  }
+  ceres.Validate();
   vein.Validate();
   tip.Validate();
 }
@@ -64,6 +84,12 @@ void MicronVisionStats::Merge(const MicronVisionStats& o) {
   tip_found += o.tip_found;
   frames += o.frames;
   render_seconds += o.render_seconds;
+  camera_sum2 += o.camera_sum2;
+  camera_max = std::max(camera_max, o.camera_max);
+  camera_samples += o.camera_samples;
+  registration_updates += o.registration_updates;
+  residual_sum2 += o.residual_sum2;
+  residual_samples += o.residual_samples;
 }
 
 double MicronVisionStats::VeinRms() const {
@@ -74,6 +100,32 @@ double MicronVisionStats::FilledRms() const {
 }
 double MicronVisionStats::TipRms() const {
   return tip_found ? std::sqrt(tip_sum2 / tip_found) : 0.0;
+}
+
+double MicronVisionStats::CameraRms() const {
+  return camera_samples ? std::sqrt(camera_sum2 / camera_samples) : 0.0;
+}
+
+double MicronVisionStats::ResidualRms() const {
+  return residual_samples ? std::sqrt(residual_sum2 / residual_samples) : 0.0;
+}
+
+void MicronVisionStats::AddCameraError(const registration::CameraMatrix& M_L,
+                                       const registration::CameraMatrix& M_R,
+                                       const registration::CameraMatrix& true_L,
+                                       const registration::CameraMatrix& true_R,
+                                       const std::vector<Eigen::Vector3d>& points_W) {
+  auto add = [&](const registration::CameraMatrix& M, const registration::CameraMatrix& truth,
+                 const Eigen::Vector3d& P) {
+    const double d = (registration::Project(M, P) - registration::Project(truth, P)).norm();
+    camera_sum2 += d * d;
+    camera_max = std::max(camera_max, d);
+    ++camera_samples;
+  };
+  for (const Eigen::Vector3d& P : points_W) {
+    add(M_L, true_L, P);
+    add(M_R, true_R, P);
+  }
 }
 
 double DistanceToPolyline(const std::vector<Eigen::Vector3d>& line, const Eigen::Vector3d& p) {
@@ -125,40 +177,6 @@ datasets::DatasetInfo MicronDatasetInfo(const sim::StereoMicroscope& scope,
   return info;
 }
 
-MicronVisionSource::MicronVisionSource(const sim::StereoMicroscope& scope,
-                                       std::vector<Eigen::Vector3d> vein_truth_W,
-                                       const MicronVisionConfig& config, std::uint64_t seed,
-                                       datasets::DatasetWriter* recorder)
-    : scope_(scope),
-      vein_truth_W_(std::move(vein_truth_W)),
-      config_(config),
-      seed_(seed),
-      recorder_(recorder),
-      vein_(scope.CameraMatrixLeft(), scope.CameraMatrixRight(), config.vein),
-      tip_(scope.CameraMatrixLeft(), scope.CameraMatrixRight(), config.tip) {
-  config_.Validate();
-  frames_per_vein_ =
-      std::max(1, static_cast<int>(std::lround(config_.camera_rate_hz / config_.vein_rate_hz)));
-  if (recorder_) {
-    // The true vein: one ground-truth row per polyline point at stamp 0 (position = the point).
-    for (const Eigen::Vector3d& p : vein_truth_W_) {
-      datasets::GroundTruthSample g;
-      g.stamp = core::Stamp{};
-      g.object = "vein";
-      g.X_FO = Eigen::Isometry3d::Identity();
-      g.X_FO.translation() = p;
-      recorder_->AddGroundTruth(g);
-    }
-  }
-}
-
-fixtures::CompoundFixture MicronVisionSource::Raised(const fixtures::BSplineCurve& curve_W) const {
-  std::vector<Eigen::Vector3d> points = curve_W.ControlPoints();
-  for (Eigen::Vector3d& p : points) p.z() += config_.standoff_m;
-  return fixtures::CompoundFixture(
-      {fixtures::BSplineCurve(std::move(points), curve_W.Degree(), curve_W.Knots())});
-}
-
 void MicronVisionStats::AddVeinResult(const perception::VeinResult& result,
                                       const std::vector<Eigen::Vector3d>& vein_truth_W) {
   ++vein_updates;
@@ -182,86 +200,6 @@ void MicronVisionStats::AddVeinResult(const perception::VeinResult& result,
       ++filled_samples;
     }
   }
-}
-
-void MicronVisionSource::Score(const perception::VeinResult& result) {
-  stats_.AddVeinResult(result, vein_truth_W_);
-}
-
-fixtures::CompoundFixture MicronVisionSource::Initial() {
-  if (!initial_) {
-    // 003: the initial unoccluded view of the vein, before the tool enters the field.
-    const Eigen::Vector3d no_tool = Eigen::Vector3d::Constant(std::nan(""));
-    const sim::StereoFrame frame = scope_.Render(no_tool, seed_ * 1000003 + 999983);
-    const perception::VeinResult result = vein_.Update(frame.left, frame.right);
-    if (!result.curve_W) {
-      throw std::runtime_error("micron vision: no vein in the unoccluded view (" +
-                               perception::Describe(result.status) + ")");
-    }
-    Score(result);
-    initial_ = *result.curve_W;
-    if (recorder_) {
-      // Frame 0 of a recording is this unoccluded view (no tip ground truth): replay starts its
-      // tracker from it as the trial did.
-      core::ImageFrame image;
-      image.stamp = core::Stamp{};
-      image.index = 0;
-      image.left = frame.left;
-      image.right = frame.right;
-      recorder_->AddFrame(image);
-    }
-  }
-  return Raised(*initial_);
-}
-
-std::optional<fixtures::CompoundFixture> MicronVisionSource::OnCamera(
-    double t_s, const Eigen::Vector3d& tip_true_W) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const sim::StereoFrame frame =
-      scope_.Render(tip_true_W, seed_ * 1000003 + static_cast<std::uint64_t>(frame_));
-  stats_.render_seconds += Seconds(t0);
-  ++stats_.frames;
-
-  const perception::TipResult tip = tip_.Update(frame.left, frame.right);
-  ++stats_.tip_frames;
-  if (tip.ok()) {
-    const double e = (tip.tip_W - tip_true_W).norm();
-    stats_.tip_sum2 += e * e;
-    stats_.tip_max = std::max(stats_.tip_max, e);
-    ++stats_.tip_found;
-  }
-
-  if (frame_ % frames_per_vein_ == 0) {
-    const perception::VeinResult result = vein_.Update(frame.left, frame.right);
-    Score(result);
-    if (result.curve_W) pending_.push_back({t_s + config_.vein_latency_s, *result.curve_W});
-  }
-
-  if (recorder_ && (config_.record_duration_s <= 0.0 || t_s <= config_.record_duration_s + 1e-9)) {
-    // Trial time t is recorded at stamp t + one camera period (frame 0 is the unoccluded view).
-    const core::Stamp stamp = core::Stamp::FromSeconds(t_s + camera_period_s());
-    core::ImageFrame image;
-    image.stamp = stamp;
-    image.index = frame_ + 1;
-    image.camera = 0;
-    image.left = frame.left;
-    image.right = frame.right;
-    recorder_->AddFrame(image);
-    datasets::GroundTruthSample g;
-    g.stamp = stamp;
-    g.object = "tip";
-    g.X_FO = Eigen::Isometry3d::Identity();
-    g.X_FO.translation() = tip_true_W;
-    recorder_->AddGroundTruth(g);
-  }
-  ++frame_;
-
-  std::optional<fixtures::CompoundFixture> ready;
-  while (!pending_.empty() && pending_.front().ready_s <= t_s + 1e-9) {
-    ready = Raised(pending_.front().curve_W);
-    pending_.pop_front();
-  }
-  return ready;
 }
 
 }  // namespace vsfix::studies

@@ -40,6 +40,11 @@ struct TipResult {
   Eigen::Vector2d tip_R_px = Eigen::Vector2d::Zero();
   double reprojection_rms_px = 0.0;
   bool ok() const { return status == TipStatus::kOk; }
+  /// The tip was found in both images (tip_L_px and tip_R_px are set), whether or not it
+  /// triangulated: what a registration from the tracked tip needs.
+  bool found_in_both_images() const {
+    return status == TipStatus::kOk || status == TipStatus::kTriangulationFailed;
+  }
 };
 
 /// The painted tool tip in one image: largest paint-coloured blob (inside `roi` when not empty);
@@ -55,6 +60,8 @@ class TipTracker {
              const TipTrackerConfig& config = {});
   TipResult Update(const cv::Mat& left, const cv::Mat& right);
   void Reset();
+  /// New camera matrices (e.g. an adaptive registration's update); the track is kept.
+  void SetCameras(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R);
 
  private:
   registration::CameraMatrix M_L_;

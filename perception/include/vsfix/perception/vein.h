@@ -134,6 +134,10 @@ class VeinTracker {
   VeinResult Update(const cv::Mat& left, const cv::Mat& right);
   /// Forgets the stored unoccluded vein.
   void Reset();
+  /// New camera matrices (an adaptive registration's update): later updates triangulate with them
+  /// (the stored unoccluded vein is kept as it was reconstructed). Throws core::InputError for a
+  /// non-finite matrix.
+  void SetCameras(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R);
   /// The stored unoccluded vein (W, m), if any.
   const std::optional<fixtures::BSplineCurve>& reference() const { return reference_curve_; }
 

@@ -33,6 +33,77 @@ struct MicronToolConfig {
   void Validate() const;
 };
 
+/// What the tool's sensors give in one tick (003 section II-A: ASAP tracks handle and tip).
+struct MicronMeasurement {
+  Eigen::Vector3d handle_true = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tip_true = Eigen::Vector3d::Zero();  ///< handle + the actuator's displacement
+  Eigen::Vector3d handle_measured = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tip_measured = Eigen::Vector3d::Zero();
+};
+
+/// The sensors: white noise of sensor_noise_m per axis on handle and tip. Allocation-free.
+class MicronSensors {
+ public:
+  /// Throws core::InputError for an invalid config.
+  MicronSensors(const MicronToolConfig& config, std::uint64_t seed);
+  /// The tip is the handle moved by the actuator's current displacement.
+  MicronMeasurement Sense(const Eigen::Vector3d& handle_true, const Eigen::Vector3d& displacement);
+
+ private:
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> noise_;
+};
+
+/// The state estimates of one tick: the Kalman filters on handle and tip (003 section II-C).
+struct MicronEstimate {
+  Eigen::Vector3d null_position = Eigen::Vector3d::Zero();  ///< P_N: Kalman estimate of the handle
+  Eigen::Vector3d handle_velocity = Eigen::Vector3d::Zero();  ///< for the actuator's feedforward
+  Eigen::Vector3d tip_estimate = Eigen::Vector3d::Zero();     ///< Kalman estimate of the tip
+};
+
+/// Constant-acceleration Kalman filters on the measured handle and tip. Allocation-free.
+class MicronEstimator {
+ public:
+  /// Throws core::InputError for an invalid config.
+  explicit MicronEstimator(const MicronToolConfig& config);
+  void Reset(const Eigen::Vector3d& handle);
+  const MicronEstimate& Update(const MicronMeasurement& m);
+  const MicronEstimate& estimate() const { return estimate_; }
+
+ private:
+  servo::ConstantAccelerationKalman handle_;
+  servo::ConstantAccelerationKalman tip_;
+  MicronEstimate estimate_;
+};
+
+/// What the actuator does in one tick.
+struct MicronActuation {
+  Eigen::Vector3d displacement = Eigen::Vector3d::Zero();  ///< tip - handle (actuated)
+  bool saturated = false;  ///< the last command was clamped to the range of motion
+};
+
+/// The tool's position controller and actuators: the commanded tip P_T becomes a displacement
+/// (internal-model control against the predicted handle), clamped to the range of motion, reached
+/// after latency_s through a first-order lag. Allocation-free after construction.
+class MicronActuator {
+ public:
+  /// Throws core::InputError for an invalid config.
+  explicit MicronActuator(const MicronToolConfig& config);
+  void Reset();
+  /// Commands the tip to P_T given the handle estimate of this tick; with `enabled` false the
+  /// actuator is centred (Micron off: the tip moves with the handle).
+  const MicronActuation& Command(const Eigen::Vector3d& P_T, bool enabled,
+                                 const MicronEstimate& estimate);
+  const MicronActuation& actuation() const { return actuation_; }
+
+ private:
+  MicronToolConfig config_;
+  std::vector<Eigen::Vector3d> delay_line_;  // commanded displacements, ring of latency ticks
+  std::size_t delay_head_ = 0;
+  double actuator_alpha_ = 1.0;
+  MicronActuation actuation_;
+};
+
 /// What one tick of the tool knows and does.
 struct MicronToolState {
   Eigen::Vector3d handle_true = Eigen::Vector3d::Zero();
@@ -45,7 +116,9 @@ struct MicronToolState {
   bool saturated = false;  ///< the last command was clamped to the range of motion
 };
 
-/// One tool. Sense() then Command() once per tick; neither allocates nor throws.
+/// One tool: sensors, estimator and actuator in one object (the Micron trial's graph runs the
+/// three as separate nodes, studies/micron/graph.h). Sense() then Command() once per tick;
+/// neither allocates nor throws.
 class MicronTool {
  public:
   /// Throws core::InputError for an invalid config.
@@ -64,13 +137,9 @@ class MicronTool {
 
  private:
   MicronToolConfig config_;
-  servo::ConstantAccelerationKalman kalman_;      // handle
-  servo::ConstantAccelerationKalman tip_kalman_;  // tip
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> noise_;
-  std::vector<Eigen::Vector3d> delay_line_;  // commanded displacements, ring of latency ticks
-  std::size_t delay_head_ = 0;
-  double actuator_alpha_ = 1.0;
+  MicronSensors sensors_;
+  MicronEstimator estimator_;
+  MicronActuator actuator_;
   MicronToolState state_;
 };
 

@@ -3,7 +3,8 @@
 
 // The Micron study of paper 003 section IV in simulation: four tasks (hold still, circle tracing,
 // move-and-hold, vein tracing) under four conditions (unaided, shelving filter, soft fixture,
-// hard fixture), each trial a closed loop operator -> tool -> control law at 2 kHz. Error is the
+// hard fixture). Here: the tasks, the configuration and the result of one trial; the trial itself
+// (operator -> tool -> control law at 2 kHz) is a graph in studies/micron/graph.h. Error is the
 // distance from the true tip to the closest point of the task's virtual fixture (the paper's
 // protocol: "the closest point on the virtual fixture"), 3D and in the x-y plane (2D).
 
@@ -95,36 +96,5 @@ struct MicronTrialResult {
   std::vector<float> error_trace_m;        ///< 3D error at the same instants
   std::size_t ticks = 0;
 };
-
-/// A slower path that supplies the law's fixture during a trial: in the vein task, the vision path
-/// of 003 (stereo video at camera rate, vein spline at >= 2 Hz). sim/ does not know how the fixture
-/// is made (sim never includes perception): apps/ wires the stereo microscope and the trackers
-/// behind this interface. A source serves one trial at a time (create one per trial).
-class MicronFixtureSource {
- public:
-  virtual ~MicronFixtureSource() = default;
-  /// Period of the camera (s): OnCamera is called at t = k * camera_period_s(), k = 0, 1, ...
-  virtual double camera_period_s() const = 0;
-  /// The fixture in force when the trial starts (e.g. from an unoccluded view before the tool
-  /// enters the field, 003: "the initial unoccluded spline representation is stored").
-  virtual fixtures::CompoundFixture Initial() = 0;
-  /// One camera frame at t_s (s) showing the tool tip at tip_true_W (m, W). Returns a fixture that
-  /// replaces the law's from the next control tick when a new one has become ready by t_s (the
-  /// source models its own processing latency). Called between control ticks, never inside one,
-  /// so it may allocate.
-  virtual std::optional<fixtures::CompoundFixture> OnCamera(double t_s,
-                                                            const Eigen::Vector3d& tip_true_W) = 0;
-};
-
-/// One closed-loop trial at the tool's rate. Deterministic for a seed (and a deterministic source).
-/// The error reference is always task.fixture; the law's fixture is task.law_fixture when set.
-/// With `fixture_source`, the law starts from fixture_source->Initial() instead and takes each
-/// fixture OnCamera returns:
-/// a multi-rate loop in which the camera-rate call and PositionBasedLaw::SetFixture (which
-/// allocates) run between two 2 kHz ticks, on the simulation's single thread; the tick itself
-/// (sense, law, command) stays allocation-free.
-MicronTrialResult RunMicronTrial(const MicronTask& task, MicronCondition condition,
-                                 const MicronTrialConfig& config, std::uint64_t seed,
-                                 MicronFixtureSource* fixture_source = nullptr);
 
 }  // namespace vsfix::sim

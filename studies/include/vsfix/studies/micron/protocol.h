@@ -4,8 +4,9 @@
 // The Micron study of paper 003 section IV (Table I) in simulation: the tasks (hold still, circle,
 // move-and-hold, vein; and the vein task again with the fixture from vision, "vein_vision", beside
 // the same fixture from ground truth, "vein_gt") x the four conditions x trials, each trial the
-// closed loop of sim::RunMicronTrial; the vision trials take their fixture from MicronVisionSource.
-// The command line prints the result beside the paper.
+// closed-loop graph of studies::RunMicronTrial; the vision trials take their fixture from the
+// vision nodes, with cameras registered from a calibration motion per operator (seed). The command
+// line prints the result beside the paper.
 
 #include <array>
 #include <cstdint>
@@ -20,6 +21,7 @@
 #include "vsfix/registration/bspline_fit.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
+#include "vsfix/studies/micron/graph.h"
 #include "vsfix/studies/micron/vision.h"
 
 namespace vsfix::studies {
@@ -127,6 +129,25 @@ struct MicronStudyConfig {
               "also unaided and shelving (no fixture in their loop)");
       c.Field("record_duration_s", vision_config.record_duration_s, core::NonNegative(),
               "--record: frames after this trial time are not recorded (0 = all)");
+      [[maybe_unused]] static constexpr std::initializer_list<core::Choice<MicronRegistration>>
+          kMethods = {{"static", MicronRegistration::kStatic},
+                      {"lms", MicronRegistration::kLms},
+                      {"ceres", MicronRegistration::kCeres}};
+      auto& v = vision_config;
+      c.Field("registration", v.registration, kMethods,
+              "cameras after the calibration: static DLT, LMS (003 eq. 1) or the Ceres window");
+      c.Field("calibration_s", v.calibration_s, core::AboveUpTo(0.0, 600.0),
+              "calibration motion filmed before each session (s)");
+      c.Field("calibration_centre_m", v.calibration_centre_m, core::Finite(),
+              "centre of the calibration motion's box (m, W)");
+      c.Field("calibration_half_extent_m", v.calibration_half_extent_m, core::Positive(),
+              "half size of that box per axis (m; 3D: the DLT needs depth)");
+      c.Field("calibration_min_spread", v.dlt.min_spread_ratio, core::AboveUpTo(0.0, 1.0),
+              "least / largest singular value of the calibration's points, else refused");
+      c.Field("lms_eta", v.lms_eta, core::AboveUpTo(0.0, 1.0),
+              "LMS step in the calibration's normalised units");
+      c.Field("registration_latency_s", v.registration_latency_s, core::AboveUpTo(0.0, 1.0),
+              "tracked frame -> updated cameras in force (s)");
     });
   }
 
@@ -158,6 +179,8 @@ struct MicronStudy {
   std::vector<sim::MicronTrialResult> results;    ///< by job
   std::array<MicronVisionStats, 4> vision_stats;  ///< vein_vision trials, by condition
   int vision_trials = 0;
+  /// The registration's calibration of each vision trial's session (by trial index).
+  std::vector<MicronCalibration> calibrations;
   double wall_time_s = 0.0;
   double fit_rms_m = 0.0;  ///< vein fixture (fitted to noisy samples) vs the true vein
   double fit_max_m = 0.0;

@@ -1,33 +1,43 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
-// The vision path of the Micron vein-tracing task (paper 003 sections II-B, IV-B) wired behind
-// sim::MicronFixtureSource: the simulated stereo microscope renders a frame at camera rate with the
-// tool tip where the simulation has it; TipTracker follows the painted tip on every frame;
-// VeinTracker (skeleton, epipolar triangulation, 3D B-spline, ICP fill under the tool's occlusion)
-// runs at the vein rate on the latest frame, and its curve, raised by the standoff, becomes the
-// law's fixture after a modelled processing latency. Lives in studies/ because it joins sim and
-// perception (DESIGN.md section 1: sim never includes perception).
+// The configuration and the accuracy figures of the Micron vein-tracing task's vision path (paper
+// 003 sections II-B, IV-B), which runs as nodes of the trial's graph (studies/micron/graph.h): the
+// simulated stereo microscope renders a frame at camera rate with the tool tip where the
+// simulation has it; TipTracker follows the painted tip on every frame; a registration node keeps
+// the camera matrices up to date from the tracked tip and the tool's sensed tip (DLT from a
+// calibration motion, then LMS or a Ceres window); VeinTracker (skeleton, epipolar triangulation,
+// 3D B-spline, ICP fill under the tool's occlusion) runs at the vein rate on the latest frame with
+// those cameras, and its curve, raised by the standoff, becomes the law's fixture after a modelled
+// processing latency. Lives in studies/ because it joins sim and perception (DESIGN.md section 1:
+// sim never includes perception).
 //
-// It also measures what it does against the simulation's ground truth: the 3D error of each vein
-// curve against the true vein, the tip error, and how often the vein was partly hidden and filled.
-// With a DatasetWriter it records the frames, the true tip and the true vein (format v1).
+// The figures are measured against the simulation's ground truth, which no node sees: the 3D
+// error of each vein curve against the true vein, the tip error, the registered cameras' error,
+// and how often the vein was partly hidden and filled.
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <deque>
-#include <optional>
 #include <string>
 #include <vector>
 
 #include "vsfix/datasets/dataset.h"
-#include "vsfix/datasets/writer.h"
 #include "vsfix/perception/tip.h"
 #include "vsfix/perception/vein.h"
-#include "vsfix/sim/micron_experiment.h"
+#include "vsfix/registration/adaptive.h"
+#include "vsfix/registration/dlt.h"
 #include "vsfix/sim/stereo_microscope.h"
 
 namespace vsfix::studies {
+
+/// How the vision path's cameras follow the calibration (003 section II-B).
+enum class MicronRegistration {
+  kStatic,  ///< the calibration's DLT, never updated
+  kLms,     ///< 003 eq. (1) on every tracked frame (the paper's)
+  kCeres,   ///< the Ceres sliding window (registration/adaptive.h)
+};
+/// "static", "lms", "ceres".
+const char* RegistrationName(MicronRegistration method);
 
 struct MicronVisionConfig {
   double camera_rate_hz = 30.0;  ///< 003: video at 30 Hz
@@ -36,6 +46,24 @@ struct MicronVisionConfig {
   double standoff_m = 500e-6;    ///< the fixture is the vein raised by this (z_W)
   perception::VeinTrackerConfig vein;
   perception::TipTrackerConfig tip;
+  /// Registration: before each session (seed) the tool tip is moved through a box in the field of
+  /// view for calibration_s while the microscope films it; the DLT of the tracked tip against the
+  /// tool's sensed tip gives both cameras (003: the vein task alone is too flat to calibrate on).
+  MicronRegistration registration = MicronRegistration::kLms;
+  double calibration_s = 4.0;
+  Eigen::Vector3d calibration_centre_m = Eigen::Vector3d(0.0, 0.0, 2.5e-3);
+  Eigen::Vector3d calibration_half_extent_m = Eigen::Vector3d(4e-3, 3e-3, 1.5e-3);
+  /// The calibration's DLT. Its spread check is strict here (0.1, not the library's 1e-3): the
+  /// tool tracker's 5 um noise on a flat motion (the vein task alone) passes 1e-3 yet leaves the
+  /// depth column undetermined.
+  registration::DltConfig dlt = [] {
+    registration::DltConfig c;
+    c.min_spread_ratio = 0.1;
+    return c;
+  }();
+  double lms_eta = 0.01;                  ///< LMS step in the DLT's normalised units
+  registration::CeresWindowConfig ceres;  ///< its normalisation is the calibration's
+  double registration_latency_s = 1e-3;   ///< tracked frame -> updated cameras in force
   /// Recording only: frames after this time (s) are not recorded (0 = all).
   double record_duration_s = 0.0;
   /// Throws core::InputError naming the `vision.` field.
@@ -56,6 +84,15 @@ struct MicronVisionStats {
   std::int64_t tip_frames = 0, tip_found = 0;
   std::int64_t frames = 0;
   double render_seconds = 0;
+  // Cameras: after each registration update, the RMS over the true vein of the 2D distance
+  // between the registered and the true camera's projection, both cameras (px).
+  double camera_sum2 = 0, camera_max = 0;
+  std::int64_t camera_samples = 0;
+  std::int64_t registration_updates = 0;
+  // The registration's a-priori residual: each tracked tip against its sensed 3D point through
+  // the cameras in force before the update, both cameras (px).
+  double residual_sum2 = 0;
+  std::int64_t residual_samples = 0;
 
   /// Scores one VeinTracker update: 200 samples of its curve against the true vein (m).
   void AddVeinResult(const perception::VeinResult& result,
@@ -64,6 +101,13 @@ struct MicronVisionStats {
   double VeinRms() const;
   double FilledRms() const;
   double TipRms() const;
+  double CameraRms() const;
+  double ResidualRms() const;
+  /// Adds the registered cameras' error over `points_W` (px) against the true ones.
+  void AddCameraError(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R,
+                      const registration::CameraMatrix& true_L,
+                      const registration::CameraMatrix& true_R,
+                      const std::vector<Eigen::Vector3d>& points_W);
 };
 
 /// Distance from p (m) to a polyline (m).
@@ -74,45 +118,5 @@ double DistanceToPolyline(const std::vector<Eigen::Vector3d>& line, const Eigen:
 /// X_WL, the left camera in W), rates camera / vein / ground_truth, scenario "micron".
 datasets::DatasetInfo MicronDatasetInfo(const sim::StereoMicroscope& scope,
                                         const MicronVisionConfig& config, std::uint64_t seed);
-
-/// One trial's vision path. Not thread-safe; `scope` is shared read-only (Render is const).
-class MicronVisionSource final : public sim::MicronFixtureSource {
- public:
-  /// `vein_truth_W`: the true vein (m, W) for the accuracy figures. `recorder` (may be null)
-  /// receives, at construction, the true vein (object "vein", one ground-truth row per point at
-  /// stamp 0); in Initial, the unoccluded view as frame 0 at stamp 0; then each camera frame of
-  /// trial time t as frame k + 1 at stamp t + camera period, with the true tip (object "tip").
-  MicronVisionSource(const sim::StereoMicroscope& scope, std::vector<Eigen::Vector3d> vein_truth_W,
-                     const MicronVisionConfig& config, std::uint64_t seed,
-                     datasets::DatasetWriter* recorder = nullptr);
-
-  double camera_period_s() const override { return 1.0 / config_.camera_rate_hz; }
-  fixtures::CompoundFixture Initial() override;
-  std::optional<fixtures::CompoundFixture> OnCamera(double t_s,
-                                                    const Eigen::Vector3d& tip_true_W) override;
-
-  const MicronVisionStats& stats() const { return stats_; }
-
- private:
-  fixtures::CompoundFixture Raised(const fixtures::BSplineCurve& curve_W) const;
-  void Score(const perception::VeinResult& result);
-
-  const sim::StereoMicroscope& scope_;
-  std::vector<Eigen::Vector3d> vein_truth_W_;
-  MicronVisionConfig config_;
-  std::uint64_t seed_;
-  datasets::DatasetWriter* recorder_;
-  perception::VeinTracker vein_;
-  perception::TipTracker tip_;
-  std::optional<fixtures::BSplineCurve> initial_;
-  struct Pending {
-    double ready_s;
-    fixtures::BSplineCurve curve_W;
-  };
-  std::deque<Pending> pending_;
-  std::int64_t frame_ = 0;
-  int frames_per_vein_ = 15;
-  MicronVisionStats stats_;
-};
 
 }  // namespace vsfix::studies
