@@ -69,7 +69,7 @@ MicronReplayResult ReplayMicron(const datasets::Dataset& ds, const std::string& 
 
   perception::VeinTracker vein(M_L, M_R);
   perception::TipTracker tip(M_L, M_R);
-  // Accumulate with the same scoring as the live run (MicronVisionSource).
+  // Accumulate with the same scoring as the simulated trial (MicronVisionStats).
   MicronReplayResult out;
   out.frames_per_vein = frames_per_vein;
   MicronVisionStats& st = out.stats;
