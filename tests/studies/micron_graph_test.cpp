@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "vsfix/core/error.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
 #include "vsfix/studies/micron/graph.h"
@@ -88,8 +89,10 @@ TEST_F(MicronCalibrationTest, AFlatMotionIsRefusedNamingTheCamera) {
   try {
     CalibrateMicronCameras(*scope_, config, sim::MicronToolConfig{}, 1);
     ADD_FAILURE() << "a planar calibration motion was accepted";
-  } catch (const std::runtime_error& e) {
+  } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("left camera"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("micron.vision.calibration_"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -716,10 +716,13 @@ MicronCalibration CalibrateMicronCameras(const sim::StereoMicroscope& scope,
   for (const auto* side : {&out.left, &out.right}) {
     if (side->status != registration::DltStatus::kOk &&
         side->status != registration::DltStatus::kRefinementFailed) {
-      throw std::runtime_error(
-          std::string("micron calibration: ") + (side == &out.left ? "left" : "right") +
-          " camera: " + side->message + " (" + std::to_string(out.correspondences) +
-          " frames with the tip in both images of " + std::to_string(out.frames) + ")");
+      // The motion is the scenario's (vision.calibration_*): a failed DLT is a bad input.
+      throw core::InputError(
+          std::string("micron.vision.calibration_*: the calibration motion does not determine "
+                      "the ") +
+          (side == &out.left ? "left" : "right") + " camera: " + side->message + " (" +
+          std::to_string(out.correspondences) + " of " + std::to_string(out.frames) +
+          " frames with the tip in both images)");
     }
   }
   // Accuracy against the truth the DLT never saw: the registered against the true cameras'

@@ -43,8 +43,8 @@ struct MicronCalibration {
 
 /// Runs the calibration graph (a scripted tip motion at the tool's rate -> camera -> tip_tracker
 /// -> registration collecting correspondences) for config.calibration_s and solves the DLTs.
-/// Throws std::runtime_error naming the camera when a DLT has no solution (e.g. the tip was not
-/// found in enough frames).
+/// Throws core::InputError naming the keys and the camera when a DLT has no solution (a motion
+/// too flat, too short, or out of the field of view).
 MicronCalibration CalibrateMicronCameras(const sim::StereoMicroscope& scope,
                                          const MicronVisionConfig& config,
                                          const sim::MicronToolConfig& tool, std::uint64_t seed);
@@ -68,8 +68,10 @@ struct MicronTrialRun {
 
 /// One closed-loop trial at the tool's rate. Deterministic for a seed. The error reference is
 /// always task.fixture; the law's fixture is task.law_fixture when set, or with `vision` the
-/// initial unoccluded vein and then each new curve of the vein tracker. The 2 kHz nodes do not
-/// allocate between fixture swaps (tested); the swap copies the new fixture once.
+/// initial unoccluded vein and then each new curve of the vein tracker. The 2 kHz nodes' work
+/// (the tool's pieces and the law, tested allocation-free in tests/sim/micron_test.cpp) does not
+/// allocate; the swap of a new fixture copies it once, at 2 Hz; the replay scheduler's message
+/// copies are the scheduler's.
 MicronTrialRun RunMicronTrial(const sim::MicronTask& task, sim::MicronCondition condition,
                               const sim::MicronTrialConfig& config, std::uint64_t seed,
                               const MicronVisionInput* vision = nullptr);
