@@ -53,6 +53,9 @@ int RunExperimentMicron(const ExperimentOptions& options);
 /// `vsfix experiment cubesat`: paper 000's protocol (conditions x perturbations x trials).
 int RunExperimentCubesat(const ExperimentOptions& options);
 
+/// `vsfix experiment hydraulic`: paper 004's paths x force modes x participants.
+int RunExperimentHydraulic(const ExperimentOptions& options);
+
 /// `vsfix run [SCENARIO]`: one closed-loop CubeSat trial on the dataflow graph.
 struct CubesatRunOptions {
   std::string scenario;               ///< scenario YAML; empty = scenarios/cubesat.yaml

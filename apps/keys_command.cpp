@@ -10,6 +10,7 @@
 #include "vsfix/core/schema.h"
 #include "vsfix/perception/stereo.h"
 #include "vsfix/studies/cubesat/graph.h"
+#include "vsfix/studies/hydraulic/study.h"
 #include "vsfix/studies/micron/protocol.h"
 #include "vsfix/studies/registration/drift_study.h"
 
@@ -21,6 +22,8 @@ int RunKeys(const KeysOptions& options) {
     keys = core::ListSchema(studies::LoadCubesatScenarioFile(options.scenario, options.set));
   } else if (options.study == "micron") {
     keys = core::ListSchema(studies::LoadMicronStudyFile(options.scenario, options.set));
+  } else if (options.study == "hydraulic") {
+    keys = core::ListSchema(studies::LoadHydraulicScenarioFile(options.scenario, options.set));
   } else if (options.study == "registration") {
     keys = core::ListSchema(studies::LoadRegistrationStudyFile(options.scenario, options.set));
   } else if (options.study == "stereo") {
@@ -32,7 +35,7 @@ int RunKeys(const KeysOptions& options) {
     keys = core::ListSchema(perception::StereoMatcherConfig{}, "stereo");
   } else {
     throw core::InputError("keys: unknown study '" + options.study +
-                           "' (expected cubesat, micron, registration or stereo)");
+                           "' (expected cubesat, hydraulic, micron, registration or stereo)");
   }
   if (options.markdown) {
     std::cout << core::SchemaMarkdown(keys);

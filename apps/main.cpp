@@ -93,6 +93,12 @@ int main(int argc, char** argv) {
   auto* experiment_cubesat_cmd = experiment_cmd->add_subcommand(
       "cubesat", "Paper 000: 3 conditions x 5 perturbations of a teleoperated CubeSat assembly");
   AddStudyOptions(*experiment_cubesat_cmd, experiment_cubesat);
+  ExperimentOptions experiment_hydraulic;
+  experiment_hydraulic.name = "hydraulic";
+  auto* experiment_hydraulic_cmd = experiment_cmd->add_subcommand(
+      "hydraulic",
+      "Paper 004: 4 maintenance paths x vf / avf / conventional on a simulated hydraulic arm");
+  AddStudyOptions(*experiment_hydraulic_cmd, experiment_hydraulic);
   ExperimentRegistrationOptions experiment_registration;
   auto* experiment_registration_cmd = experiment_cmd->add_subcommand(
       "registration", "Static DLT vs LMS vs Ceres registration of a stereo pair under focus drift");
@@ -107,8 +113,8 @@ int main(int argc, char** argv) {
       "keys", "List a study's scenario keys: type, range, value and meaning (from its schema)");
   keys_cmd
       ->add_option("STUDY", keys.study,
-                   "cubesat, micron, registration, or stereo (eval stereo's matcher)")
-      ->check(CLI::IsMember({"cubesat", "micron", "registration", "stereo"}));
+                   "cubesat, hydraulic, micron, registration, or stereo (eval stereo's matcher)")
+      ->check(CLI::IsMember({"cubesat", "hydraulic", "micron", "registration", "stereo"}));
   keys_cmd->add_option("--scenario", keys.scenario, "scenario YAML (default: the study's)");
   keys_cmd->add_option("--set", keys.set, "override a scenario value: key.path=value (repeatable)");
   keys_cmd->add_flag("--markdown", keys.markdown, "print a Markdown table (as in docs/)");
@@ -212,21 +218,22 @@ int main(int argc, char** argv) {
   }
 
   try {
-    GuardPaths(
-        {info.dataset, validate.dataset, import.source, experiment.scenario,
-         experiment_cubesat.scenario, run.scenario, live.scenario, experiment_registration.scenario,
-         live.source, eval_apriltag.dataset, eval_apriltag.image, eval_stereo.left,
-         eval_stereo.right, eval_stereo.gt, eval_stereo.gt_right, replay.dataset, replay.scenario},
-        {info.json, validate.json, import.json, experiment.json, experiment.out,
-         experiment_cubesat.json, experiment_cubesat.out, run.json, live.json,
-         experiment_registration.json, eval_apriltag.json, eval_stereo.json, replay.json,
-         replay.out},
-        {import.out, experiment.record, run.record, live.record});
+    GuardPaths({info.dataset, validate.dataset, import.source, experiment.scenario,
+                experiment_cubesat.scenario, experiment_hydraulic.scenario, run.scenario,
+                live.scenario, experiment_registration.scenario, live.source, eval_apriltag.dataset,
+                eval_apriltag.image, eval_stereo.left, eval_stereo.right, eval_stereo.gt,
+                eval_stereo.gt_right, replay.dataset, replay.scenario},
+               {info.json, validate.json, import.json, experiment.json, experiment.out,
+                experiment_cubesat.json, experiment_cubesat.out, experiment_hydraulic.json,
+                experiment_hydraulic.out, run.json, live.json, experiment_registration.json,
+                eval_apriltag.json, eval_stereo.json, replay.json, replay.out},
+               {import.out, experiment.record, run.record, live.record});
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);
     if (*experiment_micron_cmd) return RunExperimentMicron(experiment);
     if (*experiment_cubesat_cmd) return RunExperimentCubesat(experiment_cubesat);
+    if (*experiment_hydraulic_cmd) return RunExperimentHydraulic(experiment_hydraulic);
     if (*run_cmd) return RunCubesatRun(run);
     if (*keys_cmd) return RunKeys(keys);
     if (*live_cmd) return RunCubesatLiveCommand(live);

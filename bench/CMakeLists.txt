@@ -28,3 +28,4 @@ target_include_directories(bench_visp_servo PRIVATE ${PROJECT_SOURCE_DIR}/tests/
 vsfix_add_bench(bench_slide_target SOURCES slide_target_bench.cpp LIBS vsfix::perception vsfix::sim)
 vsfix_add_bench(bench_cubesat_loop SOURCES cubesat_loop_bench.cpp LIBS vsfix::studies)
 vsfix_add_bench(bench_cubesat_replay SOURCES cubesat_replay_bench.cpp LIBS vsfix::studies)
+vsfix_add_bench(bench_hydraulic SOURCES hydraulic_bench.cpp LIBS vsfix::studies)

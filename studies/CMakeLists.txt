@@ -13,6 +13,7 @@ vsfix_add_module(studies
     src/cubesat/nodes.cpp
     src/cubesat/protocol.cpp
     src/cubesat/replay.cpp
+    src/hydraulic/study.cpp
     src/micron/graph.cpp
     src/micron/protocol.cpp
     src/micron/replay.cpp

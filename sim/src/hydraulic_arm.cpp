@@ -183,7 +183,11 @@ void HydraulicArm::Step(const JointVector4& q_desired) {
     const double p = j.kp_per_rad * (1.0 + std::abs(e) / j.error_knee_rad) * e;
     const double u_raw = p + j.ki_per_rad_s * (integral_[i] + e * dt_);
     if (std::abs(u_raw) < 1.0) integral_[i] += e * dt_;
-    const double u = std::clamp(p + j.ki_per_rad_s * integral_[i], -1.0, 1.0);
+    const double pi = p + j.ki_per_rad_s * integral_[i];
+    // Deadband compensation, ramped in so that noise at rest does not chatter the spool.
+    const double comp =
+        j.deadband_compensation * j.deadband * std::min(1.0, std::abs(pi) / j.compensation_ramp);
+    const double u = std::clamp(pi + std::copysign(comp, pi), -1.0, 1.0);
     spool_[i] += spool_alpha * (u - spool_[i]);
     // No flow inside the spool's overlap; beyond it the flow (speed) grows to saturation.
     const double open = std::abs(spool_[i]) - j.deadband;

@@ -116,9 +116,11 @@ TEST(HydraulicArm, FlowSaturationLimitsTheJointSpeed) {
 }
 
 TEST(HydraulicArm, NoFlowInsideTheDeadband) {
-  // Without the integral a small error commands less than the spool's overlap: nothing moves.
+  // Without the integral and the compensation a small error commands less than the spool's
+  // overlap: nothing moves.
   HydraulicArmConfig c = QuietArm();
   c.joint.ki_per_rad_s = 0.0;
+  c.joint.deadband_compensation = 0.0;
   HydraulicArm arm(c, 2);
   const JointVector4 q0(0.1, 0.4, -0.4, 0.0);
   arm.Reset(q0);
@@ -127,9 +129,33 @@ TEST(HydraulicArm, NoFlowInsideTheDeadband) {
   EXPECT_EQ(arm.q(), q0);
 }
 
-TEST(HydraulicArm, TheIntegralWorksThroughTheDeadbandToTheSensorsResolution) {
-  // With the NPI's integral the valve opens past its overlap and the joint settles where its
-  // sensor reads the target: within one resolution step (plus noise) of it.
+TEST(HydraulicArm, ProportionalControlAloneStopsADeadbandShort) {
+  // P only, no compensation: the joint stops where Kp e falls inside the overlap, e = db / Kp
+  // (to within the spool's lag); with the compensation it goes on, nearly to the target.
+  HydraulicArmConfig c = QuietArm();
+  c.joint.ki_per_rad_s = 0.0;
+  c.joint.deadband_compensation = 0.0;
+  const JointVector4 q0(0.1, 0.4, -0.4, 0.0);
+  const JointVector4 target = q0 + JointVector4::Constant(0.1);
+  HydraulicArm plain(c, 4);
+  plain.Reset(q0);
+  for (int k = 0; k < 20000; ++k) plain.Step(target);
+  const double offset = c.joint.deadband / c.joint.kp_per_rad;
+  for (int j = 0; j < 4; ++j) EXPECT_NEAR(target[j] - plain.q()[j], offset, 0.2 * offset);
+  c.joint.deadband_compensation = 1.0;
+  HydraulicArm compensated(c, 4);
+  compensated.Reset(q0);
+  for (int k = 0; k < 20000; ++k) compensated.Step(target);
+  // Ramped in over |u| < ramp, the compensation leaves db / (Kp (1 + db / ramp)).
+  const double left = c.joint.deadband /
+                      (c.joint.kp_per_rad * (1.0 + c.joint.deadband / c.joint.compensation_ramp));
+  EXPECT_LT((target - compensated.q()).cwiseAbs().maxCoeff(), 1.2 * left);
+  EXPECT_LT(left, 0.3 * offset);
+}
+
+TEST(HydraulicArm, SettlesWithinTheSensorsResolution) {
+  // With the NPI's integral and the deadband compensation the joint settles where its sensor
+  // reads the target: within one resolution step (plus noise) of it.
   HydraulicArmConfig c;
   c.joint.sensor_noise_rad = 0.0;
   HydraulicArm arm(c, 3);

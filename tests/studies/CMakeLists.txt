@@ -15,3 +15,5 @@ target_compile_definitions(studies_paper_claims_test PRIVATE
 vsfix_add_test(studies_cubesat_replay_test SOURCES cubesat_replay_test.cpp LIBS vsfix::studies
                LABEL integration)
 vsfix_add_test(studies_parallel_trials_test SOURCES parallel_trials_test.cpp LIBS vsfix::studies LABEL unit)
+vsfix_add_test(studies_hydraulic_study_test SOURCES hydraulic_study_test.cpp LIBS vsfix::studies
+               LABEL integration)

@@ -79,9 +79,15 @@ struct HydraulicJointConfig {
   double max_speed_rad_per_s = 0.6;  ///< flow saturation at full spool opening
   /// Nonlinear PI (004 ref. [25]: gains that grow with the error): u = Kp (1 + |e| / e_knee) e
   /// + Ki integral(e), the integral frozen while the valve saturates (anti-windup).
-  double kp_per_rad = 4.0;
+  double kp_per_rad = 6.0;
   double error_knee_rad = 0.2;
   double ki_per_rad_s = 2.0;
+  /// Deadband compensation (the usual remedy for a proportional valve's overlap): the controller
+  /// adds this share of the deadband to its command, ramped in over |u| < ramp so that sensor
+  /// noise at rest does not chatter the spool across it. 0 = none (the integral alone must wind
+  /// through the overlap, and the joint hunts around its target).
+  double deadband_compensation = 1.0;
+  double compensation_ramp = 0.02;
   /// Hall-effect angle sensor: quantised to its resolution, with white noise.
   double sensor_resolution_rad = 0.002;
   double sensor_noise_rad = 0.0005;
@@ -114,6 +120,10 @@ struct HydraulicArmConfig {
       s.Field("error_knee_rad", j.error_knee_rad, core::Positive(),
               "NPI gain doubles at this error (rad)");
       s.Field("ki_per_rad_s", j.ki_per_rad_s, core::NonNegative(), "NPI integral gain (1/(rad s))");
+      s.Field("deadband_compensation", j.deadband_compensation, core::In(0.0, 1.5),
+              "share of the deadband the controller adds back");
+      s.Field("compensation_ramp", j.compensation_ramp, core::AboveUpTo(0.0, 1.0),
+              "command over which that compensation ramps in");
       s.Field("sensor_resolution_rad", j.sensor_resolution_rad, core::NonNegative(),
               "Hall-effect sensor quantisation (rad)");
       s.Field("sensor_noise_rad", j.sensor_noise_rad, core::NonNegative(),

@@ -1,0 +1,446 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/studies/hydraulic/study.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+
+#include "vsfix/core/error.h"
+#include "vsfix/core/graph.h"
+#include "vsfix/core/replay.h"
+#include "vsfix/studies/parallel_trials.h"
+
+namespace vsfix::studies {
+
+void HydraulicScenario::Finalize() {
+  core::CheckSchema(*this, "hydraulic");
+  arm.rate_hz = rate_hz;
+  op.rate_hz = rate_hz;
+  arm.Validate();
+  op.Validate();
+  fixture.Validate();
+  // The paths must fit the slave's task box once scaled (the arm reaches all of it).
+  for (const fixtures::MaintenancePath p : kMaintenancePaths) {
+    const double size = p == fixtures::MaintenancePath::kLine     ? line_m
+                        : p == fixtures::MaintenancePath::kSquare ? square_m
+                                                                  : circle_m;
+    for (const Eigen::Vector3d& q : fixtures::MaintenancePathPolyline(
+             p, -0.5 * size * Eigen::Vector3d(1, p == fixtures::MaintenancePath::kSquare, 0),
+             size, 64)) {
+      const sim::IkResult r = sim::KodiakInverse(arm.geometry, slave_home_m + scale * q);
+      if (!r.ok()) {
+        core::FailField(std::string("hydraulic.paths (") + fixtures::MaintenancePathName(p) +
+                            " scaled by k_s about slave_home_m: " + sim::Describe(r) + ")",
+                        "inside the arm's reach", size);
+      }
+    }
+  }
+}
+
+HydraulicScenario LoadHydraulicScenarioFile(const std::string& path,
+                                            const std::vector<std::string>& overrides) {
+  return core::LoadSchemaFile<HydraulicScenario>(
+      path.empty() ? std::string(VSFIX_SCENARIOS_DIR) + "/hydraulic.yaml" : path, overrides);
+}
+
+sim::PathOperatorConfig ParticipantOperator(const HydraulicScenario& s, int trial) {
+  std::mt19937_64 rng(s.seed * 1000003 + static_cast<std::uint64_t>(trial) * 7919 + 17);
+  std::normal_distribution<double> n(0.0, s.participant_spread);
+  sim::PathOperatorConfig op = s.op;
+  op.speed_m_per_s *= std::exp(n(rng));
+  op.yield_force_n *= std::exp(n(rng));
+  return op;
+}
+
+namespace {
+
+using core::Duration;
+using core::InputPort;
+using core::OutputPort;
+using core::TickContext;
+
+struct Implement {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();  ///< master frame (m)
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+};
+struct SlaveCommand {
+  Eigen::Vector3d p_desired = Eigen::Vector3d::Zero();  ///< P_sd (m, base)
+  sim::JointVector4 q_desired = sim::JointVector4::Zero();
+  bool ik_ok = true;
+};
+struct SlaveState {
+  Eigen::Vector3d tip_measured = Eigen::Vector3d::Zero();  ///< FK of the Hall sensors
+  Eigen::Vector3d tip_true = Eigen::Vector3d::Zero();
+};
+struct MasterForce {
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();  ///< what the device applies (N)
+  Eigen::Vector3d f_au = Eigen::Vector3d::Zero();
+  Eigen::Vector3d e_master = Eigen::Vector3d::Zero();
+  bool augmenting = false;
+};
+
+Duration Tick(double rate_hz) { return core::DurationFromSeconds(1.0 / rate_hz); }
+
+// The operator's hand on the stylus.
+class OperatorNode final : public core::Node {
+ public:
+  OperatorNode(const sim::PathOperatorConfig& config, std::vector<Eigen::Vector3d> path,
+               std::uint64_t seed)
+      : Node("operator"),
+        implement(DeclareInput<Implement>("implement")),
+        felt(DeclareInput<MasterForce>("felt")),
+        hand(DeclareOutput<Eigen::Vector3d>("hand")),
+        op_(config, std::move(path), seed) {
+    RunPeriodically(Tick(config.rate_hz));
+  }
+  void Process(const TickContext&) override {
+    const Implement m = implement.has_value() ? implement.value() : Implement{start_, {}};
+    const Eigen::Vector3d f = felt.has_value() ? felt.value().force : Eigen::Vector3d::Zero();
+    hand.Send(op_.Step(m.p, m.v, f));
+  }
+  void SetStart(const Eigen::Vector3d& p) { start_ = p; }
+  const sim::PathOperator& op() const { return op_; }
+
+  InputPort<Implement>& implement;
+  InputPort<MasterForce>& felt;
+  OutputPort<Eigen::Vector3d>& hand;
+
+ private:
+  sim::PathOperator op_;
+  Eigen::Vector3d start_ = Eigen::Vector3d::Zero();
+};
+
+// The haptic master (translations of the shared HapticDevice), its force saturated.
+class MasterNode final : public core::Node {
+ public:
+  MasterNode(const HydraulicScenario& s, const Eigen::Vector3d& start)
+      : Node("master"),
+        hand(DeclareInput<Eigen::Vector3d>("hand")),
+        fixture(DeclareInput<MasterForce>("fixture")),
+        implement(DeclareOutput<Implement>("implement")),
+        device_(DeviceConfig(s)),
+        start_(start),
+        max_force_(s.device_max_force_n) {
+    RunPeriodically(Tick(s.rate_hz));
+  }
+  void Start() override {
+    core::Isometry3d X = core::Isometry3d::Identity();
+    X.translation() = start_;
+    device_.Reset(X);
+  }
+  void Process(const TickContext&) override {
+    core::Vector6d w_hand = core::Vector6d::Zero(), w_device = core::Vector6d::Zero();
+    w_hand.tail<3>() = hand.value();
+    if (fixture.has_value()) {
+      Eigen::Vector3d f = fixture.value().force;
+      if (f.norm() > max_force_) f *= max_force_ / f.norm();
+      w_device.tail<3>() = f;  // H axes = I axes: the stylus does not turn here
+    }
+    device_.Step(w_hand, w_device);
+    implement.Send({device_.X_IH().translation(), device_.V_IH_I().tail<3>()});
+  }
+
+  InputPort<Eigen::Vector3d>& hand;
+  InputPort<MasterForce>& fixture;
+  OutputPort<Implement>& implement;
+
+ private:
+  static sim::HapticDeviceConfig DeviceConfig(const HydraulicScenario& s) {
+    sim::HapticDeviceConfig c;
+    c.rate_hz = s.rate_hz;
+    c.mass_kg = s.device_mass_kg;
+    c.damping_n_s_per_m = s.device_damping_n_s_per_m;
+    return c;
+  }
+  sim::HapticDevice device_;
+  Eigen::Vector3d start_;
+  double max_force_;
+};
+
+// Coordinated mode (eq. 5 about the home pose) and the closed-form IK; a command outside the
+// arm's limits keeps the last reachable one (and is counted).
+class CoordinatorNode final : public core::Node {
+ public:
+  explicit CoordinatorNode(const HydraulicScenario& s)
+      : Node("coordinator"),
+        implement(DeclareInput<Implement>("implement")),
+        command(DeclareOutput<SlaveCommand>("command")),
+        geometry_(s.arm.geometry),
+        home_(s.slave_home_m),
+        scale_(s.scale) {
+    RunPeriodically(Tick(s.rate_hz));
+    last_ = sim::KodiakInverse(geometry_, home_).q;
+  }
+  void Process(const TickContext&) override {
+    SlaveCommand c;
+    c.p_desired = home_ + scale_ * implement.value().p;
+    const sim::IkResult r = sim::KodiakInverse(geometry_, c.p_desired);
+    c.ik_ok = r.ok();
+    if (r.ok()) last_ = r.q;
+    c.q_desired = last_;
+    command.Send(c);
+  }
+
+  InputPort<Implement>& implement;
+  OutputPort<SlaveCommand>& command;
+
+ private:
+  sim::KodiakGeometry geometry_;
+  Eigen::Vector3d home_;
+  double scale_;
+  sim::JointVector4 last_ = sim::JointVector4::Zero();
+};
+
+class ArmNode final : public core::Node {
+ public:
+  ArmNode(const HydraulicScenario& s, const sim::JointVector4& q0, std::uint64_t seed)
+      : Node("arm"),
+        command(DeclareInput<SlaveCommand>("command")),
+        state(DeclareOutput<SlaveState>("state")),
+        arm_(s.arm, seed),
+        q0_(q0) {
+    RunPeriodically(Tick(s.rate_hz));
+  }
+  void Start() override { arm_.Reset(q0_); }
+  void Process(const TickContext&) override {
+    arm_.Step(command.value().q_desired);
+    state.Send({arm_.TipMeasured(), arm_.TipTrue()});
+  }
+
+  InputPort<SlaveCommand>& command;
+  OutputPort<SlaveState>& state;
+
+ private:
+  sim::HydraulicArm arm_;
+  sim::JointVector4 q0_;
+};
+
+// The master's fixture: eq. (7)-(10) with E_s from the measured slave (eq. 6).
+class FixtureNode final : public core::Node {
+ public:
+  FixtureNode(const HydraulicScenario& s, fixtures::CompoundFixture path,
+              fixtures::AugmentedMode mode)
+      : Node("fixture"),
+        implement(DeclareInput<Implement>("implement")),
+        command(DeclareInput<SlaveCommand>("command")),
+        slave(DeclareInput<SlaveState>("slave")),
+        force(DeclareOutput<MasterForce>("force")),
+        fixture_(std::move(path), mode, s.fixture) {
+    RunPeriodically(Tick(s.rate_hz));
+  }
+  void Start() override { fixture_.Reset(); }
+  void Process(const TickContext&) override {
+    const Implement& m = implement.value();
+    const Eigen::Vector3d e_slave = slave.value().tip_measured - command.value().p_desired;
+    const fixtures::AugmentedFixtureOutput o = fixture_.Update(m.p, m.v, e_slave);
+    force.Send({o.force_n, o.f_au_n, o.e_master_m, o.augmenting});
+  }
+
+  InputPort<Implement>& implement;
+  InputPort<SlaveCommand>& command;
+  InputPort<SlaveState>& slave;
+  OutputPort<MasterForce>& force;
+
+ private:
+  fixtures::AugmentedFixture fixture_;
+};
+
+// 004's measures, against the truth: the implement's distance to the path, the true slave tip's
+// distance to its command and to the scaled path.
+class MonitorNode final : public core::Node {
+ public:
+  MonitorNode(const HydraulicScenario& s, const OperatorNode& op,
+              const fixtures::CompoundFixture& path)
+      : Node("monitor"),
+        command(DeclareInput<SlaveCommand>("command")),
+        slave(DeclareInput<SlaveState>("slave")),
+        force(DeclareInput<MasterForce>("force")),
+        op_(op),
+        path_(path),
+        scenario_(s),
+        dt_(1.0 / s.rate_hz) {
+    RunPeriodically(Tick(s.rate_hz));
+  }
+  void Start() override {
+    const auto n = static_cast<std::size_t>(scenario_.max_duration_s * scenario_.rate_hz /
+                                            scenario_.trace_every_ticks) + 2;
+    r_ = HydraulicTrialResult{};
+    for (auto* v : {&r_.slave_desired, &r_.slave_actual}) v->reserve(n);
+    for (auto* v : {&r_.force_trace_n, &r_.force_au_trace_n, &r_.t_trace_s}) v->reserve(n);
+  }
+  void Process(const TickContext&) override {
+    if (finished_) return;
+    const double t = static_cast<double>(k_) * dt_;
+    const MasterForce& f = force.value();
+    const Eigen::Vector3d& desired = command.value().p_desired;
+    const Eigen::Vector3d& actual = slave.value().tip_true;
+    const double e_m = f.e_master.norm();
+    const double e_s = (actual - desired).norm();
+    const Eigen::Vector3d on_master = (actual - scenario_.slave_home_m) / scenario_.scale;
+    const double e_path = scenario_.scale * path_.Update(on_master).projection.distance;
+    sum_m_ += e_m;
+    sum_s_ += e_s;
+    sum_path_ += e_path;
+    sum_f_ += f.force.norm();
+    r_.master_error_max_m = std::max(r_.master_error_max_m, e_m);
+    r_.slave_error_max_m = std::max(r_.slave_error_max_m, e_s);
+    r_.force_max_n = std::max(r_.force_max_n, f.force.norm());
+    if (k_ > 0) r_.force_step_max_n = std::max(r_.force_step_max_n, (f.force - last_f_).norm());
+    last_f_ = f.force;
+    augmenting_ += f.augmenting ? 1 : 0;
+    r_.ik_failures += command.value().ik_ok ? 0 : 1;
+    if (k_ % static_cast<std::size_t>(scenario_.trace_every_ticks) == 0 &&
+        r_.t_trace_s.size() < r_.t_trace_s.capacity()) {
+      r_.slave_desired.push_back(desired.cast<float>());
+      r_.slave_actual.push_back(actual.cast<float>());
+      r_.force_trace_n.push_back(static_cast<float>(f.force.norm()));
+      r_.force_au_trace_n.push_back(static_cast<float>(f.f_au.norm()));
+      r_.t_trace_s.push_back(static_cast<float>(t));
+    }
+    ++k_;
+    if (op_.op().done()) {
+      finished_ = true;
+      r_.completed = true;
+    }
+  }
+  bool finished() const { return finished_; }
+  HydraulicTrialResult Finish() const {
+    HydraulicTrialResult out = r_;
+    const double n = static_cast<double>(std::max<std::size_t>(1, k_));
+    out.master_error_mean_m = sum_m_ / n;
+    out.slave_error_mean_m = sum_s_ / n;
+    out.slave_path_error_mean_m = sum_path_ / n;
+    out.force_mean_n = sum_f_ / n;
+    out.augmenting_fraction = static_cast<double>(augmenting_) / n;
+    out.time_s = static_cast<double>(k_) * dt_;
+    return out;
+  }
+
+  InputPort<SlaveCommand>& command;
+  InputPort<SlaveState>& slave;
+  InputPort<MasterForce>& force;
+
+ private:
+  const OperatorNode& op_;
+  fixtures::CompoundFixture path_;
+  const HydraulicScenario& scenario_;
+  double dt_;
+  HydraulicTrialResult r_;
+  double sum_m_ = 0, sum_s_ = 0, sum_path_ = 0, sum_f_ = 0;
+  std::size_t k_ = 0, augmenting_ = 0;
+  Eigen::Vector3d last_f_ = Eigen::Vector3d::Zero();
+  bool finished_ = false;
+};
+
+double PathSize(const HydraulicScenario& s, fixtures::MaintenancePath p) {
+  return p == fixtures::MaintenancePath::kLine     ? s.line_m
+         : p == fixtures::MaintenancePath::kSquare ? s.square_m
+                                                   : s.circle_m;
+}
+
+// The master-side start: each path centred on the master's origin.
+Eigen::Vector3d PathStart(const HydraulicScenario& s, fixtures::MaintenancePath p) {
+  const double size = PathSize(s, p);
+  return -0.5 * size * Eigen::Vector3d(1.0, p == fixtures::MaintenancePath::kSquare ? 1.0 : 0.0, 0.0);
+}
+
+}  // namespace
+
+HydraulicTrialResult RunHydraulicTrial(const HydraulicScenario& s, fixtures::MaintenancePath path,
+                                       fixtures::AugmentedMode mode, int trial,
+                                       double speed_m_per_s) {
+  const Eigen::Vector3d start = PathStart(s, path);
+  const double size = PathSize(s, path);
+  sim::PathOperatorConfig op_config = ParticipantOperator(s, trial);
+  if (speed_m_per_s > 0.0) op_config.speed_m_per_s = speed_m_per_s;
+  const fixtures::CompoundFixture geometry = fixtures::MakeMaintenancePath(path, start, size);
+  const std::uint64_t seed = s.seed * 2654435761ull + static_cast<std::uint64_t>(trial);
+  const sim::IkResult home = sim::KodiakInverse(s.arm.geometry, s.slave_home_m + s.scale * start);
+  if (!home.ok()) {
+    throw core::InputError("hydraulic: the path's start is outside the arm's reach (" +
+                           sim::Describe(home) + ")");
+  }
+
+  core::GraphBuilder b;
+  auto& op = b.Add<OperatorNode>(op_config,
+                                 fixtures::MaintenancePathPolyline(path, start, size, 800),
+                                 seed * 3 + 1);
+  op.SetStart(start);
+  auto& master = b.Add<MasterNode>(s, start);
+  auto& coordinator = b.Add<CoordinatorNode>(s);
+  auto& arm = b.Add<ArmNode>(s, home.q, seed * 3 + 2);
+  auto& fixture = b.Add<FixtureNode>(s, geometry, mode);
+  auto& monitor = b.Add<MonitorNode>(s, op, geometry);
+  const Duration tick = Tick(s.rate_hz);
+  b.Connect(op.hand, master.hand);
+  b.Connect(master.implement, coordinator.implement);
+  b.Connect(coordinator.command, arm.command);
+  b.Connect(master.implement, fixture.implement);
+  b.Connect(coordinator.command, fixture.command);
+  b.Connect(arm.state, fixture.slave);
+  b.Connect(coordinator.command, monitor.command);
+  b.Connect(arm.state, monitor.slave);
+  b.Connect(fixture.force, monitor.force);
+  // The closing edges: the device renders this tick's force from the next; the operator feels
+  // and sees the stylus one tick later.
+  b.Connect(fixture.force, master.fixture, tick);
+  b.Connect(fixture.force, op.felt, tick);
+  b.Connect(master.implement, op.implement, tick);
+  core::Graph graph = std::move(b).Build();
+  core::ReplayScheduler scheduler(graph);
+  // Run in one-second slices until the operator is done or the cut-off.
+  const core::Stamp end = core::Stamp::FromSeconds(s.max_duration_s);
+  for (core::Stamp t = core::Stamp::FromSeconds(1.0); !monitor.finished(); t += Duration(1000000000)) {
+    scheduler.RunUntil(std::min(t, end) - Duration(1));
+    if (t >= end) break;
+  }
+  return monitor.Finish();
+}
+
+Eigen::Vector3d HydraulicSteadyStateError(const HydraulicScenario& s, double step_m,
+                                          double hold_s) {
+  sim::HydraulicArm arm(s.arm, s.seed);
+  const sim::IkResult home = sim::KodiakInverse(s.arm.geometry, s.slave_home_m);
+  arm.Reset(home.q);
+  Eigen::Vector3d worst = Eigen::Vector3d::Zero();
+  const auto hold_ticks = static_cast<int>(hold_s * s.rate_hz);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const double sign : {1.0, -1.0, 0.0}) {
+      const Eigen::Vector3d target = s.slave_home_m + sign * step_m * Eigen::Vector3d::Unit(axis);
+      const sim::IkResult r = sim::KodiakInverse(s.arm.geometry, target);
+      if (!r.ok()) continue;
+      for (int k = 0; k < hold_ticks; ++k) {
+        arm.Step(r.q);
+        if (k >= hold_ticks / 2) {
+          worst = worst.cwiseMax((arm.TipTrue() - target).cwiseAbs());
+        }
+      }
+    }
+  }
+  return worst;
+}
+
+HydraulicStudy RunHydraulicStudy(const HydraulicScenario& s) {
+  HydraulicStudy study;
+  study.scenario = s;
+  for (std::size_t p = 0; p < std::size(kMaintenancePaths); ++p) {
+    for (std::size_t m = 0; m < std::size(kAugmentedModes); ++m) {
+      for (int i = 0; i < s.trials; ++i) study.jobs.push_back({p, m, i, 0.0});
+    }
+  }
+  for (int k = 0; k < 4; ++k) study.jobs.push_back({1, 0, 0, s.speed_study_m_per_s[k]});
+  study.results.resize(study.jobs.size());
+  study.wall_time_s = RunTrialsInParallel(study.jobs.size(), s.threads, "hydraulic",
+                                          [&](std::size_t j) {
+                                            const HydraulicJob& job = study.jobs[j];
+                                            study.results[j] = RunHydraulicTrial(
+                                                s, kMaintenancePaths[job.path],
+                                                kAugmentedModes[job.mode], job.trial,
+                                                job.speed_m_per_s);
+                                          });
+  study.steady_state_error_m = HydraulicSteadyStateError(s);
+  return study;
+}
+
+}  // namespace vsfix::studies
