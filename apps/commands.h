@@ -106,6 +106,16 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options);
 /// poses in the first camera's frame; objects named `<family>/<id>` with params size_m (and id).
 /// Returns kExitFailed when a ground-truth tag is not found by ours. Image mode (`image` set):
 /// detects and locates the tags of one image with the given intrinsics, tag size and family.
+/// `vsfix calibrate intrinsics|hand-eye DIR`: rig calibration from chessboard images.
+struct CalibrateOptions {
+  std::string kind;  ///< "intrinsics" or "hand-eye"
+  std::string dir;
+  int cols = 9, rows = 6;  ///< inner corners (a folder's chessboard-data.txt overrides)
+  double square_m = 0.025;
+  std::string json;
+};
+int RunCalibrate(const CalibrateOptions& options);
+
 struct EvalAprilTagOptions {
   std::string dataset;  ///< a v1 dataset folder; empty = the ViSP AprilTag benchmark
   std::string image;    ///< single-image mode when non-empty

@@ -108,6 +108,26 @@ int main(int argc, char** argv) {
                                           "override a scenario value: key.path=value (repeatable)");
   experiment_registration_cmd->add_option("--json", experiment_registration.json,
                                           "also write the figures to this JSON file");
+  CalibrateOptions calibrate;
+  auto* calibrate_cmd =
+      app.add_subcommand("calibrate",
+                         "Calibrate a camera (intrinsics) or a camera on a robot (hand-eye) from "
+                         "chessboard images");
+  calibrate_cmd->add_option("KIND", calibrate.kind, "intrinsics or hand-eye")
+      ->required()
+      ->check(CLI::IsMember({"intrinsics", "hand-eye"}));
+  calibrate_cmd
+      ->add_option("DIR", calibrate.dir,
+                   "images (hand-eye: ViSP's layout, *image-N.png + *pose_rPe_N.yaml + "
+                   "franka_camera.xml)")
+      ->required();
+  calibrate_cmd->add_option("--cols", calibrate.cols, "inner corners per row (default 9)")
+      ->check(CLI::Range(2, 100));
+  calibrate_cmd->add_option("--rows", calibrate.rows, "inner corners per column (default 6)")
+      ->check(CLI::Range(2, 100));
+  calibrate_cmd->add_option("--square", calibrate.square_m, "square size (m, default 0.025)")
+      ->check(CLI::PositiveNumber);
+  calibrate_cmd->add_option("--json", calibrate.json, "also write the figures to this JSON file");
   KeysOptions keys;
   auto* keys_cmd = app.add_subcommand(
       "keys", "List a study's scenario keys: type, range, value and meaning (from its schema)");
@@ -218,16 +238,17 @@ int main(int argc, char** argv) {
   }
 
   try {
-    GuardPaths({info.dataset, validate.dataset, import.source, experiment.scenario,
-                experiment_cubesat.scenario, experiment_hydraulic.scenario, run.scenario,
-                live.scenario, experiment_registration.scenario, live.source, eval_apriltag.dataset,
-                eval_apriltag.image, eval_stereo.left, eval_stereo.right, eval_stereo.gt,
-                eval_stereo.gt_right, replay.dataset, replay.scenario},
-               {info.json, validate.json, import.json, experiment.json, experiment.out,
-                experiment_cubesat.json, experiment_cubesat.out, experiment_hydraulic.json,
-                experiment_hydraulic.out, run.json, live.json, experiment_registration.json,
-                eval_apriltag.json, eval_stereo.json, replay.json, replay.out},
-               {import.out, experiment.record, run.record, live.record});
+    GuardPaths(
+        {info.dataset, validate.dataset, import.source, experiment.scenario,
+         experiment_cubesat.scenario, experiment_hydraulic.scenario, run.scenario, live.scenario,
+         experiment_registration.scenario, live.source, eval_apriltag.dataset, eval_apriltag.image,
+         eval_stereo.left, eval_stereo.right, eval_stereo.gt, eval_stereo.gt_right, replay.dataset,
+         replay.scenario},
+        {info.json, validate.json, import.json, calibrate.json, experiment.json, experiment.out,
+         experiment_cubesat.json, experiment_cubesat.out, experiment_hydraulic.json,
+         experiment_hydraulic.out, run.json, live.json, experiment_registration.json,
+         eval_apriltag.json, eval_stereo.json, replay.json, replay.out},
+        {import.out, experiment.record, run.record, live.record});
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);
@@ -236,6 +257,7 @@ int main(int argc, char** argv) {
     if (*experiment_hydraulic_cmd) return RunExperimentHydraulic(experiment_hydraulic);
     if (*run_cmd) return RunCubesatRun(run);
     if (*keys_cmd) return RunKeys(keys);
+    if (*calibrate_cmd) return RunCalibrate(calibrate);
     if (*live_cmd) return RunCubesatLiveCommand(live);
     if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);
     if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);

@@ -4,6 +4,7 @@ vsfix_add_module(perception
     src/apriltag_detector.cpp
     src/apriltag_pose.cpp
     src/apriltag_visp.cpp
+    src/chessboard.cpp
     src/connector.cpp
     src/connector_tracker.cpp
     src/hsv.cpp

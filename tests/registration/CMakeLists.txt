@@ -12,3 +12,7 @@ vsfix_add_test(registration_bspline_fit_test SOURCES bspline_fit_test.cpp
                LIBS vsfix::registration LABEL unit)
 vsfix_add_test(registration_bspline_fit_realdata_test SOURCES bspline_fit_realdata_test.cpp
                LIBS vsfix::registration LABEL realdata)
+vsfix_add_test(registration_calibration_test SOURCES calibration_test.cpp
+               LIBS vsfix::registration LABEL unit)
+vsfix_add_test(registration_calibration_realdata_test SOURCES calibration_realdata_test.cpp
+               LIBS vsfix::registration vsfix::perception opencv_imgcodecs LABEL realdata)

@@ -1,0 +1,263 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// `vsfix calibrate intrinsics DIR` and `vsfix calibrate hand-eye DIR`: rig calibration from
+// chessboard images (registration/calibration.h), printed beside ViSP's published results on its
+// calibration data (../shared/datasets/visp-intrinsic, visp-handeye).
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "vsfix/core/error.h"
+#include "vsfix/core/report.h"
+#include "vsfix/perception/chessboard.h"
+#include "vsfix/registration/calibration.h"
+
+namespace vsfix::apps {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kDeg = 180.0 / 3.14159265358979323846;
+
+cv::Mat ReadImage(const fs::path& path) {
+  cv::Mat image = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+  if (image.empty()) throw core::InputError(path.string() + ": not a readable image");
+  return image;
+}
+
+// The board of a ViSP calibration folder's chessboard-data.txt ("9 x 6", "square size: 0.0236 m")
+// when there is one, else the options'.
+registration::BoardGeometry BoardOf(const fs::path& dir, const CalibrateOptions& o) {
+  registration::BoardGeometry board{o.cols, o.rows, o.square_m};
+  std::ifstream in(dir / "chessboard-data.txt");
+  std::string line;
+  const std::regex size(R"((\d+)\s*x\s*(\d+))"), square(R"(square size:\s*([0-9.eE+-]+))");
+  std::smatch m;
+  while (std::getline(in, line)) {
+    if (std::regex_search(line, m, size)) {
+      board.cols = std::stoi(m[1]);
+      board.rows = std::stoi(m[2]);
+    } else if (std::regex_search(line, m, square)) {
+      board.square_m = std::stod(m[1]);
+    }
+  }
+  if (board.cols < 2 || board.rows < 2 || !(board.square_m > 0.0)) {
+    throw core::InputError(dir.string() +
+                           ": the chessboard must have >= 2 x 2 corners and a square > 0");
+  }
+  return board;
+}
+
+std::vector<fs::path> Images(const fs::path& dir, const std::regex& name) {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.is_regular_file() && std::regex_match(e.path().filename().string(), name)) {
+      out.push_back(e.path());
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+void PrintPose(const char* label, const core::Vector6d& p) {
+  std::cout << std::left << std::setw(28) << label << std::right << std::fixed
+            << std::setprecision(5);
+  for (int i = 0; i < 6; ++i) std::cout << std::setw(10) << p[i];
+  std::cout << "\n";
+}
+
+void SetPose(core::Figures& fig, const std::string& key, const core::Vector6d& p) {
+  static const char* kNames[] = {"tx_m", "ty_m", "tz_m", "tux_rad", "tuy_rad", "tuz_rad"};
+  for (int i = 0; i < 6; ++i) fig.Set(key + "." + kNames[i], p[i]);
+}
+
+int RunIntrinsics(const CalibrateOptions& o) {
+  const fs::path dir(o.dir);
+  if (!fs::is_directory(dir)) throw core::InputError(o.dir + ": not a folder");
+  const registration::BoardGeometry board = BoardOf(dir, o);
+  const std::vector<fs::path> files =
+      Images(dir, std::regex(R"(.*\.(png|jpg|jpeg|pgm|bmp))", std::regex::icase));
+  std::vector<std::vector<Eigen::Vector2d>> corners;
+  cv::Size size;
+  int missed = 0;
+  for (const fs::path& f : files) {
+    const cv::Mat image = ReadImage(f);
+    if (size.area() == 0) size = image.size();
+    if (image.size() != size)
+      throw core::InputError(f.string() + ": not the size of the first image");
+    const auto c = perception::DetectChessboard(image, board.cols, board.rows);
+    if (c) {
+      corners.push_back(*c);
+    } else {
+      ++missed;
+      std::cerr << "calibrate: no " << board.cols << " x " << board.rows << " board in "
+                << f.filename().string() << "\n";
+    }
+  }
+  if (corners.size() < 3) {
+    throw core::InputError(o.dir + ": the board was found in " + std::to_string(corners.size()) +
+                           " images; calibration needs >= 3");
+  }
+  using registration::DistortionModel;
+  const auto pinhole = registration::CalibrateIntrinsics(corners, board, size.width, size.height,
+                                                         DistortionModel::kNone);
+  const auto radial = registration::CalibrateIntrinsics(corners, board, size.width, size.height,
+                                                        DistortionModel::kRadialK1);
+  const auto full = registration::CalibrateIntrinsics(corners, board, size.width, size.height,
+                                                      DistortionModel::kFull);
+  const bool visp_data = dir.filename() == "data-chessboard";
+  std::cout << "intrinsics from " << corners.size() << " of " << files.size() << " images ("
+            << size.width << " x " << size.height << "), board " << board.cols << " x "
+            << board.rows << " corners, " << board.square_m * 1e3 << " mm squares\n"
+            << std::left << std::setw(30) << "model" << std::right << std::setw(10) << "px"
+            << std::setw(10) << "py" << std::setw(10) << "u0" << std::setw(10) << "v0"
+            << std::setw(10) << "k1" << std::setw(10) << "RMS px"
+            << "\n";
+  auto row = [](const std::string& name, double px, double py, double u0, double v0, double k1,
+                double rms) {
+    std::cout << std::left << std::setw(30) << name << std::right << std::fixed
+              << std::setprecision(3) << std::setw(10) << px << std::setw(10) << py << std::setw(10)
+              << u0 << std::setw(10) << v0 << std::setprecision(4) << std::setw(10) << k1
+              << std::setprecision(3) << std::setw(10) << rms << "\n";
+  };
+  row("pinhole (ours)", pinhole.K(0, 0), pinhole.K(1, 1), pinhole.K(0, 2), pinhole.K(1, 2), 0.0,
+      pinhole.reprojection_rms_px);
+  if (visp_data)
+    row("pinhole (ViSP, published)", 557.2549, 561.1798, 360.0794, 235.5204, 0.0, 1.553);
+  row("radial k1 (ours)", radial.K(0, 0), radial.K(1, 1), radial.K(0, 2), radial.K(1, 2),
+      radial.distortion[0], radial.reprojection_rms_px);
+  if (visp_data)
+    row("radial kud (ViSP, published)", 536.9843, 537.4210, 344.1107, 235.1740, -0.26728,
+        std::nan(""));
+  row("OpenCV 5 terms (ours)", full.K(0, 0), full.K(1, 1), full.K(0, 2), full.K(1, 2),
+      full.distortion[0], full.reprojection_rms_px);
+  std::cout << "OpenCV 5 terms: k1 k2 p1 p2 k3 =";
+  for (int i = 0; i < 5; ++i) std::cout << " " << std::setprecision(5) << full.distortion[i];
+  std::cout << "\n";
+  if (missed > 0) std::cout << missed << " images without the whole board were left out\n";
+
+  core::Figures fig;
+  auto put = [&](const std::string& key, const registration::IntrinsicsResult& r) {
+    fig.Set(key + ".px", r.K(0, 0));
+    fig.Set(key + ".py", r.K(1, 1));
+    fig.Set(key + ".u0", r.K(0, 2));
+    fig.Set(key + ".v0", r.K(1, 2));
+    fig.Set(key + ".k1", r.distortion[0]);
+    fig.Set(key + ".reprojection_rms_px", r.reprojection_rms_px);
+  };
+  put("pinhole", pinhole);
+  put("radial_k1", radial);
+  put("full", full);
+  fig.Set("full.k2", full.distortion[1]);
+  fig.Set("full.p1", full.distortion[2]);
+  fig.Set("full.p2", full.distortion[3]);
+  fig.Set("full.k3", full.distortion[4]);
+  fig.Set("views", static_cast<std::int64_t>(corners.size()));
+  if (!o.json.empty()) fig.WriteJson(o.json);
+  return kExitOk;
+}
+
+int RunHandEye(const CalibrateOptions& o) {
+  const fs::path dir(o.dir);
+  if (!fs::is_directory(dir)) throw core::InputError(o.dir + ": not a folder");
+  const registration::BoardGeometry board = BoardOf(dir, o);
+  const fs::path camera = dir / "franka_camera.xml";
+  const Eigen::Matrix3d K = registration::LoadVispCameraK(camera.string());
+  // Views: franka_image-N.png with franka_pose_rPe_N.yaml (ViSP's calibration data layout).
+  std::vector<Eigen::Isometry3d> X_RE, X_CO;
+  std::vector<std::vector<Eigen::Vector2d>> corners;
+  int images = 0;
+  for (const fs::path& f : Images(dir, std::regex(R"(.*image-(\d+)\.png)"))) {
+    ++images;
+    std::smatch m;
+    const std::string name = f.filename().string();
+    std::regex_match(name, m, std::regex(R"((.*)image-(\d+)\.png)"));
+    const fs::path pose = dir / (m[1].str() + "pose_rPe_" + m[2].str() + ".yaml");
+    if (!fs::exists(pose))
+      throw core::InputError(f.string() + ": no robot pose " + pose.filename().string() +
+                             " beside it");
+    const auto c = perception::DetectChessboard(ReadImage(f), board.cols, board.rows);
+    if (!c) {
+      std::cerr << "calibrate: no " << board.cols << " x " << board.rows << " board in " << name
+                << "\n";
+      continue;
+    }
+    corners.push_back(*c);
+    X_CO.push_back(registration::BoardPose(*c, board, K));
+    X_RE.push_back(registration::FromPoseVector(registration::LoadVispPoseVector(pose.string())));
+  }
+  if (corners.size() < 3) {
+    throw core::InputError(o.dir + ": the board and a robot pose were found for " +
+                           std::to_string(corners.size()) + " views; hand-eye needs >= 3");
+  }
+  const registration::HandEyeResult visp = registration::HandEyeVisp(X_RE, X_CO);
+  if (!visp.ok) throw core::InputError(o.dir + ": " + visp.message);
+  registration::HandEyeResult visp_with_rms = visp;
+  visp_with_rms.reprojection_rms_px =
+      registration::HandEyeReprojectionRms(visp.X_EC, visp.X_RO, X_RE, corners, board, K);
+  registration::HandEyeResult refined = registration::RefineHandEye(visp, X_RE, corners, board, K);
+  if (!refined.ok) throw core::InputError(o.dir + ": refinement: " + refined.message);
+  refined.residuals = registration::EvaluateHandEye(X_RE, X_CO, refined.X_EC);
+  // The published eMc of ViSP on this data (datasets README), through the same evaluation.
+  core::Vector6d published;
+  published << 0.0577152, -0.0339249, -0.0422769, 0.00178353, 0.00917375, 1.58178;
+  const bool visp_data = dir.filename() == "data-eye-in-hand";
+  const registration::HandEyeResiduals published_res =
+      registration::EvaluateHandEye(X_RE, X_CO, registration::FromPoseVector(published));
+
+  std::cout << "hand-eye (eye-in-hand) from " << corners.size() << " of " << images
+            << " views, board " << board.cols << " x " << board.rows << ", " << board.square_m * 1e3
+            << " mm squares, camera " << camera.filename().string() << "\n"
+            << std::left << std::setw(28) << "eMc [t (m), theta-u (rad)]" << std::right
+            << std::setw(10) << "tx" << std::setw(10) << "ty" << std::setw(10) << "tz"
+            << std::setw(10) << "tux" << std::setw(10) << "tuy" << std::setw(10) << "tuz"
+            << "\n";
+  PrintPose("ViSP calibrate (ours)", registration::ToPoseVector(visp.X_EC));
+  PrintPose("Ceres refinement (ours)", registration::ToPoseVector(refined.X_EC));
+  if (visp_data) PrintPose("ViSP, published", published);
+  std::cout << "\nresiduals of X_RO = rMe eMc cMo over the views (mean / RMS), reprojection RMS\n";
+  auto res = [](const char* name, const registration::HandEyeResiduals& r, double rms_px) {
+    std::cout << std::left << std::setw(28) << name << std::right << std::setprecision(3)
+              << std::setw(8) << r.rotation_mean_rad * kDeg << " / " << std::setw(6)
+              << r.rotation_rms_rad * kDeg << " deg" << std::setw(8) << r.translation_mean_m * 1e3
+              << " / " << std::setw(6) << r.translation_rms_m * 1e3 << " mm";
+    if (rms_px >= 0.0) std::cout << std::setw(9) << rms_px << " px";
+    std::cout << "\n";
+  };
+  res("ViSP calibrate (ours)", visp.residuals, visp_with_rms.reprojection_rms_px);
+  res("Ceres refinement (ours)", refined.residuals, refined.reprojection_rms_px);
+  if (visp_data) {
+    res("ViSP's published eMc", published_res, -1.0);
+    std::cout << "ViSP's published residuals: 0.456 deg, 5.41 mm (its own measure)\n";
+  }
+
+  core::Figures fig;
+  SetPose(fig, "eMc", registration::ToPoseVector(refined.X_EC));
+  SetPose(fig, "visp.eMc", registration::ToPoseVector(visp.X_EC));
+  fig.Set("residual.rotation_mean_rad", refined.residuals.rotation_mean_rad);
+  fig.Set("residual.translation_mean_m", refined.residuals.translation_mean_m);
+  fig.Set("residual.reprojection_rms_px", refined.reprojection_rms_px);
+  fig.Set("visp.residual.rotation_mean_rad", visp.residuals.rotation_mean_rad);
+  fig.Set("visp.residual.translation_mean_m", visp.residuals.translation_mean_m);
+  fig.Set("visp.residual.reprojection_rms_px", visp_with_rms.reprojection_rms_px);
+  fig.Set("views", static_cast<std::int64_t>(corners.size()));
+  if (!o.json.empty()) fig.WriteJson(o.json);
+  return kExitOk;
+}
+
+}  // namespace
+
+int RunCalibrate(const CalibrateOptions& options) {
+  if (options.kind == "intrinsics") return RunIntrinsics(options);
+  if (options.kind == "hand-eye") return RunHandEye(options);
+  throw core::InputError("calibrate: unknown kind '" + options.kind + "' (intrinsics, hand-eye)");
+}
+
+}  // namespace vsfix::apps
