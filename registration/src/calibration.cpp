@@ -239,8 +239,7 @@ HandEyeResult HandEyeVisp(const std::vector<Eigen::Isometry3d>& X_RE,
 double HandEyeReprojectionRms(const Eigen::Isometry3d& X_EC, const Eigen::Isometry3d& X_RO,
                               const std::vector<Eigen::Isometry3d>& X_RE,
                               const std::vector<std::vector<Eigen::Vector2d>>& corners,
-                              const BoardGeometry& board, const Eigen::Matrix3d& K) {
-  const std::vector<Eigen::Vector3d> P = board.Points();
+                              const std::vector<Eigen::Vector3d>& P, const Eigen::Matrix3d& K) {
   double sum2 = 0.0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < X_RE.size() && i < corners.size(); ++i) {
@@ -257,7 +256,7 @@ double HandEyeReprojectionRms(const Eigen::Isometry3d& X_EC, const Eigen::Isomet
 HandEyeResult RefineHandEye(const HandEyeResult& initial,
                             const std::vector<Eigen::Isometry3d>& X_RE,
                             const std::vector<std::vector<Eigen::Vector2d>>& corners,
-                            const BoardGeometry& board, const Eigen::Matrix3d& K) {
+                            const std::vector<Eigen::Vector3d>& P, const Eigen::Matrix3d& K) {
   HandEyeResult out = initial;
   if (!initial.ok || X_RE.size() != corners.size()) {
     out.ok = false;
@@ -271,7 +270,6 @@ HandEyeResult RefineHandEye(const HandEyeResult& initial,
   // Plain least squares: a Huber loss (1 or 3 px) was tried on ViSP's data and moved the result
   // by less than 0.3 mm and 0.05 deg (no outlier views).
   ceres::LossFunction* loss = nullptr;
-  const std::vector<Eigen::Vector3d> P = board.Points();
   for (std::size_t i = 0; i < X_RE.size(); ++i) {
     const Eigen::Isometry3d X_ER = X_RE[i].inverse();
     for (std::size_t j = 0; j < P.size() && j < corners[i].size(); ++j) {
@@ -293,7 +291,7 @@ HandEyeResult RefineHandEye(const HandEyeResult& initial,
   }
   out.X_EC = FromParameters(ec);
   out.X_RO = FromParameters(ro);
-  out.reprojection_rms_px = HandEyeReprojectionRms(out.X_EC, out.X_RO, X_RE, corners, board, K);
+  out.reprojection_rms_px = HandEyeReprojectionRms(out.X_EC, out.X_RO, X_RE, corners, P, K);
   return out;
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "vsfix/perception/apriltag.h"
 #include "vsfix/perception/chessboard.h"
 #include "vsfix/registration/calibration.h"
 
@@ -76,6 +77,42 @@ TEST(CalibrationRealData, HandEyeReproducesVispsPublishedResultAndResiduals) {
   // ViSP's published residuals, 0.456 deg and 5.41 mm, are the RMS of EvaluateHandEye's.
   EXPECT_NEAR(r.residuals.rotation_rms_rad * 180.0 / 3.14159265358979, 0.456, 0.01);
   EXPECT_NEAR(r.residuals.translation_rms_m, 5.41e-3, 0.05e-3);
+}
+
+TEST(CalibrationRealData, EyeToHandFromAnAprilTagMatchesVisps) {
+  // The camera fixed, a 48 mm tag36h11 on the flange: the eye-in-hand solver on the inverted
+  // flange poses gives rMc and eMo (registration/calibration.h).
+  const fs::path dir = kData / "visp-handeye" / "data-eye-to-hand";
+  if (!fs::exists(dir)) GTEST_SKIP() << dir << " is absent (../shared/datasets)";
+  const Eigen::Matrix3d K = LoadVispCameraK((dir / "franka_camera.xml").string());
+  const perception::AprilTagDetector detector(perception::AprilTagDetectorConfig{});
+  std::vector<Eigen::Isometry3d> X_ER, X_CO;
+  for (int i = 1; i <= 8; ++i) {
+    const std::string n = std::to_string(i);
+    const cv::Mat image =
+        cv::imread((dir / ("franka_image-" + n + ".png")).string(), cv::IMREAD_GRAYSCALE);
+    const std::vector<perception::TagDetection> tags = detector.Detect(image);
+    ASSERT_EQ(tags.size(), 1u) << i;
+    const perception::TagPose pose = perception::EstimateTagPose(tags[0].corners_px, K, 0.048);
+    ASSERT_EQ(pose.status, perception::TagPoseStatus::kOk) << i;
+    X_CO.push_back(pose.X_CT);
+    X_ER.push_back(
+        FromPoseVector(LoadVispPoseVector((dir / ("franka_pose_rPe_" + n + ".yaml")).string()))
+            .inverse());
+  }
+  const HandEyeResult r = HandEyeVisp(X_ER, X_CO);
+  ASSERT_TRUE(r.ok) << r.message;
+  // ViSP's published rMc and eMo, from its own tag poses (HOMOGRAPHY_VIRTUAL_VS): ours come from
+  // IPPE + Ceres on the same corners, so the two agree to the tag poses' own spread (~2 mm,
+  // ~1 deg by the residuals), not to the digit.
+  core::Vector6d rMc, eMo;
+  rMc << 0.954036, -0.0512357, 0.47622, -1.10411, -1.11275, 1.28954;
+  eMo << 0.0220351, -0.0051383, -0.0556314, 1.22682, 1.22168, 1.19265;
+  EXPECT_LT((r.X_EC.translation() - FromPoseVector(rMc).translation()).norm(), 3e-3);
+  EXPECT_LT(Eigen::AngleAxisd(r.X_EC.linear().transpose() * FromPoseVector(rMc).linear()).angle(),
+            2.0 * 3.14159265358979 / 180.0);
+  EXPECT_LT((r.X_RO.translation() - FromPoseVector(eMo).translation()).norm(), 3e-3);
+  EXPECT_LT(r.residuals.translation_rms_m, 5e-3);
 }
 
 }  // namespace

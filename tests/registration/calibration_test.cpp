@@ -71,7 +71,8 @@ TEST(HandEye, ViSPAndTheRefinementRecoverAKnownRigExactly) {
   EXPECT_LT((visp.X_EC.translation() - rig.X_EC.translation()).norm(), 1e-6);
   EXPECT_LT(AngleBetween(visp.X_EC, rig.X_EC), 1e-6);
   EXPECT_LT(visp.residuals.translation_rms_m, 1e-6);
-  const HandEyeResult refined = RefineHandEye(visp, rig.X_RE, rig.corners, rig.board, rig.K);
+  const HandEyeResult refined =
+      RefineHandEye(visp, rig.X_RE, rig.corners, rig.board.Points(), rig.K);
   ASSERT_TRUE(refined.ok) << refined.message;
   EXPECT_LT(refined.reprojection_rms_px, 1e-6);
   EXPECT_LT((refined.X_EC.translation() - rig.X_EC.translation()).norm(), 1e-7);
@@ -84,9 +85,10 @@ TEST(HandEye, RefinementLowersTheReprojectionErrorOfANoisyRig) {
   const Rig rig = MakeRig(0.5, 2);
   const HandEyeResult visp = HandEyeVisp(rig.X_RE, rig.X_CO);
   ASSERT_TRUE(visp.ok);
-  const double before =
-      HandEyeReprojectionRms(visp.X_EC, visp.X_RO, rig.X_RE, rig.corners, rig.board, rig.K);
-  const HandEyeResult refined = RefineHandEye(visp, rig.X_RE, rig.corners, rig.board, rig.K);
+  const double before = HandEyeReprojectionRms(visp.X_EC, visp.X_RO, rig.X_RE, rig.corners,
+                                               rig.board.Points(), rig.K);
+  const HandEyeResult refined =
+      RefineHandEye(visp, rig.X_RE, rig.corners, rig.board.Points(), rig.K);
   ASSERT_TRUE(refined.ok);
   EXPECT_LE(refined.reprojection_rms_px, before);
   // The noise itself: 0.5 px per axis is 0.71 px RMS in 2D (12 parameters of 864 residuals

@@ -77,17 +77,22 @@ HandEyeResult HandEyeVisp(const std::vector<Eigen::Isometry3d>& X_RE,
 
 /// Refines X_EC and X_RO together by minimising the corners' reprojection error over all views
 /// (Ceres, Levenberg-Marquardt, starting from `initial`): what the per-view PnP poses and the
-/// closed-form hand-eye leave on the table. `corners[i]` for view i with robot pose X_RE[i].
+/// closed-form hand-eye leave on the table. `corners[i]` for view i with robot pose X_RE[i], the
+/// target's points `P_O` in its frame (a board's Points(), a tag's four corners).
+///
+/// Eye-to-hand (the camera fixed, the target on the flange) is the same problem with the flange
+/// poses inverted: X_ER,i X_RC X_CO,i = X_EO for every view, so pass X_ER for X_RE and read X_RC
+/// for X_EC and X_EO for X_RO (HandEyeVisp likewise).
 HandEyeResult RefineHandEye(const HandEyeResult& initial,
                             const std::vector<Eigen::Isometry3d>& X_RE,
                             const std::vector<std::vector<Eigen::Vector2d>>& corners,
-                            const BoardGeometry& board, const Eigen::Matrix3d& K);
+                            const std::vector<Eigen::Vector3d>& P_O, const Eigen::Matrix3d& K);
 
 /// The reprojection RMS (px) of the corners through X_EC, X_RO and each X_RE.
 double HandEyeReprojectionRms(const Eigen::Isometry3d& X_EC, const Eigen::Isometry3d& X_RO,
                               const std::vector<Eigen::Isometry3d>& X_RE,
                               const std::vector<std::vector<Eigen::Vector2d>>& corners,
-                              const BoardGeometry& board, const Eigen::Matrix3d& K);
+                              const std::vector<Eigen::Vector3d>& P_O, const Eigen::Matrix3d& K);
 
 /// ViSP's pose vector [tx ty tz tux tuy tuz] (m, theta-u rad) as a transform.
 Eigen::Isometry3d FromPoseVector(const core::Vector6d& p);
