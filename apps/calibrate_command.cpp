@@ -3,6 +3,7 @@
 // chessboard images (registration/calibration.h), printed beside ViSP's published results on its
 // calibration data (../shared/datasets/visp-intrinsic, visp-handeye).
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -41,15 +42,21 @@ registration::BoardGeometry BoardOf(const fs::path& dir, const CalibrateOptions&
   std::string line;
   const std::regex size(R"((\d+)\s*x\s*(\d+))"), square(R"(square size:\s*([0-9.eE+-]+))");
   std::smatch m;
-  while (std::getline(in, line)) {
-    if (std::regex_search(line, m, size)) {
-      board.cols = std::stoi(m[1]);
-      board.rows = std::stoi(m[2]);
-    } else if (std::regex_search(line, m, square)) {
-      board.square_m = std::stod(m[1]);
+  try {
+    while (std::getline(in, line)) {
+      if (std::regex_search(line, m, size)) {
+        board.cols = std::stoi(m[1]);
+        board.rows = std::stoi(m[2]);
+      } else if (std::regex_search(line, m, square)) {
+        board.square_m = std::stod(m[1]);
+      }
     }
+  } catch (const std::logic_error&) {  // stoi / stod: out of range or not a number
+    throw core::InputError((dir / "chessboard-data.txt").string() + ": '" + line +
+                           "' is not a board size (C x R) or 'square size: S m'");
   }
-  if (board.cols < 2 || board.rows < 2 || !(board.square_m > 0.0)) {
+  if (board.cols < 2 || board.rows < 2 || board.cols > 100 || board.rows > 100 ||
+      !(board.square_m > 0.0) || !std::isfinite(board.square_m)) {
     throw core::InputError(dir.string() +
                            ": the chessboard must have >= 2 x 2 corners and a square > 0");
   }
@@ -65,6 +72,12 @@ std::vector<fs::path> Images(const fs::path& dir, const std::regex& name) {
   }
   std::sort(out.begin(), out.end());
   return out;
+}
+
+// The folder's own name, also for "DIR/" (whose filename() is empty).
+std::string FolderName(const fs::path& dir) {
+  const fs::path p = dir.lexically_normal();
+  return p.has_filename() ? p.filename().string() : p.parent_path().filename().string();
 }
 
 void PrintPose(const char* label, const core::Vector6d& p) {
@@ -113,7 +126,7 @@ int RunIntrinsics(const CalibrateOptions& o) {
                                                         DistortionModel::kRadialK1);
   const auto full = registration::CalibrateIntrinsics(corners, board, size.width, size.height,
                                                       DistortionModel::kFull);
-  const bool visp_data = dir.filename() == "data-chessboard";
+  const bool visp_data = FolderName(dir) == "data-chessboard";
   std::cout << "intrinsics from " << corners.size() << " of " << files.size() << " images ("
             << size.width << " x " << size.height << "), board " << board.cols << " x "
             << board.rows << " corners, " << board.square_m * 1e3 << " mm squares\n"
@@ -187,9 +200,15 @@ HandEyeTarget TargetOf(const fs::path& dir, const CalibrateOptions& o) {
   const std::regex size(R"(size:\s*([0-9.eE+-]+))");
   std::smatch m;
   while (std::getline(tag, line)) {
-    if (std::regex_search(line, m, size)) t.tag_size_m = std::stod(m[1]);
+    if (std::regex_search(line, m, size)) {
+      try {
+        t.tag_size_m = std::stod(m[1]);
+      } catch (const std::logic_error&) {
+        t.tag_size_m = 0.0;  // refused below
+      }
+    }
   }
-  if (!(t.tag_size_m > 0.0)) {
+  if (!(t.tag_size_m > 0.0) || !std::isfinite(t.tag_size_m)) {
     throw core::InputError((dir / "apriltag-data.txt").string() + ": needs 'size: S m' with S > 0");
   }
   const auto c = perception::TagCornersInTag(t.tag_size_m);
@@ -268,8 +287,8 @@ int RunHandEye(const CalibrateOptions& o) {
 
   // ViSP's published results on its two data sets (datasets README).
   core::Vector6d published_x, published_o;
-  const bool in_hand_data = dir.filename() == "data-eye-in-hand";
-  const bool to_hand_data = dir.filename() == "data-eye-to-hand";
+  const bool in_hand_data = FolderName(dir) == "data-eye-in-hand";
+  const bool to_hand_data = FolderName(dir) == "data-eye-to-hand";
   published_x << 0.0577152, -0.0339249, -0.0422769, 0.00178353, 0.00917375, 1.58178;  // eMc
   if (target.eye_to_hand) {
     published_x << 0.954036, -0.0512357, 0.47622, -1.10411, -1.11275, 1.28954;    // rMc
@@ -326,9 +345,13 @@ int RunHandEye(const CalibrateOptions& o) {
   fig.Set("eye_to_hand", target.eye_to_hand);
   fig.Set("residual.rotation_mean_rad", refined.residuals.rotation_mean_rad);
   fig.Set("residual.translation_mean_m", refined.residuals.translation_mean_m);
+  fig.Set("residual.rotation_rms_rad", refined.residuals.rotation_rms_rad);
+  fig.Set("residual.translation_rms_m", refined.residuals.translation_rms_m);
   fig.Set("residual.reprojection_rms_px", refined.reprojection_rms_px);
   fig.Set("visp.residual.rotation_mean_rad", visp.residuals.rotation_mean_rad);
   fig.Set("visp.residual.translation_mean_m", visp.residuals.translation_mean_m);
+  fig.Set("visp.residual.rotation_rms_rad", visp.residuals.rotation_rms_rad);
+  fig.Set("visp.residual.translation_rms_m", visp.residuals.translation_rms_m);
   fig.Set("visp.residual.reprojection_rms_px", visp_rms_px);
   fig.Set("views", static_cast<std::int64_t>(corners.size()));
   if (!o.json.empty()) fig.WriteJson(o.json);

@@ -14,6 +14,7 @@ namespace vsfix::apps {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailed = 1;    ///< the command ran and found a failure (invalid dataset)
 inline constexpr int kExitBadInput = 2;  ///< bad flags, missing paths, malformed files
+inline constexpr int kExitInterrupted = 130;  ///< stopped by SIGINT / SIGTERM (128 + SIGINT)
 
 struct InfoOptions {
   std::string
@@ -100,12 +101,6 @@ struct ExperimentRegistrationOptions {
 /// `vsfix experiment registration`: static DLT vs LMS vs Ceres registration under focus drift.
 int RunExperimentRegistration(const ExperimentRegistrationOptions& options);
 
-/// `vsfix eval apriltag`: our AprilTag detection and pose (perception/apriltag.h) against ground
-/// truth, with ViSP's detector run on the same images. Dataset mode (default): every frame of a v1
-/// dataset (or, with `dataset` empty, the ViSP benchmark read in place) whose ground truth has tag
-/// poses in the first camera's frame; objects named `<family>/<id>` with params size_m (and id).
-/// Returns kExitFailed when a ground-truth tag is not found by ours. Image mode (`image` set):
-/// detects and locates the tags of one image with the given intrinsics, tag size and family.
 /// `vsfix calibrate intrinsics|hand-eye DIR`: rig calibration from chessboard images.
 struct CalibrateOptions {
   std::string kind;  ///< "intrinsics" or "hand-eye"
@@ -116,6 +111,12 @@ struct CalibrateOptions {
 };
 int RunCalibrate(const CalibrateOptions& options);
 
+/// `vsfix eval apriltag`: our AprilTag detection and pose (perception/apriltag.h) against ground
+/// truth, with ViSP's detector run on the same images. Dataset mode (default): every frame of a v1
+/// dataset (or, with `dataset` empty, the ViSP benchmark read in place) whose ground truth has tag
+/// poses in the first camera's frame; objects named `<family>/<id>` with params size_m (and id).
+/// Returns kExitFailed when a ground-truth tag is not found by ours. Image mode (`image` set):
+/// detects and locates the tags of one image with the given intrinsics, tag size and family.
 struct EvalAprilTagOptions {
   std::string dataset;  ///< a v1 dataset folder; empty = the ViSP AprilTag benchmark
   std::string image;    ///< single-image mode when non-empty

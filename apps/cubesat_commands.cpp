@@ -48,7 +48,16 @@ int RunCubesatRun(const CubesatRunOptions& options) {
         options.record, CubesatDatasetInfo(s),
         datasets::ParseImageFormat(options.record_images, "--record-images"));
   }
-  const CubesatRunResult r = RunCubesatTrial(s, writer.get());
+  CubesatRunResult r;
+  try {
+    r = RunCubesatTrial(s, writer.get(), [] { return StopRequested(); });
+  } catch (const core::Interrupted& e) {
+    if (!writer) throw;
+    // The recording keeps the rows written so far and no recording.complete: `vsfix validate`
+    // reports it as cut short, which it is.
+    throw core::Interrupted(std::string(e.what()) + "; " + options.record +
+                            " holds the rows so far, without recording.complete");
+  }
   if (writer) writer->Close();
   const sim::TrialResult& t = r.trial;
   std::cout << std::fixed << std::setprecision(3) << "cubesat run: condition "

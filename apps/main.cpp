@@ -4,11 +4,14 @@
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "commands.h"
+#include "stop_signal.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
+#include "vsfix/studies/parallel_trials.h"
 
 namespace {
 
@@ -239,7 +242,7 @@ int main(int argc, char** argv) {
 
   try {
     GuardPaths(
-        {info.dataset, validate.dataset, import.source, experiment.scenario,
+        {info.dataset, validate.dataset, import.source, calibrate.dir, experiment.scenario,
          experiment_cubesat.scenario, experiment_hydraulic.scenario, run.scenario, live.scenario,
          experiment_registration.scenario, live.source, eval_apriltag.dataset, eval_apriltag.image,
          eval_stereo.left, eval_stereo.right, eval_stereo.gt, eval_stereo.gt_right, replay.dataset,
@@ -252,6 +255,13 @@ int main(int argc, char** argv) {
     if (*info_cmd) return RunInfo(info);
     if (*validate_cmd) return RunValidate(validate);
     if (*import_cmd) return RunImport(import);
+    // The long simulated commands stop cleanly on Ctrl-C / SIGTERM: no new trials start, nothing
+    // half-done is written, exit 130 (live installs its own handler: Ctrl-C is how it ends).
+    std::optional<StopSignalScope> stop;
+    if (*experiment_cmd || *run_cmd) {
+      stop.emplace(std::initializer_list<int>{SIGINT, SIGTERM});
+      vsfix::studies::SetTrialStopRequest([] { return StopRequested(); });
+    }
     if (*experiment_micron_cmd) return RunExperimentMicron(experiment);
     if (*experiment_cubesat_cmd) return RunExperimentCubesat(experiment_cubesat);
     if (*experiment_hydraulic_cmd) return RunExperimentHydraulic(experiment_hydraulic);
@@ -263,6 +273,9 @@ int main(int argc, char** argv) {
     if (*eval_apriltag_cmd) return RunEvalAprilTag(eval_apriltag);
     if (*eval_stereo_cmd) return RunEvalStereo(eval_stereo);
     if (*replay_cmd) return RunReplay(replay);
+  } catch (const vsfix::core::Interrupted& e) {
+    std::cerr << "vsfix: " << e.what() << "\n";
+    return kExitInterrupted;
   } catch (const vsfix::core::InputError& e) {
     std::cerr << "vsfix: " << e.what() << "\n";
     return kExitBadInput;

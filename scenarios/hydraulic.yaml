@@ -22,7 +22,6 @@ master:                       # a PHANToM Desktop-like device (160 x 120 x 120 m
   max_force_n: 7.9
 
 arm:
-  rate_hz: 1000.0
   geometry:                   # a 1.35 m reach (the Kodiak's dimensions are not in 004)
     l1_m: 0.10
     l2_m: 0.60

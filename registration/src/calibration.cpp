@@ -5,9 +5,13 @@
 #include <ceres/rotation.h>
 
 #include <Eigen/SVD>
+#include <charconv>
 #include <cmath>
+#include <fstream>
 #include <memory>
 #include <opencv2/calib3d.hpp>
+#include <regex>
+#include <sstream>
 
 #include "visp_calibration.h"
 #include "vsfix/core/error.h"
@@ -313,12 +317,52 @@ core::Vector6d ToPoseVector(const Eigen::Isometry3d& X) {
 }
 
 core::Vector6d LoadVispPoseVector(const std::string& path) {
-  std::array<double, 6> a{};
-  std::string error;
-  if (!internal::VispLoadPoseVector(path, a, error)) throw core::InputError(path + ": " + error);
+  // ViSP's vpArray2D YAML ("rows: 6", "cols: 1", "data:" then one "- [v]" per row), read strictly
+  // here: ViSP's own reader trusts the counts (more rows than declared overrun its buffer) and
+  // reads any text as 0.
+  std::ifstream in(path);
+  if (!in) throw core::InputError(path + ": cannot be read");
+  std::string line;
+  int rows = -1, cols = -1, line_no = 0;
+  bool in_data = false;
+  std::vector<double> values;
+  const std::regex key(R"(^\s*(rows|cols)\s*:\s*(\d{1,3})\s*$)"), data(R"(^\s*data\s*:\s*$)"),
+      row(R"(^\s*-\s*\[([^\]]*)\]\s*$)"), blank(R"(^\s*(#.*)?$)");
+  std::smatch m;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string where = path + ":" + std::to_string(line_no) + ": ";
+    if (std::regex_match(line, m, key)) {
+      (m[1] == "rows" ? rows : cols) = std::stoi(m[2]);
+    } else if (std::regex_match(line, data)) {
+      in_data = true;
+    } else if (in_data && std::regex_match(line, m, row)) {
+      std::stringstream cells(m[1].str());
+      std::string cell;
+      while (std::getline(cells, cell, ',')) {
+        const auto first = cell.find_first_not_of(" \t"), last = cell.find_last_not_of(" \t");
+        const std::string text =
+            first == std::string::npos ? "" : cell.substr(first, last - first + 1);
+        double v = 0.0;
+        const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (text.empty() || ec != std::errc() || end != text.data() + text.size() ||
+            !std::isfinite(v)) {
+          throw core::InputError(where + "'" + text + "' is not a finite number");
+        }
+        values.push_back(v);
+      }
+    } else if (!std::regex_match(line, blank)) {
+      throw core::InputError(where + "expected rows:, cols:, data: or a '- [v]' row");
+    }
+  }
+  if (rows * cols != 6 || values.size() != 6) {
+    throw core::InputError(
+        path + ": a pose vector is rows x cols = 6 numbers [tx ty tz tux tuy tuz], got " +
+        std::to_string(rows) + " x " + std::to_string(cols) + " with " +
+        std::to_string(values.size()) + " numbers");
+  }
   core::Vector6d p;
-  for (int i = 0; i < 6; ++i) p[i] = a[static_cast<std::size_t>(i)];
-  if (!p.allFinite()) throw core::InputError(path + ": the pose vector must be finite");
+  for (int i = 0; i < 6; ++i) p[i] = values[static_cast<std::size_t>(i)];
   return p;
 }
 

@@ -5,7 +5,6 @@
 
 #include <fcntl.h>
 #include <unistd.h>
-#include <visp3/core/vpArray2D.h>
 #include <visp3/core/vpCameraParameters.h>
 #include <visp3/core/vpHomogeneousMatrix.h>
 #include <visp3/core/vpXmlParserCamera.h>
@@ -74,30 +73,6 @@ int VispHandEye(const std::vector<Pose16>& cMo, const std::vector<Pose16>& rMe, 
   return status;
 }
 
-bool VispLoadPoseVector(const std::string& path, std::array<double, 6>& p, std::string& error) {
-  if (!std::ifstream(path)) {
-    error = "cannot be read";
-    return false;
-  }
-  vpArray2D<double> a;
-  try {
-    if (!vpArray2D<double>::loadYAML(path, a)) {
-      error = "is not a ViSP YAML array (rows, cols, data)";
-      return false;
-    }
-  } catch (const std::exception& e) {
-    error = std::string("is not a ViSP YAML array: ") + e.what();
-    return false;
-  }
-  if (a.getRows() * a.getCols() != 6) {
-    error = "must hold 6 numbers [tx ty tz tux tuy tuz], got " +
-            std::to_string(a.getRows() * a.getCols());
-    return false;
-  }
-  for (unsigned i = 0; i < 6; ++i) p[i] = a.data[i];
-  return true;
-}
-
 bool VispLoadCamera(const std::string& path, std::array<double, 4>& k, std::string& error) {
   if (!std::ifstream(path)) {
     error = "cannot be read";
@@ -105,10 +80,16 @@ bool VispLoadCamera(const std::string& path, std::array<double, 4>& k, std::stri
   }
   vpXmlParserCamera parser;
   vpCameraParameters cam;
+  // The pinhole model first; a file with only the distortion model is taken when its
+  // distortion is zero (ViSP's Franka files write that model with kud = kdu = 0).
   int parsed = 0;
   {
     const QuietStdout quiet;
-    parsed = parser.parse(cam, path, "Camera", vpCameraParameters::perspectiveProjWithDistortion);
+    parsed =
+        parser.parse(cam, path, "Camera", vpCameraParameters::perspectiveProjWithoutDistortion);
+    if (parsed != vpXmlParserCamera::SEQUENCE_OK) {
+      parsed = parser.parse(cam, path, "Camera", vpCameraParameters::perspectiveProjWithDistortion);
+    }
   }
   if (parsed != vpXmlParserCamera::SEQUENCE_OK) {
     error = "has no camera \"Camera\" with a perspective projection model";

@@ -14,8 +14,6 @@ using Pose16 = std::array<double, 16>;  ///< homogeneous transform, row-major
 
 /// vpHandEyeCalibration::calibrate; returns its status (0 = ok).
 int VispHandEye(const std::vector<Pose16>& cMo, const std::vector<Pose16>& rMe, Pose16& eMc);
-/// vpArray2D<double>::loadYAML of a 6 x 1 pose vector; false with `error` set.
-bool VispLoadPoseVector(const std::string& path, std::array<double, 6>& p, std::string& error);
 /// vpXmlParserCamera, camera "Camera", perspective projection without distortion.
 bool VispLoadCamera(const std::string& path, std::array<double, 4>& px_py_u0_v0,
                     std::string& error);

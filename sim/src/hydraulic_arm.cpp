@@ -61,7 +61,8 @@ std::string Describe(const IkResult& r) {
   return "?";
 }
 
-IkResult KodiakInverse(const KodiakGeometry& g, const Eigen::Vector3d& p_O) {
+IkResult KodiakInverse(const KodiakGeometry& g, const Eigen::Vector3d& p_O,
+                       const JointVector4* near) {
   IkResult out;
   if (!p_O.allFinite()) {
     out.status = IkStatus::kNonFinite;
@@ -81,9 +82,11 @@ IkResult KodiakInverse(const KodiakGeometry& g, const Eigen::Vector3d& p_O) {
     return out;
   }
   // The elbow-up branch (theta3 < 0: the main elbow folds the forearm down, as on the Kodiak and
-  // an excavator) first, then the other; the first whose four angles are inside the limits wins.
-  // When neither is, the one that misses by less is reported.
-  double best_miss = 1e300;
+  // an excavator) first, then the other; the first whose four angles are inside the limits wins,
+  // or with `near` the one of those nearest it. When neither is inside, the one that misses by
+  // less is reported.
+  double best_miss = 1e300, best_distance = 1e300;
+  bool found = false;
   for (const double sign : {-1.0, 1.0}) {
     const double t3 = sign * std::acos(c3);
     const double t2 =
@@ -102,12 +105,18 @@ IkResult KodiakInverse(const KodiakGeometry& g, const Eigen::Vector3d& p_O) {
       }
     }
     if (joint < 0) {
-      out.status = IkStatus::kOk;
-      out.q = q;
-      out.joint = -1;
-      return out;
+      const double distance = near != nullptr ? (q - *near).squaredNorm() : 0.0;
+      if (!found || distance < best_distance) {
+        found = true;
+        best_distance = distance;
+        out.status = IkStatus::kOk;
+        out.q = q;
+        out.joint = -1;
+      }
+      if (near == nullptr) return out;
+      continue;
     }
-    if (miss < best_miss) {
+    if (!found && miss < best_miss) {
       best_miss = miss;
       out.status = IkStatus::kOutsideLimits;
       out.q = q;

@@ -13,7 +13,20 @@
 #include <thread>
 #include <vector>
 
+#include "vsfix/core/error.h"
+
 namespace vsfix::studies {
+
+namespace {
+
+std::function<bool()>& StopRequest() {
+  static std::function<bool()> stop;
+  return stop;
+}
+
+}  // namespace
+
+void SetTrialStopRequest(std::function<bool()> stop) { StopRequest() = std::move(stop); }
 
 double RunTrialsInParallel(std::size_t count, int threads, const std::string& label,
                            const std::function<void(std::size_t)>& job, std::size_t every) {
@@ -24,8 +37,15 @@ double RunTrialsInParallel(std::size_t count, int threads, const std::string& la
   std::exception_ptr error;
   std::mutex error_mutex;
   const bool tty = isatty(fileno(stderr));
+  const std::function<bool()> stop = StopRequest();
+  std::atomic<bool> stopped{false};
   auto worker = [&] {
     for (std::size_t j = next++; j < count; j = next++) {
+      if (stop && stop()) {
+        stopped = true;
+        next = count;
+        return;
+      }
       try {
         job(j);
       } catch (...) {
@@ -49,6 +69,10 @@ double RunTrialsInParallel(std::size_t count, int threads, const std::string& la
   for (auto& th : pool) th.join();
   if (tty) std::cerr << "\n";
   if (error) std::rethrow_exception(error);
+  if (stopped) {
+    throw core::Interrupted(label + ": interrupted after " + std::to_string(done.load()) + " of " +
+                            std::to_string(count) + " trials; nothing written");
+  }
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 

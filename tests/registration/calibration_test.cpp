@@ -71,8 +71,13 @@ TEST(HandEye, ViSPAndTheRefinementRecoverAKnownRigExactly) {
   EXPECT_LT((visp.X_EC.translation() - rig.X_EC.translation()).norm(), 1e-6);
   EXPECT_LT(AngleBetween(visp.X_EC, rig.X_EC), 1e-6);
   EXPECT_LT(visp.residuals.translation_rms_m, 1e-6);
+  // The refinement from a start 5 mm and ~3 deg off (the exact closed form would start it at
+  // the answer) comes back to the truth.
+  HandEyeResult start = visp;
+  start.X_EC = start.X_EC * Pose(0.003, -0.004, 0.0, 0.03, -0.02, 0.04);
+  start.X_RO = start.X_RO * Pose(-0.005, 0.002, 0.003, 0.0, 0.01, -0.02);
   const HandEyeResult refined =
-      RefineHandEye(visp, rig.X_RE, rig.corners, rig.board.Points(), rig.K);
+      RefineHandEye(start, rig.X_RE, rig.corners, rig.board.Points(), rig.K);
   ASSERT_TRUE(refined.ok) << refined.message;
   EXPECT_LT(refined.reprojection_rms_px, 1e-6);
   EXPECT_LT((refined.X_EC.translation() - rig.X_EC.translation()).norm(), 1e-7);

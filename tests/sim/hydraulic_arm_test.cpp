@@ -6,10 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
 #include "vsfix/core/error.h"
+#include "vsfix_test/allocation_counter.h"
 
 namespace vsfix::sim {
 namespace {
@@ -89,6 +91,39 @@ TEST(KodiakKinematics, OutOfReachAndOutOfLimitsAreStatusesNamingTheJoint) {
   EXPECT_NEAR(right.limit_rad, -12 * kDeg, 1e-12);
   EXPECT_EQ(Describe(right), "arm -30.0 deg is below its limit -12.0 deg");
   EXPECT_EQ(KodiakInverse(g, Eigen::Vector3d(std::nan(""), 0, 0)).status, IkStatus::kNonFinite);
+}
+
+TEST(KodiakKinematics, ACommandStreamStaysOnItsElbowBranch) {
+  // Along a line through the region where both elbow branches are inside the limits, the IK
+  // seeded with the previous solution moves the joints by no more than the step asks for (no
+  // ~100 degree jump at the edge of the elbow-up branch's region).
+  const KodiakGeometry g;
+  JointVector4 last = KodiakInverse(g, Eigen::Vector3d(0.85, 0.1, 0.5)).q;
+  double largest = 0.0;
+  for (int k = 1; k <= 400; ++k) {
+    const Eigen::Vector3d p(0.85 + 0.2 * k / 400.0, 0.1, 0.5 + 0.2 * k / 400.0);
+    const IkResult r = KodiakInverse(g, p, &last);
+    ASSERT_TRUE(r.ok()) << Describe(r);
+    largest = std::max(largest, (r.q - last).cwiseAbs().maxCoeff());
+    last = r.q;
+  }
+  // 0.7 mm per step at a ~1 m lever: well under 0.01 rad per step on every joint.
+  EXPECT_LT(largest, 0.01);
+}
+
+TEST(KodiakKinematics, InverseAndArmStepDoNotAllocate) {
+  const KodiakGeometry g;
+  HydraulicArm arm(HydraulicArmConfig{}, 5);
+  arm.Reset(KodiakInverse(g, Eigen::Vector3d(0.95, 0.1, 0.6)).q);
+  JointVector4 last = arm.q();
+  const long before = vsfix::test::Allocations();
+  for (int k = 0; k < 1000; ++k) {
+    const IkResult r =
+        KodiakInverse(g, Eigen::Vector3d(0.95 + 0.05 * std::sin(k * 1e-2), 0.1, 0.6), &last);
+    last = r.q;
+    arm.Step(r.q);
+  }
+  EXPECT_EQ(vsfix::test::Allocations() - before, 0);
 }
 
 HydraulicArmConfig QuietArm() {

@@ -40,5 +40,26 @@ TEST(RunTrialsInParallel, RethrowsAJobsExceptionOnTheCallingThread) {
                std::bad_alloc);
 }
 
+TEST(RunTrialsInParallel, AStopRequestEndsTheRunWithNothingHalfDone) {
+  // The command line's SIGINT flag: once it is set no job starts, the running ones finish, and
+  // the caller gets core::Interrupted (it writes no report).
+  std::atomic<int> started{0}, finished{0};
+  SetTrialStopRequest([&] { return started.load() >= 5; });
+  EXPECT_THROW(RunTrialsInParallel(100, 2, "test",
+                                   [&](std::size_t) {
+                                     ++started;
+                                     std::this_thread::sleep_for(std::chrono::milliseconds(2));
+                                     ++finished;
+                                   }),
+               core::Interrupted);
+  SetTrialStopRequest({});
+  EXPECT_LT(started.load(), 100);
+  EXPECT_EQ(started.load(), finished.load()) << "a job was abandoned half-done";
+  // Without a request every job runs.
+  std::atomic<int> all{0};
+  RunTrialsInParallel(20, 2, "test", [&](std::size_t) { ++all; });
+  EXPECT_EQ(all.load(), 20);
+}
+
 }  // namespace
 }  // namespace vsfix::studies

@@ -2,6 +2,7 @@
 #include "vsfix/studies/cubesat/graph.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -403,7 +404,8 @@ CubesatRunResult CollectResult(const CubesatGraph& g, double wall_time_s) {
 
 }  // namespace
 
-CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWriter* recorder) {
+CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWriter* recorder,
+                                 const std::function<bool()>& stop) {
   const std::unique_ptr<CubesatGraph> g = BuildCubesatGraph(s, recorder);
   core::ReplayScheduler scheduler(g->graph);
   const core::SteadyClock clock;
@@ -412,6 +414,13 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWrit
   while (!g->world->done()) {
     t += Duration(100'000'000);
     scheduler.RunUntil(t);
+    if (stop && stop()) {
+      if (g->recorder) g->recorder->Flush();
+      char at[32];
+      std::snprintf(at, sizeof(at), "%.1f", t.seconds());
+      throw core::Interrupted(std::string("cubesat run: interrupted at ") + at +
+                              " s of simulated time");
+    }
   }
   if (g->recorder) g->recorder->Flush();
   return CollectResult(*g, core::ToSeconds(clock.Now() - wall0));

@@ -13,6 +13,25 @@
 
 namespace vsfix::studies {
 
+namespace {
+
+constexpr int kPathPoints = 800;  // the operator's plan; Finalize checks the same points
+
+double PathSize(const HydraulicScenario& s, fixtures::MaintenancePath p) {
+  return p == fixtures::MaintenancePath::kLine     ? s.line_m
+         : p == fixtures::MaintenancePath::kSquare ? s.square_m
+                                                   : s.circle_m;
+}
+
+// The master-side start: each path centred on the master's origin.
+Eigen::Vector3d PathStart(const HydraulicScenario& s, fixtures::MaintenancePath p) {
+  const double size = PathSize(s, p);
+  return -0.5 * size *
+         Eigen::Vector3d(1.0, p == fixtures::MaintenancePath::kSquare ? 1.0 : 0.0, 0.0);
+}
+
+}  // namespace
+
 void HydraulicScenario::Finalize() {
   core::CheckSchema(*this, "hydraulic");
   arm.rate_hz = rate_hz;
@@ -22,12 +41,9 @@ void HydraulicScenario::Finalize() {
   fixture.Validate();
   // The paths must fit the slave's task box once scaled (the arm reaches all of it).
   for (const fixtures::MaintenancePath p : kMaintenancePaths) {
-    const double size = p == fixtures::MaintenancePath::kLine     ? line_m
-                        : p == fixtures::MaintenancePath::kSquare ? square_m
-                                                                  : circle_m;
-    for (const Eigen::Vector3d& q : fixtures::MaintenancePathPolyline(
-             p, -0.5 * size * Eigen::Vector3d(1, p == fixtures::MaintenancePath::kSquare, 0),
-             size, 64)) {
+    const double size = PathSize(*this, p);
+    for (const Eigen::Vector3d& q :
+         fixtures::MaintenancePathPolyline(p, PathStart(*this, p), size, kPathPoints)) {
       const sim::IkResult r = sim::KodiakInverse(arm.geometry, slave_home_m + scale * q);
       if (!r.ok()) {
         core::FailField(std::string("hydraulic.paths (") + fixtures::MaintenancePathName(p) +
@@ -45,9 +61,10 @@ HydraulicScenario LoadHydraulicScenarioFile(const std::string& path,
 }
 
 sim::PathOperatorConfig ParticipantOperator(const HydraulicScenario& s, int trial) {
+  sim::PathOperatorConfig op = s.op;
+  if (!(s.participant_spread > 0.0)) return op;  // all alike (normal_distribution needs sd > 0)
   std::mt19937_64 rng(s.seed * 1000003 + static_cast<std::uint64_t>(trial) * 7919 + 17);
   std::normal_distribution<double> n(0.0, s.participant_spread);
-  sim::PathOperatorConfig op = s.op;
   op.speed_m_per_s *= std::exp(n(rng));
   op.yield_force_n *= std::exp(n(rng));
   return op;
@@ -175,7 +192,7 @@ class CoordinatorNode final : public core::Node {
   void Process(const TickContext&) override {
     SlaveCommand c;
     c.p_desired = home_ + scale_ * implement.value().p;
-    const sim::IkResult r = sim::KodiakInverse(geometry_, c.p_desired);
+    const sim::IkResult r = sim::KodiakInverse(geometry_, c.p_desired, &last_);
     c.ik_ok = r.ok();
     if (r.ok()) last_ = r.q;
     c.q_desired = last_;
@@ -263,8 +280,12 @@ class MonitorNode final : public core::Node {
     RunPeriodically(Tick(s.rate_hz));
   }
   void Start() override {
-    const auto n = static_cast<std::size_t>(scenario_.max_duration_s * scenario_.rate_hz /
-                                            scenario_.trace_every_ticks) + 2;
+    // The traces hold at most 100 k samples (the plots need far fewer; a longer trial keeps its
+    // first ones), so no --set value makes this allocation unbounded.
+    const auto n = std::min<std::size_t>(
+        100000, static_cast<std::size_t>(scenario_.max_duration_s * scenario_.rate_hz /
+                                         scenario_.trace_every_ticks) +
+                    2);
     r_ = HydraulicTrialResult{};
     for (auto* v : {&r_.slave_desired, &r_.slave_actual}) v->reserve(n);
     for (auto* v : {&r_.force_trace_n, &r_.force_au_trace_n, &r_.t_trace_s}) v->reserve(n);
@@ -333,18 +354,6 @@ class MonitorNode final : public core::Node {
   bool finished_ = false;
 };
 
-double PathSize(const HydraulicScenario& s, fixtures::MaintenancePath p) {
-  return p == fixtures::MaintenancePath::kLine     ? s.line_m
-         : p == fixtures::MaintenancePath::kSquare ? s.square_m
-                                                   : s.circle_m;
-}
-
-// The master-side start: each path centred on the master's origin.
-Eigen::Vector3d PathStart(const HydraulicScenario& s, fixtures::MaintenancePath p) {
-  const double size = PathSize(s, p);
-  return -0.5 * size * Eigen::Vector3d(1.0, p == fixtures::MaintenancePath::kSquare ? 1.0 : 0.0, 0.0);
-}
-
 }  // namespace
 
 HydraulicTrialResult RunHydraulicTrial(const HydraulicScenario& s, fixtures::MaintenancePath path,
@@ -363,9 +372,8 @@ HydraulicTrialResult RunHydraulicTrial(const HydraulicScenario& s, fixtures::Mai
   }
 
   core::GraphBuilder b;
-  auto& op = b.Add<OperatorNode>(op_config,
-                                 fixtures::MaintenancePathPolyline(path, start, size, 800),
-                                 seed * 3 + 1);
+  auto& op = b.Add<OperatorNode>(
+      op_config, fixtures::MaintenancePathPolyline(path, start, size, kPathPoints), seed * 3 + 1);
   op.SetStart(start);
   auto& master = b.Add<MasterNode>(s, start);
   auto& coordinator = b.Add<CoordinatorNode>(s);
@@ -391,7 +399,8 @@ HydraulicTrialResult RunHydraulicTrial(const HydraulicScenario& s, fixtures::Mai
   core::ReplayScheduler scheduler(graph);
   // Run in one-second slices until the operator is done or the cut-off.
   const core::Stamp end = core::Stamp::FromSeconds(s.max_duration_s);
-  for (core::Stamp t = core::Stamp::FromSeconds(1.0); !monitor.finished(); t += Duration(1000000000)) {
+  for (core::Stamp t = core::Stamp::FromSeconds(1.0); !monitor.finished();
+       t += Duration(1000000000)) {
     scheduler.RunUntil(std::min(t, end) - Duration(1));
     if (t >= end) break;
   }
@@ -431,14 +440,13 @@ HydraulicStudy RunHydraulicStudy(const HydraulicScenario& s) {
   }
   for (int k = 0; k < 4; ++k) study.jobs.push_back({1, 0, 0, s.speed_study_m_per_s[k]});
   study.results.resize(study.jobs.size());
-  study.wall_time_s = RunTrialsInParallel(study.jobs.size(), s.threads, "hydraulic",
-                                          [&](std::size_t j) {
-                                            const HydraulicJob& job = study.jobs[j];
-                                            study.results[j] = RunHydraulicTrial(
-                                                s, kMaintenancePaths[job.path],
-                                                kAugmentedModes[job.mode], job.trial,
-                                                job.speed_m_per_s);
-                                          });
+  study.wall_time_s =
+      RunTrialsInParallel(study.jobs.size(), s.threads, "hydraulic", [&](std::size_t j) {
+        const HydraulicJob& job = study.jobs[j];
+        study.results[j] =
+            RunHydraulicTrial(s, kMaintenancePaths[job.path], kAugmentedModes[job.mode], job.trial,
+                              job.speed_m_per_s);
+      });
   study.steady_state_error_m = HydraulicSteadyStateError(s);
   return study;
 }

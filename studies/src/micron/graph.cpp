@@ -573,8 +573,9 @@ class VeinTrackerNode final : public core::Node {
     unoccluded_ = vision.scope->Render(no_tool, seed * 1000003 + 999983);
     const perception::VeinResult result = tracker_.Update(unoccluded_.left, unoccluded_.right);
     if (!result.curve_W) {
-      throw std::runtime_error("micron vision: no vein in the unoccluded view (" +
-                               perception::Describe(result.status) + ")");
+      throw core::InputError(
+          "micron.vision.vein.*: the vein tracker finds no vein in the unoccluded view (" +
+          perception::Describe(result.status) + ")");
     }
     stats_.AddVeinResult(result, vein_truth_W_);
     initial_ = Raised(*result.curve_W, config_.standoff_m);
@@ -694,7 +695,9 @@ MicronCalibration CalibrateMicronCameras(const sim::StereoMicroscope& scope,
   config.Validate();
   MicronVisionStats stats;  // the calibration's own frames are not part of a trial's figures
   core::GraphBuilder b;
-  auto& motion = b.Add<CalibrationMotionNode>(config, tool, seed * 2 + 1);
+  // Its own sensor-noise stream: the trial's sensing node draws from seed * 2 + 1, and the
+  // registration must not meet the noise its calibration was fitted on again.
+  auto& motion = b.Add<CalibrationMotionNode>(config, tool, seed * 2 + 0x5EEDCA1Bull);
   // A different render seed from the trials' (their frames are seed * 1000003 + k).
   auto& camera = b.Add<CameraNode>(scope, config.camera_rate_hz, seed + 0x9E3779B9ull, stats);
   const registration::CameraMatrix none = registration::CameraMatrix::Zero();
@@ -750,7 +753,9 @@ MicronTrialRun RunMicronTrial(const sim::MicronTask& task, MicronCondition condi
       throw std::logic_error("RunMicronTrial: vision input without a calibration");
     }
     if (!(1.0 / vision->config.camera_rate_hz > 1.0 / rate)) {
-      throw core::InputError("micron vision: camera period must exceed the control period");
+      throw core::InputError(
+          "micron.vision.camera_rate_hz must be below micron.tool.rate_hz (one frame per several "
+          "control ticks)");
     }
   }
 

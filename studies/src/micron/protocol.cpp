@@ -121,9 +121,9 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
   const double fit_rms = std::sqrt(fit_sum2 / vein.size());
   tasks.push_back(sim::MakeVeinTask(config.tasks, vein, fit.curve));
 
-  // The vision path: one stereo microscope shared by all trials (Render is const), a vision source
-  // per trial. The vein_vision task is the vein task (same error reference: the fixture fitted to
-  // ground-truth samples) whose law takes its fixture from vision.
+  // The vision path: one stereo microscope shared by all trials (Render is const), the vision
+  // nodes built in each trial's graph. The vein_vision task is the vein task (same error reference:
+  // the fixture fitted to ground-truth samples) whose law takes its fixture from vision.
   std::unique_ptr<sim::StereoMicroscope> scope;
   const std::vector<Eigen::Vector3d> vein_truth = sim::MakeVeinPolyline(config.tasks, 2000);
   const int vision_trials = config.vision_trials > 0 ? config.vision_trials : config.trials;

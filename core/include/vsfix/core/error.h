@@ -10,6 +10,13 @@ namespace vsfix::core {
 /// line that names where (file and line or field) and what was expected, e.g.
 /// `scenarios/a.yaml:12: fixtures.stiffness_n_per_m must be > 0, got -3`.
 /// Caught only in `main` (which prints it and exits non-zero) and in tests.
+/// The user asked a long command to stop (SIGINT, SIGTERM) and it did, writing nothing
+/// half-done: the command line reports it in one line and exits 130.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class InputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

@@ -65,9 +65,12 @@ struct IkResult {
 std::string Describe(const IkResult& r);
 
 /// Closed-form inverse kinematics of 004 eq. (1)-(4): theta1 = atan2(y, x), the planar two-link
-/// solution for (k1, k2) (two branches; the one inside the joint limits is kept), theta4 =
-/// -(theta2 + theta3) keeps the tool horizontal. Allocation-free, never throws.
-IkResult KodiakInverse(const KodiakGeometry& g, const Eigen::Vector3d& p_O);
+/// solution for (k1, k2) (two branches), theta4 = -(theta2 + theta3) keeps the tool horizontal.
+/// Of the branches inside the joint limits: the one nearest `near` when given (a command stream
+/// must not jump between elbow branches where both are reachable: up to ~100 deg at once), else
+/// the elbow-up one. Allocation-free, never throws.
+IkResult KodiakInverse(const KodiakGeometry& g, const Eigen::Vector3d& p_O,
+                       const JointVector4* near = nullptr);
 
 /// One hydraulic joint's physical parameters (all joints alike unless set per joint).
 struct HydraulicJointConfig {
@@ -103,7 +106,6 @@ struct HydraulicArmConfig {
 
   template <class Archive>
   void Serialize(Archive& a) {
-    a.Field("rate_hz", rate_hz, core::AboveUpTo(0.0, 100000.0), "joint control rate (Hz)");
     a.Section("geometry", [&](auto& s) {
       s.Field("l1_m", geometry.l1_m, core::Positive(), "arm axis to shoulder (m)");
       s.Field("l2_m", geometry.l2_m, core::Positive(), "shoulder to main elbow (m)");
@@ -113,7 +115,8 @@ struct HydraulicArmConfig {
     a.Section("joint", [&](auto& s) {
       auto& j = joint;
       s.Field("valve_time_constant_s", j.valve_time_constant_s, core::Positive(), "spool lag (s)");
-      s.Field("deadband", j.deadband, core::In(0.0, 0.9), "valve overlap, of the command range");
+      s.Field("deadband", j.deadband, core::FromBelow(0.0, 0.9),
+              "valve overlap, of the command range");
       s.Field("max_speed_rad_per_s", j.max_speed_rad_per_s, core::Positive(),
               "flow saturation: joint speed at full opening (rad/s)");
       s.Field("kp_per_rad", j.kp_per_rad, core::Positive(), "NPI proportional gain (1/rad)");

@@ -270,9 +270,12 @@ struct CubesatRunResult {
 sim::TeleopOperatorConfig CubesatParticipant(const CubesatScenario& scenario);
 
 /// Runs one trial; when `recorder` is given, writes images (30 Hz), robot poses (1 kHz) and the
-/// ground truth (X_CB, X_WB of the target, X_CS of the in-hand connector) into it.
+/// ground truth (X_CB, X_WB of the target, X_CS of the in-hand connector) into it. `stop` (may be
+/// empty) is polled every 0.1 s of simulated time: when it says stop, the trial ends there (the
+/// recorder holds the rows so far) and core::Interrupted is thrown.
 CubesatRunResult RunCubesatTrial(const CubesatScenario& scenario,
-                                 datasets::DatasetWriter* recorder = nullptr);
+                                 datasets::DatasetWriter* recorder = nullptr,
+                                 const std::function<bool()>& stop = {});
 
 /// The dataset.yaml content of a recording of `scenario`.
 datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& scenario);

@@ -68,7 +68,7 @@ struct HydraulicScenario {
   template <class Archive>
   void Serialize(Archive& a) {
     a.Field("trials", trials, core::In(1, 1000), "simulated participants");
-    a.Field("seed", seed, core::NonNegative(), "participant i: seed + i");
+    a.Field("seed", seed, core::NonNegative(), "participant i's draws are seeded from (seed, i)");
     a.Field("threads", threads, core::In(1, 64), "worker threads (results do not depend on it)");
     a.Field("rate_hz", rate_hz, core::In(100.0, 20000.0), "control rate (Hz)");
     a.Field("scale", scale, core::AboveUpTo(0.0, 100.0), "k_s: slave motion per master motion");
