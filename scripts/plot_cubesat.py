@@ -3,7 +3,6 @@
 """Plots of `vsfix experiment cubesat` (paper 000 Figs. 9-10) from the CSV files in DIR:
 fig_force.png (operator force over time, one trial per condition at +5 mm) and fig_means.png
 (mean force / torque / completion time per condition and perturbation with 95 % intervals)."""
-import csv
 import math
 import os
 import sys
@@ -12,21 +11,15 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import plot_common  # noqa: E402
+from plot_common import read  # noqa: E402
 
 CONDITIONS = ["vision_corrected", "static", "rotational", "visp_servo"]
 PERTURBATIONS = ["centre", "front", "back", "left", "right"]
 
 
-def read(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def save(fig, path):
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    os.replace(tmp, path)
-    plt.close(fig)
+    plot_common.save(fig, path, dpi=110, tight=True)
 
 
 def main(d):

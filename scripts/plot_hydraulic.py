@@ -4,7 +4,6 @@
 participant 0 in each path and force mode (like Fig. 10 of paper 004), and the master force with
 its augmentation over time (like Fig. 11). Reads the CSV files in DIR; writes fig_paths.png and
 fig_forces.png there, each atomically (temporary file + rename)."""
-import csv
 import os
 import sys
 
@@ -12,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from plot_common import read, save  # noqa: E402
 
 PATHS = ["line", "horizontal_circle", "square", "vertical_circle"]
 MODES = ["vf", "avf", "conventional"]
@@ -19,16 +19,6 @@ TITLES = {"line": "A: cotter pin (line)", "horizontal_circle": "B: nut (horizont
           "square": "C: ball joint (square)", "vertical_circle": "D: tie wire (vertical circle)"}
 
 
-def read(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def save(fig, path):
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=80)
-    plt.close(fig)
-    os.replace(tmp, path)
 
 
 def column(rows, key, scale=1.0):

@@ -4,7 +4,6 @@
 panel per task and condition (like Figs. 11-14 of paper 003), and the mean 3D / 2D RMS error with
 standard deviations (like Figs. 9-10). Reads the CSV files in DIR; writes fig_traces.png and
 fig_rms.png there, each atomically (temporary file + rename)."""
-import csv
 import os
 import sys
 
@@ -12,6 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from plot_common import read, save  # noqa: E402
 
 TASKS = ["hold_still", "circle", "move_hold", "vein"]
 CONDITIONS = ["unaided", "shelving", "soft", "hard"]
@@ -19,16 +19,6 @@ TITLES = {"hold_still": "Hold still", "circle": "Circle tracing", "move_hold": "
           "vein": "Vein tracing"}
 
 
-def read(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
-def save(fig, path):
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=80)
-    plt.close(fig)
-    os.replace(tmp, path)
 
 
 def traces(folder):
