@@ -39,6 +39,17 @@ void HydraulicScenario::Finalize() {
   arm.Validate();
   op.Validate();
   fixture.Validate();
+  // The home and the steady-state test's 20 mm steps about it must be reachable.
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const double step : {0.0, 0.02, -0.02}) {
+      const sim::IkResult r =
+          sim::KodiakInverse(arm.geometry, slave_home_m + step * Eigen::Vector3d::Unit(axis));
+      if (!r.ok()) {
+        core::FailField("hydraulic.slave_home_m (" + sim::Describe(r) + ")",
+                        "within the arm's reach with 20 mm to spare", slave_home_m[axis]);
+      }
+    }
+  }
   // The paths must fit the slave's task box once scaled (the arm reaches all of it).
   for (const fixtures::MaintenancePath p : kMaintenancePaths) {
     const double size = PathSize(*this, p);

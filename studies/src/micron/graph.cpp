@@ -5,8 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <optional>
-#include <random>
 #include <stdexcept>
 #include <utility>
 
