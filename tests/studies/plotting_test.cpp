@@ -26,7 +26,11 @@ std::string Slurp(const fs::path& path) {
 class PlotScriptTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::path(VSFIX_TEST_TMP) / "plotting";
+    // One folder per test: ctest runs the cases of this file as parallel processes, and a shared
+    // folder that each SetUp empties made them fail each other.
+    root_ = fs::path(VSFIX_TEST_TMP) /
+            (std::string("plotting_") +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(root_);
     fs::create_directories(root_ / "scripts");
     // A stand-in plotting script: writes the folder it was given into that folder, prints a line.
