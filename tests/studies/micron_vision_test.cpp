@@ -31,9 +31,13 @@ namespace fs = std::filesystem;
 // Tolerances from the tracker's measured accuracy (tests/perception/vein_test.cpp): one frame's
 // vein is within 21 um RMS / 60 um max of the truth with the true cameras, a filled one within
 // 1.5 x that. The cameras are registered here (within 1 px of the true ones over the calibrated
-// volume, tests/studies/micron_graph_test.cpp): 1 px is 16.7 um at the vein (0.1 m / 6000 px), in
-// each camera, so a triangulated point may move by up to twice that. Over a whole trial (every
-// 2 Hz update, most of them filled while the tool covers the vein):
+// volume, tests/studies/micron_graph_test.cpp): 1 px is 16.7 um at the vein (0.1 m / 6000 px)
+// sideways, in each camera, so a triangulated point may move sideways by up to twice that. In
+// depth one pixel of disparity is 83 um (20 mm baseline); both cameras are calibrated from the
+// same tip motion, so their errors are largely common and the disparity error is a fraction of a
+// pixel: the tolerance below takes the lateral bound, and the measured maximum (~95 um over a
+// study, README) stays inside it with ~30 um to spare. Over a whole trial (every 2 Hz update,
+// most of them filled while the tool covers the vein):
 constexpr double kRegistrationTolM = 2.0 * 0.1 / 6000.0;
 constexpr double kFixtureRmsTolM = 25e-6;
 constexpr double kFixtureMaxTolM = 1.5 * 60e-6 + kRegistrationTolM;

@@ -119,6 +119,7 @@ class OperatorNode final : public core::Node {
         implement(DeclareInput<Implement>("implement")),
         felt(DeclareInput<MasterForce>("felt")),
         hand(DeclareOutput<Eigen::Vector3d>("hand")),
+        done(DeclareOutput<bool>("done")),
         op_(config, std::move(path), seed) {
     RunPeriodically(Tick(config.rate_hz));
   }
@@ -126,13 +127,14 @@ class OperatorNode final : public core::Node {
     const Implement m = implement.has_value() ? implement.value() : Implement{start_, {}};
     const Eigen::Vector3d f = felt.has_value() ? felt.value().force : Eigen::Vector3d::Zero();
     hand.Send(op_.Step(m.p, m.v, f));
+    done.Send(op_.done());
   }
   void SetStart(const Eigen::Vector3d& p) { start_ = p; }
-  const sim::PathOperator& op() const { return op_; }
 
   InputPort<Implement>& implement;
   InputPort<MasterForce>& felt;
   OutputPort<Eigen::Vector3d>& hand;
+  OutputPort<bool>& done;  ///< the stylus has reached the path's end
 
  private:
   sim::PathOperator op_;
@@ -278,13 +280,12 @@ class FixtureNode final : public core::Node {
 // distance to its command and to the scaled path.
 class MonitorNode final : public core::Node {
  public:
-  MonitorNode(const HydraulicScenario& s, const OperatorNode& op,
-              const fixtures::CompoundFixture& path)
+  MonitorNode(const HydraulicScenario& s, const fixtures::CompoundFixture& path)
       : Node("monitor"),
+        operator_done(DeclareInput<bool>("operator_done")),
         command(DeclareInput<SlaveCommand>("command")),
         slave(DeclareInput<SlaveState>("slave")),
         force(DeclareInput<MasterForce>("force")),
-        op_(op),
         path_(path),
         scenario_(s),
         dt_(1.0 / s.rate_hz) {
@@ -331,7 +332,7 @@ class MonitorNode final : public core::Node {
       r_.t_trace_s.push_back(static_cast<float>(t));
     }
     ++k_;
-    if (op_.op().done()) {
+    if (operator_done.has_value() && operator_done.value()) {
       finished_ = true;
       r_.completed = true;
     }
@@ -349,12 +350,12 @@ class MonitorNode final : public core::Node {
     return out;
   }
 
+  InputPort<bool>& operator_done;
   InputPort<SlaveCommand>& command;
   InputPort<SlaveState>& slave;
   InputPort<MasterForce>& force;
 
  private:
-  const OperatorNode& op_;
   fixtures::CompoundFixture path_;
   const HydraulicScenario& scenario_;
   double dt_;
@@ -390,7 +391,7 @@ HydraulicTrialResult RunHydraulicTrial(const HydraulicScenario& s, fixtures::Mai
   auto& coordinator = b.Add<CoordinatorNode>(s);
   auto& arm = b.Add<ArmNode>(s, home.q, seed * 3 + 2);
   auto& fixture = b.Add<FixtureNode>(s, geometry, mode);
-  auto& monitor = b.Add<MonitorNode>(s, op, geometry);
+  auto& monitor = b.Add<MonitorNode>(s, geometry);
   const Duration tick = Tick(s.rate_hz);
   b.Connect(op.hand, master.hand);
   b.Connect(master.implement, coordinator.implement);
@@ -401,6 +402,7 @@ HydraulicTrialResult RunHydraulicTrial(const HydraulicScenario& s, fixtures::Mai
   b.Connect(coordinator.command, monitor.command);
   b.Connect(arm.state, monitor.slave);
   b.Connect(fixture.force, monitor.force);
+  b.Connect(op.done, monitor.operator_done);
   // The closing edges: the device renders this tick's force from the next; the operator feels
   // and sees the stylus one tick later.
   b.Connect(fixture.force, master.fixture, tick);
