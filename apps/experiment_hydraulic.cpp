@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -151,11 +152,17 @@ int RunExperimentHydraulic(const ExperimentOptions& options) {
   std::vector<std::vector<double>> speed_rows;
   for (std::size_t k = 0; k < speed_results.size(); ++k) {
     const HydraulicTrialResult& r = *speed_results[k];
+    // 004's times belong to its four speeds: printed beside ours only for the shipped speeds.
+    const HydraulicScenario shipped;
+    const bool paper_speeds = scenario.speed_study_m_per_s == shipped.speed_study_m_per_s;
+    std::ostringstream paper;
+    paper << std::fixed << std::setprecision(2) << kPaperSpeedTimesS[k];
+    const std::string paper_time = paper_speeds ? paper.str() : "-";
     std::cout << std::setprecision(1) << std::setw(12) << speed_jobs[k]->speed_m_per_s * 1e3
-              << std::setw(10) << r.time_s << std::setw(10) << kPaperSpeedTimesS[k]
-              << std::setprecision(2) << std::setw(12) << r.master_error_max_m * 1e3
-              << std::setprecision(1) << std::setw(12) << r.slave_error_mean_m * 1e3
-              << std::setw(11) << r.slave_error_max_m * 1e3 << "\n";
+              << std::setw(10) << r.time_s << std::setw(10) << paper_time << std::setprecision(2)
+              << std::setw(12) << r.master_error_max_m * 1e3 << std::setprecision(1)
+              << std::setw(12) << r.slave_error_mean_m * 1e3 << std::setw(11)
+              << r.slave_error_max_m * 1e3 << "\n";
     const std::string key = "speed_study." + std::to_string(k) + ".";
     fig.Set(key + "speed_m_per_s", speed_jobs[k]->speed_m_per_s);
     fig.Set(key + "time_s", r.time_s);

@@ -88,6 +88,21 @@ TEST(HydraulicStudy, TrialIsDeterministic) {
   EXPECT_EQ(a.time_s, b.time_s);
 }
 
+TEST(HydraulicStudy, ResultsDoNotDependOnTheThreadCount) {
+  // Each trial writes only its own slot and draws only from (seed, participant).
+  HydraulicScenario s = Scenario();
+  s.trials = 1;
+  s.threads = 1;
+  const HydraulicStudy one = RunHydraulicStudy(s);
+  s.threads = 2;
+  const HydraulicStudy two = RunHydraulicStudy(s);
+  ASSERT_EQ(one.results.size(), two.results.size());
+  for (std::size_t j = 0; j < one.results.size(); ++j) {
+    EXPECT_EQ(one.results[j].slave_error_mean_m, two.results[j].slave_error_mean_m) << j;
+    EXPECT_EQ(one.results[j].time_s, two.results[j].time_s) << j;
+  }
+}
+
 TEST(HydraulicStudy, BadKeysAreRefusedNamingThem) {
   auto message = [](const std::vector<std::string>& sets) {
     try {
