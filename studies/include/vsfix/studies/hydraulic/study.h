@@ -115,9 +115,9 @@ struct HydraulicTrialResult {
   double time_s = 0;                   ///< until the operator reached the path's end
   bool completed = false;              ///< false: cut at max_duration_s
   double force_mean_n = 0, force_max_n = 0;
-  double force_step_max_n = 0;        ///< largest per-tick change of the master force
-  double augmenting_fraction = 0;     ///< of the ticks with |E_s| > |E_th|
-  int ik_failures = 0;                ///< ticks whose command was outside the arm's limits
+  double force_step_max_n = 0;     ///< largest per-tick change of the master force
+  double augmenting_fraction = 0;  ///< of the ticks with |E_s| > |E_th|
+  int ik_failures = 0;             ///< ticks whose command was outside the arm's limits
   // Decimated traces (m): the desired and actual slave positions, the master force (N).
   std::vector<Eigen::Vector3f> slave_desired, slave_actual;
   std::vector<float> force_trace_n, force_au_trace_n, t_trace_s;
