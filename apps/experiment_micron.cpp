@@ -196,13 +196,13 @@ int RunExperimentMicron(const ExperimentOptions& options) {
               << " frames with the tip in both images), DLT vs the true cameras " << calibration_px
               << " px RMS (mean of " << result.calibrations.size()
               << " sessions); during the trials vs the true cameras over the true vein: RMS "
-              << all.CameraRms() << " px, max " << all.camera_max << " px ("
+              << all.camera_px.Rms() << " px, max " << all.camera_px.max << " px ("
               << all.registration_updates << " updates)\n";
     fig.Set("vein_vision.registration.method",
             std::string(RegistrationName(study.vision_config.registration)));
     fig.Set("vein_vision.registration.calibration_truth_rms_px", calibration_px);
-    fig.Set("vein_vision.registration.camera_rms_px", all.CameraRms());
-    fig.Set("vein_vision.registration.camera_max_px", all.camera_max);
+    fig.Set("vein_vision.registration.camera_rms_px", all.camera_px.Rms());
+    fig.Set("vein_vision.registration.camera_max_px", all.camera_px.max);
     fig.Set("vein_vision.registration.updates", all.registration_updates);
     fig.Set("vein_vision.fixture_rms_3d_m", all.VeinRms());
     fig.Set("vein_vision.fixture_max_3d_m", all.vein_max);

@@ -244,13 +244,18 @@ double HandEyeReprojectionRms(const Eigen::Isometry3d& X_EC, const Eigen::Isomet
                               const std::vector<Eigen::Isometry3d>& X_RE,
                               const std::vector<std::vector<Eigen::Vector2d>>& corners,
                               const std::vector<Eigen::Vector3d>& P, const Eigen::Matrix3d& K) {
+  // The refinement's own residual, evaluated in double: one projection for both.
+  double ec[6], ro[6];
+  ToParameters(X_EC, ec);
+  ToParameters(X_RO, ro);
   double sum2 = 0.0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < X_RE.size() && i < corners.size(); ++i) {
-    const Eigen::Isometry3d X_CO = X_EC.inverse() * X_RE[i].inverse() * X_RO;
+    const Eigen::Isometry3d X_ER = X_RE[i].inverse();
     for (std::size_t j = 0; j < P.size() && j < corners[i].size(); ++j) {
-      const Eigen::Vector3d q = K * (X_CO * P[j]);
-      sum2 += (q.head<2>() / q.z() - corners[i][j]).squaredNorm();
+      double r[2];
+      HandEyeReprojection(X_ER, P[j], corners[i][j], K)(ec, ro, r);
+      sum2 += r[0] * r[0] + r[1] * r[1];
       ++n;
     }
   }

@@ -199,16 +199,16 @@ TEST_F(MicronVision, LmsFollowsAPrincipalPointShiftDuringTheTask) {
       "left principal point %.0f px off: cameras vs truth %.2f px at the start, %.2f px "
       "mean over the trial with LMS; vein fixture RMS %.1f um (LMS) vs %.1f um (static); "
       "a-priori residual %.2f px (LMS) vs %.2f px (static)\n",
-      kShiftPx, start.CameraRms(), a.vision.CameraRms(), a.vision.VeinRms() * 1e6,
-      b.vision.VeinRms() * 1e6, a.vision.ResidualRms(), b.vision.ResidualRms());
+      kShiftPx, start.camera_px.Rms(), a.vision.camera_px.Rms(), a.vision.VeinRms() * 1e6,
+      b.vision.VeinRms() * 1e6, a.vision.residual_px.Rms(), b.vision.residual_px.Rms());
   EXPECT_GT(a.vision.registration_updates, 100);
   EXPECT_EQ(b.vision.registration_updates, 0);
   // The shift is 4 px in one camera: 2.9 px RMS over both; LMS (time constant 1 / eta = 100
   // frames, a third of the task) brings the tracked tip to within the calibration's 0.5 px noise,
   // so over the whole task (transient included) the residual at least halves.
-  EXPECT_GT(b.vision.ResidualRms(), 0.9 * kShiftPx / std::sqrt(2.0));
-  EXPECT_LT(a.vision.ResidualRms(), 0.5 * b.vision.ResidualRms());
-  EXPECT_LT(a.vision.CameraRms(), start.CameraRms());
+  EXPECT_GT(b.vision.residual_px.Rms(), 0.9 * kShiftPx / std::sqrt(2.0));
+  EXPECT_LT(a.vision.residual_px.Rms(), 0.5 * b.vision.residual_px.Rms());
+  EXPECT_LT(a.vision.camera_px.Rms(), start.camera_px.Rms());
   EXPECT_LT(a.vision.VeinRms(), b.vision.VeinRms());
 }
 

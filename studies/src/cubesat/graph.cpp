@@ -246,7 +246,7 @@ class CameraNode final : public core::Node {
         scene_(s.scene),
         in_hand_(s.in_hand),
         seed_(s.seed * 1000003 + 17) {
-    RunPeriodically(core::DurationFromSeconds(1.0 / s.camera_rate_hz));
+    RunPeriodically(core::PeriodOfRate(s.camera_rate_hz));
   }
   void Process(const core::TickContext&) override {
     if (!truth.has_value()) return;

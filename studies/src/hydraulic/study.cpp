@@ -108,8 +108,6 @@ struct MasterForce {
   bool augmenting = false;
 };
 
-Duration Tick(double rate_hz) { return core::DurationFromSeconds(1.0 / rate_hz); }
-
 // The operator's hand on the stylus.
 class OperatorNode final : public core::Node {
  public:
@@ -121,7 +119,7 @@ class OperatorNode final : public core::Node {
         hand(DeclareOutput<Eigen::Vector3d>("hand")),
         done(DeclareOutput<bool>("done")),
         op_(config, std::move(path), seed) {
-    RunPeriodically(Tick(config.rate_hz));
+    RunPeriodically(core::PeriodOfRate(config.rate_hz));
   }
   void Process(const TickContext&) override {
     const Implement m = implement.has_value() ? implement.value() : Implement{start_, {}};
@@ -152,7 +150,7 @@ class MasterNode final : public core::Node {
         device_(DeviceConfig(s)),
         start_(start),
         max_force_(s.device_max_force_n) {
-    RunPeriodically(Tick(s.rate_hz));
+    RunPeriodically(core::PeriodOfRate(s.rate_hz));
   }
   void Start() override {
     core::Isometry3d X = core::Isometry3d::Identity();
@@ -199,7 +197,7 @@ class CoordinatorNode final : public core::Node {
         geometry_(s.arm.geometry),
         home_(s.slave_home_m),
         scale_(s.scale) {
-    RunPeriodically(Tick(s.rate_hz));
+    RunPeriodically(core::PeriodOfRate(s.rate_hz));
     last_ = sim::KodiakInverse(geometry_, home_).q;
   }
   void Process(const TickContext&) override {
@@ -230,7 +228,7 @@ class ArmNode final : public core::Node {
         state(DeclareOutput<SlaveState>("state")),
         arm_(s.arm, seed),
         q0_(q0) {
-    RunPeriodically(Tick(s.rate_hz));
+    RunPeriodically(core::PeriodOfRate(s.rate_hz));
   }
   void Start() override { arm_.Reset(q0_); }
   void Process(const TickContext&) override {
@@ -257,7 +255,7 @@ class FixtureNode final : public core::Node {
         slave(DeclareInput<SlaveState>("slave")),
         force(DeclareOutput<MasterForce>("force")),
         fixture_(std::move(path), mode, s.fixture) {
-    RunPeriodically(Tick(s.rate_hz));
+    RunPeriodically(core::PeriodOfRate(s.rate_hz));
   }
   void Start() override { fixture_.Reset(); }
   void Process(const TickContext&) override {
@@ -289,7 +287,7 @@ class MonitorNode final : public core::Node {
         path_(path),
         scenario_(s),
         dt_(1.0 / s.rate_hz) {
-    RunPeriodically(Tick(s.rate_hz));
+    RunPeriodically(core::PeriodOfRate(s.rate_hz));
   }
   void Start() override {
     // The traces hold at most 100 k samples (the plots need far fewer; a longer trial keeps its
@@ -392,7 +390,7 @@ HydraulicTrialResult RunHydraulicTrial(const HydraulicScenario& s, fixtures::Mai
   auto& arm = b.Add<ArmNode>(s, home.q, seed * 3 + 2);
   auto& fixture = b.Add<FixtureNode>(s, geometry, mode);
   auto& monitor = b.Add<MonitorNode>(s, geometry);
-  const Duration tick = Tick(s.rate_hz);
+  const Duration tick = core::PeriodOfRate(s.rate_hz);
   b.Connect(op.hand, master.hand);
   b.Connect(master.implement, coordinator.implement);
   b.Connect(coordinator.command, arm.command);

@@ -59,8 +59,6 @@ struct FixtureUpdate {
   std::uint64_t version = 0;
 };
 
-Duration PeriodOf(double rate_hz) { return core::DurationFromSeconds(1.0 / rate_hz); }
-
 // The nearest projection over all fixtures of a compound (the error reference of a box is its
 // nearest wall, whichever the law has active).
 fixtures::ProjectionResult NearestProjection(const fixtures::CompoundFixture& compound,
@@ -104,7 +102,7 @@ class OperatorNode final : public core::Node {
         task_(task),
         dt_(1.0 / rate_hz),
         op_(config, rate_hz, seed) {
-    RunPeriodically(PeriodOf(rate_hz));
+    RunPeriodically(core::PeriodOfRate(rate_hz));
   }
   void Start() override {
     op_.Reset();
@@ -138,7 +136,7 @@ class SensingNode final : public core::Node {
         actuation(DeclareInput<sim::MicronActuation>("actuation")),
         measurement(DeclareOutput<sim::MicronMeasurement>("measurement")),
         sensors_(config, seed) {
-    RunPeriodically(PeriodOf(config.rate_hz));
+    RunPeriodically(core::PeriodOfRate(config.rate_hz));
   }
   void Process(const TickContext&) override {
     const Eigen::Vector3d displacement =
@@ -162,7 +160,7 @@ class KalmanNode final : public core::Node {
         estimate(DeclareOutput<sim::MicronEstimate>("estimate")),
         estimator_(config),
         start_(start) {
-    RunPeriodically(PeriodOf(config.rate_hz));
+    RunPeriodically(core::PeriodOfRate(config.rate_hz));
   }
   void Start() override { estimator_.Reset(start_); }
   void Process(const TickContext&) override {
@@ -192,7 +190,7 @@ class LawNode final : public core::Node {
         shelving_(ShelvingConfig(control, rate_hz)),
         law_(std::move(fixture), LawConfig(condition, control, rate_hz, reparameterise_curve)),
         start_(start) {
-    RunPeriodically(PeriodOf(rate_hz));
+    RunPeriodically(core::PeriodOfRate(rate_hz));
   }
   void Start() override {
     law_.Reset(start_);
@@ -258,7 +256,7 @@ class ActuatorNode final : public core::Node {
         estimate(DeclareInput<sim::MicronEstimate>("estimate")),
         actuation(DeclareOutput<sim::MicronActuation>("actuation")),
         actuator_(config) {
-    RunPeriodically(PeriodOf(config.rate_hz));
+    RunPeriodically(core::PeriodOfRate(config.rate_hz));
   }
   void Start() override { actuator_.Reset(); }
   void Process(const TickContext&) override {
@@ -293,7 +291,7 @@ class MonitorNode final : public core::Node {
         dt_(1.0 / config.tool.rate_hz),
         trace_every_(static_cast<std::size_t>(std::max(1, config.trace_every_ticks))),
         ticks_(ticks) {
-    RunPeriodically(PeriodOf(config.tool.rate_hz));
+    RunPeriodically(core::PeriodOfRate(config.tool.rate_hz));
   }
   void Start() override {
     result_ = sim::MicronTrialResult{};
@@ -382,7 +380,7 @@ class CameraNode final : public core::Node {
         scope_(scope),
         seed_(seed),
         stats_(stats) {
-    RunPeriodically(PeriodOf(rate_hz));
+    RunPeriodically(core::PeriodOfRate(rate_hz));
   }
   void Process(const TickContext& ctx) override {
     if (!measurement.has_value()) return;
@@ -497,9 +495,8 @@ class RegistrationNode final : public core::Node {
       P_W_.push_back(P_W);
       return;
     }
-    stats_.residual_sum2 += (registration::Project(left_->M(), P_W) - o.p_L).squaredNorm() +
-                            (registration::Project(right_->M(), P_W) - o.p_R).squaredNorm();
-    stats_.residual_samples += 2;
+    stats_.residual_px.Add((registration::Project(left_->M(), P_W) - o.p_L).norm());
+    stats_.residual_px.Add((registration::Project(right_->M(), P_W) - o.p_R).norm());
     if (config_.registration == MicronRegistration::kStatic) return;
     left_->Update(o.p_L, P_W, o.exposure);
     right_->Update(o.p_R, P_W, o.exposure);
@@ -565,7 +562,7 @@ class VeinTrackerNode final : public core::Node {
         vein_truth_W_(*vision.vein_truth_W),
         tracker_(vision.calibration.left.M, vision.calibration.right.M, vision.config.vein),
         stats_(stats) {
-    RunPeriodically(PeriodOf(config_.vein_rate_hz));
+    RunPeriodically(core::PeriodOfRate(config_.vein_rate_hz));
     SetModelledLatency(core::DurationFromSeconds(config_.vein_latency_s));
     const Eigen::Vector3d no_tool = Eigen::Vector3d::Constant(std::nan(""));
     unoccluded_ = vision.scope->Render(no_tool, seed * 1000003 + 999983);
@@ -659,7 +656,7 @@ class CalibrationMotionNode final : public core::Node {
         measurement(DeclareOutput<sim::MicronMeasurement>("measurement")),
         sensors_(tool, seed),
         dt_(1.0 / tool.rate_hz) {
-    RunPeriodically(PeriodOf(tool.rate_hz));
+    RunPeriodically(core::PeriodOfRate(tool.rate_hz));
     path_.centre_W = config.calibration_centre_m;
     path_.half_extent_m = config.calibration_half_extent_m;
     // One pass over the box in calibration_s: periods of about the calibration's length.
@@ -682,7 +679,8 @@ class CalibrationMotionNode final : public core::Node {
 };
 
 core::Stamp TickStamp(std::size_t k, double rate_hz) {
-  return core::Stamp{} + Duration(static_cast<std::int64_t>(k) * PeriodOf(rate_hz).count());
+  return core::Stamp{} +
+         Duration(static_cast<std::int64_t>(k) * core::PeriodOfRate(rate_hz).count());
 }
 
 }  // namespace
@@ -731,7 +729,7 @@ MicronCalibration CalibrateMicronCameras(const sim::StereoMicroscope& scope,
   MicronVisionStats score;
   score.AddCameraError(out.left.M, out.right.M, scope.CameraMatrixLeft(), scope.CameraMatrixRight(),
                        reg.P_W());
-  out.truth_rms_px = score.CameraRms();
+  out.truth_rms_px = score.camera_px.Rms();
   return out;
 }
 
@@ -771,7 +769,7 @@ MicronTrialRun RunMicronTrial(const sim::MicronTask& task, MicronCondition condi
                              std::move(law_fixture), start);
   auto& actuator = b.Add<ActuatorNode>(config.tool);
   auto& monitor = b.Add<MonitorNode>(task, condition, config, ticks);
-  const Duration tick = PeriodOf(rate);
+  const Duration tick = core::PeriodOfRate(rate);
   b.Connect(op.hand, sensing.hand);
   b.Connect(actuator.actuation, sensing.actuation, tick);  // the tip moves from the next tick
   b.Connect(sensing.measurement, kalman.measurement);

@@ -84,12 +84,9 @@ void MicronVisionStats::Merge(const MicronVisionStats& o) {
   tip_found += o.tip_found;
   frames += o.frames;
   render_seconds += o.render_seconds;
-  camera_sum2 += o.camera_sum2;
-  camera_max = std::max(camera_max, o.camera_max);
-  camera_samples += o.camera_samples;
+  camera_px.Merge(o.camera_px);
   registration_updates += o.registration_updates;
-  residual_sum2 += o.residual_sum2;
-  residual_samples += o.residual_samples;
+  residual_px.Merge(o.residual_px);
 }
 
 double MicronVisionStats::VeinRms() const {
@@ -102,29 +99,14 @@ double MicronVisionStats::TipRms() const {
   return tip_found ? std::sqrt(tip_sum2 / tip_found) : 0.0;
 }
 
-double MicronVisionStats::CameraRms() const {
-  return camera_samples ? std::sqrt(camera_sum2 / camera_samples) : 0.0;
-}
-
-double MicronVisionStats::ResidualRms() const {
-  return residual_samples ? std::sqrt(residual_sum2 / residual_samples) : 0.0;
-}
-
 void MicronVisionStats::AddCameraError(const registration::CameraMatrix& M_L,
                                        const registration::CameraMatrix& M_R,
                                        const registration::CameraMatrix& true_L,
                                        const registration::CameraMatrix& true_R,
                                        const std::vector<Eigen::Vector3d>& points_W) {
-  auto add = [&](const registration::CameraMatrix& M, const registration::CameraMatrix& truth,
-                 const Eigen::Vector3d& P) {
-    const double d = (registration::Project(M, P) - registration::Project(truth, P)).norm();
-    camera_sum2 += d * d;
-    camera_max = std::max(camera_max, d);
-    ++camera_samples;
-  };
   for (const Eigen::Vector3d& P : points_W) {
-    add(M_L, true_L, P);
-    add(M_R, true_R, P);
+    camera_px.Add((registration::Project(M_L, P) - registration::Project(true_L, P)).norm());
+    camera_px.Add((registration::Project(M_R, P) - registration::Project(true_R, P)).norm());
   }
 }
 

@@ -14,6 +14,8 @@ using Duration = std::chrono::nanoseconds;
 constexpr Duration DurationFromSeconds(double seconds) {
   return Duration(static_cast<std::int64_t>(seconds * 1e9 + (seconds >= 0 ? 0.5 : -0.5)));
 }
+/// The period of a rate (Hz), rounded to the nearest nanosecond: what a periodic node runs at.
+constexpr Duration PeriodOfRate(double rate_hz) { return DurationFromSeconds(1.0 / rate_hz); }
 /// Converts a Duration to seconds.
 constexpr double ToSeconds(Duration d) { return static_cast<double>(d.count()) * 1e-9; }
 

@@ -27,6 +27,7 @@
 #include "vsfix/registration/adaptive.h"
 #include "vsfix/registration/dlt.h"
 #include "vsfix/sim/stereo_microscope.h"
+#include "vsfix/studies/statistics.h"
 
 namespace vsfix::studies {
 
@@ -86,13 +87,11 @@ struct MicronVisionStats {
   double render_seconds = 0;
   // Cameras: after each registration update, the RMS over the true vein of the 2D distance
   // between the registered and the true camera's projection, both cameras (px).
-  double camera_sum2 = 0, camera_max = 0;
-  std::int64_t camera_samples = 0;
+  ErrorStats camera_px;
   std::int64_t registration_updates = 0;
   // The registration's a-priori residual: each tracked tip against its sensed 3D point through
   // the cameras in force before the update, both cameras (px).
-  double residual_sum2 = 0;
-  std::int64_t residual_samples = 0;
+  ErrorStats residual_px;
 
   /// Scores one VeinTracker update: 200 samples of its curve against the true vein (m).
   void AddVeinResult(const perception::VeinResult& result,
@@ -101,8 +100,6 @@ struct MicronVisionStats {
   double VeinRms() const;
   double FilledRms() const;
   double TipRms() const;
-  double CameraRms() const;
-  double ResidualRms() const;
   /// Adds the registered cameras' error over `points_W` (px) against the true ones.
   void AddCameraError(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R,
                       const registration::CameraMatrix& true_L,
