@@ -16,6 +16,26 @@ inline std::atomic<long> g_heap_allocations{0};
 inline long HeapAllocations() { return g_heap_allocations.load(std::memory_order_relaxed); }
 }  // namespace vsfix::test
 
+#if defined(__SANITIZE_ADDRESS__)
+#define VSFIX_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define VSFIX_TEST_ASAN 1
+#endif
+#endif
+
+#ifdef VSFIX_TEST_ASAN
+// Under AddressSanitizer malloc belongs to its allocator (interposing it here would hand ASan
+// glibc's blocks); it calls a hook on every allocation instead, which counts the same events.
+#include <sanitizer/allocator_interface.h>
+namespace vsfix::test {
+inline void CountSanitizerMalloc(const volatile void*, std::size_t) {
+  g_heap_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+inline const int g_sanitizer_hook_installed =
+    __sanitizer_install_malloc_and_free_hooks(&CountSanitizerMalloc, nullptr);
+}  // namespace vsfix::test
+#else
 extern "C" {
 void* __libc_malloc(std::size_t n);
 void* __libc_calloc(std::size_t count, std::size_t n);
@@ -33,3 +53,4 @@ void* realloc(void* p, std::size_t n) noexcept {
   return __libc_realloc(p, n);
 }
 }
+#endif
