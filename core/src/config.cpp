@@ -116,15 +116,21 @@ Config::Config(std::shared_ptr<internal::ConfigState> state, std::string path)
     : state_(std::move(state)), path_(std::move(path)) {}
 
 Config Config::LoadFile(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw InputError(path.string() + ": no such config file (expected a YAML file)");
+  if (const std::string kind = NonRegularFileKind(path); !kind.empty()) {
+    throw InputError(
+        path.string() + ": " +
+        (kind == "missing" ? std::string("no such config file") : "is " + kind + ", not a file") +
+        " (expected a YAML file)");
   }
   ProtectInput(path);
+  // A scenario is a few kB; the limit keeps a wrong file (a recording, a disk image) from being
+  // parsed into memory.
+  constexpr std::int64_t kMaxConfigBytes = std::int64_t{16} << 20;
+  const std::string text = ReadFile(path, kMaxConfigBytes);
   auto state = std::make_shared<internal::ConfigState>();
   state->source = path.string();
   try {
-    state->root = YAML::LoadFile(path.string());
+    state->root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(path.string() + ":" + std::to_string(e.mark.line + 1) +
                      ": malformed YAML: " + e.msg);

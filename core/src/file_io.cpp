@@ -2,6 +2,7 @@
 #include "vsfix/core/file_io.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -124,12 +125,72 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
   }
 }
 
-std::string ReadFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot read (missing or not readable)");
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
+namespace {
+const char* ModeKind(mode_t mode) {
+  return S_ISREG(mode)    ? ""
+         : S_ISDIR(mode)  ? "a folder"
+         : S_ISCHR(mode)  ? "a character device"
+         : S_ISBLK(mode)  ? "a block device"
+         : S_ISFIFO(mode) ? "a FIFO"
+                          : "a socket";
+}
+}  // namespace
+
+std::string NonRegularFileKind(const std::filesystem::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) return ModeKind(st.st_mode);
+  if (errno == ELOOP) return "a symlink loop";
+  if (errno == ENOENT || errno == ENOTDIR) {
+    struct stat link {};
+    return ::lstat(path.c_str(), &link) == 0 ? "a dangling symlink" : "missing";
+  }
+  return std::string("unreadable (") + std::strerror(errno) + ")";
+}
+
+std::optional<std::string> TryReadFile(const std::filesystem::path& path, std::int64_t max_bytes,
+                                       std::string* why) {
+  const auto fail = [&](std::string what) -> std::optional<std::string> {
+    if (why) *why = std::move(what);
+    return std::nullopt;
+  };
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0 && errno == ELOOP) return fail("is not a regular file (a symlink loop)");
+  if (fd < 0) return fail("cannot be opened (" + std::string(std::strerror(errno)) + ")");
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0)
+    return fail("cannot be read (" + std::string(std::strerror(errno)) + ")");
+  if (!S_ISREG(st.st_mode)) {
+    return fail(std::string("is not a regular file (") + ModeKind(st.st_mode) + ")");
+  }
+  if (max_bytes >= 0 && st.st_size > max_bytes) {
+    return fail("is " + std::to_string(st.st_size) + " bytes, more than the limit of " +
+                std::to_string(max_bytes));
+  }
+  std::string content(static_cast<std::size_t>(st.st_size), '\0');
+  std::size_t done = 0;
+  while (done < content.size()) {
+    const ssize_t n = ::read(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return fail("cannot be read (" + std::string(std::strerror(errno)) + ")");
+    if (n == 0) break;  // shrank while read: keep what is there
+    done += static_cast<std::size_t>(n);
+  }
+  content.resize(done);
+  return content;
+}
+
+std::string ReadFile(const std::filesystem::path& path, std::int64_t max_bytes) {
+  std::string why;
+  std::optional<std::string> text = TryReadFile(path, max_bytes, &why);
+  if (!text) {
+    const std::string kind = NonRegularFileKind(path);
+    throw InputError(path.string() + ": " + (kind == "missing" ? "no such file" : why));
+  }
+  return std::move(*text);
 }
 
 }  // namespace vsfix::core

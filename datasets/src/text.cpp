@@ -8,6 +8,8 @@
 #include <limits>
 #include <sstream>
 
+#include "vsfix/core/file_io.h"
+
 namespace vsfix::datasets::internal {
 
 std::string_view Trim(std::string_view s) {
@@ -89,13 +91,10 @@ std::vector<std::string_view> SplitFields(std::string_view line) {
   }
 }
 
-std::optional<std::string> ReadWholeFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream content;
-  content << in.rdbuf();
-  if (in.bad()) return std::nullopt;
-  return std::move(content).str();
+std::string NonRegularFileKind(const std::string& path) { return core::NonRegularFileKind(path); }
+
+std::optional<std::string> ReadWholeFile(const std::string& path, std::string* why) {
+  return core::TryReadFile(path, kMaxTextFileBytes, why);
 }
 
 }  // namespace vsfix::datasets::internal

@@ -37,7 +37,19 @@ std::vector<Line> SplitLines(std::string_view text);
 /// Splits a CSV line on ',' (format v1 has no quoting: fields never contain ',' or newlines).
 std::vector<std::string_view> SplitFields(std::string_view line);
 
-/// The whole content of a file, or nullopt when it cannot be opened.
-std::optional<std::string> ReadWholeFile(const std::string& path);
+/// "" for a regular file (symlinks followed); otherwise what is there instead: "missing",
+/// "a symlink loop", "a folder", "a character device", "a block device", "a FIFO", "a socket".
+/// Looks without opening, so a FIFO does not block.
+std::string NonRegularFileKind(const std::string& path);
+
+/// The largest text file (dataset.yaml, a CSV table) the readers load: 1 GiB, an hour of robot.csv
+/// at 1 kHz with room to spare.
+inline constexpr std::int64_t kMaxTextFileBytes = std::int64_t{1} << 30;
+
+/// The whole content of a regular file of at most kMaxTextFileBytes, or nullopt with `why` (when
+/// given) saying why not: "cannot be opened", "is not a regular file (...)" (a device such as
+/// /dev/zero, a FIFO or a folder: reading one would never end or block), "is N bytes, more than
+/// ...". Opened without blocking, so a FIFO is refused instead of waited on.
+std::optional<std::string> ReadWholeFile(const std::string& path, std::string* why = nullptr);
 
 }  // namespace vsfix::datasets::internal

@@ -24,6 +24,11 @@ void CheckImage(const fs::path& dir, const std::string& rel, const char* which,
                 const CameraInfo* camera, int line, bool decode, FileProblems& problems) {
   const std::string path = (dir / rel).string();
   const std::string name = std::string(which) + " image " + Quoted(rel);
+  if (const std::string kind = NonRegularFileKind(path); !kind.empty()) {
+    problems.Add(
+        line, name + (kind == "missing" ? " is missing" : " is not a regular file (" + kind + ")"));
+    return;
+  }
   bool exists = false;
   const bool netpbm = rel.ends_with(".pgm") || rel.ends_with(".ppm");
   const char* kind = netpbm ? "netpbm" : "PNG";
@@ -85,9 +90,12 @@ ParsedFolder ParseFolder(const fs::path& dir, const ValidateOptions& options) {
   bool info_ok = false;
   {
     FileProblems problems((dir / "dataset.yaml").string(), out.problems);
-    const std::optional<std::string> text = ReadWholeFile(problems.file());
+    std::string why;
+    const std::optional<std::string> text = ReadWholeFile(problems.file(), &why);
     if (!text) {
-      problems.Add(0, "missing (every dataset has a dataset.yaml)");
+      problems.Add(0, NonRegularFileKind(problems.file()) == "missing"
+                          ? "missing (every dataset has a dataset.yaml)"
+                          : why);
     } else {
       ParsedInfo parsed = ParseInfoYaml(*text, problems);
       if (parsed.other_version) return out;
@@ -105,9 +113,12 @@ ParsedFolder ParseFolder(const fs::path& dir, const ValidateOptions& options) {
   // frames.csv and the images it names
   {
     FileProblems problems((dir / "frames.csv").string(), out.problems);
-    const std::optional<std::string> text = ReadWholeFile(problems.file());
+    std::string why;
+    const std::optional<std::string> text = ReadWholeFile(problems.file(), &why);
     if (!text) {
-      problems.Add(0, "missing (every dataset has frames.csv)");
+      problems.Add(0, NonRegularFileKind(problems.file()) == "missing"
+                          ? "missing (every dataset has frames.csv)"
+                          : why);
     } else {
       const std::size_t before = out.problems.size();
       const std::vector<FrameRow> rows = ParseFrames(*text, camera, problems);
@@ -131,10 +142,11 @@ ParsedFolder ParseFolder(const fs::path& dir, const ValidateOptions& options) {
   // The optional tables.
   const auto optional_table = [&](const char* name, auto parse) {
     FileProblems problems((dir / name).string(), out.problems);
-    if (!fs::exists(problems.file(), ec)) return;
-    const std::optional<std::string> text = ReadWholeFile(problems.file());
+    if (NonRegularFileKind(problems.file()) == "missing") return;
+    std::string why;
+    const std::optional<std::string> text = ReadWholeFile(problems.file(), &why);
     if (!text) {
-      problems.Add(0, "cannot be read");
+      problems.Add(0, why);
       return;
     }
     parse(*text, problems);

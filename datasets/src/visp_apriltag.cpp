@@ -66,8 +66,9 @@ std::vector<Tokens> ReadTokens(const fs::path& file) {
   if (!fs::is_regular_file(file)) {
     Fail(file.string(), 0, "not found; " + InstallHint());
   }
-  const std::optional<std::string> text = internal::ReadWholeFile(file.string());
-  if (!text) Fail(file.string(), 0, "cannot be read");
+  std::string why;
+  const std::optional<std::string> text = internal::ReadWholeFile(file.string(), &why);
+  if (!text) Fail(file.string(), 0, why);
   std::vector<Tokens> out;
   for (const internal::Line& line : internal::SplitLines(*text)) {
     std::istringstream in{std::string(line.text)};

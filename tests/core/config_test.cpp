@@ -2,6 +2,7 @@
 #include "vsfix/core/config.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cstdint>
 #include <fstream>
@@ -341,6 +342,13 @@ TEST(Config, LoadFileReadsAFileAndNamesItsPathInErrors) {
   EXPECT_TRUE(Contains(absent, "no such config file")) << absent;
   EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)Config::LoadFile(dir); }), dir.string()))
       << "a folder is not a config file";
+  // A device or a FIFO is refused by kind before it is opened (reading would not end, or block).
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)Config::LoadFile("/dev/zero"); }),
+                       "/dev/zero: is a character device, not a file"));
+  const std::filesystem::path fifo = dir / "fifo.yaml";
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_TRUE(Contains(test::InputErrorOf([&] { (void)Config::LoadFile(fifo); }), "is a FIFO"));
 }
 
 TEST(Config, WhereAndFailNameSourceLineAndKey) {

@@ -15,10 +15,12 @@
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix_test/compare.h"
+#include "vsfix_test/input_error.h"
 
 namespace vsfix::core {
 namespace {
 
+namespace fs = std::filesystem;
 using nlohmann::json;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -160,6 +162,25 @@ TEST(Figures, WriteJsonIntoAMissingFolderNamesThePath) {
     EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
   }
   EXPECT_TRUE(FilesIn(dir).empty());
+}
+
+TEST(ReadFile, ReadsRegularFilesUpToTheLimitAndRefusesTheRestByKind) {
+  const fs::path dir = test::ScratchDir("read_file");
+  const fs::path file = dir / "ten.txt";
+  WriteFileAtomic(file, "0123456789");
+  EXPECT_EQ(ReadFile(file, 10), "0123456789");
+  const std::string big = test::InputErrorOf([&] { (void)ReadFile(file, 9); });
+  EXPECT_NE(big.find(file.string() + ": is 10 bytes, more than the limit of 9"), std::string::npos)
+      << big;
+  EXPECT_NE(test::InputErrorOf([&] { (void)ReadFile("/dev/zero"); }).find("character device"),
+            std::string::npos);
+  EXPECT_NE(test::InputErrorOf([&] { (void)ReadFile(dir); }).find("a folder"), std::string::npos);
+  EXPECT_NE(test::InputErrorOf([&] { (void)ReadFile(dir / "none"); }).find("no such file"),
+            std::string::npos);
+  fs::remove(dir / "loop");
+  fs::create_symlink("loop", dir / "loop");
+  EXPECT_EQ(NonRegularFileKind(dir / "loop"), "a symlink loop");
+  EXPECT_EQ(NonRegularFileKind(file), "");
 }
 
 TEST(WriteFileAtomic, AConcurrentReaderSeesTheOldOrTheNewFileNeverAPart) {

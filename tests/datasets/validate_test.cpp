@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // Format v1: every problem class of the validator, and OpenDataset / LoadFrame errors.
+#include <sys/stat.h>
+
 #include "format_fixtures.h"
 
 namespace vsfix::datasets {
@@ -266,6 +268,28 @@ TEST(ValidateDataset, ReportsMissingDatasetYamlAndFramesCsv) {
   const auto problems = ValidateDataset(dir);
   EXPECT_TRUE(HasProblem(problems, "dataset.yaml", 0, {"missing"}));
   EXPECT_TRUE(HasProblem(problems, "frames.csv", 0, {"missing"}));
+}
+
+// Reading a device or a FIFO would never end or would block: such files are refused by kind, as
+// are symlink loops, before anything opens them for reading.
+TEST(ValidateDataset, RefusesFilesThatAreNotRegularWithoutReadingThem) {
+  const fs::path dir = MakeBase("bad_not_regular");
+  fs::remove(dir / "robot.csv");
+  fs::create_symlink("/dev/zero", dir / "robot.csv");
+  fs::remove(dir / "keypoints.csv");
+  ASSERT_EQ(::mkfifo((dir / "keypoints.csv").c_str(), 0600), 0);
+  fs::remove(dir / "ground_truth.csv");
+  fs::create_symlink("ground_truth.csv", dir / "ground_truth.csv");
+  fs::remove(dir / "images/left/000002.png");
+  fs::create_directory(dir / "images/left/000002.png");
+  const auto problems = ValidateDataset(dir);
+  EXPECT_TRUE(HasProblem(problems, "robot.csv", 0, {"not a regular file", "character device"}));
+  EXPECT_TRUE(HasProblem(problems, "keypoints.csv", 0, {"not a regular file", "FIFO"}));
+  // A symlink loop is reported, not taken for an absent optional table.
+  EXPECT_TRUE(HasProblem(problems, "ground_truth.csv", 0, {"symlink loop"}));
+  EXPECT_TRUE(HasProblem(problems, "frames.csv", 4,
+                         {"left image 'images/left/000002.png'", "not a regular file", "folder"}));
+  EXPECT_EQ(problems.size(), 4u) << test::Describe(problems);
 }
 
 TEST(ValidateDataset, ReportsUnknownKeys) {

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 namespace vsfix::core {
@@ -11,8 +13,25 @@ namespace vsfix::core {
 /// Throws InputError naming the path when the folder is missing or not writable.
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& content);
 
-/// Reads a whole file. Throws InputError naming the path when it cannot be read.
-std::string ReadFile(const std::filesystem::path& path);
+/// "" for a regular file (symlinks followed); otherwise what is there instead: "missing",
+/// "a dangling symlink", "a symlink loop", "a folder", "a character device", "a block device",
+/// "a FIFO", "a socket". Looks without opening, so a FIFO does not block.
+std::string NonRegularFileKind(const std::filesystem::path& path);
+
+/// The whole content of a regular file of at most `max_bytes` (< 0: no limit), or nullopt with
+/// `why` (when given) saying why not: "cannot be opened (...)", "is not a regular file (...)" (a
+/// device such as /dev/zero, a FIFO or a folder, whose reading would never end or would block),
+/// "is N bytes, more than the limit of M". Opened without blocking: a FIFO is refused, not waited
+/// on.
+std::optional<std::string> TryReadFile(const std::filesystem::path& path, std::int64_t max_bytes,
+                                       std::string* why = nullptr);
+
+/// The largest file ReadFile reads by default (a scenario, a fixture file, a calibration): 256 MiB.
+inline constexpr std::int64_t kMaxReadFileBytes = std::int64_t{1} << 28;
+
+/// Reads a whole regular file of at most `max_bytes`. Throws InputError "PATH: WHY" (no such file,
+/// not a regular file, too large, unreadable).
+std::string ReadFile(const std::filesystem::path& path, std::int64_t max_bytes = kMaxReadFileBytes);
 
 /// Registers `path` (a file or folder this process reads: a dataset, a scenario, an image) as an
 /// input for the rest of the process, so that no output may be written at it, inside it, or into a

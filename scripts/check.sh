@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The checking builds of issue 10, after the normal suite (.ci/run calls this after the README's
+# test command):
+#   scripts/check.sh sanitize      ASan + UBSan build of the whole test suite (clang, its own build
+#                                  directory build-check/), run with halt_on_error
+#   scripts/check.sh fuzz [SEC]    the libFuzzer harnesses of fuzz/ from the same build, each for
+#                                  SEC seconds (default 30) from its seed corpus fuzz/corpus/NAME
+#   scripts/check.sh [all] [SEC]   both
+# Set-up (Debian packages) is scripts/setup.sh's; this adds clang and its runtime when missing.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode=${1:-all}
+seconds=${2:-30}
+case "$mode" in
+  sanitize|fuzz|all) ;;
+  *) echo "usage: scripts/check.sh [sanitize|fuzz|all] [SECONDS]" >&2; exit 2 ;;
+esac
+
+missing=()
+for p in clang libclang-rt-dev; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "vsfix check: installing ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+BUILD_DIR=${VSFIX_CHECK_BUILD_DIR:-build-check}
+JOBS=${VSFIX_JOBS:-$(nproc)}
+# -O1 with line tables: the sanitizers' usual setting (fast enough, exact stack traces); asserts on.
+cmake -S . -B "$BUILD_DIR" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+  -DVSFIX_SANITIZE=address,undefined -DVSFIX_BUILD_FUZZERS=ON -DVSFIX_BUILD_BENCH=OFF \
+  >"$BUILD_DIR.configure.log" 2>&1 || { cat "$BUILD_DIR.configure.log"; exit 1; }
+cmake --build "$BUILD_DIR" -j "$JOBS"
+
+SUPP="$PWD/tests/sanitizers"
+export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$SUPP/ubsan.supp"
+export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0"
+
+if [ "$mode" != fuzz ]; then
+  echo "vsfix check: the test suite under AddressSanitizer + UndefinedBehaviorSanitizer"
+  (cd "$BUILD_DIR" && ctest --output-on-failure -j "$JOBS" --timeout 1800)
+fi
+
+if [ "$mode" != sanitize ]; then
+  ARTIFACTS="$BUILD_DIR/fuzz-artifacts"
+  mkdir -p "$ARTIFACTS"
+  failed=()
+  for corpus in fuzz/corpus/*/; do
+    name=$(basename "$corpus")
+    work="$BUILD_DIR/fuzz-corpus/$name"
+    mkdir -p "$work"
+    echo "vsfix check: fuzz_$name for ${seconds} s from $corpus"
+    # New inputs go to the build folder's corpus (kept between local runs); the repository's seeds
+    # and reproducers (fuzz/regressions/NAME) are read only.
+    regress=()
+    [ -d "fuzz/regressions/$name" ] && regress=("fuzz/regressions/$name")
+    if ! "$BUILD_DIR/fuzz/fuzz_$name" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=3072 \
+      -print_final_stats=1 -artifact_prefix="$ARTIFACTS/$name-" "$work" "$corpus" "${regress[@]}" \
+      2>"$BUILD_DIR/fuzz-$name.log"; then
+      tail -40 "$BUILD_DIR/fuzz-$name.log"
+      failed+=("$name")
+    fi
+    grep -E "^stat::(number_of_executed_units|peak_rss_mb|new_units_added)|cov: " \
+      "$BUILD_DIR/fuzz-$name.log" | tail -4 | sed "s/^/  $name: /"
+  done
+  if [ ${#failed[@]} -gt 0 ]; then
+    echo "vsfix check: fuzzers failed: ${failed[*]} (reproducers in $ARTIFACTS)" >&2
+    exit 1
+  fi
+  echo "vsfix check: every fuzzer ran ${seconds} s without a finding"
+fi
