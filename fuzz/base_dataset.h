@@ -37,10 +37,10 @@ inline void WriteBaseDataset(const std::filesystem::path& dir, datasets::ImageFo
   datasets::DatasetWriter writer(dir, info, format);
   for (int i = 0; i < kBaseFrames; ++i) {
     const std::int64_t stamp_ns = 1'000'000'000 + std::int64_t{i} * 33'333'333;
-    for (int k = 0; k < 33; ++k) {
+    for (int k = 0; k < 3; ++k) {  // few rows: the harness parses them on every input
       datasets::RobotSample r;
-      r.stamp.ns = stamp_ns - 33'000'000 + std::int64_t{k} * 1'000'000;
-      r.X_WT.translation() << 0.3 + 1e-4 * (i * 33 + k), 0.0, 0.2;
+      r.stamp.ns = stamp_ns - 30'000'000 + std::int64_t{k} * 10'000'000;
+      r.X_WT.translation() << 0.3 + 1e-4 * (i * 3 + k), 0.0, 0.2;
       r.q = core::JointVector::Constant(6, 0.1 * i);
       core::Vector6d w;
       w << 0.0, 0.0, 0.01, 0.0, 0.0, 1.0;

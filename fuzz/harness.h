@@ -21,17 +21,25 @@
 
 namespace vsfix::fuzz {
 
-/// A folder of this process under $TMPDIR (or /tmp), created on first use.
+/// A folder of this process under $TMPDIR (or /tmp), created on first use and removed at exit
+/// (libFuzzer ends a time-bounded run with exit(); after a crash the folder stays, with the input).
 inline const std::filesystem::path& ScratchDir() {
-  static const std::filesystem::path dir = [] {
-    const char* tmp = std::getenv("TMPDIR");
-    std::filesystem::path d = std::filesystem::path(tmp && *tmp ? tmp : "/tmp") /
-                              ("vsfix-fuzz-" + std::to_string(::getpid()));
-    std::filesystem::remove_all(d);
-    std::filesystem::create_directories(d);
-    return d;
-  }();
-  return dir;
+  struct Scratch {
+    std::filesystem::path dir;
+    Scratch() {
+      const char* tmp = std::getenv("TMPDIR");
+      dir = std::filesystem::path(tmp && *tmp ? tmp : "/tmp") /
+            ("vsfix-fuzz-" + std::to_string(::getpid()));
+      std::filesystem::remove_all(dir);
+      std::filesystem::create_directories(dir);
+    }
+    ~Scratch() {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  };
+  static const Scratch scratch;
+  return scratch.dir;
 }
 
 inline void WriteBytes(const std::filesystem::path& path, std::string_view bytes) {

@@ -5,15 +5,21 @@
 #                                  directory build-check/), run with halt_on_error
 #   scripts/check.sh fuzz [SEC]    the libFuzzer harnesses of fuzz/ from the same build, each for
 #                                  SEC seconds (default 30) from its seed corpus fuzz/corpus/NAME
-#   scripts/check.sh [all] [SEC]   both
+#   scripts/check.sh tsan          ThreadSanitizer build (build-tsan/) of the threaded parts' tests:
+#                                  the live scheduler, the graph, the clock, concurrent file
+#                                  writes, the frame prefetcher
+#   scripts/check.sh cli [CASES]   process-level fuzz of the command line (scripts/cli_fuzz.py):
+#                                  CASES (default 300) mutated copies of a short recording through
+#                                  validate, info and replay of the normal build (build/)
+#   scripts/check.sh [all] [SEC]   all four (cli with 300 cases)
 # Set-up (Debian packages) is scripts/setup.sh's; this adds clang and its runtime when missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=${1:-all}
 seconds=${2:-30}
 case "$mode" in
-  sanitize|fuzz|all) ;;
-  *) echo "usage: scripts/check.sh [sanitize|fuzz|all] [SECONDS]" >&2; exit 2 ;;
+  sanitize|fuzz|tsan|cli|all) ;;
+  *) echo "usage: scripts/check.sh [sanitize|fuzz|tsan|cli|all] [SECONDS|CASES]" >&2; exit 2 ;;
 esac
 
 missing=()
@@ -29,16 +35,56 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-BUILD_DIR=${VSFIX_CHECK_BUILD_DIR:-build-check}
 JOBS=${VSFIX_JOBS:-$(nproc)}
-# -O1 with line tables: the sanitizers' usual setting (fast enough, exact stack traces); asserts on.
-cmake -S . -B "$BUILD_DIR" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
-  -DVSFIX_SANITIZE=address,undefined -DVSFIX_BUILD_FUZZERS=ON -DVSFIX_BUILD_BENCH=OFF \
-  >"$BUILD_DIR.configure.log" 2>&1 || { cat "$BUILD_DIR.configure.log"; exit 1; }
-cmake --build "$BUILD_DIR" -j "$JOBS"
+
+if [ "$mode" = cli ] || [ "$mode" = all ]; then
+  cases=300
+  [ "$mode" = cli ] && cases=${2:-300}
+  VSFIX=${VSFIX_BUILD_DIR:-build}/apps/vsfix
+  [ -x "$VSFIX" ] || { echo "vsfix check: $VSFIX is not built (run ./quickstart.sh first)" >&2; exit 1; }
+  REC=build-check-cli/recording
+  if [ ! -f "$REC/recording.complete" ] || [ "$VSFIX" -nt "$REC/recording.complete" ]; then
+    rm -rf build-check-cli
+    # 0.3 s of the CubeSat trial: 10 frames, every table, a few MB (cheap to copy per case).
+    "$VSFIX" run --record "$REC" --record-images pgm --set timeout_s=0.3 >/dev/null
+  fi
+  echo "vsfix check: $cases mutated recordings through vsfix validate, info and replay"
+  python3 scripts/cli_fuzz.py --vsfix "$VSFIX" --dataset "$REC" --cases "$cases" --jobs "$JOBS" \
+    --keep build-check-cli/findings --json build-check-cli/cli_fuzz.json
+  [ "$mode" = cli ] && exit 0
+fi
 
 SUPP="$PWD/tests/sanitizers"
+# -O1 with line tables: the sanitizers' usual setting (fast enough, exact stack traces); asserts on.
+CHECK_FLAGS=(-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DVSFIX_BUILD_BENCH=OFF)
+
+if [ "$mode" = tsan ] || [ "$mode" = all ]; then
+  TSAN_DIR=${VSFIX_TSAN_BUILD_DIR:-build-tsan}
+  TSAN_TESTS=(core/core_live_test core/core_graph_test core/core_clock_test core/core_report_test
+    datasets/datasets_prefetch_test)
+  cmake -S . -B "$TSAN_DIR" "${CHECK_FLAGS[@]}" -DVSFIX_SANITIZE=thread \
+    >"$TSAN_DIR.configure.log" 2>&1 || { cat "$TSAN_DIR.configure.log"; exit 1; }
+  cmake --build "$TSAN_DIR" -j "$JOBS" --target "${TSAN_TESTS[@]##*/}"
+  echo "vsfix check: the threaded parts' tests under ThreadSanitizer"
+  for t in "${TSAN_TESTS[@]}"; do
+    log="$TSAN_DIR/${t##*/}.log"
+    if ! TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$SUPP/tsan.supp" \
+      "$TSAN_DIR/tests/$t" --gtest_brief=1 >"$log" 2>&1; then
+      tail -60 "$log"
+      echo "vsfix check: ${t##*/} failed under ThreadSanitizer" >&2
+      exit 1
+    fi
+    echo "  ${t##*/}: $(grep -E '^\[  PASSED  \]' "$log")"
+  done
+  [ "$mode" = tsan ] && exit 0
+fi
+
+BUILD_DIR=${VSFIX_CHECK_BUILD_DIR:-build-check}
+cmake -S . -B "$BUILD_DIR" "${CHECK_FLAGS[@]}" -DVSFIX_SANITIZE=address,undefined \
+  -DVSFIX_BUILD_FUZZERS=ON >"$BUILD_DIR.configure.log" 2>&1 || { cat "$BUILD_DIR.configure.log"; exit 1; }
+cmake --build "$BUILD_DIR" -j "$JOBS"
+
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$SUPP/ubsan.supp"
 export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0"

@@ -3,9 +3,14 @@
 
 // OpenCascade set-up shared by the reader and the board writer (private header).
 
+#include <signal.h>
+
 #include <Message.hxx>
 #include <Message_Messenger.hxx>
 #include <Message_PrinterOStream.hxx>
+#include <OSD.hxx>
+#include <array>
+#include <cstddef>
 
 namespace vsfix::cad::internal {
 
@@ -18,5 +23,26 @@ inline void SilenceOcct() {
   }();
   (void)once;
 }
+
+/// OpenCascade's signal handlers (OSD::SetSignal: SIGSEGV, SIGBUS, SIGFPE, SIGILL become a
+/// Standard_Failure at the innermost OCC_CATCH_SIGNALS) for the lifetime of this object; the
+/// process's previous handlers (the default, a sanitizer's, libFuzzer's) are restored after, so a
+/// fault anywhere else still ends the process as it would have.
+class ScopedOcctSignals {
+ public:
+  ScopedOcctSignals() {
+    for (std::size_t i = 0; i < kSignals.size(); ++i) ::sigaction(kSignals[i], nullptr, &saved_[i]);
+    OSD::SetSignal(OSD_SignalMode_Set, /*theFloatingSignal=*/false);
+  }
+  ~ScopedOcctSignals() {
+    for (std::size_t i = 0; i < kSignals.size(); ++i) ::sigaction(kSignals[i], &saved_[i], nullptr);
+  }
+  ScopedOcctSignals(const ScopedOcctSignals&) = delete;
+  ScopedOcctSignals& operator=(const ScopedOcctSignals&) = delete;
+
+ private:
+  static constexpr std::array<int, 4> kSignals = {SIGSEGV, SIGBUS, SIGFPE, SIGILL};
+  std::array<struct sigaction, 4> saved_{};
+};
 
 }  // namespace vsfix::cad::internal

@@ -10,7 +10,9 @@
 #include <GProp_GProps.hxx>
 #include <IFSelect_ReturnStatus.hxx>
 #include <Interface_Static.hxx>
+#include <OSD_Signal.hxx>
 #include <STEPCAFControl_Reader.hxx>
+#include <Standard_ErrorHandler.hxx>
 #include <Standard_Failure.hxx>
 #include <TDF_Label.hxx>
 #include <TDF_LabelSequence.hxx>
@@ -189,10 +191,21 @@ CadModel ReadStep(const std::filesystem::path& path) {
       throw core::InputError(file + ": OpenCascade refused the STEP reader's unit setting");
     }
     reader.SetNameMode(true);
-    if (reader.ReadFile(file.c_str()) != IFSelect_RetDone) {
+    IFSelect_ReturnStatus read = IFSelect_RetVoid;
+    bool transferred = false;
+    {
+      // OpenCascade's translator dereferences missing entities of some malformed files
+      // (StepGeom_CartesianPoint::NbCoordinates on a null point, found by fuzz/step_fuzz.cpp).
+      // Its own remedy turns the signal into a Standard_Failure thrown here (caught below).
+      const internal::ScopedOcctSignals signals;
+      OCC_CATCH_SIGNALS
+      read = reader.ReadFile(file.c_str());
+      if (read == IFSelect_RetDone) transferred = reader.Transfer(doc);
+    }
+    if (read != IFSelect_RetDone) {
       throw core::InputError(file + ": not a STEP file (OpenCascade could not parse it)");
     }
-    if (!reader.Transfer(doc)) {
+    if (!transferred) {
       throw core::InputError(file +
                              ": the STEP file parsed but holds no shape OpenCascade can "
                              "transfer");
@@ -200,10 +213,17 @@ CadModel ReadStep(const std::filesystem::path& path) {
     const Handle(XCAFDoc_ShapeTool) tool = XCAFDoc_DocumentTool::ShapeTool(doc->Main());
     TDF_LabelSequence roots;
     tool->GetFreeShapes(roots);
-    for (int i = 1; i <= roots.Length(); ++i) {
-      Walk(roots.Value(i), TopLoc_Location(), std::string(), &model.parts);
+    {
+      const internal::ScopedOcctSignals signals;
+      OCC_CATCH_SIGNALS
+      for (int i = 1; i <= roots.Length(); ++i) {
+        Walk(roots.Value(i), TopLoc_Location(), std::string(), &model.parts);
+      }
     }
     XCAFApp_Application::GetApplication()->Close(doc);
+  } catch (const OSD_Signal& e) {
+    throw core::InputError(file + ": OpenCascade crashed reading it (" + e.DynamicType()->Name() +
+                           "); the file is malformed");
   } catch (const Standard_Failure& e) {
     throw core::InputError(file + ": OpenCascade failed reading it: " +
                            (e.GetMessageString() ? e.GetMessageString() : "unknown error"));

@@ -174,6 +174,29 @@ TEST_F(TaskBoardStep, ProposalsFollowTheRulesWhenTheyChange) {
   EXPECT_THROW(ProposeFixtures(*model_, wide), core::InputError);
 }
 
+// One bit of the board's STEP file flipped (fuzz/regressions/step, found by fuzz/step_fuzz.cpp)
+// makes OpenCascade's translator dereference a null point (SIGSEGV in
+// StepGeom_CartesianPoint::NbCoordinates). With its signal handlers on for the read, the
+// translator drops the broken entity and goes on: the file is read or refused, the process
+// lives, and the next good file reads exactly as before.
+TEST_F(TaskBoardStep, SurvivesAFileThatCrashedOpenCascadesTranslator) {
+  const auto bad =
+      std::filesystem::path(VSFIX_SOURCE_DIR) / "fuzz/regressions/step/null-cartesian-point.step";
+  ASSERT_TRUE(std::filesystem::is_regular_file(bad)) << bad;
+  try {
+    const CadModel broken = ReadStep(bad);
+    EXPECT_LT(broken.parts.size(), model_->parts.size()) << "the broken assembly link is dropped";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
+  }
+  const CadModel again = ReadStep(dir_ / "board.step");
+  ASSERT_EQ(again.parts.size(), model_->parts.size());
+  for (std::size_t i = 0; i < again.parts.size(); ++i) {
+    EXPECT_EQ(again.parts[i].name, model_->parts[i].name);
+    EXPECT_EQ(again.parts[i].faces.size(), model_->parts[i].faces.size());
+  }
+}
+
 TEST(ReadStep, RefusesASolidWithNoUsableFace) {
   const auto dir = std::filesystem::temp_directory_path() / "vsfix_cad_ball";
   std::filesystem::create_directories(dir);
