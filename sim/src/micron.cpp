@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 
 namespace vsfix::sim {
 
@@ -46,8 +47,8 @@ MicronMeasurement MicronSensors::Sense(const Eigen::Vector3d& handle_true,
   MicronMeasurement m;
   m.handle_true = handle_true;
   m.tip_true = handle_true + displacement;
-  const Eigen::Vector3d n1(noise_(rng_), noise_(rng_), noise_(rng_));
-  const Eigen::Vector3d n2(noise_(rng_), noise_(rng_), noise_(rng_));
+  const Eigen::Vector3d n1 = core::DrawVector<3>(noise_, rng_);
+  const Eigen::Vector3d n2 = core::DrawVector<3>(noise_, rng_);
   m.handle_measured = handle_true + n1;
   m.tip_measured = m.tip_true + n2;
   return m;
@@ -238,10 +239,10 @@ void Operator::Reset() {
   std::fill(seen_.begin(), seen_.end(), Eigen::Vector3d::Zero());
   seen_head_ = 0;
   tick_ = 0;
-  aim_ = config_.aim_error_m * Eigen::Vector3d(unit_(rng_), unit_(rng_), unit_(rng_));
+  aim_ = config_.aim_error_m * core::DrawVector<3>(unit_, rng_);
   // Let the tremor filter reach its stationary state before the task starts (2 s).
   for (int k = 0; k < static_cast<int>(2.0 / dt_); ++k) {
-    tremor_ = Tremor(Eigen::Vector3d(unit_(rng_), unit_(rng_), unit_(rng_)));
+    tremor_ = Tremor(core::DrawVector<3>(unit_, rng_));
   }
 }
 
@@ -259,12 +260,11 @@ Eigen::Vector3d Operator::Tremor(const Eigen::Vector3d& white) {
 
 Eigen::Vector3d Operator::Step(const Eigen::Vector3d& intended,
                                const Eigen::Vector3d& visible_error) {
-  tremor_ = Tremor(Eigen::Vector3d(unit_(rng_), unit_(rng_), unit_(rng_)));
+  tremor_ = Tremor(core::DrawVector<3>(unit_, rng_));
   // Drift: Ornstein-Uhlenbeck velocity, integrated.
   const double tau = config_.drift_time_constant_s;
   const double kick = config_.drift_velocity_rms_m_per_s * std::sqrt(2.0 * dt_ / tau);
-  drift_velocity_ += -drift_velocity_ * (dt_ / tau) +
-                     kick * Eigen::Vector3d(unit_(rng_), unit_(rng_), unit_(rng_));
+  drift_velocity_ += -drift_velocity_ * (dt_ / tau) + kick * core::DrawVector<3>(unit_, rng_);
   drift_ += drift_velocity_ * dt_;
   // Vision: a noisy sample each camera frame, acted upon after the visuomotor delay.
   if (tick_ % ticks_per_frame_ == 0) {

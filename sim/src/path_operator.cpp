@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 
 namespace vsfix::sim {
 
@@ -90,7 +91,7 @@ Eigen::Vector3d PathOperator::Step(const Eigen::Vector3d& p, const Eigen::Vector
   // Aim wander: an Ornstein-Uhlenbeck deviation per axis.
   const double tau = config_.aim_wander_time_constant_s;
   const double kick = config_.aim_wander_rms_m * std::sqrt(2.0 * dt_ / tau);
-  wander_ += -wander_ * (dt_ / tau) + kick * Eigen::Vector3d(unit_(rng_), unit_(rng_), unit_(rng_));
+  wander_ += -wander_ * (dt_ / tau) + kick * core::DrawVector<3>(unit_, rng_);
   intended_ = At(s_, &tangent) + wander_;
   const Eigen::Vector3d v_intended = speed_ * tangent;
   return config_.hand_stiffness_n_per_m * (intended_ - p) +

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 
 namespace vsfix::sim {
 
@@ -182,8 +183,8 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
   if (tick_ % ticks_per_frame_ == 0) {
     const core::Isometry3d X_BS = view.X_WB.inverse() * view.X_WS;
     Seen s;
-    s.lateral_B = X_BS.translation().head<2>() +
-                  config_.lateral_noise_m * Eigen::Vector2d(unit_(rng_), unit_(rng_));
+    s.lateral_B =
+        X_BS.translation().head<2>() + config_.lateral_noise_m * core::DrawVector<2>(unit_, rng_);
     s.height = X_BS.translation().z() + config_.lateral_noise_m * unit_(rng_);
     s.rot_B = core::LogSO3(X_BS.linear()) + Eigen::Vector3d(config_.tilt_noise_rad * unit_(rng_),
                                                             config_.tilt_noise_rad * unit_(rng_),

@@ -10,6 +10,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 #include <vector>
 
+#include "vsfix/core/random.h"
 #include "vsfix_test/compare.h"
 
 namespace vsfix::core {
@@ -45,7 +46,7 @@ Eigen::Vector3d RandomUnitVector(std::mt19937& rng) {
   std::normal_distribution<double> normal;
   Eigen::Vector3d n;
   do {
-    n = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    n = core::DrawVector<3>(normal, rng);
   } while (n.norm() < 1e-3);
   return n.normalized();
 }
@@ -58,7 +59,7 @@ Eigen::Vector3d RandomVector(std::mt19937& rng, double max_norm) {
 // Uniform on SO(3): a normalised 4D Gaussian is a uniform unit quaternion.
 Eigen::Matrix3d RandomRotation(std::mt19937& rng) {
   std::normal_distribution<double> normal;
-  Eigen::Quaterniond q(normal(rng), normal(rng), normal(rng), normal(rng));
+  Eigen::Quaterniond q = core::DrawQuaternion(normal, rng);
   return q.normalized().toRotationMatrix();
 }
 
@@ -402,8 +403,7 @@ TEST(Transform, PoseFromXyzQuatMatchesRandomUnitQuaternions) {
   std::mt19937 rng(kSeed);
   std::normal_distribution<double> normal;
   for (int i = 0; i < kSamples; ++i) {
-    const Eigen::Quaterniond q =
-        Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized();
+    const Eigen::Quaterniond q = core::DrawQuaternion(normal, rng).normalized();
     const Isometry3d X = PoseFromXyzQuat(0.1, 0.2, 0.3, q.x(), q.y(), q.z(), q.w());
     ASSERT_TRUE(MatricesNear(X.linear(), q.toRotationMatrix(), kTol));
     ASSERT_TRUE(
@@ -446,8 +446,7 @@ TEST(Transform, IsUnitQuaternionAcceptsRandomNormalisedQuaternions) {
   std::mt19937 rng(kSeed);
   std::normal_distribution<double> normal;
   for (int i = 0; i < kSamples; ++i) {
-    const Eigen::Quaterniond q =
-        Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized();
+    const Eigen::Quaterniond q = core::DrawQuaternion(normal, rng).normalized();
     ASSERT_TRUE(IsUnitQuaternion(q.x(), q.y(), q.z(), q.w()));
   }
 }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "vsfix/core/random.h"
 #include "vsfix/datasets/dataset.h"
 #include "vsfix/datasets/validate.h"
 
@@ -41,11 +42,11 @@ inline cv::Mat SyntheticImage(int width_px, int height_px, int channels, unsigne
 /// A random pose built directly with Eigen (not through core/transform).
 inline Eigen::Isometry3d RandomPose(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  Eigen::Quaterniond q = core::DrawQuaternion(n, rng);
   q.normalize();
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear() = q.toRotationMatrix();
-  X.translation() = Eigen::Vector3d(n(rng), n(rng), n(rng));
+  X.translation() = core::DrawVector<3>(n, rng);
   return X;
 }
 

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 #include "vsfix/core/transform.h"
 #include "vsfix_test/compare.h"
 
@@ -30,13 +31,15 @@ core::Isometry3d RandomPoseFacingCamera(std::mt19937& rng, double tilt_rad) {
   core::Isometry3d X_CT = core::Isometry3d::Identity();
   // Facing the camera: T's z is -z of C (rotation of pi about x), then a tilt and a spin.
   const Eigen::Matrix3d R_face = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).matrix();
-  const Eigen::Vector3d tilt_axis(u(rng), u(rng), 0.0);
+  const Eigen::Vector2d axis_xy = core::DrawVector<2>(u, rng);
+  const Eigen::Vector3d tilt_axis(axis_xy.x(), axis_xy.y(), 0.0);
   const Eigen::Matrix3d R_tilt =
       Eigen::AngleAxisd(tilt_rad * std::abs(u(rng)), tilt_axis.normalized()).matrix();
   const Eigen::Matrix3d R_spin =
       Eigen::AngleAxisd(M_PI * u(rng), Eigen::Vector3d::UnitZ()).matrix();
   X_CT.linear() = R_tilt * R_face * R_spin;
-  X_CT.translation() = Eigen::Vector3d(0.3 * u(rng), 0.2 * u(rng), 1.0 + 0.8 * std::abs(u(rng)));
+  const Eigen::Vector3d t = core::DrawVector<3>(u, rng);
+  X_CT.translation() = Eigen::Vector3d(0.3 * t.x(), 0.2 * t.y(), 1.0 + 0.8 * std::abs(t.z()));
   return X_CT;
 }
 
@@ -62,7 +65,7 @@ TEST(EstimateTagPose, NoisyCornersGiveSmallResidualAndNearbyPose) {
   constexpr double kSizeM = 0.2;
   const core::Isometry3d X_CT_true = RandomPoseFacingCamera(rng, 0.6);
   auto corners = ProjectTagCorners(X_CT_true, K, kSizeM);
-  for (auto& c : corners) c += Eigen::Vector2d(noise(rng), noise(rng));
+  for (auto& c : corners) c += core::DrawVector<2>(noise, rng);
   const TagPose pose = EstimateTagPose(corners, K, kSizeM);
   ASSERT_EQ(pose.status, TagPoseStatus::kOk);
   // Refinement can only lower the residual below that of the true pose.

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 #include "vsfix/core/transform.h"
 #include "vsfix/sim/cubesat_scene.h"
 #include "vsfix/studies/cubesat/graph.h"
@@ -107,7 +108,8 @@ std::vector<FrameResult> RunApproaches(int trials_per_perturbation, std::uint64_
   for (const Isometry3d& X_WB_true : PerturbedTargets()) {
     for (int trial = 0; trial < trials_per_perturbation; ++trial) {
       const sim::InHandOffset in_hand{1.5e-3 * u(rng), 1.5 * kDeg * u(rng)};
-      const Eigen::Vector3d lateral(1.5e-3 * u(rng), 1.5e-3 * u(rng), 0.0);
+      const Eigen::Vector2d lateral_xy = 1.5e-3 * core::DrawVector<2>(u, rng);
+      const Eigen::Vector3d lateral(lateral_xy.x(), lateral_xy.y(), 0.0);
       const double yaw = 2.0 * kDeg * u(rng);
       const Eigen::Matrix3d tilt = (Eigen::AngleAxisd(tilt_rad * u(rng), Eigen::Vector3d::UnitX()) *
                                     Eigen::AngleAxisd(tilt_rad * u(rng), Eigen::Vector3d::UnitY()))

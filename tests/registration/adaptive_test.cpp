@@ -12,6 +12,7 @@
 #include <random>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 #include "vsfix/registration/dlt.h"
 #include "vsfix/registration/drift_simulation.h"
 #include "vsfix_test/compare.h"
@@ -66,9 +67,9 @@ std::vector<Sample> Simulate(const DriftingCamera& camera, unsigned seed) {
     Sample s;
     s.t_s = k / kRateHz;
     s.P_true = tip.At(s.t_s);
-    s.P_meas = s.P_true + Eigen::Vector3d(tracker(rng), tracker(rng), tracker(rng));
+    s.P_meas = s.P_true + core::DrawVector<3>(tracker, rng);
     s.p_true = camera.Project(s.P_true, s.t_s);
-    s.p_meas = s.p_true + Eigen::Vector2d(px(rng), px(rng));
+    s.p_meas = s.p_true + core::DrawVector<2>(px, rng);
     run.push_back(s);
   }
   return run;

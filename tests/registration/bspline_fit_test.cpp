@@ -8,6 +8,7 @@
 #include <random>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 
 namespace vsfix::registration {
 namespace {
@@ -23,7 +24,7 @@ std::vector<Eigen::Vector3d> Samples(int n, double noise_m, std::uint64_t seed) 
   std::vector<Eigen::Vector3d> points;
   for (int i = 0; i < n; ++i) {
     const double s = 2.0 * i / (n - 1);
-    points.push_back(Helix(s) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    points.push_back(Helix(s) + core::DrawVector<3>(noise, rng));
   }
   return points;
 }

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <random>
 
+#include "vsfix/core/random.h"
 #include "vsfix/core/transform.h"
 
 namespace vsfix::registration {
@@ -52,7 +53,7 @@ Rig MakeRig(double pixel_noise, std::uint64_t seed) {
     std::vector<Eigen::Vector2d> view;
     for (const Eigen::Vector3d& P : rig.board.Points()) {
       const Eigen::Vector3d q = rig.K * (X_CO * P);
-      view.emplace_back(q.x() / q.z() + noise(rng), q.y() / q.z() + noise(rng));
+      view.push_back(q.hnormalized() + core::DrawVector<2>(noise, rng));
     }
     rig.corners.push_back(view);
     rig.X_CO.push_back(BoardPose(view, rig.board, rig.K));

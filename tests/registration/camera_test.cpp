@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <random>
 
+#include "vsfix/core/random.h"
+
 namespace vsfix::registration {
 namespace {
 
@@ -19,9 +21,9 @@ TEST(CameraMatrix, DecomposeInvertsComposeUpToScale) {
     Eigen::Matrix3d K;
     K << f(rng), skew(rng), c(rng), 0.0, f(rng), c(rng), 0.0, 0.0, 1.0;
     Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
-    const Eigen::Vector3d axis(pos(rng), pos(rng), pos(rng));
+    const Eigen::Vector3d axis = core::DrawVector<3>(pos, rng);
     X_WC.linear() = Eigen::AngleAxisd(angle(rng), axis.normalized()).toRotationMatrix();
-    X_WC.translation() = Eigen::Vector3d(pos(rng), pos(rng), pos(rng));
+    X_WC.translation() = core::DrawVector<3>(pos, rng);
     const CameraMatrix M = scale(rng) * ComposeCameraMatrix(K, X_WC);
     Eigen::Matrix3d K2;
     Eigen::Isometry3d X_WC2;

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 #include "vsfix/registration/drift_simulation.h"
 #include "vsfix_test/compare.h"
 
@@ -41,11 +42,11 @@ Correspondences Make(const DriftingCamera& camera, int n, double noise_px, unsig
   std::normal_distribution<double> noise(0.0, noise_px);
   Correspondences c;
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d P(box(rng), box(rng), box(rng));
+    const Eigen::Vector3d P = core::DrawVector<3>(box, rng);
     const Eigen::Vector2d p = camera.Project(P, 0.0);
     c.P_W.push_back(P);
     c.p_true_px.push_back(p);
-    c.p_px.push_back(p + Eigen::Vector2d(noise(rng), noise(rng)));
+    c.p_px.push_back(p + core::DrawVector<2>(noise, rng));
   }
   return c;
 }

@@ -7,6 +7,7 @@
 #include <random>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 #include "vsfix_test/compare.h"
 
 namespace vsfix::registration {
@@ -16,7 +17,10 @@ TEST(IcpAlign, RecoversASmallKnownMotion) {
   std::mt19937 rng(31);
   std::uniform_real_distribution<float> box(-0.1f, 0.1f);
   std::vector<Eigen::Vector3f> target;
-  for (int i = 0; i < 2000; ++i) target.emplace_back(box(rng), box(rng), 0.5f * box(rng));
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3f p = core::DrawVector<3>(box, rng).cast<float>();
+    target.emplace_back(p.x(), p.y(), 0.5f * p.z());
+  }
   Eigen::Isometry3d X_TS = Eigen::Isometry3d::Identity();
   X_TS.linear() = Eigen::AngleAxisd(0.05, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
   X_TS.translation() = Eigen::Vector3d(0.005, -0.003, 0.002);

@@ -8,6 +8,7 @@
 #include <iostream>
 #include <random>
 
+#include "vsfix/core/random.h"
 #include "vsfix/registration/drift_simulation.h"
 #include "vsfix_test/compare.h"
 
@@ -34,7 +35,7 @@ TEST(Triangulate, RecoversPointExactlyWithoutNoise) {
   std::uniform_real_distribution<double> box(-0.01, 0.01);
   constexpr double kTolM = 1e-10;
   for (int i = 0; i < 100; ++i) {
-    const Eigen::Vector3d P(box(rng), box(rng), box(rng));
+    const Eigen::Vector3d P = core::DrawVector<3>(box, rng);
     const TriangulationResult r = Triangulate(s.M_L, s.M_R, Project(s.M_L, P), Project(s.M_R, P));
     ASSERT_TRUE(r.ok);
     EXPECT_TRUE(test::MatricesNear(r.P_W, P, kTolM));
@@ -51,8 +52,9 @@ TEST(Triangulate, ErrorWithNoiseMatchesFirstOrderPropagation) {
   std::normal_distribution<double> noise(0.0, kNoisePx);
   double sum_sq = 0.0, expected_sum_sq = 0.0;
   for (int i = 0; i < kTrials; ++i) {
-    const Eigen::Vector3d P(box(rng), box(rng), box(rng));
-    const Eigen::Vector2d n_L(noise(rng), noise(rng)), n_R(noise(rng), noise(rng));
+    const Eigen::Vector3d P = core::DrawVector<3>(box, rng);
+    const Eigen::Vector2d n_L = core::DrawVector<2>(noise, rng);
+    const Eigen::Vector2d n_R = core::DrawVector<2>(noise, rng);
     const TriangulationResult r =
         Triangulate(s.M_L, s.M_R, Project(s.M_L, P) + n_L, Project(s.M_R, P) + n_R);
     ASSERT_TRUE(r.ok);

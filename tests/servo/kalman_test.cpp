@@ -10,6 +10,7 @@
 #include <random>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 
 namespace vsfix::servo {
 namespace {
@@ -28,7 +29,7 @@ TEST(ConstantAccelerationKalman, TracksAConstantVelocityAndReducesNoise) {
   Eigen::Vector3d mean_velocity = Eigen::Vector3d::Zero();
   for (int k = 1; k <= 4000; ++k) {
     const Eigen::Vector3d truth = v * (k / c.rate_hz);
-    const auto& e = kf.Update(truth + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    const auto& e = kf.Update(truth + core::DrawVector<3>(noise, rng));
     if (k > 2000) {
       err2 += (e.position - truth).squaredNorm() / 3.0;
       ++n;
@@ -57,7 +58,7 @@ TEST(ConstantAccelerationKalman, TracksAConstantAccelerationWithoutBias) {
   for (int k = 1; k <= 6000; ++k) {
     const double t = k / c.rate_hz;
     const Eigen::Vector3d truth = 0.5 * a * t * t;
-    const auto& e = kf.Update(truth + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    const auto& e = kf.Update(truth + core::DrawVector<3>(noise, rng));
     if (k > 3000) {
       velocity_error_sum += e.velocity - a * t;
       ++n;

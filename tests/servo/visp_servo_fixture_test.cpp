@@ -13,6 +13,7 @@
 #include <string>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 #include "vsfix/fixtures/visual_servoing_fixture.h"
 #include "vsfix_test/compare.h"
 #include "vsfix_test/malloc_counter.h"
@@ -137,8 +138,10 @@ TEST(VispServoFixture, OnlyToolXYForceAndZTorque) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> lateral(-0.008, 0.008), yaw(-0.15, 0.15);
   for (int k = 0; k < 50; ++k) {
+    const double yaw_rad = yaw(rng);  // drawn last argument first, as before (core/random.h)
+    const Eigen::Vector2d xy = core::DrawVector<2>(lateral, rng);
     const VispServoOutput out =
-        fixture.Update(Input(c, X_WT0(), TargetX_WB(lateral(rng), lateral(rng), yaw(rng))));
+        fixture.Update(Input(c, X_WT0(), TargetX_WB(xy.x(), xy.y(), yaw_rad)));
     ASSERT_EQ(out.status, VispServoStatus::kOk);
     EXPECT_EQ(out.w_T(0), 0.0);  // tau_x
     EXPECT_EQ(out.w_T(1), 0.0);  // tau_y

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "vsfix/core/random.h"
 #include "vsfix/datasets/validate.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/registration/bspline_fit.h"
@@ -84,7 +85,7 @@ class MicronVision : public ::testing::Test {
     for (int i = 0; i < 40; ++i) {
       const std::size_t j = static_cast<std::size_t>(std::lround(i * (vein.size() - 1) / 39.0));
       samples.push_back(vein[j] + Eigen::Vector3d(0, 0, tasks_.standoff_m) +
-                        Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+                        core::DrawVector<3>(noise, rng));
     }
     return registration::FitBSplineCurve(samples, {3, 12, 1e-3}).curve;
   }

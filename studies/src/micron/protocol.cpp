@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/studies/parallel_trials.h"
 
@@ -105,9 +106,8 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
   for (int i = 0; i < config.vein_samples; ++i) {
     const std::size_t j = static_cast<std::size_t>(
         std::lround(static_cast<double>(i) * (vein.size() - 1) / (config.vein_samples - 1)));
-    samples.push_back(
-        vein[j] + Eigen::Vector3d(0, 0, config.tasks.standoff_m) +
-        Eigen::Vector3d(vein_noise(vein_rng), vein_noise(vein_rng), vein_noise(vein_rng)));
+    samples.push_back(vein[j] + Eigen::Vector3d(0, 0, config.tasks.standoff_m) +
+                      core::DrawVector<3>(vein_noise, vein_rng));
   }
   const registration::BSplineFitResult fit =
       registration::FitBSplineCurve(samples, config.vein_fit);

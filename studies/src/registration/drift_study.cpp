@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 #include "vsfix/registration/triangulation.h"
 
 namespace vsfix::studies {
@@ -66,11 +67,10 @@ std::vector<Frame> Simulate(const RegistrationStudyConfig& s) {
     Frame f;
     f.t_s = k / s.rate_hz;
     f.P_true = s.tip.At(f.t_s);
-    f.P_meas =
-        f.P_true + s.tracker_noise_m * Eigen::Vector3d(tracker(rng), tracker(rng), tracker(rng));
+    f.P_meas = f.P_true + s.tracker_noise_m * core::DrawVector<3>(tracker, rng);
     for (int c = 0; c < 2; ++c) {
       f.p_true[c] = s.cameras[c].Project(f.P_true, f.t_s);
-      f.p_meas[c] = f.p_true[c] + s.pixel_noise_px * Eigen::Vector2d(px(rng), px(rng));
+      f.p_meas[c] = f.p_true[c] + s.pixel_noise_px * core::DrawVector<2>(px, rng);
     }
     frames.push_back(f);
   }

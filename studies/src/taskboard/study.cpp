@@ -10,6 +10,7 @@
 
 #include "vsfix/cad/task_board.h"
 #include "vsfix/core/error.h"
+#include "vsfix/core/random.h"
 #include "vsfix/fixtures/fixture_file.h"
 #include "vsfix/studies/parallel_trials.h"
 #include "vsfix/studies/taskboard/board.h"
@@ -181,8 +182,8 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
     return video[(video_head + 2 * video.size() - 1 - back) % video.size()];
   };
   auto glance = [&](const Eigen::Vector3d& p) {
-    return p + Eigen::Vector3d(op.see_noise_m * unit(rng), op.see_noise_m * unit(rng),
-                               op.depth_noise_m * unit(rng));
+    return p + Eigen::Vector3d(op.see_noise_m, op.see_noise_m, op.depth_noise_m)
+                   .cwiseProduct(core::DrawVector<3>(unit, rng));
   };
 
   Hand hand;
@@ -221,7 +222,7 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
     } else if (t == 1) {
       // Where the fingers are meant to close: the grip, missed by the grasp error.
       const Eigen::Vector3d grip =
-          board->GripCentre() + op.grasp_noise_m * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+          board->GripCentre() + op.grasp_noise_m * core::DrawVector<3>(unit, rng);
       plan.push_back({MoveKind::kReach, to_R(grip + Eigen::Vector3d(0, 0, up)), 0.01, false});
       plan.push_back({MoveKind::kReach, to_R(grip), op.tolerance_m, true});
       plan.push_back({MoveKind::kClose, to_R(grip), 0.0, false});
@@ -243,8 +244,7 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
       plan.push_back({MoveKind::kReach, to_R(aim_B + Eigen::Vector3d(0, 0, 0.03)), 0.01, false});
     } else if (t == 3) {
       const Eigen::Vector3d handle =
-          board->HandlePosition() +
-          op.grasp_noise_m * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+          board->HandlePosition() + op.grasp_noise_m * core::DrawVector<3>(unit, rng);
       plan.push_back({MoveKind::kReach, to_R(handle + Eigen::Vector3d(0, 0, up)), 0.01, false});
       plan.push_back({MoveKind::kReach, to_R(handle), op.tolerance_m, true});
       plan.push_back({MoveKind::kClose, to_R(handle), 0.0, false});
@@ -401,8 +401,7 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
               move = std::max<std::size_t>(move, 1) - 1;
               const Eigen::Vector3d part_B =
                   task == 1 ? board->GripCentre() : board->HandlePosition();
-              plan[move].goal_m = to_R(
-                  part_B + op.grasp_noise_m * Eigen::Vector3d(unit(rng), unit(rng), unit(rng)));
+              plan[move].goal_m = to_R(part_B + op.grasp_noise_m * core::DrawVector<3>(unit, rng));
               hand.aim_m = plan[move].goal_m;
             } else {
               advance_move = true;

@@ -1,0 +1,33 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+// Random vectors drawn in an order fixed on every compiler.
+//
+// core::DrawVector<3>(d, rng) leaves the order of the three draws to the compiler: a
+// function's arguments are indeterminately sequenced (GCC evaluates them right to left, clang left
+// to right), so one seed gave one simulation under GCC and another under clang, and a test tuned on
+// one realisation could fail on the other (found by the clang sanitizer build). These helpers draw
+// the LAST component first, the order GCC used for every figure recorded before they existed, so
+// those figures stand.
+
+namespace vsfix::core {
+
+/// N draws of `dist` as a vector; component N-1 is drawn first, component 0 last.
+template <int N, typename Dist, typename Rng>
+Eigen::Matrix<double, N, 1> DrawVector(Dist& dist, Rng& rng) {
+  Eigen::Matrix<double, N, 1> v;
+  for (int i = N - 1; i >= 0; --i) v[i] = dist(rng);
+  return v;
+}
+
+/// The (not normalised) quaternion (w, x, y, z) of four draws of `dist`, z drawn first.
+template <typename Dist, typename Rng>
+Eigen::Quaterniond DrawQuaternion(Dist& dist, Rng& rng) {
+  const Eigen::Vector4d v = DrawVector<4>(dist, rng);
+  return Eigen::Quaterniond(v[0], v[1], v[2], v[3]);
+}
+
+}  // namespace vsfix::core
