@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "commands.h"
+#include "cubesat_report.h"
 #include "stop_signal.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
@@ -86,6 +87,7 @@ int RunCubesatRun(const CubesatRunOptions& options) {
             << "x real time (rendering + perception in the loop)\n";
   if (writer) std::cout << "recorded         " << options.record << "\n";
   core::Figures fig;
+  ReportCubesatWrenchAndFaults(s, r.wrench, r.faults, std::cout, fig);
   fig.Set("success", t.success);
   fig.Set("lateral_error_m", t.lateral_error_m);
   fig.Set("angular_error_rad", t.angular_error_rad);

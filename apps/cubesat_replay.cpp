@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "cubesat_report.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/core/report.h"
 #include "vsfix/datasets/reader.h"
@@ -73,6 +74,7 @@ int RunCubesatReplay(const CubesatReplayOptions& options) {
             << r.wall_time_s << " s wall (" << std::setprecision(1) << r.SpeedXRealtime()
             << "x real time; frames decoded ahead on 2 threads)\n";
   core::Figures fig;
+  ReportCubesatWrenchAndFaults(tuning, r.wrench, r.faults, std::cout, fig);
   fig.Set("frames", static_cast<std::int64_t>(r.frames));
   fig.Set("connector.detected_fraction", r.DetectedFraction());
   fig.Set("connector.lateral_rms_m", r.lateral_m.Rms());

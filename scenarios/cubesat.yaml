@@ -63,3 +63,21 @@ operator:                     # human-motor parameters, not fitted to the paper
   reach_mean_speed_m_per_s: 0.05
   participant_spread: 0.2     # between-person CV of latency, hand impedance, speed, gains (0 = all alike)
   yield_rate_per_s: 10        # goes with guidance that does not hurt the task (reach path, helping push); 0 = stiff
+
+# Faults in the loop (docs/faults.md): injected at node boundaries (camera, detector output,
+# robot state, the fixture's target), detected by the pipeline's own checks. 0 = no fault; with
+# none configured no injector is in the graph. Times are seconds after the trial's start.
+fault:
+  camera_dropout_start_s: 3.5
+  camera_dropout_s: 0         # no frame delivered for this long
+  frame_drop_rate: 0          # each frame lost with this probability
+  frame_duplicate_rate: 0     # each frame delivered twice with this probability
+  detector_nan_start_s: 3.5
+  detector_nan_s: 0           # the detector returns NaN poses for this long
+  robot_state_stop_start_s: 3.5
+  robot_state_stop_s: 0       # the robot state repeats its last value for this long
+  stamp_jump_at_s: 3.5
+  stamp_jump_back_ms: 0       # one frame's stamp jumps back by this much
+  target_jump_at_s: 3.5
+  target_jump_s: 1.0
+  target_jump_m: 0            # the fixture's target jumps by this much (W's x) for target_jump_s

@@ -12,6 +12,8 @@ vsfix_add_test(studies_paper_claims_test SOURCES paper_claims_test.cpp LIBS vsfi
                LABEL integration)
 target_compile_definitions(studies_paper_claims_test PRIVATE
                            VSFIX_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+vsfix_add_test(studies_cubesat_faults_test SOURCES cubesat_faults_test.cpp LIBS vsfix::studies
+               LABEL integration)
 vsfix_add_test(studies_cubesat_replay_test SOURCES cubesat_replay_test.cpp LIBS vsfix::studies
                LABEL integration)
 vsfix_add_test(studies_parallel_trials_test SOURCES parallel_trials_test.cpp LIBS vsfix::studies LABEL unit)

@@ -13,7 +13,7 @@
 #include <sstream>
 #include <thread>
 
-#include "nodes.h"
+#include "chain.h"
 #include "vsfix/core/clock.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/graph.h"
@@ -170,11 +170,15 @@ class TrialLogNode final : public core::Node {
   }
 
   void Process(const core::TickContext&) override {
-    if (!command.has_value() || !world.has_value() || !robot_state.has_value()) return;
+    // After the world's last tick the fixture runs on (on a robot state gone stale): not the
+    // trial's any more.
+    if (ended_ || !command.has_value() || !world.has_value() || !robot_state.has_value()) return;
     const FixtureCommand& c = command.value();
     if (c.stamp <= last_stamp_) return;
     last_stamp_ = c.stamp;
     const WorldStatus& w = world.value();
+    ended_ = w.done;
+    stats_.Add(c);
     const core::TargetPose none;
     const core::TargetPose& t = target.has_value() ? target.value() : none;
     const Eigen::Vector3d f_W = robot_state.value().X_WT.linear() * c.w_Tp.tail<3>();
@@ -219,6 +223,7 @@ class TrialLogNode final : public core::Node {
   }
   const std::vector<CubesatTraceSample>& trace() const { return trace_; }
   double max_wrench_step_n() const { return max_step_n_; }
+  const CommandStats& stats() const { return stats_; }
 
   core::InputPort<FixtureCommand>& command;
   core::InputPort<core::RobotState>& robot_state;
@@ -232,6 +237,8 @@ class TrialLogNode final : public core::Node {
   double max_step_n_ = 0.0;
   std::int64_t tick_ = 0;
   Stamp last_stamp_{std::numeric_limits<std::int64_t>::min()};
+  bool ended_ = false;
+  CommandStats stats_;
   mutable std::mutex status_mutex_;
   CubesatLiveStatus status_;
 };
@@ -342,6 +349,7 @@ namespace {
 
 /// The scenario graph, built once for either scheduler.
 struct CubesatGraph {
+  PerceptionChain chain;  // before the graph: its fault clock outlives the nodes
   core::Graph graph;
   WorldNode* world = nullptr;
   TrialLogNode* log = nullptr;
@@ -355,10 +363,10 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
   core::GraphBuilder b;
   WorldNode& world = b.Add<WorldNode>(s);
   CameraNode& camera = b.Add<CameraNode>(s);
-  const PerceptionChain chain = AddPerceptionChain(b, s, camera.image, world.robot_state);
+  PerceptionChain chain = AddPerceptionChain(b, s, camera.image, world.robot_state);
   b.Connect(world.truth, camera.truth);
-  FixtureNode& fixture = AddFixture(b, s, chain, world.robot_state, kControlPeriod,
-                                    world.world().sensors().X_WT * FlipX());
+  FixtureNode& fixture =
+      AddFixture(b, s, chain, kControlPeriod, world.world().sensors().X_WT * FlipX());
   ControllerNode& controller = b.Add<ControllerNode>(s);
   b.Connect(world.sensors, controller.sensors);
   b.Connect(fixture.command, controller.fixture);
@@ -376,11 +384,11 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
     b.Connect(camera.image, rec->image);
     b.Connect(camera.frame_truth, rec->frame_truth);
   }
-  auto g = std::make_unique<CubesatGraph>(CubesatGraph{std::move(b).Build()});
+  auto g = std::make_unique<CubesatGraph>(CubesatGraph{std::move(chain), std::move(b).Build()});
   g->world = &world;
   g->log = &log;
   g->camera = &camera;
-  g->localiser = chain.localiser;
+  g->localiser = g->chain.localiser;
   g->recorder = rec;
   return g;
 }
@@ -398,11 +406,40 @@ CubesatRunResult CollectResult(const CubesatGraph& g, double wall_time_s) {
   r.target_latency_s = g.localiser->latencies();
   r.detections = g.localiser->log();
   r.max_wrench_step_n = g.log->max_wrench_step_n();
+  r.wrench = g.log->stats().wrench;
+  r.faults = g.chain.Report();
+  g.log->stats().AddTo(r.faults);
   r.X_WB_true_scene = g.world->world().X_WB_true() * FlipX();
   return r;
 }
 
 }  // namespace
+
+CubesatFaultInjections& CubesatFaultInjections::operator+=(const CubesatFaultInjections& o) {
+  frames_withheld += o.frames_withheld;
+  frames_dropped += o.frames_dropped;
+  frames_undeliverable += o.frames_undeliverable;
+  frames_duplicated += o.frames_duplicated;
+  stamps_jumped += o.stamps_jumped;
+  nan_detections += o.nan_detections;
+  robot_states_frozen += o.robot_states_frozen;
+  target_jump_samples += o.target_jump_samples;
+  return *this;
+}
+
+void CubesatWrenchStats::Add(const core::Vector6d& w_Tp) {
+  if (!w_Tp.allFinite()) {
+    ++nonfinite;
+    return;
+  }
+  // From a zero wrench before the first tick (the arm had none before the fixture ran).
+  max_force_step_n = std::max(max_force_step_n, (w_Tp.tail<3>() - last_.tail<3>()).norm());
+  max_torque_step_nm = std::max(max_torque_step_nm, (w_Tp.head<3>() - last_.head<3>()).norm());
+  peak_force_n = std::max(peak_force_n, w_Tp.tail<3>().norm());
+  peak_torque_nm = std::max(peak_torque_nm, w_Tp.head<3>().norm());
+  last_ = w_Tp;
+  ++ticks;
+}
 
 CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWriter* recorder,
                                  const std::function<bool()>& stop) {

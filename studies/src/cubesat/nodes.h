@@ -7,6 +7,7 @@
 //
 // Frames: all in the insertion convention (T', S', B'; see graph.h): robot states carry X_WT'.
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <mutex>
@@ -17,6 +18,7 @@
 #include "vsfix/core/messages.h"
 #include "vsfix/core/rate_transition.h"
 #include "vsfix/fixtures/arbitrator.h"
+#include "vsfix/fixtures/wrench_limiter.h"
 #include "vsfix/perception/connector.h"
 #include "vsfix/servo/robot_state_buffer.h"
 #include "vsfix/servo/visp_servo_fixture.h"
@@ -68,6 +70,12 @@ struct FixtureCommand {
       core::Vector6d::Zero();  ///< [torque; force] on the tool, about T' (T' axes)
   double beta_pb = 1.0;        ///< translation weight of the trajectory fixture (1 - beta_VS)
   double d_m = 0.0;            ///< approach distance of eq. (8) (0 without a target)
+  /// The fixture's input checks of this tick (counted by the logs): the robot state was stale (the
+  /// wrench fades out), the target was refused by the plausibility gate.
+  bool robot_state_stale = false;
+  bool target_rejected = false;
+  /// Non-finite wrench requests the limiter has caught so far (never expected).
+  std::int64_t nonfinite_requests = 0;
 };
 
 /// The fixture of a condition (000 section V): vision_corrected = MultiModalFixture; visp_servo =
@@ -115,6 +123,26 @@ class DetectorNode final : public core::Node {
   }
   void Process(const core::TickContext&) override {
     const core::ImageFrame& f = image.value();
+    // The stream's own checks, as a camera driver's consumer makes them: a stamp that does not
+    // increase is refused (the same frame again, or a clock that jumped back); a gap in the frame
+    // indices is frames lost on the way.
+    if (last_index_ >= 0 && !(f.stamp > last_stamp_)) {
+      if (f.index == last_index_) {
+        ++frames_duplicate_rejected_;
+      } else {
+        ++stamps_rejected_;
+        if (f.index > last_index_) {
+          frames_dropped_ += static_cast<int>(f.index - last_index_ - 1);
+          last_index_ = f.index;
+        }
+      }
+      return;
+    }
+    if (last_index_ >= 0 && f.index > last_index_ + 1) {
+      frames_dropped_ += static_cast<int>(f.index - last_index_ - 1);
+    }
+    last_index_ = f.index;
+    last_stamp_ = f.stamp;
     if (!subsystem_found_) {
       const perception::GraspedSubsystem g = detector_.DetectGraspedSubsystem(f.left, K_, model_);
       if (g.status == core::DetectionStatus::kOk) {
@@ -141,12 +169,21 @@ class DetectorNode final : public core::Node {
     measurement.Send(m);
   }
 
+  int frames_dropped() const { return frames_dropped_; }
+  int frames_duplicate_rejected() const { return frames_duplicate_rejected_; }
+  int stamps_rejected() const { return stamps_rejected_; }
+
   core::InputPort<core::ImageFrame>& image;
   core::InputPort<core::RobotState>& robot_state;
   core::OutputPort<ConnectorMeasurement>& measurement;
   core::OutputPort<InHandEstimate>& in_hand;
 
  private:
+  std::int64_t last_index_ = -1;
+  Stamp last_stamp_;
+  int frames_dropped_ = 0;
+  int frames_duplicate_rejected_ = 0;
+  int stamps_rejected_ = 0;
   perception::ConnectorDetector detector_;
   perception::SubsystemModel model_;
   Eigen::Matrix3d K_;
@@ -167,23 +204,57 @@ class LocaliserNode final : public core::Node {
         tracker_(s.tracker),
         X_TpC_(s.X_TpC),
         X_WBp_twin_(s.X_WBp_twin),
-        compensate_(s.latency_compensation) {
+        compensate_(s.latency_compensation),
+        camera_timeout_(core::DurationFromSeconds(s.camera_timeout_s)),
+        robot_state_timeout_(core::DurationFromSeconds(s.fixtures.robot_state_timeout_s)) {
     RunOnInput(robot_state);
     latencies_.reserve(4096);
     log_.reserve(log_capacity);
   }
   void Process(const core::TickContext& ctx) override {
     buffer_.Push(robot_state.value());
-    if (!measurement.has_value() || measurement.value().frame_index == last_index_) return;
+    last_tick_ = ctx.now;
+    if (!measurement.has_value() || measurement.value().frame_index == last_index_) {
+      // The camera watchdog: silent for longer than the timeout after it has spoken, it is lost
+      // and the target with it (the fixtures fall back; 000 eq. (8): target not found).
+      if (last_index_ >= 0 && !camera_lost_ && ctx.now - last_arrival_ > camera_timeout_) {
+        camera_lost_ = true;
+        lost_since_ = ctx.now;
+        ++camera_losses_;
+        core::TargetPose lost;
+        lost.stamp = ctx.now;
+        target.Send(lost);
+      }
+      return;
+    }
     const ConnectorMeasurement& m = measurement.value();
     last_index_ = m.frame_index;
+    last_arrival_ = ctx.now;
+    if (camera_lost_) {
+      camera_lost_ = false;
+      lost_ns_ += (ctx.now - lost_since_).count();
+    }
+    // A detection whose numbers are not finite is refused whatever its status says: it must never
+    // reach the tracker (whose smoothing would carry the NaN on) or the fixture.
+    perception::ConnectorDetection detection = m.detection;
+    if (!detection.X_CB.matrix().allFinite() || !std::isfinite(detection.visible_fraction)) {
+      ++nan_rejected_;
+      detection.status = core::DetectionStatus::kRejected;
+    }
     // Time synchronisation: the tool pose when the image was exposed (or, in the ablation, when
     // the detection arrived).
     std::optional<Isometry3d> X_WT = compensate_ ? buffer_.PoseAt(m.stamp) : std::nullopt;
-    if (!X_WT) X_WT = robot_state.value().X_WT;
+    if (!X_WT) {
+      // No pose at the exposure: with a robot state that has gone stale the image cannot be
+      // placed in the world (the newest pose is not the camera's).
+      if (compensate_ && m.stamp - robot_state.value().stamp > robot_state_timeout_) {
+        detection.status = core::DetectionStatus::kRejected;
+      }
+      X_WT = robot_state.value().X_WT;
+    }
     const Isometry3d X_WC = *X_WT * X_TpC_;
-    const perception::TrackedConnector tc = tracker_.Update(m.detection, X_WBp_twin_, X_WC);
-    if (m.detection.status == core::DetectionStatus::kOk) {
+    const perception::TrackedConnector tc = tracker_.Update(detection, X_WBp_twin_, X_WC);
+    if (detection.status == core::DetectionStatus::kOk) {
       ++detections_ok_;
       if (latencies_.size() < latencies_.capacity()) {
         latencies_.push_back(core::ToSeconds(ctx.now - m.stamp));
@@ -199,7 +270,7 @@ class LocaliserNode final : public core::Node {
       CubesatDetectionSample d;
       d.frame_index = m.frame_index;
       d.stamp = m.stamp;
-      d.status = m.detection.status;
+      d.status = detection.status;
       d.X_CB = m.detection.X_CB;
       d.visible_fraction = m.detection.visible_fraction;
       d.target = t;
@@ -211,6 +282,13 @@ class LocaliserNode final : public core::Node {
   const std::vector<double>& latencies() const { return latencies_; }
   /// Every measurement used, with the target it gave (the first 4096).
   const std::vector<CubesatDetectionSample>& log() const { return log_; }
+  int nan_rejected() const { return nan_rejected_; }
+  int camera_losses() const { return camera_losses_; }
+  /// Time the camera was declared lost (up to the last tick when it still is).
+  double camera_lost_s() const {
+    const std::int64_t open = camera_lost_ ? (last_tick_ - lost_since_).count() : 0;
+    return 1e-9 * static_cast<double>(lost_ns_ + open);
+  }
 
   core::InputPort<core::RobotState>& robot_state;
   core::InputPort<ConnectorMeasurement>& measurement;
@@ -222,7 +300,16 @@ class LocaliserNode final : public core::Node {
   Isometry3d X_TpC_;  ///< the camera on T'
   Isometry3d X_WBp_twin_;
   bool compensate_;
+  Duration camera_timeout_;
+  Duration robot_state_timeout_;
   std::int64_t last_index_ = -1;
+  Stamp last_arrival_;
+  Stamp last_tick_;
+  bool camera_lost_ = false;
+  Stamp lost_since_;
+  std::int64_t lost_ns_ = 0;
+  int camera_losses_ = 0;
+  int nan_rejected_ = 0;
   int detections_ok_ = 0;
   std::vector<double> latencies_;
   std::vector<CubesatDetectionSample> log_;
@@ -242,7 +329,12 @@ class FixtureNode final : public core::Node {
         target(DeclareInput<core::TargetPose>("target")),
         in_hand(DeclareInput<InHandEstimate>("in_hand")),
         command(DeclareOutput<FixtureCommand>("command")),
-        scenario_(s) {
+        scenario_(s),
+        limiter_(fixtures::WrenchLimiterConfig{s.fixtures.max_force_n, s.fixtures.max_torque_nm,
+                                               s.fixtures.max_force_step_n,
+                                               s.fixtures.max_torque_step_nm}),
+        robot_state_timeout_(core::DurationFromSeconds(s.fixtures.robot_state_timeout_s)),
+        target_gate_m_(s.fixtures.target_jump_gate_m) {
     if (period > Duration{0}) {
       RunPeriodically(period);
     } else {
@@ -253,8 +345,20 @@ class FixtureNode final : public core::Node {
       X_TpSp_ = fixture_->X_TpSp_nominal();
     }
   }
-  void Process(const core::TickContext&) override {
-    if (!robot_state.has_value() || robot_state.value().stamp <= last_stamp_) return;
+  void Process(const core::TickContext& ctx) override {
+    if (!robot_state.has_value()) return;
+    if (ctx.now - robot_state.value().stamp > robot_state_timeout_) {
+      // A robot state that has stopped (by its age): the tool is no longer where the state says,
+      // so no fixture law can run on it; the wrench fades out at the limiter's slew limit.
+      FixtureCommand c;
+      c.stamp = ctx.now;
+      c.robot_state_stale = true;
+      c.w_Tp = limiter_.Update(core::Vector6d::Zero());
+      c.nonfinite_requests = limiter_.nonfinite_requests();
+      command.Send(c);
+      return;
+    }
+    if (robot_state.value().stamp <= last_stamp_) return;
     const core::RobotState& rs = robot_state.value();
     last_stamp_ = rs.stamp;
     // Built at the first sample: the trajectory starts at the recorded start pose.
@@ -263,9 +367,24 @@ class FixtureNode final : public core::Node {
       X_TpSp_ = fixture_->X_TpSp_nominal();
     }
     if (in_hand.has_value() && in_hand.value().found) X_TpSp_ = in_hand.value().X_TpSp;
-    const core::TargetPose none;
-    const core::TargetPose& t = target.has_value() ? target.value() : none;
-    const FixtureCommand c = fixture_->Update(rs.stamp, rs.X_WT, rs.V_WT_W, X_TpSp_, t);
+    core::TargetPose t = target.has_value() ? target.value() : core::TargetPose{};
+    // The plausibility gate: the target is still in W (000: "assumed to be only slowly moving"),
+    // so one that has moved farther than the gate from the last accepted one is refused (the
+    // fixture falls back as if it were not found). Written to refuse a NaN distance too.
+    bool rejected = false;
+    if (t.valid) {
+      if (accepted_ && !(core::TranslationDistance(t.X_WB, X_WB_accepted_) <= target_gate_m_)) {
+        rejected = true;
+        t.valid = false;
+      } else {
+        accepted_ = true;
+        X_WB_accepted_ = t.X_WB;
+      }
+    }
+    FixtureCommand c = fixture_->Update(rs.stamp, rs.X_WT, rs.V_WT_W, X_TpSp_, t);
+    c.w_Tp = limiter_.Update(c.w_Tp);
+    c.target_rejected = rejected;
+    c.nonfinite_requests = limiter_.nonfinite_requests();
     command.Send(c);
     // The status for a live display: published without ever waiting on the reader.
     if (ticks_++ % 20 == 0) {
@@ -293,53 +412,16 @@ class FixtureNode final : public core::Node {
  private:
   CubesatScenario scenario_;
   std::optional<CubesatFixture> fixture_;
+  fixtures::WrenchLimiter limiter_;
+  Duration robot_state_timeout_;
+  double target_gate_m_;
+  bool accepted_ = false;
+  Isometry3d X_WB_accepted_ = Isometry3d::Identity();
   Isometry3d X_TpSp_ = Isometry3d::Identity();
   Stamp last_stamp_{std::numeric_limits<std::int64_t>::min()};
   std::int64_t ticks_ = 0;
   mutable std::mutex status_mutex_;
   CubesatSourceStatus status_;
 };
-
-/// The perception chain both CubeSat graphs run: detector -> localiser (time sync) -> the 30 Hz ->
-/// 1 kHz target low-pass, and the in-hand estimate's hold. Added to `b` in that order after the
-/// caller's sources (node order is the replay scheduler's tie rule, so both graphs keep it).
-struct PerceptionChain {
-  DetectorNode* detector = nullptr;
-  LocaliserNode* localiser = nullptr;
-  core::LowPassNode<core::TargetPose>* target_filter = nullptr;  ///< out: the fixture's target
-  core::HoldNode<InHandEstimate>* in_hand_hold = nullptr;        ///< out: the in-hand offset
-};
-inline PerceptionChain AddPerceptionChain(core::GraphBuilder& b, const CubesatScenario& s,
-                                          core::OutputPort<core::ImageFrame>& image,
-                                          core::OutputPort<core::RobotState>& robot_state,
-                                          std::size_t log_capacity = 4096) {
-  PerceptionChain c;
-  c.detector = &b.Add<DetectorNode>(s);
-  c.localiser = &b.Add<LocaliserNode>(s, log_capacity);
-  c.target_filter = &b.Add<core::LowPassNode<core::TargetPose>>("target_filter", kControlPeriod,
-                                                                s.target_lowpass_tau_s);
-  c.in_hand_hold = &b.Add<core::HoldNode<InHandEstimate>>("in_hand_hold", kControlPeriod);
-  b.Connect(image, c.detector->image);
-  b.Connect(robot_state, c.detector->robot_state);
-  b.Connect(c.detector->measurement, c.localiser->measurement);
-  b.Connect(robot_state, c.localiser->robot_state);
-  b.Connect(c.localiser->target, c.target_filter->in);
-  b.Connect(c.detector->in_hand, c.in_hand_hold->in);
-  return c;
-}
-
-/// The fixture node fed by `robot_state` and the chain's target and in-hand offset (one control
-/// period of transport delay on both, so the two graphs hand them over alike).
-inline FixtureNode& AddFixture(core::GraphBuilder& b, const CubesatScenario& s,
-                               const PerceptionChain& chain,
-                               core::OutputPort<core::RobotState>& robot_state,
-                               Duration period = Duration{0},
-                               const std::optional<Isometry3d>& X_WTp_start = std::nullopt) {
-  FixtureNode& f = b.Add<FixtureNode>(s, period, X_WTp_start);
-  b.Connect(chain.target_filter->out, f.target, kControlPeriod);
-  b.Connect(chain.in_hand_hold->out, f.in_hand, kControlPeriod);
-  b.Connect(robot_state, f.robot_state);
-  return f;
-}
 
 }  // namespace vsfix::studies::internal

@@ -12,7 +12,7 @@
 #include <sstream>
 #include <thread>
 
-#include "nodes.h"
+#include "chain.h"
 #include "vsfix/core/clock.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/live.h"
@@ -187,6 +187,7 @@ class WrenchLogNode final : public core::Node {
   void Process(const core::TickContext&) override {
     const FixtureCommand& c = command.value();
     max_force_n_ = std::max(max_force_n_, c.w_Tp.tail<3>().norm());
+    stats_.Add(c);
     if (tick_++ % 10 == 0) {
       rows_.push_back({c.stamp.seconds(), c.beta_pb, c.d_m, c.w_Tp(3), c.w_Tp(4), c.w_Tp(5),
                        c.w_Tp(0), c.w_Tp(1), c.w_Tp(2)});
@@ -194,10 +195,12 @@ class WrenchLogNode final : public core::Node {
   }
   std::vector<std::vector<double>>& rows() { return rows_; }
   double max_force_n() const { return max_force_n_; }
+  const CommandStats& stats() const { return stats_; }
 
   core::InputPort<FixtureCommand>& command;
 
  private:
+  CommandStats stats_;
   std::vector<std::vector<double>> rows_;
   double max_force_n_ = 0.0;
   std::int64_t tick_ = 0;
@@ -210,6 +213,7 @@ struct ReplayGraph {
   std::string where;                  ///< the recording, as errors and warnings name it
   Stamp start;
   std::unique_ptr<PlaybackClock> playback;
+  PerceptionChain chain;  // before the graph: its fault clock outlives the nodes
   std::optional<core::Graph> graph;
   RobotSourceNode* robot = nullptr;
   DatasetCameraNode* camera = nullptr;
@@ -308,15 +312,16 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
       b.Add<RobotSourceNode>(robot, robot.front().stamp - g->start, *g->playback);
   DatasetCameraNode& camera = b.Add<DatasetCameraNode>(
       ds, where, frames.empty() ? Duration{0} : frames.front().stamp - g->start, *g->playback);
-  const PerceptionChain chain =
+  PerceptionChain chain =
       AddPerceptionChain(b, s, camera.image, robot_source.robot_state, frames.size() + 1);
-  FixtureNode& fixture = AddFixture(b, s, chain, robot_source.robot_state);
+  FixtureNode& fixture = AddFixture(b, s, chain);
   WrenchLogNode& log = b.Add<WrenchLogNode>(robot.size());
   b.Connect(fixture.command, log.command);
   g->graph.emplace(std::move(b).Build());
   g->robot = &robot_source;
   g->camera = &camera;
   g->localiser = chain.localiser;
+  g->chain = std::move(chain);
   g->fixture = &fixture;
   g->log = &log;
   return g;
@@ -385,6 +390,9 @@ CubesatReplayResult Collect(const datasets::Dataset& ds, ReplayGraph& g, Duratio
   out.wrench_rows = std::move(g.log->rows());
   for (auto& row : out.wrench_rows) row[0] -= core::ToSeconds(shift);
   out.max_force_n = g.log->max_force_n();
+  out.wrench = g.log->stats().wrench;
+  out.faults = g.chain.Report();
+  g.log->stats().AddTo(out.faults);
   out.recording_s = core::ToSeconds(ds.robot().back().stamp - g.start);
   return out;
 }

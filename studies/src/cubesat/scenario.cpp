@@ -8,6 +8,7 @@
 
 #include "vsfix/core/error.h"
 #include "vsfix/core/schema.h"
+#include "vsfix/fixtures/wrench_limiter.h"
 #include "vsfix/studies/cubesat/graph.h"
 
 namespace vsfix::studies {
@@ -55,6 +56,11 @@ perception::SubsystemModel SubsystemModelOf(const sim::CubesatSceneConfig& c) {
   return m;
 }
 
+std::uint64_t FaultSeed(const CubesatScenario& s) {
+  // Its own stream: the trial's other seeds are seed * small primes + offsets.
+  return s.seed * 0x9E3779B97F4A7C15ull + 0xFA0715ull;
+}
+
 sim::TeleopOperatorConfig CubesatParticipant(const CubesatScenario& s) {
   return sim::DrawParticipant(s.loop.op, s.participant_spread, s.seed);
 }
@@ -91,6 +97,9 @@ void CubesatScenario::Finalize() {
   visual_servoing.rotational_damping_nm_s_per_rad = fixtures.rotational_damping_nm_s_per_rad;
   trajectory.approach_length_m = fixtures.approach_length_m;
   arbitrator.max_beta_rate_per_s = fixtures.max_beta_rate_per_s;
+  vsfix::fixtures::WrenchLimiterConfig{fixtures.max_force_n, fixtures.max_torque_nm,
+                                       fixtures.max_force_step_n, fixtures.max_torque_step_nm}
+      .Validate();
   scene.Validate();
   perception::ConnectorModel{scene.connector_width_m, scene.connector_height_m}.Validate();
   detector.Validate();

@@ -77,6 +77,15 @@ struct CubesatFixtureGains {
   double rotational_damping_nm_s_per_rad = 2.0;
   double approach_length_m = 0.1;
   double max_beta_rate_per_s = 0.0;
+  /// The commanded wrench's limits (fixtures::WrenchLimiter; 0 = that limit off).
+  double max_force_n = 0.0;
+  double max_torque_nm = 0.0;
+  double max_force_step_n = 0.0;
+  double max_torque_step_nm = 0.0;
+  /// The fixture's checks of its inputs: a robot state older than this is stale (the wrench fades
+  /// out at the slew limit); a target farther than the gate from the last one accepted is refused.
+  double robot_state_timeout_s = 0.005;
+  double target_jump_gate_m = 0.02;
 
   template <class Archive>
   void Serialize(Archive& a) {
@@ -94,7 +103,126 @@ struct CubesatFixtureGains {
             "straight final approach along the insertion axis (m)");
     a.Field("max_beta_rate_per_s", max_beta_rate_per_s, core::NonNegative(),
             "arbitrator slew limit on the weights (1/s; 0 = eq. (8) as is)");
+    a.Field("max_force_n", max_force_n, core::NonNegative(),
+            "limit on the commanded force |f| at every tick (N; 0 = none)");
+    a.Field("max_torque_nm", max_torque_nm, core::NonNegative(),
+            "limit on the commanded torque |tau| at every tick (N m; 0 = none)");
+    a.Field("max_force_step_n", max_force_step_n, core::NonNegative(),
+            "slew limit: largest change of the commanded force per tick (N; 0 = none)");
+    a.Field("max_torque_step_nm", max_torque_step_nm, core::NonNegative(),
+            "slew limit: largest change of the commanded torque per tick (N m; 0 = none)");
+    a.Field("robot_state_timeout_s", robot_state_timeout_s, core::AboveUpTo(0.0, 1.0),
+            "a robot state older than this is stale: the wrench fades out (s)");
+    a.Field("target_jump_gate_m", target_jump_gate_m, core::Positive(),
+            "a target farther than this from the last accepted one is refused (m)");
   }
+};
+
+/// Faults injected into the loop at node boundaries (issue 10, item 5; studies/src/cubesat/
+/// faults.h): the camera edge, the detector's output, the robot-state edge and the fixture's
+/// target. Times are seconds after the run's first message (the trial's start; a replay: the
+/// recording's first sample). A duration, rate or size of 0 is no fault (the default: then no
+/// injector is in the graph). Random draws come from a seed derived from the trial's seed.
+struct CubesatFaults {
+  double camera_dropout_start_s = 3.5;
+  double camera_dropout_s = 0.0;
+  double frame_drop_rate = 0.0;
+  double frame_duplicate_rate = 0.0;
+  double detector_nan_start_s = 3.5;
+  double detector_nan_s = 0.0;
+  double robot_state_stop_start_s = 3.5;
+  double robot_state_stop_s = 0.0;
+  double stamp_jump_at_s = 3.5;
+  double stamp_jump_back_ms = 0.0;
+  double target_jump_at_s = 3.5;
+  double target_jump_s = 1.0;
+  double target_jump_m = 0.0;
+
+  /// Whether any fault is configured.
+  bool Any() const {
+    return camera_dropout_s > 0 || frame_drop_rate > 0 || frame_duplicate_rate > 0 ||
+           detector_nan_s > 0 || robot_state_stop_s > 0 || stamp_jump_back_ms > 0 ||
+           (target_jump_m > 0 && target_jump_s > 0);
+  }
+
+  template <class Archive>
+  void Serialize(Archive& a) {
+    a.Field("camera_dropout_start_s", camera_dropout_start_s, core::In(0.0, 3600.0),
+            "camera dropout: start (s)");
+    a.Field("camera_dropout_s", camera_dropout_s, core::In(0.0, 3600.0),
+            "camera dropout: no frame delivered for this long (s; 0 = none)");
+    a.Field("frame_drop_rate", frame_drop_rate, core::In(0.0, 1.0),
+            "each frame lost on the way with this probability");
+    a.Field("frame_duplicate_rate", frame_duplicate_rate, core::In(0.0, 1.0),
+            "each delivered frame delivered twice with this probability");
+    a.Field("detector_nan_start_s", detector_nan_start_s, core::In(0.0, 3600.0),
+            "detector returning NaN: start (s)");
+    a.Field("detector_nan_s", detector_nan_s, core::In(0.0, 3600.0),
+            "detector returning NaN poses (status as it says) for this long (s; 0 = none)");
+    a.Field("robot_state_stop_start_s", robot_state_stop_start_s, core::In(0.0, 3600.0),
+            "robot state that stops: start (s)");
+    a.Field("robot_state_stop_s", robot_state_stop_s, core::In(0.0, 3600.0),
+            "the robot state repeats its last value for this long (s; 0 = none)");
+    a.Field("stamp_jump_at_s", stamp_jump_at_s, core::In(0.0, 3600.0),
+            "the first frame from this time on carries a stamp that jumps back (s)");
+    a.Field("stamp_jump_back_ms", stamp_jump_back_ms, core::In(0.0, 10000.0),
+            "by this much (ms; 0 = none)");
+    a.Field("target_jump_at_s", target_jump_at_s, core::In(0.0, 3600.0),
+            "the fixture's target jumps: start (s)");
+    a.Field("target_jump_s", target_jump_s, core::In(0.0, 3600.0),
+            "and stays displaced for this long (s)");
+    a.Field("target_jump_m", target_jump_m, core::In(0.0, 1.0),
+            "by this much along W's x (m; 0 = none)");
+  }
+};
+
+/// What the fault injectors did (their ground truth; the pipeline never sees it).
+struct CubesatFaultInjections {
+  int frames_withheld = 0;       ///< frames not delivered during the camera dropout
+  int frames_dropped = 0;        ///< frames lost to the random drops
+  int frames_undeliverable = 0;  ///< of those two, after the last frame delivered (no gap shows)
+  int frames_duplicated = 0;     ///< frames delivered a second time
+  int stamps_jumped = 0;         ///< frames sent with a stamp moved back
+  int nan_detections = 0;        ///< measurements turned to NaN
+  int robot_states_frozen = 0;   ///< robot states replaced by the last one before the stop
+  int target_jump_samples = 0;   ///< valid targets moved
+  CubesatFaultInjections& operator+=(const CubesatFaultInjections& o);
+};
+
+/// The faults the pipeline detected (each by its own check; see faults.h) and what the injectors
+/// did, for a run's report.
+struct CubesatFaultReport {
+  int frames_dropped = 0;               ///< detector: gaps in the frame indices
+  int frames_duplicate_rejected = 0;    ///< detector: a frame (index and stamp) seen again
+  int stamps_rejected = 0;              ///< detector: a new frame whose stamp does not increase
+  int nan_detections_rejected = 0;      ///< localiser: non-finite pose or visible fraction
+  int camera_losses = 0;                ///< localiser: camera silent > vision.camera_timeout_s
+  double camera_lost_s = 0.0;           ///< ... total time declared lost
+  int robot_state_stale_ticks = 0;      ///< fixture: ticks on a state > robot_state_timeout_s old
+  int target_jumps_rejected = 0;        ///< fixture: targets beyond target_jump_gate_m
+  std::int64_t nonfinite_wrenches = 0;  ///< fixture: non-finite wrenches caught by the limiter
+  CubesatFaultInjections injected;
+  /// Whether the pipeline saw any fault.
+  bool Any() const {
+    return frames_dropped || frames_duplicate_rejected || stamps_rejected ||
+           nan_detections_rejected || camera_losses || robot_state_stale_ticks ||
+           target_jumps_rejected || nonfinite_wrenches;
+  }
+};
+
+/// The commanded fixture wrench over a run, every control tick (force and torque on the tool, T'
+/// axes, after the limiter).
+struct CubesatWrenchStats {
+  std::int64_t ticks = 0;
+  double max_force_step_n = 0.0;    ///< largest |f_k - f_k-1|
+  double max_torque_step_nm = 0.0;  ///< largest |tau_k - tau_k-1|
+  double peak_force_n = 0.0;
+  double peak_torque_nm = 0.0;
+  std::int64_t nonfinite = 0;  ///< ticks with a non-finite wrench (must stay 0)
+  void Add(const core::Vector6d& w_Tp);
+
+ private:
+  core::Vector6d last_ = core::Vector6d::Zero();
 };
 
 /// Every parameter of one trial (scenarios/cubesat.yaml). Geometry is made consistent by
@@ -124,9 +252,11 @@ struct CubesatScenario {
   double latency_max_s = 0.030;
   bool latency_compensation = true;    ///< X_WT at the image stamp (true) or at arrival (ablation)
   double target_lowpass_tau_s = 0.05;  ///< 30 Hz target -> 1 kHz fixture low-pass
+  double camera_timeout_s = 0.2;       ///< no measurement for this long: the camera is lost
   /// Handed to trajectory, visual_servoing and arbitrator by Finalize(), which overwrites their
   /// gains (set these, not those).
   CubesatFixtureGains fixtures;
+  CubesatFaults faults;  ///< none by default
   /// Derived (Finalize(); replay: from the recording), in the insertion convention that every
   /// frame outside the simulator's rigid-body world uses: the camera on the tool, X_T'C, and the
   /// digital twin's target B' in W.
@@ -189,6 +319,8 @@ struct CubesatScenario {
               "X_WT at the image stamp (true) or at arrival (the ablation)");
       c.Field("target_lowpass_tau_s", target_lowpass_tau_s, core::Positive(),
               "30 Hz target -> 1 kHz fixture low-pass (s)");
+      c.Field("camera_timeout_s", camera_timeout_s, core::AboveUpTo(0.0, 60.0),
+              "no measurement for this long: camera lost, the target invalid (s)");
       c.Field("gate_translation_m", detector.gate_translation_m, core::Positive(),
               "candidate gate around the twin's target (m)");
       c.Field("gate_rotation_rad", detector.gate_rotation_rad, core::Positive(),
@@ -210,6 +342,7 @@ struct CubesatScenario {
       c.Field("participant_spread", participant_spread, core::In(0.0, 1.0),
               "between-person CV of latency, hand impedance, speed, gains (0 = all alike)");
     });
+    a.Section("fault", [&](auto& c) { faults.Serialize(c); });
   }
 
   /// Applies the perturbation, the fixture gains and the consistent geometry. Throws
@@ -261,10 +394,15 @@ struct CubesatRunResult {
   std::vector<double> target_latency_s;  ///< image stamp -> target in the world, per detection
   std::vector<CubesatDetectionSample> detections;  ///< every measurement used (first 4096)
   double max_wrench_step_n = 0.0;  ///< largest per-tick fixture force change during hand-over
+  CubesatWrenchStats wrench;       ///< the commanded wrench over every tick of the trial
+  CubesatFaultReport faults;       ///< faults detected (and injected)
   double wall_time_s = 0.0;
   double speed_x_realtime = 0.0;
   core::Isometry3d X_WB_true_scene = core::Isometry3d::Identity();  ///< true B' in W
 };
+
+/// The seed of the fault injectors' random draws, derived from the trial's seed.
+std::uint64_t FaultSeed(const CubesatScenario& scenario);
 
 /// The simulated participant of `scenario` (its seed): loop.op drawn with participant_spread.
 sim::TeleopOperatorConfig CubesatParticipant(const CubesatScenario& scenario);

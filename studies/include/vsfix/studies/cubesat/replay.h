@@ -50,6 +50,8 @@ struct CubesatReplayResult {
   int detected_eligible_frames = 0;      ///< ... of which detected
   std::vector<double> target_latency_s;  ///< modelled latency of each detection used
   double max_force_n = 0.0;              ///< largest fixture force over the recording
+  CubesatWrenchStats wrench;             ///< the fixture's wrench over every robot sample
+  CubesatFaultReport faults;             ///< faults detected (and injected: --set fault.*)
   /// Every measurement the localiser used, in order, with its target (as in CubesatRunResult).
   std::vector<CubesatDetectionSample> detections;
   /// What the recording lacks and the report cannot measure or had to assume, one line each.
