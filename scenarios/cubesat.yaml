@@ -36,6 +36,7 @@ vision:
   latency_max_s: 0.030
   latency_compensation: true  # X_WT at the image stamp; false = at arrival (the ablation)
   target_lowpass_tau_s: 0.05  # 30 Hz target -> 1 kHz fixture low-pass
+  camera_timeout_s: 0.2       # no measurement for this long: camera lost, target invalid
   gate_translation_m: 0.010   # candidate gate around the twin's target (covers +-5 mm)
   gate_rotation_rad: 0.15     # (covers +-6 deg)
   min_visible_fraction: 0.65  # 000: stop updating below 65 % visible
@@ -49,6 +50,12 @@ fixtures:
   rotational_damping_nm_s_per_rad: 2
   approach_length_m: 0.1      # straight final approach along the insertion axis
   max_beta_rate_per_s: 0      # arbitrator slew limit; 0 = eq. (8) as is
+  max_force_n: 0              # limits of the commanded wrench at every tick (0 = none; docs/faults.md)
+  max_torque_nm: 0
+  max_force_step_n: 0         # slew limit per 1 ms tick (0 = none)
+  max_torque_step_nm: 0
+  robot_state_timeout_s: 0.005  # an older robot state is stale: the wrench fades out
+  target_jump_gate_m: 0.02    # a target this far from the last accepted one is refused
 
 coupling:
   motion_scale: 0.7           # alpha (000 eq. 2)

@@ -7,8 +7,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
+#include "vsfix/datasets/reader.h"
+#include "vsfix/datasets/writer.h"
 #include "vsfix/studies/cubesat/graph.h"
+#include "vsfix/studies/cubesat/replay.h"
 
 namespace vsfix::studies {
 namespace {
@@ -226,6 +230,51 @@ TEST(CubesatFaults, TargetThatJumpsFiveCentimetresIsRejectedByThePlausibilityGat
     ++checked;
   }
   EXPECT_GT(checked, 0);
+}
+
+// Replay injects the camera-side faults on a recording the same way (the injectors sit on the
+// replay graph's edges): the counts follow from the parameters as in the closed loop.
+TEST(CubesatFaults, ReplayOfARecordingInjectsAndReportsTheCameraFaults) {
+  namespace fs = std::filesystem;
+  CubesatScenario rec = Scenario();
+  rec.Finalize();
+  const fs::path dir = fs::path(VSFIX_TEST_TMP) / "cubesat_faults" / "recording";
+  fs::remove_all(dir);
+  fs::create_directories(dir.parent_path());
+  {
+    datasets::DatasetWriter writer(dir, CubesatDatasetInfo(rec), datasets::ImageFormat::kNetpbm);
+    RunCubesatTrial(rec, &writer);
+    writer.Close();
+  }
+  const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(dir);
+  CubesatScenario tuning = Scenario();
+  tuning.faults.camera_dropout_s = 1.0;
+  tuning.faults.stamp_jump_at_s = 1.0;
+  tuning.faults.stamp_jump_back_ms = 100.0;
+  tuning.faults.detector_nan_start_s = 5.0;
+  tuning.faults.detector_nan_s = 0.5;
+  tuning.Finalize();
+  const CubesatReplayResult r = ReplayCubesat(*ds, dir.string(), tuning);
+  const CubesatFaultReport& f = r.faults;
+  std::printf("replay: withheld %d, dropped %d, stamps %d, nan %d, lost %d x %.3f s, step %.4f N\n",
+              f.injected.frames_withheld, f.frames_dropped, f.stamps_rejected,
+              f.nan_detections_rejected, f.camera_losses, f.camera_lost_s,
+              r.wrench.max_force_step_n);
+  const double frame_period_s = 1.0 / tuning.camera_rate_hz;
+  EXPECT_NEAR(f.injected.frames_withheld, 1.0 / frame_period_s, 1.0 + 1e-9);
+  EXPECT_EQ(f.frames_dropped, VisibleMissingFrames(f.injected));
+  EXPECT_EQ(f.stamps_rejected, 1);
+  EXPECT_NEAR(f.injected.nan_detections, 0.5 / frame_period_s, 1.0 + 1e-9);
+  EXPECT_EQ(f.nan_detections_rejected, f.injected.nan_detections);
+  EXPECT_EQ(f.camera_losses, 1);
+  EXPECT_NEAR(f.camera_lost_s, 1.0 - tuning.camera_timeout_s,
+              frame_period_s + (tuning.latency_max_s - tuning.latency_min_s) + 2e-3);
+  EXPECT_GT(r.wrench.ticks, 1000);
+  EXPECT_LE(r.wrench.max_force_step_n, kMaxForceStepN + kTolN);
+  EXPECT_LE(r.wrench.peak_force_n, kMaxForceN + kTolN);
+  EXPECT_LE(r.wrench.peak_torque_nm, kMaxTorqueNm + kTolN);
+  EXPECT_EQ(r.wrench.nonfinite, 0);
+  EXPECT_EQ(f.nonfinite_wrenches, 0);
 }
 
 }  // namespace
