@@ -213,6 +213,7 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
   fig.Set("connector.lateral_rms_m", p.lateral_m.Rms());
   fig.Set("latency.target_p50_s", Median(p.target_latency_s));
   fig.Set("fixture.peak_force_n", p.max_force_n);
+  ReportCubesatWrenchAndFaults(tuning, p.wrench, p.faults, std::cout, fig);
   PrintLiveNodes(r.report, fig);
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;
@@ -279,6 +280,7 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   fig.Set("frames", r.run.frames);
   fig.Set("detections", r.run.detections_ok);
   fig.Set("latency.target_p50_s", Median(r.run.target_latency_s));
+  ReportCubesatWrenchAndFaults(s, r.run.wrench, r.run.faults, std::cout, fig);
   PrintLiveNodes(r.report, fig);
   if (writer) std::cout << "recorded         " << options.record << "\n";
   if (!options.json.empty()) fig.WriteJson(options.json);

@@ -54,7 +54,7 @@ fixtures:
   max_torque_nm: 0
   max_force_step_n: 0         # slew limit per 1 ms tick (0 = none)
   max_torque_step_nm: 0
-  robot_state_timeout_s: 0.005  # an older robot state is stale: the wrench fades out
+  robot_state_timeout_s: 0.01 # an older robot state is stale: the wrench fades out
   target_jump_gate_m: 0.02    # a target this far from the last accepted one is refused
 
 coupling:

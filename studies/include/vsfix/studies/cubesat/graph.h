@@ -84,7 +84,7 @@ struct CubesatFixtureGains {
   double max_torque_step_nm = 0.0;
   /// The fixture's checks of its inputs: a robot state older than this is stale (the wrench fades
   /// out at the slew limit); a target farther than the gate from the last one accepted is refused.
-  double robot_state_timeout_s = 0.005;
+  double robot_state_timeout_s = 0.01;
   double target_jump_gate_m = 0.02;
 
   template <class Archive>
