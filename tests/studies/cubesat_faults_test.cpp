@@ -232,6 +232,25 @@ TEST(CubesatFaults, TargetThatJumpsFiveCentimetresIsRejectedByThePlausibilityGat
   EXPECT_GT(checked, 0);
 }
 
+// A target that is off from the very first sample is judged against the digital twin (the true
+// target lies within millimetres of it): refused until the jump ends, then the real one is taken.
+TEST(CubesatFaults, TargetOffFromTheStartIsRejectedAgainstTheTwin) {
+  CubesatScenario s = Scenario();
+  s.faults.target_jump_at_s = 0.0;
+  s.faults.target_jump_s = 2.5;  // the first targets come while the jump lasts
+  s.faults.target_jump_m = 0.05;
+  const CubesatRunResult r = RunFaulted(s, "target 5 cm off from the start for 2.5 s");
+  ExpectLimitsHeld(r);
+  EXPECT_GT(r.faults.injected.target_jump_samples, 0);
+  EXPECT_EQ(r.faults.target_jumps_rejected, r.faults.injected.target_jump_samples);
+  // The real target was accepted afterwards: the visual-servoing fixture acted.
+  bool acted_after = false;
+  for (const CubesatTraceSample& t : r.trace) {
+    acted_after = acted_after || (t.time_s >= s.faults.target_jump_s && t.beta_pb < 1.0);
+  }
+  EXPECT_TRUE(acted_after);
+}
+
 // Replay injects the camera-side faults on a recording the same way (the injectors sit on the
 // replay graph's edges): the counts follow from the parameters as in the closed loop.
 TEST(CubesatFaults, ReplayOfARecordingInjectsAndReportsTheCameraFaults) {

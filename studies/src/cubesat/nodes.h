@@ -334,7 +334,8 @@ class FixtureNode final : public core::Node {
                                                s.fixtures.max_force_step_n,
                                                s.fixtures.max_torque_step_nm}),
         robot_state_timeout_(core::DurationFromSeconds(s.fixtures.robot_state_timeout_s)),
-        target_gate_m_(s.fixtures.target_jump_gate_m) {
+        target_gate_m_(s.fixtures.target_jump_gate_m),
+        X_WB_accepted_(s.X_WBp_twin) {
     if (period > Duration{0}) {
       RunPeriodically(period);
     } else {
@@ -369,15 +370,15 @@ class FixtureNode final : public core::Node {
     if (in_hand.has_value() && in_hand.value().found) X_TpSp_ = in_hand.value().X_TpSp;
     core::TargetPose t = target.has_value() ? target.value() : core::TargetPose{};
     // The plausibility gate: the target is still in W (000: "assumed to be only slowly moving"),
-    // so one that has moved farther than the gate from the last accepted one is refused (the
-    // fixture falls back as if it were not found). Written to refuse a NaN distance too.
+    // so one that has moved farther than the gate from the last accepted one (the digital twin's
+    // before the first) is refused (the fixture falls back as if it were not found). Written to
+    // refuse a NaN distance too.
     bool rejected = false;
     if (t.valid) {
-      if (accepted_ && !(core::TranslationDistance(t.X_WB, X_WB_accepted_) <= target_gate_m_)) {
+      if (!(core::TranslationDistance(t.X_WB, X_WB_accepted_) <= target_gate_m_)) {
         rejected = true;
         t.valid = false;
       } else {
-        accepted_ = true;
         X_WB_accepted_ = t.X_WB;
       }
     }
@@ -415,8 +416,7 @@ class FixtureNode final : public core::Node {
   fixtures::WrenchLimiter limiter_;
   Duration robot_state_timeout_;
   double target_gate_m_;
-  bool accepted_ = false;
-  Isometry3d X_WB_accepted_ = Isometry3d::Identity();
+  Isometry3d X_WB_accepted_;  ///< the last target accepted (the twin's before the first)
   Isometry3d X_TpSp_ = Isometry3d::Identity();
   Stamp last_stamp_{std::numeric_limits<std::int64_t>::min()};
   std::int64_t ticks_ = 0;

@@ -114,7 +114,8 @@ struct CubesatFixtureGains {
     a.Field("robot_state_timeout_s", robot_state_timeout_s, core::AboveUpTo(0.0, 1.0),
             "a robot state older than this is stale: the wrench fades out (s)");
     a.Field("target_jump_gate_m", target_jump_gate_m, core::Positive(),
-            "a target farther than this from the last accepted one is refused (m)");
+            "a target farther than this from the last accepted one (the twin's before the first) "
+            "is refused (m)");
   }
 };
 
