@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "commands.h"
+#include "cubesat_report.h"
 #include "stop_signal.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
@@ -86,6 +87,7 @@ int RunCubesatRun(const CubesatRunOptions& options) {
             << "x real time (rendering + perception in the loop)\n";
   if (writer) std::cout << "recorded         " << options.record << "\n";
   core::Figures fig;
+  ReportCubesatWrenchAndFaults(s, r.wrench, r.faults, std::cout, fig);
   fig.Set("success", t.success);
   fig.Set("lateral_error_m", t.lateral_error_m);
   fig.Set("angular_error_rad", t.angular_error_rad);
@@ -211,6 +213,7 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
   fig.Set("connector.lateral_rms_m", p.lateral_m.Rms());
   fig.Set("latency.target_p50_s", Median(p.target_latency_s));
   fig.Set("fixture.peak_force_n", p.max_force_n);
+  ReportCubesatWrenchAndFaults(tuning, p.wrench, p.faults, std::cout, fig);
   PrintLiveNodes(r.report, fig);
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;
@@ -277,6 +280,7 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   fig.Set("frames", r.run.frames);
   fig.Set("detections", r.run.detections_ok);
   fig.Set("latency.target_p50_s", Median(r.run.target_latency_s));
+  ReportCubesatWrenchAndFaults(s, r.run.wrench, r.run.faults, std::cout, fig);
   PrintLiveNodes(r.report, fig);
   if (writer) std::cout << "recorded         " << options.record << "\n";
   if (!options.json.empty()) fig.WriteJson(options.json);
