@@ -23,7 +23,7 @@ std::vector<Eigen::Vector3d> Queries(const Eigen::Vector3d& centre) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> uni(-0.02, 0.02);
   std::vector<Eigen::Vector3d> q;
-  for (int i = 0; i < 1024; ++i) q.push_back(centre + core::DrawVector<3>(uni, rng));
+  for (int i = 0; i < 1024; ++i) q.push_back(centre + vsfix::core::DrawVector<3>(uni, rng));
   return q;
 }
 

@@ -54,7 +54,7 @@ std::vector<MultiModalInput> Inputs(const MultiModalFixture& fixture) {
     const double s = trajectory.Length() * k / 1023.0;
     MultiModalInput in;
     in.X_WT = trajectory.PoseAt(s);
-    in.X_WT.translation() += core::DrawVector<3>(jitter, rng);
+    in.X_WT.translation() += vsfix::core::DrawVector<3>(jitter, rng);
     in.V_WT_W.tail<3>() = 0.1 * trajectory.TangentAt(s);
     in.X_TS = X_TS;
     in.X_WB = X_WB;

@@ -24,7 +24,7 @@ std::vector<Eigen::Vector3d> Queries(const Eigen::Vector3d& centre, double half)
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> uni(-half, half);
   std::vector<Eigen::Vector3d> q;
-  for (int i = 0; i < 1024; ++i) q.push_back(centre + core::DrawVector<3>(uni, rng));
+  for (int i = 0; i < 1024; ++i) q.push_back(centre + vsfix::core::DrawVector<3>(uni, rng));
   return q;
 }
 
@@ -117,7 +117,7 @@ void BM_BSplineCurveCubic20Near(benchmark::State& state) {
   std::uniform_real_distribution<double> uni(0.0, 1.0), off(-1e-3, 1e-3);
   std::vector<Eigen::Vector3d> queries;
   for (int i = 0; i < 1024; ++i) {
-    queries.push_back(curve.Evaluate(uni(rng)) + core::DrawVector<3>(off, rng));
+    queries.push_back(curve.Evaluate(uni(rng)) + vsfix::core::DrawVector<3>(off, rng));
   }
   const Fixture fixture = curve;
   std::size_t i = 0;

@@ -35,7 +35,7 @@ Data MakeData(int n) {
   for (int k = 0; k < n; ++k) {
     const double t_s = k / 30.0;
     d.P_W.push_back(tip.At(t_s));
-    d.p_px.push_back(d.camera.Project(d.P_W.back(), t_s) + core::DrawVector<2>(noise, rng));
+    d.p_px.push_back(d.camera.Project(d.P_W.back(), t_s) + vsfix::core::DrawVector<2>(noise, rng));
     d.t.push_back(vsfix::core::Stamp::FromSeconds(t_s));
   }
   return d;

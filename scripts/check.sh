@@ -91,7 +91,10 @@ export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0"
 
 if [ "$mode" != fuzz ]; then
   echo "vsfix check: the test suite under AddressSanitizer + UndefinedBehaviorSanitizer"
-  (cd "$BUILD_DIR" && ctest --output-on-failure -j "$JOBS" --timeout 1800)
+  # All but cli.end_to_end: that script runs ~190 vsfix processes (13 min under ASan on 2 cores,
+  # and its timing checks of `live` do not hold at sanitizer speed); the command line's input
+  # paths are fuzzed above (cli) and every library path it calls has its own test here.
+  (cd "$BUILD_DIR" && ctest --output-on-failure -j "$JOBS" --timeout 1800 -E '^cli\.end_to_end$')
 fi
 
 if [ "$mode" != sanitize ]; then

@@ -117,7 +117,10 @@ TEST(Transform, ExpMatchesMatrixExponentialAcrossSmallAngles) {
   for (double angle = 1e-12; angle < 1.0; angle *= 1.07) {
     Vector6d xi;
     xi << angle * RandomUnitVector(rng), RandomVector(rng, 3.0);
-    ASSERT_TRUE(MatricesNear(Exp(xi).matrix(), HatSE3(xi).exp(), kTol)) << "angle " << angle;
+    // Evaluated first: MatricesNear reads coefficients, and a coefficient of Eigen's unevaluated
+    // exp() points into a temporary that is gone (stack-use-after-return under ASan).
+    const Eigen::Matrix4d expected = HatSE3(xi).exp();
+    ASSERT_TRUE(MatricesNear(Exp(xi).matrix(), expected, kTol)) << "angle " << angle;
     const Eigen::Vector3d w = xi.head<3>();
     ASSERT_TRUE(MatricesNear(LogSO3(ExpSO3(w)), w, kRelTol * angle)) << "angle " << angle;
     ASSERT_TRUE(MatricesNear(Log(Exp(xi)), xi, kTol)) << "angle " << angle;

@@ -179,7 +179,9 @@ TEST(CubesatFaults, NanDetectionsAreRejectedBeforeTheTracker) {
   EXPECT_NEAR(f.injected.nan_detections, s.faults.detector_nan_s * s.camera_rate_hz, 1.0 + 1e-9);
   EXPECT_EQ(f.nan_detections_rejected, f.injected.nan_detections);
   for (const CubesatTraceSample& t : r.trace) {
-    if (t.target_valid) ASSERT_TRUE(t.target_p_W.allFinite()) << t.time_s;
+    if (t.target_valid) {
+      ASSERT_TRUE(t.target_p_W.allFinite()) << t.time_s;
+    }
   }
 }
 

@@ -181,7 +181,9 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
     const std::size_t back = video_delay_ticks + std::min(ago, settle_ticks);
     return video[(video_head + 2 * video.size() - 1 - back) % video.size()];
   };
-  auto glance = [&](const Eigen::Vector3d& p) {
+  // The return type is spelled out: an `auto` lambda would return an Eigen expression that refers
+  // to its own temporaries (found by AddressSanitizer: stack-use-after-return).
+  auto glance = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d {
     return p + Eigen::Vector3d(op.see_noise_m, op.see_noise_m, op.depth_noise_m)
                    .cwiseProduct(core::DrawVector<3>(unit, rng));
   };

@@ -5,16 +5,12 @@
 // storage with realloc, which an operator new counter (allocation_counter.h) misses. glibc lets a
 // program interpose malloc / calloc / realloc; these forward to glibc's own implementations, so
 // free stays consistent; operator new goes through malloc and is counted too.
+// Under AddressSanitizer malloc belongs to its allocator (interposing it here would hand ASan
+// glibc's blocks): its allocation hook counts the same events instead.
 // Include this header in exactly ONE source file of an executable (a test or a benchmark).
 
 #include <atomic>
 #include <cstddef>
-
-namespace vsfix::test {
-inline std::atomic<long> g_heap_allocations{0};
-/// malloc / calloc / realloc calls so far in this process.
-inline long HeapAllocations() { return g_heap_allocations.load(std::memory_order_relaxed); }
-}  // namespace vsfix::test
 
 #if defined(__SANITIZE_ADDRESS__)
 #define VSFIX_TEST_ASAN 1
@@ -25,17 +21,31 @@ inline long HeapAllocations() { return g_heap_allocations.load(std::memory_order
 #endif
 
 #ifdef VSFIX_TEST_ASAN
-// Under AddressSanitizer malloc belongs to its allocator (interposing it here would hand ASan
-// glibc's blocks); it calls a hook on every allocation instead, which counts the same events.
 #include <sanitizer/allocator_interface.h>
+#endif
+
 namespace vsfix::test {
+inline std::atomic<long> g_heap_allocations{0};
+
+#ifdef VSFIX_TEST_ASAN
 inline void CountSanitizerMalloc(const volatile void*, std::size_t) {
   g_heap_allocations.fetch_add(1, std::memory_order_relaxed);
 }
-inline const int g_sanitizer_hook_installed =
-    __sanitizer_install_malloc_and_free_hooks(&CountSanitizerMalloc, nullptr);
+#endif
+
+/// malloc / calloc / realloc calls so far in this process (under ASan: since the first call).
+inline long HeapAllocations() {
+#ifdef VSFIX_TEST_ASAN
+  // Installed on first use: an unused inline variable would never be initialised.
+  static const int installed =
+      __sanitizer_install_malloc_and_free_hooks(&CountSanitizerMalloc, nullptr);
+  (void)installed;
+#endif
+  return g_heap_allocations.load(std::memory_order_relaxed);
+}
 }  // namespace vsfix::test
-#else
+
+#ifndef VSFIX_TEST_ASAN
 extern "C" {
 void* __libc_malloc(std::size_t n);
 void* __libc_calloc(std::size_t count, std::size_t n);

@@ -18,7 +18,8 @@ namespace vsfix::core {
 /// N draws of `dist` as a vector; component N-1 is drawn first, component 0 last.
 template <int N, typename Dist, typename Rng>
 Eigen::Matrix<double, N, 1> DrawVector(Dist& dist, Rng& rng) {
-  Eigen::Matrix<double, N, 1> v;
+  Eigen::Matrix<double, N, 1> v =
+      Eigen::Matrix<double, N, 1>::Zero();  // (GCC cannot see the loop fill it)
   for (int i = N - 1; i >= 0; --i) v[i] = dist(rng);
   return v;
 }
