@@ -84,6 +84,9 @@ struct Move {
   double tolerance_m = 0.003;
   bool use_video = true;  ///< kReach: correct the aim from the video until within tolerance
   bool lift = false;      ///< kReach: the goal is 3 cm above wherever the move starts
+  /// kReach: only the offset across the board's normal is judged (lining a peg up over a bore:
+  /// the height above it is the next move's business, and a glance's depth error is the largest).
+  bool across_only = false;
 };
 
 /// The operator's hand: moves towards an aim, corrected from the delayed video.
@@ -237,7 +240,7 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
       const Eigen::Vector3d over(xy.x(), xy.y(), physics.port_height_m + 0.005 + tool_above_tip);
       const Eigen::Vector3d aim_B = over + offset_seen;
       plan.push_back({MoveKind::kReach, to_R(aim_B + Eigen::Vector3d(0, 0, 0.02)), 0.01, false});
-      plan.push_back({MoveKind::kReach, to_R(aim_B), op.insert_tolerance_m, true});
+      plan.push_back({MoveKind::kReach, to_R(aim_B), op.insert_tolerance_m, true, false, true});
       const double seat = physics.port_height_m - physics.hole_depth_m;
       plan.push_back({MoveKind::kPress,
                       to_R(Eigen::Vector3d(aim_B.x(), aim_B.y(), seat + tool_above_tip - 0.003)),
@@ -331,9 +334,12 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
           }
           if (waiting && t >= wait_until_s) {
             waiting = false;
-            // Look: the goal against the follower in the same (delayed) image.
-            const Eigen::Vector3d e = glance(m.goal_m) - glance(seen(0));
-            if (e.norm() < m.tolerance_m) {
+            // Look: the goal against the follower in the same (delayed) image, one judgement of
+            // their offset with one glance's error (not two independent errors).
+            const Eigen::Vector3d e = glance(m.goal_m - seen(0));
+            const Eigen::Vector3d normal_R = X_RB.linear().col(2);
+            const Eigen::Vector3d judged = m.across_only ? e - e.dot(normal_R) * normal_R : e;
+            if (judged.norm() < m.tolerance_m) {
               advance_move = true;
             } else {
               // Not there although the guidance said so: the operator overrules it for the rest
