@@ -13,7 +13,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(VSFIX_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VSFIX_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
-# Checking builds (scripts/sanitize.sh, scripts/fuzz.sh; their own build directories): every vsfix
+# Checking builds (scripts/check.sh; their own build directories): every vsfix
 # target compiled with the sanitizers, and the libFuzzer harnesses of fuzz/ (clang only).
 set(VSFIX_SANITIZE "" CACHE STRING "Sanitizers for every vsfix target, e.g. address,undefined")
 option(VSFIX_BUILD_FUZZERS "Build the libFuzzer harnesses of fuzz/ (clang)" OFF)

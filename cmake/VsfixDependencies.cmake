@@ -47,6 +47,9 @@ if(NOT TARGET vsfix_thirdparty_occt)
   target_link_libraries(vsfix_thirdparty_occt INTERFACE TKernel TKMath TKG3d TKBRep TKGeomBase
                         TKGeomAlgo TKTopAlgo TKPrim TKBO TKLCAF TKCAF TKXCAF TKXSBase TKSTEP
                         TKXDESTEP)
+  # OCC_CATCH_SIGNALS turns a fault inside OpenCascade into a Standard_Failure only when this is
+  # defined; Debian's CMake config defines it for RelWithDebInfo alone, so it is set here for all.
+  target_compile_definitions(vsfix_thirdparty_occt INTERFACE OCC_CONVERT_SIGNALS)
   add_library(vsfix::thirdparty::occt ALIAS vsfix_thirdparty_occt)
 endif()
 

@@ -1,4 +1,4 @@
-# libFuzzer harnesses (issue 10): configured by scripts/fuzz.sh (clang, -DVSFIX_BUILD_FUZZERS=ON
+# libFuzzer harnesses (issue 10): configured by scripts/check.sh (clang, -DVSFIX_BUILD_FUZZERS=ON
 # with the sanitizers); each harness gets a seed corpus in corpus/<name>/ and runs for a bounded
 # time there. fuzz/README.md says how to run one and how to keep a reproducer.
 function(vsfix_add_fuzzer name)

@@ -45,8 +45,10 @@ if [ "$mode" = cli ] || [ "$mode" = all ]; then
   REC=build-check-cli/recording
   if [ ! -f "$REC/recording.complete" ] || [ "$VSFIX" -nt "$REC/recording.complete" ]; then
     rm -rf build-check-cli
-    # 0.3 s of the CubeSat trial: 10 frames, every table, a few MB (cheap to copy per case).
-    "$VSFIX" run --record "$REC" --record-images pgm --set timeout_s=0.3 >/dev/null
+    # 0.3 s of the CubeSat trial: 10 frames, every table, a few MB (cheap to copy per case). The
+    # trial ends unmated (exit 1); the recording is complete all the same.
+    "$VSFIX" run --record "$REC" --record-images pgm --set timeout_s=0.3 >/dev/null ||
+      [ -f "$REC/recording.complete" ]
   fi
   echo "vsfix check: $cases mutated recordings through vsfix validate, info and replay"
   python3 scripts/cli_fuzz.py --vsfix "$VSFIX" --dataset "$REC" --cases "$cases" --jobs "$JOBS" \

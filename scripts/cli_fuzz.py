@@ -195,9 +195,25 @@ def run_case(args, case):
     rng = random.Random(args.seed * 1_000_003 + case)
     cls = list(CLASSES)[case % len(CLASSES)]
     command = COMMANDS[(case // len(CLASSES)) % len(COMMANDS)]
-    work = tempfile.mkdtemp(prefix="vsfix-cli-fuzz-")
+    # Beside the dataset: hard links need one file system (/tmp may be a tmpfs).
+    work = tempfile.mkdtemp(prefix="vsfix-cli-fuzz-", dir=args.scratch)
+    try:
+        return run_in(args, case, rng, cls, command, work)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def copy_dataset(src, dst):
+    try:
+        shutil.copytree(src, dst, copy_function=os.link)
+    except OSError:  # another file system, or no hard links: copy
+        shutil.rmtree(dst, ignore_errors=True)
+        shutil.copytree(src, dst)
+
+
+def run_in(args, case, rng, cls, command, work):
     folder = os.path.join(work, "rec")
-    shutil.copytree(args.dataset, folder, copy_function=os.link)
+    copy_dataset(args.dataset, folder)
     what = CLASSES[cls](rng, folder, files_of(folder))
     argv = [args.vsfix, command, folder]
     if command == "replay":
@@ -209,10 +225,16 @@ def run_case(args, case):
     except subprocess.TimeoutExpired:
         rc, err, out = None, "", ""
     errors = [line for line in err.splitlines() if line.startswith("vsfix: ")]
+    # Anything a crash handler, a sanitizer or std::terminate prints is a finding even when the
+    # exit code looks right.
+    alarming = any(word in err for word in ("internal error", "Sanitizer", "terminate called",
+                                            "*** Abort", "Assertion", "core dumped"))
     if rc is None:
         verdict = "hung"
     elif rc < 0:
         verdict = "crashed"
+    elif alarming:
+        verdict = "internal" if "internal error" in err else "other"
     elif rc == 0:
         verdict = "accepted"
     elif rc == 2 and len(errors) == 1:
@@ -226,7 +248,6 @@ def run_case(args, case):
         kept = os.path.join(args.keep, f"case-{case:05d}")
         shutil.rmtree(kept, ignore_errors=True)
         shutil.copytree(work, kept, symlinks=True)
-    shutil.rmtree(work, ignore_errors=True)
     return {"case": case, "class": cls, "command": command, "file": what, "verdict": verdict,
             "exit": rc, "stderr": err[-300:], "kept": kept}
 
@@ -241,7 +262,10 @@ def main():
     ap.add_argument("--timeout", type=float, default=60.0, help="seconds per case before 'hung'")
     ap.add_argument("--json", help="write the table and the findings here")
     ap.add_argument("--keep", help="copy each finding's folder here")
+    ap.add_argument("--scratch", help="folder for the cases' copies (default: beside the dataset)")
     args = ap.parse_args()
+    if not args.scratch:
+        args.scratch = os.path.dirname(os.path.abspath(args.dataset))
     if not os.path.isfile(os.path.join(args.dataset, "dataset.yaml")):
         sys.exit(f"cli_fuzz: {args.dataset}: not a dataset folder (no dataset.yaml)")
 

@@ -26,8 +26,8 @@ inline void SilenceOcct() {
 
 /// OpenCascade's signal handlers (OSD::SetSignal: SIGSEGV, SIGBUS, SIGFPE, SIGILL become a
 /// Standard_Failure at the innermost OCC_CATCH_SIGNALS) for the lifetime of this object; the
-/// process's previous handlers (the default, a sanitizer's, libFuzzer's) are restored after, so a
-/// fault anywhere else still ends the process as it would have.
+/// process's previous handlers (the default, the command line's SIGINT / SIGTERM, a sanitizer's,
+/// libFuzzer's) are restored after, so a fault anywhere else ends the process as it would have.
 class ScopedOcctSignals {
  public:
   ScopedOcctSignals() {
@@ -41,8 +41,11 @@ class ScopedOcctSignals {
   ScopedOcctSignals& operator=(const ScopedOcctSignals&) = delete;
 
  private:
-  static constexpr std::array<int, 4> kSignals = {SIGSEGV, SIGBUS, SIGFPE, SIGILL};
-  std::array<struct sigaction, 4> saved_{};
+  // Every signal OSD::SetSignal may take over (it sets SIGINT, SIGHUP and SIGQUIT too: Ctrl-C must
+  // stay the command line's).
+  static constexpr std::array<int, 11> kSignals = {
+      SIGHUP, SIGINT, SIGQUIT, SIGILL, SIGTRAP, SIGABRT, SIGBUS, SIGFPE, SIGSEGV, SIGSYS, SIGTERM};
+  std::array<struct sigaction, 11> saved_{};
 };
 
 }  // namespace vsfix::cad::internal

@@ -59,6 +59,13 @@ class FolderDataset final : public Dataset {
       throw core::InputError(core::Located(
           path, std::string("not a valid ") + (netpbm ? "netpbm" : "PNG") + " image: " + h.error));
     }
+    // The validator's rule, so that LoadFrame decodes only what `validate` accepts (OpenCV would
+    // turn a palette or a 1-, 2- or 4-bit PNG into 8 bits).
+    if (h.bit_depth != 8 || (h.color_type != 0 && h.color_type != 2)) {
+      throw core::InputError(core::Located(
+          path, "is " + internal::DescribePngFormat(h.bit_depth, h.color_type) +
+                    ", expected an 8-bit gray or RGB " + (netpbm ? "netpbm" : "PNG")));
+    }
     if (h.width_px != camera.width_px || h.height_px != camera.height_px) {
       throw core::InputError(core::Located(
           path, "image declares " + std::to_string(h.width_px) + "x" + std::to_string(h.height_px) +

@@ -269,9 +269,10 @@ Eigen::Vector3d Operator::Step(const Eigen::Vector3d& intended,
   // Vision: a noisy sample each camera frame, acted upon after the visuomotor delay.
   if (tick_ % ticks_per_frame_ == 0) {
     const Eigen::Vector3d seen =
-        visible_error + Eigen::Vector3d(config_.lateral_perception_noise_m * unit_(rng_),
-                                        config_.lateral_perception_noise_m * unit_(rng_),
-                                        config_.depth_perception_noise_m * unit_(rng_));
+        visible_error + Eigen::Vector3d(config_.lateral_perception_noise_m,
+                                        config_.lateral_perception_noise_m,
+                                        config_.depth_perception_noise_m)
+                            .cwiseProduct(core::DrawVector<3>(unit_, rng_));
     seen_[seen_head_] = seen;
     seen_head_ = (seen_head_ + 1) % seen_.size();
     acted_on_ = seen_[seen_head_];  // the oldest sample: delay_frames frames ago

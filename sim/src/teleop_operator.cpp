@@ -186,9 +186,9 @@ const core::Vector6d& TeleopOperator::Step(const OperatorView& view, const core:
     s.lateral_B =
         X_BS.translation().head<2>() + config_.lateral_noise_m * core::DrawVector<2>(unit_, rng_);
     s.height = X_BS.translation().z() + config_.lateral_noise_m * unit_(rng_);
-    s.rot_B = core::LogSO3(X_BS.linear()) + Eigen::Vector3d(config_.tilt_noise_rad * unit_(rng_),
-                                                            config_.tilt_noise_rad * unit_(rng_),
-                                                            config_.yaw_noise_rad * unit_(rng_));
+    s.rot_B = core::LogSO3(X_BS.linear()) +
+              Eigen::Vector3d(config_.tilt_noise_rad, config_.tilt_noise_rad, config_.yaw_noise_rad)
+                  .cwiseProduct(core::DrawVector<3>(unit_, rng_));
     s.valid = true;
     seen_[seen_head_] = s;
     seen_head_ = (seen_head_ + 1) % seen_.size();

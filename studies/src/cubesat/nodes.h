@@ -373,13 +373,27 @@ class FixtureNode final : public core::Node {
     // so one that has moved farther than the gate from the last accepted one (the digital twin's
     // before the first) is refused (the fixture falls back as if it were not found). Written to
     // refuse a NaN distance too.
+    // A target that stays at its new place (each refused one within the gate of the first refused)
+    // for kReacquireS is taken as moved for good (the part was bumped): accepted from there on,
+    // so the gate cannot switch visual servoing off for the rest of a run.
     bool rejected = false;
     if (t.valid) {
       if (!(core::TranslationDistance(t.X_WB, X_WB_accepted_) <= target_gate_m_)) {
-        rejected = true;
-        t.valid = false;
+        if (!refused_since_.has_value() ||
+            !(core::TranslationDistance(t.X_WB, X_WB_refused_) <= target_gate_m_)) {
+          refused_since_ = rs.stamp;
+          X_WB_refused_ = t.X_WB;
+        }
+        if ((rs.stamp - *refused_since_).count() * 1e-9 >= kReacquireS) {
+          X_WB_accepted_ = t.X_WB;
+          refused_since_.reset();
+        } else {
+          rejected = true;
+          t.valid = false;
+        }
       } else {
         X_WB_accepted_ = t.X_WB;
+        refused_since_.reset();
       }
     }
     FixtureCommand c = fixture_->Update(rs.stamp, rs.X_WT, rs.V_WT_W, X_TpSp_, t);
@@ -417,6 +431,9 @@ class FixtureNode final : public core::Node {
   Duration robot_state_timeout_;
   double target_gate_m_;
   Isometry3d X_WB_accepted_;  ///< the last target accepted (the twin's before the first)
+  static constexpr double kReacquireS = 2.0;  ///< a jump that stays this long is a real move
+  std::optional<core::Stamp> refused_since_;  ///< the first of the refused targets in a row
+  Isometry3d X_WB_refused_;                   ///< where that first refused target was
   Isometry3d X_TpSp_ = Isometry3d::Identity();
   Stamp last_stamp_{std::numeric_limits<std::int64_t>::min()};
   std::int64_t ticks_ = 0;

@@ -6,12 +6,12 @@
 
 // Random vectors drawn in an order fixed on every compiler.
 //
-// core::DrawVector<3>(d, rng) leaves the order of the three draws to the compiler: a
+// `Eigen::Vector3d(d(rng), d(rng), d(rng))` leaves the order of the three draws to the compiler: a
 // function's arguments are indeterminately sequenced (GCC evaluates them right to left, clang left
-// to right), so one seed gave one simulation under GCC and another under clang, and a test tuned on
-// one realisation could fail on the other (found by the clang sanitizer build). These helpers draw
-// the LAST component first, the order GCC used for every figure recorded before they existed, so
-// those figures stand.
+// to right), so one seed gave one simulation under GCC and another under clang, and a test tuned
+// on one realisation could fail on the other (found by the clang sanitizer build). These helpers
+// draw the LAST component first, the order GCC used for every figure recorded before they existed,
+// so those figures stand. Scale a draw per component with cwiseProduct, never inside the call.
 
 namespace vsfix::core {
 
