@@ -4,6 +4,7 @@
 // from; broken STEP files are refused with one line.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <BRepPrimAPI_MakeSphere.hxx>
 #include <IFSelect_ReturnStatus.hxx>
@@ -27,7 +28,10 @@ constexpr double kTolM = 1e-6;
 class TaskBoardStep : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = std::filesystem::temp_directory_path() / "vsfix_cad_test";
+    // One folder per process: ctest runs the tests of this suite in parallel processes, and one
+    // process removing the folder at its tear-down broke another one's set-up (a skipped test).
+    dir_ =
+        std::filesystem::temp_directory_path() / ("vsfix_cad_test-" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     WriteTaskBoardStep(design_, dir_ / "board.step");
@@ -198,7 +202,8 @@ TEST_F(TaskBoardStep, SurvivesAFileThatCrashedOpenCascadesTranslator) {
 }
 
 TEST(ReadStep, RefusesASolidWithNoUsableFace) {
-  const auto dir = std::filesystem::temp_directory_path() / "vsfix_cad_ball";
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("vsfix_cad_ball-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto path = dir / "ball.step";
   {
@@ -218,7 +223,8 @@ TEST(ReadStep, RefusesASolidWithNoUsableFace) {
 }
 
 TEST(ReadStep, RefusesFilesThatAreNotUsableStep) {
-  const auto dir = std::filesystem::temp_directory_path() / "vsfix_cad_bad";
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("vsfix_cad_bad-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   auto message = [](const std::filesystem::path& p) -> std::string {
