@@ -276,6 +276,10 @@ TEST(VispServoFixture, InvalidTargetGivesZeroWrench) {
 // Not allocation-free: vpServo::computeControlLaw builds vpMatrix / vpColVector temporaries
 // (malloc / realloc). The count per call is steady (no growth); ours allocates nothing.
 TEST(VispServoFixture, AllocationsPerUpdateAreSteadyAndReported) {
+  if (!test::kCountsHeapAllocations) {
+    GTEST_SKIP() << "malloc is AddressSanitizer's in this build: heap allocations are counted in "
+                    "the normal build only";
+  }
   const VispServoFixtureConfig c = Config();
   VispServoFixture fixture(c);
   const VispServoInput in = Input(c, X_WT0(), TargetX_WB(kLateralM, 0.0, kYawRad));

@@ -6,7 +6,9 @@
 // program interpose malloc / calloc / realloc; these forward to glibc's own implementations, so
 // free stays consistent; operator new goes through malloc and is counted too.
 // Under AddressSanitizer malloc belongs to its allocator (interposing it here would hand ASan
-// glibc's blocks): its allocation hook counts the same events instead.
+// glibc's blocks), and its allocation hooks were seen not to fire for these calls (clang 14): the
+// counter is off there and says so (kCountsHeapAllocations), and its tests skip with a message;
+// the normal build runs them.
 // Include this header in exactly ONE source file of an executable (a test or a benchmark).
 
 #include <atomic>
@@ -20,29 +22,18 @@
 #endif
 #endif
 
-#ifdef VSFIX_TEST_ASAN
-#include <sanitizer/allocator_interface.h>
-#endif
-
 namespace vsfix::test {
 inline std::atomic<long> g_heap_allocations{0};
 
 #ifdef VSFIX_TEST_ASAN
-inline void CountSanitizerMalloc(const volatile void*, std::size_t) {
-  g_heap_allocations.fetch_add(1, std::memory_order_relaxed);
-}
+inline constexpr bool kCountsHeapAllocations = false;
+#else
+/// Whether HeapAllocations() counts (false under AddressSanitizer).
+inline constexpr bool kCountsHeapAllocations = true;
 #endif
 
-/// malloc / calloc / realloc calls so far in this process (under ASan: since the first call).
-inline long HeapAllocations() {
-#ifdef VSFIX_TEST_ASAN
-  // Installed on first use: an unused inline variable would never be initialised.
-  static const int installed =
-      __sanitizer_install_malloc_and_free_hooks(&CountSanitizerMalloc, nullptr);
-  (void)installed;
-#endif
-  return g_heap_allocations.load(std::memory_order_relaxed);
-}
+/// malloc / calloc / realloc calls so far in this process (0 when !kCountsHeapAllocations).
+inline long HeapAllocations() { return g_heap_allocations.load(std::memory_order_relaxed); }
 }  // namespace vsfix::test
 
 #ifndef VSFIX_TEST_ASAN
