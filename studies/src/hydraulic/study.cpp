@@ -122,7 +122,8 @@ class OperatorNode final : public core::Node {
     RunPeriodically(core::PeriodOfRate(config.rate_hz));
   }
   void Process(const TickContext&) override {
-    const Implement m = implement.has_value() ? implement.value() : Implement{start_, Eigen::Vector3d::Zero()};
+    const Implement m =
+        implement.has_value() ? implement.value() : Implement{start_, Eigen::Vector3d::Zero()};
     const Eigen::Vector3d f = felt.has_value() ? felt.value().force : Eigen::Vector3d::Zero();
     hand.Send(op_.Step(m.p, m.v, f));
     done.Send(op_.done());
