@@ -13,14 +13,18 @@
 #                                  CASES (default 300) mutated copies of a short recording through
 #                                  validate, info and replay of the normal build (build/)
 #   scripts/check.sh [all] [SEC]   all four (cli with 300 cases)
+#   scripts/check.sh ci [SEC]      what .ci/run runs, in well under 30 min on 2 cores: all four, the
+#                                  sanitized suite without its integration and accuracy labels
+#                                  (whole studies and rendered trials, 15-80 s each under ASan;
+#                                  `sanitize` runs them)
 # Set-up (Debian packages) is scripts/setup.sh's; this adds clang and its runtime when missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=${1:-all}
 seconds=${2:-30}
 case "$mode" in
-  sanitize|sanitize-all|fuzz|tsan|cli|all) ;;
-  *) echo "usage: scripts/check.sh [sanitize|sanitize-all|fuzz|tsan|cli|all] [SECONDS|CASES]" >&2
+  sanitize|sanitize-all|fuzz|tsan|cli|all|ci) ;;
+  *) echo "usage: scripts/check.sh [sanitize|sanitize-all|fuzz|tsan|cli|all|ci] [SECONDS|CASES]" >&2
      exit 2 ;;
 esac
 
@@ -28,7 +32,7 @@ scripts/install_packages.sh clang libclang-rt-dev
 
 JOBS=${VSFIX_JOBS:-$(nproc)}
 
-if [ "$mode" = cli ] || [ "$mode" = all ]; then
+if [ "$mode" = cli ] || [ "$mode" = all ] || [ "$mode" = ci ]; then
   cases=300
   [ "$mode" = cli ] && cases=${2:-300}
   VSFIX=${VSFIX_BUILD_DIR:-build}/apps/vsfix
@@ -52,7 +56,7 @@ SUPP="$PWD/tests/sanitizers"
 CHECK_FLAGS=(-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DVSFIX_BUILD_BENCH=OFF)
 
-if [ "$mode" = tsan ] || [ "$mode" = all ]; then
+if [ "$mode" = tsan ] || [ "$mode" = all ] || [ "$mode" = ci ]; then
   TSAN_DIR=${VSFIX_TSAN_BUILD_DIR:-build-tsan}
   TSAN_TESTS=(core/core_live_test core/core_graph_test core/core_clock_test core/core_report_test
     datasets/datasets_prefetch_test)
@@ -97,7 +101,10 @@ if [ "$mode" != fuzz ]; then
   #   the vision-in-the-loop trials under ASan with `scripts/check.sh sanitize-all`.
   local_exclude='^(cli\.end_to_end|BSplineSurface\.ProjectionPropertiesRandomSurfacesOfDegree1To4'
   [ "$mode" = sanitize-all ] || local_exclude+='|MicronVision\..*'
-  (cd "$BUILD_DIR" && ctest --output-on-failure -j "$JOBS" --timeout 1800 -E "$local_exclude)\$")
+  labels=()
+  [ "$mode" = ci ] && labels=(-LE '^(integration|accuracy)$')
+  (cd "$BUILD_DIR" && ctest --output-on-failure -j "$JOBS" --timeout 1800 "${labels[@]}" \
+    -E "$local_exclude)\$")
 fi
 
 if [ "$mode" != sanitize ] && [ "$mode" != sanitize-all ]; then
@@ -115,9 +122,12 @@ if [ "$mode" != sanitize ] && [ "$mode" != sanitize-all ]; then
     [ -d "fuzz/regressions/$name" ] && regress=("fuzz/regressions/$name")
     # OpenCascade recovers from a fault in its STEP translator by a longjmp, which abandons the
     # entities it was building: leaks by design there, so the STEP fuzzer does not check leaks.
+    # -detect_leaks=0 only stops libFuzzer's check per input; LeakSanitizer's check at exit is
+    # ASAN_OPTIONS' (it failed CI on the leaks the fuzzer's inputs had piled up).
     leaks=1
     [ "$name" = step ] && leaks=0
-    if ! "$BUILD_DIR/fuzz/fuzz_$name" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=3072 \
+    if ! ASAN_OPTIONS="${ASAN_OPTIONS/detect_leaks=1/detect_leaks=$leaks}" \
+      "$BUILD_DIR/fuzz/fuzz_$name" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=3072 \
       -detect_leaks="$leaks" \
       -print_final_stats=1 -artifact_prefix="$ARTIFACTS/$name-" "$work" "$corpus" "${regress[@]}" \
       2>"$BUILD_DIR/fuzz-$name.log"; then

@@ -11,6 +11,7 @@
 #include <OSD.hxx>
 #include <array>
 #include <cstddef>
+#include <memory>
 
 namespace vsfix::cad::internal {
 
@@ -28,14 +29,35 @@ inline void SilenceOcct() {
 /// Standard_Failure at the innermost OCC_CATCH_SIGNALS) for the lifetime of this object; the
 /// process's previous handlers (the default, the command line's SIGINT / SIGTERM, a sanitizer's,
 /// libFuzzer's) are restored after, so a fault anywhere else ends the process as it would have.
+///
+/// OpenCascade's handlers run on the thread's own stack, so the one fault they cannot turn into
+/// an exception is the stack overflow: a STEP file whose ORIENTED_EDGE is its own edge element
+/// recurses in StepShape_OrientedEdge::EdgeStart / EdgeEnd until the stack ends (found by
+/// fuzz/step_fuzz.cpp; the process died silently by SIGSEGV). Here the handlers run on an
+/// alternate signal stack (SA_ONSTACK added to what OSD::SetSignal installed), from which
+/// OpenCascade's longjmp leaves for the OCC_CATCH_SIGNALS point like from any other fault.
 class ScopedOcctSignals {
  public:
-  ScopedOcctSignals() {
+  ScopedOcctSignals() : alt_stack_(new char[kAltStackBytes]) {
     for (std::size_t i = 0; i < kSignals.size(); ++i) ::sigaction(kSignals[i], nullptr, &saved_[i]);
     OSD::SetSignal(OSD_SignalMode_Set, /*theFloatingSignal=*/false);
+    stack_t alt{};
+    alt.ss_sp = alt_stack_.get();
+    alt.ss_size = kAltStackBytes;
+    alt_installed_ = ::sigaltstack(&alt, &saved_alt_) == 0;
+    if (alt_installed_) {
+      for (const int sig : {SIGSEGV, SIGBUS}) {
+        struct sigaction action {};
+        if (::sigaction(sig, nullptr, &action) == 0) {
+          action.sa_flags |= SA_ONSTACK;
+          ::sigaction(sig, &action, nullptr);
+        }
+      }
+    }
   }
   ~ScopedOcctSignals() {
     for (std::size_t i = 0; i < kSignals.size(); ++i) ::sigaction(kSignals[i], &saved_[i], nullptr);
+    if (alt_installed_) ::sigaltstack(&saved_alt_, nullptr);
   }
   ScopedOcctSignals(const ScopedOcctSignals&) = delete;
   ScopedOcctSignals& operator=(const ScopedOcctSignals&) = delete;
@@ -46,6 +68,12 @@ class ScopedOcctSignals {
   static constexpr std::array<int, 11> kSignals = {
       SIGHUP, SIGINT, SIGQUIT, SIGILL, SIGTRAP, SIGABRT, SIGBUS, SIGFPE, SIGSEGV, SIGSYS, SIGTERM};
   std::array<struct sigaction, 11> saved_{};
+  // OpenCascade's handler builds an exception object and its message on it: 256 KiB is ample
+  // (glibc's MINSIGSTKSZ is 2 KiB; sanitizers want 64 KiB).
+  static constexpr std::size_t kAltStackBytes = 256 * 1024;
+  std::unique_ptr<char[]> alt_stack_;
+  stack_t saved_alt_{};
+  bool alt_installed_ = false;
 };
 
 }  // namespace vsfix::cad::internal

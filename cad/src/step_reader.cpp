@@ -225,8 +225,9 @@ CadModel ReadStep(const std::filesystem::path& path) {
     throw core::InputError(file + ": OpenCascade crashed reading it (" + e.DynamicType()->Name() +
                            "); the file is malformed");
   } catch (const Standard_Failure& e) {
-    throw core::InputError(file + ": OpenCascade failed reading it: " +
-                           (e.GetMessageString() ? e.GetMessageString() : "unknown error"));
+    throw core::InputError(file + ": OpenCascade failed reading it (" + e.DynamicType()->Name() +
+                           ": " + (e.GetMessageString() ? e.GetMessageString() : "no message") +
+                           "); the file is malformed");
   } catch (const core::InputError&) {
     throw;
   } catch (const std::exception& e) {  // e.g. std::bad_alloc on a huge model

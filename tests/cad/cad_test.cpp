@@ -9,10 +9,12 @@
 #include <BRepPrimAPI_MakeSphere.hxx>
 #include <IFSelect_ReturnStatus.hxx>
 #include <STEPControl_Writer.hxx>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <string>
 
 #include "vsfix/cad/cad_model.h"
 #include "vsfix/cad/proposals.h"
@@ -28,10 +30,13 @@ constexpr double kTolM = 1e-6;
 class TaskBoardStep : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    // One folder per process: ctest runs the tests of this suite in parallel processes, and one
-    // process removing the folder at its tear-down broke another one's set-up (a skipped test).
-    dir_ =
-        std::filesystem::temp_directory_path() / ("vsfix_cad_test-" + std::to_string(::getpid()));
+    // One folder per process and suite: ctest runs the tests of this suite in parallel processes,
+    // and one process removing the folder at its tear-down broke another one's set-up (a skipped
+    // test); within a process, the file a suite read is a protected input of the next one.
+    std::string suite = ::testing::UnitTest::GetInstance()->current_test_suite()->name();
+    std::replace(suite.begin(), suite.end(), '/', '_');
+    dir_ = std::filesystem::temp_directory_path() /
+           ("vsfix_cad_test-" + std::to_string(::getpid()) + "-" + suite);
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
     WriteTaskBoardStep(design_, dir_ / "board.step");
@@ -178,18 +183,18 @@ TEST_F(TaskBoardStep, ProposalsFollowTheRulesWhenTheyChange) {
   EXPECT_THROW(ProposeFixtures(*model_, wide), core::InputError);
 }
 
-// One bit of the board's STEP file flipped (fuzz/regressions/step, found by fuzz/step_fuzz.cpp)
-// makes OpenCascade's translator dereference a null point (SIGSEGV in
-// StepGeom_CartesianPoint::NbCoordinates). With its signal handlers on for the read, the
-// translator drops the broken entity and goes on: the file is read or refused, the process
-// lives, and the next good file reads exactly as before.
-TEST_F(TaskBoardStep, SurvivesAFileThatCrashedOpenCascadesTranslator) {
-  const auto bad =
-      std::filesystem::path(VSFIX_SOURCE_DIR) / "fuzz/regressions/step/null-cartesian-point.step";
+// Malformed copies of the board's STEP file that crashed OpenCascade's translator (found by
+// fuzz/step_fuzz.cpp, kept in fuzz/regressions/step). Each is read or refused with an InputError
+// naming it, the process lives, and the next good file reads exactly as before.
+class TaskBoardStepRegression : public TaskBoardStep,
+                                public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(TaskBoardStepRegression, SurvivesAFileThatCrashedOpenCascadesTranslator) {
+  const auto bad = std::filesystem::path(VSFIX_SOURCE_DIR) / "fuzz/regressions/step" / GetParam();
   ASSERT_TRUE(std::filesystem::is_regular_file(bad)) << bad;
   try {
     const CadModel broken = ReadStep(bad);
-    EXPECT_LT(broken.parts.size(), model_->parts.size()) << "the broken assembly link is dropped";
+    EXPECT_LT(broken.parts.size(), model_->parts.size()) << "the broken entity is dropped";
   } catch (const core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
   }
@@ -200,6 +205,22 @@ TEST_F(TaskBoardStep, SurvivesAFileThatCrashedOpenCascadesTranslator) {
     EXPECT_EQ(again.parts[i].faces.size(), model_->parts[i].faces.size());
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Fuzzed, TaskBoardStepRegression,
+    // - one bit flipped: the translator dereferences a null point (SIGSEGV in
+    //   StepGeom_CartesianPoint::NbCoordinates), which OpenCascade's handlers turn into an
+    //   exception at the read;
+    // - an ORIENTED_EDGE whose edge element is itself (#70 -> #70): unbounded recursion in
+    //   StepShape_OrientedEdge::EdgeStart / EdgeEnd, a stack overflow, survivable only because
+    //   the handlers run on an alternate signal stack (cad/src/occt_common.h).
+    ::testing::Values("null-cartesian-point.step", "self-referencing-oriented-edge.step"),
+    [](const ::testing::TestParamInfo<const char*>& info) {
+      std::string name = info.param;
+      name = name.substr(0, name.find('.'));
+      std::replace(name.begin(), name.end(), '-', '_');
+      return name;
+    });
 
 TEST(ReadStep, RefusesASolidWithNoUsableFace) {
   const auto dir =

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <numbers>
 #include <opencv2/core.hpp>
 #include <string>
@@ -132,13 +133,25 @@ TEST(CubesatScene, PixelsClearOfEdgesShowTheirSurfaceExactly) {
       const CubesatFrame f =
           scene.Render(ToolPose(config, view), TargetX_WB(), view.in_hand, core::Stamp{}, 1);
       ASSERT_EQ(f.image.type(), CV_8UC1);
+      // Each ray once, on a grid one pixel wider than the image on every side (the neighbours
+      // of pixel (u, v) are grid cells (u + du + 1, v + dv + 1)).
+      const int gw = f.image.cols + 2;
+      std::vector<Hit> grid(static_cast<std::size_t>(gw) * (f.image.rows + 2));
+      for (int v = -1; v <= f.image.rows; ++v) {
+        for (int u = -1; u <= f.image.cols; ++u) {
+          grid[static_cast<std::size_t>(v + 1) * gw + (u + 1)] = PointSample(config, f.truth, u, v);
+        }
+      }
+      auto at = [&](int u, int v) -> const Hit& {
+        return grid[static_cast<std::size_t>(v + 1) * gw + (u + 1)];
+      };
       int checked = 0, wrong = 0;
       for (int v = 0; v < f.image.rows; ++v) {
         for (int u = 0; u < f.image.cols; ++u) {
-          const Hit centre = PointSample(config, f.truth, u, v);
+          const Hit& centre = at(u, v);
           bool uniform = true;
           for (int k = 0; k < 9 && uniform; ++k) {
-            const Hit h = PointSample(config, f.truth, u + (k % 3 - 1), v + (k / 3 - 1));
+            const Hit& h = at(u + (k % 3 - 1), v + (k / 3 - 1));
             uniform = h.gray == centre.gray && h.target == centre.target;
           }
           if (!uniform) continue;
