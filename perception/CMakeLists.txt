@@ -12,6 +12,7 @@ vsfix_add_module(perception
     src/stereo_eval.cpp
     src/slide_target.cpp
     src/tip.cpp
+    src/undistort.cpp
     src/vein.cpp
     src/vein_image.cpp
     src/visp_bridge.cpp

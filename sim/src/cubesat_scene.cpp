@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "lens.h"
 #include "vsfix/core/error.h"
 
 namespace vsfix::sim {
@@ -140,6 +141,12 @@ Eigen::Matrix3d PinholeCamera::K() const {
   return K;
 }
 
+Eigen::Vector2d PinholeCamera::Project(const Eigen::Vector2d& normalised) const {
+  const Eigen::Vector2d d =
+      HasDistortion() ? internal::Distort(distortion, normalised) : normalised;
+  return {fx_px * d.x() + cx_px, fy_px * d.y() + cy_px};
+}
+
 void PinholeCamera::Validate() const {
   if (width_px <= 0) core::FailField("cubesat.camera.width_px", "> 0", width_px);
   if (height_px <= 0) core::FailField("cubesat.camera.height_px", "> 0", height_px);
@@ -147,6 +154,12 @@ void PinholeCamera::Validate() const {
   if (!Positive(fy_px)) core::FailField("cubesat.camera.fy_px", "> 0", fy_px);
   if (!std::isfinite(cx_px)) core::FailField("cubesat.camera.cx_px", "finite", cx_px);
   if (!std::isfinite(cy_px)) core::FailField("cubesat.camera.cy_px", "finite", cy_px);
+  for (int i = 0; i < 5; ++i) {
+    if (!(std::abs(distortion[i]) <= 10.0)) {
+      core::FailField("cubesat.camera.distortion", "a list of 5 numbers in [-10, 10]",
+                      distortion[i]);
+    }
+  }
 }
 
 core::Isometry3d ApplyInHandOffset(const core::Isometry3d& X_CS_nominal,
@@ -217,7 +230,15 @@ void CubesatSceneConfig::Validate() const {
   }
 }
 
-CubesatScene::CubesatScene(CubesatSceneConfig config) : config_((config.Validate(), config)) {}
+CubesatScene::CubesatScene(CubesatSceneConfig config) : config_((config.Validate(), config)) {
+  if (config_.camera.HasDistortion()) {
+    // The canvas's margin holds the blur's support, so the image's border pixels are blurred as
+    // the pinhole renderer's are (their neighbours exist).
+    const int margin = static_cast<int>(std::ceil(3.0 * config_.blur_sigma_px)) + 2;
+    lens_ = std::make_shared<const internal::Lens>(
+        internal::MakeLens(config_.camera, margin, "cubesat.camera.distortion"));
+  }
+}
 
 CubesatFrame CubesatScene::Render(const core::Isometry3d& X_WT_true,
                                   const core::Isometry3d& X_WB_true, const InHandOffset& in_hand,
@@ -232,7 +253,10 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
                                             const InHandOffset& in_hand, core::Stamp stamp,
                                             std::uint64_t seed, cv::Mat& image) const {
   const CubesatSceneConfig& c = config_;
-  const PinholeCamera& cam = c.camera;
+  // The geometry is drawn on a pinhole camera: the image's own, or with a lens the canvas the
+  // lens then maps into the image (after the blur, before lighting and noise).
+  const internal::Lens* lens = lens_.get();
+  const PinholeCamera& cam = lens ? lens->canvas : c.camera;
   CubesatGroundTruth truth;
   truth.stamp = stamp;
   truth.X_WC = X_WT_true * c.X_TC;
@@ -250,7 +274,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
 
   // Image corners of the target connector and its projected area (the visible fraction is the
   // share of that area the pixels show).
-  std::array<Eigen::Vector2d, 4> corners_px;
+  std::array<Eigen::Vector2d, 4> corners_px, image_corners_px;
   double target_area_px = 0.0;
   {
     const std::array<Eigen::Vector2d, 4> corners_B = {
@@ -266,9 +290,10 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
       }
       corners_px[i] = {cam.fx_px * p_C.x() / p_C.z() + cam.cx_px,
                        cam.fy_px * p_C.y() / p_C.z() + cam.cy_px};
+      image_corners_px[i] = c.camera.Project({p_C.x() / p_C.z(), p_C.y() / p_C.z()});
     }
     if (in_front) {
-      truth.target_corners_px = corners_px;
+      truth.target_corners_px = image_corners_px;
       // The rounded corners take (4 - pi) r^2 of the housing's area.
       target_area_px =
           PolygonArea(corners_px) * (1.0 - (4.0 - std::numbers::pi) * rc * rc / (4.0 * hw * hh));
@@ -451,6 +476,8 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
       const std::size_t row_block = static_cast<std::size_t>(v / kBlock) * blocks_u;
       const float* blocks_row = block_value.data() + row_block;
       const std::uint8_t* targets_row = block_target.data() + row_block;
+      // With a lens, only the canvas pixels the image sees count towards the visible fraction.
+      const int* inside = lens ? lens->InsideRow(v) : nullptr;
       for (int u = 0; u < cam.width_px; ++u) {
         if (const float bv = blocks_row[u / kBlock]; bv >= 0.0f) {
           // A run of blocks with one value: one fill.
@@ -459,7 +486,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
           while (b < blocks_u && blocks_row[b] == bv && targets_row[b] == target) ++b;
           const int end = std::min(cam.width_px, b * kBlock);
           std::fill(row + u, row + end, static_cast<std::uint8_t>(bv + 0.5f));
-          if (target) visible_px += end - u;
+          if (target) visible_px += inside ? inside[end] - inside[u] : end - u;
           u = end - 1;
           continue;
         }
@@ -510,7 +537,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
           }
           const float plane = bg_gray + (board_gray - bg_gray) * board;
           back_color = plane + (conn_gray - plane) * conn;
-          visible_px += target * (1.0f - sub_alpha);
+          visible_px += target * (1.0f - sub_alpha) * (inside ? inside[u + 1] - inside[u] : 1);
         }
         // Grey values are in [0, 255] (validated), so rounding needs no saturation.
         row[u] = static_cast<std::uint8_t>(sub_color * sub_alpha + back_color * (1.0f - sub_alpha) +
@@ -531,43 +558,53 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
     cv::GaussianBlur(albedo, albedo, cv::Size(0, 0), c.blur_sigma_px, c.blur_sigma_px,
                      cv::BORDER_REPLICATE);
   }
+  thread_local cv::Mat lens_albedo_buffer;
+  const cv::Mat* exposed = &albedo;
+  if (lens) {
+    // Bilinear: the canvas has the image's focal length, so this adds about the blur of a
+    // half-pixel shift where the lens barely bends the rays.
+    cv::remap(albedo, lens_albedo_buffer, lens->map_x, lens->map_y, cv::INTER_LINEAR,
+              cv::BORDER_REPLICATE);
+    exposed = &lens_albedo_buffer;
+  }
 
+  const PinholeCamera& img = c.camera;
   // Lighting: a random gain and a random linear gradient; then sensor noise and 8-bit quantisation
   // (rounded and saturated).
   XorShift rng(seed);
   const double gain = 1.0 + c.illumination_gain_range * (2.0 * rng.Uniform() - 1.0);
   const double dir = 2.0 * 3.141592653589793 * rng.Uniform();
-  const double gx = c.illumination_gradient * std::cos(dir) / cam.width_px;
-  const double gy = c.illumination_gradient * std::sin(dir) / cam.height_px;
+  const double gx = c.illumination_gradient * std::cos(dir) / img.width_px;
+  const double gy = c.illumination_gradient * std::sin(dir) / img.height_px;
   const float sigma = static_cast<float>(c.noise_sigma_gray);
   // Sensor noise: each row reads a window of a fixed table of unit Gaussian samples at an offset
   // drawn from (seed, row) (one draw per row instead of one per pixel; the rows are then
   // independent and ExposeRow vectorises).
   const std::vector<float>& noise = NoiseTable();
-  const std::uint64_t windows = noise.size() - static_cast<std::size_t>(cam.width_px);
+  const std::uint64_t windows = noise.size() - static_cast<std::size_t>(img.width_px);
   const std::uint64_t row_seed = rng.Next();
   // Vignetting 1 - v (x^2 + y^2) / r_c^2 = (1 - v y^2 / r_c^2) - v x^2 / r_c^2: a per-row term and
   // a per-column one.
-  const double r_corner2 = cam.cx_px * cam.cx_px + cam.cy_px * cam.cy_px;
+  const double r_corner2 = img.cx_px * img.cx_px + img.cy_px * img.cy_px;
   const double vig = c.vignetting / std::max(r_corner2, 1.0);
   thread_local std::vector<float> falloff_buffer;
   std::vector<float>& falloff = falloff_buffer;
-  falloff.resize(static_cast<std::size_t>(cam.width_px));
-  for (int u = 0; u < cam.width_px; ++u) {
+  falloff.resize(static_cast<std::size_t>(img.width_px));
+  for (int u = 0; u < img.width_px; ++u) {
     falloff[static_cast<std::size_t>(u)] =
-        static_cast<float>(vig * (u - cam.cx_px) * (u - cam.cx_px));
+        static_cast<float>(vig * (u - img.cx_px) * (u - img.cx_px));
   }
-  image.create(cam.height_px, cam.width_px, CV_8UC1);
-  cv::parallel_for_(cv::Range(0, cam.height_px), [&](const cv::Range& r) {
+  image.create(img.height_px, img.width_px, CV_8UC1);
+  cv::parallel_for_(cv::Range(0, img.height_px), [&](const cv::Range& r) {
     for (int v = r.start; v < r.end; ++v) {
       const float* n =
           noise.data() + XorShift(row_seed + static_cast<std::uint64_t>(v)).Next() % windows;
-      const double row_light = gain * (1.0 + gy * (v - 0.5 * cam.height_px));
-      const float light0 = static_cast<float>(row_light - gain * gx * 0.5 * cam.width_px);
-      const float row_vignette = static_cast<float>(1.0 - vig * (v - cam.cy_px) * (v - cam.cy_px));
-      ExposeRow(albedo.ptr<std::uint8_t>(v), n, falloff.data(), light0,
+      const double row_light = gain * (1.0 + gy * (v - 0.5 * img.height_px));
+      const float light0 = static_cast<float>(row_light - gain * gx * 0.5 * img.width_px);
+      const float row_vignette = static_cast<float>(1.0 - vig * (v - img.cy_px) * (v - img.cy_px));
+      ExposeRow(exposed->ptr<std::uint8_t>(v), n, falloff.data(), light0,
                 static_cast<float>(gain * gx), row_vignette, sigma, image.ptr<std::uint8_t>(v),
-                cam.width_px);
+                img.width_px);
     }
   });
   return truth;

@@ -10,10 +10,13 @@
 #include <cmath>
 #include <cstddef>
 #include <numbers>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "vsfix/core/error.h"
 #include "vsfix/core/transform.h"
 
 namespace vsfix::sim {
@@ -244,6 +247,151 @@ TEST(CubesatScene, VisibleFractionMatchesASupersampledCount) {
       }
     }
     EXPECT_NEAR(f.truth.visible_fraction, hits / area, 0.01) << view.name;
+  }
+}
+
+// Through a lens (OpenCV's model, a barrel lens made monotonic over the image by its k2): the
+// true corners are where OpenCV's own projection puts them, every pixel clear of edges shows the
+// surface its undistorted ray meets (OpenCV's undistortPoints, checked by projecting back), and a
+// lens that folds over inside the image is refused.
+Eigen::Matrix<double, 5, 1> Barrel(double k1) {
+  Eigen::Matrix<double, 5, 1> d = Eigen::Matrix<double, 5, 1>::Zero();
+  d[0] = k1;
+  d[1] = 0.5 * k1 * k1;
+  d[2] = 0.0005;  // a little decentring too
+  d[3] = -0.0003;
+  return d;
+}
+
+cv::Mat CvK(const PinholeCamera& cam) {
+  return (cv::Mat_<double>(3, 3) << cam.fx_px, 0, cam.cx_px, 0, cam.fy_px, cam.cy_px, 0, 0, 1);
+}
+
+cv::Mat CvDistortion(const PinholeCamera& cam) {
+  cv::Mat d(1, 5, CV_64F);
+  for (int i = 0; i < 5; ++i) d.at<double>(i) = cam.distortion[i];
+  return d;
+}
+
+TEST(CubesatSceneLens, TargetCornersAreWhereOpenCvProjectsThem) {
+  for (const double k1 : {-0.1, -0.2}) {
+    CubesatSceneConfig config = SharpConfig();
+    config.camera.distortion = Barrel(k1);
+    const CubesatScene scene(config);
+    for (const View& view : Views()) {
+      const CubesatFrame f =
+          scene.Render(ToolPose(config, view), TargetX_WB(), view.in_hand, core::Stamp{}, 1);
+      const double hw = 0.5 * config.connector_width_m, hh = 0.5 * config.connector_height_m;
+      std::vector<cv::Point3d> corners_C;
+      for (const auto& [x, y] :
+           {std::pair{-hw, -hh}, std::pair{hw, -hh}, std::pair{hw, hh}, std::pair{-hw, hh}}) {
+        const Eigen::Vector3d p = f.truth.X_CB * Eigen::Vector3d(x, y, 0.0);
+        corners_C.emplace_back(p.x(), p.y(), p.z());
+      }
+      if (corners_C[0].z <= 0.0) continue;
+      std::vector<cv::Point2d> projected;
+      cv::projectPoints(corners_C, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), CvK(config.camera),
+                        CvDistortion(config.camera), projected);
+      for (int i = 0; i < 4; ++i) {
+        EXPECT_NEAR(f.truth.target_corners_px[i].x(), projected[i].x, 1e-6) << view.name;
+        EXPECT_NEAR(f.truth.target_corners_px[i].y(), projected[i].y, 1e-6) << view.name;
+      }
+    }
+  }
+}
+
+TEST(CubesatSceneLens, PixelsClearOfEdgesShowTheSurfaceOfTheirUndistortedRay) {
+  for (const double k1 : {-0.1, -0.2}) {
+    CubesatSceneConfig config = SharpConfig();
+    config.camera.distortion = Barrel(k1);
+    const CubesatScene scene(config);
+    const cv::Mat K = CvK(config.camera), D = CvDistortion(config.camera);
+    for (const View& view : Views()) {
+      const CubesatFrame f =
+          scene.Render(ToolPose(config, view), TargetX_WB(), view.in_hand, core::Stamp{}, 1);
+      std::vector<cv::Point2d> pixels;
+      for (int v = 0; v < f.image.rows; v += 5) {
+        for (int u = 0; u < f.image.cols; u += 5) pixels.emplace_back(u, v);
+      }
+      std::vector<cv::Point2d> normalised;
+      cv::undistortPoints(
+          pixels, normalised, K, D, cv::noArray(), cv::noArray(),
+          cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 200, 1e-14));
+      std::vector<cv::Point3d> rays;
+      for (const cv::Point2d& x : normalised) rays.emplace_back(x.x, x.y, 1.0);
+      std::vector<cv::Point2d> back;
+      cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, D, back);
+      int checked = 0, wrong = 0, unconverged = 0;
+      for (std::size_t i = 0; i < pixels.size(); ++i) {
+        if (cv::norm(back[i] - pixels[i]) > 1e-6) {
+          ++unconverged;  // OpenCV's fixed-point iteration stopped short (the far corners)
+          continue;
+        }
+        // The pinhole pixel of the ray; the lens samples the canvas bilinearly within a pixel of
+        // it (the canvas has the image's focal lengths).
+        const double qu = config.camera.fx_px * normalised[i].x + config.camera.cx_px;
+        const double qv = config.camera.fy_px * normalised[i].y + config.camera.cy_px;
+        const Hit centre = PointSample(config, f.truth, qu, qv);
+        bool uniform = true;
+        for (int k = 0; k < 9 && uniform; ++k) {
+          const Hit h =
+              PointSample(config, f.truth, qu + 1.5 * (k % 3 - 1), qv + 1.5 * (k / 3 - 1));
+          uniform = h.gray == centre.gray && h.target == centre.target;
+        }
+        if (!uniform) continue;
+        ++checked;
+        const int got =
+            f.image.at<std::uint8_t>(static_cast<int>(pixels[i].y), static_cast<int>(pixels[i].x));
+        if (std::abs(got - static_cast<int>(std::lround(centre.gray))) > 1 && ++wrong <= 3) {
+          ADD_FAILURE() << view.name << ", k1 " << k1 << ": pixel " << pixels[i] << " is " << got
+                        << ", expected " << centre.gray;
+        }
+      }
+      EXPECT_EQ(wrong, 0) << view.name << ", k1 " << k1;
+      EXPECT_GT(checked, static_cast<int>(pixels.size()) * 7 / 10) << view.name << ", k1 " << k1;
+      EXPECT_LT(unconverged, static_cast<int>(pixels.size()) / 10) << view.name;
+    }
+  }
+}
+
+// The visible fraction counts what the image sees: a target wholly in view has the pinhole's
+// fraction; one cut by the image's border shows more of itself through a barrel lens (which sees
+// a wider field at the same focal length).
+TEST(CubesatSceneLens, VisibleFractionCountsWhatTheImageSees) {
+  CubesatSceneConfig pinhole = SharpConfig();
+  CubesatSceneConfig barrel = pinhole;
+  barrel.camera.distortion = Barrel(-0.2);
+  const CubesatScene a(pinhole), b(barrel);
+  const View whole = Views()[0];
+  auto fraction = [](const CubesatScene& scene, const View& view) {
+    return scene
+        .Render(ToolPose(scene.config(), view), TargetX_WB(), view.in_hand, core::Stamp{}, 1)
+        .truth.visible_fraction;
+  };
+  EXPECT_GT(fraction(a, whole), 0.99);
+  EXPECT_NEAR(fraction(b, whole), fraction(a, whole), 0.005);
+  // Slid sideways until the pinhole image's border cuts the target about in half.
+  View cut{"at the border", 0.05, 0.0, 0.0, 0.0, 0.0, {}};
+  double cut_pinhole = 1.0;
+  while (cut_pinhole > 0.6 && cut.dx_m < 0.2) {
+    cut.dx_m += 0.005;
+    cut_pinhole = fraction(a, cut);
+  }
+  ASSERT_GT(cut_pinhole, 0.2) << "dx " << cut.dx_m;
+  ASSERT_LE(cut_pinhole, 0.6) << "dx " << cut.dx_m;
+  EXPECT_GT(fraction(b, cut), cut_pinhole + 0.05) << "dx " << cut.dx_m;
+}
+
+TEST(CubesatSceneLens, ALensThatFoldsOverInsideTheImageIsRefused) {
+  CubesatSceneConfig config = SharpConfig();
+  config.camera.distortion.setZero();
+  config.camera.distortion[0] = -0.2;  // no k2: r (1 - 0.2 r^2) peaks at r = 1.29, inside the image
+  try {
+    const CubesatScene scene(config);
+    ADD_FAILURE() << "a folding lens was accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cubesat.camera.distortion"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -16,6 +16,8 @@ vsfix_add_test(studies_cubesat_faults_test SOURCES cubesat_faults_test.cpp LIBS 
                LABEL integration)
 vsfix_add_test(studies_cubesat_replay_test SOURCES cubesat_replay_test.cpp LIBS vsfix::studies
                LABEL integration)
+vsfix_add_test(studies_cubesat_lens_test SOURCES cubesat_lens_test.cpp LIBS vsfix::studies
+               LABEL accuracy)
 vsfix_add_test(studies_parallel_trials_test SOURCES parallel_trials_test.cpp LIBS vsfix::studies LABEL unit)
 vsfix_add_test(studies_hydraulic_study_test SOURCES hydraulic_study_test.cpp LIBS vsfix::studies
                LABEL integration)

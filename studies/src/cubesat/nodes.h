@@ -20,6 +20,7 @@
 #include "vsfix/fixtures/arbitrator.h"
 #include "vsfix/fixtures/wrench_limiter.h"
 #include "vsfix/perception/connector.h"
+#include "vsfix/perception/undistort.h"
 #include "vsfix/servo/robot_state_buffer.h"
 #include "vsfix/servo/visp_servo_fixture.h"
 #include "vsfix/sim/cubesat_scene.h"
@@ -115,6 +116,10 @@ class DetectorNode final : public core::Node {
         detector_(s.detector),
         model_(SubsystemModelOf(s.scene)),
         K_(s.scene.camera.K()),
+        undistort_(K_,
+                   std::vector<double>(s.scene.camera.distortion.data(),
+                                       s.scene.camera.distortion.data() + 5),
+                   s.scene.camera.width_px, s.scene.camera.height_px),
         X_TpC_(s.X_TpC),
         X_WBp_twin_(s.X_WBp_twin) {
     RunOnInput(image);
@@ -143,8 +148,10 @@ class DetectorNode final : public core::Node {
     }
     last_index_ = f.index;
     last_stamp_ = f.stamp;
+    // The detectors assume a pinhole camera: through a lens, the image is undistorted first.
+    const cv::Mat& left = undistort_.Apply(f.left);
     if (!subsystem_found_) {
-      const perception::GraspedSubsystem g = detector_.DetectGraspedSubsystem(f.left, K_, model_);
+      const perception::GraspedSubsystem g = detector_.DetectGraspedSubsystem(left, K_, model_);
       if (g.status == core::DetectionStatus::kOk) {
         subsystem_found_ = true;
         InHandEstimate e;
@@ -165,7 +172,7 @@ class DetectorNode final : public core::Node {
     ConnectorMeasurement m;
     m.stamp = f.stamp;
     m.frame_index = f.index;
-    m.detection = detector_.Detect(f.left, ctx);
+    m.detection = detector_.Detect(left, ctx);
     measurement.Send(m);
   }
 
@@ -187,6 +194,7 @@ class DetectorNode final : public core::Node {
   perception::ConnectorDetector detector_;
   perception::SubsystemModel model_;
   Eigen::Matrix3d K_;
+  perception::ImageUndistorter undistort_;
   Isometry3d X_TpC_;  ///< the camera on T'
   Isometry3d X_WBp_twin_;
   bool subsystem_found_ = false;

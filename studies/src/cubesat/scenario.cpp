@@ -140,6 +140,11 @@ datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& s) {
   cam.width_px = s.scene.camera.width_px;
   cam.height_px = s.scene.camera.height_px;
   cam.K = s.scene.camera.K();
+  // OpenCV's order; a pinhole camera writes none.
+  if (s.scene.camera.HasDistortion()) {
+    const auto& d = s.scene.camera.distortion;
+    cam.distortion.assign(d.data(), d.data() + d.size());
+  }
   cam.X_TC = s.X_TpC;  // on T', the tool frame robot.csv holds
   info.cameras.push_back(cam);
   info.rates_hz["camera"] = s.camera_rate_hz;

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <opencv2/core/mat.hpp>
 #include <vector>
 
@@ -25,6 +26,10 @@
 #include "vsfix/core/transform.h"
 
 namespace vsfix::sim {
+
+namespace internal {
+struct Lens;
+}
 
 /// Pinhole intrinsics of the in-hand camera, no distortion. The default (f = 500 px) gives
 /// 0.2 mm/px at 10 cm, the paper's figure (000 section III-C).
@@ -35,9 +40,15 @@ struct PinholeCamera {
   double fy_px = 500.0;
   double cx_px = 511.5;
   double cy_px = 383.5;
+  /// Lens distortion in OpenCV's radial-tangential model, k1 k2 p1 p2 k3 on normalised
+  /// coordinates (all zero: a pinhole). The renderer draws through it; perception undistorts.
+  Eigen::Matrix<double, 5, 1> distortion = Eigen::Matrix<double, 5, 1>::Zero();
 
   /// The 3x3 intrinsic matrix K.
   Eigen::Matrix3d K() const;
+  bool HasDistortion() const { return distortion.cwiseAbs().maxCoeff() > 0.0; }
+  /// The pixel of the point at normalised pinhole coordinates (x / z, y / z), through the lens.
+  Eigen::Vector2d Project(const Eigen::Vector2d& normalised) const;
   /// Throws core::InputError for a non-positive size or focal length.
   void Validate() const;
 };
@@ -149,6 +160,8 @@ class CubesatScene {
 
  private:
   CubesatSceneConfig config_;
+  /// With a lens: the pinhole canvas drawn first and the lens's sampling of it (lens.h).
+  std::shared_ptr<const internal::Lens> lens_;
 };
 
 }  // namespace vsfix::sim

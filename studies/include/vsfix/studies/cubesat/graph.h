@@ -290,6 +290,9 @@ struct CubesatScenario {
       c.Field("fy_px", scene.camera.fy_px, core::Positive(), "focal length y (px)");
       c.Field("cx_px", scene.camera.cx_px, core::Finite(), "principal point x (px)");
       c.Field("cy_px", scene.camera.cy_px, core::Finite(), "principal point y (px)");
+      c.Field("distortion", scene.camera.distortion, core::In(-10.0, 10.0),
+              "lens distortion k1 k2 p1 p2 k3 (OpenCV's model; all 0: pinhole): the renderer "
+              "draws through it, the detector undistorts each image");
       c.Field("noise_sigma_gray", scene.noise_sigma_gray, core::NonNegative(),
               "sensor noise (gray levels)");
       c.Field("blur_sigma_px", scene.blur_sigma_px, core::In(0.0, 10.0), "optical blur (px)");

@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// Whole-image undistortion for detectors that assume a pinhole camera.
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+#include <vector>
+
+namespace vsfix::perception {
+
+/// Undistorts whole images with OpenCV's lens model onto the pinhole camera with the same K:
+/// the maps are built once (cv::initUndistortRectifyMap), each image is one cv::remap into a
+/// buffer reused from call to call (no allocation after the first image of a size). Where a
+/// barrel lens compresses the periphery, the output keeps the centre's scale and so crops the
+/// outermost rays; where a pincushion lens stretches it, the border pixels are repeated.
+class ImageUndistorter {
+ public:
+  /// `distortion`: OpenCV's k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tx ty]]]]; empty or all zero:
+  /// Apply passes images through. Throws core::InputError for a length OpenCV does not take or a
+  /// non-finite K / coefficient.
+  ImageUndistorter(const Eigen::Matrix3d& K, const std::vector<double>& distortion, int width_px,
+                   int height_px);
+  ImageUndistorter(const ImageUndistorter&) = delete;
+  ImageUndistorter& operator=(const ImageUndistorter&) = delete;
+
+  bool active() const { return active_; }
+  /// The undistorted image, valid until the next call (`image` itself when inactive, or when its
+  /// size is not the camera's: the detector then reports the mismatch).
+  const cv::Mat& Apply(const cv::Mat& image);
+
+ private:
+  bool active_ = false;
+  int width_px_ = 0, height_px_ = 0;
+  cv::Mat map1_, map2_, out_;
+};
+
+}  // namespace vsfix::perception
