@@ -18,7 +18,17 @@ namespace {
 const datasets::CameraInfo& FindCamera(const datasets::DatasetInfo& info, const std::string& name,
                                        const std::string& where) {
   for (const auto& c : info.cameras) {
-    if (c.name == name) return c;
+    if (c.name != name) continue;
+    // The vein and tip trackers triangulate with pinhole cameras: a declared lens is refused,
+    // never ignored.
+    for (const double k : c.distortion) {
+      if (k != 0.0) {
+        throw core::InputError(where + ": cameras." + name +
+                               ".distortion: the micron vein and tip trackers take undistorted "
+                               "(pinhole) images; undistort the recording first");
+      }
+    }
+    return c;
   }
   throw core::InputError(where + ": cameras: a micron dataset needs a camera '" + name + "'");
 }
