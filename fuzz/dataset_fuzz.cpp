@@ -55,6 +55,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     (void)vsfix::datasets::Summarize(*dataset);
     for (std::size_t i = 0; i < dataset->frames().size() && i < 4; ++i) (void)dataset->LoadFrame(i);
   });
-  fs::copy_file(Pristine() / file, Work() / file, fs::copy_options::overwrite_existing);
+  vsfix::fuzz::CopyFile(Pristine() / file, Work() / file);
   return 0;
 }

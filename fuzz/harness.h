@@ -16,6 +16,7 @@
 #include <fstream>
 #include <string>
 #include <string_view>
+#include <system_error>
 
 #include "vsfix/core/error.h"
 
@@ -48,6 +49,22 @@ inline void WriteBytes(const std::filesystem::path& path, std::string_view bytes
   if (!out) {
     std::fprintf(stderr, "fuzz harness: cannot write %s\n", path.c_str());
     std::abort();
+  }
+}
+
+/// std::filesystem::copy_file (overwriting), again while a signal interrupts it: libFuzzer's
+/// -timeout runs on a SIGALRM timer, which ends copy_file's system call with EINTR (thrown as a
+/// filesystem_error: a harness failure in CI, not a finding).
+inline void CopyFile(const std::filesystem::path& from, const std::filesystem::path& to) {
+  for (int attempt = 0;; ++attempt) {
+    std::error_code ec;
+    std::filesystem::copy_file(from, to, std::filesystem::copy_options::overwrite_existing, ec);
+    if (!ec) return;
+    if (ec != std::errc::interrupted || attempt == 100) {
+      std::fprintf(stderr, "fuzz harness: cannot copy %s to %s: %s\n", from.c_str(), to.c_str(),
+                   ec.message().c_str());
+      std::abort();
+    }
   }
 }
 
