@@ -1,6 +1,7 @@
 # Images in, measurements out (OpenCV, AprilTag); triangulates and fits through registration.
 vsfix_add_module(perception
   SOURCES
+    src/apriltag_corners.cpp
     src/apriltag_detector.cpp
     src/apriltag_pose.cpp
     src/apriltag_visp.cpp

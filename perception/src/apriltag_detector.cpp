@@ -109,6 +109,9 @@ void AprilTagDetectorConfig::Validate() const {
   if (max_hamming < -1 || max_hamming > 3) {
     fail("max_hamming", "-1 (family default) or 0-3", max_hamming);
   }
+  if (!(refine_max_shift_px > 0.0) || !std::isfinite(refine_max_shift_px)) {
+    fail("refine_max_shift_px", "> 0", refine_max_shift_px);
+  }
 }
 
 struct AprilTagDetector::Impl {
@@ -159,6 +162,17 @@ std::vector<TagDetection> AprilTagDetector::Detect(const cv::Mat& image) const {
     d.hamming = det->hamming;
     d.decision_margin = det->decision_margin;
     for (int k = 0; k < 4; ++k) d.corners_px[k] = Eigen::Vector2d(det->p[k][0], det->p[k][1]);
+    d.library_corners_px = d.corners_px;
+    if (config_.refine_corners) {
+      std::array<Eigen::Vector2d, 4> centred = d.corners_px;
+      for (auto& c : centred) c -= Eigen::Vector2d(0.5, 0.5);
+      const CornerRefinement r = RefineTagCorners(gray, centred, impl_->family->width_at_border,
+                                                  config_.refine_max_shift_px);
+      d.corners_refined = r.status == CornerRefinementStatus::kRefined;
+      if (d.corners_refined) {
+        for (int k = 0; k < 4; ++k) d.corners_px[k] = r.corners_px[k] + Eigen::Vector2d(0.5, 0.5);
+      }
+    }
     out.push_back(d);
   }
   apriltag_detections_destroy(found);

@@ -35,6 +35,7 @@ std::vector<VispTagDetection> DetectTagsWithVisp(const cv::Mat& image, const std
     for (int k = 0; k < 4; ++k) {
       d.detection.corners_px[k] = Eigen::Vector2d(tag.corners_uv[k][0], tag.corners_uv[k][1]);
     }
+    d.detection.library_corners_px = d.detection.corners_px;
     // ViSP's object frame O is our tag frame T (apriltag.h), so cMo is X_CT as it stands.
     d.X_CT.matrix() =
         Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(tag.cMo.data());

@@ -154,6 +154,100 @@ TEST(AprilTagAccuracy, ViSPBenchmarkMatchesGroundTruthAndViSP) {
               1e3 * std::sqrt(sum_t_ours / n), n, 1e3 * std::sqrt(sum_t_visp / n_visp), n_visp);
 }
 
+// Our edge-fit corners (RefineTagCorners through the detector's refine_corners) beside the
+// library's, against the projection of the true pose, and the poses from both beside ViSP's.
+// corners_<family>.txt are the library's own corners (identical to ours unrefined to 1e-3 px), so
+// the exact reference is the projection of cMo. Measured (README): the fit moves the corners by
+// 0.05-0.3 px but not closer to the projection on this benchmark; what is left of the error is
+// common to both (a per-tag shift of up to 0.4 px that no corner method removes), so this test
+// bounds the refinement instead of asserting that it wins.
+TEST(AprilTagAccuracy, RefinedCornersOnViSPBenchmark) {
+  const fs::path root = datasets::DefaultVispAprilTagBenchmarkRoot();
+  if (!fs::exists(root / "AprilTag/benchmark/640x480")) {
+    GTEST_SKIP() << root << "/AprilTag/benchmark/640x480 is absent (install visp-images-data)";
+  }
+  const auto dataset = datasets::OpenVispAprilTagBenchmark(root);
+  const Eigen::Matrix3d K = dataset->info().cameras[0].K;
+  std::map<std::string, double> size_of;
+  for (const auto& o : dataset->info().objects) size_of[o.name] = o.params.at("size_m");
+  // A refined corner may differ from the library's by the library's own error (ViSP's test
+  // accepts 0.5 px) and must stay within ViSP's 0.5 px of the projection, plus the benchmark's
+  // per-tag shift (0.4 px); the refined pose within the same relative depth error (1 %) of ViSP's.
+  constexpr double kMaxShiftRmsPx = 0.5;
+  constexpr double kProjectionTolPx = 0.9;
+  constexpr double kPoseMarginM = 0.01;
+  std::printf("%-17s | %9s %9s | %9s %9s %9s | %8s %8s %8s\n", "family", "lib px", "ours px",
+              "lib mm", "ours mm", "visp mm", "lib deg", "ours deg", "visp deg");
+  for (std::size_t f = 0; f < dataset->frames().size(); ++f) {
+    const core::ImageFrame frame = dataset->LoadFrame(f);
+    const core::Stamp stamp = dataset->frames()[f].stamp;
+    std::map<int, TagTruth> truth;
+    std::string family;
+    for (const auto& g : dataset->ground_truth()) {
+      if (g.stamp != stamp) continue;
+      family = g.object.substr(0, g.object.find('/'));
+      const int id = std::stoi(g.object.substr(g.object.find('/') + 1));
+      truth[id].X_CT = g.X_FO;
+      truth[id].size_m = size_of.at(g.object);
+    }
+    AprilTagDetectorConfig config;
+    config.family = family;
+    config.refine_corners = true;
+    const AprilTagDetector detector(config);
+    const auto ours = detector.Detect(frame.left);
+    const bool with_visp = VispDetectsFamily(family);
+    std::map<int, VispTagDetection> visp;
+    if (with_visp) {
+      for (const auto& v : DetectTagsWithVisp(frame.left, family, 1.0, K)) {
+        visp[v.detection.id] = v;
+      }
+    }
+    double lib_px = 0, ours_px = 0, lib_t = 0, ours_t = 0, visp_t = 0, lib_r = 0, ours_r = 0,
+           visp_r = 0;
+    int n = 0;
+    for (const auto& [id, t] : truth) {
+      const TagDetection* det = nullptr;
+      for (const auto& d : ours) {
+        if (d.id == id) det = &d;
+      }
+      ASSERT_NE(det, nullptr) << family << " id " << id << " not found";
+      EXPECT_TRUE(det->corners_refined) << family << " id " << id;
+      const auto projected = ProjectTagCorners(t.X_CT, K, t.size_m);
+      const double shift = NearestCornerRmsPx(det->corners_px, det->library_corners_px);
+      EXPECT_LT(shift, kMaxShiftRmsPx) << family << " id " << id;
+      const double px = NearestCornerRmsPx(det->corners_px, projected);
+      EXPECT_LT(px, kProjectionTolPx) << family << " id " << id;
+      lib_px += std::pow(NearestCornerRmsPx(det->library_corners_px, projected), 2);
+      ours_px += px * px;
+      const TagPose lib = EstimateTagPose(det->library_corners_px, K, t.size_m);
+      const TagPose pose = EstimateTagPose(det->corners_px, K, t.size_m);
+      ASSERT_EQ(pose.status, TagPoseStatus::kOk) << family << " id " << id;
+      lib_t += std::pow(core::TranslationDistance(lib.X_CT, t.X_CT), 2);
+      ours_t += std::pow(core::TranslationDistance(pose.X_CT, t.X_CT), 2);
+      lib_r += std::pow(core::RotationDistance(lib.X_CT, t.X_CT), 2);
+      ours_r += std::pow(core::RotationDistance(pose.X_CT, t.X_CT), 2);
+      if (with_visp) {
+        core::Isometry3d X_CT_visp = visp.at(id).X_CT;
+        X_CT_visp.translation() *= t.size_m;
+        const double t_visp = core::TranslationDistance(X_CT_visp, t.X_CT);
+        EXPECT_LT(core::TranslationDistance(pose.X_CT, t.X_CT), t_visp + kPoseMarginM)
+            << family << " id " << id;
+        visp_t += t_visp * t_visp;
+        visp_r += std::pow(core::RotationDistance(X_CT_visp, t.X_CT), 2);
+      }
+      ++n;
+    }
+    auto rms = [n](double sum) { return std::sqrt(sum / n); };
+    // The claim of the refinement: a better position than ViSP's on every family ViSP detects.
+    if (with_visp) EXPECT_LT(rms(ours_t), rms(visp_t)) << family;
+    std::printf("%-17s | %9.4f %9.4f | %9.3f %9.3f %9s | %8.4f %8.4f %8s\n", family.c_str(),
+                rms(lib_px), rms(ours_px), 1e3 * rms(lib_t), 1e3 * rms(ours_t),
+                with_visp ? std::to_string(1e3 * rms(visp_t)).substr(0, 6).c_str() : "-",
+                rms(lib_r) * 180 / M_PI, rms(ours_r) * 180 / M_PI,
+                with_visp ? std::to_string(rms(visp_r) * 180 / M_PI).substr(0, 6).c_str() : "-");
+  }
+}
+
 // One line of the AprilTag library's reference: `id, (x1 y1), (x2 y2), (x3 y3), (x4 y4)`.
 std::vector<TagDetection> ReadReference(const fs::path& path) {
   std::vector<TagDetection> out;

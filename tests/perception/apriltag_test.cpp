@@ -149,6 +149,9 @@ TEST(AprilTagDetectorConfig, RejectsBadNumbersNamingTheField) {
   config = {};
   config.max_hamming = 4;
   EXPECT_THROW(config.Validate(), core::InputError);
+  config = {};
+  config.refine_max_shift_px = 0.0;
+  EXPECT_THROW(config.Validate(), core::InputError);
   EXPECT_NO_THROW(AprilTagDetectorConfig{}.Validate());
 }
 
@@ -166,6 +169,102 @@ TEST(AprilTagDetector, FindsNothingInABlankImageAndRejectsBadPixels) {
   EXPECT_THROW(detector.Detect(cv::Mat(4, 4, CV_32FC1)), std::invalid_argument);
   EXPECT_EQ(detector.config().max_hamming, 2);
   EXPECT_EQ(DefaultMaxHamming("tagStandard52h13"), 1);
+}
+
+// A dark quadrilateral (gray 40) on a light background (gray 220), each pixel the mean of
+// kSuper x kSuper samples over its area (pixel (u, v) covers [u - 0.5, u + 0.5] x [v - 0.5, v +
+// 0.5]): the anti-aliased image of an ideal step edge, as a camera integrates it.
+cv::Mat RenderQuad(const std::array<Eigen::Vector2d, 4>& c, cv::Size size) {
+  constexpr int kSuper = 8;
+  auto inside = [&](double x, double y) {
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector2d a = c[i], b = c[(i + 1) % 4];
+      if ((b.x() - a.x()) * (y - a.y()) - (b.y() - a.y()) * (x - a.x()) < 0.0) return false;
+    }
+    return true;
+  };
+  cv::Mat out(size, CV_8UC1);
+  for (int v = 0; v < size.height; ++v) {
+    for (int u = 0; u < size.width; ++u) {
+      int dark = 0;
+      for (int j = 0; j < kSuper; ++j) {
+        for (int i = 0; i < kSuper; ++i) {
+          dark += inside(u - 0.5 + (i + 0.5) / kSuper, v - 0.5 + (j + 0.5) / kSuper) ? 1 : 0;
+        }
+      }
+      const double f = static_cast<double>(dark) / (kSuper * kSuper);
+      out.at<std::uint8_t>(v, u) = cv::saturate_cast<std::uint8_t>(220.0 - 180.0 * f);
+    }
+  }
+  return out;
+}
+
+TEST(RefineTagCorners, RecoversTheExactCornersOfAnAntiAliasedQuad) {
+  // A quad seen in perspective (a tag tilted by up to ~50 degrees: the projection of a square),
+  // starting from corners off by up to 0.6 px, as the library's are on ViSP's benchmark.
+  std::mt19937 rng(11);
+  const Eigen::Matrix3d K = Intrinsics();
+  std::uniform_real_distribution<double> noise(-0.6 / std::sqrt(2.0), 0.6 / std::sqrt(2.0));
+  // The edge points' positions are quantised by 8-bit gray levels and 8x8 supersampling (1/64 of
+  // the area per pixel: ~0.016 px along the normal) and the line averages ~30 of them per side:
+  // 0.05 px RMS. A side near an image axis samples one edge phase only, so its bias does not
+  // average out (measured up to 0.17 px on 2 of the 20 quads): no corner beyond 0.25 px.
+  constexpr double kRefinedRmsTolPx = 0.05;
+  constexpr double kRefinedWorstTolPx = 0.25;
+  constexpr double kLineRmsTolPx = 0.1;
+  double sum_before = 0.0, sum_after = 0.0;
+  int n = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    core::Isometry3d X_CT = RandomPoseFacingCamera(rng, 0.9);
+    X_CT.translation() = Eigen::Vector3d(0.0, 0.0, 2.0);
+    const auto truth_640 = ProjectTagCorners(X_CT, K, 0.2);  // ~70 px across, centred at (320, 240)
+    std::array<Eigen::Vector2d, 4> truth, start;
+    for (int k = 0; k < 4; ++k) {
+      truth[k] = truth_640[k] - Eigen::Vector2d(320.0 - 60.0, 240.0 - 60.0);
+      start[k] = truth[k] + Eigen::Vector2d(noise(rng), noise(rng));
+    }
+    // The projection of a face towards the camera winds clockwise in the image (v down): the
+    // renderer wants counter-clockwise, the refinement takes either.
+    std::array<Eigen::Vector2d, 4> ccw = {truth[0], truth[3], truth[2], truth[1]};
+    const Eigen::Vector2d e1 = truth[1] - truth[0], e2 = truth[2] - truth[1];
+    if (e1.x() * e2.y() - e1.y() * e2.x() > 0.0) ccw = truth;
+    const cv::Mat image = RenderQuad(ccw, cv::Size(120, 120));
+    const CornerRefinement r = RefineTagCorners(image, start, 8);
+    ASSERT_EQ(r.status, CornerRefinementStatus::kRefined) << "trial " << trial;
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_LT((r.corners_px[k] - truth[k]).norm(), kRefinedWorstTolPx)
+          << "trial " << trial << " corner " << k;
+      sum_before += (start[k] - truth[k]).squaredNorm();
+      sum_after += (r.corners_px[k] - truth[k]).squaredNorm();
+      ++n;
+    }
+    EXPECT_LT(r.line_rms_px, kLineRmsTolPx);
+  }
+  const double rms_before = std::sqrt(sum_before / n), rms_after = std::sqrt(sum_after / n);
+  std::printf("corner RMS: start %.4f px, refined %.4f px over %d corners\n", rms_before, rms_after,
+              n);
+  EXPECT_LT(rms_after, kRefinedRmsTolPx);
+  EXPECT_LT(rms_after, 0.25 * rms_before);
+}
+
+TEST(RefineTagCorners, KeepsTheInputWhereThereIsNoEdge) {
+  const std::array<Eigen::Vector2d, 4> corners = {
+      Eigen::Vector2d(30.0, 30.0), Eigen::Vector2d(90.0, 30.0), Eigen::Vector2d(90.0, 90.0),
+      Eigen::Vector2d(30.0, 90.0)};
+  const CornerRefinement flat =
+      RefineTagCorners(cv::Mat(120, 120, CV_8UC1, cv::Scalar(128)), corners, 8);
+  EXPECT_EQ(flat.status, CornerRefinementStatus::kWeakEdge);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(flat.corners_px[k], corners[k]);
+  // Far from the quad's true edges (2.5 px out): the search does not reach them.
+  std::array<Eigen::Vector2d, 4> far = corners;
+  for (auto& c : far) c += 2.5 * (c - Eigen::Vector2d(60.0, 60.0)).normalized();
+  const CornerRefinement missed = RefineTagCorners(RenderQuad(corners, cv::Size(120, 120)), far, 8);
+  EXPECT_NE(missed.status, CornerRefinementStatus::kRefined);
+  const std::array<Eigen::Vector2d, 4> tiny = {Eigen::Vector2d(1, 1), Eigen::Vector2d(5, 1),
+                                               Eigen::Vector2d(5, 5), Eigen::Vector2d(1, 5)};
+  EXPECT_EQ(RefineTagCorners(cv::Mat(20, 20, CV_8UC1, cv::Scalar(0)), tiny, 8).status,
+            CornerRefinementStatus::kTooSmall);
+  EXPECT_THROW(RefineTagCorners(cv::Mat(20, 20, CV_32FC1), corners, 8), std::invalid_argument);
 }
 
 }  // namespace

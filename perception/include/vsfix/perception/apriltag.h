@@ -44,6 +44,11 @@ struct AprilTagDetectorConfig {
   double decode_sharpening = 0.25;  ///< >= 0: sharpening of the decoded bits
   int nthreads = 1;                 ///< >= 1
   int max_hamming = -1;             ///< bit errors corrected, 0-3; -1 = DefaultMaxHamming(family)
+  /// Ours, after the library: refine the corners against the image by a sub-pixel fit of the
+  /// tag's four border lines (RefineTagCorners); a refinement that fails its checks keeps the
+  /// library's corners (TagDetection::corners_refined false).
+  bool refine_corners = false;
+  double refine_max_shift_px = 1.5;  ///< > 0: a refined corner may move at most this far, px
 
   /// Throws core::InputError naming the field, e.g.
   /// `apriltag.family 'tag99h1' is not supported; expected one of tag16h5, ...`.
@@ -56,6 +61,9 @@ struct TagDetection {
   std::array<Eigen::Vector2d, 4> corners_px{};  ///< corners 0-3 as in the header comment, px
   double decision_margin = 0.0;  ///< the library's decoding confidence (higher = better)
   int hamming = 0;               ///< bit errors corrected
+  /// The AprilTag library's corners, before our refinement (equal to corners_px when not refined).
+  std::array<Eigen::Vector2d, 4> library_corners_px{};
+  bool corners_refined = false;  ///< corners_px come from RefineTagCorners
 };
 
 /// The AprilTag library's detector for one family, created once (family tables included: creating
@@ -82,6 +90,36 @@ class AprilTagDetector {
   AprilTagDetectorConfig config_;
   std::unique_ptr<Impl> impl_;
 };
+
+/// Why RefineTagCorners kept (or refused) a refinement.
+enum class CornerRefinementStatus {
+  kRefined,      ///< corners_px are the intersections of the four fitted border lines
+  kTooSmall,     ///< not convex, a side under 8 px, or cells too small to search in
+  kWeakEdge,     ///< a side had too few edge points, or its line fit them badly
+  kMovedTooFar,  ///< a corner moved more than max_shift_px
+};
+
+/// The outcome of RefineTagCorners. corners_px are the input corners unless status is kRefined.
+struct CornerRefinement {
+  std::array<Eigen::Vector2d, 4> corners_px{};
+  CornerRefinementStatus status = CornerRefinementStatus::kTooSmall;
+  double line_rms_px = 0.0;  ///< RMS distance of the kept edge points to their side's line, px
+  int edge_points = 0;       ///< edge points kept over the four sides
+};
+
+/// Sub-pixel corners of a tag (or any dark-on-light / light-on-dark quadrilateral) from the image:
+/// along normals to each side of the quad `corners_px` (any corner order around the quad), the
+/// gradient-magnitude peak of the intensity profile is located to sub-pixel precision (parabola
+/// through the three samples around it); a line is fitted to each side's peaks (total least
+/// squares, refitted once without the points beyond 3 robust sigmas), and each corner is the
+/// intersection of its two sides' lines. The search reaches at most 2 px, and at most a third of a
+/// cell (side / border_cells) so that the edge one cell inside the border is never taken; the
+/// side's last 15 % at each end, blurred by the adjacent side, are not sampled. `gray` is 8-bit, 1
+/// or 3 channels (else std::invalid_argument); pixel centres at integer coordinates. Never throws
+/// otherwise: a refinement that fails a check returns the input corners with its status.
+CornerRefinement RefineTagCorners(const cv::Mat& gray,
+                                  const std::array<Eigen::Vector2d, 4>& corners_px,
+                                  int border_cells, double max_shift_px = 1.5);
 
 /// The four corners of a tag of edge `size_m` (m) in the tag frame T, in corner order 0-3: the
 /// object points of 3D-2D correspondences (pose, DLT calibration) matching
