@@ -58,6 +58,7 @@ void SetSums(core::Figures& f, const std::string& prefix, const TagErrors& s) {
 
 void SetSummary(core::Figures& f, const std::string& prefix, const TagErrors& s) {
   f.Set(prefix + "corner_rms_px", Rms(s.corner_px));
+  f.Set(prefix + "projection_rms_px", Rms(s.projection_px));
   f.Set(prefix + "translation_rms_m", Rms(s.translation_m));
   f.Set(prefix + "rotation_rms_rad", Rms(s.rotation_rad));
   f.Set(prefix + "tags_found", s.found);
@@ -83,8 +84,10 @@ int EvaluateDataset(const EvalAprilTagOptions& options) {
   std::cout << "dataset " << where << "\n";
   std::printf("%-17s %3s | %10s %9s %9s | %10s %9s %9s\n", "family", "id", "ours px", "t mm",
               "rot deg", "visp px", "t mm", "rot deg");
-  TagErrors ours_all, visp_all, ours_on_visp_families;
+  TagErrors ours_all, visp_all, ours_on_visp_families, refined_all, refined_on_visp_families;
   std::map<std::string, std::pair<TagErrors, TagErrors>> per_family;
+  std::map<std::string, TagErrors> refined_per_family;
+  int refused = 0;
   std::set<std::string> without_visp;
   core::Figures f;
   for (const auto& [key, r] : results) {
@@ -97,8 +100,12 @@ int EvaluateDataset(const EvalAprilTagOptions& options) {
     const std::string tag = key.family + "." + std::to_string(key.id) + ".";
     SetSums(f, "tags." + tag, r.ours);
     ours_all.Merge(r.ours);
+    refined_all.Merge(r.refined);
+    refused += r.refine_refused;
     per_family[key.family].first.Merge(r.ours);
+    refined_per_family[key.family].Merge(r.refined);
     if (r.visp_available) {
+      refined_on_visp_families.Merge(r.refined);
       SetSums(f, "visp.tags." + tag, r.visp);
       visp_all.Merge(r.visp);
       ours_on_visp_families.Merge(r.ours);
@@ -107,12 +114,36 @@ int EvaluateDataset(const EvalAprilTagOptions& options) {
       without_visp.insert(key.family);
     }
   }
+  // Corners against the projection of the true pose (the dataset's corners may be a detector's,
+  // as ViSP's benchmark's are the library's) and the pose, per family: the library's corners,
+  // ours refined by the edge fit (refine_corners), ViSP's.
+  std::printf("\n%-17s | %9s %9s %9s | %8s %8s %8s | %8s %8s %8s\n", "vs projection", "lib px",
+              "refined", "visp px", "lib mm", "refined", "visp mm", "lib deg", "refined",
+              "visp deg");
   for (const auto& [family, sums] : per_family) {
     SetSummary(f, "families." + family + ".", sums.first);
+    SetSummary(f, "refined.families." + family + ".", refined_per_family[family]);
     if (!without_visp.count(family)) SetSummary(f, "visp.families." + family + ".", sums.second);
+    const TagErrors& lib = sums.first;
+    const TagErrors& ref = refined_per_family[family];
+    const TagErrors none;
+    const TagErrors& visp = without_visp.count(family) ? none : sums.second;
+    std::printf("%-17s | %9s %9s %9s | %8s %8s %8s | %8s %8s %8s\n", family.c_str(),
+                Cell(Rms(lib.projection_px), 4).c_str(), Cell(Rms(ref.projection_px), 4).c_str(),
+                Cell(Rms(visp.projection_px), 4).c_str(),
+                Cell(1e3 * Rms(lib.translation_m), 3).c_str(),
+                Cell(1e3 * Rms(ref.translation_m), 3).c_str(),
+                Cell(1e3 * Rms(visp.translation_m), 3).c_str(),
+                Cell(Rms(lib.rotation_rad) * kRadToDeg, 4).c_str(),
+                Cell(Rms(ref.rotation_rad) * kRadToDeg, 4).c_str(),
+                Cell(Rms(visp.rotation_rad) * kRadToDeg, 4).c_str());
   }
+  std::cout << "refined corners: " << refined_all.found - refused << "/" << refined_all.found
+            << " detections refined (" << refused << " refused, the library's corners kept)\n";
   PrintSummary("ours (all families)", ours_all);
   PrintSummary("ours (families ViSP detects)", ours_on_visp_families);
+  PrintSummary("ours refined (all families)", refined_all);
+  PrintSummary("ours refined (families ViSP detects)", refined_on_visp_families);
   PrintSummary("visp", visp_all);
   if (!without_visp.empty()) {
     std::cout << "ViSP reference not available for:";
@@ -122,6 +153,9 @@ int EvaluateDataset(const EvalAprilTagOptions& options) {
   SetSummary(f, "summary.", ours_all);
   SetSummary(f, "summary.visp_families.", ours_on_visp_families);
   SetSummary(f, "visp.summary.", visp_all);
+  SetSummary(f, "refined.summary.", refined_all);
+  SetSummary(f, "refined.summary.visp_families.", refined_on_visp_families);
+  f.Set("refined.refused", refused);
   f.Set("visp.unavailable_families",
         std::vector<std::string>(without_visp.begin(), without_visp.end()));
   if (!options.json.empty()) f.WriteJson(options.json);

@@ -137,6 +137,21 @@ void RegisterAll() {
       for (auto _ : state)
         benchmark::DoNotOptimize(perception::EstimateTagPose(corners, kK, size_m));
     })->Unit(benchmark::kMicrosecond);
+    // The edge fit of one tag's corners (refine_corners), from the library's corners moved to
+    // OpenCV's pixel convention as the detector does; tag36h11's border is 8 cells across.
+    auto centred = corners;
+    for (auto& c : centred) c -= Eigen::Vector2d(0.5, 0.5);
+    const cv::Mat gray = image.gray;
+    benchmark::RegisterBenchmark("Ours/RefineCornersPerTag", [gray,
+                                                              centred](benchmark::State& state) {
+      for (auto _ : state) {
+        const auto r = perception::RefineTagCorners(gray, centred, 8);
+        if (r.status != perception::CornerRefinementStatus::kRefined) {
+          state.SkipWithError("refinement refused");
+        }
+        benchmark::DoNotOptimize(r);
+      }
+    })->Unit(benchmark::kMicrosecond);
   }
 }
 

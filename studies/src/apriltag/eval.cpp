@@ -26,10 +26,11 @@ struct TagTruth {
   std::optional<std::array<Eigen::Vector2d, 4>> corners_px;
 };
 
-void Add(TagErrors& e, const std::optional<double>& corner_px, double translation_m,
-         double rotation_rad) {
+void Add(TagErrors& e, const std::optional<double>& corner_px, double projection_px,
+         double translation_m, double rotation_rad) {
   ++e.found;
   if (corner_px) e.corner_px.Add(*corner_px);
+  e.projection_px.Add(projection_px);
   e.translation_m.Add(translation_m);
   e.rotation_rad.Add(rotation_rad);
 }
@@ -149,6 +150,7 @@ AprilTagEvaluation EvaluateAprilTags(const datasets::Dataset& dataset, const std
       if (!detector) {
         perception::AprilTagDetectorConfig config;
         config.family = family;
+        config.refine_corners = true;  // both corners are kept: the library's and ours
         detector = std::make_unique<perception::AprilTagDetector>(config);
       }
       const std::vector<TagDetection> ours = detector->Detect(frame.left);
@@ -165,16 +167,23 @@ AprilTagEvaluation EvaluateAprilTags(const datasets::Dataset& dataset, const std
         TagResults& r = results[t.key];
         r.visp_available = visp_available;
         ++r.ours.expected;
+        const auto projected = perception::ProjectTagCorners(t.X_CT, K, t.size_m);
+        auto add = [&](TagErrors& e, const std::array<Eigen::Vector2d, 4>& corners_px) {
+          const perception::TagPose pose = perception::EstimateTagPose(corners_px, K, t.size_m);
+          if (pose.status == perception::TagPoseStatus::kDegenerate) return;
+          Add(e,
+              t.corners_px
+                  ? std::optional<double>(perception::NearestCornerRmsPx(corners_px, *t.corners_px))
+                  : std::nullopt,
+              perception::NearestCornerRmsPx(corners_px, projected),
+              core::TranslationDistance(pose.X_CT, t.X_CT),
+              core::RotationDistance(pose.X_CT, t.X_CT));
+        };
+        ++r.refined.expected;
         if (const TagDetection* d = FindById(ours, t.key.id, t)) {
-          const perception::TagPose pose = perception::EstimateTagPose(d->corners_px, K, t.size_m);
-          if (pose.status != perception::TagPoseStatus::kDegenerate) {
-            Add(r.ours,
-                t.corners_px ? std::optional<double>(
-                                   perception::NearestCornerRmsPx(d->corners_px, *t.corners_px))
-                             : std::nullopt,
-                core::TranslationDistance(pose.X_CT, t.X_CT),
-                core::RotationDistance(pose.X_CT, t.X_CT));
-          }
+          add(r.ours, d->library_corners_px);
+          add(r.refined, d->corners_px);
+          if (!d->corners_refined) ++r.refine_refused;
         }
         if (!visp_available) continue;
         ++r.visp.expected;
@@ -185,6 +194,7 @@ AprilTagEvaluation EvaluateAprilTags(const datasets::Dataset& dataset, const std
               t.corners_px ? std::optional<double>(
                                  perception::NearestCornerRmsPx(d->corners_px, *t.corners_px))
                            : std::nullopt,
+              perception::NearestCornerRmsPx(d->corners_px, projected),
               core::TranslationDistance(X_CT, t.X_CT), core::RotationDistance(X_CT, t.X_CT));
         }
       }

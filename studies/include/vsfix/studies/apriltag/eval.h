@@ -19,12 +19,14 @@ struct TagErrors {
   int expected = 0;          ///< ground-truth appearances
   int found = 0;             ///< appearances detected with a pose
   ErrorStats corner_px;      ///< nearest-corner RMS against the true corners (where known)
+  ErrorStats projection_px;  ///< nearest-corner RMS against the projection of the true pose
   ErrorStats translation_m;  ///< |t - t_true|
   ErrorStats rotation_rad;   ///< angle of R_true^T R
   void Merge(const TagErrors& o) {
     expected += o.expected;
     found += o.found;
     corner_px.Merge(o.corner_px);
+    projection_px.Merge(o.projection_px);
     translation_m.Merge(o.translation_m);
     rotation_rad.Merge(o.rotation_rad);
   }
@@ -39,7 +41,9 @@ struct TagKey {
 };
 
 struct TagResults {
-  TagErrors ours;
+  TagErrors ours;          ///< the library's corners (the detector's default)
+  TagErrors refined;       ///< our edge-fit corners (refine_corners), the library's where refused
+  int refine_refused = 0;  ///< detections whose refinement was refused (library corners kept)
   TagErrors visp;
   bool visp_available = true;  ///< the installed ViSP detects this family
 };
