@@ -23,7 +23,9 @@
 // with s the tag size: the edge of the black border square (the AprilTag convention; for the
 // families whose data bits lie outside the border, such as tagStandard41h12, it is not the
 // printed outer edge).
-// Pixels: origin at the centre of the top-left pixel, u right, v down (OpenCV, AprilTag, ViSP).
+// Pixels: u right, v down. TagDetection corners are the AprilTag library's, whose top-left pixel
+// centre is at (0.5, 0.5) (ViSP's benchmark's ground truth agrees); RefineTagCorners works in
+// OpenCV's convention (that centre at (0, 0)) and the detector converts.
 
 namespace vsfix::perception {
 
