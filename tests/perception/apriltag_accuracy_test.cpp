@@ -43,6 +43,20 @@ struct TagTruth {
   std::array<Eigen::Vector2d, 4> corners_px{};
 };
 
+// The true poses (and sizes) of the tags of the frame at `stamp`, by id; `family` is set to theirs.
+std::map<int, TagTruth> PosesAt(const datasets::Dataset& dataset, core::Stamp stamp,
+                                const std::map<std::string, double>& size_of, std::string& family) {
+  std::map<int, TagTruth> truth;
+  for (const auto& g : dataset.ground_truth()) {
+    if (g.stamp != stamp) continue;
+    family = g.object.substr(0, g.object.find('/'));
+    const int id = std::stoi(g.object.substr(g.object.find('/') + 1));
+    truth[id].X_CT = g.X_FO;
+    truth[id].size_m = size_of.at(g.object);
+  }
+  return truth;
+}
+
 TEST(AprilTagAccuracy, ViSPBenchmarkMatchesGroundTruthAndViSP) {
   const fs::path root = datasets::DefaultVispAprilTagBenchmarkRoot();
   if (!fs::exists(root / "AprilTag/benchmark/640x480")) {
@@ -62,15 +76,8 @@ TEST(AprilTagAccuracy, ViSPBenchmarkMatchesGroundTruthAndViSP) {
   for (std::size_t f = 0; f < dataset->frames().size(); ++f) {
     const core::ImageFrame frame = dataset->LoadFrame(f);
     const core::Stamp stamp = dataset->frames()[f].stamp;
-    std::map<int, TagTruth> truth;
     std::string family;
-    for (const auto& g : dataset->ground_truth()) {
-      if (g.stamp != stamp) continue;
-      family = g.object.substr(0, g.object.find('/'));
-      const int id = std::stoi(g.object.substr(g.object.find('/') + 1));
-      truth[id].X_CT = g.X_FO;
-      truth[id].size_m = size_of.at(g.object);
-    }
+    std::map<int, TagTruth> truth = PosesAt(*dataset, stamp, size_of, family);
     for (const auto& k : dataset->keypoints()) {
       if (k.stamp != stamp) continue;
       const int id = std::stoi(k.object.substr(k.object.find('/') + 1));
@@ -181,15 +188,8 @@ TEST(AprilTagAccuracy, RefinedCornersOnViSPBenchmark) {
   for (std::size_t f = 0; f < dataset->frames().size(); ++f) {
     const core::ImageFrame frame = dataset->LoadFrame(f);
     const core::Stamp stamp = dataset->frames()[f].stamp;
-    std::map<int, TagTruth> truth;
     std::string family;
-    for (const auto& g : dataset->ground_truth()) {
-      if (g.stamp != stamp) continue;
-      family = g.object.substr(0, g.object.find('/'));
-      const int id = std::stoi(g.object.substr(g.object.find('/') + 1));
-      truth[id].X_CT = g.X_FO;
-      truth[id].size_m = size_of.at(g.object);
-    }
+    std::map<int, TagTruth> truth = PosesAt(*dataset, stamp, size_of, family);
     AprilTagDetectorConfig config;
     config.family = family;
     config.refine_corners = true;
@@ -239,7 +239,9 @@ TEST(AprilTagAccuracy, RefinedCornersOnViSPBenchmark) {
     }
     auto rms = [n](double sum) { return std::sqrt(sum / n); };
     // The claim of the refinement: a better position than ViSP's on every family ViSP detects.
-    if (with_visp) EXPECT_LT(rms(ours_t), rms(visp_t)) << family;
+    if (with_visp) {
+      EXPECT_LT(rms(ours_t), rms(visp_t)) << family;
+    }
     std::printf("%-17s | %9.4f %9.4f | %9.3f %9.3f %9s | %8.4f %8.4f %8s\n", family.c_str(),
                 rms(lib_px), rms(ours_px), 1e3 * rms(lib_t), 1e3 * rms(ours_t),
                 with_visp ? std::to_string(1e3 * rms(visp_t)).substr(0, 6).c_str() : "-",
