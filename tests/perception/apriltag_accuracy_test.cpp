@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
@@ -57,16 +58,24 @@ std::map<int, TagTruth> PosesAt(const datasets::Dataset& dataset, core::Stamp st
   return truth;
 }
 
-TEST(AprilTagAccuracy, ViSPBenchmarkMatchesGroundTruthAndViSP) {
-  const fs::path root = datasets::DefaultVispAprilTagBenchmarkRoot();
-  if (!fs::exists(root / "AprilTag/benchmark/640x480")) {
-    GTEST_SKIP() << root << "/AprilTag/benchmark/640x480 is absent (install visp-images-data)";
+// ViSP's benchmark read in place (skipped, saying why, when visp-images-data is absent).
+class AprilTagBenchmark : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const fs::path root = datasets::DefaultVispAprilTagBenchmarkRoot();
+    if (!fs::exists(root / "AprilTag/benchmark/640x480")) {
+      GTEST_SKIP() << root << "/AprilTag/benchmark/640x480 is absent (install visp-images-data)";
+    }
+    dataset = datasets::OpenVispAprilTagBenchmark(root);
+    K = dataset->info().cameras[0].K;
+    for (const auto& o : dataset->info().objects) size_of[o.name] = o.params.at("size_m");
   }
-  const auto dataset = datasets::OpenVispAprilTagBenchmark(root);
-  const Eigen::Matrix3d K = dataset->info().cameras[0].K;
+  std::unique_ptr<datasets::Dataset> dataset;
+  Eigen::Matrix3d K;
   std::map<std::string, double> size_of;
-  for (const auto& o : dataset->info().objects) size_of[o.name] = o.params.at("size_m");
+};
 
+TEST_F(AprilTagBenchmark, MatchesGroundTruthAndViSP) {
   std::printf("%-17s %2s | %9s %8s %8s %8s | %9s %8s %8s\n", "family", "id", "ours px", "proj px",
               "t mm", "rot deg", "visp px", "t mm", "rot deg");
   double sum_t_ours = 0.0, sum_t_visp = 0.0;
@@ -165,18 +174,10 @@ TEST(AprilTagAccuracy, ViSPBenchmarkMatchesGroundTruthAndViSP) {
 // library's, against the projection of the true pose, and the poses from both beside ViSP's.
 // corners_<family>.txt are the library's own corners (identical to ours unrefined to 1e-3 px), so
 // the exact reference is the projection of cMo. Measured (README): the fit moves the corners by
-// 0.05-0.3 px but not closer to the projection on this benchmark; what is left of the error is
-// common to both (a per-tag shift of up to 0.4 px that no corner method removes), so this test
-// bounds the refinement instead of asserting that it wins.
-TEST(AprilTagAccuracy, RefinedCornersOnViSPBenchmark) {
-  const fs::path root = datasets::DefaultVispAprilTagBenchmarkRoot();
-  if (!fs::exists(root / "AprilTag/benchmark/640x480")) {
-    GTEST_SKIP() << root << "/AprilTag/benchmark/640x480 is absent (install visp-images-data)";
-  }
-  const auto dataset = datasets::OpenVispAprilTagBenchmark(root);
-  const Eigen::Matrix3d K = dataset->info().cameras[0].K;
-  std::map<std::string, double> size_of;
-  for (const auto& o : dataset->info().objects) size_of[o.name] = o.params.at("size_m");
+// 0.05-0.3 px, a little closer to the projection on 6 of 8 families; most of the error is common
+// to both (a per-tag shift of up to 0.4 px that no corner method removes). The translation error
+// drops below ViSP's on the 4 families it detects; rotation is mixed, so translation is asserted.
+TEST_F(AprilTagBenchmark, RefinedCornersBeatViSPsTranslation) {
   // A refined corner may differ from the library's by the library's own error (ViSP's test
   // accepts 0.5 px) and must stay within ViSP's 0.5 px of the projection, plus the benchmark's
   // per-tag shift (0.4 px); the refined pose within the same relative depth error (1 %) of ViSP's.
