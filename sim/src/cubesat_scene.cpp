@@ -290,7 +290,9 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
       }
       corners_px[i] = {cam.fx_px * p_C.x() / p_C.z() + cam.cx_px,
                        cam.fy_px * p_C.y() / p_C.z() + cam.cy_px};
-      image_corners_px[i] = c.camera.Project({p_C.x() / p_C.z(), p_C.y() / p_C.z()});
+      // Without a lens, exactly the pinhole corners (as recorded before lenses existed).
+      image_corners_px[i] =
+          lens ? c.camera.Project({p_C.x() / p_C.z(), p_C.y() / p_C.z()}) : corners_px[i];
     }
     if (in_front) {
       truth.target_corners_px = image_corners_px;
@@ -477,7 +479,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
       const float* blocks_row = block_value.data() + row_block;
       const std::uint8_t* targets_row = block_target.data() + row_block;
       // With a lens, only the canvas pixels the image sees count towards the visible fraction.
-      const int* inside = lens ? lens->InsideRow(v) : nullptr;
+      const int* seen_prefix = lens ? lens->InsideRow(v) : nullptr;
       for (int u = 0; u < cam.width_px; ++u) {
         if (const float bv = blocks_row[u / kBlock]; bv >= 0.0f) {
           // A run of blocks with one value: one fill.
@@ -486,7 +488,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
           while (b < blocks_u && blocks_row[b] == bv && targets_row[b] == target) ++b;
           const int end = std::min(cam.width_px, b * kBlock);
           std::fill(row + u, row + end, static_cast<std::uint8_t>(bv + 0.5f));
-          if (target) visible_px += inside ? inside[end] - inside[u] : end - u;
+          if (target) visible_px += seen_prefix ? seen_prefix[end] - seen_prefix[u] : end - u;
           u = end - 1;
           continue;
         }
@@ -537,7 +539,8 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
           }
           const float plane = bg_gray + (board_gray - bg_gray) * board;
           back_color = plane + (conn_gray - plane) * conn;
-          visible_px += target * (1.0f - sub_alpha) * (inside ? inside[u + 1] - inside[u] : 1);
+          visible_px +=
+              target * (1.0f - sub_alpha) * (seen_prefix ? seen_prefix[u + 1] - seen_prefix[u] : 1);
         }
         // Grey values are in [0, 255] (validated), so rounding needs no saturation.
         row[u] = static_cast<std::uint8_t>(sub_color * sub_alpha + back_color * (1.0f - sub_alpha) +

@@ -111,8 +111,9 @@ struct CornerRefinement {
 
 /// Sub-pixel corners of a tag (or any dark-on-light / light-on-dark quadrilateral) from the image:
 /// along normals to each side of the quad `corners_px` (any corner order around the quad), the
-/// gradient-magnitude peak of the intensity profile is located to sub-pixel precision (parabola
-/// through the three samples around it); a line is fitted to each side's peaks (total least
+/// gradient-magnitude peak of the intensity profile is located to sub-pixel precision (the
+/// centroid of the profile's derivative around it; a parabola scattered up to 0.2 px on sharp
+/// edges); a line is fitted to each side's peaks (total least
 /// squares, refitted once without the points beyond 3 robust sigmas), and each corner is the
 /// intersection of its two sides' lines. The search reaches at most 2 px, and at most a third of a
 /// cell (side / border_cells) so that the edge one cell inside the border is never taken; the

@@ -26,7 +26,8 @@ class ImageUndistorter {
 
   bool active() const { return active_; }
   /// The undistorted image, valid until the next call (`image` itself when inactive, or when its
-  /// size is not the camera's: the detector then reports the mismatch).
+  /// size is not the camera's: the callers' sources check sizes against the camera before this,
+  /// and this real-time step does not throw).
   const cv::Mat& Apply(const cv::Mat& image);
 
  private:
