@@ -4,6 +4,8 @@
 // OpenCascade set-up shared by the reader and the board writer (private header).
 
 #include <signal.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <Message.hxx>
 #include <Message_Messenger.hxx>
@@ -11,7 +13,7 @@
 #include <OSD.hxx>
 #include <array>
 #include <cstddef>
-#include <memory>
+#include <mutex>
 
 namespace vsfix::cad::internal {
 
@@ -35,14 +37,23 @@ inline void SilenceOcct() {
 /// recurses in StepShape_OrientedEdge::EdgeStart / EdgeEnd until the stack ends (found by
 /// fuzz/step_fuzz.cpp; the process died silently by SIGSEGV). Here the handlers run on an
 /// alternate signal stack (SA_ONSTACK added to what OSD::SetSignal installed), from which
-/// OpenCascade's longjmp leaves for the OCC_CATCH_SIGNALS point like from any other fault.
+/// OpenCascade's longjmp leaves for the OCC_CATCH_SIGNALS point like from any other fault. The
+/// alternate stack has a guard page below it (an overflow of the handler itself then faults
+/// instead of writing over the heap). The handlers are the process's: one scope at a time, so
+/// concurrent reads take turns.
 class ScopedOcctSignals {
  public:
-  ScopedOcctSignals() : alt_stack_(new char[kAltStackBytes]) {
+  ScopedOcctSignals() : lock_(Mutex()) {
     for (std::size_t i = 0; i < kSignals.size(); ++i) ::sigaction(kSignals[i], nullptr, &saved_[i]);
     OSD::SetSignal(OSD_SignalMode_Set, /*theFloatingSignal=*/false);
+    page_ = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+    void* map = ::mmap(nullptr, page_ + kAltStackBytes, PROT_READ | PROT_WRITE,
+                       MAP_PRIVATE | MAP_ANONYMOUS | MAP_STACK, -1, 0);
+    if (map == MAP_FAILED) return;  // OpenCascade's own handlers only, as before
+    map_ = static_cast<char*>(map);
+    ::mprotect(map_, page_, PROT_NONE);  // the guard: stacks grow down
     stack_t alt{};
-    alt.ss_sp = alt_stack_.get();
+    alt.ss_sp = map_ + page_;
     alt.ss_size = kAltStackBytes;
     alt_installed_ = ::sigaltstack(&alt, &saved_alt_) == 0;
     if (alt_installed_) {
@@ -58,6 +69,7 @@ class ScopedOcctSignals {
   ~ScopedOcctSignals() {
     for (std::size_t i = 0; i < kSignals.size(); ++i) ::sigaction(kSignals[i], &saved_[i], nullptr);
     if (alt_installed_) ::sigaltstack(&saved_alt_, nullptr);
+    if (map_) ::munmap(map_, page_ + kAltStackBytes);
   }
   ScopedOcctSignals(const ScopedOcctSignals&) = delete;
   ScopedOcctSignals& operator=(const ScopedOcctSignals&) = delete;
@@ -71,7 +83,13 @@ class ScopedOcctSignals {
   // OpenCascade's handler builds an exception object and its message on it: 256 KiB is ample
   // (glibc's MINSIGSTKSZ is 2 KiB; sanitizers want 64 KiB).
   static constexpr std::size_t kAltStackBytes = 256 * 1024;
-  std::unique_ptr<char[]> alt_stack_;
+  static std::recursive_mutex& Mutex() {
+    static std::recursive_mutex m;  // recursive: a scope may open inside another on one thread
+    return m;
+  }
+  std::unique_lock<std::recursive_mutex> lock_;
+  std::size_t page_ = 0;
+  char* map_ = nullptr;
   stack_t saved_alt_{};
   bool alt_installed_ = false;
 };

@@ -12,23 +12,23 @@
 namespace vsfix::perception {
 
 ImageUndistorter::ImageUndistorter(const Eigen::Matrix3d& K, const std::vector<double>& distortion,
-                                   int width_px, int height_px)
+                                   int width_px, int height_px, const std::string& key)
     : width_px_(width_px), height_px_(height_px) {
   const std::size_t n = distortion.size();
   if (n != 0 && n != 4 && n != 5 && n != 8 && n != 12 && n != 14) {
-    throw core::InputError("lens distortion: OpenCV takes 4, 5, 8, 12 or 14 coefficients, got " +
+    throw core::InputError(key + " must have 0, 4, 5, 8, 12 or 14 coefficients (OpenCV), got " +
                            std::to_string(n));
   }
   for (double d : distortion) {
-    if (!std::isfinite(d)) throw core::InputError("lens distortion: a coefficient is not finite");
+    if (!std::isfinite(d)) throw core::InputError(key + ": every coefficient must be finite");
     active_ = active_ || d != 0.0;
   }
-  if (!K.allFinite() || !(K(0, 0) > 0.0) || !(K(1, 1) > 0.0)) {
-    throw core::InputError("lens undistortion: K must be finite with fx, fy > 0");
-  }
   if (!active_) return;
+  if (!K.allFinite() || !(K(0, 0) > 0.0) || !(K(1, 1) > 0.0)) {
+    throw core::InputError(key + ": undistortion needs a finite K with fx, fy > 0");
+  }
   if (width_px <= 0 || height_px <= 0) {
-    throw core::InputError("lens undistortion: the image size must be positive");
+    throw core::InputError(key + ": undistortion needs a positive image size");
   }
   cv::Mat K_cv;
   cv::eigen2cv(K, K_cv);

@@ -39,7 +39,7 @@ bool Undistort(const Eigen::Matrix<double, 5, 1>& k, const Eigen::Vector2d& xd,
   for (int it = 0; it < 50; ++it) {
     Eigen::Matrix2d J;
     const Eigen::Vector2d r = Distort(k, x, &J) - xd;
-    if (r.norm() < 1e-12) return J.determinant() > 0.0;
+    if (r.norm() < 1e-12 * std::max(1.0, xd.norm())) return J.determinant() > 0.0;
     if (!(J.determinant() > 0.0)) return false;
     Eigen::Vector2d step = J.inverse() * r;
     // Damped: a full step from the far side of a strong lens can overshoot the fold.
@@ -75,13 +75,13 @@ Lens MakeLens(const PinholeCamera& image, int margin_px, const char* key) {
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       Eigen::Vector2d x;
-      if (!Undistort(k, normalised(u, v), x)) fail(u, v, "folds over (or does not invert)");
+      if (!Undistort(k, normalised(u, v), x)) fail(u, v, "folds over or does not invert");
       seen[static_cast<std::size_t>(v) * W + u] = x;
     }
   }
   auto extend = [&](double u, double v) {
     Eigen::Vector2d x;
-    if (!Undistort(k, normalised(u, v), x)) fail(u, v, "folds over (or does not invert)");
+    if (!Undistort(k, normalised(u, v), x)) fail(u, v, "folds over or does not invert");
     x0 = std::min(x0, x.x()), x1 = std::max(x1, x.x());
     y0 = std::min(y0, x.y()), y1 = std::max(y1, x.y());
     r_max = std::max(r_max, x.norm());
@@ -100,17 +100,33 @@ Lens MakeLens(const PinholeCamera& image, int margin_px, const char* key) {
       << " times the pinhole field of the image; at most 4 x 4 is rendered";
     throw core::InputError(m.str());
   }
+  // The canvas is the image's pinhole camera shifted by whole pixels (dx, dy): where the lens
+  // barely bends the rays, an image pixel then samples one canvas pixel, not an average of four.
+  const double dx = std::ceil(margin_px - x0 * image.fx_px - image.cx_px);
+  const double dy = std::ceil(margin_px - y0 * image.fy_px - image.cy_px);
   lens.canvas = image;
   lens.canvas.distortion.setZero();
-  lens.canvas.width_px = static_cast<int>(std::ceil(cw));
-  lens.canvas.height_px = static_cast<int>(std::ceil(ch));
-  lens.canvas.cx_px = margin_px - x0 * image.fx_px;
-  lens.canvas.cy_px = margin_px - y0 * image.fy_px;
+  lens.canvas.cx_px = image.cx_px + dx;
+  lens.canvas.cy_px = image.cy_px + dy;
+  lens.canvas.width_px =
+      static_cast<int>(std::ceil(x1 * image.fx_px + lens.canvas.cx_px)) + margin_px + 1;
+  lens.canvas.height_px =
+      static_cast<int>(std::ceil(y1 * image.fy_px + lens.canvas.cy_px)) + margin_px + 1;
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       const Eigen::Vector2d& x = seen[static_cast<std::size_t>(v) * W + u];
       lens.map_x.at<float>(v, u) = static_cast<float>(x.x() * image.fx_px + lens.canvas.cx_px);
       lens.map_y.at<float>(v, u) = static_cast<float>(x.y() * image.fy_px + lens.canvas.cy_px);
+    }
+  }
+  // A lens that folds over between the points Newton's method checked (a fold narrower than its
+  // steps) shows as a map that stops increasing along a row or down a column.
+  for (int v = 0; v < H; ++v) {
+    for (int u = 0; u < W; ++u) {
+      if ((u > 0 && !(lens.map_x.at<float>(v, u) > lens.map_x.at<float>(v, u - 1))) ||
+          (v > 0 && !(lens.map_y.at<float>(v, u) > lens.map_y.at<float>(v - 1, u)))) {
+        fail(u, v, "folds over (its map stops increasing)");
+      }
     }
   }
   // A canvas pixel is seen when the lens puts it inside the image; beyond the farthest ray the

@@ -382,6 +382,36 @@ TEST(CubesatSceneLens, VisibleFractionCountsWhatTheImageSees) {
   EXPECT_GT(fraction(b, cut), cut_pinhole + 0.05) << "dx " << cut.dx_m;
 }
 
+// A lens that bends no ray by a measurable amount (k1 = 1e-9) gives the pinhole image exactly,
+// noise, lighting and vignetting included, except within the blur's reach of the border (the
+// canvas has real neighbours there, the pinhole image replicates its border): the canvas is the
+// image's camera shifted by whole pixels, so nothing is resampled, and the visible fraction counts
+// the same pixels.
+TEST(CubesatSceneLens, ALensThatBendsNothingGivesThePinholeImage) {
+  const CubesatSceneConfig pinhole;
+  CubesatSceneConfig tiny = pinhole;
+  tiny.camera.distortion[0] = 1e-9;
+  const CubesatScene a(pinhole), b(tiny);
+  const int band = static_cast<int>(std::ceil(3.0 * pinhole.blur_sigma_px)) + 1;
+  for (const View& view : Views()) {
+    const Isometry3d X_WT = ToolPose(pinhole, view);
+    const CubesatFrame fa = a.Render(X_WT, TargetX_WB(), view.in_hand, core::Stamp{}, 5);
+    const CubesatFrame fb = b.Render(X_WT, TargetX_WB(), view.in_hand, core::Stamp{}, 5);
+    const cv::Rect interior(band, band, fa.image.cols - 2 * band, fa.image.rows - 2 * band);
+    EXPECT_EQ(cv::norm(fa.image(interior), fb.image(interior), cv::NORM_INF), 0.0) << view.name;
+    EXPECT_NEAR(fb.truth.visible_fraction, fa.truth.visible_fraction, 1e-9) << view.name;
+    // The corners move by the lens's own f k1 r^3 (r the normalised radius), no more.
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector2d& p = fa.truth.target_corners_px[i];
+      const double r = std::hypot((p.x() - pinhole.camera.cx_px) / pinhole.camera.fx_px,
+                                  (p.y() - pinhole.camera.cy_px) / pinhole.camera.fy_px);
+      EXPECT_LE((fb.truth.target_corners_px[i] - p).norm(),
+                1.01 * pinhole.camera.fx_px * 1e-9 * r * r * r + 1e-9)
+          << view.name;
+    }
+  }
+}
+
 TEST(CubesatSceneLens, ALensThatFoldsOverInsideTheImageIsRefused) {
   CubesatSceneConfig config = SharpConfig();
   config.camera.distortion.setZero();

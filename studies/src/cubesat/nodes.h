@@ -119,7 +119,7 @@ class DetectorNode final : public core::Node {
         undistort_(K_,
                    std::vector<double>(s.scene.camera.distortion.data(),
                                        s.scene.camera.distortion.data() + 5),
-                   s.scene.camera.width_px, s.scene.camera.height_px),
+                   s.scene.camera.width_px, s.scene.camera.height_px, "cubesat.camera.distortion"),
         X_TpC_(s.X_TpC),
         X_WBp_twin_(s.X_WBp_twin) {
     RunOnInput(image);

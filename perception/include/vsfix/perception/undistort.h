@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
+#include <string>
 #include <vector>
 
 namespace vsfix::perception {
@@ -17,10 +18,10 @@ namespace vsfix::perception {
 class ImageUndistorter {
  public:
   /// `distortion`: OpenCV's k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tx ty]]]]; empty or all zero:
-  /// Apply passes images through. Throws core::InputError for a length OpenCV does not take or a
-  /// non-finite K / coefficient.
+  /// Apply passes images through. Throws core::InputError naming `key` (where the lens was
+  /// declared) for a length OpenCV does not take or a non-finite K / coefficient.
   ImageUndistorter(const Eigen::Matrix3d& K, const std::vector<double>& distortion, int width_px,
-                   int height_px);
+                   int height_px, const std::string& key);
   ImageUndistorter(const ImageUndistorter&) = delete;
   ImageUndistorter& operator=(const ImageUndistorter&) = delete;
 
