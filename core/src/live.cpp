@@ -120,6 +120,16 @@ void LiveScheduler::Start() {
   }
 }
 
+namespace {
+
+void LatchInputs(Node& n) {
+  for (const auto& in : n.inputs()) {
+    if (in.get() != n.trigger()) in->Latch();
+  }
+}
+
+}  // namespace
+
 void LiveScheduler::Stop() {
   StopThreads();
   std::exception_ptr error;
@@ -139,6 +149,18 @@ void LiveScheduler::StopThreads() {
   }
   for (auto& t : threads_) t.join();
   threads_.clear();
+  // The sinks that drain on stop (recorders) process what is still queued for them, here, with
+  // every other node stopped: a recording then holds every frame the camera delivered.
+  for (auto& g : groups_) {
+    if (g->kind != Activation::kTriggered || !g->nodes.front()->drains_on_stop()) continue;
+    Node& n = *g->nodes.front();
+    while (n.trigger()->PopQueued()) {
+      LatchInputs(n);
+      const Stamp t0 = clock_.Now();
+      if (!Run(n, TickContext{t0})) break;
+      g->samplers.front()->Record((clock_.Now() - t0).count());
+    }
+  }
   stopped_ = clock_.Now();
   for (Node* n : graph_.nodes()) {
     for (const auto& out : n->outputs()) out->dispatcher_ = nullptr;
@@ -160,16 +182,6 @@ void LiveScheduler::Emit(OutputPortBase& port, const void* msg) {
     }
   }
 }
-
-namespace {
-
-void LatchInputs(Node& n) {
-  for (const auto& in : n.inputs()) {
-    if (in.get() != n.trigger()) in->Latch();
-  }
-}
-
-}  // namespace
 
 void LiveScheduler::RunPeriodicGroup(Group& group) {
   const Stamp base = started_ + group.offset;

@@ -205,6 +205,45 @@ TEST(LiveScheduler, SlowTriggeredNodeDropsButAccountsForEveryMessage) {
   EXPECT_GT(report.elapsed_s, 0.0);
 }
 
+// A sink marked to drain on stop (a recorder) processes what is still queued for it when the
+// scheduler stops: nothing sent to it is left behind, only what a full queue dropped (counted).
+class DrainingSink final : public Node {
+ public:
+  DrainingSink() : Node("sink"), in(DeclareInput<Sample>("in")) {
+    RunOnInput(in);
+    MarkDrainOnStop();
+  }
+  void Process(const TickContext&) override {
+    std::this_thread::sleep_for(milliseconds(5));
+    processed_.fetch_add(1);
+  }
+  std::uint64_t processed() const { return processed_.load(); }
+  InputPort<Sample>& in;
+
+ private:
+  std::atomic<std::uint64_t> processed_{0};
+};
+
+TEST(LiveScheduler, ADrainingSinkProcessesItsQueueWhenStopped) {
+  GraphBuilder b;
+  Source& source = b.Add<Source>("source", kControlPeriod);
+  DrainingSink& sink = b.Add<DrainingSink>();
+  b.Connect(source.out, sink.in);
+  Graph graph = std::move(b).Build();
+  const SteadyClock clock;
+  LiveScheduler live(graph, clock, Options());
+  live.Start();
+  // The source sends 5x faster than the sink processes: its queue is full from the start.
+  RunFor(milliseconds(60), [&] { return sink.processed() >= 3; });
+  const std::uint64_t before = sink.processed();
+  live.Stop();
+  const std::uint64_t received = sink.in.received(), dropped = sink.in.dropped();
+  EXPECT_EQ(sink.processed() + dropped, received) << "nothing left in the queue";
+  EXPECT_GE(sink.processed(), before + kQueueCapacity) << "the full queue was processed";
+  EXPECT_GT(dropped, 0u);
+  EXPECT_EQ(StatsOf(live.Report(), "sink").runs, sink.processed());
+}
+
 TEST(LiveScheduler, StopIsIdempotentAndFreezesTheRun) {
   Rig rig = MakeRig();
   const SteadyClock clock;

@@ -250,6 +250,7 @@ class CameraNode final : public core::Node {
         truth(DeclareInput<SceneTruth>("truth")),
         image(DeclareOutput<core::ImageFrame>("image")),
         frame_truth(DeclareOutput<FrameTruth>("frame_truth")),
+        recorded(DeclareOutput<RecordedFrame>("recorded")),
         scene_(s.scene),
         in_hand_(s.in_hand),
         seed_(s.seed * 1000003 + 17) {
@@ -274,12 +275,14 @@ class CameraNode final : public core::Node {
     ++index_;
     image.Send(f);
     frame_truth.Send(ft);
+    recorded.Send(RecordedFrame{f, ft});
   }
   int frames() const { return static_cast<int>(index_); }
 
   core::InputPort<SceneTruth>& truth;
   core::OutputPort<core::ImageFrame>& image;
   core::OutputPort<FrameTruth>& frame_truth;
+  core::OutputPort<RecordedFrame>& recorded;
 
  private:
   sim::CubesatScene scene_;
@@ -289,58 +292,68 @@ class CameraNode final : public core::Node {
   Stamp last_stamp_{-1};
 };
 
-/// Writes robot poses at 1 kHz and each new image with its ground truth into a DatasetWriter.
-class RecorderNode final : public core::Node {
+/// The recording both recorder nodes write: in a live run they run on two threads.
+struct SharedWriter {
+  datasets::DatasetWriter& writer;
+  std::mutex mutex;
+};
+
+/// Writes the robot poses at 1 kHz.
+class RobotRecorderNode final : public core::Node {
  public:
-  RecorderNode(datasets::DatasetWriter& writer)
-      : core::Node("recorder"),
+  explicit RobotRecorderNode(SharedWriter& out)
+      : core::Node("robot_recorder"),
         robot_state(DeclareInput<core::RobotState>("robot_state")),
-        image(DeclareInput<core::ImageFrame>("image")),
-        frame_truth(DeclareInput<FrameTruth>("frame_truth")),
-        writer_(writer) {
+        out_(out) {
     RunOnInput(robot_state);
+    MarkDrainOnStop();
   }
   void Process(const core::TickContext&) override {
     datasets::RobotSample r;
     r.stamp = robot_state.value().stamp;
     r.X_WT = robot_state.value().X_WT;
-    writer_.AddRobot(r);
-    Flush();
+    const std::lock_guard<std::mutex> lock(out_.mutex);
+    out_.writer.AddRobot(r);
   }
-  /// After a live run's threads have stopped: takes the newest image and truth still waiting in
-  /// the mailboxes (a frame rendered after the last robot sample) and writes them.
-  void FinishLive() {
-    image.Latch();
-    frame_truth.Latch();
-    Flush();
+
+  core::InputPort<core::RobotState>& robot_state;
+
+ private:
+  SharedWriter& out_;
+};
+
+/// Writes every rendered image with its ground truth: triggered by each frame (a queue, drained
+/// when a live run stops), so a loaded machine delays the recording but does not thin it (the
+/// image and truth used to come through latest-value mailboxes, which a slow PNG encode let the
+/// next frame overwrite).
+class FrameRecorderNode final : public core::Node {
+ public:
+  explicit FrameRecorderNode(SharedWriter& out)
+      : core::Node("frame_recorder"), frame(DeclareInput<RecordedFrame>("frame")), out_(out) {
+    RunOnInput(frame);
+    MarkDrainOnStop();
   }
-  /// Writes the newest image when not written yet.
-  void Flush() {
-    if (!image.has_value() || !frame_truth.has_value()) return;
-    const FrameTruth& ft = frame_truth.value();
-    if (image.value().index == last_index_ || ft.index != image.value().index) return;
-    last_index_ = image.value().index;
-    writer_.AddFrame(image.value());
-    const sim::CubesatGroundTruth& g = ft.truth;
-    writer_.AddGroundTruth({g.stamp, "target", "left", g.X_CB});
-    writer_.AddGroundTruth({g.stamp, "target", "world", g.X_WB});
-    writer_.AddGroundTruth({g.stamp, "subsystem", "left", g.X_CS});
+  void Process(const core::TickContext&) override {
+    const RecordedFrame& f = frame.value();
+    const sim::CubesatGroundTruth& g = f.truth.truth;
+    const std::lock_guard<std::mutex> lock(out_.mutex);
+    out_.writer.AddFrame(f.image);
+    out_.writer.AddGroundTruth({g.stamp, "target", "left", g.X_CB});
+    out_.writer.AddGroundTruth({g.stamp, "target", "world", g.X_WB});
+    out_.writer.AddGroundTruth({g.stamp, "subsystem", "left", g.X_CS});
     for (int i = 0; i < 4; ++i) {
-      writer_.AddKeypoint(
+      out_.writer.AddKeypoint(
           {g.stamp, "target", "left", i, g.target_corners_px[i].x(), g.target_corners_px[i].y()});
     }
     // The visible fraction rides along as a pseudo-keypoint (index 100, u = fraction) so the
     // replay can split its figures without a renderer.
-    writer_.AddKeypoint({g.stamp, "target", "left", 100, g.visible_fraction, 0.0});
+    out_.writer.AddKeypoint({g.stamp, "target", "left", 100, g.visible_fraction, 0.0});
   }
 
-  core::InputPort<core::RobotState>& robot_state;
-  core::InputPort<core::ImageFrame>& image;
-  core::InputPort<FrameTruth>& frame_truth;
+  core::InputPort<RecordedFrame>& frame;
 
  private:
-  datasets::DatasetWriter& writer_;
-  std::int64_t last_index_ = -1;
+  SharedWriter& out_;
 };
 
 }  // namespace
@@ -349,13 +362,13 @@ namespace {
 
 /// The scenario graph, built once for either scheduler.
 struct CubesatGraph {
-  PerceptionChain chain;  // before the graph: its fault clock outlives the nodes
+  PerceptionChain chain;                 // before the graph: its fault clock outlives the nodes
+  std::unique_ptr<SharedWriter> writer;  // before the graph: the recorders write through it
   core::Graph graph;
   WorldNode* world = nullptr;
   TrialLogNode* log = nullptr;
   CameraNode* camera = nullptr;
   LocaliserNode* localiser = nullptr;
-  RecorderNode* recorder = nullptr;
 };
 
 std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
@@ -377,19 +390,18 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
   b.Connect(world.robot_state, log.robot_state);
   b.Connect(world.status, log.world);
   b.Connect(chain.target_filter->out, log.target, kControlPeriod);
-  RecorderNode* rec = nullptr;
+  std::unique_ptr<SharedWriter> writer;
   if (recorder) {
-    rec = &b.Add<RecorderNode>(*recorder);
-    b.Connect(world.robot_state, rec->robot_state);
-    b.Connect(camera.image, rec->image);
-    b.Connect(camera.frame_truth, rec->frame_truth);
+    writer = std::make_unique<SharedWriter>(*recorder);
+    b.Connect(world.robot_state, b.Add<RobotRecorderNode>(*writer).robot_state);
+    b.Connect(camera.recorded, b.Add<FrameRecorderNode>(*writer).frame);
   }
-  auto g = std::make_unique<CubesatGraph>(CubesatGraph{std::move(chain), std::move(b).Build()});
+  auto g = std::make_unique<CubesatGraph>(
+      CubesatGraph{std::move(chain), std::move(writer), std::move(b).Build()});
   g->world = &world;
   g->log = &log;
   g->camera = &camera;
   g->localiser = g->chain.localiser;
-  g->recorder = rec;
   return g;
 }
 
@@ -452,14 +464,12 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWrit
     t += Duration(100'000'000);
     scheduler.RunUntil(t);
     if (stop && stop()) {
-      if (g->recorder) g->recorder->Flush();
       char at[32];
       std::snprintf(at, sizeof(at), "%.1f", t.seconds());
       throw core::Interrupted(std::string("cubesat run: interrupted at ") + at +
                               " s of simulated time");
     }
   }
-  if (g->recorder) g->recorder->Flush();
   return CollectResult(*g, core::ToSeconds(clock.Now() - wall0));
 }
 
@@ -468,8 +478,9 @@ CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWrit
   const std::unique_ptr<CubesatGraph> g = BuildCubesatGraph(s, recorder);
   const core::SteadyClock clock;
   core::LiveOptions lo;
-  // The recorder encodes a PNG per frame on its thread (tens of ms): a deep robot-state queue
-  // rides that out instead of dropping 1 kHz samples. Allocated before the run.
+  // The frame recorder encodes a PNG per frame (tens of ms) and holds the recording's lock
+  // meanwhile: deep trigger queues ride that out instead of dropping 1 kHz robot samples or
+  // frames (at most 512 frames in flight). Allocated before the run.
   lo.trigger_queue_capacity = 512;
   core::LiveScheduler scheduler(g->graph, clock, lo);
   CubesatLiveResult result;
@@ -489,7 +500,6 @@ CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWrit
   }
   scheduler.Stop();
   const double wall_s = core::ToSeconds(clock.Now() - t0);
-  if (g->recorder) g->recorder->FinishLive();
   result.status = g->log->status();
   result.report = scheduler.Report();
   result.run = CollectResult(*g, wall_s);

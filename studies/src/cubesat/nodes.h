@@ -64,6 +64,13 @@ struct FrameTruth {
   sim::CubesatGroundTruth truth;
 };
 
+/// One rendered frame with its ground truth, as the recorder writes it (one message, so the two
+/// always pair up however late the recorder runs).
+struct RecordedFrame {
+  core::ImageFrame image;
+  FrameTruth truth;
+};
+
 /// The fixture wrench of one control tick, on the tool T' (insertion convention).
 struct FixtureCommand {
   Stamp stamp;

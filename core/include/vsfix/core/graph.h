@@ -243,6 +243,7 @@ class Node {
   Duration latency_min() const { return latency_min_; }
   Duration latency_max() const { return latency_max_; }
   bool is_rate_transition() const { return rate_transition_; }
+  bool drains_on_stop() const { return drain_on_stop_; }
   const std::vector<std::unique_ptr<InputPortBase>>& inputs() const { return inputs_; }
   const std::vector<std::unique_ptr<OutputPortBase>>& outputs() const { return outputs_; }
   InputPortBase* FindInput(const std::string& port) const;
@@ -284,6 +285,10 @@ class Node {
   void SetModelledLatency(Duration latency) { SetModelledLatency(latency, latency); }
   /// Declares this node a rate transition (hold / low-pass): it may read a producer of any rate.
   void MarkRateTransition() { rate_transition_ = true; }
+  /// Live: a triggered sink that must not lose what it was sent (a recorder). When the scheduler
+  /// stops, the messages still queued for it are processed, after every other node has stopped,
+  /// instead of being left in the queue (what it dropped from a full queue stays dropped).
+  void MarkDrainOnStop() { drain_on_stop_ = true; }
 
  private:
   void CheckNewPort(const std::string& port) const;
@@ -297,6 +302,7 @@ class Node {
   InputPortBase* trigger_ = nullptr;
   Duration latency_min_{0};
   Duration latency_max_{0};
+  bool drain_on_stop_ = false;
   std::mt19937_64 latency_rng_;
   bool rate_transition_ = false;
 };
