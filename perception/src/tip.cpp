@@ -18,7 +18,73 @@ void TipTrackerConfig::Validate() const {
   core::RequireField(search_radius_px >= 8, "tip.search_radius_px", ">= 8", search_radius_px);
   core::RequireField(max_reprojection_px > 0, "tip.max_reprojection_px", "> 0",
                      max_reprojection_px);
+  core::RequireField(tip_radius_m >= 0 && tip_radius_m < 0.01, "tip.tip_radius_m", "in [0, 0.01)",
+                     tip_radius_m);
 }
+
+namespace {
+
+// The blob's apex, the unit direction from it into the blob (along the principal axis), and the
+// blob's boundary pixels (a 4-neighbour outside it) near the apex.
+struct TipEnd {
+  Eigen::Vector2d apex;
+  Eigen::Vector2d inward;
+  std::vector<Eigen::Vector2d> boundary;
+};
+
+std::optional<TipEnd> DetectTipEnd(const cv::Mat& bgr, const TipTrackerConfig& config,
+                                   const cv::Rect& roi);
+
+// The image radius (px) of a sphere of radius r at P_W through camera M: the projection of a
+// point r off P_W across the viewing ray (M may be any projective camera, e.g. a DLT's).
+double ImageRadiusPx(const registration::CameraMatrix& M, const Eigen::Vector3d& P_W, double r) {
+  const Eigen::Matrix3d A = M.leftCols<3>();
+  const Eigen::Vector3d C = -A.inverse() * M.col(3);  // the camera centre: M's null vector
+  const Eigen::Vector3d ray = (P_W - C).normalized();
+  Eigen::Vector3d u = ray.cross(Eigen::Vector3d::UnitX());
+  if (u.norm() < 0.1) u = ray.cross(Eigen::Vector3d::UnitY());
+  u.normalize();
+  auto project = [&](const Eigen::Vector3d& X) {
+    const Eigen::Vector3d x = M * X.homogeneous();
+    return Eigen::Vector2d(x.x() / x.z(), x.y() / x.z());
+  };
+  return (project(P_W + r * u) - project(P_W)).norm();
+}
+
+// The rounded end's centre: a circle of image radius r_px fitted to the boundary pixels on the
+// end's side of the centre (the cap's silhouette is that circle; the shaft's begins behind it).
+// A boundary pixel (one with a 4-neighbour outside) has its centre inside the silhouette by
+// between 0 and max(|n_x|, |n_y|) px along the edge's normal n (a pixel is in the blob when its
+// centre is), half that on average, so each is fitted at radius r_px - max(|n_x|, |n_y|) / 2.
+// Gauss-Newton on the centre alone, from one radius inside the apex; hand-written (a 2-parameter
+// fit of a circle of fixed radius; nothing to gain from a solver library). The apex estimate when
+// too few pixels support the circle or the fit moves more than a pixel from where it started.
+Eigen::Vector2d FitEndCentre(const TipEnd& end, double r_px) {
+  const Eigen::Vector2d start = end.apex + (r_px - 0.5) * end.inward;
+  const double rho = std::max(r_px - 0.5, 0.5);
+  Eigen::Vector2d c = start;
+  for (int it = 0; it < 5; ++it) {
+    Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d b = Eigen::Vector2d::Zero();
+    int used = 0;
+    for (const Eigen::Vector2d& p : end.boundary) {
+      const Eigen::Vector2d d = p - c;
+      const double n = d.norm();
+      if (n < 1e-9 || n > rho + 2.0 || -d.dot(end.inward) < -0.2 * rho) continue;
+      const Eigen::Vector2d u = d / n;  // residual n - rho_i; d(residual)/dc = -u
+      const double rho_i = r_px - 0.5 * std::max(std::abs(u.x()), std::abs(u.y()));
+      A += u * u.transpose();
+      b += u * (n - rho_i);
+      ++used;
+    }
+    if (used < 4 || A.determinant() < 1e-6) return start;
+    c += A.ldlt().solve(b);
+    if ((c - start).norm() > 1.0) return start;
+  }
+  return c;
+}
+
+}  // namespace
 
 std::string Describe(TipStatus status) {
   switch (status) {
@@ -40,6 +106,15 @@ std::string Describe(TipStatus status) {
 
 std::optional<Eigen::Vector2d> DetectTipInImage(const cv::Mat& bgr, const TipTrackerConfig& config,
                                                 const cv::Rect& roi) {
+  const std::optional<TipEnd> end = DetectTipEnd(bgr, config, roi);
+  if (!end) return std::nullopt;
+  return end->apex;
+}
+
+namespace {
+
+std::optional<TipEnd> DetectTipEnd(const cv::Mat& bgr, const TipTrackerConfig& config,
+                                   const cv::Rect& roi) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return std::nullopt;
   const cv::Rect area = roi.area() > 0 ? (roi & cv::Rect(cv::Point(), bgr.size()))
                                        : cv::Rect(cv::Point(), bgr.size());
@@ -96,8 +171,24 @@ std::optional<Eigen::Vector2d> DetectTipInImage(const cv::Mat& bgr, const TipTra
     if (std::abs(axis.dot(p - mean) - extreme) <= 1.5) end += p, ++count;
   }
   end /= static_cast<double>(count);
-  return Eigen::Vector2d(end + axis * (mean + axis * extreme - end).dot(axis));
+  TipEnd out;
+  out.apex = end + axis * (mean + axis * extreme - end).dot(axis);
+  out.inward = tip_at_lo ? axis : Eigen::Vector2d(-axis);
+  // Boundary pixels within 12 px of the apex (the end's neighbourhood).
+  auto in_blob = [&](int x, int y) {
+    return x >= 0 && y >= 0 && x < labels.cols && y < labels.rows && labels.at<int>(y, x) == best;
+  };
+  for (const auto& p : pixels) {
+    if ((p - out.apex).squaredNorm() > 144.0) continue;
+    const int x = static_cast<int>(p.x()) - area.x, y = static_cast<int>(p.y()) - area.y;
+    if (!in_blob(x - 1, y) || !in_blob(x + 1, y) || !in_blob(x, y - 1) || !in_blob(x, y + 1)) {
+      out.boundary.push_back(p);
+    }
+  }
+  return out;
 }
+
+}  // namespace
 
 TipTracker::TipTracker(const registration::CameraMatrix& M_L, const registration::CameraMatrix& M_R,
                        const TipTrackerConfig& config)
@@ -132,26 +223,35 @@ TipResult TipTracker::Update(const cv::Mat& left, const cv::Mat& right) {
   }
   // Blob tracking: search near the last position, the whole image when that fails.
   auto track = [&](const cv::Mat& image, std::optional<Eigen::Vector2d>& last) {
-    std::optional<Eigen::Vector2d> found;
+    std::optional<TipEnd> found;
     if (last) {
       const int r = config_.search_radius_px;
       const cv::Rect roi(static_cast<int>(last->x()) - r, static_cast<int>(last->y()) - r, 2 * r,
                          2 * r);
-      found = DetectTipInImage(image, config_, roi);
+      found = DetectTipEnd(image, config_, roi);
     }
-    if (!found) found = DetectTipInImage(image, config_);
-    last = found;
+    if (!found) found = DetectTipEnd(image, config_, {});
+    last = found ? std::optional<Eigen::Vector2d>(found->apex) : std::nullopt;
     return found;
   };
-  const auto p_L = track(left, last_L_);
-  const auto p_R = track(right, last_R_);
-  if (!p_L || !p_R) {
+  const auto e_L = track(left, last_L_);
+  const auto e_R = track(right, last_R_);
+  if (!e_L || !e_R) {
     result.status = TipStatus::kNotFound;
     return result;
   }
-  result.tip_L_px = *p_L;
-  result.tip_R_px = *p_R;
-  const registration::TriangulationResult tri = registration::Triangulate(M_L_, M_R_, *p_L, *p_R);
+  Eigen::Vector2d p_L = e_L->apex, p_R = e_R->apex;
+  registration::TriangulationResult tri = registration::Triangulate(M_L_, M_R_, p_L, p_R);
+  if (config_.tip_radius_m > 0.0 && tri.ok) {
+    // The end's image radius at the apexes' triangulated depth (40 um is ~2.4 px in Micron's
+    // view), then the centre in each image and its triangulation.
+    p_L = FitEndCentre(*e_L, ImageRadiusPx(M_L_, tri.P_W, config_.tip_radius_m));
+    p_R = FitEndCentre(*e_R, ImageRadiusPx(M_R_, tri.P_W, config_.tip_radius_m));
+    tri = registration::Triangulate(M_L_, M_R_, p_L, p_R);
+    result.end_centre = true;
+  }
+  result.tip_L_px = p_L;
+  result.tip_R_px = p_R;
   result.reprojection_rms_px = tri.reprojection_rms_px;
   if (!tri.ok || tri.reprojection_rms_px > config_.max_reprojection_px) {
     result.status = TipStatus::kTriangulationFailed;

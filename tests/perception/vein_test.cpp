@@ -230,6 +230,37 @@ TEST_F(EyePhantom, TipTriangulatedWithinTolerance) {
   EXPECT_LT(max, kTipTolM);
 }
 
+// With the tool's tip radius (the renderer's 40 um rounded end), the tracker reports the end's
+// centre, which is what the true tip is, instead of the apex one radius off it: issue 14's goal of
+// <= 20 um RMS, and well under the apex's error on the same frames.
+TEST_F(EyePhantom, TipCentreFromTheRoundedEndMeetsTwentyMicrometres) {
+  TipTrackerConfig centre_config;
+  centre_config.tip_radius_m = camera_->config().tip_radius_m;
+  TipTracker apex(camera_->CameraMatrixLeft(), camera_->CameraMatrixRight());
+  TipTracker centre(camera_->CameraMatrixLeft(), camera_->CameraMatrixRight(), centre_config);
+  double sum_apex = 0, sum_centre = 0, max_centre = 0;
+  int n = 0;
+  for (int k = 0; k < 40; ++k) {
+    const Eigen::Vector3d tip =
+        (*truth_)[50 + 45 * k] +
+        Eigen::Vector3d(1e-4 * (k % 3), (k % 2) * 1.5e-3, 500e-6 + 5e-5 * k);
+    const sim::StereoFrame frame = camera_->Render(tip, 70 + static_cast<std::uint64_t>(k));
+    const TipResult a = apex.Update(frame.left, frame.right);
+    const TipResult c = centre.Update(frame.left, frame.right);
+    ASSERT_EQ(c.status, TipStatus::kOk) << Describe(c.status) << " at k = " << k;
+    ASSERT_EQ(a.status, TipStatus::kOk) << Describe(a.status) << " at k = " << k;
+    const double e = (c.tip_W - tip).norm();
+    sum_centre += e * e, max_centre = std::max(max_centre, e);
+    sum_apex += (a.tip_W - tip).squaredNorm();
+    ++n;
+  }
+  const double rms_centre = std::sqrt(sum_centre / n), rms_apex = std::sqrt(sum_apex / n);
+  std::printf("tip: apex rms %.1f um, end centre rms %.1f um (max %.1f um) over %d positions\n",
+              rms_apex * 1e6, rms_centre * 1e6, max_centre * 1e6, n);
+  EXPECT_LE(rms_centre, 20e-6);
+  EXPECT_LT(rms_centre, 0.6 * rms_apex);
+}
+
 TEST_F(EyePhantom, NoToolInViewIsNotFound) {
   TipTracker tracker(camera_->CameraMatrixLeft(), camera_->CameraMatrixRight());
   const sim::StereoFrame frame = camera_->Render(NoTool(), 5);

@@ -48,6 +48,9 @@ struct TipObservation {
   bool found = false;  ///< in both images
   Eigen::Vector2d p_L = Eigen::Vector2d::Zero(), p_R = Eigen::Vector2d::Zero();
   Eigen::Vector3d tip_sensed_W = Eigen::Vector3d::Zero();
+  /// p_L, p_R are the rounded end's centre (else its apex: before the cameras are registered, the
+  /// end's image size is unknown).
+  bool centre = false;
 };
 struct StereoCameras {
   registration::CameraMatrix M_L = registration::CameraMatrix::Zero();
@@ -78,6 +81,14 @@ fixtures::ProjectionResult NearestProjection(const fixtures::CompoundFixture& co
 // triangulated with them moves by it.
 Eigen::Vector3d ApexOf(const sim::StereoMicroscopeConfig& tool, const Eigen::Vector3d& centre_W) {
   return centre_W - tool.tip_radius_m * tool.shaft_direction.normalized();
+}
+
+// The tracker knows the tool's model: the radius of its rounded end, so it reports the end's
+// centre (what the tool tracker senses) rather than the apex.
+perception::TipTrackerConfig TipConfigFor(perception::TipTrackerConfig config,
+                                          const sim::StereoMicroscope& scope) {
+  config.tip_radius_m = scope.config().tip_radius_m;
+  return config;
 }
 
 // The vein curve raised by the standoff: the fixture the law enforces.
@@ -444,6 +455,7 @@ class TipTrackerNode final : public core::Node {
     out.p_L = r.tip_L_px;
     out.p_R = r.tip_R_px;
     out.tip_sensed_W = f.tip_sensed_W;
+    out.centre = r.end_centre;
     tip.Send(out);
   }
 
@@ -488,7 +500,8 @@ class RegistrationNode final : public core::Node {
   void Process(const TickContext&) override {
     const TipObservation& o = tip.value();
     if (!o.found) return;
-    const Eigen::Vector3d P_W = ApexOf(scope_.config(), o.tip_sensed_W);
+    // The tracker's image point and the sensed 3D point must be the same point of the tool.
+    const Eigen::Vector3d P_W = o.centre ? o.tip_sensed_W : ApexOf(scope_.config(), o.tip_sensed_W);
     if (!left_) {  // calibrating
       p_L_.push_back(o.p_L);
       p_R_.push_back(o.p_R);
@@ -697,7 +710,7 @@ MicronCalibration CalibrateMicronCameras(const sim::StereoMicroscope& scope,
   // A different render seed from the trials' (their frames are seed * 1000003 + k).
   auto& camera = b.Add<CameraNode>(scope, config.camera_rate_hz, seed + 0x9E3779B9ull, stats);
   const registration::CameraMatrix none = registration::CameraMatrix::Zero();
-  auto& tip = b.Add<TipTrackerNode>(config.tip, none, none, stats);
+  auto& tip = b.Add<TipTrackerNode>(TipConfigFor(config.tip, scope), none, none, stats);
   auto& reg = b.Add<RegistrationNode>(config, nullptr, scope, nullptr, stats);
   b.Connect(motion.measurement, camera.measurement);
   b.Connect(camera.frame, tip.frame);
@@ -786,8 +799,9 @@ MicronTrialRun RunMicronTrial(const sim::MicronTask& task, MicronCondition condi
   if (vision != nullptr) {
     const MicronVisionConfig& vc = vision->config;
     auto& camera = b.Add<CameraNode>(*vision->scope, vc.camera_rate_hz, seed, run.vision);
-    auto& tip = b.Add<TipTrackerNode>(vc.tip, vision->calibration.left.M,
-                                      vision->calibration.right.M, run.vision);
+    auto& tip =
+        b.Add<TipTrackerNode>(TipConfigFor(vc.tip, *vision->scope), vision->calibration.left.M,
+                              vision->calibration.right.M, run.vision);
     // The cameras are scored over the true vein (every 20th point).
     for (std::size_t i = 0; i < vision->vein_truth_W->size(); i += 20) {
       score_points.push_back((*vision->vein_truth_W)[i]);

@@ -78,7 +78,21 @@ MicronReplayResult ReplayMicron(const datasets::Dataset& ds, const std::string& 
   if (ds.frames().empty()) throw core::InputError(dir + "/frames.csv: no frames");
 
   perception::VeinTracker vein(M_L, M_R);
-  perception::TipTracker tip(M_L, M_R);
+  // The tool's model, when the recording has it: the tracker reports the rounded end's centre,
+  // which the recorded true tip is.
+  perception::TipTrackerConfig tip_config;
+  for (const auto& o : info.objects) {
+    if (o.name != "tip") continue;
+    if (const auto it = o.params.find("radius_m"); it != o.params.end()) {
+      if (!(it->second >= 0.0 && it->second < 0.01)) {
+        throw core::InputError(where +
+                               ": objects.tip.params.radius_m must be in [0, 0.01) m, got " +
+                               std::to_string(it->second));
+      }
+      tip_config.tip_radius_m = it->second;
+    }
+  }
+  perception::TipTracker tip(M_L, M_R, tip_config);
   // Accumulate with the same scoring as the simulated trial (MicronVisionStats).
   MicronReplayResult out;
   out.frames_per_vein = frames_per_vein;

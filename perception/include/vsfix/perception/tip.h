@@ -20,6 +20,11 @@ struct TipTrackerConfig {
   int min_area_px = 30;
   int search_radius_px = 160;  ///< around the last tip while tracked; the whole image when lost
   double max_reprojection_px = 3.0;
+  /// Radius of the tool's rounded end (m; Micron's painted tip: 40 um). > 0: the tracker reports
+  /// the end's centre, the point the tool's own tracker senses: a circle of that radius (its
+  /// image size from the triangulated depth) fitted to the blob's boundary around the end; 0: the
+  /// apex, the blob's extreme point (one radius off the centre, and a whole pixel's guess).
+  double tip_radius_m = 0.0;
   void Validate() const;  ///< throws core::InputError naming the field
 };
 
@@ -39,6 +44,9 @@ struct TipResult {
   Eigen::Vector2d tip_L_px = Eigen::Vector2d::Zero();
   Eigen::Vector2d tip_R_px = Eigen::Vector2d::Zero();
   double reprojection_rms_px = 0.0;
+  /// tip_L_px / tip_R_px (and tip_W) are the rounded end's centre; false: its apex (tip_radius_m
+  /// is 0, or the apexes did not triangulate, so the end's image size was unknown).
+  bool end_centre = false;
   bool ok() const { return status == TipStatus::kOk; }
   /// The tip was found in both images (tip_L_px and tip_R_px are set), whether or not it
   /// triangulated: what a registration from the tracked tip needs.
