@@ -149,6 +149,7 @@ void LiveScheduler::StopThreads() {
   }
   for (auto& t : threads_) t.join();
   threads_.clear();
+  stopped_ = clock_.Now();  // the drain below is not part of the run
   // The sinks that drain on stop (recorders) process what is still queued for them, here, with
   // every other node stopped: a recording then holds every frame the camera delivered.
   for (auto& g : groups_) {
@@ -161,7 +162,6 @@ void LiveScheduler::StopThreads() {
       g->samplers.front()->Record((clock_.Now() - t0).count());
     }
   }
-  stopped_ = clock_.Now();
   for (Node* n : graph_.nodes()) {
     for (const auto& out : n->outputs()) out->dispatcher_ = nullptr;
   }

@@ -33,7 +33,7 @@ struct TipEnd {
 };
 
 std::optional<TipEnd> DetectTipEnd(const cv::Mat& bgr, const TipTrackerConfig& config,
-                                   const cv::Rect& roi);
+                                   const cv::Rect& roi, double boundary_reach_px);
 
 // The image radius (px) of a sphere of radius r at P_W through camera M: the projection of a
 // point r off P_W across the viewing ray (M may be any projective camera, e.g. a DLT's).
@@ -57,8 +57,9 @@ double ImageRadiusPx(const registration::CameraMatrix& M, const Eigen::Vector3d&
 // between 0 and max(|n_x|, |n_y|) px along the edge's normal n (a pixel is in the blob when its
 // centre is), half that on average, so each is fitted at radius r_px - max(|n_x|, |n_y|) / 2.
 // Gauss-Newton on the centre alone, from one radius inside the apex; hand-written (a 2-parameter
-// fit of a circle of fixed radius; nothing to gain from a solver library). The apex estimate when
-// too few pixels support the circle or the fit moves more than a pixel from where it started.
+// fit of a circle of fixed radius; nothing to gain from a solver library). When too few pixels
+// support the circle or the fit moves more than a pixel, the starting point (one radius inside
+// the apex).
 Eigen::Vector2d FitEndCentre(const TipEnd& end, double r_px) {
   const Eigen::Vector2d start = end.apex + (r_px - 0.5) * end.inward;
   const double rho = std::max(r_px - 0.5, 0.5);
@@ -106,7 +107,7 @@ std::string Describe(TipStatus status) {
 
 std::optional<Eigen::Vector2d> DetectTipInImage(const cv::Mat& bgr, const TipTrackerConfig& config,
                                                 const cv::Rect& roi) {
-  const std::optional<TipEnd> end = DetectTipEnd(bgr, config, roi);
+  const std::optional<TipEnd> end = DetectTipEnd(bgr, config, roi, 0.0);
   if (!end) return std::nullopt;
   return end->apex;
 }
@@ -114,7 +115,7 @@ std::optional<Eigen::Vector2d> DetectTipInImage(const cv::Mat& bgr, const TipTra
 namespace {
 
 std::optional<TipEnd> DetectTipEnd(const cv::Mat& bgr, const TipTrackerConfig& config,
-                                   const cv::Rect& roi) {
+                                   const cv::Rect& roi, double boundary_reach_px) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return std::nullopt;
   const cv::Rect area = roi.area() > 0 ? (roi & cv::Rect(cv::Point(), bgr.size()))
                                        : cv::Rect(cv::Point(), bgr.size());
@@ -174,13 +175,15 @@ std::optional<TipEnd> DetectTipEnd(const cv::Mat& bgr, const TipTrackerConfig& c
   TipEnd out;
   out.apex = end + axis * (mean + axis * extreme - end).dot(axis);
   out.inward = tip_at_lo ? axis : Eigen::Vector2d(-axis);
-  // Boundary pixels within 12 px of the apex (the end's neighbourhood).
+  // Boundary pixels near the apex (the end's neighbourhood; none when not asked for).
   auto in_blob = [&](int x, int y) {
     return x >= 0 && y >= 0 && x < labels.cols && y < labels.rows && labels.at<int>(y, x) == best;
   };
   for (const auto& p : pixels) {
-    if ((p - out.apex).squaredNorm() > 144.0) continue;
+    if ((p - out.apex).squaredNorm() > boundary_reach_px * boundary_reach_px) continue;
     const int x = static_cast<int>(p.x()) - area.x, y = static_cast<int>(p.y()) - area.y;
+    // A pixel at the edge of the searched area has unknown neighbours: not a silhouette point.
+    if (x == 0 || y == 0 || x == labels.cols - 1 || y == labels.rows - 1) continue;
     if (!in_blob(x - 1, y) || !in_blob(x + 1, y) || !in_blob(x, y - 1) || !in_blob(x, y + 1)) {
       out.boundary.push_back(p);
     }
@@ -222,15 +225,17 @@ TipResult TipTracker::Update(const cv::Mat& left, const cv::Mat& right) {
     return result;
   }
   // Blob tracking: search near the last position, the whole image when that fails.
+  // The end's boundary pixels are collected within this of the apex: caps up to ~10 px radius.
+  const double reach = config_.tip_radius_m > 0.0 ? 24.0 : 0.0;
   auto track = [&](const cv::Mat& image, std::optional<Eigen::Vector2d>& last) {
     std::optional<TipEnd> found;
     if (last) {
       const int r = config_.search_radius_px;
       const cv::Rect roi(static_cast<int>(last->x()) - r, static_cast<int>(last->y()) - r, 2 * r,
                          2 * r);
-      found = DetectTipEnd(image, config_, roi);
+      found = DetectTipEnd(image, config_, roi, reach);
     }
-    if (!found) found = DetectTipEnd(image, config_, {});
+    if (!found) found = DetectTipEnd(image, config_, {}, reach);
     last = found ? std::optional<Eigen::Vector2d>(found->apex) : std::nullopt;
     return found;
   };
@@ -245,10 +250,16 @@ TipResult TipTracker::Update(const cv::Mat& left, const cv::Mat& right) {
   if (config_.tip_radius_m > 0.0 && tri.ok) {
     // The end's image radius at the apexes' triangulated depth (40 um is ~2.4 px in Micron's
     // view), then the centre in each image and its triangulation.
-    p_L = FitEndCentre(*e_L, ImageRadiusPx(M_L_, tri.P_W, config_.tip_radius_m));
-    p_R = FitEndCentre(*e_R, ImageRadiusPx(M_R_, tri.P_W, config_.tip_radius_m));
-    tri = registration::Triangulate(M_L_, M_R_, p_L, p_R);
-    result.end_centre = true;
+    const double r_L = ImageRadiusPx(M_L_, tri.P_W, config_.tip_radius_m);
+    const double r_R = ImageRadiusPx(M_R_, tri.P_W, config_.tip_radius_m);
+    // Below a pixel the end has no silhouette of its own to fit, and beyond 10 px its arc leaves
+    // the boundary's reach: the apex stands.
+    if (r_L >= 1.0 && r_R >= 1.0 && r_L < 10.0 && r_R < 10.0) {
+      p_L = FitEndCentre(*e_L, r_L);
+      p_R = FitEndCentre(*e_R, r_R);
+      tri = registration::Triangulate(M_L_, M_R_, p_L, p_R);
+      result.end_centre = true;
+    }
   }
   result.tip_L_px = p_L;
   result.tip_R_px = p_R;

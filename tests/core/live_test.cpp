@@ -207,6 +207,8 @@ TEST(LiveScheduler, SlowTriggeredNodeDropsButAccountsForEveryMessage) {
 
 // A sink marked to drain on stop (a recorder) processes what is still queued for it when the
 // scheduler stops: nothing sent to it is left behind, only what a full queue dropped (counted).
+// Deterministic on any machine: the sink's first run blocks until Stop() has begun, by when its
+// queue is full (the test waits for a drop), so exactly the queue's capacity is left to drain.
 class DrainingSink final : public Node {
  public:
   DrainingSink() : Node("sink"), in(DeclareInput<Sample>("in")) {
@@ -214,13 +216,17 @@ class DrainingSink final : public Node {
     MarkDrainOnStop();
   }
   void Process(const TickContext&) override {
-    std::this_thread::sleep_for(milliseconds(5));
+    if (processed_.load() == 0) {
+      while (live_.load()->running()) std::this_thread::sleep_for(milliseconds(1));
+    }
     processed_.fetch_add(1);
   }
   std::uint64_t processed() const { return processed_.load(); }
+  void Watch(LiveScheduler* live) { live_.store(live); }
   InputPort<Sample>& in;
 
  private:
+  std::atomic<LiveScheduler*> live_{nullptr};
   std::atomic<std::uint64_t> processed_{0};
 };
 
@@ -232,15 +238,15 @@ TEST(LiveScheduler, ADrainingSinkProcessesItsQueueWhenStopped) {
   Graph graph = std::move(b).Build();
   const SteadyClock clock;
   LiveScheduler live(graph, clock, Options());
+  sink.Watch(&live);
   live.Start();
-  // The source sends 5x faster than the sink processes: its queue is full from the start.
-  RunFor(milliseconds(60), [&] { return sink.processed() >= 3; });
-  const std::uint64_t before = sink.processed();
+  RunFor(milliseconds(10), [&] { return sink.in.dropped() > 0; });
+  ASSERT_GT(sink.in.dropped(), 0u) << "the source never filled the sink's queue";
+  EXPECT_EQ(sink.processed(), 0u) << "the first run is still blocked";
   live.Stop();
   const std::uint64_t received = sink.in.received(), dropped = sink.in.dropped();
+  EXPECT_EQ(sink.processed(), 1 + kQueueCapacity) << "the blocked run, then the full queue";
   EXPECT_EQ(sink.processed() + dropped, received) << "nothing left in the queue";
-  EXPECT_GE(sink.processed(), before + kQueueCapacity) << "the full queue was processed";
-  EXPECT_GT(dropped, 0u);
   EXPECT_EQ(StatsOf(live.Report(), "sink").runs, sink.processed());
 }
 

@@ -298,7 +298,9 @@ struct SharedWriter {
   std::mutex mutex;
 };
 
-/// Writes the robot poses at 1 kHz.
+/// Writes the robot poses at 1 kHz. The frame recorder holds the recording's lock for a whole PNG
+/// encode, so this one only tries the lock and keeps the rows it could not write (then writes
+/// them in order at its next chance, or at Finish): a slow encode delays rows, never drops them.
 class RobotRecorderNode final : public core::Node {
  public:
   explicit RobotRecorderNode(SharedWriter& out)
@@ -308,18 +310,31 @@ class RobotRecorderNode final : public core::Node {
     RunOnInput(robot_state);
     MarkDrainOnStop();
   }
+  void Start() override { pending_.reserve(4096); }  // 4 s of rows behind an encode
   void Process(const core::TickContext&) override {
     datasets::RobotSample r;
     r.stamp = robot_state.value().stamp;
     r.X_WT = robot_state.value().X_WT;
+    pending_.push_back(r);
+    std::unique_lock<std::mutex> lock(out_.mutex, std::try_to_lock);
+    if (lock.owns_lock()) WritePending();
+  }
+  /// After the run (every node stopped): writes the rows still waiting.
+  void Finish() {
     const std::lock_guard<std::mutex> lock(out_.mutex);
-    out_.writer.AddRobot(r);
+    WritePending();
   }
 
   core::InputPort<core::RobotState>& robot_state;
 
  private:
+  void WritePending() {
+    for (const datasets::RobotSample& r : pending_) out_.writer.AddRobot(r);
+    pending_.clear();
+  }
+
   SharedWriter& out_;
+  std::vector<datasets::RobotSample> pending_;
 };
 
 /// Writes every rendered image with its ground truth: triggered by each frame (a queue, drained
@@ -369,6 +384,7 @@ struct CubesatGraph {
   TrialLogNode* log = nullptr;
   CameraNode* camera = nullptr;
   LocaliserNode* localiser = nullptr;
+  RobotRecorderNode* robot_recorder = nullptr;
 };
 
 std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
@@ -391,9 +407,11 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
   b.Connect(world.status, log.world);
   b.Connect(chain.target_filter->out, log.target, kControlPeriod);
   std::unique_ptr<SharedWriter> writer;
+  RobotRecorderNode* robot_recorder = nullptr;
   if (recorder) {
     writer = std::make_unique<SharedWriter>(*recorder);
-    b.Connect(world.robot_state, b.Add<RobotRecorderNode>(*writer).robot_state);
+    robot_recorder = &b.Add<RobotRecorderNode>(*writer);
+    b.Connect(world.robot_state, robot_recorder->robot_state);
     b.Connect(camera.recorded, b.Add<FrameRecorderNode>(*writer).frame);
   }
   auto g = std::make_unique<CubesatGraph>(
@@ -402,6 +420,7 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
   g->log = &log;
   g->camera = &camera;
   g->localiser = g->chain.localiser;
+  g->robot_recorder = robot_recorder;
   return g;
 }
 
@@ -464,12 +483,14 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWrit
     t += Duration(100'000'000);
     scheduler.RunUntil(t);
     if (stop && stop()) {
+      if (g->robot_recorder) g->robot_recorder->Finish();
       char at[32];
       std::snprintf(at, sizeof(at), "%.1f", t.seconds());
       throw core::Interrupted(std::string("cubesat run: interrupted at ") + at +
                               " s of simulated time");
     }
   }
+  if (g->robot_recorder) g->robot_recorder->Finish();  // one thread here: nothing waits, in fact
   return CollectResult(*g, core::ToSeconds(clock.Now() - wall0));
 }
 
@@ -500,6 +521,7 @@ CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWrit
   }
   scheduler.Stop();
   const double wall_s = core::ToSeconds(clock.Now() - t0);
+  if (g->robot_recorder) g->robot_recorder->Finish();
   result.status = g->log->status();
   result.report = scheduler.Report();
   result.run = CollectResult(*g, wall_s);
