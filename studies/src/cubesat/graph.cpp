@@ -294,6 +294,7 @@ class CameraNode final : public core::Node {
 
 /// The recording both recorder nodes write: in a live run they run on two threads.
 struct SharedWriter {
+  explicit SharedWriter(datasets::DatasetWriter& w) : writer(w) {}  // clang 14: no C++20 paren-init
   datasets::DatasetWriter& writer;
   std::mutex mutex;
 };
