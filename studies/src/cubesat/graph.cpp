@@ -249,7 +249,6 @@ class CameraNode final : public core::Node {
       : core::Node("camera"),
         truth(DeclareInput<SceneTruth>("truth")),
         image(DeclareOutput<core::ImageFrame>("image")),
-        frame_truth(DeclareOutput<FrameTruth>("frame_truth")),
         recorded(DeclareOutput<RecordedFrame>("recorded")),
         scene_(s.scene),
         in_hand_(s.in_hand),
@@ -268,20 +267,16 @@ class CameraNode final : public core::Node {
     core::ImageFrame f;
     f.stamp = t.stamp;
     f.index = index_;
-    FrameTruth ft;
-    ft.index = index_;
-    ft.truth = scene_.RenderInto(t.X_WT, t.X_WBp, in_hand_, t.stamp,
-                                 seed_ + static_cast<std::uint64_t>(index_), f.left);
+    const sim::CubesatGroundTruth truth_of_frame = scene_.RenderInto(
+        t.X_WT, t.X_WBp, in_hand_, t.stamp, seed_ + static_cast<std::uint64_t>(index_), f.left);
     ++index_;
     image.Send(f);
-    frame_truth.Send(ft);
-    recorded.Send(RecordedFrame{f, ft});
+    recorded.Send(RecordedFrame{f, truth_of_frame});
   }
   int frames() const { return static_cast<int>(index_); }
 
   core::InputPort<SceneTruth>& truth;
   core::OutputPort<core::ImageFrame>& image;
-  core::OutputPort<FrameTruth>& frame_truth;
   core::OutputPort<RecordedFrame>& recorded;
 
  private:
@@ -351,7 +346,7 @@ class FrameRecorderNode final : public core::Node {
   }
   void Process(const core::TickContext&) override {
     const RecordedFrame& f = frame.value();
-    const sim::CubesatGroundTruth& g = f.truth.truth;
+    const sim::CubesatGroundTruth& g = f.truth;
     const std::lock_guard<std::mutex> lock(out_.mutex);
     out_.writer.AddFrame(f.image);
     out_.writer.AddGroundTruth({g.stamp, "target", "left", g.X_CB});

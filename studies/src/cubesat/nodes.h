@@ -58,17 +58,11 @@ struct InHandEstimate {
   Isometry3d X_TpSp = Isometry3d::Identity();
 };
 
-/// Ground truth of one rendered frame, for the recorder.
-struct FrameTruth {
-  std::int64_t index = -1;
-  sim::CubesatGroundTruth truth;
-};
-
 /// One rendered frame with its ground truth, as the recorder writes it (one message, so the two
 /// always pair up however late the recorder runs).
 struct RecordedFrame {
   core::ImageFrame image;
-  FrameTruth truth;
+  sim::CubesatGroundTruth truth;
 };
 
 /// The fixture wrench of one control tick, on the tool T' (insertion convention).

@@ -260,20 +260,17 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
   s.scene.camera.fy_px = cam.K(1, 1);
   s.scene.camera.cx_px = cam.K(0, 2);
   s.scene.camera.cy_px = cam.K(1, 2);
-  // The detector undistorts each image with the declared lens (OpenCV's model); it takes the
-  // radial-tangential terms k1 k2 p1 p2 [k3], not the rational or thin-prism ones.
-  if (!cam.distortion.empty()) {
-    if (cam.distortion.size() != 4 && cam.distortion.size() != 5) {
-      throw core::InputError(where + "/dataset.yaml: cameras[0].distortion has " +
-                             std::to_string(cam.distortion.size()) +
-                             " coefficients; the CubeSat detector takes 4 or 5 (k1 k2 p1 p2 [k3])");
-    }
-    s.scene.camera.distortion.setZero();
-    for (std::size_t i = 0; i < cam.distortion.size(); ++i) {
-      s.scene.camera.distortion[static_cast<int>(i)] = cam.distortion[i];
-    }
-  } else {
-    s.scene.camera.distortion.setZero();
+  // The detector undistorts each image with the declared lens (OpenCV's model). Of the 0, 4, 5,
+  // 8, 12 or 14 terms the reader takes, it uses the radial-tangential k1 k2 p1 p2 [k3] only.
+  if (cam.distortion.size() > 5) {
+    throw core::InputError(
+        where + "/dataset.yaml: cameras[0].distortion has " +
+        std::to_string(cam.distortion.size()) +
+        " coefficients; the CubeSat detector takes 0, 4 or 5 (k1 k2 p1 p2 [k3])");
+  }
+  s.scene.camera.distortion.setZero();
+  for (std::size_t i = 0; i < cam.distortion.size(); ++i) {
+    s.scene.camera.distortion[static_cast<int>(i)] = cam.distortion[i];
   }
   s.X_TpC = *cam.X_TC;
   s.scene.X_CS_nominal = subsystem.X_WO_nominal;

@@ -25,7 +25,6 @@ class ImageUndistorter {
   ImageUndistorter(const ImageUndistorter&) = delete;
   ImageUndistorter& operator=(const ImageUndistorter&) = delete;
 
-  bool active() const { return active_; }
   /// The undistorted image, valid until the next call (`image` itself when inactive, or when its
   /// size is not the camera's: the callers' sources check sizes against the camera before this,
   /// and this real-time step does not throw).
