@@ -36,13 +36,16 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options) {
             << " px, right " << dlt_rms[1] << " px (in-sample RMS)\n\n"
             << "A-priori errors against the truth: reprojection RMS (px, both cameras) and "
                "triangulated tip RMS (um)\n"
-            << "  window (s)      static px    LMS px  Ceres px   static um    LMS um  Ceres um\n";
+            << "  (Ceres: the sliding window of the whole 3x4 matrix; K only: the Ceres window of "
+               "the intrinsics, extrinsics fixed)\n"
+            << "  window (s)      static px    LMS px  Ceres px K only px   static um    LMS um  "
+               "Ceres um  K only um\n";
   auto row = [&](const std::string& label, std::size_t w) {
     std::cout << "  " << std::left << std::setw(14) << label << std::right;
-    for (int m = 0; m < 3; ++m)
+    for (int m = 0; m < 4; ++m)
       std::cout << std::setw(m == 0 ? 11 : 10) << errors[m].reproj_px[w].Rms();
-    for (int m = 0; m < 3; ++m)
-      std::cout << std::setw(m == 0 ? 12 : 10) << errors[m].tip_m[w].Rms() * 1e6;
+    for (int m = 0; m < 4; ++m)
+      std::cout << std::setw(m == 0 ? 12 : m == 3 ? 11 : 10) << errors[m].tip_m[w].Rms() * 1e6;
     std::cout << "\n";
   };
   for (std::size_t w = 0; w < windows; ++w) {
@@ -66,7 +69,7 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options) {
     for (std::size_t w = 0; w < windows; ++w)
       starts.push_back(s.calibration_s + w * s.report_window_s);
     figures.Set("windows.start_s", starts);
-    for (int m = 0; m < 3; ++m) {
+    for (int m = 0; m < 4; ++m) {
       const std::string key = names[m];
       std::vector<double> reproj, tip;
       for (std::size_t w = 0; w < windows; ++w) {

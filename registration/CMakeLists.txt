@@ -10,6 +10,7 @@ vsfix_add_module(registration
     src/drift_simulation.cpp
     src/icp.cpp
     src/lms_registration.cpp
+    src/ceres_intrinsics_registration.cpp
     src/triangulation.cpp
     src/visp_calibration.cpp
   PUBLIC_DEPS vsfix::core vsfix::fixtures

@@ -1,7 +1,8 @@
 # Drifting-focus registration experiment (003 section II-B): a stereo microscope watches a painted
 # tip that a tracker also measures in 3D. The first calibration_s seconds calibrate each camera with
-# the DLT; from then on static / LMS (003 eq. 1) / Ceres sliding-window registrations are compared
-# while the focus drifts (focal length and principal point change slowly) and the lens distorts.
+# the DLT; from then on static / LMS (003 eq. 1) / Ceres sliding window of the 3x4 matrix / Ceres
+# window of the intrinsics (extrinsics as calibrated) are compared while the focus drifts (focal
+# length and principal point change slowly) and the lens distorts.
 # Run: vsfix experiment registration [--set key=value] [--json FILE]
 seed: 7
 duration_s: 90.0
@@ -44,3 +45,19 @@ ceres:
   resolve_every: 30
   min_samples: 150
   max_iterations: 10
+
+intrinsics:                  # the extrinsics stay as calibrated; f, cx, cy (and k1) drift
+  window_length: 150         # 5 s at 30 Hz
+  loss: huber
+  loss_scale_px: 1.0
+  forgetting_factor_per_s: 0.8
+  resolve_every: 1
+  min_samples: 10
+  max_iterations: 10
+  estimate_distortion: true  # k1 on normalised coordinates
+  estimate_rates: true       # f, cx, cy linear in time over the window
+  pixel_sigma_px: 0.3        # the priors are weighed against this pixel noise
+  prior_focal_px: 1.0        # prior sigmas about the previous solve's estimate
+  prior_principal_px: 1.0
+  prior_k1: 0.05
+  prior_rate_px_per_s: 0.5

@@ -168,6 +168,82 @@ TEST(LmsRegistration, ExactCalibrationStaysPutOnNoiseFreeData) {
       test::MatricesNear(NormalisedCameraMatrix(lms.M()), NormalisedCameraMatrix(M), 1e-12));
 }
 
+// With the true extrinsics and noise-free pixels, the intrinsics model is exact for this camera
+// (linear drift of f and c, radial k1): the window must find f(t), c(t) and k1, and its Project
+// must be the camera's own.
+TEST(CeresIntrinsicsRegistration, FindsTheDriftingIntrinsicsOfAnExactModel) {
+  const DriftingCamera camera = DriftCamera();
+  CeresIntrinsicsConfig config;
+  config.loss = RobustLoss::kNone;
+  CeresIntrinsicsRegistration reg(config);
+  reg.Reset(camera.LinearM(0.0));
+  const TipTrajectory tip;
+  double t_s = 0.0;
+  for (int k = 0; k < 600; ++k) {
+    t_s = k / kRateHz;
+    const Eigen::Vector3d P = tip.At(t_s);
+    reg.Update(camera.Project(P, t_s), P, core::Stamp::FromSeconds(t_s));
+  }
+  ASSERT_GT(reg.solves(), 0);
+  const std::array<double, 4>& k = reg.intrinsics();
+  EXPECT_NEAR(k[0], camera.FocalPx(t_s), 1e-3);
+  EXPECT_NEAR(k[1], camera.PrincipalPointPx(t_s).x(), 1e-3);
+  EXPECT_NEAR(k[2], camera.PrincipalPointPx(t_s).y(), 1e-3);
+  EXPECT_NEAR(k[3], camera.k1, 1e-5);
+  EXPECT_NEAR(reg.rates()[0], camera.f_px * camera.f_scale_per_s, 1e-3);
+  EXPECT_NEAR(reg.rates()[1], camera.c_shift_px_per_s.x(), 1e-3);
+  EXPECT_NEAR(reg.rates()[2], camera.c_shift_px_per_s.y(), 1e-3);
+  for (const Eigen::Vector3d& P :
+       {Eigen::Vector3d(0.008, -0.006, 0.004), Eigen::Vector3d(-0.01, 0.01, -0.005)}) {
+    EXPECT_LT((reg.Project(P) - camera.Project(P, t_s)).norm(), 1e-4);
+    // Undistort takes the lens out: the linear M() then sees the pixel.
+    EXPECT_LT((reg.Undistort(reg.Project(P)) - Project(reg.M(), P)).norm(), 1e-9);
+  }
+}
+
+// 003's Micron task: the tip moves near a plane. The 11 parameters of a free 3x4 window are not
+// determined by a plane; the 4 intrinsics with the calibrated extrinsics are, so 003's focus drift
+// (3 % of f, 5 px of principal point over 60 s) is followed and points 2 mm off the plane (a vein
+// below the tip, a tool above it) project within the 0.5 px too.
+TEST(CeresIntrinsicsRegistration, FollowsTheFocusDriftFromTipsOnAPlane) {
+  DriftingCamera camera = DriftCamera();
+  camera.k1 = 0.0;
+  CeresIntrinsicsConfig config;
+  config.estimate_distortion = false;
+  CeresIntrinsicsRegistration reg(config);
+  reg.Reset(camera.LinearM(0.0));
+  TipTrajectory plane;
+  plane.half_extent_m.z() = 0.0;  // z = 0 throughout
+  std::mt19937 rng(23);
+  std::normal_distribution<double> px(0.0, kNoisePx);
+  const std::array<Eigen::Vector3d, 4> off_plane = {
+      Eigen::Vector3d(0.0, 0.0, -0.002), Eigen::Vector3d(0.008, -0.006, 0.002),
+      Eigen::Vector3d(-0.008, 0.008, -0.002), Eigen::Vector3d(0.009, 0.009, 0.002)};
+  double worst_px = 0.0, static_worst_px = 0.0, sum_sq = 0.0;
+  int count = 0;
+  for (int k = 0; k < static_cast<int>(kDurationS * kRateHz); ++k) {
+    const double t_s = k / kRateHz;
+    if (t_s >= 10.0) {  // a-priori, once the window is full
+      for (const Eigen::Vector3d& P : off_plane) {
+        const double e = (reg.Project(P) - camera.Project(P, t_s)).norm();
+        worst_px = std::max(worst_px, e);
+        sum_sq += e * e;
+        ++count;
+        static_worst_px = std::max(
+            static_worst_px, (Project(camera.LinearM(0.0), P) - camera.Project(P, t_s)).norm());
+      }
+    }
+    const Eigen::Vector3d P = plane.At(t_s);
+    reg.Update(camera.Project(P, t_s) + core::DrawVector<2>(px, rng), P,
+               core::Stamp::FromSeconds(t_s));
+  }
+  const double rms_px = std::sqrt(sum_sq / count);
+  std::cout << "off the plane: RMS " << rms_px << " px, max " << worst_px << " px (the calibration "
+            << "left as it is: max " << static_worst_px << " px)\n";
+  EXPECT_GT(static_worst_px, 3.0);  // the drift is there to be followed
+  EXPECT_LT(rms_px, 0.5);
+}
+
 TEST(AdaptiveConfig, ValidateNamesTheField) {
   LmsConfig lms;
   lms.eta = 0.0;
@@ -195,6 +271,23 @@ TEST(AdaptiveConfig, ValidateNamesTheField) {
       },
       core::InputError);
   EXPECT_THROW(CeresWindowRegistration{ceres}, core::InputError);
+  CeresIntrinsicsConfig intrinsics;
+  intrinsics.min_samples = intrinsics.window_length + 1;
+  EXPECT_THROW(
+      {
+        try {
+          intrinsics.Validate();
+        } catch (const core::InputError& e) {
+          EXPECT_STREQ(
+              e.what(),
+              "registration.intrinsics.min_samples must be in [3, window_length], got 151");
+          throw;
+        }
+      },
+      core::InputError);
+  intrinsics = {};
+  intrinsics.prior_k1 = 0.0;
+  EXPECT_THROW(CeresIntrinsicsRegistration{intrinsics}, core::InputError);
 }
 
 }  // namespace

@@ -471,7 +471,7 @@ class TipTrackerNode final : public core::Node {
 
 // The registration of 003 section II-B. Calibrating (no calibration given): collects the
 // correspondences; Solve() fits both DLTs. Tracking: starts from the calibration and, on every
-// frame with the tip in both images, updates both cameras (LMS or the Ceres window; static sends
+// frame with the tip in both images, updates both cameras (LMS or a Ceres window; static sends
 // nothing) and sends them after registration_latency_s.
 class RegistrationNode final : public core::Node {
  public:
@@ -540,6 +540,8 @@ class RegistrationNode final : public core::Node {
       registration::CeresWindowConfig c = config_.ceres;
       c.normalisation = dlt.normalisation;
       r = std::make_unique<registration::CeresWindowRegistration>(c);
+    } else if (config_.registration == MicronRegistration::kIntrinsics) {
+      r = std::make_unique<registration::CeresIntrinsicsRegistration>(config_.intrinsics);
     } else {
       registration::LmsConfig c;
       c.eta = config_.lms_eta;

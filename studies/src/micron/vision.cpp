@@ -27,6 +27,8 @@ const char* RegistrationName(MicronRegistration method) {
       return "lms";
     case MicronRegistration::kCeres:
       return "ceres";
+    case MicronRegistration::kIntrinsics:
+      return "intrinsics";
   }
   return "?";
 }
@@ -63,6 +65,13 @@ void MicronVisionConfig::Validate() const {
     core::FailField("micron.vision.registration_latency_s", "in (0, 1]", registration_latency_s);
   }
   ceres.Validate();
+  intrinsics.Validate();
+  if (intrinsics.estimate_distortion) {
+    // The trackers triangulate with M() alone (no undistortion of their pixels).
+    throw core::InputError(
+        "micron.vision.intrinsics.estimate_distortion must be false: the vision path triangulates "
+        "with the 3x4 matrices alone");
+  }
   vein.Validate();
   tip.Validate();
 }

@@ -41,6 +41,7 @@ void RegistrationStudyConfig::Finalize() {
   lms.eta = lms_eta;
   lms.Validate();
   ceres.Validate();
+  intrinsics.Validate();
 }
 
 RegistrationStudyConfig LoadRegistrationStudyFile(const std::string& path,
@@ -101,8 +102,8 @@ RegistrationStudy RunRegistrationStudy(const RegistrationStudyConfig& config,
     }
   }
 
-  // Methods 0 static, 1 LMS, 2 Ceres; one registration per camera each.
-  std::array<std::array<std::unique_ptr<registration::AdaptiveRegistration>, 2>, 2> adaptive;
+  // Methods 0 static, 1 LMS, 2 Ceres window, 3 Ceres intrinsics; one registration per camera.
+  std::array<std::array<std::unique_ptr<registration::AdaptiveRegistration>, 2>, 3> adaptive;
   for (int c = 0; c < 2; ++c) {
     registration::LmsConfig lms;
     lms.eta = s.lms_eta;
@@ -111,10 +112,19 @@ RegistrationStudy RunRegistrationStudy(const RegistrationStudyConfig& config,
     ceres.normalisation = dlt[c].normalisation;
     adaptive[0][c] = std::make_unique<registration::LmsRegistration>(lms);
     adaptive[1][c] = std::make_unique<registration::CeresWindowRegistration>(ceres);
+    adaptive[2][c] = std::make_unique<registration::CeresIntrinsicsRegistration>(s.intrinsics);
     for (auto& method : adaptive) method[c]->Reset(dlt[c].M);
   }
   auto matrix = [&](int method, int c) -> const CameraMatrix& {
     return method == 0 ? dlt[c].M : adaptive[method - 1][c]->M();
+  };
+  // The whole model (with its lens, where it has one) and the measured pixel without the lens.
+  auto project = [&](int method, int c, const Eigen::Vector3d& P_W) {
+    return method == 0 ? registration::Project(dlt[c].M, P_W)
+                       : adaptive[method - 1][c]->Project(P_W);
+  };
+  auto undistort = [&](int method, int c, const Eigen::Vector2d& p_px) {
+    return method == 0 ? p_px : adaptive[method - 1][c]->Undistort(p_px);
   };
 
   const std::size_t windows = static_cast<std::size_t>(
@@ -135,15 +145,14 @@ RegistrationStudy RunRegistrationStudy(const RegistrationStudyConfig& config,
         windows - 1, static_cast<std::size_t>((f.t_s - s.calibration_s) / s.report_window_s));
     // A-priori figures: each method predicts with what it knew before this frame, against the
     // simulation's truth (noise-free pixels, true tip), which no method sees.
-    for (int m = 0; m < 3; ++m) {
+    for (int m = 0; m < 4; ++m) {
       for (std::size_t slot : {w, windows}) {
         for (int c = 0; c < 2; ++c) {
-          out.methods[m].reproj_px[slot].Add(
-              (registration::Project(matrix(m, c), f.P_true) - f.p_true[c]).norm());
+          out.methods[m].reproj_px[slot].Add((project(m, c, f.P_true) - f.p_true[c]).norm());
         }
       }
-      const registration::TriangulationResult tri =
-          registration::Triangulate(matrix(m, 0), matrix(m, 1), f.p_meas[0], f.p_meas[1]);
+      const registration::TriangulationResult tri = registration::Triangulate(
+          matrix(m, 0), matrix(m, 1), undistort(m, 0, f.p_meas[0]), undistort(m, 1, f.p_meas[1]));
       if (!tri.ok) {
         ++failed_triangulations;
         continue;

@@ -132,10 +132,12 @@ struct MicronStudyConfig {
       [[maybe_unused]] static constexpr std::initializer_list<core::Choice<MicronRegistration>>
           kMethods = {{"static", MicronRegistration::kStatic},
                       {"lms", MicronRegistration::kLms},
-                      {"ceres", MicronRegistration::kCeres}};
+                      {"ceres", MicronRegistration::kCeres},
+                      {"intrinsics", MicronRegistration::kIntrinsics}};
       auto& v = vision_config;
       c.Field("registration", v.registration, kMethods,
-              "cameras after the calibration: static DLT, LMS (003 eq. 1) or the Ceres window");
+              "cameras after the calibration: static DLT, LMS (003 eq. 1), the Ceres window of "
+              "the 3x4 matrix, or the Ceres window of the intrinsics (extrinsics fixed)");
       c.Field("calibration_s", v.calibration_s, core::AboveUpTo(0.0, 600.0),
               "calibration motion filmed before each session (s)");
       c.Field("calibration_centre_m", v.calibration_centre_m, core::Finite(),
@@ -148,6 +150,10 @@ struct MicronStudyConfig {
               "LMS step in the calibration's normalised units");
       c.Field("registration_latency_s", v.registration_latency_s, core::AboveUpTo(0.0, 1.0),
               "tracked frame -> updated cameras in force (s)");
+      c.Field("intrinsics_estimate_rates", v.intrinsics.estimate_rates,
+              "registration intrinsics: f, cx, cy linear in time over its window");
+      c.Field("intrinsics_window_length", v.intrinsics.window_length, core::In(3, 1000000),
+              "registration intrinsics: samples kept");
     });
   }
 

@@ -33,11 +33,12 @@ namespace vsfix::studies {
 
 /// How the vision path's cameras follow the calibration (003 section II-B).
 enum class MicronRegistration {
-  kStatic,  ///< the calibration's DLT, never updated
-  kLms,     ///< 003 eq. (1) on every tracked frame (the paper's)
-  kCeres,   ///< the Ceres sliding window (registration/adaptive.h)
+  kStatic,      ///< the calibration's DLT, never updated
+  kLms,         ///< 003 eq. (1) on every tracked frame (the paper's)
+  kCeres,       ///< the Ceres sliding window of the whole 3x4 matrix (registration/adaptive.h)
+  kIntrinsics,  ///< the Ceres window of the intrinsics, extrinsics as calibrated (adaptive.h)
 };
-/// "static", "lms", "ceres".
+/// "static", "lms", "ceres", "intrinsics".
 const char* RegistrationName(MicronRegistration method);
 
 struct MicronVisionConfig {
@@ -64,7 +65,14 @@ struct MicronVisionConfig {
   }();
   double lms_eta = 0.01;                  ///< LMS step in the DLT's normalised units
   registration::CeresWindowConfig ceres;  ///< its normalisation is the calibration's
-  double registration_latency_s = 1e-3;   ///< tracked frame -> updated cameras in force
+  /// The microscope's simulated cameras are pinhole, so k1 is not estimated here: M() alone then
+  /// is the whole model the trackers triangulate with.
+  registration::CeresIntrinsicsConfig intrinsics = [] {
+    registration::CeresIntrinsicsConfig c;
+    c.estimate_distortion = false;
+    return c;
+  }();
+  double registration_latency_s = 1e-3;  ///< tracked frame -> updated cameras in force
   /// Recording only: frames after this time (s) are not recorded (0 = all).
   double record_duration_s = 0.0;
   /// Throws core::InputError naming the `vision.` field.

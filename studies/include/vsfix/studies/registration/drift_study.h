@@ -3,8 +3,10 @@
 
 // The registration study (003 section II-B): a stereo pair whose focal length and principal point
 // drift, a tracked tool tip wandering through the workspace; static DLT (calibrated on the first
-// seconds) vs LMS (003 eq. 1) vs the Ceres sliding window, each predicting a-priori against the
-// simulation's truth (noise-free pixels, the true tip) that no method sees.
+// seconds) vs LMS (003 eq. 1) vs the Ceres sliding window of the whole 3x4 matrix vs the Ceres
+// window of the intrinsics alone (fixed extrinsics, drifting K, radial distortion), each
+// predicting a-priori against the simulation's truth (noise-free pixels, the true tip) that no
+// method sees.
 
 #include <array>
 #include <cstddef>
@@ -43,6 +45,7 @@ struct RegistrationStudyConfig {
   registration::DltConfig dlt;
   double lms_eta = 0.01;
   registration::CeresWindowConfig ceres;
+  registration::CeresIntrinsicsConfig intrinsics;
 
   /// The keys of scenarios/registration.yaml (core/schema.h).
   template <class Archive>
@@ -103,6 +106,32 @@ struct RegistrationStudyConfig {
       c.Field("max_iterations", ceres.max_iterations, core::In(1, 10000),
               "Levenberg-Marquardt iterations per solve");
     });
+    a.Section("intrinsics", [&](auto& c) {
+      registration::CeresIntrinsicsConfig& k = intrinsics;
+      c.Field("window_length", k.window_length, core::In(3, 1000000), "samples kept");
+      c.Field("loss", k.loss, kLosses, "robust loss");
+      c.Field("loss_scale_px", k.loss_scale_px, core::Positive(), "(px)");
+      c.Field("forgetting_factor_per_s", k.forgetting_factor_per_s, core::AboveUpTo(0.0, 1.0),
+              "weight of a sample this old, per second (1 = all equal)");
+      c.Field("resolve_every", k.resolve_every, core::In(1, 1000000), "updates between solves");
+      c.Field("min_samples", k.min_samples, core::In(3, 1000000),
+              "no solve before this many (<= window_length)");
+      c.Field("max_iterations", k.max_iterations, core::In(1, 10000),
+              "Levenberg-Marquardt iterations per solve");
+      c.Field("estimate_distortion", k.estimate_distortion,
+              "estimate k1 (radial, on normalised coordinates); false keeps it 0");
+      c.Field("estimate_rates", k.estimate_rates, "f, cx, cy linear in time over the window");
+      c.Field("pixel_sigma_px", k.pixel_sigma_px, core::Positive(),
+              "measurement noise the priors are weighed against (px)");
+      c.Field("prior_focal_px", k.prior_focal_px, core::Positive(),
+              "prior sigma of f about the last estimate (px)");
+      c.Field("prior_principal_px", k.prior_principal_px, core::Positive(),
+              "prior sigma of cx, cy about the last estimate (px)");
+      c.Field("prior_k1", k.prior_k1, core::Positive(),
+              "prior sigma of k1 about the last estimate");
+      c.Field("prior_rate_px_per_s", k.prior_rate_px_per_s, core::Positive(),
+              "prior sigma of each rate about the last estimate (px/s)");
+    });
   }
 
   /// Checks the ranges, places the cameras and checks each part. Throws core::InputError.
@@ -124,11 +153,12 @@ struct RegistrationStudy {
   std::size_t frames = 0;
   std::size_t windows = 0;
   std::array<double, 2> dlt_reprojection_rms_px{};  ///< in-sample, left / right
-  /// static (the calibration DLT), lms, ceres.
-  std::array<RegistrationMethodErrors, 3> methods;
+  /// static (the calibration DLT), lms, ceres, intrinsics.
+  std::array<RegistrationMethodErrors, 4> methods;
   int failed_triangulations = 0;
 };
-inline constexpr std::array<const char*, 3> kRegistrationMethods = {"static", "lms", "ceres"};
+inline constexpr std::array<const char*, 4> kRegistrationMethods = {"static", "lms", "ceres",
+                                                                    "intrinsics"};
 
 /// Runs the study. Throws core::InputError naming `file` when the calibration DLT fails.
 RegistrationStudy RunRegistrationStudy(const RegistrationStudyConfig& config,
