@@ -78,7 +78,7 @@ int RunInfo(const InfoOptions& options) {
     std::cout << s.robot_samples << " samples (" << s.robot_rate_hz << " Hz measured)\n";
   }
   std::cout << "ground truth  " << s.ground_truth_samples << " poses, " << s.keypoints
-            << " keypoints\n"
+            << " keypoints, " << s.visibility_samples << " visible fractions\n"
             << "objects       " << s.objects.size() << ": " << JoinNames(s.objects, 6) << "\n";
 
   if (!options.json.empty()) {
@@ -93,6 +93,7 @@ int RunInfo(const InfoOptions& options) {
     f.Set("robot.samples", s.robot_samples);
     f.Set("ground_truth.samples", s.ground_truth_samples);
     f.Set("ground_truth.keypoints", s.keypoints);
+    f.Set("ground_truth.visibility", s.visibility_samples);
     f.Set("cameras", s.cameras);
     f.Set("objects", s.objects);
     f.WriteJson(options.json);

@@ -17,6 +17,7 @@ struct ParsedFolder {
   std::vector<RobotSample> robot;
   std::vector<GroundTruthSample> ground_truth;
   std::vector<KeypointSample> keypoints;
+  std::vector<VisibilitySample> visibility;
   std::vector<Problem> problems;
 };
 

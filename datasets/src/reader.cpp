@@ -24,6 +24,7 @@ class FolderDataset final : public Dataset {
   const std::vector<RobotSample>& robot() const override { return data_.robot; }
   const std::vector<GroundTruthSample>& ground_truth() const override { return data_.ground_truth; }
   const std::vector<KeypointSample>& keypoints() const override { return data_.keypoints; }
+  const std::vector<VisibilitySample>& visibility() const override { return data_.visibility; }
 
   core::ImageFrame LoadFrame(std::size_t i) const override {
     if (i >= data_.frames.size()) {

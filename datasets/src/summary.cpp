@@ -27,6 +27,7 @@ DatasetSummary Summarize(const Dataset& dataset) {
   s.robot_samples = dataset.robot().size();
   s.ground_truth_samples = dataset.ground_truth().size();
   s.keypoints = dataset.keypoints().size();
+  s.visibility_samples = dataset.visibility().size();
 
   std::optional<core::Stamp> first;
   std::optional<core::Stamp> last;
@@ -40,6 +41,7 @@ DatasetSummary Summarize(const Dataset& dataset) {
   extend(dataset.robot());
   extend(dataset.ground_truth());
   extend(dataset.keypoints());
+  extend(dataset.visibility());
   if (first) s.duration_s = (*last - *first).count() * 1e-9;
 
   s.camera_rate_hz = MeasuredRateHz(dataset.frames());

@@ -330,6 +330,36 @@ std::vector<KeypointSample> ParseKeypoints(std::string_view text, const NameSets
   return samples;
 }
 
+std::vector<VisibilitySample> ParseVisibility(std::string_view text, const NameSets& names,
+                                              FileProblems& problems) {
+  std::vector<VisibilitySample> samples;
+  const std::vector<std::string> columns = SplitHeader(kVisibilityHeader);
+  StampOrder order(/*strict=*/false);
+  ForEachRow(text, columns, problems, [&](Row& row) {
+    VisibilitySample s;
+    if (const auto stamp = row.Int(0)) {
+      s.stamp.ns = *stamp;
+      order.Check(row, *stamp);
+    }
+    s.object = std::string(row.Text(1));
+    s.camera = std::string(row.Text(2));
+    CheckObject(row, names, s.object);
+    if (names.known && names.cameras.count(s.camera) == 0) {
+      row.Fail("camera " + Quoted(s.camera) +
+               " is not a camera name (cameras: " + CameraList(names) + ")");
+    }
+    if (const auto fraction = row.Finite(3)) {
+      if (*fraction < 0.0 || *fraction > 1.0) {
+        row.Fail("visible_fraction " + FormatDouble(*fraction) + " must be in [0, 1]");
+      } else {
+        s.visible_fraction = *fraction;
+      }
+    }
+    samples.push_back(std::move(s));
+  });
+  return samples;
+}
+
 std::string FormatFrameRow(const FrameRecord& frame) {
   return std::to_string(frame.index) + ',' + std::to_string(frame.stamp.ns) + ',' +
          frame.left_path + ',' + frame.right_path + '\n';
@@ -351,6 +381,11 @@ std::string FormatGroundTruthRow(const GroundTruthSample& sample) {
   AppendPose(out, sample.X_FO);
   out += '\n';
   return out;
+}
+
+std::string FormatVisibilityRow(const VisibilitySample& sample) {
+  return std::to_string(sample.stamp.ns) + ',' + sample.object + ',' + sample.camera + ',' +
+         FormatDouble(sample.visible_fraction) + '\n';
 }
 
 std::string FormatKeypointRow(const KeypointSample& sample) {

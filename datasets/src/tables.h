@@ -17,6 +17,7 @@ namespace vsfix::datasets::internal {
 inline constexpr std::string_view kFramesHeader = "index,stamp_ns,left,right";
 inline constexpr std::string_view kGroundTruthHeader = "stamp_ns,object,frame,x,y,z,qx,qy,qz,qw";
 inline constexpr std::string_view kKeypointsHeader = "stamp_ns,object,camera,index,u_px,v_px";
+inline constexpr std::string_view kVisibilityHeader = "stamp_ns,object,camera,visible_fraction";
 inline constexpr int kMaxJoints = 7;
 
 /// "stamp_ns,x,y,z,qx,qy,qz,qw[,q0..q<joints-1>][,tau_x,tau_y,tau_z,f_x,f_y,f_z]".
@@ -44,10 +45,13 @@ std::vector<GroundTruthSample> ParseGroundTruth(std::string_view text, const Nam
                                                 FileProblems& problems);
 std::vector<KeypointSample> ParseKeypoints(std::string_view text, const NameSets& names,
                                            FileProblems& problems);
+std::vector<VisibilitySample> ParseVisibility(std::string_view text, const NameSets& names,
+                                              FileProblems& problems);
 
 std::string FormatFrameRow(const FrameRecord& frame);
 std::string FormatRobotRow(const RobotSample& sample);
 std::string FormatGroundTruthRow(const GroundTruthSample& sample);
 std::string FormatKeypointRow(const KeypointSample& sample);
+std::string FormatVisibilityRow(const VisibilitySample& sample);
 
 }  // namespace vsfix::datasets::internal

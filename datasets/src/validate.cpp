@@ -160,6 +160,9 @@ ParsedFolder ParseFolder(const fs::path& dir, const ValidateOptions& options) {
   optional_table("keypoints.csv", [&](const std::string& text, FileProblems& problems) {
     out.keypoints = ParseKeypoints(text, names, problems);
   });
+  optional_table("visibility.csv", [&](const std::string& text, FileProblems& problems) {
+    out.visibility = ParseVisibility(text, names, problems);
+  });
   return out;
 }
 

@@ -70,6 +70,7 @@ struct DatasetWriter::Impl {
   AppendFile robot;
   AppendFile ground_truth;
   AppendFile keypoints;
+  AppendFile visibility;
   std::string robot_buffer;
   std::optional<int> robot_joints;  // fixed by the first sample
   bool robot_wrench = false;
@@ -78,6 +79,7 @@ struct DatasetWriter::Impl {
   std::optional<core::Stamp> last_robot_stamp;
   std::optional<core::Stamp> last_ground_truth_stamp;
   std::optional<core::Stamp> last_keypoint_stamp;
+  std::optional<core::Stamp> last_visibility_stamp;
   std::size_t frames_written = 0;
   bool closed = false;
 
@@ -188,6 +190,7 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const DatasetInfo& info, Image
   d.ground_truth.Create(d.File("ground_truth.csv"),
                         std::string(internal::kGroundTruthHeader) + "\n");
   d.keypoints.Create(d.File("keypoints.csv"), std::string(internal::kKeypointsHeader) + "\n");
+  d.visibility.Create(d.File("visibility.csv"), std::string(internal::kVisibilityHeader) + "\n");
 }
 
 DatasetWriter::~DatasetWriter() {
@@ -331,11 +334,37 @@ void DatasetWriter::AddKeypoint(const KeypointSample& sample) {
   d.last_keypoint_stamp = sample.stamp;
 }
 
+void DatasetWriter::AddVisibility(const VisibilitySample& sample) {
+  Impl& d = *impl_;
+  d.CheckOpen("AddVisibility");
+  const std::string where = d.File("visibility.csv");
+  if (d.last_visibility_stamp && sample.stamp < *d.last_visibility_stamp) {
+    throw core::InputError(core::Located(
+        where, "stamp_ns " + std::to_string(sample.stamp.ns) + " decreases (previous " +
+                   std::to_string(d.last_visibility_stamp->ns) + ")"));
+  }
+  if (d.objects.count(sample.object) == 0) {
+    throw core::InputError(core::Located(
+        where, "object " + Quoted(sample.object) + " is not in DatasetInfo::objects"));
+  }
+  if (d.cameras.count(sample.camera) == 0) {
+    throw core::InputError(
+        core::Located(where, "camera " + Quoted(sample.camera) + " is not a camera name"));
+  }
+  if (!(sample.visible_fraction >= 0.0 && sample.visible_fraction <= 1.0)) {
+    throw core::InputError(core::Located(
+        where,
+        "visible_fraction " + std::to_string(sample.visible_fraction) + " must be in [0, 1]"));
+  }
+  d.visibility.Append(internal::FormatVisibilityRow(sample));
+  d.last_visibility_stamp = sample.stamp;
+}
+
 void DatasetWriter::Close() {
   Impl& d = *impl_;
   if (d.closed) return;
   d.FlushRobot();
-  for (AppendFile* f : {&d.frames, &d.robot, &d.ground_truth, &d.keypoints}) {
+  for (AppendFile* f : {&d.frames, &d.robot, &d.ground_truth, &d.keypoints, &d.visibility}) {
     f->Sync();
     f->Close();
   }
@@ -435,6 +464,7 @@ void WriteDataset(const Dataset& src, const fs::path& dir_in, bool overwrite,
     for (const RobotSample& s : src.robot()) writer.AddRobot(s);
     for (const GroundTruthSample& s : src.ground_truth()) writer.AddGroundTruth(s);
     for (const KeypointSample& s : src.keypoints()) writer.AddKeypoint(s);
+    for (const VisibilitySample& s : src.visibility()) writer.AddVisibility(s);
     const std::vector<FrameRecord>& frames = src.frames();
     for (std::size_t i = 0; i < frames.size(); ++i) {
       core::ImageFrame frame = src.LoadFrame(i);

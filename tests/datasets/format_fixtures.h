@@ -72,6 +72,7 @@ struct Recording {
   std::vector<RobotSample> robot;
   std::vector<GroundTruthSample> ground_truth;
   std::vector<KeypointSample> keypoints;
+  std::vector<VisibilitySample> visibility;
 };
 
 inline RobotSample MakeRobotSample(std::int64_t stamp_ns, std::mt19937& rng) {
@@ -119,6 +120,8 @@ inline Recording Record(const fs::path& dir, int n, bool stereo, int channels = 
           {frame.stamp, "tag36h11/0", "left", k, 10.1 + k + i * 0.5, 20.0 / 3.0 + k});
       writer.AddKeypoint(rec.keypoints.back());
     }
+    rec.visibility.push_back({frame.stamp, "board", "left", 1.0 - i / 7.0});
+    writer.AddVisibility(rec.visibility.back());
   }
   writer.Close();
   return rec;
@@ -206,6 +209,15 @@ inline void ExpectSameTables(const Dataset& d, const Recording& rec) {
     EXPECT_EQ(a.index, b.index);
     EXPECT_EQ(a.u_px, b.u_px);
     EXPECT_EQ(a.v_px, b.v_px);
+  }
+  ASSERT_EQ(d.visibility().size(), rec.visibility.size());
+  for (std::size_t i = 0; i < rec.visibility.size(); ++i) {
+    const VisibilitySample& a = d.visibility()[i];
+    const VisibilitySample& b = rec.visibility[i];
+    EXPECT_EQ(a.stamp, b.stamp);
+    EXPECT_EQ(a.object, b.object);
+    EXPECT_EQ(a.camera, b.camera);
+    EXPECT_EQ(a.visible_fraction, b.visible_fraction);  // written with round-trip precision
   }
 }
 

@@ -255,6 +255,7 @@ class FailingDataset final : public Dataset {
     return inner_.ground_truth();
   }
   const std::vector<KeypointSample>& keypoints() const override { return inner_.keypoints(); }
+  const std::vector<VisibilitySample>& visibility() const override { return inner_.visibility(); }
   core::ImageFrame LoadFrame(std::size_t i) const override {
     if (i == fail_at_) throw core::InputError("simulated failure at frame " + std::to_string(i));
     return inner_.LoadFrame(i);
@@ -298,6 +299,7 @@ TEST(WriteDataset, CopyValidatesAndHasTheSameTablesAndImages) {
   // their last digit may move (kRotationRoundTripTol).
   EXPECT_EQ(test::ReadLines(dst / "frames.csv"), test::ReadLines(src_dir / "frames.csv"));
   EXPECT_EQ(test::ReadLines(dst / "keypoints.csv"), test::ReadLines(src_dir / "keypoints.csv"));
+  EXPECT_EQ(test::ReadLines(dst / "visibility.csv"), test::ReadLines(src_dir / "visibility.csv"));
   ASSERT_EQ(copy->robot().size(), src->robot().size());
   for (std::size_t i = 0; i < src->robot().size(); ++i) {
     EXPECT_EQ(copy->robot()[i].stamp, src->robot()[i].stamp);

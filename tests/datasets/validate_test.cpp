@@ -173,6 +173,17 @@ TEST(ValidateDataset, AcceptsEqualButReportsDecreasingGroundTruthAndKeypointStam
   EXPECT_EQ(problems.size(), 2u) << test::Describe(problems);
 }
 
+TEST(ValidateDataset, ReportsAVisibleFractionOutsideZeroToOneAndAnUnknownCamera) {
+  const fs::path dir = MakeBase("bad_visibility");
+  test::SetField(dir / "visibility.csv", 3, 3, "1.5");
+  test::SetField(dir / "visibility.csv", 4, 2, "kitchen");
+  const auto problems = ValidateDataset(dir);
+  EXPECT_TRUE(
+      HasProblem(problems, "visibility.csv", 3, {"visible_fraction 1.5 must be in [0, 1]"}));
+  EXPECT_TRUE(HasProblem(problems, "visibility.csv", 4, {"camera 'kitchen' is not a camera name"}));
+  EXPECT_EQ(problems.size(), 2u) << test::Describe(problems);
+}
+
 TEST(ValidateDataset, ReportsNanAndInfInTablesAndYaml) {
   const fs::path dir = MakeBase("bad_nan");
   test::SetField(dir / "robot.csv", 3, 1, "nan");

@@ -205,7 +205,7 @@ TEST(CubesatReplay, SaysWhatTheRecordingLacksInsteadOfReportingZeros) {
   };
   EXPECT_TRUE(said("object 'target' has no params.width_m; the scenario's 24 mm is assumed"));
   EXPECT_TRUE(said("stripped/ground_truth.csv: no ground truth of object 'target' in camera"));
-  EXPECT_TRUE(said("stripped/keypoints.csv: no true visible fraction of 'target' (index 100)"));
+  EXPECT_TRUE(said("stripped/visibility.csv: no true visible fraction of 'target' in camera"));
   EXPECT_TRUE(said("frames lie outside its stamps"));
   // The untouched recording says nothing.
   EXPECT_TRUE(ReplayCubesat(*rec.dataset, "stripped", Tuning()).warnings.empty());

@@ -356,9 +356,8 @@ class FrameRecorderNode final : public core::Node {
       out_.writer.AddKeypoint(
           {g.stamp, "target", "left", i, g.target_corners_px[i].x(), g.target_corners_px[i].y()});
     }
-    // The visible fraction rides along as a pseudo-keypoint (index 100, u = fraction) so the
-    // replay can split its figures without a renderer.
-    out_.writer.AddKeypoint({g.stamp, "target", "left", 100, g.visible_fraction, 0.0});
+    // The replay splits its figures by the true visible fraction without a renderer.
+    out_.writer.AddVisibility({g.stamp, "target", "left", g.visible_fraction});
   }
 
   core::InputPort<RecordedFrame>& frame;

@@ -348,8 +348,8 @@ CubesatReplayResult Collect(const datasets::Dataset& ds, ReplayGraph& g, Duratio
   for (const auto& gt : ds.ground_truth()) {
     if (gt.object == "target" && gt.frame == cam.name) gt_X_CB[gt.stamp.ns] = gt.X_FO;
   }
-  for (const auto& k : ds.keypoints()) {
-    if (k.object == "target" && k.index == 100) gt_visible[k.stamp.ns] = k.u_px;
+  for (const auto& v : ds.visibility()) {
+    if (v.object == "target" && v.camera == cam.name) gt_visible[v.stamp.ns] = v.visible_fraction;
   }
   CubesatReplayResult out;
   out.condition = g.scenario.condition;
@@ -361,9 +361,9 @@ CubesatReplayResult Collect(const datasets::Dataset& ds, ReplayGraph& g, Duratio
                            cam.name + "': the connector's accuracy is not measured");
   }
   if (gt_visible.empty()) {
-    out.warnings.push_back(g.where +
-                           "/keypoints.csv: no true visible fraction of 'target' (index 100): the "
-                           "detection rate over frames >= 65 % visible is not measured");
+    out.warnings.push_back(
+        g.where + "/visibility.csv: no true visible fraction of 'target' in camera '" + cam.name +
+        "': the detection rate over frames >= 65 % visible is not measured");
   }
   out.has_pose_truth = !gt_X_CB.empty();
   out.has_visible_truth = !gt_visible.empty();

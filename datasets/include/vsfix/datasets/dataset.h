@@ -111,6 +111,15 @@ struct KeypointSample {
   double v_px = 0.0;
 };
 
+/// One row of visibility.csv: the true fraction (0-1) of `object`'s visible outline that camera
+/// `camera` sees at `stamp_ns` (the CubeSat target's, for 000's 65 % threshold).
+struct VisibilitySample {
+  core::Stamp stamp;
+  std::string object;
+  std::string camera;
+  double visible_fraction = 0.0;
+};
+
 /// Read-only access to a dataset. Metadata and the CSV tables are held in memory; images are loaded
 /// one frame at a time on request, never all at once.
 class Dataset {
@@ -121,6 +130,11 @@ class Dataset {
   virtual const std::vector<RobotSample>& robot() const = 0;
   virtual const std::vector<GroundTruthSample>& ground_truth() const = 0;
   virtual const std::vector<KeypointSample>& keypoints() const = 0;
+  /// visibility.csv; a source without the table has no rows.
+  virtual const std::vector<VisibilitySample>& visibility() const {
+    static const std::vector<VisibilitySample> kNone;
+    return kNone;
+  }
   /// Decodes the images of frame i (0 <= i < frames().size()).
   /// Throws core::InputError naming the image file when it is missing or unreadable.
   virtual core::ImageFrame LoadFrame(std::size_t i) const = 0;

@@ -18,7 +18,9 @@ struct DatasetSummary {
   std::size_t robot_samples = 0;
   std::size_t ground_truth_samples = 0;
   std::size_t keypoints = 0;
-  /// From the earliest to the latest stamp of any table (frames, robot, ground truth, keypoints).
+  std::size_t visibility_samples = 0;
+  /// From the earliest to the latest stamp of any table (frames, robot, ground truth, keypoints,
+  /// visibility).
   double duration_s = 0.0;
   /// Measured from the frame stamps: (frames - 1) / (last - first); 0 with fewer than 2 frames.
   double camera_rate_hz = 0.0;

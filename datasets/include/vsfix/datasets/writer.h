@@ -80,6 +80,9 @@ class DatasetWriter {
   /// Appends a keypoints.csv row. Stamps do not decrease; `object` is one of info.objects and
   /// `camera` a camera name; index >= 0.
   void AddKeypoint(const KeypointSample& sample);
+  /// Appends a visibility.csv row. Stamps do not decrease; `object` is one of info.objects and
+  /// `camera` a camera name; visible_fraction in [0, 1].
+  void AddVisibility(const VisibilitySample& sample);
   /// Flushes, fsyncs and closes every file. Further Add* calls throw std::logic_error.
   void Close();
 
