@@ -88,44 +88,91 @@ struct Side {
 // side is hidden.
 Side FitSide(const cv::Mat& gray, const cv::Mat& mask, const Eigen::Vector2d& from,
              const Eigen::Vector2d& to, const Eigen::Vector2d& out) {
-  constexpr double kProbe = 4.0;       // px either side of the coarse edge
+  constexpr double kProbe = 4.0;       // px inside the coarse edge
+  constexpr double kOuter = 6.0;       // px outside it
   constexpr double kStep = 0.5;        // px between profile samples
   constexpr double kMinContrast = 30;  // grey levels between inside and outside
-  constexpr int kProfile = static_cast<int>(2 * kProbe / kStep) + 1;
+  constexpr int kProfile = static_cast<int>((kProbe + kOuter) / kStep) + 1;
+  // The outside level is the median of the samples from 2.5 px out (past the blurred edge) to the
+  // probe's end: the bare board. A mean of the far end would take in the blurred flank of a bright
+  // silkscreen outline a few px outside (measured: 2.8x the lateral error on such a board).
+  constexpr int kOutsideFrom = static_cast<int>((kProbe + 2.5) / kStep);
+  constexpr int kOutside = kProfile - kOutsideFrom;
   const double length = (to - from).norm();
   Side side;
   if (length < 4.0) return side;
   const int n = std::clamp(static_cast<int>(length * 0.7), 2, 200);
-  std::vector<Eigen::Vector2d> pts;
-  pts.reserve(n);
-  std::array<double, kProfile> g{};
+  struct Probe {
+    Eigen::Vector2d q;
+    std::array<double, kProfile> g;
+    double dark, light;
+  };
+  std::vector<Probe> probes;
+  probes.reserve(n);
+  int unseen = 0;  // probes into the mask, the border or without contrast: that part is hidden
   for (int i = 0; i < n; ++i) {
     const double s = 0.15 + 0.7 * (n == 1 ? 0.5 : static_cast<double>(i) / (n - 1));
-    const Eigen::Vector2d q = from + s * (to - from);
+    Probe p;
+    p.q = from + s * (to - from);
     bool ok = true;
     for (int k = 0; k < kProfile && ok; ++k) {
       const double t = -kProbe + k * kStep;
-      const Eigen::Vector2d p = q + t * out;
-      ok = Sample(gray, p.x(), p.y(), g[k]) && !(t >= -1.0 && Masked(mask, p.x(), p.y()));
+      const Eigen::Vector2d x = p.q + t * out;
+      ok = Sample(gray, x.x(), x.y(), p.g[k]) && !(t >= -1.0 && Masked(mask, x.x(), x.y()));
     }
-    if (!ok) continue;
-    const double dark = 0.5 * (g[0] + g[1]);
-    const double light = 0.5 * (g[kProfile - 1] + g[kProfile - 2]);
-    if (light - dark < kMinContrast) continue;
-    const double level = 0.5 * (dark + light);
+    if (!ok) {
+      ++unseen;
+      continue;
+    }
+    p.dark = 0.5 * (p.g[0] + p.g[1]);
+    std::array<double, kOutside> outside;
+    std::copy(p.g.begin() + kOutsideFrom, p.g.end(), outside.begin());
+    std::nth_element(outside.begin(), outside.begin() + kOutside / 2, outside.end());
+    p.light = outside[kOutside / 2];
+    if (p.light - p.dark < kMinContrast) {
+      ++unseen;
+      continue;
+    }
+    probes.push_back(p);
+  }
+  // A probe whose outside is all brighter than the side's bare board (it ends on a solder pad or
+  // print) sees a staircase, whose mid-level crossing lies out on its first step: dropped, as
+  // seen-but-unusable.
+  std::vector<double> lights;
+  lights.reserve(probes.size());
+  for (const Probe& p : probes) lights.push_back(p.light);
+  double board = 0.0;
+  if (!lights.empty()) {
+    const std::size_t quarter = lights.size() / 4;
+    std::nth_element(lights.begin(), lights.begin() + quarter, lights.end());
+    board = lights[quarter];
+  }
+  std::vector<Eigen::Vector2d> pts;
+  pts.reserve(probes.size());
+  int staircase = 0;
+  for (const Probe& p : probes) {
+    if (p.light > board + std::max(15.0, 0.15 * (board - p.dark))) {
+      ++staircase;
+      continue;
+    }
+    const double level = 0.5 * (p.dark + p.light);
     // Last crossing of the mid level going outwards (the edge nearest the light side).
     int k_cross = -1;
-    for (int k = kProfile - 2; k >= 0; --k) {
-      if (g[k] < level && g[k + 1] >= level) {
+    for (int k = kOutsideFrom; k >= 0; --k) {
+      if (p.g[k] < level && p.g[k + 1] >= level) {
         k_cross = k;
         break;
       }
     }
     if (k_cross < 0) continue;
-    const double frac = (level - g[k_cross]) / (g[k_cross + 1] - g[k_cross]);
-    pts.push_back(q + (-kProbe + (k_cross + frac) * kStep) * out);
+    const double frac = (level - p.g[k_cross]) / (p.g[k_cross + 1] - p.g[k_cross]);
+    pts.push_back(p.q + (-kProbe + (k_cross + frac) * kStep) * out);
   }
-  if (static_cast<int>(pts.size()) < std::max(4, static_cast<int>(0.6 * n))) return side;
+  // Enough of the side must be seen: probes lost to pads count as seen.
+  const int seen_needed = std::max(4, static_cast<int>(0.6 * n));
+  if (n - unseen < seen_needed || static_cast<int>(pts.size()) < std::max(4, (n - unseen) / 3)) {
+    return side;
+  }
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
   for (const auto& p : pts) mean += p;
   mean /= static_cast<double>(pts.size());
@@ -163,6 +210,39 @@ double VisibleExtent(const cv::Mat& mask, const Eigen::Vector2d& from, const Eig
   return extent;
 }
 
+// Area fraction of the convex quadrilateral `corners` (px) that lies inside the image and outside
+// the occluders (convex polygons in front of it): the visible share of a connector whose full
+// outline is known, by exact polygon intersection (OpenCV's intersectConvexConvex).
+double VisibleAreaFraction(const std::array<Eigen::Vector2d, 4>& corners, cv::Size image,
+                           const std::vector<std::vector<cv::Point2f>>& occluders) {
+  std::vector<cv::Point2f> quad;
+  for (const Eigen::Vector2d& p : corners) quad.emplace_back(p.x(), p.y());
+  const double full = std::abs(cv::contourArea(quad));
+  if (!(full > 0.0)) return 0.0;
+  // Pixel centres are integers, so the image covers [-0.5, size - 0.5].
+  const float w = static_cast<float>(image.width) - 0.5f,
+              h = static_cast<float>(image.height) - 0.5f;
+  const std::vector<cv::Point2f> frame = {{-0.5f, -0.5f}, {w, -0.5f}, {w, h}, {-0.5f, h}};
+  std::vector<cv::Point2f> seen;
+  const double in_image = cv::intersectConvexConvex(quad, frame, seen);
+  if (!(in_image > 0.0)) return 0.0;
+  // Inclusion-exclusion over the occluders (the subsystem has two: PCB and in-hand connector).
+  double hidden = 0.0;
+  std::vector<std::vector<cv::Point2f>> parts;
+  for (const auto& occluder : occluders) {
+    std::vector<cv::Point2f> part;
+    if (occluder.size() < 3 || cv::intersectConvexConvex(seen, occluder, part) <= 0.0) continue;
+    hidden += std::abs(cv::contourArea(part));
+    for (const auto& other : parts) {
+      std::vector<cv::Point2f> both;
+      if (cv::intersectConvexConvex(part, other, both) > 0.0)
+        hidden -= std::abs(cv::contourArea(both));
+    }
+    parts.push_back(std::move(part));
+  }
+  return std::clamp((in_image - hidden) / full, 0.0, 1.0);
+}
+
 struct Candidate {
   bool usable = false;
   core::Isometry3d X_CB = core::Isometry3d::Identity();
@@ -174,9 +254,11 @@ struct Candidate {
 
 // From one rectangle candidate to a pose: sub-pixel sides, the hidden side rebuilt from the
 // known aspect ratio, depth from the width (000 eq. (4)) and yaw from the rectangle angle.
-Candidate PoseFromRectangle(const cv::Mat& gray, const cv::Mat& mask, const cv::RotatedRect& rr,
-                            const Eigen::Matrix3d& K, const ConnectorModel& model,
-                            const std::optional<double>& yaw_expected, int mask_margin_px) {
+Candidate PoseFromRectangle(const cv::Mat& gray, const cv::Mat& mask,
+                            const std::vector<std::vector<cv::Point2f>>& occluders,
+                            const cv::RotatedRect& rr, const Eigen::Matrix3d& K,
+                            const ConnectorModel& model, const std::optional<double>& yaw_expected,
+                            int mask_margin_px) {
   Candidate c;
   const double aspect = model.height_m / model.width_m;
   // Long axis e and short axis n of the coarse rectangle.
@@ -262,6 +344,15 @@ Candidate PoseFromRectangle(const cv::Mat& gray, const cv::Mat& mask, const cv::
     points += s.points;
   }
   c.residual_px = points > 0 ? std::sqrt(sum_sq / points) : 0.0;
+  // The visible fraction from geometry: the full outline (visible sides, the rest rebuilt from the
+  // aspect ratio) against the image and the grasped subsystem's outline where it was found. The
+  // coarse estimate above (fitted side to the thresholded contour's end) reads ~1.6 px short (the
+  // contour runs through pixel centres and the grown mask is rasterised), 0.05-0.07 of the short
+  // side near mating, so it decides only when it is lower by more than kUnmodelledHiding: then
+  // something the model does not know (a tool, a cable) hides the part.
+  constexpr double kUnmodelledHiding = 0.1;
+  const double geometric = VisibleAreaFraction(c.corners, gray.size(), occluders);
+  if (!(visible < geometric - kUnmodelledHiding)) visible = geometric;
   // 000 eq. (4): Z = f D / d, X = (x - cx) Z / f, Y = (y - cy) Z / f.
   const double f = 0.5 * (K(0, 0) + K(1, 1));
   const double z = f * model.width_m / width_px;
@@ -294,10 +385,12 @@ core::Isometry3d SubsystemPose(const core::Isometry3d& X_CS_nominal, double dz, 
   return X_CS;
 }
 
-void FillSubsystemMask(const Eigen::Matrix3d& K, const SubsystemModel& model,
-                       const ConnectorModel& connector, const core::Isometry3d& X_CS, int margin_px,
-                       cv::Mat& mask) {
-  mask.setTo(0);
+// The grasped subsystem's outline in the image (in-hand connector, PCB): two convex quadrilaterals,
+// none when a corner is behind the camera.
+std::vector<std::vector<cv::Point2f>> SubsystemOutline(const Eigen::Matrix3d& K,
+                                                       const SubsystemModel& model,
+                                                       const ConnectorModel& connector,
+                                                       const core::Isometry3d& X_CS) {
   const double hw = 0.5 * connector.width_m, hh = 0.5 * connector.height_m;
   const double pw = 0.5 * model.pcb_width_m;
   const std::array<std::array<Eigen::Vector2d, 4>, 2> polygons = {
@@ -305,14 +398,27 @@ void FillSubsystemMask(const Eigen::Matrix3d& K, const SubsystemModel& model,
         Eigen::Vector2d(-hw, hh)},
        {Eigen::Vector2d(-pw, -model.pcb_height_m), Eigen::Vector2d(pw, -model.pcb_height_m),
         Eigen::Vector2d(pw, 0.0), Eigen::Vector2d(-pw, 0.0)}}};
+  std::vector<std::vector<cv::Point2f>> out;
   for (const auto& poly : polygons) {
-    std::vector<cv::Point> pts;
+    std::vector<cv::Point2f> pts;
     for (const auto& p_S : poly) {
       const Eigen::Vector3d p_C = X_CS * Eigen::Vector3d(p_S.x(), p_S.y(), 0.0);
-      if (p_C.z() <= 1e-6) return;
+      if (p_C.z() <= 1e-6) return {};
       const Eigen::Vector2d uv = Project(K, p_C);
-      pts.emplace_back(static_cast<int>(std::lround(uv.x())),
-                       static_cast<int>(std::lround(uv.y())));
+      pts.emplace_back(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+    }
+    out.push_back(std::move(pts));
+  }
+  return out;
+}
+
+void FillSubsystemMask(const std::vector<std::vector<cv::Point2f>>& outline, int margin_px,
+                       cv::Mat& mask) {
+  mask.setTo(0);
+  for (const auto& poly : outline) {
+    std::vector<cv::Point> pts;
+    for (const cv::Point2f& p : poly) {
+      pts.emplace_back(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
     }
     cv::fillConvexPoly(mask, pts, cv::Scalar(255));
     if (margin_px > 0) {
@@ -480,7 +586,8 @@ GraspedSubsystem ConnectorDetector::DetectGraspedSubsystem(const cv::Mat& gray,
     out.status = core::DetectionStatus::kOk;
   }
   // Not found: the mask of the nominal pose, so that Detect still ignores the subsystem.
-  FillSubsystemMask(K, model, model.connector, out.X_CS, config_.mask_margin_px, mask);
+  subsystem_outline_ = SubsystemOutline(K, model, model.connector, out.X_CS);
+  FillSubsystemMask(subsystem_outline_, config_.mask_margin_px, mask);
   out.mask = mask.clone();
   return out;
 }
@@ -494,7 +601,11 @@ ConnectorDetection ConnectorDetector::Detect(const cv::Mat& gray, const Detector
   context.connector.Validate();
   const Eigen::Matrix3d& K = context.K;
   const double threshold = config_.threshold_fraction_of_median * MedianGray(gray);
-  const cv::Mat mask = subsystem_mask_.size() == gray.size() ? subsystem_mask_ : cv::Mat();
+  const bool subsystem = subsystem_mask_.size() == gray.size();
+  const cv::Mat mask = subsystem ? subsystem_mask_ : cv::Mat();
+  static const std::vector<std::vector<cv::Point2f>> kNoOutline;
+  const std::vector<std::vector<cv::Point2f>>& outline =
+      subsystem ? subsystem_outline_ : kNoOutline;
 
   // Search region: around the expected pose, grown by the gate; else the whole image.
   cv::Rect roi(0, 0, gray.cols, gray.rows);
@@ -531,8 +642,8 @@ ConnectorDetection ConnectorDetector::Detect(const cv::Mat& gray, const Detector
     const cv::RotatedRect rr = cv::minAreaRect(contour);
     if (std::max(rr.size.width, rr.size.height) < config_.min_width_px) continue;
     if (area < config_.min_rectangularity * rr.size.area()) continue;
-    const Candidate c = PoseFromRectangle(gray, mask, rr, K, context.connector, yaw_expected,
-                                          config_.mask_margin_px);
+    const Candidate c = PoseFromRectangle(gray, mask, outline, rr, K, context.connector,
+                                          yaw_expected, config_.mask_margin_px);
     if (!c.usable) continue;
     ++out.candidates;
     double score = -c.area_px;

@@ -209,6 +209,30 @@ void CubesatSceneConfig::Validate() const {
   if (!Positive(backplane_half_size_m)) {
     core::FailField("cubesat.scene.backplane_half_size_m", "> 0", backplane_half_size_m);
   }
+  if (!(silkscreen_offset_m >= 0.0 && silkscreen_offset_m <= 0.005)) {
+    core::FailField("cubesat.board.silkscreen_offset_m", "in [0, 0.005]", silkscreen_offset_m);
+  }
+  if (!(silkscreen_width_m > 0.0 && silkscreen_width_m <= 0.002)) {
+    core::FailField("cubesat.board.silkscreen_width_m", "in (0, 0.002]", silkscreen_width_m);
+  }
+  if (!(pad_pitch_m >= 0.0 && pad_pitch_m <= 0.01)) {
+    core::FailField("cubesat.board.pad_pitch_m", "in [0, 0.01]", pad_pitch_m);
+  }
+  if (pad_pitch_m > 0.0 && !(pad_width_m > 0.0 && pad_width_m < pad_pitch_m)) {
+    core::FailField("cubesat.board.pad_width_m", "in (0, pad_pitch_m)", pad_width_m);
+  }
+  if (!(pad_length_m > 0.0 && pad_length_m <= 0.005)) {
+    core::FailField("cubesat.board.pad_length_m", "in (0, 0.005]", pad_length_m);
+  }
+  if (!(pad_gap_m >= 0.0 && pad_gap_m <= 0.005)) {
+    core::FailField("cubesat.board.pad_gap_m", "in [0, 0.005]", pad_gap_m);
+  }
+  CheckGray("cubesat.board.silkscreen_gray", silkscreen_gray);
+  CheckGray("cubesat.board.pad_gray", pad_gray);
+  CheckGray("cubesat.connector.specular_gray", specular_gray);
+  if (!(specular_spread_deg > 0.0 && specular_spread_deg <= 45.0)) {
+    core::FailField("cubesat.connector.specular_spread_deg", "in (0, 45]", specular_spread_deg);
+  }
   CheckGray("cubesat.scene.pcb_gray", pcb_gray);
   CheckGray("cubesat.scene.hole_gray", hole_gray);
   CheckGray("cubesat.scene.connector_gray", connector_gray);
@@ -349,6 +373,56 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
     hole_b1 = std::max(hole_b1, h.y() + 2.0 * hr);
   }
   const double L = c.backplane_half_size_m;
+  // Markings around each backplane connector reach this far outside its housing.
+  const bool silkscreen = c.silkscreen_offset_m > 0.0;
+  const bool pads = c.pad_pitch_m > 0.0;
+  const double mark_reach =
+      std::max(silkscreen ? c.silkscreen_offset_m + c.silkscreen_width_m : 0.0,
+               pads ? c.pad_gap_m + c.pad_length_m : 0.0);
+  const float silk_gray = static_cast<float>(c.silkscreen_gray);
+  const float pad_gray = static_cast<float>(c.pad_gray);
+  // Pads of one long side: centres at a = -hw + pitch / 2 + k pitch (k = 0 .. n - 1), inside the
+  // housing's length.
+  const int pad_count =
+      pads ? std::max(1, static_cast<int>(std::floor(2.0 * hw / c.pad_pitch_m))) : 0;
+  const double pad_a0 = pads ? -0.5 * (pad_count - 1) * c.pad_pitch_m : 0.0;
+  // Marking coverage at (a, b) relative to a connector's centre on the backplane.
+  auto marking = [&](double a, double b, double px_per_m, float& gray) -> float {
+    float cover = 0.0f;
+    if (silkscreen) {
+      const double o = c.silkscreen_offset_m, w = c.silkscreen_width_m;
+      const float ring = std::min(
+          Coverage(RoundedBoxDistance(a, b, hw + o + w, hh + o + w, rc + o + w) * px_per_m),
+          1.0f - Coverage(RoundedBoxDistance(a, b, hw + o, hh + o, rc + o) * px_per_m));
+      if (ring > cover) {
+        cover = ring;
+        gray = silk_gray;
+      }
+    }
+    if (pads && std::abs(b) > hh) {
+      const double k = std::clamp(std::round((a - pad_a0) / c.pad_pitch_m), 0.0, pad_count - 1.0);
+      const double ac = pad_a0 + k * c.pad_pitch_m;
+      const double b0 = hh + c.pad_gap_m, b1 = b0 + c.pad_length_m;
+      const double pw = 0.5 * c.pad_width_m;
+      const float pad = Coverage(BoxDistance(a, std::abs(b), ac - pw, ac + pw, b0, b1) * px_per_m);
+      if (pad > cover) {
+        cover = pad;
+        gray = pad_gray;
+      }
+    }
+    return cover;
+  };
+  // Specular highlight of a housing, from the cosine between its plane's normal and the ray.
+  const bool specular = c.specular_gray > 0.0;
+  const double spec_spread = c.specular_spread_deg * std::numbers::pi / 180.0;
+  const float spec_gray = static_cast<float>(c.specular_gray);
+  auto highlight = [&](const PlaneInC& P, double xn, double yn) -> float {
+    const double cos_t =
+        std::abs(P.n.x() * xn + P.n.y() * yn + P.n.z()) / std::sqrt(xn * xn + yn * yn + 1.0);
+    const double theta = std::acos(std::min(1.0, cos_t));
+    return spec_gray *
+           static_cast<float>(std::exp(-0.5 * theta * theta / (spec_spread * spec_spread)));
+  };
 
   // Most of the image is flat board: blocks whose footprint on both planes stays clear of every
   // edge are filled with one value. A homography maps the block to the convex quad of its corners'
@@ -429,7 +503,7 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
             inside(f, pcb_x0, pcb_x1, pcb_y0, pcb_y1)) {
           return pcb_gray;
         }
-        if (inside_connector(f, 0.0, 0.0)) return conn_gray;
+        if (inside_connector(f, 0.0, 0.0)) return specular ? -1.0f : conn_gray;
         if (!outside(f, sub_a0, sub_a1, sub_b0, sub_b1)) return -1;
       }
       const Seen back_seen = footprint(back, u0, v0, u1, v1, f);
@@ -437,13 +511,15 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
       if (back_seen == kMissed || outside(f, -L, L, -L, L)) return bg_gray;
       if (!inside(f, -L, L, -L, L)) return -1;
       if (inside_connector(f, 0.0, 0.0)) {
+        if (specular) return -1.0f;
         target = true;
         return conn_gray;
       }
-      bool conn_clear = outside(f, -hw, hw, -hh, hh);
+      const double mw = hw + mark_reach, mh = hh + mark_reach;
+      bool conn_clear = outside(f, -mw, mw, -mh, mh);
       for (const Eigen::Vector2d& o : c.other_connectors_B) {
-        if (inside_connector(f, o.x(), o.y())) return conn_gray;
-        conn_clear = conn_clear && outside(f, o.x() - hw, o.x() + hw, o.y() - hh, o.y() + hh);
+        if (inside_connector(f, o.x(), o.y())) return specular ? -1.0f : conn_gray;
+        conn_clear = conn_clear && outside(f, o.x() - mw, o.x() + mw, o.y() - mh, o.y() + mh);
       }
       return conn_clear ? board_gray : -1.0f;
     };
@@ -515,7 +591,11 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
                 }
               }
               const float board = pcb_gray + (hole_gray - pcb_gray) * hole;
-              sub_color = board + (conn_gray - board) * conn;
+              const float housing =
+                  specular && conn > 0.0f
+                      ? std::min(255.0f, conn_gray + highlight(sub, x0 + xs * u, yn))
+                      : conn_gray;
+              sub_color = board + (housing - board) * conn;
             }
           }
         }
@@ -527,18 +607,32 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
           const double a = t * (rb.ea0 + rb.eau * u) - rb.exo;
           const double b = t * (rb.eb0 + rb.ebu * u) - rb.eyo;
           const float board = Coverage(BoxDistance(a, b, -L, L, -L, L) * px_per_m);
-          float target = 0.0f, conn = 0.0f;
-          if (std::abs(a) < hw + grow && std::abs(b) < hh + grow) {
+          float target = 0.0f, conn = 0.0f, mark = 0.0f, mark_gray = board_gray;
+          const double reach = grow + mark_reach;
+          if (std::abs(a) < hw + reach && std::abs(b) < hh + reach) {
             target = Coverage(RoundedBoxDistance(a, b, hw, hh, rc) * px_per_m);
             conn = target;
+            if (mark_reach > 0.0) mark = marking(a, b, px_per_m, mark_gray);
           }
           for (const Eigen::Vector2d& o : c.other_connectors_B) {
             const double da = a - o.x(), db = b - o.y();
-            if (std::abs(da) > hw + grow || std::abs(db) > hh + grow) continue;
+            if (std::abs(da) > hw + reach || std::abs(db) > hh + reach) continue;
             conn = std::max(conn, Coverage(RoundedBoxDistance(da, db, hw, hh, rc) * px_per_m));
+            if (mark_reach > 0.0) {
+              float g = board_gray;
+              const float m = marking(da, db, px_per_m, g);
+              if (m > mark) {
+                mark = m;
+                mark_gray = g;
+              }
+            }
           }
-          const float plane = bg_gray + (board_gray - bg_gray) * board;
-          back_color = plane + (conn_gray - plane) * conn;
+          const float bare = bg_gray + (board_gray - bg_gray) * board;
+          const float plane = bare + (mark_gray - bare) * mark * board;
+          const float housing = specular && conn > 0.0f
+                                    ? std::min(255.0f, conn_gray + highlight(back, x0 + xs * u, yn))
+                                    : conn_gray;
+          back_color = plane + (housing - plane) * conn;
           visible_px +=
               target * (1.0f - sub_alpha) * (seen_prefix ? seen_prefix[u + 1] - seen_prefix[u] : 1);
         }

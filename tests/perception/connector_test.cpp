@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -32,6 +33,9 @@ constexpr double kLateralRmsGoalM = 0.2e-3;
 constexpr double kYawRmsGoalRad = 0.3 * kDeg;
 constexpr double kCornerRmsTolPx = 0.3;
 constexpr double kVisibleFractionRmsTol = 0.06;  // estimate vs rendered truth
+// Issue 14 item 3: the estimate unbiased within 0.02 against truth over the 50-100 % range, so that
+// 000's 65 % threshold cuts where the truth does.
+constexpr double kVisibleFractionBiasTol = 0.02;
 
 // What the perception is told about the scene: the designed geometry, never the true poses (the
 // same bridge the CubeSat study uses).
@@ -228,6 +232,25 @@ void CheckAccuracy(const std::vector<FrameResult>& results, const char* label) {
   ASSERT_GT(full_frames, 20);
   EXPECT_LT(std::sqrt(sum_sq_corner_px / full_frames), kCornerRmsTolPx);
   EXPECT_LT(std::sqrt(sum_sq_visible_error / visible_estimates), kVisibleFractionRmsTol);
+  // The estimate's bias per band of the true visible fraction.
+  const std::array<std::array<double, 2>, 3> bands = {{{0.50, 0.65}, {0.65, 0.80}, {0.80, 1.0}}};
+  for (const auto& band : bands) {
+    double sum = 0.0;
+    int n = 0;
+    for (const FrameResult& r : results) {
+      const bool estimated =
+          r.status == DetectionStatus::kOk || r.status == DetectionStatus::kPartlyHidden;
+      if (estimated && r.visible_true >= band[0] && r.visible_true <= band[1]) {
+        sum += r.visible_estimated - r.visible_true;
+        ++n;
+      }
+    }
+    std::printf("  visible-fraction bias over [%.2f, %.2f]: %+.4f over %d frames\n", band[0],
+                band[1], n > 0 ? sum / n : 0.0, n);
+    ASSERT_GT(n, 5) << band[0];
+    EXPECT_LT(std::abs(sum / n), kVisibleFractionBiasTol)
+        << "true visible fraction in [" << band[0] << ", " << band[1] << "]";
+  }
   // 000: no update below 65 % visible (with a margin for the estimate of the visible fraction).
   EXPECT_GT(frames_below_60, 10);
   EXPECT_EQ(updates_below_60, 0);
@@ -235,6 +258,23 @@ void CheckAccuracy(const std::vector<FrameResult>& results, const char* label) {
 
 TEST(ConnectorDetector, MeetsLateralAndYawGoalsWhileAtLeast65PercentVisible) {
   CheckAccuracy(RunApproaches(2, 3), "nominal scene");
+}
+
+// A real board (issue 14 item 3): a bright silkscreen outline 0.4 mm outside every housing (inside
+// the edge probe's reach), rows of tinned solder pads at 1.27 mm pitch along the long sides, and
+// glossy housings with a specular highlight. The detector knows none of it; the goals still hold.
+sim::CubesatSceneConfig TexturedBoard() {
+  sim::CubesatSceneConfig c;
+  c.silkscreen_offset_m = 0.4e-3;
+  c.pad_pitch_m = 1.27e-3;
+  c.pad_width_m = 0.6e-3;
+  c.pad_length_m = 1.5e-3;
+  c.specular_gray = 80.0;
+  return c;
+}
+
+TEST(ConnectorDetector, MeetsGoalsOnATexturedBoard) {
+  CheckAccuracy(RunApproaches(2, 3, TexturedBoard()), "textured board");
 }
 
 // The model the detector assumes, violated: camera tilted up to 1.5 deg, twice the noise, more

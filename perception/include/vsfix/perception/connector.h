@@ -17,6 +17,7 @@
 #include <array>
 #include <cstdint>
 #include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
 #include <optional>
 #include <vector>
 
@@ -95,10 +96,12 @@ struct ConnectorDetection {
   /// none inside the gate; kNotFound: no rectangle candidate (or an empty image).
   core::DetectionStatus status = core::DetectionStatus::kNotFound;
   core::Isometry3d X_CB = core::Isometry3d::Identity();
-  double visible_fraction = 0.0;  ///< visible / full connector area, estimated from the image
-  double residual_px = 0.0;       ///< RMS distance of the sub-pixel edge points to the fitted sides
-  double quality = 0.0;           ///< in [0, 1]; 0 unless kOk
-  int candidates = 0;             ///< rectangle candidates before gating
+  /// Visible / full connector area: the full outline (fitted sides, hidden ones rebuilt from the
+  /// aspect ratio) against the image border and the grasped subsystem's outline.
+  double visible_fraction = 0.0;
+  double residual_px = 0.0;  ///< RMS distance of the sub-pixel edge points to the fitted sides
+  double quality = 0.0;      ///< in [0, 1]; 0 unless kOk
+  int candidates = 0;        ///< rectangle candidates before gating
   std::array<Eigen::Vector2d, 4> corners_px{};  ///< (u, v) of the full rectangle, visible or not
 
   /// As the graph's message type (object_id as given).
@@ -118,8 +121,11 @@ class ConnectorDetector {
   /// image or an invalid model.
   GraspedSubsystem DetectGraspedSubsystem(const cv::Mat& gray, const Eigen::Matrix3d& K,
                                           const SubsystemModel& model);
-  /// Forgets the stored subsystem mask.
-  void ClearSubsystem() { subsystem_mask_.release(); }
+  /// Forgets the stored subsystem mask and outline.
+  void ClearSubsystem() {
+    subsystem_mask_.release();
+    subsystem_outline_.clear();
+  }
 
   /// 000 III-C 2: the target connector in `gray` (CV_8UC1). An empty image gives kNotFound. Throws
   /// core::InputError for a non-empty image that is not 8-bit grey or an invalid connector model.
@@ -130,6 +136,8 @@ class ConnectorDetector {
  private:
   ConnectorDetectorConfig config_;
   cv::Mat subsystem_mask_;
+  /// The subsystem's outline in the image (convex polygons, px), ungrown: what hides the target.
+  std::vector<std::vector<cv::Point2f>> subsystem_outline_;
   cv::Mat binary_;  // workspace
 };
 

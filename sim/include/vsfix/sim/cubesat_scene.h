@@ -95,6 +95,25 @@ struct CubesatSceneConfig {
   std::vector<Eigen::Vector2d> other_connectors_B = {{0.0, 0.02}, {0.0, -0.02}, {0.0, 0.04}};
   double backplane_half_size_m = 0.12;
 
+  // Board markings around every connector on the backplane, as real boards have them (all off by
+  // default; the detector does not know them): a silkscreen outline (a bright ring this far
+  // outside the housing, this wide) and rows of solder pads along both long sides (bright metal,
+  // `pad_gap_m` outside the housing, `pad_length_m` long across it, `pad_width_m` wide at
+  // `pad_pitch_m`).
+  double silkscreen_offset_m = 0.0;  ///< 0 = no silkscreen outline
+  double silkscreen_width_m = 0.15e-3;
+  double silkscreen_gray = 235.0;
+  double pad_pitch_m = 0.0;  ///< 0 = no pads
+  double pad_width_m = 0.3e-3;
+  double pad_length_m = 0.8e-3;
+  double pad_gap_m = 0.3e-3;
+  double pad_gray = 200.0;
+  /// Specular highlight of the glossy housings under a light beside the lens: a housing pixel
+  /// whose surface normal is theta from its viewing ray gets this many grey levels more, times
+  /// exp(-theta^2 / (2 specular_spread^2)). 0 = matte.
+  double specular_gray = 0.0;
+  double specular_spread_deg = 3.0;
+
   double pcb_gray = 225.0;
   double hole_gray = 45.0;
   double connector_gray = 22.0;

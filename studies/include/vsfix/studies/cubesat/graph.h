@@ -308,6 +308,27 @@ struct CubesatScenario {
       c.Field("height_m", scene.connector_height_m, core::Positive(), "housing height (m)");
       c.Field("corner_radius_m", scene.connector_corner_radius_m, core::NonNegative(),
               "rendered corner radius (m; the detector assumes sharp corners)");
+      c.Field("specular_gray", scene.specular_gray, core::In(0.0, 255.0),
+              "glossy housings: highlight peak where the surface faces the ray (gray levels; 0 = "
+              "matte)");
+      c.Field("specular_spread_deg", scene.specular_spread_deg, core::AboveUpTo(0.0, 45.0),
+              "highlight falls as exp(-theta^2 / (2 this^2)), theta normal-to-ray (deg)");
+    });
+    a.Section("board", [&](auto& c) {
+      c.Field("silkscreen_offset_m", scene.silkscreen_offset_m, core::In(0.0, 0.005),
+              "bright silkscreen outline this far outside every backplane housing (m; 0 = none)");
+      c.Field("silkscreen_width_m", scene.silkscreen_width_m, core::AboveUpTo(0.0, 0.002),
+              "its line width (m)");
+      c.Field("silkscreen_gray", scene.silkscreen_gray, core::In(0.0, 255.0), "its albedo");
+      c.Field("pad_pitch_m", scene.pad_pitch_m, core::In(0.0, 0.01),
+              "solder pads along both long sides of every backplane housing at this pitch (m; 0 = "
+              "none)");
+      c.Field("pad_width_m", scene.pad_width_m, core::Positive(), "pad width along the side (m)");
+      c.Field("pad_length_m", scene.pad_length_m, core::AboveUpTo(0.0, 0.005),
+              "pad length across the side (m)");
+      c.Field("pad_gap_m", scene.pad_gap_m, core::In(0.0, 0.005),
+              "gap between housing and pads (m)");
+      c.Field("pad_gray", scene.pad_gray, core::In(0.0, 255.0), "pad albedo (tinned copper)");
     });
     a.Section("in_hand", [&](auto& c) {
       c.Field("dz_m", in_hand.dz_m, core::In(-0.005, 0.005),

@@ -57,7 +57,7 @@ struct CubesatReplayResult {
   /// What the recording lacks and the report cannot measure or had to assume, one line each.
   std::vector<std::string> warnings;
   bool has_pose_truth = false;     ///< ground truth of the target in the camera
-  bool has_visible_truth = false;  ///< the target's true visible fraction (keypoint index 100)
+  bool has_visible_truth = false;  ///< the target's true visible fraction (visibility.csv)
   double recording_s = 0.0;        ///< recorded time replayed
   double wall_time_s = 0.0;        ///< wall time of the replay (decoding, perception, fixture)
   double SpeedXRealtime() const { return wall_time_s > 0 ? recording_s / wall_time_s : 0.0; }
