@@ -251,8 +251,11 @@ CubesatFrame CubesatScene::Render(const core::Isometry3d& X_WT_true,
 CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
                                             const core::Isometry3d& X_WB_true,
                                             const InHandOffset& in_hand, core::Stamp stamp,
-                                            std::uint64_t seed, cv::Mat& image) const {
+                                            std::uint64_t seed, const FrameConditions& conditions,
+                                            cv::Mat& image) const {
   const CubesatSceneConfig& c = config_;
+  const double blur_sigma_px =
+      conditions.blur_sigma_px >= 0.0 ? conditions.blur_sigma_px : c.blur_sigma_px;
   // The geometry is drawn on a pinhole camera: the image's own, or with a lens the canvas the
   // lens then maps into the image (after the blur, before lighting and noise).
   const internal::Lens* lens = lens_.get();
@@ -349,6 +352,13 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
     hole_b1 = std::max(hole_b1, h.y() + 2.0 * hr);
   }
   const double L = c.backplane_half_size_m;
+  // The occluding strip on the backplane (FrameConditions), in B's xy plane.
+  const double occ_f = std::clamp(conditions.occluded_fraction, 0.0, 1.0);
+  const bool occluder = occ_f > 0.0;
+  const double occ_m = FrameConditions::kOccluderOverlapM;
+  const double occ_x0 = -hw - occ_m, occ_x1 = hw + occ_m;
+  const double occ_y0 = hh - 2.0 * hh * occ_f, occ_y1 = hh + occ_m;
+  const float occ_gray = static_cast<float>(std::clamp(conditions.occluder_gray, 0.0, 255.0));
 
   // Most of the image is flat board: blocks whose footprint on both planes stays clear of every
   // edge are filled with one value. A homography maps the block to the convex quad of its corners'
@@ -436,6 +446,8 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
       if (back_seen == kHorizon) return -1;
       if (back_seen == kMissed || outside(f, -L, L, -L, L)) return bg_gray;
       if (!inside(f, -L, L, -L, L)) return -1;
+      // Near the occluder every pixel is shaded (it is small: a few blocks).
+      if (occluder && !outside(f, occ_x0, occ_x1, occ_y0, occ_y1)) return -1;
       if (inside_connector(f, 0.0, 0.0)) {
         target = true;
         return conn_gray;
@@ -539,6 +551,12 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
           }
           const float plane = bg_gray + (board_gray - bg_gray) * board;
           back_color = plane + (conn_gray - plane) * conn;
+          if (occluder) {
+            const float occ =
+                Coverage(BoxDistance(a, b, occ_x0, occ_x1, occ_y0, occ_y1) * px_per_m);
+            back_color += (occ_gray - back_color) * occ;
+            target *= 1.0f - occ;
+          }
           visible_px +=
               target * (1.0f - sub_alpha) * (seen_prefix ? seen_prefix[u + 1] - seen_prefix[u] : 1);
         }
@@ -557,8 +575,8 @@ CubesatGroundTruth CubesatScene::RenderInto(const core::Isometry3d& X_WT_true,
   truth.visible_fraction =
       target_area_px > 0.0 ? std::clamp(visible_px / target_area_px, 0.0, 1.0) : 0.0;
 
-  if (c.blur_sigma_px > 0.0) {
-    cv::GaussianBlur(albedo, albedo, cv::Size(0, 0), c.blur_sigma_px, c.blur_sigma_px,
+  if (blur_sigma_px > 0.0) {
+    cv::GaussianBlur(albedo, albedo, cv::Size(0, 0), blur_sigma_px, blur_sigma_px,
                      cv::BORDER_REPLICATE);
   }
   thread_local cv::Mat lens_albedo_buffer;

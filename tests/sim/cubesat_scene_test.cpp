@@ -250,6 +250,40 @@ TEST(CubesatScene, VisibleFractionMatchesASupersampledCount) {
   }
 }
 
+// FrameConditions: the occluding strip hides its share of the target's height (the truth's visible
+// fraction says so, within the 1 % of the anti-aliased border and the 0.15 % the rounded corners
+// under the strip take), and pixels well inside it show its albedo; a frame's blur equal to the
+// config's, with no strip, is the plain render bit for bit.
+TEST(CubesatScene, OccluderHidesItsShareAndDefaultConditionsChangeNothing) {
+  const CubesatSceneConfig config = SharpConfig();
+  const CubesatScene scene(config);
+  const View view = Views()[0];  // 5 cm above, the target whole in the image
+  const Isometry3d X_WT = ToolPose(config, view);
+  cv::Mat plain, same;
+  const CubesatGroundTruth clear =
+      scene.RenderInto(X_WT, TargetX_WB(), view.in_hand, core::Stamp{}, 1, plain);
+  FrameConditions conditions;
+  conditions.blur_sigma_px = config.blur_sigma_px;
+  scene.RenderInto(X_WT, TargetX_WB(), view.in_hand, core::Stamp{}, 1, conditions, same);
+  EXPECT_EQ(cv::norm(plain, same, cv::NORM_INF), 0.0);
+  ASSERT_GT(clear.visible_fraction, 0.99);
+  for (const double f : {0.25, 0.5, 1.0}) {
+    conditions.occluded_fraction = f;
+    cv::Mat image;
+    const CubesatGroundTruth hidden =
+        scene.RenderInto(X_WT, TargetX_WB(), view.in_hand, core::Stamp{}, 1, conditions, image);
+    EXPECT_NEAR(hidden.visible_fraction, (1.0 - f) * clear.visible_fraction, 0.0115) << f;
+    // The point of the target 1 mm inside the strip's edge, in B: (0, hh - 2 hh f + 1 mm).
+    const double hh = 0.5 * config.connector_height_m;
+    const Eigen::Vector3d p_C = clear.X_CB * Eigen::Vector3d(0.0, hh - 2.0 * hh * f + 0.001, 0.0);
+    const int u = static_cast<int>(
+        std::lround(config.camera.fx_px * p_C.x() / p_C.z() + config.camera.cx_px));
+    const int v = static_cast<int>(
+        std::lround(config.camera.fy_px * p_C.y() / p_C.z() + config.camera.cy_px));
+    EXPECT_NEAR(image.at<std::uint8_t>(v, u), conditions.occluder_gray, 0.5) << f;
+  }
+}
+
 // Through a lens (OpenCV's model, a barrel lens made monotonic over the image by its k2): the
 // true corners are where OpenCV's own projection puts them, every pixel clear of edges shows the
 // surface its undistorted ray meets (OpenCV's undistortPoints, checked by projecting back), and a

@@ -132,6 +132,20 @@ struct CubesatGroundTruth {
   double visible_fraction = 0.0;
 };
 
+/// What changes from frame to frame besides the poses (the CubeSat study's rendered faults: a blur
+/// ramp, an occlusion ramp). The defaults render the scene as configured.
+struct FrameConditions {
+  /// Optical blur of this frame (px); < 0: the config's blur_sigma_px.
+  double blur_sigma_px = -1.0;
+  /// A flat light strip (a cable or tape) lying on the backplane across the target connector,
+  /// covering this share of its height from its +y side (along B's y) and overlapping its ends
+  /// and that side by kOccluderOverlapM; 0 = none. It hides the target from the camera (the
+  /// truth's visible fraction counts it).
+  double occluded_fraction = 0.0;
+  double occluder_gray = 200.0;  ///< albedo of the strip (light, like the PCB)
+  static constexpr double kOccluderOverlapM = 0.003;
+};
+
 /// One rendered frame: 8-bit grey image (height_px x width_px) and its ground truth.
 struct CubesatFrame {
   cv::Mat image;
@@ -154,7 +168,16 @@ class CubesatScene {
   /// Same, into `image` (reallocated only when its size or type differs) for allocation-free loops.
   CubesatGroundTruth RenderInto(const core::Isometry3d& X_WT_true,
                                 const core::Isometry3d& X_WB_true, const InHandOffset& in_hand,
-                                core::Stamp stamp, std::uint64_t seed, cv::Mat& image) const;
+                                core::Stamp stamp, std::uint64_t seed, cv::Mat& image) const {
+    return RenderInto(X_WT_true, X_WB_true, in_hand, stamp, seed, FrameConditions{}, image);
+  }
+  /// Same, under this frame's `conditions` (blur, occluder). A blur above the config's is drawn
+  /// in full inside the image; through a lens, the canvas margin the lens was built with (3 sigma
+  /// of the config's blur) bounds how far the blur reaches across the image border.
+  CubesatGroundTruth RenderInto(const core::Isometry3d& X_WT_true,
+                                const core::Isometry3d& X_WB_true, const InHandOffset& in_hand,
+                                core::Stamp stamp, std::uint64_t seed,
+                                const FrameConditions& conditions, cv::Mat& image) const;
 
   const CubesatSceneConfig& config() const { return config_; }
 
