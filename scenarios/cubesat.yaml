@@ -56,6 +56,10 @@ fixtures:
   max_torque_step_nm: 0
   robot_state_timeout_s: 0.01 # an older robot state is stale: the wrench fades out
   target_jump_gate_m: 0.02    # a target this far from the last accepted one is refused
+  arbitration: binary         # binary (000 eq. 8: found / not found) | quality (docs/arbitration.md)
+  quality_off: 0.2            # quality rule: beta_VS = (1 - beta_PB(d)) g(q), g = 0 at and below
+  quality_full: 0.6           #   ... g = 1 at and above (a smoothstep between)
+  quality_residual_px: 1.0    #   edge-fit RMS residual that halves the quality
 
 coupling:
   motion_scale: 0.7           # alpha (000 eq. 2)
@@ -88,3 +92,12 @@ fault:
   target_jump_at_s: 3.5
   target_jump_s: 1.0
   target_jump_m: 0            # the fixture's target jumps by this much (W's x) for target_jump_s
+  # Faults of the image, rendered by the camera (docs/arbitration.md); a ramp rises linearly over
+  # its length from its start and stays.
+  blur_ramp_start_s: 2.0
+  blur_ramp_s: 4.0
+  blur_ramp_sigma_px: 0       # the optical blur reaches this sigma (0 = none)
+  occlusion_ramp_start_s: 2.0
+  occlusion_ramp_s: 4.0
+  occlusion_ramp_fraction: 0  # a light strip on the backplane hides this share of the target's height
+  lens_unmodelled_k1: 0       # the camera draws through this k1 (k2 = k1^2 / 2) the detector lacks

@@ -8,6 +8,7 @@ vsfix_add_module(studies
     src/parallel_trials.cpp
     src/plotting.cpp
     src/statistics.cpp
+    src/cubesat/arbitration.cpp
     src/cubesat/graph.cpp
     src/cubesat/scenario.cpp
     src/cubesat/nodes.cpp

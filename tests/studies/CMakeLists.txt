@@ -27,3 +27,5 @@ vsfix_add_test(studies_board_vision_test SOURCES board_vision_test.cpp LIBS vsfi
                LABEL accuracy)
 vsfix_add_test(studies_taskboard_study_test SOURCES taskboard_study_test.cpp LIBS vsfix::studies
                LABEL integration)
+vsfix_add_test(studies_cubesat_arbitration_test SOURCES cubesat_arbitration_test.cpp
+               LIBS vsfix::studies LABEL accuracy)

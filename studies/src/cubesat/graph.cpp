@@ -250,7 +250,9 @@ class CameraNode final : public core::Node {
         truth(DeclareInput<SceneTruth>("truth")),
         image(DeclareOutput<core::ImageFrame>("image")),
         recorded(DeclareOutput<RecordedFrame>("recorded")),
-        scene_(s.scene),
+        scene_(RenderedScene(s)),
+        faults_(s.faults),
+        base_blur_px_(s.scene.blur_sigma_px),
         in_hand_(s.in_hand),
         seed_(s.seed * 1000003 + 17) {
     RunPeriodically(core::PeriodOfRate(s.camera_rate_hz));
@@ -267,8 +269,10 @@ class CameraNode final : public core::Node {
     core::ImageFrame f;
     f.stamp = t.stamp;
     f.index = index_;
+    if (index_ == 0) origin_ = t.stamp;
     const sim::CubesatGroundTruth truth_of_frame = scene_.RenderInto(
-        t.X_WT, t.X_WBp, in_hand_, t.stamp, seed_ + static_cast<std::uint64_t>(index_), f.left);
+        t.X_WT, t.X_WBp, in_hand_, t.stamp, seed_ + static_cast<std::uint64_t>(index_),
+        ConditionsAt(t.stamp), f.left);
     ++index_;
     image.Send(f);
     recorded.Send(RecordedFrame{f, truth_of_frame});
@@ -280,7 +284,38 @@ class CameraNode final : public core::Node {
   core::OutputPort<RecordedFrame>& recorded;
 
  private:
+  /// The scene the camera draws: the scenario's, through the unmodelled lens when there is one
+  /// (the detector undistorts with the scenario's camera.distortion only).
+  static sim::CubesatSceneConfig RenderedScene(const CubesatScenario& s) {
+    sim::CubesatSceneConfig scene = s.scene;
+    const double k1 = s.faults.lens_unmodelled_k1;
+    scene.camera.distortion[0] += k1;
+    scene.camera.distortion[1] += 0.5 * k1 * k1;
+    return scene;
+  }
+  /// 0 before start_s, rising linearly to 1 at start_s + ramp_s, 1 after (a step for ramp_s 0).
+  static double Ramp(double t_s, double start_s, double ramp_s) {
+    if (t_s < start_s) return 0.0;
+    return ramp_s > 0.0 ? std::min(1.0, (t_s - start_s) / ramp_s) : 1.0;
+  }
+  /// The rendered faults of the frame exposed at `stamp` (seconds after the first frame).
+  sim::FrameConditions ConditionsAt(Stamp stamp) const {
+    const double t_s = core::ToSeconds(stamp - origin_);
+    sim::FrameConditions c;
+    if (faults_.blur_ramp_sigma_px > base_blur_px_) {
+      c.blur_sigma_px =
+          base_blur_px_ + (faults_.blur_ramp_sigma_px - base_blur_px_) *
+                              Ramp(t_s, faults_.blur_ramp_start_s, faults_.blur_ramp_s);
+    }
+    c.occluded_fraction = faults_.occlusion_ramp_fraction *
+                          Ramp(t_s, faults_.occlusion_ramp_start_s, faults_.occlusion_ramp_s);
+    return c;
+  }
+
   sim::CubesatScene scene_;
+  CubesatFaults faults_;
+  double base_blur_px_;
+  Stamp origin_;
   sim::InHandOffset in_hand_;
   std::uint64_t seed_;
   std::int64_t index_ = 0;

@@ -47,6 +47,7 @@ FixtureCommand CubesatFixture::Update(Stamp stamp, const Isometry3d& X_WTp,
     in.X_TS = X_TpSp;
     in.X_WB = target.X_WB;
     in.target_valid = target.valid;
+    in.target_quality = target.quality;
     const fixtures::MultiModalOutput out = fixture_->Update(in);
     w_Tp = out.w_T;
     c.beta_pb = out.weights.beta_PB(3);

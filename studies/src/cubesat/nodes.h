@@ -7,6 +7,7 @@
 //
 // Frames: all in the insertion convention (T', S', B'; see graph.h): robot states carry X_WT'.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -211,6 +212,9 @@ class LocaliserNode final : public core::Node {
         target(DeclareOutput<core::TargetPose>("target")),
         buffer_(1000),
         tracker_(s.tracker),
+        quality_config_(s.arbitrator),
+        quality_alpha_(s.tracker.alpha),
+        aspect_(s.scene.connector_height_m / s.scene.connector_width_m),
         X_TpC_(s.X_TpC),
         X_WBp_twin_(s.X_WBp_twin),
         compensate_(s.latency_compensation),
@@ -263,17 +267,39 @@ class LocaliserNode final : public core::Node {
     }
     const Isometry3d X_WC = *X_WT * X_TpC_;
     const perception::TrackedConnector tc = tracker_.Update(detection, X_WBp_twin_, X_WC);
+    // The vision quality of the target (fixtures::DetectionQuality): each detection used is rated
+    // from the part of the connector its fitted sides measured, its edge fit and its distance
+    // from the track it updated. The track's quality starts at 0 with the track and is smoothed
+    // towards each of its detections' like its pose (000's exponential smoothing, alpha): trust
+    // accumulates with the evidence, and is held, like the pose, while no detection updates it.
+    if (tc.valid && tc.track_id != quality_track_) {
+      track_quality_ = 0.0;
+      quality_track_ = tc.track_id;
+    }
+    double detection_quality = 0.0;
     if (detection.status == core::DetectionStatus::kOk) {
       ++detections_ok_;
       if (latencies_.size() < latencies_.capacity()) {
         latencies_.push_back(core::ToSeconds(ctx.now - m.stamp));
+      }
+      fixtures::DetectionQualitySignals q;
+      q.found = true;
+      q.visible_fraction = MeasuredFraction(detection);
+      q.residual_px = detection.residual_px;
+      // Before this update: the track moved alpha of the way towards the detection (a
+      // translation lerp), so the distance left is (1 - alpha) of the one the match gate saw.
+      const double left_m = core::TranslationDistance(X_WC * detection.X_CB, tc.X_AB);
+      q.disagreement_m = tc.updates > 1 ? left_m / (1.0 - quality_alpha_) : left_m;
+      detection_quality = fixtures::DetectionQuality(q, quality_config_);
+      if (tc.valid && tc.stamp == detection.stamp) {
+        track_quality_ += quality_alpha_ * (detection_quality - track_quality_);
       }
     }
     core::TargetPose t;
     t.stamp = tc.valid ? tc.stamp : m.stamp;
     t.valid = tc.valid;
     t.X_WB = tc.X_AB;
-    t.quality = tc.quality;
+    t.quality = tc.valid ? track_quality_ : 0.0;
     target.Send(t);
     if (log_.size() < log_.capacity()) {
       CubesatDetectionSample d;
@@ -282,12 +308,26 @@ class LocaliserNode final : public core::Node {
       d.status = detection.status;
       d.X_CB = m.detection.X_CB;
       d.visible_fraction = m.detection.visible_fraction;
+      d.residual_px = m.detection.residual_px;
+      d.quality = detection_quality;
       d.target = t;
       d.latency_s = core::ToSeconds(ctx.now - m.stamp);
       log_.push_back(d);
     }
   }
   int detections_ok() const { return detections_ok_; }
+  /// The share of the connector the detection's fitted sides span: the fitted rectangle's height
+  /// over the part's aspect ratio times its width (at most 1). A side rebuilt behind the in-hand
+  /// mask (000's hiding as the connectors mate) is placed at the part's aspect ratio, so it counts
+  /// as seen: that centre is unbiased. A rectangle shorter than the part (an edge the detector
+  /// does not know, like an occluder's, taken for a side) has its centre (1 - this) h / 2 off.
+  double MeasuredFraction(const perception::ConnectorDetection& d) const {
+    const auto& c = d.corners_px;
+    const double width_px = 0.5 * ((c[1] - c[0]).norm() + (c[2] - c[3]).norm());
+    const double height_px = 0.5 * ((c[3] - c[0]).norm() + (c[2] - c[1]).norm());
+    if (!(width_px > 0.0)) return 0.0;
+    return std::min(1.0, height_px / (aspect_ * width_px));
+  }
   const std::vector<double>& latencies() const { return latencies_; }
   /// Every measurement used, with the target it gave (the first 4096).
   const std::vector<CubesatDetectionSample>& log() const { return log_; }
@@ -306,7 +346,12 @@ class LocaliserNode final : public core::Node {
  private:
   servo::RobotStateBuffer buffer_;
   perception::ConnectorTracker tracker_;
-  Isometry3d X_TpC_;  ///< the camera on T'
+  fixtures::ArbitratorConfig quality_config_;  ///< DetectionQuality's scales
+  double quality_alpha_;                       ///< the track quality's smoothing (the tracker's)
+  double aspect_;                              ///< the connector's height / width
+  double track_quality_ = 0.0;
+  int quality_track_ = -1;  ///< the track track_quality_ belongs to
+  Isometry3d X_TpC_;        ///< the camera on T'
   Isometry3d X_WBp_twin_;
   bool compensate_;
   Duration camera_timeout_;

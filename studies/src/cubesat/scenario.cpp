@@ -97,6 +97,14 @@ void CubesatScenario::Finalize() {
   visual_servoing.rotational_damping_nm_s_per_rad = fixtures.rotational_damping_nm_s_per_rad;
   trajectory.approach_length_m = fixtures.approach_length_m;
   arbitrator.max_beta_rate_per_s = fixtures.max_beta_rate_per_s;
+  // The quality rule: its own levels, and the scales the perception already has (the visible
+  // fraction below which the detector stops updating, the tracker's match gate).
+  arbitrator.rule = fixtures.arbitration;
+  arbitrator.quality_off = fixtures.quality_off;
+  arbitrator.quality_full = fixtures.quality_full;
+  arbitrator.quality_residual_px = fixtures.quality_residual_px;
+  arbitrator.quality_min_visible_fraction = detector.min_visible_fraction;
+  arbitrator.quality_agreement_m = tracker.match_translation_m;
   vsfix::fixtures::WrenchLimiterConfig{fixtures.max_force_n, fixtures.max_torque_nm,
                                        fixtures.max_force_step_n, fixtures.max_torque_step_nm}
       .Validate();

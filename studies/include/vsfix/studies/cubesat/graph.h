@@ -86,6 +86,14 @@ struct CubesatFixtureGains {
   /// out at the slew limit); a target farther than the gate from the last one accepted is refused.
   double robot_state_timeout_s = 0.01;
   double target_jump_gate_m = 0.02;
+  /// The arbitration rule (fixtures::ArbitratorConfig::rule): 000's eq. (8) on found / not found,
+  /// or eq. (8) scaled by g(q) of the target's quality; with g's two levels and the edge-fit
+  /// residual of half quality. The quality's other two scales are the detector's minimum visible
+  /// fraction and the tracker's match gate (Finalize).
+  fixtures::ArbitrationRule arbitration = fixtures::ArbitrationRule::kBinary;
+  double quality_off = 0.2;
+  double quality_full = 0.6;
+  double quality_residual_px = 1.0;
 
   template <class Archive>
   void Serialize(Archive& a) {
@@ -116,6 +124,17 @@ struct CubesatFixtureGains {
     a.Field("target_jump_gate_m", target_jump_gate_m, core::Positive(),
             "a target farther than this from the last accepted one (the twin's before the first) "
             "is refused (m)");
+    a.Field("arbitration", arbitration,
+            {{"binary", fixtures::ArbitrationRule::kBinary},
+             {"quality", fixtures::ArbitrationRule::kQuality}},
+            "beta_VS from found / not found (000 eq. (8)) or scaled by g(q) of the target's "
+            "vision quality (docs/arbitration.md)");
+    a.Field("quality_off", quality_off, core::FromBelow(0.0, 1.0),
+            "quality rule: g(q) = 0 at and below this quality");
+    a.Field("quality_full", quality_full, core::AboveUpTo(0.0, 1.0),
+            "quality rule: g(q) = 1 at and above this quality (> quality_off)");
+    a.Field("quality_residual_px", quality_residual_px, core::Positive(),
+            "quality rule: edge-fit RMS residual that halves the quality (px)");
   }
 };
 
@@ -138,8 +157,26 @@ struct CubesatFaults {
   double target_jump_at_s = 3.5;
   double target_jump_s = 1.0;
   double target_jump_m = 0.0;
+  // Faults of the image itself, rendered by the camera (sim::CubesatScene), not injected at an
+  // edge: the detector sees only the pixels. A ramp rises linearly from its start over its
+  // length to its level and stays there.
+  double blur_ramp_start_s = 2.0;
+  double blur_ramp_s = 4.0;
+  double blur_ramp_sigma_px = 0.0;  ///< optical blur reached (px; <= camera.blur_sigma_px: none)
+  double occlusion_ramp_start_s = 2.0;
+  double occlusion_ramp_s = 4.0;
+  double occlusion_ramp_fraction = 0.0;  ///< share of the target's height covered (0 = none)
+  /// A lens the detector does not know: the camera draws through k1 (and k2 = k1^2 / 2, which
+  /// keeps the lens monotonic over the field) on top of camera.distortion; the detector
+  /// undistorts with camera.distortion only (0 = none).
+  double lens_unmodelled_k1 = 0.0;
 
-  /// Whether any fault is configured.
+  /// Whether a fault of the image (blur ramp, occlusion ramp, unmodelled lens) is configured.
+  bool AnyRendered() const {
+    return blur_ramp_sigma_px > 0 || occlusion_ramp_fraction > 0 || lens_unmodelled_k1 != 0;
+  }
+
+  /// Whether any fault at a node boundary (an injector) is configured.
   bool Any() const {
     return camera_dropout_s > 0 || frame_drop_rate > 0 || frame_duplicate_rate > 0 ||
            detector_nan_s > 0 || robot_state_stop_s > 0 || stamp_jump_back_ms > 0 ||
@@ -174,6 +211,21 @@ struct CubesatFaults {
             "and stays displaced for this long (s)");
     a.Field("target_jump_m", target_jump_m, core::In(0.0, 1.0),
             "by this much along W's x (m; 0 = none)");
+    a.Field("blur_ramp_start_s", blur_ramp_start_s, core::In(0.0, 3600.0), "blur ramp: start (s)");
+    a.Field("blur_ramp_s", blur_ramp_s, core::In(0.0, 3600.0),
+            "blur ramp: rises linearly over this long (s; 0 = a step)");
+    a.Field("blur_ramp_sigma_px", blur_ramp_sigma_px, core::In(0.0, 10.0),
+            "blur ramp: the rendered optical blur reaches this sigma and stays (px; 0 = none)");
+    a.Field("occlusion_ramp_start_s", occlusion_ramp_start_s, core::In(0.0, 3600.0),
+            "occlusion ramp: start (s)");
+    a.Field("occlusion_ramp_s", occlusion_ramp_s, core::In(0.0, 3600.0),
+            "occlusion ramp: rises linearly over this long (s; 0 = a step)");
+    a.Field("occlusion_ramp_fraction", occlusion_ramp_fraction, core::In(0.0, 1.0),
+            "occlusion ramp: a light strip on the backplane covers this share of the target's "
+            "height from its +y side, and stays (0 = none)");
+    a.Field("lens_unmodelled_k1", lens_unmodelled_k1, core::In(-0.5, 0.5),
+            "the camera draws through this extra k1 (k2 = k1^2 / 2) the detector does not know "
+            "(0 = none)");
   }
 };
 
@@ -385,7 +437,9 @@ struct CubesatDetectionSample {
   core::DetectionStatus status = core::DetectionStatus::kNotFound;
   core::Isometry3d X_CB = core::Isometry3d::Identity();  ///< B' in C, as detected
   double visible_fraction = 0.0;                         ///< as estimated from the image
-  core::TargetPose target;  ///< the localiser's output for it (B' in W)
+  double residual_px = 0.0;                              ///< edge-fit RMS residual (px)
+  double quality = 0.0;     ///< fixtures::DetectionQuality of it (0 unless used)
+  core::TargetPose target;  ///< the localiser's output for it (B' in W; quality: the track's)
   double latency_s = 0.0;   ///< image stamp -> used by the localiser
 };
 
