@@ -48,11 +48,17 @@ struct ExperimentOptions {
   std::string out;               ///< folder for CSV traces and PNG plots
   std::string json;
   std::string record;  ///< micron: record one vision vein trial as a v1 dataset here (if set)
+  /// cubesat: the binary vs the quality arbitration rule under degraded vision instead of 000's
+  /// protocol (studies/cubesat/arbitration.h).
+  bool compare_arbitration = false;
 };
 int RunExperimentMicron(const ExperimentOptions& options);
 
 /// `vsfix experiment cubesat`: paper 000's protocol (conditions x perturbations x trials).
 int RunExperimentCubesat(const ExperimentOptions& options);
+/// `vsfix experiment cubesat --compare-arbitration`: binary vs quality rule x vision faults x
+/// +-5 mm (issue 14 item 7).
+int RunArbitrationComparison(const ExperimentOptions& options);
 
 /// `vsfix experiment hydraulic`: paper 004's paths x force modes x participants.
 int RunExperimentHydraulic(const ExperimentOptions& options);

@@ -76,6 +76,7 @@ void PrintTableOneBesideThePaper(const CubesatStudy& study, core::Figures& fig) 
 }  // namespace
 
 int RunExperimentCubesat(const ExperimentOptions& options) {
+  if (options.compare_arbitration) return RunArbitrationComparison(options);
   CubesatScenario base = LoadCubesatScenarioFile(options.scenario, options.set);
   if (options.trials > 0) base.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/cubesat") : fs::path(options.out);

@@ -96,6 +96,9 @@ int main(int argc, char** argv) {
   auto* experiment_cubesat_cmd = experiment_cmd->add_subcommand(
       "cubesat", "Paper 000: 3 conditions x 5 perturbations of a teleoperated CubeSat assembly");
   AddStudyOptions(*experiment_cubesat_cmd, experiment_cubesat);
+  experiment_cubesat_cmd->add_flag(
+      "--compare-arbitration", experiment_cubesat.compare_arbitration,
+      "instead: the binary vs the vision-quality arbitration rule under blur / occlusion / lens");
   ExperimentOptions experiment_hydraulic;
   experiment_hydraulic.name = "hydraulic";
   auto* experiment_hydraulic_cmd = experiment_cmd->add_subcommand(
