@@ -12,7 +12,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "vsfix/studies/cubesat/arbitration.h"
 #include "vsfix/studies/cubesat/graph.h"
@@ -134,6 +136,41 @@ TEST(CubesatArbitration, QualityRuleMatesAsOftenAndStepsWithinTheSlewBound) {
       EXPECT_EQ(q.wrench.nonfinite, 0);
     }
   }
+}
+
+// The camera silent for 1 s in the visual-servoing phase, no slew limit (eq. (8) as the paper has
+// it): the binary rule drops the visual-servoing weight in one tick when the watchdog declares the
+// camera lost, a step of the two fixtures' difference (the twin 5 mm off: of the order of
+// K * 5 mm = 20 N; asserted at half of it). The quality rule has faded the weight out by then:
+// the target's quality sent falls to 0 two low-pass time constants before the timeout, and the
+// 1 kHz low-pass moves the fixture's quality by at most a = 1 - exp(-period / tau) per tick, so g
+// by at most a * 1.5 / (quality_full - quality_off) and the combined force by that times the
+// 20 N, on top of what the loop steps without the fault.
+TEST(CubesatArbitration, QualityRuleFadesOutBeforeTheCameraIsDeclaredLost) {
+  auto run = [](const char* fault, fixtures::ArbitrationRule rule) {
+    CubesatScenario s = Scenario("front", fault, rule);
+    s.fixtures.max_beta_rate_per_s = 0.0;
+    s.Finalize();
+    const CubesatRunResult r = RunCubesatTrial(s);
+    std::printf(
+        "[ figure ] %s %s front, no slew limit: success %d, largest fixture force step "
+        "%.4f N, camera losses %d\n",
+        fault ? fault : "no_fault", ToString(rule), r.trial.success, r.wrench.max_force_step_n,
+        r.faults.camera_losses);
+    return std::make_pair(s, r);
+  };
+  const auto [s, clean] = run(nullptr, fixtures::ArbitrationRule::kBinary);
+  const auto binary = run("camera_dropout", fixtures::ArbitrationRule::kBinary).second;
+  const auto quality = run("camera_dropout", fixtures::ArbitrationRule::kQuality).second;
+  ASSERT_EQ(binary.faults.camera_losses, 1);
+  ASSERT_EQ(quality.faults.camera_losses, 1);
+  EXPECT_GT(binary.wrench.max_force_step_n, 0.5 * kStiffnessNPerM * kTwinErrorM);
+  const double a = 1.0 - std::exp(-kControlPeriodS / s.target_lowpass_tau_s);
+  const double g_per_tick = a * 1.5 / (s.arbitrator.quality_full - s.arbitrator.quality_off);
+  const double bound_n = clean.wrench.max_force_step_n + kStiffnessNPerM * kTwinErrorM * g_per_tick;
+  std::printf("[ figure ] bound on the quality rule's step: %.3f N\n", bound_n);
+  EXPECT_LE(quality.wrench.max_force_step_n, bound_n);
+  EXPECT_GE(quality.trial.success, binary.trial.success);
 }
 
 }  // namespace

@@ -38,11 +38,21 @@ void Lens(CubesatFaults& f) {
   f.lens_unmodelled_k1 = -0.2;
 }
 
+void CameraDropout(CubesatFaults& f) {
+  // Not a degraded image but no image: docs/faults.md's 1 s dropout in the visual-servoing phase,
+  // where the binary rule's eq. (8) drops the visual-servoing weight at once when the watchdog
+  // declares the camera lost (vision.camera_timeout_s after the last frame).
+  f.camera_dropout_start_s = 3.5;
+  f.camera_dropout_s = 1.0;
+}
+
 }  // namespace
 
 const std::vector<CubesatVisionFault>& CubesatVisionFaults() {
-  static const std::vector<CubesatVisionFault> faults = {
-      {"blur_ramp", &BlurRamp}, {"occlusion_ramp", &OcclusionRamp}, {"lens", &Lens}};
+  static const std::vector<CubesatVisionFault> faults = {{"blur_ramp", &BlurRamp},
+                                                         {"occlusion_ramp", &OcclusionRamp},
+                                                         {"lens", &Lens},
+                                                         {"camera_dropout", &CameraDropout}};
   return faults;
 }
 

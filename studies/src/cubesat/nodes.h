@@ -215,6 +215,8 @@ class LocaliserNode final : public core::Node {
         quality_config_(s.arbitrator),
         quality_alpha_(s.tracker.alpha),
         aspect_(s.scene.connector_height_m / s.scene.connector_width_m),
+        grace_s_(2.0 / s.camera_rate_hz),
+        fade_end_s_(s.camera_timeout_s - 2.0 * s.target_lowpass_tau_s),
         X_TpC_(s.X_TpC),
         X_WBp_twin_(s.X_WBp_twin),
         compensate_(s.latency_compensation),
@@ -228,6 +230,23 @@ class LocaliserNode final : public core::Node {
     buffer_.Push(robot_state.value());
     last_tick_ = ctx.now;
     if (!measurement.has_value() || measurement.value().frame_index == last_index_) {
+      // A silent camera: the target's quality fades from two frame periods of silence to none
+      // two low-pass time constants before the watchdog's timeout (Freshness), so that the loss
+      // the watchdog then declares finds the quality rule's visual-servoing weight at 0 already
+      // (the binary rule ignores the quality).
+      if (last_index_ >= 0 && !camera_lost_ && last_target_.valid) {
+        const double silent_s = core::ToSeconds(ctx.now - last_arrival_);
+        if (silent_s > grace_s_) {
+          core::TargetPose fading = last_target_;
+          fading.quality = track_quality_ * Freshness(silent_s);
+          target.Send(fading);
+        } else if (recovering_) {
+          // Back after a loss: the quality ramps in again (Recovery), at 1 kHz like the fade.
+          core::TargetPose rising = last_target_;
+          rising.quality = track_quality_ * Recovery(ctx.now);
+          target.Send(rising);
+        }
+      }
       // The camera watchdog: silent for longer than the timeout after it has spoken, it is lost
       // and the target with it (the fixtures fall back; 000 eq. (8): target not found).
       if (last_index_ >= 0 && !camera_lost_ && ctx.now - last_arrival_ > camera_timeout_) {
@@ -246,6 +265,9 @@ class LocaliserNode final : public core::Node {
     if (camera_lost_) {
       camera_lost_ = false;
       lost_ns_ += (ctx.now - lost_since_).count();
+      // The eq. (8) weight comes back with the target; the quality rule's ramps in from 0.
+      recovering_ = true;
+      recovered_at_ = ctx.now;
     }
     // A detection whose numbers are not finite is refused whatever its status says: it must never
     // reach the tracker (whose smoothing would carry the NaN on) or the fixture.
@@ -299,8 +321,9 @@ class LocaliserNode final : public core::Node {
     t.stamp = tc.valid ? tc.stamp : m.stamp;
     t.valid = tc.valid;
     t.X_WB = tc.X_AB;
-    t.quality = tc.valid ? track_quality_ : 0.0;
+    t.quality = tc.valid ? track_quality_ * (recovering_ ? Recovery(ctx.now) : 1.0) : 0.0;
     target.Send(t);
+    last_target_ = t;
     if (log_.size() < log_.capacity()) {
       CubesatDetectionSample d;
       d.frame_index = m.frame_index;
@@ -328,6 +351,23 @@ class LocaliserNode final : public core::Node {
     if (!(width_px > 0.0)) return 0.0;
     return std::min(1.0, height_px / (aspect_ * width_px));
   }
+  /// 1 up to grace_s_ of camera silence, 0 from fade_end_s_ on, a smoothstep between (a step at
+  /// grace_s_ when fade_end_s_ is not after it).
+  double Freshness(double silent_s) const {
+    if (!(fade_end_s_ > grace_s_)) return silent_s > grace_s_ ? 0.0 : 1.0;
+    const double x = std::clamp((silent_s - grace_s_) / (fade_end_s_ - grace_s_), 0.0, 1.0);
+    return 1.0 - x * x * (3.0 - 2.0 * x);
+  }
+  /// After the camera came back from a loss: a smoothstep from 0 to 1 over the watchdog's window
+  /// (camera_timeout - grace); ends the recovery when it reaches 1.
+  double Recovery(Stamp now) {
+    const double length_s = core::ToSeconds(camera_timeout_) - grace_s_;
+    const double x = length_s > 0.0
+                         ? std::clamp(core::ToSeconds(now - recovered_at_) / length_s, 0.0, 1.0)
+                         : 1.0;
+    if (x >= 1.0) recovering_ = false;
+    return x * x * (3.0 - 2.0 * x);
+  }
   const std::vector<double>& latencies() const { return latencies_; }
   /// Every measurement used, with the target it gave (the first 4096).
   const std::vector<CubesatDetectionSample>& log() const { return log_; }
@@ -349,6 +389,15 @@ class LocaliserNode final : public core::Node {
   fixtures::ArbitratorConfig quality_config_;  ///< DetectionQuality's scales
   double quality_alpha_;                       ///< the track quality's smoothing (the tracker's)
   double aspect_;                              ///< the connector's height / width
+  /// Camera silence without a fade: two frame periods (one frame missed, with its latency).
+  double grace_s_;
+  /// Silence at which the quality sent is 0: two target low-pass time constants before the
+  /// watchdog's timeout, so that the fixture's (low-passed) quality is below e^-2 of its value,
+  /// under any quality_off, when the loss is declared.
+  double fade_end_s_;
+  core::TargetPose last_target_;  ///< the last target sent after a measurement
+  bool recovering_ = false;       ///< the camera came back from a loss: quality ramping in
+  Stamp recovered_at_;
   double track_quality_ = 0.0;
   int quality_track_ = -1;  ///< the track track_quality_ belongs to
   Isometry3d X_TpC_;        ///< the camera on T'

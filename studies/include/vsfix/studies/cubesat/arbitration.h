@@ -4,8 +4,9 @@
 // Issue 14 item 7: the paper's binary arbitration rule (000 eq. (8): beta_VS on found / not found)
 // beside the vision-quality rule (beta_VS = (1 - beta_PB(d)) g(q), fixtures/arbitrator.h) on the
 // CubeSat loop with a detection that degrades: a blur ramp, an occlusion ramp and an unmodelled
-// lens, each rendered by the camera (sim::CubesatScene), at 000's +-5 mm perturbations (front,
-// back), vision_corrected condition. The same participants (seeds) in every cell.
+// lens, each rendered by the camera (sim::CubesatScene), and a camera dropout (no detection at
+// all), at 000's +-5 mm perturbations (front, back), vision_corrected condition. The same
+// participants (seeds) in every cell.
 
 #include <cstddef>
 #include <vector>
@@ -19,8 +20,8 @@ struct CubesatVisionFault {
   const char* name;
   void (*apply)(CubesatFaults& faults);
 };
-/// blur_ramp, occlusion_ramp, lens (levels and timing documented in arbitration.cpp and
-/// docs/arbitration.md).
+/// blur_ramp, occlusion_ramp, lens (rendered; levels and timing in arbitration.cpp and
+/// docs/arbitration.md) and camera_dropout (1 s without frames from 3.5 s, docs/faults.md).
 const std::vector<CubesatVisionFault>& CubesatVisionFaults();
 
 /// The two rules compared, in the table's order.
