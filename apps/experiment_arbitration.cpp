@@ -79,7 +79,8 @@ int RunArbitrationComparison(const ExperimentOptions& options) {
                             "fault,rule,perturbation,trial,success,force_mean_n,force_peak_n,"
                             "max_force_step_n,completion_time_s,lateral_error_m"));
   std::cout << "faults: blur_ramp 0.8 -> 6 px from 2 s to 6 s, occlusion_ramp 0 -> 50 % of the "
-               "target's height from 2 s to 3.5 s, lens k1 = -0.2 unmodelled; rows in "
+               "target's height from 2 s to 3.5 s, lens k1 = -0.2 unmodelled, camera_dropout 1 s "
+               "from 3.5 s; rows in "
             << (out_dir / "summary_arbitration.csv").string() << "\n";
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;

@@ -98,7 +98,7 @@ int main(int argc, char** argv) {
   AddStudyOptions(*experiment_cubesat_cmd, experiment_cubesat);
   experiment_cubesat_cmd->add_flag(
       "--compare-arbitration", experiment_cubesat.compare_arbitration,
-      "instead: the binary vs the vision-quality arbitration rule under blur / occlusion / lens");
+      "instead: the binary vs the vision-quality arbitration rule under vision faults");
   ExperimentOptions experiment_hydraulic;
   experiment_hydraulic.name = "hydraulic";
   auto* experiment_hydraulic_cmd = experiment_cmd->add_subcommand(
