@@ -69,6 +69,15 @@ inline void ReportCubesatWrenchAndFaults(const studies::CubesatScenario& s,
         << ", NaN detections " << i.nan_detections << ", robot states frozen "
         << i.robot_states_frozen << ", target samples jumped " << i.target_jump_samples << "\n";
   }
+  if (s.faults.AnyRendered()) {
+    std::ostringstream r;  // default notation, whatever the report's stream uses
+    r << "faults rendered  blur ramp to " << s.faults.blur_ramp_sigma_px
+      << " px, occlusion ramp to " << s.faults.occlusion_ramp_fraction
+      << " of the target's height, unmodelled lens k1 " << s.faults.lens_unmodelled_k1
+      << "; arbitration "
+      << (s.arbitrator.rule == fixtures::ArbitrationRule::kQuality ? "quality" : "binary") << "\n";
+    out << r.str();
+  }
   fig.Set("fixture.max_force_step_n", w.max_force_step_n);
   fig.Set("fixture.max_torque_step_nm", w.max_torque_step_nm);
   fig.Set("fixture.peak_force_n", w.peak_force_n);
