@@ -29,3 +29,5 @@ vsfix_add_test(studies_taskboard_study_test SOURCES taskboard_study_test.cpp LIB
                LABEL integration)
 vsfix_add_test(studies_registration_study_test SOURCES registration_study_test.cpp
                LIBS vsfix::studies LABEL accuracy)
+vsfix_add_test(studies_cubesat_arbitration_test SOURCES cubesat_arbitration_test.cpp
+               LIBS vsfix::studies LABEL accuracy)
