@@ -83,20 +83,24 @@ struct Side {
 };
 
 // Sub-pixel edge points along one side: from `from` to `to` (the side as the minimum-area rectangle
-// has it), probing along the outward normal `out` for the dark-to-light mid-level crossing. A probe
+// has it), probing along the outward normal `out` (4 px in, 8 px out) for the dark-to-light
+// mid-level crossing. A probe
 // that runs into the mask or the image border, or sees no contrast, is dropped: that part of the
 // side is hidden.
 Side FitSide(const cv::Mat& gray, const cv::Mat& mask, const Eigen::Vector2d& from,
              const Eigen::Vector2d& to, const Eigen::Vector2d& out) {
   constexpr double kProbe = 4.0;       // px inside the coarse edge
-  constexpr double kOuter = 6.0;       // px outside it
+  constexpr double kOuter = 8.0;       // px outside it
   constexpr double kStep = 0.5;        // px between profile samples
   constexpr double kMinContrast = 30;  // grey levels between inside and outside
   constexpr int kProfile = static_cast<int>((kProbe + kOuter) / kStep) + 1;
-  // The outside level is the median of the samples from 2.5 px out (past the blurred edge) to the
-  // probe's end: the bare board. A mean of the far end would take in the blurred flank of a bright
-  // silkscreen outline a few px outside (measured: 2.8x the lateral error on such a board).
-  constexpr int kOutsideFrom = static_cast<int>((kProbe + 2.5) / kStep);
+  // The outside level is the median of the samples from 3.5 px out (past the flank of an edge
+  // blurred by up to 1.5 px) to the probe's end at 8 px: the bare board. The mean of the two
+  // outermost samples (4 px out, as before) took in the blurred flank of a bright silkscreen
+  // outline 2-3 px outside and moved every side out (measured on the textured board of
+  // tests/perception/connector_test.cpp: lateral RMS 0.062 mm against 0.017 mm on a bare board;
+  // with this median 0.020 mm).
+  constexpr int kOutsideFrom = static_cast<int>((kProbe + 3.5) / kStep);
   constexpr int kOutside = kProfile - kOutsideFrom;
   const double length = (to - from).norm();
   Side side;

@@ -277,6 +277,23 @@ TEST(ConnectorDetector, MeetsGoalsOnATexturedBoard) {
   CheckAccuracy(RunApproaches(2, 3, TexturedBoard()), "textured board");
 }
 
+// The complaint: a silkscreen outline inside the edge probe doubled the lateral error. On
+// the same approaches (seeds), the textured board must stay under twice the bare board's.
+TEST(ConnectorDetector, TexturedBoardKeepsTheLateralErrorUnderTwiceTheBareBoards) {
+  auto lateral_rms = [](const std::vector<FrameResult>& results) {
+    Rms rms;
+    for (const FrameResult& r : results) {
+      if (r.status == DetectionStatus::kOk && r.visible_true >= 0.65) rms.Add(r);
+    }
+    return rms.lateral();
+  };
+  const double bare = lateral_rms(RunApproaches(1, 5));
+  const double textured = lateral_rms(RunApproaches(1, 5, TexturedBoard()));
+  std::printf("lateral RMS: bare board %.4f mm, textured board %.4f mm\n", bare * 1e3,
+              textured * 1e3);
+  EXPECT_LT(textured, 2.0 * bare);
+}
+
 // The model the detector assumes, violated: camera tilted up to 1.5 deg, twice the noise, more
 // blur. The goals still hold (with a smaller margin).
 TEST(ConnectorDetector, MeetsGoalsWithTiltMoreNoiseAndBlur) {
