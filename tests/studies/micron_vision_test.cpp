@@ -176,7 +176,7 @@ TEST_F(MicronVision, AnUpdateMissingAnEndIsFilledNotStored) {
 // a-priori residual falls to the tracker's noise) but cannot tell the offset from the depth
 // column there: the cameras on the vein itself improve much less (printed, measured in the
 // README), which is why the calibration motion comes first.
-TEST_F(MicronVision, LmsFollowsAPrincipalPointShiftDuringTheTask) {
+TEST_F(MicronVision, LmsAndTheIntrinsicsWindowFollowAPrincipalPointShiftDuringTheTask) {
   const sim::MicronTask task = VeinTask(GroundTruthSampleFixture());
   constexpr std::uint64_t kSeed = 2;
   constexpr double kShiftPx = 4.0;
@@ -211,6 +211,22 @@ TEST_F(MicronVision, LmsFollowsAPrincipalPointShiftDuringTheTask) {
   EXPECT_LT(a.vision.residual_px.Rms(), 0.5 * b.vision.residual_px.Rms());
   EXPECT_LT(a.vision.camera_px.Rms(), start.camera_px.Rms());
   EXPECT_LT(a.vision.VeinRms(), b.vision.VeinRms());
+
+  // The Ceres window of the intrinsics keeps the calibrated R, t: the same near-plane of tips
+  // then determines the principal point, so the cameras recover on the vein below it too, not
+  // only on the tip's plane (issue 14 item 5).
+  MicronVisionInput intrinsics = lms;
+  intrinsics.config.registration = MicronRegistration::kIntrinsics;
+  const MicronTrialRun c =
+      RunMicronTrial(task, sim::MicronCondition::kHard, {}, kSeed, &intrinsics);
+  std::printf(
+      "intrinsics window: cameras vs truth %.2f px mean over the trial (LMS %.2f px); vein "
+      "fixture RMS %.1f um; a-priori residual %.2f px\n",
+      c.vision.camera_px.Rms(), a.vision.camera_px.Rms(), c.vision.VeinRms() * 1e6,
+      c.vision.residual_px.Rms());
+  EXPECT_GT(c.vision.registration_updates, 100);
+  EXPECT_LT(c.vision.camera_px.Rms(), a.vision.camera_px.Rms());
+  EXPECT_LT(c.vision.camera_px.Rms(), 0.5 * start.camera_px.Rms());
 }
 
 std::string ReadFile(const fs::path& path) {
