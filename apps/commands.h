@@ -111,7 +111,7 @@ struct ExperimentRegistrationOptions {
   std::vector<std::string> overrides;  ///< `key=value` from --set (Config::ApplyOverrides)
   std::string json;
 };
-/// `vsfix experiment registration`: static DLT vs LMS vs Ceres registration under focus drift.
+/// `vsfix experiment registration`: static DLT vs LMS vs the Ceres windows under focus drift.
 int RunExperimentRegistration(const ExperimentRegistrationOptions& options);
 
 /// `vsfix calibrate intrinsics|hand-eye DIR`: rig calibration from chessboard images.

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-// `vsfix experiment registration`: static DLT vs LMS (003 eq. 1) vs Ceres sliding-window
-// registration of a stereo pair under a drifting focus (studies/registration), printed.
+// `vsfix experiment registration`: static DLT vs LMS (003 eq. 1) vs the Ceres sliding windows (3x4,
+// intrinsics) registering a stereo pair under a drifting focus (studies/registration), printed.
 #include <array>
 #include <cmath>
 #include <iomanip>

@@ -128,7 +128,9 @@ int main(int argc, char** argv) {
                                        "folder for traces and plots (default out/passivity)");
   ExperimentRegistrationOptions experiment_registration;
   auto* experiment_registration_cmd = experiment_cmd->add_subcommand(
-      "registration", "Static DLT vs LMS vs Ceres registration of a stereo pair under focus drift");
+      "registration",
+      "Static DLT vs LMS vs the Ceres windows (3x4, intrinsics) registering a stereo pair under "
+      "focus drift");
   experiment_registration_cmd->add_option("--scenario", experiment_registration.scenario,
                                           "scenario YAML (default: scenarios/registration.yaml)");
   experiment_registration_cmd->add_option("--set", experiment_registration.overrides,
