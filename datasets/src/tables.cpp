@@ -298,6 +298,22 @@ std::vector<GroundTruthSample> ParseGroundTruth(std::string_view text, const Nam
   return samples;
 }
 
+// The leading stamp_ns, object, camera columns of keypoints.csv and visibility.csv.
+template <class Sample>
+void ParseStampObjectCamera(Row& row, const NameSets& names, StampOrder& order, Sample& s) {
+  if (const auto stamp = row.Int(0)) {
+    s.stamp.ns = *stamp;
+    order.Check(row, *stamp);
+  }
+  s.object = std::string(row.Text(1));
+  s.camera = std::string(row.Text(2));
+  CheckObject(row, names, s.object);
+  if (names.known && names.cameras.count(s.camera) == 0) {
+    row.Fail("camera " + Quoted(s.camera) + " is not a camera name (cameras: " + CameraList(names) +
+             ")");
+  }
+}
+
 std::vector<KeypointSample> ParseKeypoints(std::string_view text, const NameSets& names,
                                            FileProblems& problems) {
   std::vector<KeypointSample> samples;
@@ -305,17 +321,7 @@ std::vector<KeypointSample> ParseKeypoints(std::string_view text, const NameSets
   StampOrder order(/*strict=*/false);
   ForEachRow(text, columns, problems, [&](Row& row) {
     KeypointSample s;
-    if (const auto stamp = row.Int(0)) {
-      s.stamp.ns = *stamp;
-      order.Check(row, *stamp);
-    }
-    s.object = std::string(row.Text(1));
-    s.camera = std::string(row.Text(2));
-    CheckObject(row, names, s.object);
-    if (names.known && names.cameras.count(s.camera) == 0) {
-      row.Fail("camera " + Quoted(s.camera) +
-               " is not a camera name (cameras: " + CameraList(names) + ")");
-    }
+    ParseStampObjectCamera(row, names, order, s);
     if (const auto index = row.Int(3)) {
       if (*index < 0 || *index > 1'000'000'000) {
         row.Fail("index " + std::to_string(*index) + " must be in [0, 1e9]");
@@ -337,17 +343,7 @@ std::vector<VisibilitySample> ParseVisibility(std::string_view text, const NameS
   StampOrder order(/*strict=*/false);
   ForEachRow(text, columns, problems, [&](Row& row) {
     VisibilitySample s;
-    if (const auto stamp = row.Int(0)) {
-      s.stamp.ns = *stamp;
-      order.Check(row, *stamp);
-    }
-    s.object = std::string(row.Text(1));
-    s.camera = std::string(row.Text(2));
-    CheckObject(row, names, s.object);
-    if (names.known && names.cameras.count(s.camera) == 0) {
-      row.Fail("camera " + Quoted(s.camera) +
-               " is not a camera name (cameras: " + CameraList(names) + ")");
-    }
+    ParseStampObjectCamera(row, names, order, s);
     if (const auto fraction = row.Finite(3)) {
       if (*fraction < 0.0 || *fraction > 1.0) {
         row.Fail("visible_fraction " + FormatDouble(*fraction) + " must be in [0, 1]");

@@ -85,6 +85,25 @@ struct DatasetWriter::Impl {
 
   std::string File(const char* name) const { return (dir / name).string(); }
 
+  // A keypoints.csv / visibility.csv row's stamp (not decreasing), object and camera.
+  void CheckStampObjectCamera(const std::string& where, core::Stamp stamp,
+                              const std::optional<core::Stamp>& last, const std::string& object,
+                              const std::string& camera) const {
+    if (last && stamp < *last) {
+      throw core::InputError(core::Located(where, "stamp_ns " + std::to_string(stamp.ns) +
+                                                      " decreases (previous " +
+                                                      std::to_string(last->ns) + ")"));
+    }
+    if (objects.count(object) == 0) {
+      throw core::InputError(
+          core::Located(where, "object " + Quoted(object) + " is not in DatasetInfo::objects"));
+    }
+    if (cameras.count(camera) == 0) {
+      throw core::InputError(
+          core::Located(where, "camera " + Quoted(camera) + " is not a camera name"));
+    }
+  }
+
   void CheckOpen(const char* call) const {
     if (closed) throw std::logic_error(std::string("DatasetWriter::") + call + " after Close");
   }
@@ -311,19 +330,8 @@ void DatasetWriter::AddKeypoint(const KeypointSample& sample) {
   Impl& d = *impl_;
   d.CheckOpen("AddKeypoint");
   const std::string where = d.File("keypoints.csv");
-  if (d.last_keypoint_stamp && sample.stamp < *d.last_keypoint_stamp) {
-    throw core::InputError(core::Located(
-        where, "stamp_ns " + std::to_string(sample.stamp.ns) + " decreases (previous " +
-                   std::to_string(d.last_keypoint_stamp->ns) + ")"));
-  }
-  if (d.objects.count(sample.object) == 0) {
-    throw core::InputError(core::Located(
-        where, "object " + Quoted(sample.object) + " is not in DatasetInfo::objects"));
-  }
-  if (d.cameras.count(sample.camera) == 0) {
-    throw core::InputError(
-        core::Located(where, "camera " + Quoted(sample.camera) + " is not a camera name"));
-  }
+  d.CheckStampObjectCamera(where, sample.stamp, d.last_keypoint_stamp, sample.object,
+                           sample.camera);
   if (sample.index < 0) {
     throw core::InputError(
         core::Located(where, "keypoint index " + std::to_string(sample.index) + " must be >= 0"));
@@ -338,19 +346,8 @@ void DatasetWriter::AddVisibility(const VisibilitySample& sample) {
   Impl& d = *impl_;
   d.CheckOpen("AddVisibility");
   const std::string where = d.File("visibility.csv");
-  if (d.last_visibility_stamp && sample.stamp < *d.last_visibility_stamp) {
-    throw core::InputError(core::Located(
-        where, "stamp_ns " + std::to_string(sample.stamp.ns) + " decreases (previous " +
-                   std::to_string(d.last_visibility_stamp->ns) + ")"));
-  }
-  if (d.objects.count(sample.object) == 0) {
-    throw core::InputError(core::Located(
-        where, "object " + Quoted(sample.object) + " is not in DatasetInfo::objects"));
-  }
-  if (d.cameras.count(sample.camera) == 0) {
-    throw core::InputError(
-        core::Located(where, "camera " + Quoted(sample.camera) + " is not a camera name"));
-  }
+  d.CheckStampObjectCamera(where, sample.stamp, d.last_visibility_stamp, sample.object,
+                           sample.camera);
   if (!(sample.visible_fraction >= 0.0 && sample.visible_fraction <= 1.0)) {
     throw core::InputError(core::Located(
         where,
