@@ -20,6 +20,7 @@
 #include "pose_io.h"
 #include "posix_file.h"
 #include "tables.h"
+#include "text.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/datasets/validate.h"
@@ -349,9 +350,9 @@ void DatasetWriter::AddVisibility(const VisibilitySample& sample) {
   d.CheckStampObjectCamera(where, sample.stamp, d.last_visibility_stamp, sample.object,
                            sample.camera);
   if (!(sample.visible_fraction >= 0.0 && sample.visible_fraction <= 1.0)) {
-    throw core::InputError(core::Located(
-        where,
-        "visible_fraction " + std::to_string(sample.visible_fraction) + " must be in [0, 1]"));
+    throw core::InputError(
+        core::Located(where, "visible_fraction " + internal::FormatDouble(sample.visible_fraction) +
+                                 " must be in [0, 1]"));
   }
   d.visibility.Append(internal::FormatVisibilityRow(sample));
   d.last_visibility_stamp = sample.stamp;

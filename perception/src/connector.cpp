@@ -230,20 +230,23 @@ double VisibleAreaFraction(const std::array<Eigen::Vector2d, 4>& corners, cv::Si
   std::vector<cv::Point2f> seen;
   const double in_image = cv::intersectConvexConvex(quad, frame, seen);
   if (!(in_image > 0.0)) return 0.0;
-  // Inclusion-exclusion over the occluders (the subsystem has two: PCB and in-hand connector).
+  // Inclusion-exclusion over every subset of the occluders (the subsystem has two: PCB and in-hand
+  // connector): area(seen and (A or B or ...)) = sum over non-empty subsets S of
+  // (-1)^(|S| + 1) area(seen and every member of S). Intersections of convex polygons are convex,
+  // so each term is one more intersectConvexConvex; a subset whose intersection is empty ends
+  // its branch.
   double hidden = 0.0;
-  std::vector<std::vector<cv::Point2f>> parts;
-  for (const auto& occluder : occluders) {
-    std::vector<cv::Point2f> part;
-    if (occluder.size() < 3 || cv::intersectConvexConvex(seen, occluder, part) <= 0.0) continue;
-    hidden += std::abs(cv::contourArea(part));
-    for (const auto& other : parts) {
-      std::vector<cv::Point2f> both;
-      if (cv::intersectConvexConvex(part, other, both) > 0.0)
-        hidden -= std::abs(cv::contourArea(both));
+  const auto add_subsets = [&](const auto& self, const std::vector<cv::Point2f>& common,
+                               std::size_t from, double sign) -> void {
+    for (std::size_t i = from; i < occluders.size(); ++i) {
+      std::vector<cv::Point2f> part;
+      if (occluders[i].size() < 3 || cv::intersectConvexConvex(common, occluders[i], part) <= 0.0)
+        continue;
+      hidden += sign * std::abs(cv::contourArea(part));
+      self(self, part, i + 1, -sign);
     }
-    parts.push_back(std::move(part));
-  }
+  };
+  add_subsets(add_subsets, seen, 0, 1.0);
   return std::clamp((in_image - hidden) / full, 0.0, 1.0);
 }
 

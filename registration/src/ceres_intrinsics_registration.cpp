@@ -128,6 +128,8 @@ void CeresIntrinsicsRegistration::Reset(const CameraMatrix& M) {
   solves_ = 0;
   solved_once_ = false;
   rates_ = {};
+  theta_ = {};
+  t_ref_ = core::Stamp{};
   M_ = M;
   active_ = M.allFinite() && std::abs(M.leftCols<3>().determinant()) > 0.0;
   if (!active_) return;

@@ -310,8 +310,12 @@ class LocaliserNode final : public core::Node {
       q.residual_px = detection.residual_px;
       // Before this update: the track moved alpha of the way towards the detection (a
       // translation lerp), so the distance left is (1 - alpha) of the one the match gate saw.
+      // With alpha near 1 the track jumps onto the detection and the distance before cannot be
+      // recovered from the one after (1 / (1 - alpha) would blow up its noise, or be 0 / 0):
+      // agreement is then not measured (the distance left, ~0).
       const double left_m = core::TranslationDistance(X_WC * detection.X_CB, tc.X_AB);
-      q.disagreement_m = tc.updates > 1 ? left_m / (1.0 - quality_alpha_) : left_m;
+      const double remaining = 1.0 - quality_alpha_;
+      q.disagreement_m = tc.updates > 1 && remaining > 0.05 ? left_m / remaining : left_m;
       detection_quality = fixtures::DetectionQuality(q, quality_config_);
       if (tc.valid && tc.stamp == detection.stamp) {
         track_quality_ += quality_alpha_ * (detection_quality - track_quality_);

@@ -152,8 +152,8 @@ struct MicronStudyConfig {
               "tracked frame -> updated cameras in force (s)");
       c.Field("intrinsics_estimate_rates", v.intrinsics.estimate_rates,
               "registration intrinsics: f, cx, cy linear in time over its window");
-      c.Field("intrinsics_window_length", v.intrinsics.window_length, core::In(3, 1000000),
-              "registration intrinsics: samples kept");
+      c.Field("intrinsics_window_length", v.intrinsics.window_length, core::In(10, 1000000),
+              "registration intrinsics: samples kept (>= its 10 before the first solve)");
     });
   }
 
