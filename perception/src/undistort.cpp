@@ -33,9 +33,11 @@ ImageUndistorter::ImageUndistorter(const Eigen::Matrix3d& K, const std::vector<d
   cv::Mat K_cv;
   cv::eigen2cv(K, K_cv);
   const cv::Mat d_cv(1, static_cast<int>(n), CV_64F, const_cast<double*>(distortion.data()));
+  K_ = K_cv;
+  distortion_ = d_cv.clone();
   // Fixed-point maps: remap's fastest form.
-  cv::initUndistortRectifyMap(K_cv, d_cv.clone(), cv::noArray(), K_cv,
-                              cv::Size(width_px, height_px), CV_16SC2, map1_, map2_);
+  cv::initUndistortRectifyMap(K_, distortion_, cv::noArray(), K_, cv::Size(width_px, height_px),
+                              CV_16SC2, map1_, map2_);
   out_.create(height_px, width_px, CV_8UC1);
 }
 
@@ -43,6 +45,14 @@ const cv::Mat& ImageUndistorter::Apply(const cv::Mat& image) {
   if (!active_ || image.cols != width_px_ || image.rows != height_px_) return image;
   cv::remap(image, out_, map1_, map2_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   return out_;
+}
+
+Eigen::Vector2d ImageUndistorter::UndistortPoint(const Eigen::Vector2d& p_px) const {
+  if (!active_) return p_px;
+  const std::vector<cv::Point2d> in = {{p_px.x(), p_px.y()}};
+  std::vector<cv::Point2d> out;
+  cv::undistortPoints(in, out, K_, distortion_, cv::noArray(), K_);
+  return {out[0].x, out[0].y};
 }
 
 }  // namespace vsfix::perception

@@ -31,3 +31,5 @@ vsfix_add_test(studies_registration_study_test SOURCES registration_study_test.c
                LIBS vsfix::studies LABEL accuracy)
 vsfix_add_test(studies_cubesat_arbitration_test SOURCES cubesat_arbitration_test.cpp
                LIBS vsfix::studies LABEL accuracy)
+vsfix_add_test(studies_apriltag_lens_test SOURCES apriltag_lens_test.cpp LIBS vsfix::studies
+               LABEL accuracy)

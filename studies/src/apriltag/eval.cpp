@@ -11,6 +11,7 @@
 #include "vsfix/core/error.h"
 #include "vsfix/core/transform.h"
 #include "vsfix/perception/apriltag.h"
+#include "vsfix/perception/undistort.h"
 
 namespace vsfix::studies {
 namespace {
@@ -91,13 +92,11 @@ AprilTagEvaluation EvaluateAprilTags(const datasets::Dataset& dataset, const std
                                      const std::string& where) {
   const datasets::DatasetInfo& info = dataset.info();
   const datasets::CameraInfo& camera = info.cameras.at(0);
-  for (double k : camera.distortion) {
-    if (k != 0.0) {
-      throw core::InputError(yaml + ": camera '" + camera.name +
-                             "' has lens distortion; eval apriltag needs undistorted images");
-    }
-  }
   const Eigen::Matrix3d K = camera.K;
+  // A declared lens: each image is undistorted once onto the pinhole camera with the same K, on
+  // which both detectors and the pose run; the true corners are moved the same way.
+  perception::ImageUndistorter undistort(K, camera.distortion, camera.width_px, camera.height_px,
+                                         yaml + ": cameras[0].distortion");
 
   std::map<std::string, const datasets::ObjectInfo*> objects;
   for (const auto& o : info.objects) objects[o.name] = &o;
@@ -132,7 +131,8 @@ AprilTagEvaluation EvaluateAprilTags(const datasets::Dataset& dataset, const std
     for (auto& t : it->second) {
       if (t.object != k.object) continue;
       if (!t.corners_px) t.corners_px.emplace();
-      (*t.corners_px)[static_cast<std::size_t>(k.index)] = Eigen::Vector2d(k.u_px, k.v_px);
+      (*t.corners_px)[static_cast<std::size_t>(k.index)] =
+          undistort.UndistortPoint(Eigen::Vector2d(k.u_px, k.v_px));
     }
   }
 
@@ -143,6 +143,7 @@ AprilTagEvaluation EvaluateAprilTags(const datasets::Dataset& dataset, const std
     const auto truth_it = truth_at.find(dataset.frames()[i].stamp.ns);
     if (truth_it == truth_at.end()) continue;
     const core::ImageFrame frame = dataset.LoadFrame(i);
+    const cv::Mat& image = undistort.Apply(frame.left);
     std::set<std::string> families;
     for (const auto& t : truth_it->second) families.insert(t.key.family);
     for (const auto& family : families) {
@@ -153,12 +154,12 @@ AprilTagEvaluation EvaluateAprilTags(const datasets::Dataset& dataset, const std
         config.refine_corners = true;  // both corners are kept: the library's and ours
         detector = std::make_unique<perception::AprilTagDetector>(config);
       }
-      const std::vector<TagDetection> ours = detector->Detect(frame.left);
+      const std::vector<TagDetection> ours = detector->Detect(image);
       const bool visp_available = perception::VispDetectsFamily(family);
       // ViSP's pose scales with the tag size (pinhole): run it once for a unit size and scale the
       // translation by each tag's size, since the tags of one image may differ in size.
       std::vector<perception::VispTagDetection> visp;
-      if (visp_available) visp = perception::DetectTagsWithVisp(frame.left, family, 1.0, K);
+      if (visp_available) visp = perception::DetectTagsWithVisp(image, family, 1.0, K);
       std::vector<TagDetection> visp_detections;
       for (const auto& v : visp) visp_detections.push_back(v.detection);
 

@@ -29,10 +29,15 @@ class ImageUndistorter {
   /// size is not the camera's: the callers' sources check sizes against the camera before this,
   /// and this real-time step does not throw).
   const cv::Mat& Apply(const cv::Mat& image);
+  /// Where Apply's output shows the original image's pixel `p_px` (cv::undistortPoints onto the
+  /// same K); `p_px` itself when inactive. For points measured in the original images.
+  Eigen::Vector2d UndistortPoint(const Eigen::Vector2d& p_px) const;
+  bool active() const { return active_; }
 
  private:
   bool active_ = false;
   int width_px_ = 0, height_px_ = 0;
+  cv::Mat K_, distortion_;  // CV_64F, for UndistortPoint
   cv::Mat map1_, map2_, out_;
 };
 
