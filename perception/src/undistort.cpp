@@ -12,8 +12,9 @@
 namespace vsfix::perception {
 
 ImageUndistorter::ImageUndistorter(const Eigen::Matrix3d& K, const std::vector<double>& distortion,
-                                   int width_px, int height_px, const std::string& key)
-    : width_px_(width_px), height_px_(height_px) {
+                                   int width_px, int height_px, const std::string& key,
+                                   Interpolation interpolation)
+    : interpolation_(interpolation), width_px_(width_px), height_px_(height_px) {
   const std::size_t n = distortion.size();
   if (n != 0 && n != 4 && n != 5 && n != 8 && n != 12 && n != 14) {
     throw core::InputError(key + " must have 0, 4, 5, 8, 12 or 14 coefficients (OpenCV), got " +
@@ -43,7 +44,9 @@ ImageUndistorter::ImageUndistorter(const Eigen::Matrix3d& K, const std::vector<d
 
 const cv::Mat& ImageUndistorter::Apply(const cv::Mat& image) {
   if (!active_ || image.cols != width_px_ || image.rows != height_px_) return image;
-  cv::remap(image, out_, map1_, map2_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cv::remap(image, out_, map1_, map2_,
+            interpolation_ == Interpolation::kCubic ? cv::INTER_CUBIC : cv::INTER_LINEAR,
+            cv::BORDER_REPLICATE);
   return out_;
 }
 

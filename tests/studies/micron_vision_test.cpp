@@ -16,13 +16,16 @@
 
 #include "commands.h"
 #include "vsfix/core/random.h"
+#include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/validate.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/registration/bspline_fit.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
 #include "vsfix/studies/micron/graph.h"
+#include "vsfix/studies/micron/replay.h"
 #include "vsfix/studies/micron/vision.h"
+#include "vsfix_test/lens_dataset.h"
 
 namespace vsfix::studies {
 namespace {
@@ -60,6 +63,8 @@ class MicronVision : public ::testing::Test {
     delete scope_;
     delete truth_;
   }
+
+  void RecordShortTrial(const std::filesystem::path& dir);
 
   // The vein task scored against the true vein raised by the standoff, with `law` as the law's
   // fixture (ignored when a fixture source is given).
@@ -236,21 +241,25 @@ std::string ReadFile(const fs::path& path) {
   return s.str();
 }
 
+// Records 1.5 s of the hard vision trial (seed 3) into dir / "rec": the unoccluded view and 46
+// frames, enough for 4 vein updates with the tool in view.
+void MicronVision::RecordShortTrial(const fs::path& dir) {
+  fs::remove_all(dir);
+  MicronVisionConfig vision = Vision();
+  vision.record_duration_s = 1.5;
+  datasets::DatasetWriter writer(dir / "rec", MicronDatasetInfo(*scope_, vision, 3));
+  MicronVisionInput input = VisionInput(vision, 3);
+  input.recorder = &writer;
+  const sim::MicronTask task = VeinTask(GroundTruthSampleFixture());
+  RunMicronTrial(task, sim::MicronCondition::kHard, sim::MicronTrialConfig{}, 3, &input);
+  writer.Close();
+  EXPECT_EQ(writer.frames_written(), 1u + 46u);  // the unoccluded view + 1.5 s at 30 Hz
+}
+
 TEST_F(MicronVision, RecordedTrialValidatesAndReplaysDeterministically) {
   const fs::path dir =
       fs::temp_directory_path() / ("vsfix_micron_vision_test_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  MicronVisionConfig vision = Vision();
-  vision.record_duration_s = 1.5;  // 46 frames: enough for 4 vein updates with the tool in view
-  {
-    datasets::DatasetWriter writer(dir / "rec", MicronDatasetInfo(*scope_, vision, 3));
-    MicronVisionInput input = VisionInput(vision, 3);
-    input.recorder = &writer;
-    const sim::MicronTask task = VeinTask(GroundTruthSampleFixture());
-    RunMicronTrial(task, sim::MicronCondition::kHard, sim::MicronTrialConfig{}, 3, &input);
-    writer.Close();
-    EXPECT_EQ(writer.frames_written(), 1u + 46u);  // the unoccluded view + 1.5 s at 30 Hz
-  }
+  RecordShortTrial(dir);
   const std::vector<datasets::Problem> problems = datasets::ValidateDataset(dir / "rec");
   for (const auto& p : problems) ADD_FAILURE() << datasets::FormatProblem(p);
 
@@ -265,6 +274,40 @@ TEST_F(MicronVision, RecordedTrialValidatesAndReplaysDeterministically) {
   for (const char* key : {"\"rms_3d_m\"", "\"filled_rms_3d_m\"", "\"tip\"", "\"vein\""}) {
     EXPECT_NE(a.find(key), std::string::npos) << key << " missing in " << a;
   }
+  fs::remove_all(dir);
+}
+
+// The stereo microscope through a declared lens (issue 14 item 1, the vein and tip path): the
+// recording's images distorted by a barrel lens that moves the border 1.4 % inwards (7 px; k2 =
+// k1^2 / 2), declared in both cameras. The replay undistorts each image onto the recorded K
+// before the trackers and must keep the pinhole replay's accuracy within the issue's 1.5x; the same
+// images with the lens left out must be tracked worse.
+TEST_F(MicronVision, ReplayThroughADeclaredLensKeepsTheTrackersAccuracy) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vsfix_micron_lens_test_" + std::to_string(::getpid()));
+  RecordShortTrial(dir);
+  const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(dir / "rec");
+  constexpr double kK1 = -1.0, kK2 = 0.5;
+  const test::LensDataset declared(*ds, kK1, kK2, true);
+  const test::LensDataset undeclared(*ds, kK1, kK2, false);
+  const MicronReplayResult pinhole = ReplayMicron(*ds, dir.string());
+  const MicronReplayResult lens = ReplayMicron(declared, dir.string());
+  const MicronReplayResult ignored = ReplayMicron(undeclared, dir.string());
+  auto row = [](const char* label, const MicronReplayResult& r) {
+    std::printf("%-28s tip %zu/%zu found, RMS %.1f um; vein %lld updates, RMS %.1f um\n", label,
+                static_cast<std::size_t>(r.stats.tip_found),
+                static_cast<std::size_t>(r.stats.tip_frames), r.stats.TipRms() * 1e6,
+                static_cast<long long>(r.stats.vein_updates), r.stats.VeinRms() * 1e6);
+  };
+  row("pinhole (the recording)", pinhole);
+  row("lens declared", lens);
+  row("the same lens, not declared", ignored);
+  ASSERT_GT(pinhole.stats.tip_found, 0);
+  ASSERT_GT(pinhole.stats.vein_updates, 0);
+  EXPECT_EQ(lens.stats.tip_found, pinhole.stats.tip_found);
+  EXPECT_LE(lens.stats.TipRms(), 1.5 * pinhole.stats.TipRms());
+  EXPECT_LE(lens.stats.VeinRms(), 1.5 * pinhole.stats.VeinRms());
+  EXPECT_GT(ignored.stats.TipRms(), lens.stats.TipRms());
   fs::remove_all(dir);
 }
 

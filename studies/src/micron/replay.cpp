@@ -8,6 +8,7 @@
 
 #include "vsfix/core/error.h"
 #include "vsfix/perception/tip.h"
+#include "vsfix/perception/undistort.h"
 #include "vsfix/perception/vein.h"
 #include "vsfix/registration/camera.h"
 #include "vsfix/registration/triangulation.h"
@@ -19,15 +20,6 @@ const datasets::CameraInfo& FindCamera(const datasets::DatasetInfo& info, const 
                                        const std::string& where) {
   for (const auto& c : info.cameras) {
     if (c.name != name) continue;
-    // The vein and tip trackers triangulate with pinhole cameras: a declared lens is refused,
-    // never ignored.
-    for (const double k : c.distortion) {
-      if (k != 0.0) {
-        throw core::InputError(where + ": cameras." + name +
-                               ".distortion: the micron vein and tip trackers take undistorted "
-                               "(pinhole) images; undistort the recording first");
-      }
-    }
     return c;
   }
   throw core::InputError(where + ": cameras: a micron dataset needs a camera '" + name + "'");
@@ -77,6 +69,16 @@ MicronReplayResult ReplayMicron(const datasets::Dataset& ds, const std::string& 
   }
   if (ds.frames().empty()) throw core::InputError(dir + "/frames.csv: no frames");
 
+  // The vein and tip trackers triangulate with pinhole cameras: a declared lens is taken out of
+  // each image first (one remap onto the same K), never ignored.
+  // Bicubic: the tool's end is a few pixels across (undistort.h).
+  using Interpolation = perception::ImageUndistorter::Interpolation;
+  perception::ImageUndistorter undistort_left(left.K, left.distortion, left.width_px,
+                                              left.height_px, where + ": cameras.left.distortion",
+                                              Interpolation::kCubic);
+  perception::ImageUndistorter undistort_right(
+      right.K, right.distortion, right.width_px, right.height_px,
+      where + ": cameras.right.distortion", Interpolation::kCubic);
   perception::VeinTracker vein(M_L, M_R);
   // The tool's model, when the recording has it: the tracker reports the rounded end's centre,
   // which the recorded true tip is.
@@ -107,11 +109,15 @@ MicronReplayResult ReplayMicron(const datasets::Dataset& ds, const std::string& 
 
   std::int64_t with_tool = 0;  // frames with a true tip: the trial's frames k = 0, 1, ...
   for (std::size_t i = 0; i < ds.frames().size(); ++i) {
-    const core::ImageFrame frame = ds.LoadFrame(i);
+    core::ImageFrame frame = ds.LoadFrame(i);
     if (!frame.is_stereo()) {
       throw core::InputError(dir + "/frames.csv: frame " + std::to_string(i) +
                              " has no right image");
     }
+    // Own copies: the trackers may keep a frame (the unoccluded vein), the undistorters reuse
+    // their buffers.
+    if (undistort_left.active()) frame.left = undistort_left.Apply(frame.left).clone();
+    if (undistort_right.active()) frame.right = undistort_right.Apply(frame.right).clone();
     ++st.frames;
     const auto truth = tip_truth.find(frame.stamp.ns);
     if (truth == tip_truth.end()) {

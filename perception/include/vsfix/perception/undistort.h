@@ -17,11 +17,16 @@ namespace vsfix::perception {
 /// outermost rays; where a pincushion lens stretches it, the border pixels are repeated.
 class ImageUndistorter {
  public:
+  /// Bilinear: the real-time default (~1 ms for 1024 x 768). Bicubic: for offline paths whose
+  /// features are a few pixels across (the microscope's tool end: bilinear's blur moved its fitted
+  /// circle, 17.8 -> 26.2 um RMS in tests/studies/micron_vision_test.cpp, bicubic 18.5 um).
+  enum class Interpolation { kLinear, kCubic };
   /// `distortion`: OpenCV's k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tx ty]]]]; empty or all zero:
   /// Apply passes images through. Throws core::InputError naming `key` (where the lens was
   /// declared) for a length OpenCV does not take or a non-finite K / coefficient.
   ImageUndistorter(const Eigen::Matrix3d& K, const std::vector<double>& distortion, int width_px,
-                   int height_px, const std::string& key);
+                   int height_px, const std::string& key,
+                   Interpolation interpolation = Interpolation::kLinear);
   ImageUndistorter(const ImageUndistorter&) = delete;
   ImageUndistorter& operator=(const ImageUndistorter&) = delete;
 
@@ -36,6 +41,7 @@ class ImageUndistorter {
 
  private:
   bool active_ = false;
+  Interpolation interpolation_ = Interpolation::kLinear;
   int width_px_ = 0, height_px_ = 0;
   cv::Mat K_, distortion_;  // CV_64F, for UndistortPoint
   cv::Mat map1_, map2_, out_;
