@@ -84,9 +84,8 @@ struct Side {
 
 // Sub-pixel edge points along one side: from `from` to `to` (the side as the minimum-area rectangle
 // has it), probing along the outward normal `out` (4 px in, 8 px out) for the dark-to-light
-// mid-level crossing. A probe
-// that runs into the mask or the image border, or sees no contrast, is dropped: that part of the
-// side is hidden.
+// mid-level crossing. A probe that runs into the mask or the image border, or sees no contrast, is
+// dropped: that part of the side is hidden.
 Side FitSide(const cv::Mat& gray, const cv::Mat& mask, const Eigen::Vector2d& from,
              const Eigen::Vector2d& to, const Eigen::Vector2d& out) {
   constexpr double kProbe = 4.0;       // px inside the coarse edge
@@ -153,12 +152,8 @@ Side FitSide(const cv::Mat& gray, const cv::Mat& mask, const Eigen::Vector2d& fr
   }
   std::vector<Eigen::Vector2d> pts;
   pts.reserve(probes.size());
-  int staircase = 0;
   for (const Probe& p : probes) {
-    if (p.light > board + std::max(15.0, 0.15 * (board - p.dark))) {
-      ++staircase;
-      continue;
-    }
+    if (p.light > board + std::max(15.0, 0.15 * (board - p.dark))) continue;
     const double level = 0.5 * (p.dark + p.light);
     // Last crossing of the mid level going outwards (the edge nearest the light side).
     int k_cross = -1;
