@@ -65,7 +65,7 @@ check "an out-of-range timeout exits 2 (was std::bad_alloc, internal error)" run
 check "out-of-range timeout: one line naming the field" one_line_err "timeout_s must be in (0, 3600]"
 check "arbitration comparison with quality_full below quality_off exits 2" run 2 experiment \
   cubesat --compare-arbitration --set fixtures.quality_full=0.1
-check "bad quality level: one line naming the field" one_line_err "fixtures.arbitrator.quality_full"
+check "bad quality level: one line naming the field" one_line_err "cubesat.fixtures.quality_full"
 check "unknown arbitration rule exits 2" run 2 run --set fixtures.arbitration=fuzzy
 check "unknown rule: one line" one_line_err "must be one of binary, quality"
 check "a too-long output name exits 2 (was internal error)" run 2 run --set timeout_s=0.5 \

@@ -84,6 +84,11 @@ void CubesatScenario::Finalize() {
   if (!(latency_max_s >= latency_min_s && latency_max_s < 1.0)) {
     core::FailField("cubesat.vision.latency_max_s", ">= latency_min_s and < 1", latency_max_s);
   }
+  // Checked here with the scenario's key (the arbitrator's own check would name its field).
+  if (!(fixtures.quality_full > fixtures.quality_off)) {
+    core::FailField("cubesat.fixtures.quality_full", "> fixtures.quality_off",
+                    fixtures.quality_full);
+  }
   // The gains 000 shares between the two fixtures.
   trajectory.stiffness.start_stiffness_n_per_m = fixtures.stiffness_n_per_m;
   trajectory.stiffness.end_stiffness_n_per_m = fixtures.stiffness_n_per_m;
