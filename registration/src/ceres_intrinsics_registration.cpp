@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 
 #include "reprojection_cost.h"
 #include "vsfix/core/error.h"
@@ -91,22 +90,18 @@ struct IntrinsicsPriorCost {
 }  // namespace
 
 void CeresIntrinsicsConfig::Validate() const {
-  auto fail = [](const std::string& field, const std::string& what, double got) {
-    std::ostringstream s;
-    s << "registration.intrinsics." << field << " must be " << what << ", got " << got;
-    throw core::InputError(s.str());
+  const std::string key = "registration.intrinsics.";
+  auto positive = [&](const char* field, double v) {
+    core::RequireField(v > 0.0 && std::isfinite(v), key + field, "> 0 and finite", v);
   };
-  auto positive = [&](const std::string& field, double v) {
-    if (!(v > 0.0) || !std::isfinite(v)) fail(field, "> 0 and finite", v);
-  };
-  if (window_length < 3) fail("window_length", ">= 3", window_length);
+  core::RequireField(window_length >= 3, key + "window_length", ">= 3", window_length);
   positive("loss_scale_px", loss_scale_px);
-  if (!(forgetting_factor_per_s > 0.0 && forgetting_factor_per_s <= 1.0))
-    fail("forgetting_factor_per_s", "in (0, 1]", forgetting_factor_per_s);
-  if (resolve_every < 1) fail("resolve_every", ">= 1", resolve_every);
-  if (min_samples < 3 || min_samples > window_length)
-    fail("min_samples", "in [3, window_length]", min_samples);
-  if (max_iterations < 1) fail("max_iterations", ">= 1", max_iterations);
+  core::RequireField(forgetting_factor_per_s > 0.0 && forgetting_factor_per_s <= 1.0,
+                     key + "forgetting_factor_per_s", "in (0, 1]", forgetting_factor_per_s);
+  core::RequireField(resolve_every >= 1, key + "resolve_every", ">= 1", resolve_every);
+  core::RequireField(min_samples >= 3 && min_samples <= window_length, key + "min_samples",
+                     "in [3, window_length]", min_samples);
+  core::RequireField(max_iterations >= 1, key + "max_iterations", ">= 1", max_iterations);
   positive("pixel_sigma_px", pixel_sigma_px);
   positive("prior_focal_px", prior_focal_px);
   positive("prior_principal_px", prior_principal_px);

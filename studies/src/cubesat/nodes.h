@@ -19,6 +19,7 @@
 #include "vsfix/core/messages.h"
 #include "vsfix/core/rate_transition.h"
 #include "vsfix/fixtures/arbitrator.h"
+#include "vsfix/fixtures/smoothstep.h"
 #include "vsfix/fixtures/wrench_limiter.h"
 #include "vsfix/perception/connector.h"
 #include "vsfix/perception/undistort.h"
@@ -359,8 +360,7 @@ class LocaliserNode final : public core::Node {
   /// grace_s_ when fade_end_s_ is not after it).
   double Freshness(double silent_s) const {
     if (!(fade_end_s_ > grace_s_)) return silent_s > grace_s_ ? 0.0 : 1.0;
-    const double x = std::clamp((silent_s - grace_s_) / (fade_end_s_ - grace_s_), 0.0, 1.0);
-    return 1.0 - x * x * (3.0 - 2.0 * x);
+    return 1.0 - fixtures::Smoothstep((silent_s - grace_s_) / (fade_end_s_ - grace_s_));
   }
   /// After the camera came back from a loss: a smoothstep from 0 to 1 over the watchdog's window
   /// (camera_timeout - grace); ends the recovery when it reaches 1.
@@ -370,7 +370,7 @@ class LocaliserNode final : public core::Node {
                          ? std::clamp(core::ToSeconds(now - recovered_at_) / length_s, 0.0, 1.0)
                          : 1.0;
     if (x >= 1.0) recovering_ = false;
-    return x * x * (3.0 - 2.0 * x);
+    return fixtures::Smoothstep(x);
   }
   const std::vector<double>& latencies() const { return latencies_; }
   /// Every measurement used, with the target it gave (the first 4096).

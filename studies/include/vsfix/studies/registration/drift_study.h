@@ -94,30 +94,24 @@ struct RegistrationStudyConfig {
       c.Field("eta", lms_eta, core::AboveUpTo(0.0, 1.0),
               "LMS step (003 eq. 1), in Hartley-normalised coordinates");
     });
-    a.Section("ceres", [&](auto& c) {
-      c.Field("window_length", ceres.window_length, core::In(6, 1000000), "samples kept");
-      c.Field("loss", ceres.loss, kLosses, "robust loss");
-      c.Field("loss_scale_px", ceres.loss_scale_px, core::Positive(), "(px)");
-      c.Field("forgetting_factor_per_s", ceres.forgetting_factor_per_s, core::AboveUpTo(0.0, 1.0),
+    // The keys both Ceres windows have; `fewest` samples a window must hold (the 3x4 matrix's 11
+    // parameters need 6 tips, the intrinsics' at most 7 need 3).
+    auto window_keys = [&](auto& c, auto& w, int fewest) {
+      c.Field("window_length", w.window_length, core::In(fewest, 1000000), "samples kept");
+      c.Field("loss", w.loss, kLosses, "robust loss");
+      c.Field("loss_scale_px", w.loss_scale_px, core::Positive(), "(px)");
+      c.Field("forgetting_factor_per_s", w.forgetting_factor_per_s, core::AboveUpTo(0.0, 1.0),
               "weight of a sample this old, per second (1 = all equal)");
-      c.Field("resolve_every", ceres.resolve_every, core::In(1, 1000000), "updates between solves");
-      c.Field("min_samples", ceres.min_samples, core::In(6, 1000000),
+      c.Field("resolve_every", w.resolve_every, core::In(1, 1000000), "updates between solves");
+      c.Field("min_samples", w.min_samples, core::In(fewest, 1000000),
               "no solve before this many (<= window_length)");
-      c.Field("max_iterations", ceres.max_iterations, core::In(1, 10000),
+      c.Field("max_iterations", w.max_iterations, core::In(1, 10000),
               "Levenberg-Marquardt iterations per solve");
-    });
+    };
+    a.Section("ceres", [&](auto& c) { window_keys(c, ceres, 6); });
     a.Section("intrinsics", [&](auto& c) {
       registration::CeresIntrinsicsConfig& k = intrinsics;
-      c.Field("window_length", k.window_length, core::In(3, 1000000), "samples kept");
-      c.Field("loss", k.loss, kLosses, "robust loss");
-      c.Field("loss_scale_px", k.loss_scale_px, core::Positive(), "(px)");
-      c.Field("forgetting_factor_per_s", k.forgetting_factor_per_s, core::AboveUpTo(0.0, 1.0),
-              "weight of a sample this old, per second (1 = all equal)");
-      c.Field("resolve_every", k.resolve_every, core::In(1, 1000000), "updates between solves");
-      c.Field("min_samples", k.min_samples, core::In(3, 1000000),
-              "no solve before this many (<= window_length)");
-      c.Field("max_iterations", k.max_iterations, core::In(1, 10000),
-              "Levenberg-Marquardt iterations per solve");
+      window_keys(c, k, 3);
       c.Field("estimate_distortion", k.estimate_distortion,
               "estimate k1 (radial, on normalised coordinates); false keeps it 0");
       c.Field("estimate_rates", k.estimate_rates, "f, cx, cy linear in time over the window");
