@@ -2,13 +2,14 @@
 // The eye-phantom vision path (003 section IV-B) on the simulated stereo microscope (1024 x 768):
 // rendering one stereo frame, vein detection + image and 3D spline fits per frame (goal >= 30 Hz,
 // the paper's video rate), the occluded case with the ICP fill, and tip tracking. OpenCV runs on
-// 2 threads (the machine's cores).
+// 2 threads (the machine's cores). Also the undistortion of a frame through a lens.
 #include <benchmark/benchmark.h>
 
 #include <limits>
 #include <opencv2/core.hpp>
 
 #include "vsfix/perception/tip.h"
+#include "vsfix/perception/undistort.h"
 #include "vsfix/perception/vein.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
@@ -48,6 +49,27 @@ void BM_RenderStereoFrame(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RenderStereoFrame)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Taking a lens (k1 = -0.2) out of one stereo frame, as the Micron trial's vision nodes and its
+// replay do before tracking: bilinear (arg 0) or bicubic (arg 1, what they use).
+void BM_UndistortStereoFrame(benchmark::State& state) {
+  cv::setNumThreads(2);
+  const auto frame = Camera().Render(OffVeinTip(), 2);
+  const auto interpolation = state.range(0) == 1
+                                 ? vsfix::perception::ImageUndistorter::Interpolation::kCubic
+                                 : vsfix::perception::ImageUndistorter::Interpolation::kLinear;
+  const std::vector<double> lens = {-0.2, 0.0, 0.0, 0.0, 0.0};
+  const auto& c = Camera().config();
+  vsfix::perception::ImageUndistorter left(Camera().KLeft(), lens, c.width_px, c.height_px, "bench",
+                                           interpolation);
+  vsfix::perception::ImageUndistorter right(Camera().KRight(), lens, c.width_px, c.height_px,
+                                            "bench", interpolation);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(left.Apply(frame.left).data);
+    benchmark::DoNotOptimize(right.Apply(frame.right).data);
+  }
+}
+BENCHMARK(BM_UndistortStereoFrame)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_VeinUnoccluded(benchmark::State& state) {
   cv::setNumThreads(2);

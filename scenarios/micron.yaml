@@ -72,6 +72,11 @@ vein_fixture:                  # task vein: a B-spline fitted to noisy samples o
   control_points: 12
   smoothness: 1.0e-3
 
+stereo_microscope:             # the simulated microscope over the eye phantom (1024 x 768, f 6000 px)
+  distortion: [0, 0, 0, 0, 0]  # lens k1 k2 p1 p2 k3 (OpenCV's model), both cameras; drawn through,
+                               # declared in --record's dataset.yaml, undistorted before tracking
+  noise_sigma: 3.0             # sensor noise per channel (8-bit grey levels)
+
 vision:                        # task vein_vision: the vein fixture from the stereo microscope
   enabled: true                # (003 sections II-B, IV-B): stereo frames rendered with the tip
   camera_rate_hz: 30.0         # where the simulation has it; video 30 Hz (tip tracking)

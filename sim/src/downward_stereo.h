@@ -14,6 +14,7 @@ namespace vsfix::sim::internal {
 struct DownwardCamera {
   Eigen::Matrix<double, 3, 4> M;  ///< K [R_CW | -R_CW c]
   Eigen::Vector3d centre_W;       ///< optical centre c in W
+  Eigen::Matrix3d K;              ///< intrinsics (principal point off-axis)
 };
 
 /// [left, right] for focal length f (px), image size, working distance h and baseline b (m).
@@ -30,7 +31,7 @@ inline std::array<DownwardCamera, 2> DownwardStereoPair(double f, int width_px, 
     Eigen::Matrix<double, 3, 4> Rt;
     Rt.leftCols<3>() = R_CW;
     Rt.col(3) = -R_CW * c_W;
-    return DownwardCamera{K * Rt, c_W};
+    return DownwardCamera{K * Rt, c_W, K};
   };
   return {make(Eigen::Vector3d(0, -0.5 * b, h), centre_x - 0.5 * f * b / h),
           make(Eigen::Vector3d(0, 0.5 * b, h), centre_x + 0.5 * f * b / h)};

@@ -3,7 +3,8 @@
 
 // The renderer's lens (private to sim/): OpenCV's radial-tangential model k1 k2 p1 p2 k3 on
 // normalised image coordinates, its inverse, and the pinhole canvas the CubeSat renderer draws on
-// before the lens maps it into the image. Written here because sim/ links only OpenCV's core and
+// before the lens maps it into the image (the stereo microscope casts its rays through the same
+// inverse map). Written here because sim/ links only OpenCV's core and
 // imgproc (calib3d's undistortPoints is a fixed-point iteration that stops short at the borders of
 // strong lenses, and this needs the fold check below).
 

@@ -6,9 +6,11 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <sstream>
 
 #include "downward_stereo.h"
+#include "lens.h"
 #include "value_noise.h"
 #include "vsfix/core/error.h"
 
@@ -64,6 +66,10 @@ void StereoMicroscopeConfig::Validate() const {
   Require(painted_length_m >= 0, "painted_length_m", ">= 0", painted_length_m);
   Require(light_falloff_sigma_m > 0, "light_falloff_sigma_m", "> 0", light_falloff_sigma_m);
   Require(noise_sigma >= 0, "noise_sigma", ">= 0", noise_sigma);
+  for (int i = 0; i < 5; ++i) {
+    Require(std::isfinite(distortion[i]) && std::abs(distortion[i]) <= 10.0, "distortion",
+            "in [-10, 10] per coefficient", distortion[i]);
+  }
 }
 
 StereoMicroscope::StereoMicroscope(const StereoMicroscopeConfig& config,
@@ -79,10 +85,11 @@ StereoMicroscope::StereoMicroscope(const StereoMicroscopeConfig& config,
   M_R_ = cameras[1].M;
   c_L_ = cameras[0].centre_W;
   c_R_ = cameras[1].centre_W;
-  views_[0].M = M_L_;
-  views_[0].centre_W = c_L_;
-  views_[1].M = M_R_;
-  views_[1].centre_W = c_R_;
+  for (int i = 0; i < 2; ++i) {
+    views_[i].M = cameras[i].M;
+    views_[i].K = cameras[i].K;
+    views_[i].centre_W = cameras[i].centre_W;
+  }
   BuildView(views_[0]);
   BuildView(views_[1]);
   // Sensor noise: one Gaussian tile per camera, drawn once (a fresh normal field per frame would
@@ -93,6 +100,30 @@ StereoMicroscope::StereoMicroscope(const StereoMicroscopeConfig& config,
     cv::RNG rng(Mix(config_.texture_seed + 101 + static_cast<std::uint64_t>(i)));
     rng.fill(views_[i].noise, cv::RNG::NORMAL, 0.0, config_.noise_sigma);
   }
+}
+
+Eigen::Vector3d StereoMicroscope::Project(const View& view, const Eigen::Vector3d& p_W) const {
+  const Eigen::Vector3d x = view.M * p_W.homogeneous();
+  if (!(x.z() > 0.0)) return Eigen::Vector3d(kNaN, kNaN, x.z());
+  Eigen::Vector2d px(x.x() / x.z(), x.y() / x.z());
+  if (config_.HasDistortion()) {
+    const Eigen::Matrix3d& K = view.K;
+    const Eigen::Vector2d n((px.x() - K(0, 2)) / K(0, 0), (px.y() - K(1, 2)) / K(1, 1));
+    const Eigen::Vector2d d = internal::Distort(config_.distortion, n);
+    px = Eigen::Vector2d(K(0, 0) * d.x() + K(0, 2), K(1, 1) * d.y() + K(1, 2));
+  }
+  // Far outside the field the lens polynomial grows without bound; the callers cast pixels of
+  // bounding boxes to int.
+  constexpr double kFar = 1e6;
+  return Eigen::Vector3d(std::clamp(px.x(), -kFar, kFar), std::clamp(px.y(), -kFar, kFar), x.z());
+}
+
+Eigen::Vector2d StereoMicroscope::ProjectLeft(const Eigen::Vector3d& p_W) const {
+  return Project(views_[0], p_W).head<2>();
+}
+
+Eigen::Vector2d StereoMicroscope::ProjectRight(const Eigen::Vector3d& p_W) const {
+  return Project(views_[1], p_W).head<2>();
 }
 
 void StereoMicroscope::BuildView(View& view) const {
@@ -106,10 +137,32 @@ void StereoMicroscope::BuildView(View& view) const {
   view.ray_W.create(H, W, CV_32FC3);
   view.depth_m.create(H, W, CV_32F);
   cv::Mat vein_dist(H, W, CV_32F, cv::Scalar(1e9f));
+  // Through a lens, each image pixel sees the ray of the pinhole pixel the inverse lens gives
+  // (lens.h: checked invertible over the image, or refused); its canvas is this camera shifted.
+  std::optional<internal::Lens> lens;
+  Eigen::Vector2d canvas_shift = Eigen::Vector2d::Zero();
+  if (config_.HasDistortion()) {
+    PinholeCamera camera;
+    camera.width_px = W;
+    camera.height_px = H;
+    camera.fx_px = view.K(0, 0);
+    camera.fy_px = view.K(1, 1);
+    camera.cx_px = view.K(0, 2);
+    camera.cy_px = view.K(1, 2);
+    camera.distortion = config_.distortion;
+    lens = internal::MakeLens(camera, 0, "stereo_microscope.distortion");
+    canvas_shift =
+        Eigen::Vector2d(lens->canvas.cx_px - camera.cx_px, lens->canvas.cy_px - camera.cy_px);
+  }
   // Ray/sphere intersections, once per camera.
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
-      const Eigen::Vector3d d = (KR_inv * Eigen::Vector3d(u, v, 1)).normalized();
+      Eigen::Vector2d pinhole(u, v);
+      if (lens) {
+        pinhole = Eigen::Vector2d(lens->map_x.at<float>(v, u), lens->map_y.at<float>(v, u)) -
+                  canvas_shift;
+      }
+      const Eigen::Vector3d d = (KR_inv * pinhole.homogeneous()).normalized();
       const double t = BowlHit(view.centre_W, d, s, R);
       const Eigen::Vector3d p = view.centre_W + t * d;
       view.surface_W.at<cv::Vec3f>(v, u) = cv::Vec3f(p.x(), p.y(), p.z());
@@ -120,10 +173,7 @@ void StereoMicroscope::BuildView(View& view) const {
   // Distance of each surface point to the vein centre line, only near each segment's projection.
   const double margin_px =
       config_.vein_width_m * config_.focal_px / (config_.working_distance_m - 5e-3) + 3.0;
-  auto project = [&](const Eigen::Vector3d& p) {
-    const Eigen::Vector3d x = view.M * p.homogeneous();
-    return Eigen::Vector2d(x.x() / x.z(), x.y() / x.z());
-  };
+  auto project = [&](const Eigen::Vector3d& p) { return Project(view, p).head<2>().eval(); };
   for (std::size_t i = 0; i + 1 < vein_W_.size(); ++i) {
     const Eigen::Vector3d& a = vein_W_[i];
     const Eigen::Vector3d ab = vein_W_[i + 1] - a;
@@ -230,18 +280,18 @@ void StereoMicroscope::DrawTool(const View& view, const Eigen::Vector3d& tip_W,
   const Eigen::Vector3d& l = config_.light_direction;
   const double R = config_.sphere_radius_m;
   const Eigen::Vector3d s_centre(0, 0, R);
-  auto project = [&](const Eigen::Vector3d& p) {
-    const Eigen::Vector3d x = view.M * p.homogeneous();
-    return Eigen::Vector3d(x.x() / x.z(), x.y() / x.z(), x.z());
-  };
   // The axis in pieces: each piece's image bounding box is scanned (thin diagonal shafts would
-  // waste most of one big box). `shadow` selects the axis' shadow on the bowl instead.
-  constexpr int kPieces = 16;
+  // waste most of one big box). `shadow` selects the axis' shadow on the bowl instead. Through a
+  // lens a piece's image is an arc: shorter pieces (under a mm) keep it within a pixel of its
+  // chord, and the box grows by that pixel.
+  const bool lens = config_.HasDistortion();
+  const int pieces = lens ? 48 : 16;
+  const double bend_px = lens ? 1.0 : 0.0;
   auto for_each_box = [&](bool shadow, auto&& per_pixel) {
     Eigen::Vector3d prev = Eigen::Vector3d::Zero();
     bool have_prev = false;
-    for (int k = 0; k <= kPieces; ++k) {
-      const double s = shaft.length * k / kPieces;
+    for (int k = 0; k <= pieces; ++k) {
+      const double s = shaft.length * k / pieces;
       Eigen::Vector3d q = shaft.tip + s * shaft.axis;
       if (shadow) {
         const double t = BowlHit(q + 0.1 * l, -l, s_centre, R);
@@ -251,13 +301,14 @@ void StereoMicroscope::DrawTool(const View& view, const Eigen::Vector3d& tip_W,
         }
         q = q + 0.1 * l - t * l;
       }
-      const Eigen::Vector3d p = project(q);
+      const Eigen::Vector3d p = Project(view, q);
       if (p.z() <= 1e-3) {
         have_prev = false;
         continue;
       }
       if (have_prev) {
-        const double r_px = shaft.Radius(s) * config_.focal_px / std::min(p.z(), prev.z()) + 3.0;
+        const double r_px =
+            shaft.Radius(s) * config_.focal_px / std::min(p.z(), prev.z()) + 3.0 + bend_px;
         const int u0 = std::max(0, static_cast<int>(std::floor(std::min(p.x(), prev.x()) - r_px)));
         const int u1 =
             std::min(W - 1, static_cast<int>(std::ceil(std::max(p.x(), prev.x()) + r_px)));

@@ -5,10 +5,13 @@
 // ground-truth-sample fixture, and record -> validate -> replay of one trial.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <random>
 #include <sstream>
 #include <string>
@@ -308,6 +311,161 @@ TEST_F(MicronVision, ReplayThroughADeclaredLensKeepsTheTrackersAccuracy) {
   EXPECT_LE(lens.stats.TipRms(), 1.5 * pinhole.stats.TipRms());
   EXPECT_LE(lens.stats.VeinRms(), 1.5 * pinhole.stats.VeinRms());
   EXPECT_GT(ignored.stats.TipRms(), lens.stats.TipRms());
+  fs::remove_all(dir);
+}
+
+// A recording of the pinhole microscope rendered again through `scope` (the same scene: the tool
+// where the recorded truth has it, each frame's render seed as the trial drew it), the lens
+// declared in both cameras when `declare`. The same path and noise as the recording, so a
+// comparison of the two replays isolates the lens.
+class RerenderedDataset final : public datasets::Dataset {
+ public:
+  RerenderedDataset(const datasets::Dataset& inner, const sim::StereoMicroscope& scope,
+                    std::uint64_t seed, bool declare)
+      : inner_(inner), scope_(scope), seed_(seed), info_(inner.info()) {
+    const auto& k = scope.config().distortion;
+    if (declare) {
+      for (datasets::CameraInfo& c : info_.cameras) c.distortion.assign(k.data(), k.data() + 5);
+    }
+    for (const datasets::GroundTruthSample& g : inner.ground_truth()) {
+      if (g.object == "tip") tip_at_[g.stamp.ns] = g.X_FO.translation();
+    }
+  }
+  const datasets::DatasetInfo& info() const override { return info_; }
+  const std::vector<datasets::FrameRecord>& frames() const override { return inner_.frames(); }
+  const std::vector<datasets::RobotSample>& robot() const override { return inner_.robot(); }
+  const std::vector<datasets::GroundTruthSample>& ground_truth() const override {
+    return inner_.ground_truth();
+  }
+  const std::vector<datasets::KeypointSample>& keypoints() const override {
+    return inner_.keypoints();
+  }
+  core::ImageFrame LoadFrame(std::size_t i) const override {
+    core::ImageFrame frame = inner_.LoadFrame(i);
+    // Frame 0 is the unoccluded view (VeinTrackerNode's seed); frame n the trial's camera frame
+    // n - 1 (CameraNode's seed).
+    const auto it = tip_at_.find(frame.stamp.ns);
+    const Eigen::Vector3d tip =
+        it != tip_at_.end() ? it->second : Eigen::Vector3d::Constant(std::nan(""));
+    const std::uint64_t seed = seed_ * 1000003 + (frame.index == 0 ? 999983 : frame.index - 1);
+    sim::StereoFrame rendered = scope_.Render(tip, seed);
+    frame.left = rendered.left;
+    frame.right = rendered.right;
+    return frame;
+  }
+
+ private:
+  const datasets::Dataset& inner_;
+  const sim::StereoMicroscope& scope_;
+  std::uint64_t seed_;
+  datasets::DatasetInfo info_;
+  std::map<std::int64_t, Eigen::Vector3d> tip_at_;
+};
+
+// The microscope itself drawn through a lens (issue 14 item 1, end to end: the renderer casts each
+// pixel's ray through the inverse lens, tests/sim/stereo_microscope_test.cpp). Replay: the short
+// recording rendered again through k1 = -0.1 and -0.2 (1-9 px at this field's edges: its principal
+// points lie 600 px beside the image), the lens declared, keeps the pinhole replay's accuracy
+// within the issue's 1.5x; with the lens left out (the recorded, unregistered cameras) it is far
+// worse.
+TEST_F(MicronVision, ReplayOfTheMicroscopeDrawnThroughALensKeepsTheTrackersAccuracy) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vsfix_micron_scope_lens_" + std::to_string(::getpid()));
+  RecordShortTrial(dir);
+  const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(dir / "rec");
+  // Rendered again without a lens, the frames are the recorded ones (PNG is lossless): the
+  // re-rendering is the recorded scene.
+  const RerenderedDataset same(*ds, *scope_, 3, false);
+  for (const std::size_t i : {std::size_t{0}, std::size_t{20}}) {
+    const core::ImageFrame a = ds->LoadFrame(i), b = same.LoadFrame(i);
+    EXPECT_EQ(cv::norm(a.left, b.left, cv::NORM_INF), 0.0) << "frame " << i;
+    EXPECT_EQ(cv::norm(a.right, b.right, cv::NORM_INF), 0.0) << "frame " << i;
+  }
+  const MicronReplayResult pinhole = ReplayMicron(*ds, dir.string());
+  ASSERT_GT(pinhole.stats.tip_found, 0);
+  ASSERT_GT(pinhole.stats.vein_updates, 0);
+  auto row = [](const std::string& label, const MicronReplayResult& r) {
+    std::printf("%-30s tip %lld/%lld found, RMS %.1f um; vein %lld updates, RMS %.1f um\n",
+                label.c_str(), static_cast<long long>(r.stats.tip_found),
+                static_cast<long long>(r.stats.tip_frames), r.stats.TipRms() * 1e6,
+                static_cast<long long>(r.stats.vein_updates), r.stats.VeinRms() * 1e6);
+  };
+  row("pinhole (the recording)", pinhole);
+  for (const double k1 : {-0.1, -0.2}) {
+    sim::StereoMicroscopeConfig config;
+    config.distortion[0] = k1;
+    const sim::StereoMicroscope scope(config, *truth_);
+    const MicronReplayResult lens =
+        ReplayMicron(RerenderedDataset(*ds, scope, 3, true), dir.string());
+    row("k1 " + std::to_string(k1).substr(0, 4) + ", declared", lens);
+    EXPECT_EQ(lens.stats.tip_found, pinhole.stats.tip_found) << "k1 " << k1;
+    EXPECT_LE(lens.stats.TipRms(), 1.5 * pinhole.stats.TipRms()) << "k1 " << k1;
+    EXPECT_LE(lens.stats.VeinRms(), 1.5 * pinhole.stats.VeinRms()) << "k1 " << k1;
+    if (k1 != -0.2) continue;
+    const MicronReplayResult ignored =
+        ReplayMicron(RerenderedDataset(*ds, scope, 3, false), dir.string());
+    row("k1 -0.2, not declared", ignored);
+    EXPECT_GT(ignored.stats.TipRms(), 2.0 * lens.stats.TipRms());
+    EXPECT_GT(ignored.stats.VeinRms(), 2.0 * lens.stats.VeinRms());
+  }
+  fs::remove_all(dir);
+}
+
+// The closed loop on the microscope with a lens: its vision nodes undistort both images with the
+// scope's model before calibration, registration and tracking, and its recording declares the
+// lens. Each lens changes the registered cameras a little, so the tool's path and its occlusions
+// differ between the trials; the figures are over the whole trial (356 frames, 25 vein updates).
+TEST_F(MicronVision, TheLoopOnTheMicroscopeWithALensKeepsItsAccuracy) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("vsfix_micron_loop_lens_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const sim::MicronTask task = VeinTask(GroundTruthSampleFixture());
+  constexpr std::uint64_t kSeed = 3;
+  auto run = [&](double k1) {
+    sim::StereoMicroscopeConfig config;
+    config.distortion[0] = k1;
+    const sim::StereoMicroscope scope(config, *truth_);
+    MicronVisionConfig vision = Vision();
+    vision.record_duration_s = 0.2;
+    const fs::path rec = dir / std::to_string(k1);
+    datasets::DatasetWriter writer(rec, MicronDatasetInfo(scope, vision, kSeed));
+    MicronVisionInput input;
+    input.scope = &scope;
+    input.vein_truth_W = truth_;
+    input.config = vision;
+    input.calibration = CalibrateMicronCameras(scope, vision, sim::MicronToolConfig{}, kSeed);
+    input.recorder = &writer;
+    const MicronVisionStats st =
+        RunMicronTrial(task, sim::MicronCondition::kHard, sim::MicronTrialConfig{}, kSeed, &input)
+            .vision;
+    writer.Close();
+    std::printf(
+        "k1 %+.1f: DLT vs true cameras %.2f px; tip RMS %.1f um (%lld/%lld found); vision "
+        "fixture RMS %.1f um; cameras during the trial %.2f px RMS\n",
+        k1, input.calibration.truth_rms_px, st.TipRms() * 1e6, static_cast<long long>(st.tip_found),
+        static_cast<long long>(st.tip_frames), st.VeinRms() * 1e6, st.camera_px.Rms());
+    // The recording declares the lens of both cameras.
+    const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(rec);
+    for (const datasets::CameraInfo& c : ds->info().cameras) {
+      if (k1 == 0.0) {
+        EXPECT_TRUE(c.distortion.empty()) << c.name;
+      } else {
+        EXPECT_EQ(c.distortion, std::vector<double>({k1, 0.0, 0.0, 0.0, 0.0})) << c.name;
+      }
+    }
+    return std::make_pair(input.calibration.truth_rms_px, st);
+  };
+  const auto [pinhole_dlt_px, pinhole] = run(0.0);
+  ASSERT_GT(pinhole.tip_found, 0);
+  ASSERT_GT(pinhole.vein_updates, 0);
+  for (const double k1 : {-0.1, -0.2}) {
+    const auto [dlt_px, lens] = run(k1);
+    EXPECT_LE(dlt_px, 1.5 * pinhole_dlt_px) << "k1 " << k1;
+    EXPECT_EQ(lens.tip_found, pinhole.tip_found) << "k1 " << k1;
+    EXPECT_LE(lens.TipRms(), 1.5 * pinhole.TipRms()) << "k1 " << k1;
+    EXPECT_LE(lens.VeinRms(), 1.5 * pinhole.VeinRms()) << "k1 " << k1;
+    EXPECT_LE(lens.camera_px.Rms(), 1.5 * pinhole.camera_px.Rms()) << "k1 " << k1;
+  }
   fs::remove_all(dir);
 }
 

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "stereo_undistorter.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/graph.h"
 #include "vsfix/core/rate_transition.h"
@@ -421,6 +422,49 @@ class CameraNode final : public core::Node {
   std::int64_t index_ = 0;
 };
 
+// The scope's declared lens, taken out of both images before the trackers.
+internal::StereoUndistorter UndistorterFor(const sim::StereoMicroscope& scope) {
+  const sim::StereoMicroscopeConfig& c = scope.config();
+  std::vector<double> k;
+  if (c.HasDistortion()) k.assign(c.distortion.data(), c.distortion.data() + c.distortion.size());
+  return internal::StereoUndistorter(
+      {scope.KLeft(), k, c.width_px, c.height_px, "stereo_microscope.distortion"},
+      {scope.KRight(), k, c.width_px, c.height_px, "stereo_microscope.distortion"});
+}
+
+// Between the camera and the trackers when the microscope has a lens (the recorder takes the
+// camera's own frames, which the recording declares the lens of).
+class UndistortNode final : public core::Node {
+ public:
+  explicit UndistortNode(const sim::StereoMicroscope& scope)
+      : Node("undistort"),
+        in(DeclareInput<MicronFrame>("in")),
+        out(DeclareOutput<MicronFrame>("out")),
+        undistort_(UndistorterFor(scope)) {
+    RunOnInput(in);
+  }
+  void Process(const TickContext&) override {
+    MicronFrame f = in.value();
+    undistort_.Apply(f.left, f.right);
+    out.Send(f);
+  }
+
+  InputPort<MicronFrame>& in;
+  OutputPort<MicronFrame>& out;
+
+ private:
+  internal::StereoUndistorter undistort_;
+};
+
+// The frames the trackers see: the camera's, through UndistortNode when the scope has a lens.
+OutputPort<MicronFrame>& TrackedFrames(core::GraphBuilder& b, OutputPort<MicronFrame>& camera,
+                                       const sim::StereoMicroscope& scope) {
+  if (!scope.config().HasDistortion()) return camera;
+  auto& undistort = b.Add<UndistortNode>(scope);
+  b.Connect(camera, undistort.in);
+  return undistort.out;
+}
+
 // TipTracker on every frame, with the latest registered cameras (for its 3D tip, scored here
 // against the truth); sends the tip's pixels in both images with the tool's sensed tip.
 class TipTrackerNode final : public core::Node {
@@ -581,7 +625,9 @@ class VeinTrackerNode final : public core::Node {
     SetModelledLatency(core::DurationFromSeconds(config_.vein_latency_s));
     const Eigen::Vector3d no_tool = Eigen::Vector3d::Constant(std::nan(""));
     unoccluded_ = vision.scope->Render(no_tool, seed * 1000003 + 999983);
-    const perception::VeinResult result = tracker_.Update(unoccluded_.left, unoccluded_.right);
+    sim::StereoFrame view = unoccluded_;  // the recorder keeps the camera's own images
+    UndistorterFor(*vision.scope).Apply(view.left, view.right);
+    const perception::VeinResult result = tracker_.Update(view.left, view.right);
     if (!result.curve_W) {
       throw core::InputError(
           "micron.vision.vein.*: the vein tracker finds no vein in the unoccluded view (" +
@@ -715,7 +761,7 @@ MicronCalibration CalibrateMicronCameras(const sim::StereoMicroscope& scope,
   auto& tip = b.Add<TipTrackerNode>(TipConfigFor(config.tip, scope), none, none, stats);
   auto& reg = b.Add<RegistrationNode>(config, nullptr, scope, nullptr, stats);
   b.Connect(motion.measurement, camera.measurement);
-  b.Connect(camera.frame, tip.frame);
+  b.Connect(TrackedFrames(b, camera.frame, scope), tip.frame);
   b.Connect(tip.tip, reg.tip);
   core::Graph graph = std::move(b).Build();
   core::ReplayScheduler scheduler(graph);
@@ -812,11 +858,12 @@ MicronTrialRun RunMicronTrial(const sim::MicronTask& task, MicronCondition condi
                                         run.vision);
     auto& hold = b.Add<core::HoldNode<FixtureUpdate>>("fixture_hold", tick);
     b.Connect(sensing.measurement, camera.measurement);
-    b.Connect(camera.frame, tip.frame);
+    OutputPort<MicronFrame>& tracked = TrackedFrames(b, camera.frame, *vision->scope);
+    b.Connect(tracked, tip.frame);
     b.Connect(tip.tip, reg.tip);
     b.Connect(reg.cameras, tip.cameras);
     b.Connect(reg.cameras, vein->cameras);
-    b.Connect(camera.frame, vein->frame);
+    b.Connect(tracked, vein->frame);
     b.Connect(vein->fixture, hold.in);
     b.Connect(hold.out, law.fixture);
     if (vision->recorder != nullptr) {

@@ -45,6 +45,8 @@ void MicronStudyConfig::Finalize() {
   }
   vision_config.standoff_m = tasks.standoff_m;
   vision_config.Validate();
+  microscope.sphere_radius_m = 0.5 * tasks.sphere_diameter_m;
+  microscope.Validate();
 }
 
 sim::MicronTrialConfig MicronTrialFor(const MicronStudyConfig& config, int trial) {
@@ -136,9 +138,7 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
   const std::vector<Eigen::Vector3d> vein_truth = sim::MakeVeinPolyline(config.tasks, 2000);
   const int vision_trials = config.vision_trials > 0 ? config.vision_trials : config.trials;
   if (config.vision || with_scope) {
-    sim::StereoMicroscopeConfig scope_config;
-    scope_config.sphere_radius_m = 0.5 * config.tasks.sphere_diameter_m;
-    scope = std::make_unique<sim::StereoMicroscope>(scope_config, vein_truth);
+    scope = std::make_unique<sim::StereoMicroscope>(config.microscope, vein_truth);
   }
   // The true vein raised by the standoff, as a B-spline fitted to the exact polyline (its own error
   // against the polyline is reported): the error reference of vein_gt and vein_vision, so the

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <vector>
 
+#include "stereo_undistorter.h"
 #include "vsfix/core/error.h"
 #include "vsfix/perception/tip.h"
-#include "vsfix/perception/undistort.h"
 #include "vsfix/perception/vein.h"
 #include "vsfix/registration/camera.h"
 #include "vsfix/registration/triangulation.h"
@@ -70,15 +70,11 @@ MicronReplayResult ReplayMicron(const datasets::Dataset& ds, const std::string& 
   if (ds.frames().empty()) throw core::InputError(dir + "/frames.csv: no frames");
 
   // The vein and tip trackers triangulate with pinhole cameras: a declared lens is taken out of
-  // each image first (one remap onto the same K), never ignored.
-  // Bicubic: the tool's end is a few pixels across (undistort.h).
-  using Interpolation = perception::ImageUndistorter::Interpolation;
-  perception::ImageUndistorter undistort_left(left.K, left.distortion, left.width_px,
-                                              left.height_px, where + ": cameras.left.distortion",
-                                              Interpolation::kCubic);
-  perception::ImageUndistorter undistort_right(
-      right.K, right.distortion, right.width_px, right.height_px,
-      where + ": cameras.right.distortion", Interpolation::kCubic);
+  // each image first, never ignored.
+  internal::StereoUndistorter undistort(
+      {left.K, left.distortion, left.width_px, left.height_px, where + ": cameras.left.distortion"},
+      {right.K, right.distortion, right.width_px, right.height_px,
+       where + ": cameras.right.distortion"});
   perception::VeinTracker vein(M_L, M_R);
   // The tool's model, when the recording has it: the tracker reports the rounded end's centre,
   // which the recorded true tip is.
@@ -114,10 +110,7 @@ MicronReplayResult ReplayMicron(const datasets::Dataset& ds, const std::string& 
       throw core::InputError(dir + "/frames.csv: frame " + std::to_string(i) +
                              " has no right image");
     }
-    // Own copies: the trackers may keep a frame (the unoccluded vein), the undistorters reuse
-    // their buffers.
-    if (undistort_left.active()) frame.left = undistort_left.Apply(frame.left).clone();
-    if (undistort_right.active()) frame.right = undistort_right.Apply(frame.right).clone();
+    undistort.Apply(frame.left, frame.right);
     ++st.frames;
     const auto truth = tip_truth.find(frame.stamp.ns);
     if (truth == tip_truth.end()) {

@@ -144,6 +144,11 @@ datasets::DatasetInfo MicronDatasetInfo(const sim::StereoMicroscope& scope,
   left.width_px = scope.config().width_px;
   left.height_px = scope.config().height_px;
   left.K = K_L;
+  // The lens (both cameras'): replay undistorts with it, as the trial's vision nodes did.
+  if (scope.config().HasDistortion()) {
+    const auto& k = scope.config().distortion;
+    left.distortion.assign(k.data(), k.data() + k.size());
+  }
   left.stereo = true;
   left.X_LR = X_WL.inverse() * X_WR;
   datasets::CameraInfo right = left;

@@ -13,7 +13,9 @@
 // pair, already rectified: rows are epipolar lines, disparity = 0 at the origin, ~36 px at the
 // corners of the field which are ~2.9 mm higher). Field of view at the origin 17.1 x 12.8 mm,
 // 16.7 um per pixel; the 10 mm vein of MakeVeinPolyline (along x_W) runs down the image over
-// ~600 px, across the epipolar lines. Camera image x = world y, image y = world x.
+// ~600 px, across the epipolar lines. Camera image x = world y, image y = world x. A lens
+// (StereoMicroscopeConfig::distortion) bends every pixel's ray; the pair is then rectified only
+// once the lens is taken out.
 //
 // The phantom is rendered by ray casting per pixel (written here; no library renders this scene):
 // each camera's ray/sphere intersections, paper texture, vein and lighting are computed once at
@@ -49,6 +51,13 @@ struct StereoMicroscopeConfig {
   double light_falloff_sigma_m = 7e-3;  ///< Gaussian fall-off of brightness from the field centre
   double noise_sigma = 3.0;             ///< sensor noise, grey levels (8-bit), per channel
   std::uint64_t texture_seed = 7;       ///< paper texture (static)
+  /// The lens of both cameras in OpenCV's radial-tangential model, k1 k2 p1 p2 k3 on each
+  /// camera's normalised coordinates (centred on its principal point, which for these off-axis
+  /// cameras lies beside the image); all zero: pinhole. The images are rendered through it (each
+  /// pixel's ray through the inverse lens); CameraMatrixLeft/Right stay the pinhole part, as
+  /// OpenCV's K beside its distortion coefficients.
+  Eigen::Matrix<double, 5, 1> distortion = Eigen::Matrix<double, 5, 1>::Zero();
+  bool HasDistortion() const { return distortion.cwiseAbs().maxCoeff() > 0.0; }
   /// Throws core::InputError naming the field when a value is out of range.
   void Validate() const;
 };
@@ -63,16 +72,24 @@ struct StereoFrame {
 class StereoMicroscope {
  public:
   /// `vein_W`: the true vein centre line (m, W), e.g. MakeVeinPolyline; drawn on the sphere.
-  /// Throws core::InputError for a bad config or a vein of fewer than 2 points.
+  /// Throws core::InputError for a bad config (a lens that folds over inside the image included)
+  /// or a vein of fewer than 2 points.
   StereoMicroscope(const StereoMicroscopeConfig& config, std::vector<Eigen::Vector3d> vein_W);
 
   /// Renders both images with the tool tip at tip_W (m, W; NaN = no tool in view) and sensor noise
   /// from `seed`. Deterministic for (tip_W, seed).
   StereoFrame Render(const Eigen::Vector3d& tip_W, std::uint64_t seed) const;
 
-  /// Camera matrices M = K [R_CW | t_CW] (3x4, W to pixels) of the left and right camera.
+  /// Camera matrices M = K [R_CW | t_CW] (3x4, W to pixels) of the left and right camera: the
+  /// pinhole part; a point's pixel is M's projection moved by the lens (ProjectLeft/Right).
   const Eigen::Matrix<double, 3, 4>& CameraMatrixLeft() const { return M_L_; }
   const Eigen::Matrix<double, 3, 4>& CameraMatrixRight() const { return M_R_; }
+  /// The pixel of p_W (m, W) in the left / right image, through the lens (NaN behind the camera).
+  Eigen::Vector2d ProjectLeft(const Eigen::Vector3d& p_W) const;
+  Eigen::Vector2d ProjectRight(const Eigen::Vector3d& p_W) const;
+  /// The intrinsic matrix K of the left / right camera (M = K [R | t]).
+  Eigen::Matrix3d KLeft() const { return views_[0].K; }
+  Eigen::Matrix3d KRight() const { return views_[1].K; }
   /// Camera centres in W (m).
   Eigen::Vector3d CameraCentreLeft() const { return c_L_; }
   Eigen::Vector3d CameraCentreRight() const { return c_R_; }
@@ -85,6 +102,7 @@ class StereoMicroscope {
  private:
   struct View {
     Eigen::Matrix<double, 3, 4> M;
+    Eigen::Matrix3d K;
     Eigen::Vector3d centre_W;
     cv::Mat background;  // CV_8UC3, static scene without noise
     cv::Mat surface_W;   // CV_32FC3, surface point per pixel (NaN = ray misses)
@@ -93,6 +111,8 @@ class StereoMicroscope {
     cv::Mat noise;       // CV_16SC3 Gaussian tile, larger than the image
   };
   void BuildView(View& view) const;
+  /// (u, v, camera depth) of p_W through the view's lens; depth <= 0 behind the camera.
+  Eigen::Vector3d Project(const View& view, const Eigen::Vector3d& p_W) const;
   void DrawTool(const View& view, const Eigen::Vector3d& tip_W, cv::Mat& image) const;
 
   StereoMicroscopeConfig config_;

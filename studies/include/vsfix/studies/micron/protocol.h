@@ -49,6 +49,8 @@ struct MicronStudyConfig {
   // Unaided and shelving do not use the fixture; false runs vein_vision for soft and hard only.
   bool vision_all_conditions = true;
   MicronVisionConfig vision_config;
+  /// The simulated stereo microscope (its sphere is tasks.sphere_diameter_m's, set by Finalize).
+  sim::StereoMicroscopeConfig microscope;
 
   /// The keys of scenarios/micron.yaml (core/schema.h).
   template <class Archive>
@@ -119,6 +121,14 @@ struct MicronStudyConfig {
       c.Field("sample_noise_m", vein_sample_noise_m, core::NonNegative(), "(m)");
       c.Field("control_points", vein_fit.control_points, core::In(2, 1000), "of the B-spline");
       c.Field("smoothness", vein_fit.smoothness, core::NonNegative(), "second-difference penalty");
+    });
+    a.Section("stereo_microscope", [&](auto& c) {
+      c.Field("distortion", microscope.distortion, core::In(-10.0, 10.0),
+              "lens k1 k2 p1 p2 k3 of both cameras (OpenCV's model on each camera's normalised "
+              "coordinates; all 0: pinhole): the renderer draws through it, the recording declares "
+              "it, the trackers undistort each image");
+      c.Field("noise_sigma", microscope.noise_sigma, core::In(0.0, 64.0),
+              "sensor noise per channel (8-bit grey levels)");
     });
     a.Section("vision", [&](auto& c) {
       c.Field("enabled", vision, "run task vein_vision (the fixture from the stereo microscope)");

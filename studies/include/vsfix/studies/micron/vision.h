@@ -65,8 +65,8 @@ struct MicronVisionConfig {
   }();
   double lms_eta = 0.01;                  ///< LMS step in the DLT's normalised units
   registration::CeresWindowConfig ceres;  ///< its normalisation is the calibration's
-  /// The microscope's simulated cameras are pinhole, so k1 is not estimated here: M() alone then
-  /// is the whole model the trackers triangulate with.
+  /// The trackers see pinhole images (a declared lens is taken out of each frame first), so k1 is
+  /// not estimated here: M() alone then is the whole model the trackers triangulate with.
   registration::CeresIntrinsicsConfig intrinsics = [] {
     registration::CeresIntrinsicsConfig c;
     c.estimate_distortion = false;
