@@ -185,5 +185,10 @@ struct ReplayOptions {
 int RunReplay(const ReplayOptions& options);
 /// The micron scenario (studies/micron/replay.h, printed): vein, tip and registration accuracy.
 int RunReplayMicron(const ReplayOptions& options);
+/// The hydraulic scenario (studies/hydraulic/study.h ReplayHydraulic, printed): the recorded
+/// master and slave through the trial's fixture; `scenario` / `set` give the fixture config.
+int RunReplayHydraulic(const ReplayOptions& options);
+/// `vsfix run hydraulic`: one trial of scenarios/hydraulic.yaml (`run.*`), optionally recorded.
+int RunHydraulicRun(const CubesatRunOptions& options);
 
 }  // namespace vsfix::apps

@@ -174,6 +174,10 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
                            ": not with --source (the source is a recording already)");
   }
   const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(options.source);
+  if (ds->info().scenario != "cubesat") {
+    throw core::InputError(options.source + "/dataset.yaml: scenario '" + ds->info().scenario +
+                           "': live --source plays CubeSat recordings (scenario: cubesat)");
+  }
   const CubesatScenario tuning = LoadCubesatScenarioFile(options.scenario, options.set);
   const bool tty = isatty(fileno(stderr));
   const StopSignalScope stop({SIGINT});

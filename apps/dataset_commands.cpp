@@ -80,6 +80,9 @@ int RunInfo(const InfoOptions& options) {
   std::cout << "ground truth  " << s.ground_truth_samples << " poses, " << s.keypoints
             << " keypoints, " << s.visibility_samples << " visible fractions\n"
             << "objects       " << s.objects.size() << ": " << JoinNames(s.objects, 6) << "\n";
+  for (std::size_t i = 0; i < s.streams.size(); ++i) {
+    std::cout << (i == 0 ? "streams       " : "              ") << s.streams[i] << "\n";
+  }
 
   if (!options.json.empty()) {
     core::Figures f;

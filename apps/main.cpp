@@ -192,8 +192,12 @@ int main(int argc, char** argv) {
   keys_cmd->add_flag("--markdown", keys.markdown, "print a Markdown table (as in docs/)");
   CubesatRunOptions run;
   auto* run_cmd = app.add_subcommand(
-      "run", "One closed-loop CubeSat trial in simulated time (paper 000), optionally recorded");
-  run_cmd->add_option("scenario", run.scenario, "scenario YAML (default: scenarios/cubesat.yaml)");
+      "run",
+      "One closed-loop trial in simulated time, optionally recorded: the CubeSat (paper 000) or "
+      "`run hydraulic` (paper 004; scenarios/hydraulic.yaml run.path / run.mode / "
+      "run.participant)");
+  run_cmd->add_option("scenario", run.scenario,
+                      "hydraulic, or a CubeSat scenario YAML (default: scenarios/cubesat.yaml)");
   run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
   run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
   run_cmd
@@ -270,8 +274,10 @@ int main(int argc, char** argv) {
       ->required();
   replay_cmd->add_option(
       "--scenario", replay.scenario,
-      "CubeSat: tuning of detector, tracker and fixtures (default: scenarios/cubesat.yaml)");
-  replay_cmd->add_option("--set", replay.set, "CubeSat: override a scenario value: key.path=value");
+      "CubeSat: tuning of detector, tracker and fixtures (default: scenarios/cubesat.yaml); "
+      "hydraulic: the fixture config (default: scenarios/hydraulic.yaml)");
+  replay_cmd->add_option("--set", replay.set,
+                         "CubeSat / hydraulic: override a scenario value: key.path=value");
   replay_cmd->add_option("--out", replay.out,
                          "CubeSat: folder for frames.csv and wrench.csv (default out/replay)");
   replay_cmd->add_option("--json", replay.json, "also write the figures to this JSON file");
@@ -351,7 +357,7 @@ int main(int argc, char** argv) {
     if (*experiment_hydraulic_cmd) return RunExperimentHydraulic(experiment_hydraulic);
     if (*experiment_passivity_cmd) return RunExperimentPassivity(experiment_passivity);
     if (*experiment_taskboard_cmd) return RunExperimentTaskboard(experiment_taskboard);
-    if (*run_cmd) return RunCubesatRun(run);
+    if (*run_cmd) return run.scenario == "hydraulic" ? RunHydraulicRun(run) : RunCubesatRun(run);
     if (*keys_cmd) return RunKeys(keys);
     if (*calibrate_cmd) return RunCalibrate(calibrate);
     if (*design_cmd) return RunDesign(design);

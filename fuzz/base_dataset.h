@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
-// A small valid recording (one 16x12 camera, 3 frames, robot, ground-truth and keypoint rows),
+// A small valid recording (one 16x12 camera, 3 frames, robot, ground-truth and keypoint rows, a
+// stream of 2 columns),
 // written with the library's own writer: the folder the dataset harnesses mutate one file of.
 
 #include <cstdint>
@@ -33,6 +34,7 @@ inline void WriteBaseDataset(const std::filesystem::path& dir, datasets::ImageFo
   core::Isometry3d X_WO = core::Isometry3d::Identity();
   X_WO.translation() << 0.4, 0.0, 0.1;
   info.objects.push_back({"target", X_WO, {{"width_m", 0.024}}});
+  info.streams = {{"probe", {"x_m", "f_n"}}};
 
   datasets::DatasetWriter writer(dir, info, format);
   for (int i = 0; i < kBaseFrames; ++i) {
@@ -55,6 +57,8 @@ inline void WriteBaseDataset(const std::filesystem::path& dir, datasets::ImageFo
       for (int u = 0; u < 16; ++u) frame.left.at<std::uint8_t>(v, u) = (u * 16 + v * 7 + i) & 0xFF;
     }
     writer.AddFrame(frame);
+    const double probe[] = {0.01 * i, -0.5 * i};
+    writer.AddStreamRow("probe", frame.stamp, probe, 2);
     writer.AddGroundTruth({frame.stamp, "target", "world", X_WO});
     writer.AddKeypoint({frame.stamp, "target", "left", 0, 7.5 + i, 5.5});
   }

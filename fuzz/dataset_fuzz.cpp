@@ -19,9 +19,9 @@
 namespace {
 
 namespace fs = std::filesystem;
-constexpr std::array<const char*, 6> kFiles = {"dataset.yaml",  "frames.csv",
-                                               "robot.csv",     "ground_truth.csv",
-                                               "keypoints.csv", "recording.complete"};
+constexpr std::array<const char*, 7> kFiles = {
+    "dataset.yaml",  "frames.csv",         "robot.csv",        "ground_truth.csv",
+    "keypoints.csv", "recording.complete", "streams/probe.csv"};
 
 const fs::path& Pristine() {
   static const fs::path dir = vsfix::fuzz::ScratchDir() / "pristine";

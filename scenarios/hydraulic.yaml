@@ -20,6 +20,9 @@ master:                       # a PHANToM Desktop-like device (160 x 120 x 120 m
   mass_kg: 0.3                # device + hand at the stylus
   damping_n_s_per_m: 1.0
   max_force_n: 7.9
+  workspace_m: [0.16, 0.12, 0.12]   # its workspace box about the origin; mechanical stops beyond
+  stop_stiffness_n_per_m: 5000.0
+  stop_damping_n_s_per_m: 20.0
 
 arm:
   geometry:                   # a 1.35 m reach (the Kodiak's dimensions are not in 004)
@@ -62,3 +65,8 @@ fixture:                      # 004 section 4.1
 max_duration_s: 120.0
 trace_every_ticks: 20
 speed_study_m_per_s: [0.008, 0.011, 0.018, 0.027]   # 004 section 3.1's four speeds (circle)
+
+run:                          # `vsfix run hydraulic [--record DIR]`: one trial
+  path: horizontal_circle     # line | horizontal_circle | square | vertical_circle
+  mode: avf                   # vf | avf | conventional
+  participant: 0              # the study's trial i's simulated participant

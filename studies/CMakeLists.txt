@@ -15,6 +15,7 @@ vsfix_add_module(studies
     src/cubesat/protocol.cpp
     src/cubesat/replay.cpp
     src/hydraulic/study.cpp
+    src/hydraulic/recording.cpp
     src/micron/graph.cpp
     src/micron/protocol.cpp
     src/micron/replay.cpp

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "vsfix/datasets/dataset.h"
@@ -18,6 +20,7 @@ struct ParsedFolder {
   std::vector<GroundTruthSample> ground_truth;
   std::vector<KeypointSample> keypoints;
   std::vector<VisibilitySample> visibility;
+  std::map<std::string, StreamTable> streams;
   std::vector<Problem> problems;
 };
 

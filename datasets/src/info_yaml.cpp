@@ -18,7 +18,7 @@ namespace {
 
 // The keys of format v1, in the order the writer emits them.
 constexpr std::array kTopKeys = {"format_version", "name",    "scenario", "condition", "tool_frame",
-                                 "seed",           "cameras", "rates_hz", "objects"};
+                                 "seed",           "cameras", "rates_hz", "objects",   "streams"};
 constexpr std::array kTopRequired = {"format_version", "name", "cameras"};
 constexpr std::array kCameraKeys = {"name",       "width_px", "height_px", "K",
                                     "distortion", "stereo",   "X_LR",      "X_TC"};
@@ -44,6 +44,13 @@ bool Contains(const std::array<const char*, N>& keys, const std::string& key) {
 }
 
 std::string Quoted(const std::string& s) { return "'" + s + "'"; }
+
+// A stream's name (also its file name, streams/NAME.csv) or column: [a-z0-9_]{1,64}.
+bool IsStreamWord(const std::string& s) {
+  return !s.empty() && s.size() <= 64 && std::all_of(s.begin(), s.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+  });
+}
 
 // Reads typed values out of a YAML tree, reporting each problem with its line.
 class YamlReader {
@@ -385,8 +392,9 @@ ParsedInfo ParseInfoYaml(const std::string& text, FileProblems& problems) {
   }
   if (root["cameras"]) {
     const YAML::Node& cameras = root["cameras"];
-    if (!cameras.IsSequence() || cameras.size() == 0) {
-      r.Add(YamlReader::Line(cameras), "cameras must be a non-empty list of cameras");
+    if (!cameras.IsSequence()) {
+      r.Add(YamlReader::Line(cameras),
+            "cameras must be a list of cameras ([] for a recording without images)");
     } else {
       std::set<std::string> names;
       for (std::size_t i = 0; i < cameras.size(); ++i) {
@@ -415,6 +423,50 @@ ParsedInfo ParseInfoYaml(const std::string& text, FileProblems& problems) {
                 where + ".name " + Quoted(obj.name) + " is used by an earlier object");
         }
         info.objects.push_back(std::move(obj));
+      }
+    }
+  }
+  if (root["streams"] && !root["streams"].IsNull()) {
+    const YAML::Node& streams = root["streams"];
+    if (!streams.IsMap()) {
+      r.Add(YamlReader::Line(streams), "streams must be a map: name -> list of column names");
+    } else {
+      for (auto it = streams.begin(); it != streams.end(); ++it) {
+        const std::string name = it->first.IsScalar() ? it->first.Scalar() : std::string("?");
+        const std::string where = "streams." + name;
+        if (!IsStreamWord(name)) {
+          r.Add(YamlReader::Line(it->first),
+                "streams: name " + Quoted(name) +
+                    " must be 1-64 lower-case letters, digits or '_' (it names streams/" + name +
+                    ".csv)");
+          continue;
+        }
+        if (info.streams.count(name) != 0) {
+          r.Add(YamlReader::Line(it->first), "streams: duplicate name " + Quoted(name));
+          continue;
+        }
+        const YAML::Node& columns = it->second;
+        if (!columns.IsSequence() || columns.size() == 0 || columns.size() > 256) {
+          r.Add(YamlReader::Line(columns), where + " must be a list of 1-256 column names");
+          continue;
+        }
+        std::vector<std::string> names;
+        std::set<std::string> seen;
+        for (std::size_t i = 0; i < columns.size(); ++i) {
+          const std::string what = where + "[" + std::to_string(i) + "]";
+          const std::optional<std::string> c = r.String(columns[i], what);
+          if (!c) continue;
+          if (!IsStreamWord(*c) || *c == "stamp_ns") {
+            r.Add(YamlReader::Line(columns[i]),
+                  what + " " + Quoted(*c) +
+                      " must be 1-64 lower-case letters, digits or '_', and not stamp_ns");
+          } else if (!seen.insert(*c).second) {
+            r.Add(YamlReader::Line(columns[i]), what + " repeats column " + Quoted(*c));
+          } else {
+            names.push_back(*c);
+          }
+        }
+        info.streams[name] = std::move(names);
       }
     }
   }
@@ -468,6 +520,15 @@ std::string EmitInfoYaml(const DatasetInfo& info) {
     out << YAML::EndMap;
   }
   out << YAML::EndSeq;
+  if (!info.streams.empty()) {
+    out << YAML::Key << "streams" << YAML::Value << YAML::BeginMap;
+    for (const auto& [name, columns] : info.streams) {
+      out << YAML::Key << name << YAML::Value << YAML::Flow << YAML::BeginSeq;
+      for (const std::string& c : columns) out << c;
+      out << YAML::EndSeq;
+    }
+    out << YAML::EndMap;
+  }
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

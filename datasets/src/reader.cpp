@@ -25,6 +25,7 @@ class FolderDataset final : public Dataset {
   const std::vector<GroundTruthSample>& ground_truth() const override { return data_.ground_truth; }
   const std::vector<KeypointSample>& keypoints() const override { return data_.keypoints; }
   const std::vector<VisibilitySample>& visibility() const override { return data_.visibility; }
+  const std::map<std::string, StreamTable>& streams() const override { return data_.streams; }
 
   core::ImageFrame LoadFrame(std::size_t i) const override {
     if (i >= data_.frames.size()) {
@@ -106,6 +107,13 @@ std::unique_ptr<Dataset> OpenDataset(const std::filesystem::path& dir) {
                            dir.string() + "`)");
   }
   return std::make_unique<FolderDataset>(dir, std::move(parsed));
+}
+
+std::size_t StreamTable::Column(const std::string& column, const std::string& where) const {
+  for (std::size_t i = 0; i < columns.size(); ++i) {
+    if (columns[i] == column) return i;
+  }
+  throw core::InputError(where + ": stream has no column '" + column + "'");
 }
 
 const ObjectInfo& FindObject(const DatasetInfo& info, const std::string& name,

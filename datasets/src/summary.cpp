@@ -42,6 +42,11 @@ DatasetSummary Summarize(const Dataset& dataset) {
   extend(dataset.ground_truth());
   extend(dataset.keypoints());
   extend(dataset.visibility());
+  for (const auto& [name, table] : dataset.streams()) {
+    if (table.rows() == 0) continue;
+    if (!first || table.stamps.front() < *first) first = table.stamps.front();
+    if (!last || table.stamps.back() > *last) last = table.stamps.back();
+  }
   if (first) s.duration_s = (*last - *first).count() * 1e-9;
 
   s.camera_rate_hz = MeasuredRateHz(dataset.frames());
@@ -51,6 +56,10 @@ DatasetSummary Summarize(const Dataset& dataset) {
                         std::to_string(c.height_px) + (c.stereo ? " stereo" : " mono"));
   }
   for (const ObjectInfo& o : info.objects) s.objects.push_back(o.name);
+  for (const auto& [name, table] : dataset.streams()) {
+    s.streams.push_back(name + ": " + std::to_string(table.rows()) + " rows x " +
+                        std::to_string(table.columns.size()) + " columns");
+  }
   return s;
 }
 

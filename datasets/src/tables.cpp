@@ -361,6 +361,38 @@ std::string FormatFrameRow(const FrameRecord& frame) {
          frame.left_path + ',' + frame.right_path + '\n';
 }
 
+std::string StreamHeader(const std::vector<std::string>& columns) {
+  std::vector<std::string> names = {"stamp_ns"};
+  names.insert(names.end(), columns.begin(), columns.end());
+  return Join(names);
+}
+
+StreamTable ParseStream(std::string_view text, const std::vector<std::string>& columns,
+                        FileProblems& problems) {
+  StreamTable table;
+  table.columns = columns;
+  const std::vector<std::string> names = SplitHeader(StreamHeader(columns));
+  StampOrder order(/*strict=*/true);
+  ForEachRow(text, names, problems, [&](Row& row) {
+    const std::optional<std::int64_t> stamp = row.Int(0);
+    if (stamp) order.Check(row, *stamp);
+    std::vector<double> values(columns.size());
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      if (const std::optional<double> v = row.Finite(c + 1)) values[c] = *v;
+    }
+    if (!row.ok()) return;
+    table.stamps.push_back(core::Stamp::FromNanoseconds(*stamp));
+    table.values.insert(table.values.end(), values.begin(), values.end());
+  });
+  return table;
+}
+
+std::string FormatStreamRow(core::Stamp stamp, const double* values, std::size_t n) {
+  std::string out = std::to_string(stamp.ns);
+  for (std::size_t i = 0; i < n; ++i) out += ',' + FormatDouble(values[i]);
+  return out + '\n';
+}
+
 std::string FormatRobotRow(const RobotSample& sample) {
   std::string out = std::to_string(sample.stamp.ns);
   AppendPose(out, sample.X_WT);

@@ -48,7 +48,15 @@ std::vector<KeypointSample> ParseKeypoints(std::string_view text, const NameSets
 std::vector<VisibilitySample> ParseVisibility(std::string_view text, const NameSets& names,
                                               FileProblems& problems);
 
+/// streams/NAME.csv of a stream with `columns` (header `stamp_ns,` + columns; stamps strictly
+/// increasing; every value finite).
+StreamTable ParseStream(std::string_view text, const std::vector<std::string>& columns,
+                        FileProblems& problems);
+/// "stamp_ns,c0,c1,..." of a stream.
+std::string StreamHeader(const std::vector<std::string>& columns);
+
 std::string FormatFrameRow(const FrameRecord& frame);
+std::string FormatStreamRow(core::Stamp stamp, const double* values, std::size_t n);
 std::string FormatRobotRow(const RobotSample& sample);
 std::string FormatGroundTruthRow(const GroundTruthSample& sample);
 std::string FormatKeypointRow(const KeypointSample& sample);

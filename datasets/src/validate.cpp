@@ -122,8 +122,13 @@ ParsedFolder ParseFolder(const fs::path& dir, const ValidateOptions& options) {
     } else {
       const std::size_t before = out.problems.size();
       const std::vector<FrameRow> rows = ParseFrames(*text, camera, problems);
-      if (rows.empty() && out.problems.size() == before) {
-        problems.Add(0, "no frames: a dataset has at least one frame");
+      // A recording without cameras (dataset.yaml `cameras: []`, e.g. a hydraulic trial's
+      // streams) has no frames; one with a camera has at least one.
+      if (info_ok && camera == nullptr && !rows.empty()) {
+        problems.Add(rows.front().line,
+                     "has frames but dataset.yaml declares no camera (cameras: [])");
+      } else if (rows.empty() && out.problems.size() == before && camera != nullptr) {
+        problems.Add(0, "no frames: a dataset with a camera has at least one frame");
       }
       for (const FrameRow& row : rows) {
         if (!row.record.left_path.empty()) {
@@ -163,6 +168,19 @@ ParsedFolder ParseFolder(const fs::path& dir, const ValidateOptions& options) {
   optional_table("visibility.csv", [&](const std::string& text, FileProblems& problems) {
     out.visibility = ParseVisibility(text, names, problems);
   });
+  // Every declared stream has its file (the names were checked to be plain file names).
+  for (const auto& [name, columns] : out.info.streams) {
+    FileProblems problems((dir / "streams" / (name + ".csv")).string(), out.problems);
+    std::string why;
+    const std::optional<std::string> text = ReadWholeFile(problems.file(), &why);
+    if (!text) {
+      problems.Add(0, NonRegularFileKind(problems.file()) == "missing"
+                          ? "missing (dataset.yaml declares stream '" + name + "')"
+                          : why);
+      continue;
+    }
+    out.streams[name] = ParseStream(*text, columns, problems);
+  }
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <set>
@@ -73,6 +74,14 @@ struct DatasetWriter::Impl {
   AppendFile keypoints;
   AppendFile visibility;
   std::string robot_buffer;
+  // streams/NAME.csv, buffered like robot.csv.
+  struct Stream {
+    AppendFile file;
+    std::size_t columns = 0;
+    std::string buffer;
+    std::optional<core::Stamp> last_stamp;
+  };
+  std::map<std::string, Stream> streams;
   std::optional<int> robot_joints;  // fixed by the first sample
   bool robot_wrench = false;
   std::optional<std::int64_t> last_frame_index;
@@ -143,6 +152,14 @@ struct DatasetWriter::Impl {
     return rel;
   }
 
+  void FlushStreams() {
+    for (auto& [name, stream] : streams) {
+      if (stream.buffer.empty()) continue;
+      stream.file.Append(stream.buffer);
+      stream.buffer.clear();
+    }
+  }
+
   void FlushRobot() {
     if (robot_buffer.empty()) return;
     if (!robot.is_open()) {
@@ -203,9 +220,19 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const DatasetInfo& info, Image
   for (const CameraInfo& c : info.cameras) d.cameras.insert(c.name);
   for (const ObjectInfo& o : info.objects) d.objects.insert(o.name);
 
-  fs::create_directories(dir / "images" / "left");
-  if (info.cameras.front().stereo) fs::create_directories(dir / "images" / "right");
+  fs::create_directories(dir);
+  if (!info.cameras.empty()) {
+    fs::create_directories(dir / "images" / "left");
+    if (info.cameras.front().stereo) fs::create_directories(dir / "images" / "right");
+  }
   internal::WriteFileAtomically(d.File("dataset.yaml"), yaml);
+  if (!info.streams.empty()) fs::create_directories(dir / "streams");
+  for (const auto& [name, columns] : info.streams) {
+    Impl::Stream& stream = d.streams[name];
+    stream.columns = columns.size();
+    stream.file.Create((dir / "streams" / (name + ".csv")).string(),
+                       internal::StreamHeader(columns) + "\n");
+  }
   d.frames.Create(d.File("frames.csv"), std::string(internal::kFramesHeader) + "\n");
   d.ground_truth.Create(d.File("ground_truth.csv"),
                         std::string(internal::kGroundTruthHeader) + "\n");
@@ -217,8 +244,9 @@ DatasetWriter::~DatasetWriter() {
   if (!impl_ || impl_->closed) return;
   try {
     impl_->FlushRobot();
+    impl_->FlushStreams();
   } catch (...) {
-    // A destructor must not throw; the rows lost are the buffered robot rows only.
+    // A destructor must not throw; the rows lost are the buffered robot and stream rows only.
   }
 }
 
@@ -226,6 +254,10 @@ void DatasetWriter::AddFrame(const core::ImageFrame& frame) {
   Impl& d = *impl_;
   d.CheckOpen("AddFrame");
   const std::string where = d.File("frames.csv");
+  if (d.info.cameras.empty()) {
+    throw core::InputError(
+        core::Located(where, "the dataset declares no camera (cameras: []): it has no frames"));
+  }
   const CameraInfo& camera = d.info.cameras.front();
   if (frame.camera != 0) {
     throw core::InputError(
@@ -358,14 +390,53 @@ void DatasetWriter::AddVisibility(const VisibilitySample& sample) {
   d.last_visibility_stamp = sample.stamp;
 }
 
+void DatasetWriter::AddStreamRow(const std::string& name, core::Stamp stamp, const double* values,
+                                 std::size_t n) {
+  Impl& d = *impl_;
+  d.CheckOpen("AddStreamRow");
+  const auto it = d.streams.find(name);
+  if (it == d.streams.end()) {
+    throw core::InputError(core::Located(d.File("dataset.yaml"),
+                                         "stream " + Quoted(name) + " is not declared (streams)"));
+  }
+  Impl::Stream& stream = it->second;
+  const std::string where = (d.dir / "streams" / (name + ".csv")).string();
+  if (stream.last_stamp && stamp <= *stream.last_stamp) {
+    throw core::InputError(core::Located(where, "stamp_ns " + std::to_string(stamp.ns) +
+                                                    " does not increase (previous " +
+                                                    std::to_string(stream.last_stamp->ns) + ")"));
+  }
+  if (n != stream.columns) {
+    throw core::InputError(core::Located(where, "a row has " + std::to_string(n) +
+                                                    " values, the stream has " +
+                                                    std::to_string(stream.columns) + " columns"));
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    CheckFinite(values[i], where,
+                "value " + std::to_string(i) + " at stamp_ns " + std::to_string(stamp.ns));
+  }
+  stream.buffer += internal::FormatStreamRow(stamp, values, n);
+  stream.last_stamp = stamp;
+  if (stream.buffer.size() >= kRobotFlushBytes) {
+    stream.file.Append(stream.buffer);
+    stream.buffer.clear();
+  }
+}
+
 void DatasetWriter::Close() {
   Impl& d = *impl_;
   if (d.closed) return;
   d.FlushRobot();
+  d.FlushStreams();
   for (AppendFile* f : {&d.frames, &d.robot, &d.ground_truth, &d.keypoints, &d.visibility}) {
     f->Sync();
     f->Close();
   }
+  for (auto& [name, stream] : d.streams) {
+    stream.file.Sync();
+    stream.file.Close();
+  }
+  if (!d.streams.empty()) internal::SyncDirectory((d.dir / "streams").string());
   // Last: its presence says every table was flushed and closed (a killed recording has none).
   internal::WriteFileAtomically(d.File(kCompletionMarker),
                                 "frames: " + std::to_string(d.frames_written) + "\n");
@@ -463,6 +534,12 @@ void WriteDataset(const Dataset& src, const fs::path& dir_in, bool overwrite,
     for (const GroundTruthSample& s : src.ground_truth()) writer.AddGroundTruth(s);
     for (const KeypointSample& s : src.keypoints()) writer.AddKeypoint(s);
     for (const VisibilitySample& s : src.visibility()) writer.AddVisibility(s);
+    for (const auto& [name, table] : src.streams()) {
+      for (std::size_t i = 0; i < table.rows(); ++i) {
+        writer.AddStreamRow(name, table.stamps[i], table.values.data() + i * table.columns.size(),
+                            table.columns.size());
+      }
+    }
     const std::vector<FrameRecord>& frames = src.frames();
     for (std::size_t i = 0; i < frames.size(); ++i) {
       core::ImageFrame frame = src.LoadFrame(i);

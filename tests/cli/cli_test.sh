@@ -369,5 +369,31 @@ check "passivity json: issue keys" grep -q '"drift_m"' "$TMP/passivity.json"
 check "passivity: bad key exits 2" run 2 experiment passivity --set hand.pushes=0
 check "passivity bad key: one line naming it" one_line_err "hand.pushes"
 
+# Hydraulic (004): run --record / validate / replay of a recording without cameras
+check "run hydraulic --record" run 0 run hydraulic --set run.path=line --set run.mode=vf \
+  --record "$TMP/hyd" --json "$TMP/hyd_run.json"
+check "run hydraulic: prints 004's measures" out_has "slave error mean"
+check "hydraulic recording validates" run 0 validate "$TMP/hyd"
+check "info lists the master stream" run 0 info "$TMP/hyd"
+check "info: master stream" out_has "master: .* rows x 10 columns"
+check "replay hydraulic" run 0 replay "$TMP/hyd" --json "$TMP/hyd_replay.json"
+check "replay recomputes the recorded force" out_has "max |difference| 0.00e+00 N"
+same_hydraulic_figures() {  # the trial's figures and the replay's agree exactly
+  python3 - "$1" "$2" <<'PY'
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+keys = ["master_error_mean_m", "slave_error_mean_m", "slave_error_max_m", "time_s"]
+sys.exit(0 if all(a[k] == b[k] for k in keys) else 1)
+PY
+}
+check "replay gives the run's figures" same_hydraulic_figures "$TMP/hyd_run.json" "$TMP/hyd_replay.json"
+check "replay with another fixture warns" run 0 replay "$TMP/hyd" --set fixture.g_vf_n_per_m=3000
+check "another fixture: named" out_has "warning: the replay's fixture is not the recorded one: fixture.g_vf_n_per_m"
+check "run hydraulic: bad path exits 2" run 2 run hydraulic --set run.path=spiral
+check "bad path: one line naming it" one_line_err "run.path"
+cp -r "$TMP/hyd" "$TMP/hyd_nostream" && rm "$TMP/hyd_nostream/streams/master.csv"
+check "replay without the master stream exits 2" run 2 replay "$TMP/hyd_nostream"
+check "no master stream: one line naming it" one_line_err "streams/master.csv"
+
 echo "cli: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -374,5 +374,125 @@ TEST(Summarize, MeasuresRatesAndCountsFromTheTables) {
   EXPECT_EQ(s.objects, (std::vector<std::string>{"board", "tag36h11/0"}));
 }
 
+// ---------------------------------------------------------------------------------------------
+// Streams and recordings without cameras (a hydraulic trial: a haptic master and an arm, no
+// images)
+
+DatasetInfo StreamInfo() {
+  DatasetInfo info;
+  info.name = "streams";
+  info.scenario = "unit_test";
+  info.streams = {{"master", {"x_m", "v_m_per_s", "done"}}, {"valve", {"u"}}};
+  return info;
+}
+
+TEST(DatasetWriter, StreamsOfACameraLessRecordingRoundTripExactly) {
+  const fs::path dir = ScratchDir("streams") / "data";
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1e3, 1e3);
+  std::vector<double> written;
+  {
+    DatasetWriter w(dir, StreamInfo());
+    for (int i = 0; i < 2000; ++i) {  // past one 64 KiB flush
+      const double row[] = {u(rng), u(rng) * 1e-9, i == 1999 ? 1.0 : 0.0};
+      written.insert(written.end(), std::begin(row), std::end(row));
+      w.AddStreamRow("master", core::Stamp::FromNanoseconds(1'000'000LL * i), row, 3);
+    }
+    const double one = -0.0;
+    w.AddStreamRow("valve", core::Stamp::FromNanoseconds(7), &one, 1);
+    // A frame needs a camera; a row must have the stream's columns, a later stamp, finite values
+    // and a declared name.
+    core::ImageFrame f;
+    f.left = test::SyntheticImage(kWidthPx, kHeightPx, 1, 1);
+    EXPECT_THROW(w.AddFrame(f), core::InputError);
+    const double two[] = {1.0, 2.0};
+    EXPECT_THROW(w.AddStreamRow("master", core::Stamp::FromNanoseconds(1LL << 40), two, 2),
+                 core::InputError);
+    const double three[] = {1.0, std::nan(""), 0.0};
+    EXPECT_THROW(w.AddStreamRow("master", core::Stamp::FromNanoseconds(1LL << 40), three, 3),
+                 core::InputError);
+    EXPECT_THROW(w.AddStreamRow("valve", core::Stamp::FromNanoseconds(7), &one, 1),
+                 core::InputError);
+    EXPECT_THROW(w.AddStreamRow("ghost", core::Stamp::FromNanoseconds(9), &one, 1),
+                 core::InputError);
+    w.Close();
+  }
+  EXPECT_EQ(test::ReadLines(dir / "streams" / "master.csv").at(0), "stamp_ns,x_m,v_m_per_s,done");
+  const std::vector<Problem> problems = ValidateDataset(dir);
+  EXPECT_TRUE(problems.empty()) << test::Describe(problems);
+  const auto d = OpenDataset(dir);
+  EXPECT_TRUE(d->frames().empty());
+  EXPECT_TRUE(d->info().cameras.empty());
+  ASSERT_EQ(d->streams().size(), 2u);
+  const StreamTable& master = d->streams().at("master");
+  ASSERT_EQ(master.rows(), 2000u);
+  EXPECT_EQ(master.values, written);  // exactly: the shortest form that parses back
+  EXPECT_EQ(master.stamps[1999].ns, 1'999'000'000LL);
+  EXPECT_EQ(master.Column("done", "x"), 2u);
+  EXPECT_THROW(master.Column("ghost", "x"), core::InputError);
+  EXPECT_TRUE(std::signbit(d->streams().at("valve").values.at(0)));
+  const DatasetSummary s = Summarize(*d);
+  ASSERT_EQ(s.streams.size(), 2u);
+  EXPECT_EQ(s.streams[0], "master: 2000 rows x 3 columns");
+  EXPECT_NEAR(s.duration_s, 1.999, 1e-12);
+}
+
+TEST(ValidateDataset, ReportsStreamProblemsWithFileAndLine) {
+  const fs::path dir = ScratchDir("bad_streams") / "data";
+  {
+    DatasetWriter w(dir, StreamInfo());
+    for (int i = 0; i < 3; ++i) {
+      const double row[] = {1.0 * i, 2.0, 0.0};
+      w.AddStreamRow("master", core::Stamp::FromNanoseconds(10 * i), row, 3);
+    }
+    w.Close();
+  }
+  // A stamp that does not increase, a NaN, a row short of a column; the other stream missing.
+  test::WriteLines(dir / "streams" / "master.csv",
+                   {"stamp_ns,x_m,v_m_per_s,done", "0,1,2,0", "0,1,2,0", "20,nan,2,0", "30,1,2"});
+  fs::remove(dir / "streams" / "valve.csv");
+  const std::vector<Problem> problems = ValidateDataset(dir);
+  EXPECT_TRUE(HasProblem(problems, "master.csv", 3, {"stamp_ns 0 does not increase"}))
+      << test::Describe(problems);
+  EXPECT_TRUE(HasProblem(problems, "master.csv", 4, {"x_m is nan", "expected a finite number"}))
+      << test::Describe(problems);
+  EXPECT_TRUE(HasProblem(problems, "master.csv", 5, {"expected 4 columns"}))
+      << test::Describe(problems);
+  EXPECT_TRUE(HasProblem(problems, "valve.csv", 0, {"missing", "declares stream 'valve'"}))
+      << test::Describe(problems);
+}
+
+TEST(ValidateDataset, RefusesStreamNamesThatAreNotPlainFileNamesAndFramesWithoutACamera) {
+  const fs::path dir = ScratchDir("bad_stream_names") / "data";
+  {
+    DatasetWriter w(dir, StreamInfo());
+    w.Close();
+  }
+  // A name that would leave streams/, a column named like the stamp, a repeated column.
+  std::vector<std::string> yaml = test::ReadLines(dir / "dataset.yaml");
+  for (std::string& line : yaml) {
+    if (line.find("master:") != std::string::npos) line = "  ../escape: [x, x, stamp_ns]";
+    if (line.find("valve:") != std::string::npos) line = "  valve: [u, u]";
+  }
+  test::WriteLines(dir / "dataset.yaml", yaml);
+  // A frame although no camera is declared.
+  test::WriteLines(dir / "frames.csv", {"index,stamp_ns,left,right", "0,0,images/left/0.png,"});
+  const std::vector<Problem> problems = ValidateDataset(dir);
+  bool escape = false, repeat = false, frames = false;
+  for (const Problem& p : problems) {
+    escape = escape || p.message.find("'../escape' must be 1-64 lower-case") != std::string::npos;
+    repeat = repeat || p.message.find("repeats column 'u'") != std::string::npos;
+    frames = frames || p.message.find("declares no camera") != std::string::npos;
+  }
+  EXPECT_TRUE(escape) << test::Describe(problems);
+  EXPECT_TRUE(repeat) << test::Describe(problems);
+  EXPECT_TRUE(frames) << test::Describe(problems);
+  // The writer refuses the same names before writing anything.
+  DatasetInfo bad = StreamInfo();
+  bad.streams = {{"../escape", {"x"}}};
+  EXPECT_THROW(DatasetWriter(ScratchDir("bad_stream_writer") / "data", bad), core::InputError);
+  EXPECT_FALSE(fs::exists(ScratchDir("bad_stream_writer") / "data" / "dataset.yaml"));
+}
+
 }  // namespace
 }  // namespace vsfix::datasets

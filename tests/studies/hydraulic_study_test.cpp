@@ -4,9 +4,17 @@
 // the scenario's key checks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <string>
+#include <vector>
 
 #include "vsfix/core/error.h"
+#include "vsfix/datasets/reader.h"
+#include "vsfix/datasets/validate.h"
+#include "vsfix/datasets/writer.h"
 #include "vsfix/studies/hydraulic/study.h"
 
 namespace vsfix::studies {
@@ -118,6 +126,122 @@ TEST(HydraulicStudy, BadKeysAreRefusedNamingThem) {
   EXPECT_NE(message({"scale=40"}).find("hydraulic.paths"), std::string::npos)
       << message({"scale=40"});
   EXPECT_NE(message({"operator.speed=1"}).find("speed"), std::string::npos);
+}
+
+// The master's workspace (issue 12: "a 3-DOF haptic master (workspace, maximum force, device
+// damping)"): its mechanical stops hold the stylus within the box, up to the wall's give under the
+// hand (a few N over the stop's stiffness), where the free stylus wanders further; a path that
+// does not fit the box is refused naming the key.
+TEST(HydraulicStudy, TheMastersWorkspaceStopsHoldTheStylus) {
+  HydraulicScenario s = Scenario();
+  auto max_abs_z = [&](const HydraulicTrialResult& r) {
+    double z = 0.0;
+    for (const Eigen::Vector3f& d : r.slave_desired) {
+      z = std::max(z, std::abs((d.z() - s.slave_home_m.z()) / s.scale));
+    }
+    return z;
+  };
+  const HydraulicTrialResult free =
+      RunHydraulicTrial(s, MaintenancePath::kLine, AugmentedMode::kVf, 0);
+  // The line runs along x at z = 0: a box 0.4 mm high leaves the hand's wander outside.
+  // (Not Finalize()d: the vertical circle would not fit; this trial traces the line only.)
+  s.device_workspace_m.z() = 0.4e-3;
+  s.device_stop_stiffness_n_per_m = 2e4;
+  const HydraulicTrialResult held =
+      RunHydraulicTrial(s, MaintenancePath::kLine, AugmentedMode::kVf, 0);
+  ASSERT_TRUE(held.completed);
+  const double give_m = 5.0 / s.device_stop_stiffness_n_per_m;  // a 5 N push into the stop
+  std::printf("stylus |z| max: free %.3f mm, inside a 0.4 mm box %.3f mm\n", max_abs_z(free) * 1e3,
+              max_abs_z(held) * 1e3);
+  EXPECT_GT(max_abs_z(free), 0.2e-3 + give_m) << "the free stylus never left the box";
+  EXPECT_LE(max_abs_z(held), 0.2e-3 + give_m);
+  s = Scenario();
+  s.device_workspace_m.x() = 0.05;  // the 80 mm line does not fit
+  try {
+    s.Finalize();
+    FAIL() << "a path outside the master's workspace was accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("master.workspace_m"), std::string::npos) << e.what();
+  }
+}
+
+// Record -> validate -> replay (issue 12): the replay plays the recorded master and slave into
+// the trial's own coordinator, fixture and monitor, so on the recorded fixture config it
+// reproduces the trial's figures exactly (the format writes numbers that parse back to the same
+// double) and recomputes the recorded force to the bit; another fixture config gives other forces
+// on the same motion (open loop) and is named in the result.
+TEST(HydraulicStudy, ReplayOfARecordedTrialReproducesItsFiguresAndForces) {
+  const HydraulicScenario s = Scenario();
+  const std::filesystem::path dir = std::filesystem::path(VSFIX_TEST_TMP) / "hydraulic_replay";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir.parent_path());
+  HydraulicTrialResult trial;
+  {
+    datasets::DatasetWriter writer(
+        dir, HydraulicDatasetInfo(s, MaintenancePath::kSquare, AugmentedMode::kAvf, 1));
+    trial = RunHydraulicTrial(s, MaintenancePath::kSquare, AugmentedMode::kAvf, 1, 0.0, &writer);
+    writer.Close();
+  }
+  ASSERT_TRUE(trial.completed);
+  const std::vector<datasets::Problem> problems = datasets::ValidateDataset(dir);
+  EXPECT_TRUE(problems.empty()) << datasets::FormatProblem(problems.front());
+  const auto ds = datasets::OpenDataset(dir);
+  const HydraulicReplayResult replay = ReplayHydraulic(*ds, dir.string(), s);
+  EXPECT_EQ(replay.path, MaintenancePath::kSquare);
+  EXPECT_EQ(replay.mode, AugmentedMode::kAvf);
+  EXPECT_TRUE(replay.differences.empty());
+  EXPECT_EQ(replay.ticks, ds->streams().at("master").rows());
+  EXPECT_EQ(replay.force_difference_max_n, 0.0);
+  EXPECT_EQ(replay.figures.master_error_mean_m, trial.master_error_mean_m);
+  EXPECT_EQ(replay.figures.master_error_max_m, trial.master_error_max_m);
+  EXPECT_EQ(replay.figures.slave_error_mean_m, trial.slave_error_mean_m);
+  EXPECT_EQ(replay.figures.slave_error_max_m, trial.slave_error_max_m);
+  EXPECT_EQ(replay.figures.time_s, trial.time_s);
+  EXPECT_EQ(replay.figures.force_step_max_n, trial.force_step_max_n);
+  EXPECT_EQ(replay.figures.augmenting_fraction, trial.augmenting_fraction);
+  EXPECT_TRUE(replay.figures.completed);
+
+  // A stiffer path fixture on the same recorded motion: other forces, named as a difference.
+  HydraulicScenario stiffer = s;
+  stiffer.fixture.g_vf_n_per_m = 2.0 * s.fixture.g_vf_n_per_m;
+  const HydraulicReplayResult other = ReplayHydraulic(*ds, dir.string(), stiffer);
+  ASSERT_EQ(other.differences.size(), 1u);
+  EXPECT_NE(other.differences[0].find("fixture.g_vf_n_per_m"), std::string::npos);
+  EXPECT_GT(other.force_difference_max_n, 0.1);
+  EXPECT_GT(other.figures.force_mean_n, replay.figures.force_mean_n);
+  EXPECT_EQ(other.figures.slave_error_mean_m, trial.slave_error_mean_m);  // the recorded slave
+}
+
+TEST(HydraulicStudy, ReplayRefusesARecordingWhoseStreamsDoNotShareTheControlTicks) {
+  const HydraulicScenario s = Scenario();
+  const std::filesystem::path dir = std::filesystem::path(VSFIX_TEST_TMP) / "hydraulic_ticks";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir.parent_path());
+  {
+    datasets::DatasetInfo info =
+        HydraulicDatasetInfo(s, MaintenancePath::kLine, AugmentedMode::kVf, 0);
+    datasets::DatasetWriter writer(dir, info);
+    for (int k = 0; k < 3; ++k) {
+      const double row[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+      // Tick 2 at 2.5 ms: not a control tick of 1 kHz.
+      const core::Stamp t = core::Stamp::FromNanoseconds(k < 2 ? 1'000'000LL * k : 2'500'000LL);
+      writer.AddStreamRow("master", t, row, 10);
+      datasets::RobotSample r;
+      r.stamp = t;
+      r.q = sim::JointVector4::Zero();
+      writer.AddRobot(r);
+      writer.AddGroundTruth({t, "slave_tip", "world", core::Isometry3d::Identity()});
+    }
+    writer.Close();
+  }
+  try {
+    ReplayHydraulic(*datasets::OpenDataset(dir), dir.string(), s);
+    FAIL() << "a recording off the control ticks was replayed";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("streams/master.csv: row 3 has stamp_ns 2500000"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -72,6 +72,24 @@ struct DatasetInfo {
   std::vector<CameraInfo> cameras;
   std::map<std::string, double> rates_hz;  ///< e.g. camera, robot, ground_truth
   std::vector<ObjectInfo> objects;
+  /// Time series no other table holds (e.g. a haptic master's position, velocity and force):
+  /// name -> its columns (besides stamp_ns), each in streams/NAME.csv. Names and columns are
+  /// lower-case letters, digits and '_' (1-64 characters; a name is also a file name).
+  std::map<std::string, std::vector<std::string>> streams;
+};
+
+/// One streams/NAME.csv: rows of numbers at strictly increasing stamps.
+struct StreamTable {
+  std::vector<std::string> columns;  ///< as declared, without stamp_ns
+  std::vector<core::Stamp> stamps;
+  std::vector<double> values;  ///< row-major, columns.size() per row, all finite
+
+  std::size_t rows() const { return stamps.size(); }
+  double At(std::size_t row, std::size_t column) const {
+    return values[row * columns.size() + column];
+  }
+  /// The index of `column`; throws core::InputError `WHERE: stream has no column 'C'` without it.
+  std::size_t Column(const std::string& column, const std::string& where) const;
 };
 
 /// One row of frames.csv. Image paths are relative to the dataset folder.
@@ -133,6 +151,11 @@ class Dataset {
   /// visibility.csv; a source without the table has no rows.
   virtual const std::vector<VisibilitySample>& visibility() const {
     static const std::vector<VisibilitySample> kNone;
+    return kNone;
+  }
+  /// The streams of DatasetInfo::streams by name; a source without streams has none.
+  virtual const std::map<std::string, StreamTable>& streams() const {
+    static const std::map<std::string, StreamTable> kNone;
     return kNone;
   }
   /// Decodes the images of frame i (0 <= i < frames().size()).

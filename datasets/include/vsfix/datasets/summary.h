@@ -20,7 +20,7 @@ struct DatasetSummary {
   std::size_t keypoints = 0;
   std::size_t visibility_samples = 0;
   /// From the earliest to the latest stamp of any table (frames, robot, ground truth, keypoints,
-  /// visibility).
+  /// visibility, streams).
   double duration_s = 0.0;
   /// Measured from the frame stamps: (frames - 1) / (last - first); 0 with fewer than 2 frames.
   double camera_rate_hz = 0.0;
@@ -30,6 +30,8 @@ struct DatasetSummary {
   std::vector<std::string> cameras;
   /// The object names of DatasetInfo::objects, in order.
   std::vector<std::string> objects;
+  /// One line per stream, e.g. "master: 31000 rows x 9 columns".
+  std::vector<std::string> streams;
 };
 
 /// Summarises the metadata and tables of `dataset` (no image is loaded). Never throws.

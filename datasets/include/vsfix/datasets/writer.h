@@ -83,6 +83,10 @@ class DatasetWriter {
   /// Appends a visibility.csv row. Stamps do not decrease; `object` is one of info.objects and
   /// `camera` a camera name; visible_fraction in [0, 1].
   void AddVisibility(const VisibilitySample& sample);
+  /// Appends a row of `n` values to streams/NAME.csv (buffered like robot.csv). `name` is one of
+  /// info.streams, n its column count, the values finite, stamps strictly increasing.
+  void AddStreamRow(const std::string& name, core::Stamp stamp, const double* values,
+                    std::size_t n);
   /// Flushes, fsyncs and closes every file. Further Add* calls throw std::logic_error.
   void Close();
 

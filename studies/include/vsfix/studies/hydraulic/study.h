@@ -21,10 +21,15 @@
 #include <vector>
 
 #include "vsfix/core/schema.h"
+#include "vsfix/datasets/dataset.h"
 #include "vsfix/fixtures/augmented_fixture.h"
 #include "vsfix/sim/hydraulic_arm.h"
 #include "vsfix/sim/path_operator.h"
 #include "vsfix/sim/teleop_operator.h"
+
+namespace vsfix::datasets {
+class DatasetWriter;
+}
 
 namespace vsfix::studies {
 
@@ -53,6 +58,11 @@ struct HydraulicScenario {
   double device_mass_kg = 0.3;
   double device_damping_n_s_per_m = 1.0;
   double device_max_force_n = 7.9;
+  /// Its workspace (m): a box about the master's origin, bounded by mechanical stops (a stiff,
+  /// damped wall; the motors' force limit does not apply to them).
+  Eigen::Vector3d device_workspace_m = Eigen::Vector3d(0.16, 0.12, 0.12);
+  double device_stop_stiffness_n_per_m = 5000.0;
+  double device_stop_damping_n_s_per_m = 20.0;
   sim::HydraulicArmConfig arm;
   sim::PathOperatorConfig op;
   /// Between-person spread: each participant's speed and yield force are the configured ones
@@ -64,6 +74,10 @@ struct HydraulicScenario {
   /// 004 section 3.1's preliminary study: the horizontal circle with the fixture alone at these
   /// operator speeds (master m/s), error against speed.
   Eigen::Vector4d speed_study_m_per_s = Eigen::Vector4d(0.008, 0.011, 0.018, 0.027);
+  /// `vsfix run hydraulic`: the one trial it runs (and records).
+  fixtures::MaintenancePath run_path = fixtures::MaintenancePath::kHorizontalCircle;
+  fixtures::AugmentedMode run_mode = fixtures::AugmentedMode::kAvf;
+  int run_participant = 0;
 
   template <class Archive>
   void Serialize(Archive& a) {
@@ -83,6 +97,12 @@ struct HydraulicScenario {
       s.Field("damping_n_s_per_m", device_damping_n_s_per_m, core::NonNegative(),
               "device viscous friction (N s/m)");
       s.Field("max_force_n", device_max_force_n, core::Positive(), "force saturation (N)");
+      s.Field("workspace_m", device_workspace_m, core::AboveUpTo(0.0, 2.0),
+              "workspace box about the origin, x y z (m; the paths must fit in it)");
+      s.Field("stop_stiffness_n_per_m", device_stop_stiffness_n_per_m, core::Positive(),
+              "the workspace's mechanical stops (N/m)");
+      s.Field("stop_damping_n_s_per_m", device_stop_damping_n_s_per_m, core::NonNegative(),
+              "their damping while moving outward (N s/m)");
     });
     a.Section("arm", [&](auto& s) { arm.Serialize(s); });
     a.Section("operator", [&](auto& s) {
@@ -95,6 +115,22 @@ struct HydraulicScenario {
     a.Field("trace_every_ticks", trace_every_ticks, core::In(1, 100000), "trace decimation");
     a.Field("speed_study_m_per_s", speed_study_m_per_s, core::Positive(),
             "operator speeds of the preliminary study (m/s, master)");
+    a.Section("run", [&](auto& r) {
+      [[maybe_unused]] static constexpr std::initializer_list<
+          core::Choice<fixtures::MaintenancePath>>
+          kPaths = {{"line", fixtures::MaintenancePath::kLine},
+                    {"horizontal_circle", fixtures::MaintenancePath::kHorizontalCircle},
+                    {"square", fixtures::MaintenancePath::kSquare},
+                    {"vertical_circle", fixtures::MaintenancePath::kVerticalCircle}};
+      [[maybe_unused]] static constexpr std::initializer_list<core::Choice<fixtures::AugmentedMode>>
+          kModes = {{"vf", fixtures::AugmentedMode::kVf},
+                    {"avf", fixtures::AugmentedMode::kAvf},
+                    {"conventional", fixtures::AugmentedMode::kConventional}};
+      r.Field("path", run_path, kPaths, "`vsfix run hydraulic`: the path traced");
+      r.Field("mode", run_mode, kModes, "`vsfix run hydraulic`: the master's force");
+      r.Field("participant", run_participant, core::In(0, 999),
+              "`vsfix run hydraulic`: the simulated participant (as trial i of the study)");
+    });
   }
 
   /// Checks ranges and parts; throws core::InputError naming the key.
@@ -124,10 +160,47 @@ struct HydraulicTrialResult {
 };
 
 /// One trial: `path` in `mode` with participant `trial`'s operator at `speed_m_per_s` (0 = the
-/// participant's). Deterministic for (scenario, trial).
+/// participant's). Deterministic for (scenario, trial). With `recorder` (opened with
+/// HydraulicDatasetInfo), every control tick until the operator is done is recorded: the master
+/// stream (implement position and velocity, the fixture's force, the operator's done flag),
+/// robot.csv (the slave tip from the Hall sensors and their joint angles) and the true slave tip
+/// as ground truth.
 HydraulicTrialResult RunHydraulicTrial(const HydraulicScenario& s, fixtures::MaintenancePath path,
                                        fixtures::AugmentedMode mode, int trial,
-                                       double speed_m_per_s = 0.0);
+                                       double speed_m_per_s = 0.0,
+                                       datasets::DatasetWriter* recorder = nullptr);
+
+/// The dataset.yaml of a recorded trial: scenario "hydraulic", condition = the mode, no camera,
+/// rates_hz.control, objects "path" (params path_index 0-3 in kMaintenancePaths' order, size_m,
+/// scale, home_x_m / home_y_m / home_z_m: the recorded geometry), "fixture" (params: the fixture
+/// config it ran with, under its scenario keys) and "slave_tip" (the ground truth), and the
+/// stream "master" (kHydraulicMasterColumns).
+datasets::DatasetInfo HydraulicDatasetInfo(const HydraulicScenario& s,
+                                           fixtures::MaintenancePath path,
+                                           fixtures::AugmentedMode mode, int trial);
+inline const std::vector<std::string> kHydraulicMasterColumns = {
+    "x_m",        "y_m",  "z_m",  "vx_m_per_s", "vy_m_per_s",
+    "vz_m_per_s", "fx_n", "fy_n", "fz_n",       "operator_done"};
+
+/// `vsfix replay` of a hydraulic recording: the recorded master and slave streams played through
+/// the trial's coordinator (eq. 5 + IK), fixture (the recorded mode) and monitor on the replay
+/// scheduler. The path geometry is the recording's; the fixture config is the scenario's `s`
+/// (a config that differs from the recorded one is listed in `differences`).
+struct HydraulicReplayResult {
+  HydraulicTrialResult figures;  ///< 004's measures, as the trial computes them
+  fixtures::MaintenancePath path = fixtures::MaintenancePath::kLine;
+  fixtures::AugmentedMode mode = fixtures::AugmentedMode::kVf;
+  std::size_t ticks = 0;
+  /// The recomputed fixture force against the recorded one, largest |difference| (N): 0 when
+  /// the replay's fixture and inputs are the recorded ones.
+  double force_difference_max_n = 0.0;
+  std::vector<std::string> differences;  ///< "fixture.KEY: replay V, recorded W"
+  double wall_time_s = 0.0;
+};
+/// Throws core::InputError naming the file and field for a recording that is not a hydraulic
+/// trial's (a missing object or stream column, streams that do not share the control ticks).
+HydraulicReplayResult ReplayHydraulic(const datasets::Dataset& ds, const std::string& dir,
+                                      const HydraulicScenario& s);
 
 /// The arm's steady-state error: from rest at the home pose, a step of `step_m` along each axis
 /// and back, held for `hold_s`; the largest error per axis over the last half of each hold (m).
