@@ -190,5 +190,10 @@ int RunReplayMicron(const ReplayOptions& options);
 int RunReplayHydraulic(const ReplayOptions& options);
 /// `vsfix run hydraulic`: one trial of scenarios/hydraulic.yaml (`run.*`), optionally recorded.
 int RunHydraulicRun(const CubesatRunOptions& options);
+/// The taskboard scenario (studies/taskboard ReplayTaskboard, printed): the board's pose from the
+/// recorded image, the fixture sequence on the recorded motion; `scenario` / `set` as the study's.
+int RunReplayTaskboard(const ReplayOptions& options);
+/// `vsfix run taskboard`: one trial of scenarios/taskboard.yaml (`run.*`), optionally recorded.
+int RunTaskboardRun(const CubesatRunOptions& options);
 
 }  // namespace vsfix::apps

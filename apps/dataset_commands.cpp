@@ -99,6 +99,7 @@ int RunInfo(const InfoOptions& options) {
     f.Set("ground_truth.visibility", s.visibility_samples);
     f.Set("cameras", s.cameras);
     f.Set("objects", s.objects);
+    f.Set("streams", s.streams);
     f.WriteJson(options.json);
   }
   return kExitOk;

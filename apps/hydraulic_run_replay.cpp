@@ -9,6 +9,7 @@
 #include <string>
 
 #include "commands.h"
+#include "vsfix/core/error.h"
 #include "vsfix/core/report.h"
 #include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/writer.h"
@@ -47,6 +48,10 @@ void Report(const HydraulicTrialResult& r, core::Figures& fig) {
 }  // namespace
 
 int RunHydraulicRun(const CubesatRunOptions& options) {
+  if (options.record_images != "png") {
+    throw core::InputError("--record-images " + options.record_images +
+                           ": a hydraulic recording has no images");
+  }
   const HydraulicScenario s = LoadHydraulicScenarioFile("", options.set);
   std::unique_ptr<datasets::DatasetWriter> writer;
   if (!options.record.empty()) {
@@ -75,16 +80,13 @@ int RunReplayHydraulic(const ReplayOptions& options) {
             << fixtures::MaintenancePathName(r.path) << ", " << fixtures::AugmentedModeName(r.mode)
             << ", " << r.ticks << " control ticks in " << std::fixed << std::setprecision(2)
             << r.wall_time_s << " s\n";
-  for (const std::string& d : r.differences) {
-    std::cout << "warning: the replay's fixture is not the recorded one: " << d
-              << " (the forces are recomputed with the replay's)\n";
-  }
+  for (const std::string& d : r.differences) std::cout << "warning: " << d << "\n";
   core::Figures fig;
   fig.Set("path", std::string(fixtures::MaintenancePathName(r.path)));
   fig.Set("mode", std::string(fixtures::AugmentedModeName(r.mode)));
   fig.Set("ticks", static_cast<std::int64_t>(r.ticks));
   fig.Set("force_difference_max_n", r.force_difference_max_n);
-  fig.Set("warnings.fixture_differs", static_cast<std::int64_t>(r.differences.size()));
+  fig.Set("warnings", static_cast<std::int64_t>(r.differences.size()));
   Report(r.figures, fig);
   std::cout << std::scientific << std::setprecision(2)
             << "recomputed fixture force vs recorded: max |difference| " << r.force_difference_max_n

@@ -195,9 +195,10 @@ int main(int argc, char** argv) {
       "run",
       "One closed-loop trial in simulated time, optionally recorded: the CubeSat (paper 000) or "
       "`run hydraulic` (paper 004; scenarios/hydraulic.yaml run.path / run.mode / "
-      "run.participant)");
-  run_cmd->add_option("scenario", run.scenario,
-                      "hydraulic, or a CubeSat scenario YAML (default: scenarios/cubesat.yaml)");
+      "run.participant) or `run taskboard` (paper 001; scenarios/taskboard.yaml run.*)");
+  run_cmd->add_option(
+      "scenario", run.scenario,
+      "hydraulic, taskboard, or a CubeSat scenario YAML (default: scenarios/cubesat.yaml)");
   run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
   run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
   run_cmd
@@ -275,9 +276,11 @@ int main(int argc, char** argv) {
   replay_cmd->add_option(
       "--scenario", replay.scenario,
       "CubeSat: tuning of detector, tracker and fixtures (default: scenarios/cubesat.yaml); "
-      "hydraulic: the fixture config (default: scenarios/hydraulic.yaml)");
-  replay_cmd->add_option("--set", replay.set,
-                         "CubeSat / hydraulic: override a scenario value: key.path=value");
+      "hydraulic: the fixture config (default: scenarios/hydraulic.yaml); taskboard: the fixture "
+      "file and operator (default: scenarios/taskboard.yaml)");
+  replay_cmd->add_option(
+      "--set", replay.set,
+      "CubeSat / hydraulic / taskboard: override a scenario value: key.path=value");
   replay_cmd->add_option("--out", replay.out,
                          "CubeSat: folder for frames.csv and wrench.csv (default out/replay)");
   replay_cmd->add_option("--json", replay.json, "also write the figures to this JSON file");
@@ -357,7 +360,11 @@ int main(int argc, char** argv) {
     if (*experiment_hydraulic_cmd) return RunExperimentHydraulic(experiment_hydraulic);
     if (*experiment_passivity_cmd) return RunExperimentPassivity(experiment_passivity);
     if (*experiment_taskboard_cmd) return RunExperimentTaskboard(experiment_taskboard);
-    if (*run_cmd) return run.scenario == "hydraulic" ? RunHydraulicRun(run) : RunCubesatRun(run);
+    if (*run_cmd) {
+      return run.scenario == "hydraulic"   ? RunHydraulicRun(run)
+             : run.scenario == "taskboard" ? RunTaskboardRun(run)
+                                           : RunCubesatRun(run);
+    }
     if (*keys_cmd) return RunKeys(keys);
     if (*calibrate_cmd) return RunCalibrate(calibrate);
     if (*design_cmd) return RunDesign(design);

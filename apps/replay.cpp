@@ -14,12 +14,13 @@ int RunReplay(const ReplayOptions& options) {
   const std::string scenario = datasets::OpenDataset(options.dataset)->info().scenario;
   if (scenario == "micron") return RunReplayMicron(options);
   if (scenario == "hydraulic") return RunReplayHydraulic(options);
+  if (scenario == "taskboard") return RunReplayTaskboard(options);
   if (scenario == "cubesat") {
     return RunCubesatReplay(CubesatReplayOptions{options.dataset, options.scenario, options.set,
                                                  options.out, options.json});
   }
   throw core::InputError(options.dataset + "/dataset.yaml: scenario '" + scenario +
-                         "' has no replay (known: cubesat, hydraulic, micron)");
+                         "' has no replay (known: cubesat, hydraulic, micron, taskboard)");
 }
 
 }  // namespace vsfix::apps

@@ -53,3 +53,8 @@ operator:
   task_timeout_s: 60.0
   participant_spread: 0.2
 start_m: [0.50, 0.0, 0.12]
+
+run:                           # `vsfix run taskboard [--record DIR]`: one trial
+  with_fixtures: true
+  round_trip_ms: 250.0
+  participant: 0

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "tables.h"
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <optional>
@@ -387,10 +388,16 @@ StreamTable ParseStream(std::string_view text, const std::vector<std::string>& c
   return table;
 }
 
-std::string FormatStreamRow(core::Stamp stamp, const double* values, std::size_t n) {
-  std::string out = std::to_string(stamp.ns);
-  for (std::size_t i = 0; i < n; ++i) out += ',' + FormatDouble(values[i]);
-  return out + '\n';
+void AppendStreamRow(std::string& out, core::Stamp stamp, const double* values, std::size_t n) {
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof(buf), stamp.ns).ptr;
+  out.append(buf, end);
+  for (std::size_t i = 0; i < n; ++i) {
+    out.push_back(',');
+    const auto e = std::to_chars(buf, buf + sizeof(buf), values[i]).ptr;  // as FormatDouble
+    out.append(buf, e);
+  }
+  out.push_back('\n');
 }
 
 std::string FormatRobotRow(const RobotSample& sample) {

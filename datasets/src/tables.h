@@ -56,7 +56,9 @@ StreamTable ParseStream(std::string_view text, const std::vector<std::string>& c
 std::string StreamHeader(const std::vector<std::string>& columns);
 
 std::string FormatFrameRow(const FrameRecord& frame);
-std::string FormatStreamRow(core::Stamp stamp, const double* values, std::size_t n);
+/// Appends the row to `out` with std::to_chars (no temporary strings: the writer's buffer is
+/// reserved, so a row at the control rate does not allocate).
+void AppendStreamRow(std::string& out, core::Stamp stamp, const double* values, std::size_t n);
 std::string FormatRobotRow(const RobotSample& sample);
 std::string FormatGroundTruthRow(const GroundTruthSample& sample);
 std::string FormatKeypointRow(const KeypointSample& sample);

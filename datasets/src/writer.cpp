@@ -232,6 +232,7 @@ DatasetWriter::DatasetWriter(const fs::path& dir, const DatasetInfo& info, Image
     stream.columns = columns.size();
     stream.file.Create((dir / "streams" / (name + ".csv")).string(),
                        internal::StreamHeader(columns) + "\n");
+    stream.buffer.reserve(kRobotFlushBytes + 8 * 1024);
   }
   d.frames.Create(d.File("frames.csv"), std::string(internal::kFramesHeader) + "\n");
   d.ground_truth.Create(d.File("ground_truth.csv"),
@@ -400,7 +401,9 @@ void DatasetWriter::AddStreamRow(const std::string& name, core::Stamp stamp, con
                                          "stream " + Quoted(name) + " is not declared (streams)"));
   }
   Impl::Stream& stream = it->second;
-  const std::string where = (d.dir / "streams" / (name + ".csv")).string();
+  // Messages are built only when a check fails: a row at the control rate allocates nothing
+  // (the buffer is reserved at open).
+  const std::string& where = stream.file.path();
   if (stream.last_stamp && stamp <= *stream.last_stamp) {
     throw core::InputError(core::Located(where, "stamp_ns " + std::to_string(stamp.ns) +
                                                     " does not increase (previous " +
@@ -412,15 +415,14 @@ void DatasetWriter::AddStreamRow(const std::string& name, core::Stamp stamp, con
                                                     std::to_string(stream.columns) + " columns"));
   }
   for (std::size_t i = 0; i < n; ++i) {
-    CheckFinite(values[i], where,
-                "value " + std::to_string(i) + " at stamp_ns " + std::to_string(stamp.ns));
+    if (!std::isfinite(values[i])) {
+      CheckFinite(values[i], where,
+                  "value " + std::to_string(i) + " at stamp_ns " + std::to_string(stamp.ns));
+    }
   }
-  stream.buffer += internal::FormatStreamRow(stamp, values, n);
+  internal::AppendStreamRow(stream.buffer, stamp, values, n);
   stream.last_stamp = stamp;
-  if (stream.buffer.size() >= kRobotFlushBytes) {
-    stream.file.Append(stream.buffer);
-    stream.buffer.clear();
-  }
+  if (stream.buffer.size() >= kRobotFlushBytes) d.FlushStreams();
 }
 
 void DatasetWriter::Close() {

@@ -153,6 +153,30 @@ void StereoMicroscope::BuildView(View& view) const {
     lens = internal::MakeLens(camera, 0, "stereo_microscope.distortion");
     canvas_shift =
         Eigen::Vector2d(lens->canvas.cx_px - camera.cx_px, lens->canvas.cy_px - camera.cy_px);
+    // The tool's bounding boxes project points beyond the image (its shaft reaches about twice
+    // the field's radius): the lens must not fold out to 2.5x the largest radius the image sees,
+    // where the radial map r (1 + k1 r^2 + k2 r^4 + k3 r^6) must keep increasing.
+    double r_field = 0.0;
+    for (const int v : {0, H - 1}) {
+      for (const int u : {0, W - 1}) {
+        const Eigen::Vector2d x =
+            (Eigen::Vector2d(lens->map_x.at<float>(v, u), lens->map_y.at<float>(v, u)) -
+             Eigen::Vector2d(lens->canvas.cx_px, lens->canvas.cy_px)) /
+            view.K(0, 0);
+        r_field = std::max(r_field, x.norm());
+      }
+    }
+    const auto& k = config_.distortion;
+    for (int i = 1; i <= 400; ++i) {
+      const double r2 = std::pow(2.5 * r_field * i / 400.0, 2);
+      if (!(1.0 + r2 * (3.0 * k[0] + r2 * (5.0 * k[1] + r2 * 7.0 * k[4])) > 0.0)) {
+        std::ostringstream m;
+        m << "stereo_microscope.distortion: the lens folds at normalised radius " << std::sqrt(r2)
+          << ", inside 2.5x the field's " << r_field
+          << " that the tool's shaft reaches; the renderer draws only through lenses that do not";
+        throw core::InputError(m.str());
+      }
+    }
   }
   // Ray/sphere intersections, once per camera.
   for (int v = 0; v < H; ++v) {
@@ -282,11 +306,12 @@ void StereoMicroscope::DrawTool(const View& view, const Eigen::Vector3d& tip_W,
   const Eigen::Vector3d s_centre(0, 0, R);
   // The axis in pieces: each piece's image bounding box is scanned (thin diagonal shafts would
   // waste most of one big box). `shadow` selects the axis' shadow on the bowl instead. Through a
-  // lens a piece's image is an arc: shorter pieces (under a mm) keep it within a pixel of its
-  // chord, and the box grows by that pixel.
+  // lens a piece's image is an arc: shorter pieces (0.4 mm) keep it within a pixel of its chord
+  // up to |k1| ~ 10 at this field (its sagitta ~ |D''| L^2 / 8 in normalised units, D'' ~ 6 k1 r),
+  // and the box grows by two.
   const bool lens = config_.HasDistortion();
-  const int pieces = lens ? 48 : 16;
-  const double bend_px = lens ? 1.0 : 0.0;
+  const int pieces = lens ? 96 : 16;
+  const double bend_px = lens ? 2.0 : 0.0;
   auto for_each_box = [&](bool shadow, auto&& per_pixel) {
     Eigen::Vector3d prev = Eigen::Vector3d::Zero();
     bool have_prev = false;

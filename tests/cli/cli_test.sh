@@ -388,12 +388,30 @@ PY
 }
 check "replay gives the run's figures" same_hydraulic_figures "$TMP/hyd_run.json" "$TMP/hyd_replay.json"
 check "replay with another fixture warns" run 0 replay "$TMP/hyd" --set fixture.g_vf_n_per_m=3000
-check "another fixture: named" out_has "warning: the replay's fixture is not the recorded one: fixture.g_vf_n_per_m"
+check "another fixture: named" out_has "warning: the replay's fixture.g_vf_n_per_m is 3000, the recorded 1500"
 check "run hydraulic: bad path exits 2" run 2 run hydraulic --set run.path=spiral
 check "bad path: one line naming it" one_line_err "run.path"
 cp -r "$TMP/hyd" "$TMP/hyd_nostream" && rm "$TMP/hyd_nostream/streams/master.csv"
 check "replay without the master stream exits 2" run 2 replay "$TMP/hyd_nostream"
 check "no master stream: one line naming it" one_line_err "streams/master.csv"
+
+# Task board (001): run --record / validate / replay
+check "run taskboard --record" run 0 run taskboard --set run.round_trip_ms=100 --record "$TMP/tb" \
+  --json "$TMP/tb_run.json"
+check "taskboard recording validates" run 0 validate "$TMP/tb"
+check "replay taskboard" run 0 replay "$TMP/tb" --json "$TMP/tb_replay.json"
+check "taskboard replay recomputes the recorded force" out_has "max |difference| 0.00e+00 N"
+same_taskboard_figures() {
+  python3 - "$1" "$2" <<'PY'
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+sys.exit(0 if all(a[k] == b[k] for k in ["time_s", "distance_m", "success", "task_time_s"]) else 1)
+PY
+}
+check "taskboard replay gives the run's figures" same_taskboard_figures "$TMP/tb_run.json" \
+  "$TMP/tb_replay.json"
+check "run taskboard: bad round trip exits 2" run 2 run taskboard --set run.round_trip_ms=-1
+check "bad round trip: one line naming it" one_line_err "run.round_trip_ms"
 
 echo "cli: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

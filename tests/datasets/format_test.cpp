@@ -472,14 +472,15 @@ TEST(ValidateDataset, RefusesStreamNamesThatAreNotPlainFileNamesAndFramesWithout
   std::vector<std::string> yaml = test::ReadLines(dir / "dataset.yaml");
   for (std::string& line : yaml) {
     if (line.find("master:") != std::string::npos) line = "  ../escape: [x, x, stamp_ns]";
-    if (line.find("valve:") != std::string::npos) line = "  valve: [u, u]";
+    if (line.find("valve:") != std::string::npos) line = "  valve: [u, u]\n  probe: [stamp_ns]";
   }
   test::WriteLines(dir / "dataset.yaml", yaml);
   // A frame although no camera is declared.
   test::WriteLines(dir / "frames.csv", {"index,stamp_ns,left,right", "0,0,images/left/0.png,"});
   const std::vector<Problem> problems = ValidateDataset(dir);
-  bool escape = false, repeat = false, frames = false;
+  bool escape = false, repeat = false, frames = false, stamp = false;
   for (const Problem& p : problems) {
+    stamp = stamp || p.message.find("streams.probe[0] 'stamp_ns' must be") != std::string::npos;
     escape = escape || p.message.find("'../escape' must be 1-64 lower-case") != std::string::npos;
     repeat = repeat || p.message.find("repeats column 'u'") != std::string::npos;
     frames = frames || p.message.find("declares no camera") != std::string::npos;
@@ -487,6 +488,7 @@ TEST(ValidateDataset, RefusesStreamNamesThatAreNotPlainFileNamesAndFramesWithout
   EXPECT_TRUE(escape) << test::Describe(problems);
   EXPECT_TRUE(repeat) << test::Describe(problems);
   EXPECT_TRUE(frames) << test::Describe(problems);
+  EXPECT_TRUE(stamp) << test::Describe(problems);
   // The writer refuses the same names before writing anything.
   DatasetInfo bad = StreamInfo();
   bad.streams = {{"../escape", {"x"}}};

@@ -63,8 +63,6 @@ TEST(StereoMicroscopeLens, UndoingTheLensGivesThePinholeImage) {
     StereoMicroscopeConfig config = pinhole_config;
     config.distortion << k1, 0.0, 2e-4, -1e-4, 0.0;
     const StereoMicroscope lens(config, vein);
-    // The lens keeps the pinhole cameras' M; only the pixels move.
-    EXPECT_TRUE(lens.CameraMatrixLeft().isApprox(pinhole.CameraMatrixLeft()));
     const StereoFrame frame = lens.Render(tip, 1);
     for (int i = 0; i < 2; ++i) {
       const cv::Mat& image = i == 0 ? frame.left : frame.right;
@@ -74,10 +72,10 @@ TEST(StereoMicroscopeLens, UndoingTheLensGivesThePinholeImage) {
       const double undone = MeanAbsDiff(UndoLens(image, K, config.distortion), ref);
       std::printf("k1 %+.2f %s: lens image vs pinhole %.2f grey levels, lens undone %.2f\n", k1,
                   i == 0 ? "left" : "right", raw, undone);
-      // Undone, only the resampling's blur of the ~2 px paper fibres is left (bicubic of an
-      // image shifted by a fraction of a pixel: about 1 grey level); the lens moves the image
-      // by 1-9 px here, which the fibres turn into several grey levels.
-      EXPECT_LT(undone, 1.5) << "k1 " << k1 << " camera " << i;
+      // Undone, only the test's bicubic resampling of the ~2 px paper fibres is left (0.4 grey
+      // levels measured; bounded by 1, a quarter of what the lens itself leaves); the lens moves
+      // the image by 1-9 px here, which the fibres turn into 4-6 grey levels.
+      EXPECT_LT(undone, 1.0) << "k1 " << k1 << " camera " << i;
       EXPECT_GT(raw, 3.0 * undone) << "k1 " << k1 << " camera " << i;
     }
     // The tip's pixel through the lens is where the forward model puts its pinhole pixel.

@@ -134,6 +134,7 @@ TEST(HydraulicStudy, BadKeysAreRefusedNamingThem) {
 // does not fit the box is refused naming the key.
 TEST(HydraulicStudy, TheMastersWorkspaceStopsHoldTheStylus) {
   HydraulicScenario s = Scenario();
+  s.trace_every_ticks = 1;  // the peak, not a sample of it
   auto max_abs_z = [&](const HydraulicTrialResult& r) {
     double z = 0.0;
     for (const Eigen::Vector3f& d : r.slave_desired) {
@@ -150,9 +151,14 @@ TEST(HydraulicStudy, TheMastersWorkspaceStopsHoldTheStylus) {
   const HydraulicTrialResult held =
       RunHydraulicTrial(s, MaintenancePath::kLine, AugmentedMode::kVf, 0);
   ASSERT_TRUE(held.completed);
-  const double give_m = 5.0 / s.device_stop_stiffness_n_per_m;  // a 5 N push into the stop
-  std::printf("stylus |z| max: free %.3f mm, inside a 0.4 mm box %.3f mm\n", max_abs_z(free) * 1e3,
-              max_abs_z(held) * 1e3);
+  // How far past the stop the stylus may go: the hand's spring pushing it there (its stiffness
+  // times the free wander) over the stop's stiffness, plus the overshoot of the device's mass
+  // arriving at the hand's speed, v sqrt(m / k).
+  const double k = s.device_stop_stiffness_n_per_m;
+  const double give_m = s.op.hand_stiffness_n_per_m * max_abs_z(free) / k +
+                        s.op.speed_m_per_s * std::sqrt(s.device_mass_kg / k);
+  std::printf("stylus |z| max: free %.3f mm, inside a 0.4 mm box %.3f mm (bound %.3f mm)\n",
+              max_abs_z(free) * 1e3, max_abs_z(held) * 1e3, (0.2e-3 + give_m) * 1e3);
   EXPECT_GT(max_abs_z(free), 0.2e-3 + give_m) << "the free stylus never left the box";
   EXPECT_LE(max_abs_z(held), 0.2e-3 + give_m);
   s = Scenario();
@@ -199,6 +205,10 @@ TEST(HydraulicStudy, ReplayOfARecordedTrialReproducesItsFiguresAndForces) {
   EXPECT_EQ(replay.figures.time_s, trial.time_s);
   EXPECT_EQ(replay.figures.force_step_max_n, trial.force_step_max_n);
   EXPECT_EQ(replay.figures.augmenting_fraction, trial.augmenting_fraction);
+  EXPECT_EQ(replay.figures.slave_path_error_mean_m, trial.slave_path_error_mean_m);
+  EXPECT_EQ(replay.figures.force_mean_n, trial.force_mean_n);
+  EXPECT_EQ(replay.figures.force_max_n, trial.force_max_n);
+  EXPECT_EQ(replay.figures.ik_failures, trial.ik_failures);
   EXPECT_TRUE(replay.figures.completed);
 
   // A stiffer path fixture on the same recorded motion: other forces, named as a difference.

@@ -5,7 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <string>
+#include <vector>
+
 #include "vsfix/core/error.h"
+#include "vsfix/datasets/reader.h"
+#include "vsfix/datasets/validate.h"
+#include "vsfix/datasets/writer.h"
 #include "vsfix/studies/taskboard/study.h"
 
 namespace vsfix::studies {
@@ -68,6 +75,62 @@ TEST(TaskboardScenario, RefusesBadKeysAndAMissingFixtureFile) {
   fixtures::FixtureSequenceSpec spec = fixtures::FixtureSequenceSpec{};
   spec.frame = "robot";
   EXPECT_THROW(CheckTaskboardFixtures(spec, "f.json"), core::InputError);
+}
+
+// Record -> validate -> replay (issue 11): the replay finds the board in the recorded scene image
+// with the same detector, places the same fixture sequence through that pose and runs it on the
+// recorded points, board signals and key presses, so it reproduces the trial's figures exactly and
+// the recorded force to the bit: with fixtures and a long delay, and without fixtures with a 4 s
+// task limit (timed-out tasks, the coordinator's keys, a skipped insertion without a plug).
+TEST(TaskboardStudy, ReplayOfARecordedTrialReproducesItsFiguresAndForces) {
+  struct Case {
+    bool fixtures;
+    double round_trip_ms;
+    double timeout_s;
+  };
+  for (const Case& c : {Case{true, 250.0, 60.0}, Case{false, 0.0, 4.0}}) {
+    TaskboardScenario s = Shipped();
+    s.op.task_timeout_s = c.timeout_s;
+    const std::filesystem::path dir =
+        std::filesystem::path(VSFIX_TEST_TMP) / ("taskboard_replay_" + std::to_string(c.fixtures));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir.parent_path());
+    TaskboardTrialResult trial;
+    {
+      datasets::DatasetWriter writer(dir, TaskboardDatasetInfo(s, c.fixtures, c.round_trip_ms, 1));
+      trial = RunTaskboardTrial(s, c.fixtures, c.round_trip_ms, 1, &writer);
+      writer.Close();
+    }
+    const std::vector<datasets::Problem> problems = datasets::ValidateDataset(dir);
+    EXPECT_TRUE(problems.empty()) << datasets::FormatProblem(problems.front());
+    const auto ds = datasets::OpenDataset(dir);
+    const TaskboardReplayResult replay = ReplayTaskboard(*ds, dir.string(), s);
+    const TaskboardTrialResult& r = replay.figures;
+    EXPECT_EQ(replay.with_fixtures, c.fixtures);
+    EXPECT_TRUE(replay.differences.empty());
+    EXPECT_EQ(replay.force_difference_max_n, 0.0);
+    int failed = 0;
+    for (int t = 0; t < kTaskboardTasks; ++t) {
+      EXPECT_EQ(r.success[t], trial.success[t]) << TaskboardTaskName(t);
+      EXPECT_EQ(r.task_time_s[t], trial.task_time_s[t]) << TaskboardTaskName(t);
+      failed += trial.success[t] ? 0 : 1;
+    }
+    // The short limit must fail some tasks (else it tests nothing the first case does not).
+    if (c.timeout_s < 10.0) {
+      EXPECT_GT(failed, 0);
+    }
+    EXPECT_EQ(r.time_s, trial.time_s);
+    EXPECT_EQ(r.distance_m, trial.distance_m);
+    EXPECT_EQ(r.board_pose_error_m, trial.board_pose_error_m);
+    if (!c.fixtures) continue;
+    // The fixtures evaluated at the delayed follower point instead: other forces, and said.
+    TaskboardScenario at_follower = s;
+    at_follower.fixtures_at_follower = true;
+    const TaskboardReplayResult other = ReplayTaskboard(*ds, dir.string(), at_follower);
+    ASSERT_EQ(other.differences.size(), 1u);
+    EXPECT_NE(other.differences[0].find("fixtures_at_follower"), std::string::npos);
+    EXPECT_GT(other.force_difference_max_n, 0.1);
+  }
 }
 
 }  // namespace

@@ -91,7 +91,12 @@ TagKey ParseObject(const datasets::ObjectInfo& object, const std::string& where)
 AprilTagEvaluation EvaluateAprilTags(const datasets::Dataset& dataset, const std::string& yaml,
                                      const std::string& where) {
   const datasets::DatasetInfo& info = dataset.info();
-  const datasets::CameraInfo& camera = info.cameras.at(0);
+  if (info.cameras.empty()) {
+    throw core::InputError(yaml +
+                           ": cameras: [] (a recording without images); the AprilTag "
+                           "evaluation needs a camera and its frames");
+  }
+  const datasets::CameraInfo& camera = info.cameras.front();
   const Eigen::Matrix3d K = camera.K;
   // A declared lens: each image is undistorted once onto the pinhole camera with the same K, on
   // which both detectors and the pose run; the true corners are moved the same way.

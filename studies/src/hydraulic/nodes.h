@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
-// The nodes of the hydraulic study's graph (study.cpp builds the closed-loop trial, replay.cpp
+// The nodes of the hydraulic study's graph (study.cpp builds the closed-loop trial, recording.cpp
 // the same fixture, coordinator and monitor fed by a recording) and the paths' master-side
 // placement. Private to studies/src/hydraulic.
 
@@ -20,10 +20,16 @@ namespace vsfix::studies::hydraulic_internal {
 
 inline constexpr int kPathPoints = 800;  // the operator's plan; Finalize checks the same points
 
-inline double PathSize(const HydraulicScenario& s, fixtures::MaintenancePath p) {
+// The scenario's size of path p (the line's length, the circles' diameter, the square's side),
+// as a reference into `s` (const or not).
+template <class Scenario>
+auto& PathSizeOf(Scenario& s, fixtures::MaintenancePath p) {
   return p == fixtures::MaintenancePath::kLine     ? s.line_m
          : p == fixtures::MaintenancePath::kSquare ? s.square_m
                                                    : s.circle_m;
+}
+inline double PathSize(const HydraulicScenario& s, fixtures::MaintenancePath p) {
+  return PathSizeOf(s, p);
 }
 
 // The master-side start: each path centred on the master's origin.

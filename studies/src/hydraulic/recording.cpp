@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // A hydraulic trial's recording (HydraulicDatasetInfo) and its replay: the recorded master and
 // slave played, tick by tick, into the trial's own coordinator, fixture and monitor nodes.
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -11,6 +12,7 @@
 #include "vsfix/core/error.h"
 #include "vsfix/core/graph.h"
 #include "vsfix/core/replay.h"
+#include "vsfix/datasets/writer.h"
 #include "vsfix/studies/hydraulic/study.h"
 
 namespace vsfix::studies {
@@ -46,6 +48,11 @@ std::string Number(double v) {
   out.precision(17);
   out << v;
   return out.str();
+}
+
+std::vector<std::pair<const char*, double*>> ArmParams(sim::KodiakGeometry& g) {
+  return {
+      {"arm_l1_m", &g.l1_m}, {"arm_l2_m", &g.l2_m}, {"arm_l3_m", &g.l3_m}, {"arm_l4_m", &g.l4_m}};
 }
 
 // A recorded parameter, required.
@@ -150,10 +157,11 @@ datasets::DatasetInfo HydraulicDatasetInfo(const HydraulicScenario& s,
   info.name = std::string("hydraulic_") + fixtures::MaintenancePathName(path);
   info.scenario = "hydraulic";
   info.condition = fixtures::AugmentedModeName(mode);
-  info.seed = s.seed * 1000 + static_cast<std::uint64_t>(trial);
+  info.seed = s.seed;  // with objects.path.params.participant, every draw of the trial
   info.rates_hz = {{"control", s.rate_hz}};
-  std::size_t path_index = 0;
-  while (kMaintenancePaths[path_index] != path) ++path_index;
+  const auto path_index = static_cast<std::size_t>(
+      std::find(std::begin(kMaintenancePaths), std::end(kMaintenancePaths), path) -
+      std::begin(kMaintenancePaths));
   datasets::ObjectInfo geometry{"path",
                                 core::Isometry3d::Identity(),
                                 {{"path_index", static_cast<double>(path_index)},
@@ -162,7 +170,13 @@ datasets::DatasetInfo HydraulicDatasetInfo(const HydraulicScenario& s,
                                  {"home_x_m", s.slave_home_m.x()},
                                  {"home_y_m", s.slave_home_m.y()},
                                  {"home_z_m", s.slave_home_m.z()},
-                                 {"participant", static_cast<double>(trial)}}};
+                                 {"participant", static_cast<double>(trial)},
+                                 {"workspace_x_m", s.device_workspace_m.x()},
+                                 {"workspace_y_m", s.device_workspace_m.y()},
+                                 {"workspace_z_m", s.device_workspace_m.z()}}};
+  // The arm's link lengths: the coordinator's IK on replay must be the recorded arm's.
+  sim::KodiakGeometry arm = s.arm.geometry;
+  for (const auto& [key, value] : ArmParams(arm)) geometry.params[key] = *value;
   datasets::ObjectInfo fixture{"fixture", core::Isometry3d::Identity(), {}};
   fixtures::AugmentedFixtureConfig config = s.fixture;
   for (const auto& [key, value] : FixtureParams(config)) fixture.params[key] = *value;
@@ -193,28 +207,41 @@ HydraulicReplayResult ReplayHydraulic(const datasets::Dataset& ds, const std::st
                            Number(path_index));
   }
   out.path = kMaintenancePaths[static_cast<std::size_t>(path_index)];
+  // The recorded geometry, each value checked here so that a bad one is named as the dataset's.
   HydraulicScenario s = scenario;
   const auto rate = info.rates_hz.find("control");
   if (rate == info.rates_hz.end() || !(rate->second >= 100.0 && rate->second <= 20000.0)) {
     throw core::InputError(yaml + ": rates_hz.control must be in [100, 20000] Hz (the trial's)");
   }
+  auto checked = [&](const char* key, double lo, double hi) {
+    const double v = Param(geometry, key, dir);
+    if (!(v > lo && v <= hi)) {
+      throw core::InputError(yaml + ": objects.path.params." + key + " must be in (" + Number(lo) +
+                             ", " + Number(hi) + "], got " + Number(v));
+    }
+    return v;
+  };
   s.rate_hz = rate->second;
-  s.scale = Param(geometry, "scale", dir);
+  s.scale = checked("scale", 0.0, 100.0);
   s.slave_home_m =
-      Eigen::Vector3d(Param(geometry, "home_x_m", dir), Param(geometry, "home_y_m", dir),
-                      Param(geometry, "home_z_m", dir));
-  const double size = Param(geometry, "size_m", dir);
-  (out.path == fixtures::MaintenancePath::kLine     ? s.line_m
-   : out.path == fixtures::MaintenancePath::kSquare ? s.square_m
-                                                    : s.circle_m) = size;
-  s.Finalize();  // the recorded geometry must be one the study accepts
+      Eigen::Vector3d(checked("home_x_m", -10.0, 10.0), checked("home_y_m", -10.0, 10.0),
+                      checked("home_z_m", -10.0, 10.0));
+  hydraulic_internal::PathSizeOf(s, out.path) = checked("size_m", 0.0, 0.16);
+  s.device_workspace_m =
+      Eigen::Vector3d(checked("workspace_x_m", 0.0, 2.0), checked("workspace_y_m", 0.0, 2.0),
+                      checked("workspace_z_m", 0.0, 2.0));
+  for (const auto& [key, value] : ArmParams(s.arm.geometry)) *value = checked(key, 0.0, 10.0);
+  // The study's own checks on the recorded trial: its path within the arm's reach and the
+  // master's workspace, the stops stable at the recorded rate.
+  s.Finalize();
   // The fixture is the scenario's; say where it is not the recorded one.
   const datasets::ObjectInfo& recorded_fixture = datasets::FindObject(info, "fixture", dir);
   for (const auto& [key, value] : FixtureParams(s.fixture)) {
     const double recorded = Param(recorded_fixture, key, dir);
     if (recorded != *value) {
-      out.differences.push_back(std::string("fixture.") + key + ": replay " + Number(*value) +
-                                ", recorded " + Number(recorded));
+      out.differences.push_back(std::string("the replay's fixture.") + key + " is " +
+                                Number(*value) + ", the recorded " + Number(recorded) +
+                                " (the forces are recomputed with the replay's)");
     }
   }
 
@@ -234,9 +261,17 @@ HydraulicReplayResult ReplayHydraulic(const datasets::Dataset& ds, const std::st
   for (const datasets::GroundTruthSample& g : ds.ground_truth()) {
     if (g.object == "slave_tip") tip_true.push_back(g.X_FO.translation());
   }
-  const std::size_t n = master.rows();
+  // A recording cut short (killed: no recording.complete) has its tables flushed at different
+  // moments; the ticks all of them hold are replayed, and the replay says so.
+  const bool complete = datasets::IsRecordingComplete(dir);
+  std::size_t n = master.rows();
+  if (!complete) {
+    n = std::min({n, robot.size(), tip_true.size()});
+    out.differences.push_back("the recording was cut short (no recording.complete): its first " +
+                              std::to_string(n) + " ticks are replayed");
+  }
   if (n == 0) throw core::InputError(master_file + ": no rows");
-  if (robot.size() != n || tip_true.size() != n) {
+  if (complete && (robot.size() != n || tip_true.size() != n)) {
     throw core::InputError(dir + ": robot.csv has " + std::to_string(robot.size()) +
                            " rows and ground_truth.csv " + std::to_string(tip_true.size()) +
                            " 'slave_tip' rows, streams/master.csv " + std::to_string(n) +

@@ -32,6 +32,19 @@ void HydraulicScenario::Finalize() {
   arm.Validate();
   op.Validate();
   fixture.Validate();
+  // The stops are integrated with the device (semi-implicit Euler at rate_hz): stable while
+  // k dt^2 / m < 4 and c dt / m < 2; refused well inside that (1 and 1).
+  const double dt = 1.0 / rate_hz;
+  if (!(device_stop_stiffness_n_per_m * dt * dt / device_mass_kg < 1.0)) {
+    core::FailField("hydraulic.master.stop_stiffness_n_per_m",
+                    "< master.mass_kg * rate_hz^2 (the stops must stay stable at the control rate)",
+                    device_stop_stiffness_n_per_m);
+  }
+  if (!(device_stop_damping_n_s_per_m * dt / device_mass_kg < 1.0)) {
+    core::FailField("hydraulic.master.stop_damping_n_s_per_m",
+                    "< master.mass_kg * rate_hz (the stops must stay stable at the control rate)",
+                    device_stop_damping_n_s_per_m);
+  }
   // The home and the steady-state test's 20 mm steps about it must be reachable.
   for (int axis = 0; axis < 3; ++axis) {
     for (const double step : {0.0, 0.02, -0.02}) {

@@ -11,6 +11,7 @@
 #include "vsfix/cad/task_board.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/random.h"
+#include "vsfix/datasets/writer.h"
 #include "vsfix/fixtures/fixture_file.h"
 #include "vsfix/studies/parallel_trials.h"
 #include "vsfix/studies/taskboard/board.h"
@@ -25,7 +26,7 @@ const char* TaskboardTaskName(int task) {
 }
 
 void TaskboardScenario::Finalize() {
-  CheckRoundTripTeleop(teleop, round_trips_ms.minCoeff());
+  CheckRoundTripTeleop(teleop, std::min(round_trips_ms.minCoeff(), run_round_trip_ms));
   board.Validate("board");
 }
 
@@ -134,7 +135,8 @@ Eigen::Isometry3d BoardPose(const TaskboardScenario& s) {
 }  // namespace
 
 TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fixtures,
-                                       double round_trip_ms, int participant) {
+                                       double round_trip_ms, int participant,
+                                       datasets::DatasetWriter* recorder) {
   const TaskboardOperatorConfig op = Participant(s, participant);
   const std::uint64_t seed = s.seed * 1000003 + static_cast<std::uint64_t>(participant) * 104729 +
                              static_cast<std::uint64_t>(round_trip_ms) * 13 +
@@ -147,8 +149,17 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
   const sim::TaskBoardConfig physics = BoardPhysicsOf(design, s.board);
   const Eigen::Isometry3d X_RB = BoardPose(s);
   const Eigen::Isometry3d X_BR = X_RB.inverse();
-  const BoardPoseEstimate seen_board =
-      EstimateBoardPose(s.camera, RenderBoardView(s.camera, X_RB, seed));
+  const cv::Mat scene_view = RenderBoardView(s.camera, X_RB, seed);
+  const BoardPoseEstimate seen_board = EstimateBoardPose(s.camera, scene_view);
+  if (recorder != nullptr) {
+    core::ImageFrame frame;
+    frame.left = scene_view;
+    recorder->AddFrame(frame);
+    datasets::GroundTruthSample g;
+    g.object = "board";
+    g.X_FO = X_RB;
+    recorder->AddGroundTruth(g);
+  }
   if (!seen_board.found) {
     throw core::InputError("taskboard: the scene camera does not see the board's tag (camera.*)");
   }
@@ -290,10 +301,12 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
     const Eigen::Vector3d x_F_known = teleop.backward().held().received
                                           ? teleop.backward().held().packet.x_follower_m
                                           : s.start_m;
-    const Eigen::Vector3d fixture_point =
-        s.fixtures_at_follower ? x_F_known : teleop.state().x_leader_m;
-    const fixtures::SequenceOutput vf = sequence.Update(fixture_point, SignalsOf(board->state()));
+    const Eigen::Vector3d x_leader = teleop.state().x_leader_m;
+    const Eigen::Vector3d fixture_point = s.fixtures_at_follower ? x_F_known : x_leader;
+    const fixtures::BoardSignals signals = SignalsOf(board->state());
+    const fixtures::SequenceOutput vf = sequence.Update(fixture_point, signals);
     const Eigen::Vector3d f_vf = with_fixtures ? vf.force_n : Eigen::Vector3d::Zero();
+    int skips = 0;  // the coordinator's key presses this tick (for the recording)
 
     // The operator.
     event_seen[task] = event_seen[task] || task_done_event(task);
@@ -448,7 +461,10 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
     if ((move >= plan.size() && event_seen[task]) || timed_out) {
       result.success[task] = event_seen[task] && !timed_out;
       result.task_time_s[task] = t - task_start_s;
-      if (vf.step == static_cast<std::size_t>(task)) sequence.Skip();  // the coordinator's key
+      if (vf.step == static_cast<std::size_t>(task)) {
+        sequence.Skip();  // the coordinator's key
+        ++skips;
+      }
       if (timed_out && gripper && task != 1) {
         board->SetGripperClosed(false);
         gripper = false;
@@ -460,6 +476,7 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
         result.task_time_s[2] = 0.0;
         ++task;
         sequence.Skip();
+        ++skips;
       }
       if (task < kTaskboardTasks) plan_task(task);
     }
@@ -469,6 +486,31 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
     in.v_hand_m_per_s = hand.v_m_per_s;
     in.f_fixture_n = f_vf;
     const sim::LeaderFollowerState& st = teleop.Step(in);
+    if (recorder != nullptr) {
+      const double row[] = {x_leader.x(),
+                            x_leader.y(),
+                            x_leader.z(),
+                            x_F_known.x(),
+                            x_F_known.y(),
+                            x_F_known.z(),
+                            vf.force_n.x(),
+                            vf.force_n.y(),
+                            vf.force_n.z(),
+                            signals.button_pressed[0] ? 1.0 : 0.0,
+                            signals.button_pressed[1] ? 1.0 : 0.0,
+                            signals.port_occupied[0] ? 1.0 : 0.0,
+                            signals.port_occupied[1] ? 1.0 : 0.0,
+                            signals.door_angle_rad,
+                            static_cast<double>(task),  // after this tick's task changes
+                            static_cast<double>(skips)};
+      const core::Stamp stamp = core::Stamp::FromNanoseconds(
+          static_cast<std::int64_t>(k) * core::PeriodOfRate(teleop_config.rate_hz).count());
+      recorder->AddStreamRow("leader", stamp, row, std::size(row));
+      datasets::RobotSample r;
+      r.stamp = stamp;
+      r.X_WT.translation() = st.x_follower_m;
+      recorder->AddRobot(r);
+    }
     video[video_head] = st.x_follower_m;
     video_head = (video_head + 1) % video.size();
     result.distance_m += (st.x_follower_m - last_x_F).norm();

@@ -172,7 +172,8 @@ HydraulicTrialResult RunHydraulicTrial(const HydraulicScenario& s, fixtures::Mai
 
 /// The dataset.yaml of a recorded trial: scenario "hydraulic", condition = the mode, no camera,
 /// rates_hz.control, objects "path" (params path_index 0-3 in kMaintenancePaths' order, size_m,
-/// scale, home_x_m / home_y_m / home_z_m: the recorded geometry), "fixture" (params: the fixture
+/// scale, home_x_m / home_y_m / home_z_m, workspace_x_m / _y_m / _z_m, arm_l1_m .. arm_l4_m,
+/// participant: the recorded geometry and trial), "fixture" (params: the fixture
 /// config it ran with, under its scenario keys) and "slave_tip" (the ground truth), and the
 /// stream "master" (kHydraulicMasterColumns).
 datasets::DatasetInfo HydraulicDatasetInfo(const HydraulicScenario& s,
@@ -184,8 +185,9 @@ inline const std::vector<std::string> kHydraulicMasterColumns = {
 
 /// `vsfix replay` of a hydraulic recording: the recorded master and slave streams played through
 /// the trial's coordinator (eq. 5 + IK), fixture (the recorded mode) and monitor on the replay
-/// scheduler. The path geometry is the recording's; the fixture config is the scenario's `s`
-/// (a config that differs from the recorded one is listed in `differences`).
+/// scheduler. The path geometry, the arm and the master's workspace are the recording's; the
+/// fixture config is the scenario's `s` (a config that differs from the recorded one is said in
+/// `differences`, as is a recording cut short, of which the ticks every table holds are replayed).
 struct HydraulicReplayResult {
   HydraulicTrialResult figures;  ///< 004's measures, as the trial computes them
   fixtures::MaintenancePath path = fixtures::MaintenancePath::kLine;
@@ -194,7 +196,7 @@ struct HydraulicReplayResult {
   /// The recomputed fixture force against the recorded one, largest |difference| (N): 0 when
   /// the replay's fixture and inputs are the recorded ones.
   double force_difference_max_n = 0.0;
-  std::vector<std::string> differences;  ///< "fixture.KEY: replay V, recorded W"
+  std::vector<std::string> differences;  ///< warnings, one sentence each
   double wall_time_s = 0.0;
 };
 /// Throws core::InputError naming the file and field for a recording that is not a hydraulic

@@ -31,10 +31,15 @@
 #include <vector>
 
 #include "vsfix/core/schema.h"
+#include "vsfix/datasets/dataset.h"
 #include "vsfix/fixtures/fixture_sequence.h"
 #include "vsfix/sim/leader_follower.h"
 #include "vsfix/sim/task_board.h"
 #include "vsfix/studies/taskboard/board_vision.h"
+
+namespace vsfix::datasets {
+class DatasetWriter;
+}
 
 namespace vsfix::studies {
 
@@ -103,6 +108,10 @@ struct TaskboardScenario {
   /// one-way delay: a delayed spring on the leader).
   bool fixtures_at_follower = false;
   int trace_every_ticks = 20;
+  /// `vsfix run taskboard`: the one trial it runs (and records).
+  bool run_with_fixtures = true;
+  double run_round_trip_ms = 250.0;
+  int run_participant = 0;
 
   template <class Archive>
   void Serialize(Archive& a) {
@@ -125,6 +134,13 @@ struct TaskboardScenario {
     a.Field("fixtures_at_follower", fixtures_at_follower,
             "evaluate the fixtures at the delayed follower point instead of the leader's");
     a.Field("trace_every_ticks", trace_every_ticks, core::In(1, 100000), "trace decimation");
+    a.Section("run", [&](auto& r) {
+      r.Field("with_fixtures", run_with_fixtures, "`vsfix run taskboard`: with the fixtures");
+      r.Field("round_trip_ms", run_round_trip_ms, core::In(0.0, 2000.0),
+              "`vsfix run taskboard`: the channel's round trip (ms)");
+      r.Field("participant", run_participant, core::In(0, 999),
+              "`vsfix run taskboard`: the simulated participant (as trial i of the study)");
+    });
   }
   void Finalize();
   /// Where fixtures_file resolves (relative to the scenario's folder), the sequence read from it
@@ -155,8 +171,53 @@ struct TaskboardTrialResult {
   std::vector<Eigen::Vector3f> follower_B;  ///< decimated follower path in the board frame
 };
 
+/// One trial. With `recorder` (opened with TaskboardDatasetInfo): the scene camera's image of the
+/// board (frame 0) and its true pose (ground truth `board`), then every control tick: the stream
+/// `leader` (kTaskboardLeaderColumns: the leader's point, the follower's point as the leader knows
+/// it, the fixture sequence's force, the board's signals it was given, the task at the tick's end,
+/// the coordinator's key presses) and the follower's point in robot.csv.
 TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fixtures,
-                                       double round_trip_ms, int participant);
+                                       double round_trip_ms, int participant,
+                                       datasets::DatasetWriter* recorder = nullptr);
+
+inline const std::vector<std::string> kTaskboardLeaderColumns = {
+    "leader_x_m",         "leader_y_m",         "leader_z_m",
+    "follower_known_x_m", "follower_known_y_m", "follower_known_z_m",
+    "fixture_fx_n",       "fixture_fy_n",       "fixture_fz_n",
+    "button0_pressed",    "button1_pressed",    "port0_occupied",
+    "port1_occupied",     "door_angle_rad",     "task",
+    "key_presses"};
+
+/// The dataset.yaml of a recorded trial: scenario "taskboard", condition "with" / "without"
+/// (fixtures), the scene camera "scene" (K, size; no distortion), rates_hz.control, objects
+/// "board" (params: the tag's id, size and centre on the board, the door step's angle, the round
+/// trip, the participant, fixtures_at_follower), "scene_camera" (X_WO_nominal = X_RC, params
+/// eye / look-at) and "tool_start" (X_WO_nominal: where the tool rests at the start), and the
+/// stream "leader".
+datasets::DatasetInfo TaskboardDatasetInfo(const TaskboardScenario& s, bool with_fixtures,
+                                           double round_trip_ms, int participant);
+
+/// `vsfix replay` of a task board recording: the board's pose from the recorded scene image (the
+/// project's AprilTag detector, as in the trial), the scenario's fixture sequence placed through
+/// it, and the sequence run on the recorded points and board signals with the recorded key
+/// presses. Success and time per task, execution time and distance from the recording.
+struct TaskboardReplayResult {
+  TaskboardTrialResult figures;
+  bool with_fixtures = false;
+  double round_trip_ms = 0.0;
+  std::size_t ticks = 0;
+  /// The replayed sequence's force against the recorded one, largest |difference| (N): 0 when
+  /// the replay's fixtures and board pose are the recorded ones.
+  double force_difference_max_n = 0.0;
+  /// Warnings, one sentence each: settings that are not the recorded ones, a recording cut
+  /// short (the ticks every table holds are replayed).
+  std::vector<std::string> differences;
+};
+/// Throws core::InputError naming the file and field for a recording that is not a task board
+/// trial's (no scene frame, a missing object param or stream column, ticks that do not line up,
+/// a board the scene image does not show).
+TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::string& dir,
+                                      const TaskboardScenario& s);
 
 struct TaskboardJob {
   bool with_fixtures = false;

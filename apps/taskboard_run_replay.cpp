@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+// `vsfix run taskboard [--record DIR]`: one trial of paper 001's task board study
+// (scenarios/taskboard.yaml `run.*` picks fixtures, round trip and participant), and
+// `vsfix replay DIR` of such a recording: the board's pose from the recorded scene image, the
+// fixture sequence on the recorded motion and board signals (studies/taskboard).
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "commands.h"
+#include "vsfix/core/report.h"
+#include "vsfix/datasets/reader.h"
+#include "vsfix/datasets/writer.h"
+#include "vsfix/studies/taskboard/study.h"
+
+namespace vsfix::apps {
+
+using namespace vsfix::studies;
+
+namespace {
+
+// 001's measures of one trial, printed and as JSON keys (docs/json-keys.md).
+void Report(const TaskboardTrialResult& r, core::Figures& fig) {
+  std::cout << std::fixed << std::setprecision(2);
+  for (int t = 0; t < kTaskboardTasks; ++t) {
+    std::cout << "  " << std::left << std::setw(12) << TaskboardTaskName(t) << std::right
+              << (r.success[t] ? "done   " : "failed ") << std::setw(7) << r.task_time_s[t]
+              << " s\n";
+    fig.Set(std::string("success.") + TaskboardTaskName(t), r.success[t]);
+    fig.Set(std::string("task_time_s.") + TaskboardTaskName(t), r.task_time_s[t]);
+  }
+  std::cout << "execution time " << r.time_s << " s, follower distance " << r.distance_m
+            << " m, board pose from the scene camera within " << std::setprecision(3)
+            << r.board_pose_error_m * 1e3 << " mm (plate corners)\n";
+  fig.Set("time_s", r.time_s);
+  fig.Set("distance_m", r.distance_m);
+  fig.Set("board_pose_error_m", r.board_pose_error_m);
+}
+
+}  // namespace
+
+int RunTaskboardRun(const CubesatRunOptions& options) {
+  const TaskboardScenario s = LoadTaskboardScenarioFile("", options.set);
+  std::unique_ptr<datasets::DatasetWriter> writer;
+  if (!options.record.empty()) {
+    writer = std::make_unique<datasets::DatasetWriter>(
+        options.record,
+        TaskboardDatasetInfo(s, s.run_with_fixtures, s.run_round_trip_ms, s.run_participant),
+        datasets::ParseImageFormat(options.record_images, "--record-images"));
+  }
+  const TaskboardTrialResult r = RunTaskboardTrial(s, s.run_with_fixtures, s.run_round_trip_ms,
+                                                   s.run_participant, writer.get());
+  if (writer) writer->Close();
+  std::cout << "run taskboard: " << (s.run_with_fixtures ? "with" : "without") << " fixtures, "
+            << s.run_round_trip_ms << " ms round trip, participant " << s.run_participant
+            << (writer ? ", recorded to " + options.record : std::string()) << "\n";
+  core::Figures fig;
+  fig.Set("condition", s.run_with_fixtures ? "with" : "without");
+  fig.Set("round_trip_ms", s.run_round_trip_ms);
+  Report(r, fig);
+  if (!options.json.empty()) fig.WriteJson(options.json);
+  return kExitOk;
+}
+
+int RunReplayTaskboard(const ReplayOptions& options) {
+  const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(options.dataset);
+  const TaskboardScenario s = LoadTaskboardScenarioFile(options.scenario, options.set);
+  const TaskboardReplayResult r = ReplayTaskboard(*ds, options.dataset, s);
+  std::cout << "replay taskboard: " << options.dataset << ", "
+            << (r.with_fixtures ? "with" : "without") << " fixtures, " << r.round_trip_ms
+            << " ms round trip, " << r.ticks << " control ticks\n";
+  for (const std::string& d : r.differences) std::cout << "warning: " << d << "\n";
+  core::Figures fig;
+  fig.Set("condition", r.with_fixtures ? "with" : "without");
+  fig.Set("round_trip_ms", r.round_trip_ms);
+  fig.Set("ticks", static_cast<std::int64_t>(r.ticks));
+  fig.Set("force_difference_max_n", r.force_difference_max_n);
+  fig.Set("warnings", static_cast<std::int64_t>(r.differences.size()));
+  Report(r.figures, fig);
+  std::cout << std::scientific << std::setprecision(2)
+            << "replayed fixture sequence force vs recorded: max |difference| "
+            << r.force_difference_max_n << " N\n";
+  if (!options.json.empty()) fig.WriteJson(options.json);
+  return kExitOk;
+}
+
+}  // namespace vsfix::apps
