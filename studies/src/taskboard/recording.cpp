@@ -222,21 +222,6 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
   std::array<bool, kTaskboardTasks> event_seen{};
   int task = 0;
   double task_start_s = 0.0;
-  auto done_event = [&](int t, const fixtures::BoardSignals& b) {
-    switch (t) {
-      case 0:
-        return b.button_pressed[0];
-      case 1:
-        return !b.port_occupied[0];
-      case 2:
-        return b.port_occupied[1];
-      case 3:
-        return b.door_angle_rad > door_open_rad;
-      case 4:
-        return b.button_pressed[1];
-    }
-    return false;
-  };
   Eigen::Vector3d last_x_F =
       datasets::FindObject(info, "tool_start", dir).X_WO_nominal.translation();
   for (std::size_t k = 0; k < n; ++k) {
@@ -257,7 +242,8 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
     // The tasks as the trial counted them: the event seen within the task's ticks, the task ended
     // where the next tick's task is higher (two at once: the insertion was skipped without a plug).
     const double t = static_cast<double>(k) * dt;
-    if (task < kTaskboardTasks) event_seen[task] = event_seen[task] || done_event(task, signals);
+    if (task < kTaskboardTasks)
+      event_seen[task] = event_seen[task] || TaskboardTaskEvent(task, signals, door_open_rad);
     const int next = static_cast<int>(at(14));  // the task at this tick's end
     while (task < next && task < kTaskboardTasks) {
       const bool timed_out = t - task_start_s > scenario.op.task_timeout_s;

@@ -19,6 +19,22 @@
 
 namespace vsfix::studies {
 
+bool TaskboardTaskEvent(int task, const fixtures::BoardSignals& board, double door_open_rad) {
+  switch (task) {
+    case 0:
+      return board.button_pressed[0];
+    case 1:
+      return !board.port_occupied[0];
+    case 2:
+      return board.port_occupied[1];
+    case 3:
+      return board.door_angle_rad > door_open_rad;
+    case 4:
+      return board.button_pressed[1];
+  }
+  return false;
+}
+
 const char* TaskboardTaskName(int task) {
   static constexpr const char* kNames[kTaskboardTasks] = {"press_blue", "remove_plug",
                                                           "insert_plug", "open_door", "press_red"};
@@ -272,22 +288,6 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
     press_dir.setZero();
     misses = 0;
   };
-  auto task_done_event = [&](int t) {
-    const sim::TaskBoardState& b = board->state();
-    switch (t) {
-      case 0:
-        return b.button_pressed[0];
-      case 1:
-        return !b.port_occupied[0];
-      case 2:
-        return b.port_occupied[1];
-      case 3:
-        return b.door_angle_rad > door_open_rad;
-      case 4:
-        return b.button_pressed[1];
-    }
-    return false;
-  };
   std::array<bool, kTaskboardTasks> event_seen{};
   plan_task(0);
 
@@ -309,7 +309,7 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
     int skips = 0;  // the coordinator's key presses this tick (for the recording)
 
     // The operator.
-    event_seen[task] = event_seen[task] || task_done_event(task);
+    event_seen[task] = event_seen[task] || TaskboardTaskEvent(task, signals, door_open_rad);
     bool advance_move = false;
     if (move < plan.size()) {
       const Move& m = plan[move];

@@ -44,6 +44,9 @@ class DatasetWriter;
 namespace vsfix::studies {
 
 inline constexpr int kTaskboardTasks = 5;
+/// Whether the board's signals show task `task`'s event: the blue button pressed, the plug out of
+/// port 0, a plug seated in port 1, the door past `door_open_rad`, the red button pressed.
+bool TaskboardTaskEvent(int task, const fixtures::BoardSignals& board, double door_open_rad);
 /// "press_blue", "remove_plug", "insert_plug", "open_door", "press_red".
 const char* TaskboardTaskName(int task);
 
