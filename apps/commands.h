@@ -73,6 +73,7 @@ int RunExperimentPassivity(const ExperimentOptions& options);
 /// `vsfix run [SCENARIO]`: one closed-loop CubeSat trial on the dataflow graph.
 struct CubesatRunOptions {
   std::string scenario;               ///< scenario YAML; empty = scenarios/cubesat.yaml
+  std::string study_scenario;         ///< run hydraulic / taskboard: their YAML (--scenario)
   std::vector<std::string> set;       ///< key.path=value overrides
   std::string record;                 ///< write a v1 dataset here when non-empty
   std::string record_images = "png";  ///< png | pgm (uncompressed netpbm, for fast replay)

@@ -52,7 +52,7 @@ int RunHydraulicRun(const CubesatRunOptions& options) {
     throw core::InputError("--record-images " + options.record_images +
                            ": a hydraulic recording has no images");
   }
-  const HydraulicScenario s = LoadHydraulicScenarioFile("", options.set);
+  const HydraulicScenario s = LoadHydraulicScenarioFile(options.study_scenario, options.set);
   std::unique_ptr<datasets::DatasetWriter> writer;
   if (!options.record.empty()) {
     writer = std::make_unique<datasets::DatasetWriter>(

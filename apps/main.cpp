@@ -199,6 +199,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option(
       "scenario", run.scenario,
       "hydraulic, taskboard, or a CubeSat scenario YAML (default: scenarios/cubesat.yaml)");
+  run_cmd->add_option("--scenario", run.study_scenario,
+                      "run hydraulic / taskboard: their scenario YAML (default: "
+                      "scenarios/hydraulic.yaml / scenarios/taskboard.yaml)");
   run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
   run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
   run_cmd
@@ -309,6 +312,7 @@ int main(int argc, char** argv) {
                 experiment_passivity.scenario,
                 experiment_taskboard.scenario,
                 run.scenario,
+                run.study_scenario,
                 live.scenario,
                 experiment_registration.scenario,
                 live.source,
@@ -361,9 +365,14 @@ int main(int argc, char** argv) {
     if (*experiment_passivity_cmd) return RunExperimentPassivity(experiment_passivity);
     if (*experiment_taskboard_cmd) return RunExperimentTaskboard(experiment_taskboard);
     if (*run_cmd) {
-      return run.scenario == "hydraulic"   ? RunHydraulicRun(run)
-             : run.scenario == "taskboard" ? RunTaskboardRun(run)
-                                           : RunCubesatRun(run);
+      if (run.scenario == "hydraulic") return RunHydraulicRun(run);
+      if (run.scenario == "taskboard") return RunTaskboardRun(run);
+      if (!run.study_scenario.empty()) {
+        throw vsfix::core::InputError("--scenario " + run.study_scenario +
+                                      ": for run hydraulic / taskboard; a CubeSat run takes its "
+                                      "scenario YAML as the argument (vsfix run FILE.yaml)");
+      }
+      return RunCubesatRun(run);
     }
     if (*keys_cmd) return RunKeys(keys);
     if (*calibrate_cmd) return RunCalibrate(calibrate);

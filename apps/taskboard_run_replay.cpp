@@ -41,7 +41,7 @@ void Report(const TaskboardTrialResult& r, core::Figures& fig) {
 }  // namespace
 
 int RunTaskboardRun(const CubesatRunOptions& options) {
-  const TaskboardScenario s = LoadTaskboardScenarioFile("", options.set);
+  const TaskboardScenario s = LoadTaskboardScenarioFile(options.study_scenario, options.set);
   std::unique_ptr<datasets::DatasetWriter> writer;
   if (!options.record.empty()) {
     writer = std::make_unique<datasets::DatasetWriter>(

@@ -445,7 +445,7 @@ ParsedInfo ParseInfoYaml(const std::string& text, FileProblems& problems) {
           r.Add(YamlReader::Line(it->first), "streams: duplicate name " + Quoted(name));
           continue;
         }
-        const YAML::Node& columns = it->second;
+        const YAML::Node columns = it->second;  // a copy: `it->second` lives in a proxy
         if (!columns.IsSequence() || columns.size() == 0 || columns.size() > 256) {
           r.Add(YamlReader::Line(columns), where + " must be a list of 1-256 column names");
           continue;

@@ -389,6 +389,9 @@ PY
 check "replay gives the run's figures" same_hydraulic_figures "$TMP/hyd_run.json" "$TMP/hyd_replay.json"
 check "replay with another fixture warns" run 0 replay "$TMP/hyd" --set fixture.g_vf_n_per_m=3000
 check "another fixture: named" out_has "warning: the replay's fixture.g_vf_n_per_m is 3000, the recorded 1500"
+check "run hydraulic --scenario FILE" run 0 run hydraulic --scenario "$ROOT/scenarios/hydraulic.yaml" \
+  --set run.path=line
+check "run --scenario without a study exits 2" run 2 run --scenario "$ROOT/scenarios/hydraulic.yaml"
 check "run hydraulic: bad path exits 2" run 2 run hydraulic --set run.path=spiral
 check "bad path: one line naming it" one_line_err "run.path"
 cp -r "$TMP/hyd" "$TMP/hyd_nostream" && rm "$TMP/hyd_nostream/streams/master.csv"
