@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -220,6 +221,26 @@ TEST(HydraulicStudy, ReplayOfARecordedTrialReproducesItsFiguresAndForces) {
   EXPECT_GT(other.force_difference_max_n, 0.1);
   EXPECT_GT(other.figures.force_mean_n, replay.figures.force_mean_n);
   EXPECT_EQ(other.figures.slave_error_mean_m, trial.slave_error_mean_m);  // the recorded slave
+
+  // Cut short (killed: no recording.complete, robot.csv flushed to half its rows): the ticks
+  // every table holds are replayed, and said.
+  const std::filesystem::path cut = dir.string() + "_cut";
+  std::filesystem::remove_all(cut);
+  std::filesystem::copy(dir, cut, std::filesystem::copy_options::recursive);
+  std::filesystem::remove(cut / "recording.complete");
+  {
+    std::ifstream in(dir / "robot.csv");
+    std::ofstream out(cut / "robot.csv");
+    std::string line;
+    const std::size_t keep = 1 + ds->robot().size() / 2;  // the header and half the rows
+    for (std::size_t i = 0; i < keep && std::getline(in, line); ++i) out << line << "\n";
+  }
+  const HydraulicReplayResult partial =
+      ReplayHydraulic(*datasets::OpenDataset(cut), cut.string(), s);
+  EXPECT_EQ(partial.ticks, ds->robot().size() / 2);
+  ASSERT_EQ(partial.differences.size(), 1u);
+  EXPECT_NE(partial.differences[0].find("cut short"), std::string::npos);
+  EXPECT_EQ(partial.force_difference_max_n, 0.0);
 }
 
 TEST(HydraulicStudy, ReplayRefusesARecordingWhoseStreamsDoNotShareTheControlTicks) {

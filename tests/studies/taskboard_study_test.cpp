@@ -121,8 +121,18 @@ TEST(TaskboardStudy, ReplayOfARecordedTrialReproducesItsFiguresAndForces) {
     }
     EXPECT_EQ(r.time_s, trial.time_s);
     EXPECT_EQ(r.distance_m, trial.distance_m);
-    EXPECT_EQ(r.board_pose_error_m, trial.board_pose_error_m);
-    if (!c.fixtures) continue;
+    // The true pose went through a quaternion in ground_truth.csv: a few ulps.
+    EXPECT_NEAR(r.board_pose_error_m, trial.board_pose_error_m, 1e-15);
+    if (!c.fixtures) {
+      // Replayed with the shipped 60 s limit: said, and success still counted with the recorded.
+      const TaskboardReplayResult shipped = ReplayTaskboard(*ds, dir.string(), Shipped());
+      ASSERT_EQ(shipped.differences.size(), 1u);
+      EXPECT_NE(shipped.differences[0].find("task_timeout_s"), std::string::npos);
+      for (int t = 0; t < kTaskboardTasks; ++t) {
+        EXPECT_EQ(shipped.figures.success[t], trial.success[t]) << TaskboardTaskName(t);
+      }
+      continue;
+    }
     // The fixtures evaluated at the delayed follower point instead: other forces, and said.
     TaskboardScenario at_follower = s;
     at_follower.fixtures_at_follower = true;

@@ -109,7 +109,7 @@ class RecordedSlaveNode final : public core::Node {
     RunPeriodically(core::PeriodOfRate(rate_hz));
   }
   void Process(const TickContext&) override {
-    if (k_ >= robot_.size()) return;
+    if (k_ >= robot_.size() || k_ >= tip_true_.size()) return;
     SlaveState s;
     s.tip_measured = robot_[k_].X_WT.translation();
     s.tip_true = tip_true_[k_];
@@ -233,7 +233,14 @@ HydraulicReplayResult ReplayHydraulic(const datasets::Dataset& ds, const std::st
   for (const auto& [key, value] : ArmParams(s.arm.geometry)) *value = checked(key, 0.0, 10.0);
   // The study's own checks on the recorded trial: its path within the arm's reach and the
   // master's workspace, the stops stable at the recorded rate.
-  s.Finalize();
+  try {
+    s.Finalize();
+  } catch (const core::InputError& e) {
+    throw core::InputError(yaml +
+                           ": the recorded geometry (objects.path.params, rates_hz) with "
+                           "the replay's scenario: " +
+                           e.what());
+  }
   // The fixture is the scenario's; say where it is not the recorded one.
   const datasets::ObjectInfo& recorded_fixture = datasets::FindObject(info, "fixture", dir);
   for (const auto& [key, value] : FixtureParams(s.fixture)) {
@@ -270,7 +277,12 @@ HydraulicReplayResult ReplayHydraulic(const datasets::Dataset& ds, const std::st
     out.differences.push_back("the recording was cut short (no recording.complete): its first " +
                               std::to_string(n) + " ticks are replayed");
   }
-  if (n == 0) throw core::InputError(master_file + ": no rows");
+  if (n == 0) {
+    throw core::InputError(dir + ": no control tick to replay (streams/master.csv " +
+                           std::to_string(master.rows()) + " rows, robot.csv " +
+                           std::to_string(robot.size()) + ", ground_truth.csv slave_tip " +
+                           std::to_string(tip_true.size()) + ")");
+  }
   if (complete && (robot.size() != n || tip_true.size() != n)) {
     throw core::InputError(dir + ": robot.csv has " + std::to_string(robot.size()) +
                            " rows and ground_truth.csv " + std::to_string(tip_true.size()) +

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "vsfix/cad/task_board.h"
 #include "vsfix/core/error.h"
@@ -72,7 +73,8 @@ datasets::DatasetInfo TaskboardDatasetInfo(const TaskboardScenario& s, bool with
                               {"door_open_rad", s.door_open_rad},
                               {"round_trip_ms", round_trip_ms},
                               {"participant", static_cast<double>(participant)},
-                              {"fixtures_at_follower", s.fixtures_at_follower ? 1.0 : 0.0}}};
+                              {"fixtures_at_follower", s.fixtures_at_follower ? 1.0 : 0.0},
+                              {"task_timeout_s", s.op.task_timeout_s}}};
   datasets::ObjectInfo camera{"scene_camera",
                               s.camera.PoseRC(),
                               {{"eye_x_m", s.camera.eye_m.x()},
@@ -134,6 +136,20 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
   }
   camera.tag_id = static_cast<int>(tag_id);
   camera.tag_size_m = Param(board, "tag_size_m", dir);
+  if (!(camera.tag_size_m > 0.0 && camera.tag_size_m <= 0.5)) {
+    throw core::InputError(yaml + ": objects.board.params.tag_size_m must be in (0, 0.5] m, got " +
+                           Number(camera.tag_size_m));
+  }
+  if (scene.K(0, 1) != 0.0) {
+    throw core::InputError(yaml + ": cameras.scene.K has a skew (K[1] = " + Number(scene.K(0, 1)) +
+                           "); the board's tag pose takes a camera without one");
+  }
+  if (!camera.PoseRC().isApprox(camera_object.X_WO_nominal, 1e-9)) {
+    throw core::InputError(yaml +
+                           ": objects.scene_camera.X_WO_nominal is not the pose its eye_* "
+                           "and look_at_* params give (the replay places the camera by "
+                           "them)");
+  }
   camera.tag_centre_B_m =
       Eigen::Vector3d(Param(board, "tag_centre_x_m", dir), Param(board, "tag_centre_y_m", dir),
                       Param(board, "tag_centre_z_m", dir));
@@ -148,11 +164,17 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
     throw core::InputError(dir + "/frames.csv: frame 0 does not show the board's tag " +
                            std::to_string(camera.tag_id));
   }
+  bool board_truth = false;
   for (const datasets::GroundTruthSample& g : ds.ground_truth()) {
     if (g.object == "board") {
       out.figures.board_pose_error_m = PlateCornerError(seen.X_RB, g.X_FO);
+      board_truth = true;
       break;
     }
+  }
+  if (!board_truth) {
+    out.differences.push_back(
+        "ground_truth.csv has no 'board' row: the board pose's error is not measured (0)");
   }
 
   // The settings the replay takes from the scenario, where they are not the recorded ones.
@@ -162,6 +184,16 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
                               (scenario.fixtures_at_follower ? "true" : "false") +
                               ", the recorded " + (at_follower ? "true" : "false") +
                               " (the sequence runs on the replay's point)");
+  }
+  const double task_timeout_s = Param(board, "task_timeout_s", dir);
+  if (!(task_timeout_s > 0.0)) {
+    throw core::InputError(yaml + ": objects.board.params.task_timeout_s must be > 0, got " +
+                           Number(task_timeout_s));
+  }
+  if (task_timeout_s != scenario.op.task_timeout_s) {
+    out.differences.push_back("the replay's operator.task_timeout_s is " +
+                              Number(scenario.op.task_timeout_s) + " s, the recorded " +
+                              Number(task_timeout_s) + " s (success is counted with the recorded)");
   }
   const double door_open_rad = Param(board, "door_open_rad", dir);
   if (door_open_rad != scenario.door_open_rad) {
@@ -178,6 +210,9 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
   const datasets::StreamTable& leader = stream->second;
   const std::string leader_file = dir + "/streams/leader.csv";
   std::array<std::size_t, 16> c{};
+  if (kTaskboardLeaderColumns.size() != c.size()) {
+    throw std::logic_error("ReplayTaskboard: kTaskboardLeaderColumns changed size");
+  }
   for (std::size_t i = 0; i < c.size(); ++i) {
     c[i] = leader.Column(kTaskboardLeaderColumns[i], leader_file);
   }
@@ -192,7 +227,7 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
                               std::to_string(n) + " ticks are replayed");
   }
   if (n == 0 || (complete && follower.size() != n)) {
-    throw core::InputError(dir + ": streams/leader.csv has " + std::to_string(n) +
+    throw core::InputError(dir + ": streams/leader.csv has " + std::to_string(leader.rows()) +
                            " rows and robot.csv " + std::to_string(follower.size()) +
                            ": a task board recording has one of each per control tick");
   }
@@ -204,12 +239,17 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
                              " (and robot.csv's) must be at control tick " + std::to_string(k) +
                              ", stamp_ns " + std::to_string(expected.ns));
     }
+    // The task at the tick's end: a whole number that rises by one (two: the insertion skipped
+    // without a plug), and the last row is the tick the sequence ended in (5) or was cut in.
     const double task = leader.At(k, c[14]);
-    if (!(task >= 0 && task <= kTaskboardTasks && task == std::floor(task)) ||
-        (k > 0 && task < leader.At(k - 1, c[14])) ||
-        !(leader.At(k, c[15]) >= 0 && leader.At(k, c[15]) <= 2)) {
+    const double before = k > 0 ? leader.At(k - 1, c[14]) : 0.0;
+    const double keys = leader.At(k, c[15]);
+    const bool step_ok = task == before || task == before + 1 || (before == 1 && task == 3);
+    if (!(task >= 0 && task <= kTaskboardTasks && task == std::floor(task)) || !step_ok ||
+        (before == kTaskboardTasks) || !(keys >= 0 && keys <= 2 && keys == std::floor(keys))) {
       throw core::InputError(leader_file + ": row " + std::to_string(k + 1) +
-                             ": task must be 0-5 and not decrease, key_presses 0-2; got " +
+                             ": task must be 0-5, rise by at most one (1 -> 3: the insertion "
+                             "skipped) and end the recording at 5, key_presses 0, 1 or 2; got " +
                              Number(task) + ", " + Number(leader.At(k, c[15])));
     }
   }
@@ -246,7 +286,7 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
       event_seen[task] = event_seen[task] || TaskboardTaskEvent(task, signals, door_open_rad);
     const int next = static_cast<int>(at(14));  // the task at this tick's end
     while (task < next && task < kTaskboardTasks) {
-      const bool timed_out = t - task_start_s > scenario.op.task_timeout_s;
+      const bool timed_out = t - task_start_s > task_timeout_s;
       r.success[task] = event_seen[task] && !timed_out;
       r.task_time_s[task] = t - task_start_s;
       task_start_s = t;

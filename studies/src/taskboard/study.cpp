@@ -167,6 +167,9 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
   const Eigen::Isometry3d X_BR = X_RB.inverse();
   const cv::Mat scene_view = RenderBoardView(s.camera, X_RB, seed);
   const BoardPoseEstimate seen_board = EstimateBoardPose(s.camera, scene_view);
+  if (!seen_board.found) {
+    throw core::InputError("taskboard: the scene camera does not see the board's tag (camera.*)");
+  }
   if (recorder != nullptr) {
     core::ImageFrame frame;
     frame.left = scene_view;
@@ -175,9 +178,6 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
     g.object = "board";
     g.X_FO = X_RB;
     recorder->AddGroundTruth(g);
-  }
-  if (!seen_board.found) {
-    throw core::InputError("taskboard: the scene camera does not see the board's tag (camera.*)");
   }
   TaskboardTrialResult result;
   for (double x : {0.0, design.length_m}) {
