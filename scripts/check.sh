@@ -126,14 +126,8 @@ if [ "$mode" != sanitize ] && [ "$mode" != sanitize-all ]; then
     # ASAN_OPTIONS' (it failed CI on the leaks the fuzzer's inputs had piled up).
     leaks=1
     [ "$name" = step ] && leaks=0
-    # A unit that OpenCascade reads in 1.6 s in a process of its own took 22 s after ~800 others
-    # in one fuzzing process (in StepData_StepReaderData::SetEntityNumbers; the reader seems to slow
-    # down within a long process; `vsfix design` reads one file per process): the STEP fuzzer's
-    # per-input limit is 60 s, the others' 20 s.
-    unit_timeout=20
-    [ "$name" = step ] && unit_timeout=60
     if ! ASAN_OPTIONS="${ASAN_OPTIONS/detect_leaks=1/detect_leaks=$leaks}" \
-      "$BUILD_DIR/fuzz/fuzz_$name" -max_total_time="$seconds" -timeout="$unit_timeout" -rss_limit_mb=3072 \
+      "$BUILD_DIR/fuzz/fuzz_$name" -max_total_time="$seconds" -timeout=20 -rss_limit_mb=3072 \
       -detect_leaks="$leaks" \
       -print_final_stats=1 -artifact_prefix="$ARTIFACTS/$name-" "$work" "$corpus" "${regress[@]}" \
       2>"$BUILD_DIR/fuzz-$name.log"; then
