@@ -191,6 +191,8 @@ int RunReplayMicron(const ReplayOptions& options);
 int RunReplayHydraulic(const ReplayOptions& options);
 /// `vsfix run hydraulic`: one trial of scenarios/hydraulic.yaml (`run.*`), optionally recorded.
 int RunHydraulicRun(const CubesatRunOptions& options);
+/// `vsfix run [hydraulic | taskboard | CUBESAT.yaml]`: dispatches on the argument (apps/run.cpp).
+int RunRun(const CubesatRunOptions& options);
 /// The taskboard scenario (studies/taskboard ReplayTaskboard, printed): the board's pose from the
 /// recorded image, the fixture sequence on the recorded motion; `scenario` / `set` as the study's.
 int RunReplayTaskboard(const ReplayOptions& options);

@@ -364,16 +364,7 @@ int main(int argc, char** argv) {
     if (*experiment_hydraulic_cmd) return RunExperimentHydraulic(experiment_hydraulic);
     if (*experiment_passivity_cmd) return RunExperimentPassivity(experiment_passivity);
     if (*experiment_taskboard_cmd) return RunExperimentTaskboard(experiment_taskboard);
-    if (*run_cmd) {
-      if (run.scenario == "hydraulic") return RunHydraulicRun(run);
-      if (run.scenario == "taskboard") return RunTaskboardRun(run);
-      if (!run.study_scenario.empty()) {
-        throw vsfix::core::InputError("--scenario " + run.study_scenario +
-                                      ": for run hydraulic / taskboard; a CubeSat run takes its "
-                                      "scenario YAML as the argument (vsfix run FILE.yaml)");
-      }
-      return RunCubesatRun(run);
-    }
+    if (*run_cmd) return RunRun(run);
     if (*keys_cmd) return RunKeys(keys);
     if (*calibrate_cmd) return RunCalibrate(calibrate);
     if (*design_cmd) return RunDesign(design);

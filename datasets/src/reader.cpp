@@ -116,6 +116,15 @@ std::size_t StreamTable::Column(const std::string& column, const std::string& wh
   throw core::InputError(where + ": stream has no column '" + column + "'");
 }
 
+double FindParam(const ObjectInfo& object, const std::string& key, const std::string& where) {
+  const auto it = object.params.find(key);
+  if (it == object.params.end()) {
+    throw core::InputError(where + "/dataset.yaml: objects." + object.name + ".params has no '" +
+                           key + "' (the replay needs it)");
+  }
+  return it->second;
+}
+
 const ObjectInfo& FindObject(const DatasetInfo& info, const std::string& name,
                              const std::string& where) {
   for (const ObjectInfo& o : info.objects) {

@@ -12,6 +12,7 @@
 #include "vsfix/core/error.h"
 #include "vsfix/core/graph.h"
 #include "vsfix/core/replay.h"
+#include "vsfix/core/schema.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/studies/hydraulic/study.h"
 
@@ -43,26 +44,9 @@ std::vector<std::pair<const char*, double*>> FixtureParams(fixtures::AugmentedFi
           {"fade_speed_m_per_s", &c.fade_speed_m_per_s}};
 }
 
-std::string Number(double v) {
-  std::ostringstream out;
-  out.precision(17);
-  out << v;
-  return out.str();
-}
-
 std::vector<std::pair<const char*, double*>> ArmParams(sim::KodiakGeometry& g) {
   return {
       {"arm_l1_m", &g.l1_m}, {"arm_l2_m", &g.l2_m}, {"arm_l3_m", &g.l3_m}, {"arm_l4_m", &g.l4_m}};
-}
-
-// A recorded parameter, required.
-double Param(const datasets::ObjectInfo& o, const char* key, const std::string& where) {
-  const auto it = o.params.find(key);
-  if (it == o.params.end()) {
-    throw core::InputError(where + "/dataset.yaml: objects." + o.name + ".params has no '" + key +
-                           "' (a hydraulic recording has it)");
-  }
-  return it->second;
 }
 
 // The recorded master: row k at tick k (checked before the graph is built).
@@ -201,10 +185,10 @@ HydraulicReplayResult ReplayHydraulic(const datasets::Dataset& ds, const std::st
                            "' is not a hydraulic mode (vf, avf, conventional)");
   }
   const datasets::ObjectInfo& geometry = datasets::FindObject(info, "path", dir);
-  const double path_index = Param(geometry, "path_index", dir);
+  const double path_index = datasets::FindParam(geometry, "path_index", dir);
   if (!(path_index >= 0 && path_index <= 3 && path_index == std::floor(path_index))) {
     throw core::InputError(yaml + ": objects.path.params.path_index must be 0, 1, 2 or 3, got " +
-                           Number(path_index));
+                           core::ShortestNumber(path_index));
   }
   out.path = kMaintenancePaths[static_cast<std::size_t>(path_index)];
   // The recorded geometry, each value checked here so that a bad one is named as the dataset's.
@@ -214,10 +198,11 @@ HydraulicReplayResult ReplayHydraulic(const datasets::Dataset& ds, const std::st
     throw core::InputError(yaml + ": rates_hz.control must be in [100, 20000] Hz (the trial's)");
   }
   auto checked = [&](const char* key, double lo, double hi) {
-    const double v = Param(geometry, key, dir);
+    const double v = datasets::FindParam(geometry, key, dir);
     if (!(v > lo && v <= hi)) {
-      throw core::InputError(yaml + ": objects.path.params." + key + " must be in (" + Number(lo) +
-                             ", " + Number(hi) + "], got " + Number(v));
+      throw core::InputError(yaml + ": objects.path.params." + key + " must be in (" +
+                             core::ShortestNumber(lo) + ", " + core::ShortestNumber(hi) +
+                             "], got " + core::ShortestNumber(v));
     }
     return v;
   };
@@ -244,10 +229,11 @@ HydraulicReplayResult ReplayHydraulic(const datasets::Dataset& ds, const std::st
   // The fixture is the scenario's; say where it is not the recorded one.
   const datasets::ObjectInfo& recorded_fixture = datasets::FindObject(info, "fixture", dir);
   for (const auto& [key, value] : FixtureParams(s.fixture)) {
-    const double recorded = Param(recorded_fixture, key, dir);
+    const double recorded = datasets::FindParam(recorded_fixture, key, dir);
     if (recorded != *value) {
       out.differences.push_back(std::string("the replay's fixture.") + key + " is " +
-                                Number(*value) + ", the recorded " + Number(recorded) +
+                                core::ShortestNumber(*value) + ", the recorded " +
+                                core::ShortestNumber(recorded) +
                                 " (the forces are recomputed with the replay's)");
     }
   }

@@ -9,6 +9,7 @@
 
 #include "vsfix/cad/task_board.h"
 #include "vsfix/core/error.h"
+#include "vsfix/core/schema.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/fixtures/fixture_file.h"
 #include "vsfix/studies/taskboard/study.h"
@@ -16,22 +17,6 @@
 namespace vsfix::studies {
 
 namespace {
-
-std::string Number(double v) {
-  std::ostringstream out;
-  out.precision(17);
-  out << v;
-  return out.str();
-}
-
-double Param(const datasets::ObjectInfo& o, const char* key, const std::string& dir) {
-  const auto it = o.params.find(key);
-  if (it == o.params.end()) {
-    throw core::InputError(dir + "/dataset.yaml: objects." + o.name + ".params has no '" + key +
-                           "' (a task board recording has it)");
-  }
-  return it->second;
-}
 
 // The largest plate-corner distance between two board poses (the trial's measure).
 double PlateCornerError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
@@ -102,7 +87,7 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
   out.with_fixtures = info.condition == "with";
   const datasets::ObjectInfo& board = datasets::FindObject(info, "board", dir);
   const datasets::ObjectInfo& camera_object = datasets::FindObject(info, "scene_camera", dir);
-  out.round_trip_ms = Param(board, "round_trip_ms", dir);
+  out.round_trip_ms = datasets::FindParam(board, "round_trip_ms", dir);
   const auto rate = info.rates_hz.find("control");
   if (rate == info.rates_hz.end() || !(rate->second >= 100.0 && rate->second <= 20000.0)) {
     throw core::InputError(yaml + ": rates_hz.control must be in [100, 20000] Hz (the trial's)");
@@ -123,26 +108,27 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
   camera.fy_px = scene.K(1, 1);
   camera.cx_px = scene.K(0, 2);
   camera.cy_px = scene.K(1, 2);
-  camera.eye_m =
-      Eigen::Vector3d(Param(camera_object, "eye_x_m", dir), Param(camera_object, "eye_y_m", dir),
-                      Param(camera_object, "eye_z_m", dir));
-  camera.look_at_m = Eigen::Vector3d(Param(camera_object, "look_at_x_m", dir),
-                                     Param(camera_object, "look_at_y_m", dir),
-                                     Param(camera_object, "look_at_z_m", dir));
-  const double tag_id = Param(board, "tag_id", dir);
+  camera.eye_m = Eigen::Vector3d(datasets::FindParam(camera_object, "eye_x_m", dir),
+                                 datasets::FindParam(camera_object, "eye_y_m", dir),
+                                 datasets::FindParam(camera_object, "eye_z_m", dir));
+  camera.look_at_m = Eigen::Vector3d(datasets::FindParam(camera_object, "look_at_x_m", dir),
+                                     datasets::FindParam(camera_object, "look_at_y_m", dir),
+                                     datasets::FindParam(camera_object, "look_at_z_m", dir));
+  const double tag_id = datasets::FindParam(board, "tag_id", dir);
   if (!(tag_id >= 0 && tag_id <= 586 && tag_id == std::floor(tag_id))) {
     throw core::InputError(yaml + ": objects.board.params.tag_id must be a tag36h11 id, got " +
-                           Number(tag_id));
+                           core::ShortestNumber(tag_id));
   }
   camera.tag_id = static_cast<int>(tag_id);
-  camera.tag_size_m = Param(board, "tag_size_m", dir);
+  camera.tag_size_m = datasets::FindParam(board, "tag_size_m", dir);
   if (!(camera.tag_size_m > 0.0 && camera.tag_size_m <= 0.5)) {
     throw core::InputError(yaml + ": objects.board.params.tag_size_m must be in (0, 0.5] m, got " +
-                           Number(camera.tag_size_m));
+                           core::ShortestNumber(camera.tag_size_m));
   }
   if (scene.K(0, 1) != 0.0) {
-    throw core::InputError(yaml + ": cameras.scene.K has a skew (K[1] = " + Number(scene.K(0, 1)) +
-                           "); the board's tag pose takes a camera without one");
+    throw core::InputError(
+        yaml + ": cameras.scene.K has a skew (K[1] = " + core::ShortestNumber(scene.K(0, 1)) +
+        "); the board's tag pose takes a camera without one");
   }
   if (!camera.PoseRC().isApprox(camera_object.X_WO_nominal, 1e-9)) {
     throw core::InputError(yaml +
@@ -150,9 +136,9 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
                            "and look_at_* params give (the replay places the camera by "
                            "them)");
   }
-  camera.tag_centre_B_m =
-      Eigen::Vector3d(Param(board, "tag_centre_x_m", dir), Param(board, "tag_centre_y_m", dir),
-                      Param(board, "tag_centre_z_m", dir));
+  camera.tag_centre_B_m = Eigen::Vector3d(datasets::FindParam(board, "tag_centre_x_m", dir),
+                                          datasets::FindParam(board, "tag_centre_y_m", dir),
+                                          datasets::FindParam(board, "tag_centre_z_m", dir));
   if (!scene.distortion.empty() && std::any_of(scene.distortion.begin(), scene.distortion.end(),
                                                [](double d) { return d != 0.0; })) {
     throw core::InputError(yaml +
@@ -178,28 +164,30 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
   }
 
   // The settings the replay takes from the scenario, where they are not the recorded ones.
-  const bool at_follower = Param(board, "fixtures_at_follower", dir) != 0.0;
+  const bool at_follower = datasets::FindParam(board, "fixtures_at_follower", dir) != 0.0;
   if (at_follower != scenario.fixtures_at_follower) {
     out.differences.push_back(std::string("the replay's fixtures_at_follower is ") +
                               (scenario.fixtures_at_follower ? "true" : "false") +
                               ", the recorded " + (at_follower ? "true" : "false") +
                               " (the sequence runs on the replay's point)");
   }
-  const double task_timeout_s = Param(board, "task_timeout_s", dir);
+  const double task_timeout_s = datasets::FindParam(board, "task_timeout_s", dir);
   if (!(task_timeout_s > 0.0)) {
     throw core::InputError(yaml + ": objects.board.params.task_timeout_s must be > 0, got " +
-                           Number(task_timeout_s));
+                           core::ShortestNumber(task_timeout_s));
   }
   if (task_timeout_s != scenario.op.task_timeout_s) {
     out.differences.push_back("the replay's operator.task_timeout_s is " +
-                              Number(scenario.op.task_timeout_s) + " s, the recorded " +
-                              Number(task_timeout_s) + " s (success is counted with the recorded)");
+                              core::ShortestNumber(scenario.op.task_timeout_s) +
+                              " s, the recorded " + core::ShortestNumber(task_timeout_s) +
+                              " s (success is counted with the recorded)");
   }
-  const double door_open_rad = Param(board, "door_open_rad", dir);
+  const double door_open_rad = datasets::FindParam(board, "door_open_rad", dir);
   if (door_open_rad != scenario.door_open_rad) {
     out.differences.push_back("the replay's fixture file opens the door at " +
-                              Number(scenario.door_open_rad) + " rad, the recorded at " +
-                              Number(door_open_rad) + " (the sequence runs on the replay's file)");
+                              core::ShortestNumber(scenario.door_open_rad) +
+                              " rad, the recorded at " + core::ShortestNumber(door_open_rad) +
+                              " (the sequence runs on the replay's file)");
   }
 
   // The stream, every row on the control ticks, robot.csv on the same ones.
@@ -250,7 +238,8 @@ TaskboardReplayResult ReplayTaskboard(const datasets::Dataset& ds, const std::st
       throw core::InputError(leader_file + ": row " + std::to_string(k + 1) +
                              ": task must be 0-5, rise by at most one (1 -> 3: the insertion "
                              "skipped) and end the recording at 5, key_presses 0, 1 or 2; got " +
-                             Number(task) + ", " + Number(leader.At(k, c[15])));
+                             core::ShortestNumber(task) + ", " +
+                             core::ShortestNumber(leader.At(k, c[15])));
     }
   }
 

@@ -82,6 +82,9 @@ std::string RangeSuffix(const Bounds& b);
 std::string ListText(const std::vector<double>& v);
 }  // namespace internal
 
+/// A number in the shortest form that parses back to it (as the schema's messages give values).
+using internal::ShortestNumber;
+
 /// Reads the fields a configuration section has, checking each against its bounds; absent keys
 /// keep the struct's value. Errors: `FILE:LINE: KEY must be > 0, got -1` (InputError).
 class SchemaReader {

@@ -50,6 +50,10 @@ struct ObjectInfo {
   std::map<std::string, double> params;
 };
 
+/// The number `key` of an object's params that a replay needs; throws core::InputError
+/// `WHERE/dataset.yaml: objects.NAME.params has no 'KEY' (the replay needs it)` without it.
+double FindParam(const ObjectInfo& object, const std::string& key, const std::string& where);
+
 struct DatasetInfo;
 /// The object called `name` of a dataset that a study needs; throws core::InputError
 /// `WHERE/dataset.yaml: objects has no 'NAME' (SCENARIO needs it)` when it is not there.
