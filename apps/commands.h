@@ -88,13 +88,18 @@ struct CubesatLiveCommandOptions {
   std::vector<std::string> set;
   std::string record;                 ///< write a v1 dataset here when non-empty
   std::string record_images = "png";  ///< png | pgm
-  /// A recorded CubeSat dataset to play as the camera and robot-state source at its recorded rate
-  /// (no simulator); empty = the simulated plant and camera.
+  /// `[dataset:]DIR`: a recorded CubeSat dataset played as the camera and robot-state source at
+  /// its recorded rate (no simulator); `video:FILE`, `images:PATTERN`, `v4l2:DEVICE`: that camera
+  /// in place of the simulator's renderer (perception::ParseCameraSourceSpec); empty = the
+  /// simulated plant and camera.
   std::string source;
+  double fps = 0.0;         ///< a video or image sequence: its delivery rate (0 = its own)
   double duration_s = 0.0;  ///< > 0 bounds the run (wall seconds); 0 = until the trial ends
   std::string json;
 };
 int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options);
+/// The file, folder or device a `live --source` names (for the input-path guard).
+std::string LiveSourcePath(const std::string& source);
 
 /// The CubeSat replay (dispatched to by `vsfix replay`): perception, time sync and fixture
 /// evaluation over a recorded dataset.

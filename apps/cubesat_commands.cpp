@@ -27,6 +27,7 @@
 #include "vsfix/core/transform.h"
 #include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/writer.h"
+#include "vsfix/perception/camera_source.h"
 #include "vsfix/studies/cubesat/graph.h"
 #include "vsfix/studies/cubesat/replay.h"
 #include "vsfix/studies/statistics.h"
@@ -173,9 +174,10 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
     throw core::InputError("--record " + options.record +
                            ": not with --source (the source is a recording already)");
   }
-  const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(options.source);
+  const std::string dir = LiveSourcePath(options.source);
+  const std::unique_ptr<datasets::Dataset> ds = datasets::OpenDataset(dir);
   if (ds->info().scenario != "cubesat") {
-    throw core::InputError(options.source + "/dataset.yaml: scenario '" + ds->info().scenario +
+    throw core::InputError(dir + "/dataset.yaml: scenario '" + ds->info().scenario +
                            "': live --source plays CubeSat recordings (scenario: cubesat)");
   }
   const CubesatScenario tuning = LoadCubesatScenarioFile(options.scenario, options.set);
@@ -195,7 +197,7 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
          << LiveRate(rep, "robot") << " Hz detector " << LiveRate(rep, "detector") << " Hz";
     PrintStatusLine(tty, calls, line.str());
   };
-  const CubesatSourceLiveResult r = RunCubesatLiveFromDataset(*ds, options.source, tuning, lo);
+  const CubesatSourceLiveResult r = RunCubesatLiveFromDataset(*ds, dir, tuning, lo);
   if (tty) std::cerr << "\n";
   const CubesatReplayResult& p = r.replay;
   std::cout << std::fixed << std::setprecision(2) << "cubesat live from " << options.source
@@ -225,12 +227,44 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
   return kExitOk;
 }
 
+// What a camera outside the simulator did: printed and set in `fig` (camera.*).
+void PrintCamera(const perception::CameraSourceReport& c, core::Figures& fig) {
+  std::cout << "camera           " << c.source << ": " << c.frames_read << " frames read, "
+            << c.frames_sent << " sent, " << c.dropped_late << " dropped late, " << c.dropped_bad
+            << " unusable, "
+            << (c.stalled ? "stalled (the vision path ended; the trajectory fixture guided on)"
+                : c.ended ? "ended"
+                          : "running")
+            << "\n";
+  for (const std::string& line : c.lines) std::cout << "camera: " << line << "\n";
+  fig.Set("camera.frames_read", c.frames_read);
+  fig.Set("camera.frames_sent", c.frames_sent);
+  fig.Set("camera.dropped_late", c.dropped_late);
+  fig.Set("camera.dropped_bad", c.dropped_bad);
+  fig.Set("camera.stalled", c.stalled);
+  fig.Set("camera.ended", c.ended);
+}
+
 }  // namespace
 
+std::string LiveSourcePath(const std::string& source) {
+  if (source.rfind("dataset:", 0) == 0) return source.substr(8);
+  if (perception::IsCameraSourceSpec(source)) return perception::ParseCameraSourceSpec(source).path;
+  return source;
+}
+
 int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
-  if (!options.source.empty()) return RunLiveFromSource(options);
+  const bool camera = perception::IsCameraSourceSpec(options.source);
+  if (!options.source.empty() && !camera) return RunLiveFromSource(options);
+  if (options.fps > 0 && !camera) {
+    throw core::InputError("--fps: only with a video or an image sequence as --source");
+  }
   const CubesatScenario s = LoadCubesatScenarioFile(options.scenario, options.set);
   std::unique_ptr<datasets::DatasetWriter> writer;
+  if (camera && !options.record.empty()) {
+    throw core::InputError("--record " + options.record + ": not with the camera " +
+                           options.source + " (only the simulator's renders are recorded)");
+  }
   if (!options.record.empty()) {
     writer = std::make_unique<datasets::DatasetWriter>(
         options.record, CubesatDatasetInfo(s),
@@ -241,6 +275,14 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   stop.emplace(std::initializer_list<int>{SIGINT});
   apps::CubesatLiveOptions lo;
   lo.duration_s = options.duration_s;
+  if (camera) {
+    const perception::CameraSourceSpec spec = perception::ParseCameraSourceSpec(options.source);
+    perception::CameraSourceOptions co;
+    co.fps = options.fps;
+    lo.open_camera = [spec, co](const core::SteadyClock& clock) {
+      return perception::OpenCameraSource(spec, clock, co);
+    };
+  }
   lo.stop_requested = [] { return StopRequested(); };
   int calls = 0;
   lo.on_status = [&](const CubesatLiveStatus& st, const core::LiveReport& rep) {
@@ -255,8 +297,10 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
          << st.phase << "  beta_PB " << std::setprecision(2) << st.beta_pb << " beta_VS "
          << 1.0 - st.beta_pb << "  d " << std::setprecision(1) << st.d_m * 1e3 << " mm  height "
          << st.height_m * 1e3 << " mm  force " << std::setprecision(1) << st.hand_force_n
-         << " N  world " << std::setprecision(0) << rate("world") << " Hz camera " << rate("camera")
-         << " Hz detector " << rate("detector") << " Hz  dropped " << dropped << " overruns "
+         << " N  world " << std::setprecision(0) << rate("world") << " Hz";
+    // A camera outside the simulator: its node polls at 1 kHz, the detector's rate is its own.
+    if (!camera) line << " camera " << rate("camera") << " Hz";
+    line << " detector " << rate("detector") << " Hz  dropped " << dropped << " overruns "
          << overruns;
     // A terminal gets a line refreshed 4 times a second; a log (CI) one line a second.
     PrintStatusLine(tty, calls, line.str());
@@ -287,6 +331,7 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   fig.Set("detections", r.run.detections_ok);
   fig.Set("latency.target_p50_s", Median(r.run.target_latency_s));
   ReportCubesatWrenchAndFaults(s, r.run.wrench, r.run.faults, std::cout, fig);
+  if (r.camera) PrintCamera(*r.camera, fig);
   PrintLiveNodes(r.report, fig);
   if (writer) std::cout << "recorded         " << options.record << "\n";
   if (!options.json.empty()) fig.WriteJson(options.json);

@@ -217,9 +217,15 @@ int main(int argc, char** argv) {
   live_cmd->add_option("--set", live.set, "override a scenario value: key.path=value (repeatable)");
   live_cmd->add_option("--record", live.record,
                        "write a v1 dataset into this (new or empty) folder");
-  live_cmd->add_option("--source", live.source,
-                       "play this recorded CubeSat dataset as the camera and robot source at its "
-                       "recorded rate, instead of the simulator");
+  live_cmd->add_option(
+      "--source", live.source,
+      "[dataset:]DIR: play this CubeSat recording as the camera and robot source at its recorded "
+      "rate, instead of the simulator; video:FILE, images:PATTERN (printf, e.g. "
+      "frames/cam0_%06d.png) or v4l2:/dev/videoN: this camera in place of the simulator's "
+      "renderer (the arm and operator stay simulated; the scenario's camera.* are its intrinsics; "
+      "1 s without a frame ends the vision path)");
+  live_cmd->add_option("--fps", live.fps, "video / images: deliver at this rate (default: its own)")
+      ->check(CLI::Range(0.1, 1000.0));
   live_cmd
       ->add_option("--record-images", live.record_images,
                    "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
@@ -315,7 +321,7 @@ int main(int argc, char** argv) {
                 run.study_scenario,
                 live.scenario,
                 experiment_registration.scenario,
-                live.source,
+                LiveSourcePath(live.source),
                 eval_apriltag.dataset,
                 eval_apriltag.image,
                 eval_stereo.left,

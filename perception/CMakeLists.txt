@@ -5,6 +5,8 @@ vsfix_add_module(perception
     src/apriltag_detector.cpp
     src/apriltag_pose.cpp
     src/apriltag_visp.cpp
+    src/camera_source.cpp
+    src/camera_source_node.cpp
     src/chessboard.cpp
     src/connector.cpp
     src/connector_tracker.cpp
@@ -18,7 +20,7 @@ vsfix_add_module(perception
     src/vein_image.cpp
     src/visp_bridge.cpp
   PUBLIC_DEPS vsfix::core vsfix::fixtures vsfix::registration opencv_core
-  PRIVATE_DEPS opencv_imgproc opencv_calib3d opencv_ximgproc apriltag::apriltag
+  PRIVATE_DEPS opencv_imgproc opencv_videoio opencv_calib3d opencv_ximgproc apriltag::apriltag
                vsfix::thirdparty::visp Ceres::ceres)
 # ViSP 3.5's headers name constructors with template-ids (vpArray2D<Type>()), which C++20 forbids:
 # the one file that includes them is compiled as C++17 and sees only std types of ours.

@@ -185,6 +185,17 @@ CadModel ReadStep(const std::filesystem::path& path) {
   try {
     Handle(TDocStd_Document) doc;
     XCAFApp_Application::GetApplication()->NewDocument("MDTV-XCAF", doc);
+    // Closed on every way out: the application keeps each open document, and a file that failed
+    // to parse used to leave its own open for the rest of the process.
+    struct CloseDocument {
+      Handle(TDocStd_Document) & doc;
+      ~CloseDocument() {
+        try {
+          if (!doc.IsNull() && doc->IsOpened()) XCAFApp_Application::GetApplication()->Close(doc);
+        } catch (...) {  // NOLINT(bugprone-empty-catch): a destructor does not throw
+        }
+      }
+    } close_document{doc};
     STEPCAFControl_Reader reader;  // initialises the translator's parameters
     // Lengths in metres: the translator converts from the file's unit.
     if (!Interface_Static::SetCVal("xstep.cascade.unit", "M")) {
@@ -220,7 +231,6 @@ CadModel ReadStep(const std::filesystem::path& path) {
         Walk(roots.Value(i), TopLoc_Location(), std::string(), &model.parts);
       }
     }
-    XCAFApp_Application::GetApplication()->Close(doc);
   } catch (const OSD_Signal& e) {
     throw core::InputError(file + ": OpenCascade crashed reading it (" + e.DynamicType()->Name() +
                            "); the file is malformed");

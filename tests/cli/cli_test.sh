@@ -165,6 +165,26 @@ last_err() { tail -1 "$TMP/err" | grep -q "$1"; }
 check "undecodable frame: our line names it" last_err "$img: cannot read image"
 check "live --source meeting that frame exits 2 (was std::terminate)" run 2 live --source "$TMP/cs_corrupt"
 check "live --source undecodable frame: our line names it" last_err "$img: cannot read image"
+# live --source CAMERA: a camera in place of the simulator's renderer (here the recording's images)
+check "live --source dataset:DIR" run 0 live --source "dataset:$TMP/cs" --duration 1
+check "live --source images:PATTERN" run 0 live --source "images:$TMP/cs/images/left/%06d.png" \
+  --duration 2 --json "$TMP/cs_cam.json"
+check "live camera summary" out_has "^camera .*frames read"
+check "live camera frames sent" [ "$(json_int "$TMP/cs_cam.json" frames_sent)" -gt 0 ]
+check "live camera of a missing video exits 2" run 2 live --source "video:$TMP/nope.avi"
+check "missing video: one line" one_line_err "video:$TMP/nope.avi: no such video file"
+check "live camera of a missing device exits 2" run 2 live --source "v4l2:$TMP/video9"
+check "missing device: one line" one_line_err "no such device"
+check "an image pattern with %s exits 2" run 2 live --source "images:$TMP/%s%n"
+check "%s pattern: one line" one_line_err "one %d for the index"
+check "live camera with --record exits 2" run 2 live --source "images:$TMP/cs/images/left/%06d.png" \
+  --record "$TMP/cs_cam_rec"
+check "live camera with --record: one line" one_line_err "only the simulator's renders are recorded"
+check "--fps without a camera exits 2" run 2 live --fps 10
+check "live camera meeting an undecodable frame goes on" run 0 live \
+  --source "images:$TMP/cs_corrupt/images/left/%06d.png" --duration 1.5
+check "undecodable camera frame: counted and named" out_has "1 unusable"
+check "undecodable camera frame: its line" out_has "camera: .*$(basename "$img"): not an image"
 rm -rf "$TMP/cs_nocond" && cp -r "$TMP/cs" "$TMP/cs_nocond" && sed -i '/^condition:/d' "$TMP/cs_nocond/dataset.yaml"
 check "replay of a recording without its condition exits 2" run 2 replay "$TMP/cs_nocond" --out "$TMP/cs_r5"
 check "no condition: one line naming dataset.yaml" one_line_err "dataset.yaml: condition missing"

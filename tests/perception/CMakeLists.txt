@@ -12,3 +12,5 @@ vsfix_add_test(perception_vein_test SOURCES vein_test.cpp
                LIBS vsfix::perception vsfix::sim opencv_ximgproc LABEL accuracy)
 vsfix_add_test(perception_slide_target_test SOURCES slide_target_test.cpp
                LIBS vsfix::perception vsfix::sim LABEL accuracy)
+vsfix_add_test(perception_camera_source_test SOURCES camera_source_test.cpp
+               LIBS vsfix::perception opencv_imgcodecs opencv_imgproc opencv_videoio LABEL unit)

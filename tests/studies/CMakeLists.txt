@@ -33,3 +33,5 @@ vsfix_add_test(studies_cubesat_arbitration_test SOURCES cubesat_arbitration_test
                LIBS vsfix::studies LABEL accuracy)
 vsfix_add_test(studies_apriltag_lens_test SOURCES apriltag_lens_test.cpp LIBS vsfix::studies
                LABEL accuracy)
+vsfix_add_test(studies_cubesat_camera_source_test SOURCES cubesat_camera_source_test.cpp
+               LIBS vsfix::studies LABEL integration)

@@ -412,18 +412,34 @@ struct CubesatGraph {
   core::Graph graph;
   WorldNode* world = nullptr;
   TrialLogNode* log = nullptr;
-  CameraNode* camera = nullptr;
+  CameraNode* camera = nullptr;                           // the simulator's renderer, or
+  perception::CameraSourceNode* camera_source = nullptr;  // a camera outside it
   LocaliserNode* localiser = nullptr;
   RobotRecorderNode* robot_recorder = nullptr;
 };
 
-std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
-                                                datasets::DatasetWriter* recorder) {
+/// With `camera_source`, its node is the camera in place of the renderer (live only).
+std::unique_ptr<CubesatGraph> BuildCubesatGraph(
+    const CubesatScenario& s, datasets::DatasetWriter* recorder,
+    std::shared_ptr<perception::CameraSource> camera_source = nullptr,
+    perception::CameraSourceNodeOptions camera_options = {}) {
   core::GraphBuilder b;
   WorldNode& world = b.Add<WorldNode>(s);
-  CameraNode& camera = b.Add<CameraNode>(s);
-  PerceptionChain chain = AddPerceptionChain(b, s, camera.image, world.robot_state);
-  b.Connect(world.truth, camera.truth);
+  CameraNode* camera = nullptr;
+  perception::CameraSourceNode* source = nullptr;
+  core::OutputPort<core::ImageFrame>* image = nullptr;
+  if (camera_source) {
+    camera_options.width_px = s.scene.camera.width_px;
+    camera_options.height_px = s.scene.camera.height_px;
+    camera_options.poll_period = kControlPeriod;
+    source = &b.Add<perception::CameraSourceNode>(std::move(camera_source), camera_options);
+    image = &source->image;
+  } else {
+    camera = &b.Add<CameraNode>(s);
+    b.Connect(world.truth, camera->truth);
+    image = &camera->image;
+  }
+  PerceptionChain chain = AddPerceptionChain(b, s, *image, world.robot_state);
   FixtureNode& fixture =
       AddFixture(b, s, chain, kControlPeriod, world.world().sensors().X_WT * FlipX());
   ControllerNode& controller = b.Add<ControllerNode>(s);
@@ -439,16 +455,18 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(const CubesatScenario& s,
   std::unique_ptr<SharedWriter> writer;
   RobotRecorderNode* robot_recorder = nullptr;
   if (recorder) {
+    if (!camera) throw core::InputError("a camera outside the simulator is not recorded");
     writer = std::make_unique<SharedWriter>(*recorder);
     robot_recorder = &b.Add<RobotRecorderNode>(*writer);
     b.Connect(world.robot_state, robot_recorder->robot_state);
-    b.Connect(camera.recorded, b.Add<FrameRecorderNode>(*writer).frame);
+    b.Connect(camera->recorded, b.Add<FrameRecorderNode>(*writer).frame);
   }
   auto g = std::make_unique<CubesatGraph>(
       CubesatGraph{std::move(chain), std::move(writer), std::move(b).Build()});
   g->world = &world;
   g->log = &log;
-  g->camera = &camera;
+  g->camera = camera;
+  g->camera_source = source;
   g->localiser = g->chain.localiser;
   g->robot_recorder = robot_recorder;
   return g;
@@ -462,7 +480,8 @@ CubesatRunResult CollectResult(const CubesatGraph& g, double wall_time_s) {
   r.speed_x_realtime = r.wall_time_s > 0 ? r.trial.duration_s / r.wall_time_s : 0.0;
   r.trial.speed_x_realtime = r.speed_x_realtime;
   r.trace = g.log->trace();
-  r.frames = g.camera->frames();
+  r.frames =
+      g.camera ? g.camera->frames() : static_cast<int>(g.camera_source->Report().frames_sent);
   r.detections_ok = g.localiser->detections_ok();
   r.target_latency_s = g.localiser->latencies();
   r.detections = g.localiser->log();
@@ -526,8 +545,11 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& s, datasets::DatasetWrit
 
 CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWriter* recorder,
                                  const CubesatLiveOptions& options) {
-  const std::unique_ptr<CubesatGraph> g = BuildCubesatGraph(s, recorder);
   const core::SteadyClock clock;
+  std::shared_ptr<perception::CameraSource> camera;
+  if (options.open_camera) camera = options.open_camera(clock);
+  const std::unique_ptr<CubesatGraph> g =
+      BuildCubesatGraph(s, recorder, std::move(camera), options.camera);
   core::LiveOptions lo;
   // The frame recorder encodes a PNG per frame (tens of ms) and holds the recording's lock
   // meanwhile: deep trigger queues ride that out instead of dropping 1 kHz robot samples or
@@ -555,6 +577,7 @@ CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWrit
   result.status = g->log->status();
   result.report = scheduler.Report();
   result.run = CollectResult(*g, wall_s);
+  if (g->camera_source) result.camera = g->camera_source->Report();
   return result;
 }
 

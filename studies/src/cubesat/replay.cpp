@@ -216,14 +216,17 @@ struct ReplayGraph {
   PerceptionChain chain;  // before the graph: its fault clock outlives the nodes
   std::optional<core::Graph> graph;
   RobotSourceNode* robot = nullptr;
-  DatasetCameraNode* camera = nullptr;
+  DatasetCameraNode* camera = nullptr;                    // the recording's frames, or
+  perception::CameraSourceNode* camera_source = nullptr;  // a camera outside it (live only)
   LocaliserNode* localiser = nullptr;
   FixtureNode* fixture = nullptr;
   WrenchLogNode* log = nullptr;
 };
 
-std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const std::string& where,
-                                              const CubesatScenario& tuning) {
+std::unique_ptr<ReplayGraph> BuildReplayGraph(
+    const datasets::Dataset& ds, const std::string& where, const CubesatScenario& tuning,
+    std::shared_ptr<perception::CameraSource> camera_source = nullptr,
+    perception::CameraSourceNodeOptions camera_options = {}) {
   const datasets::DatasetInfo& info = ds.info();
   if (ds.robot().empty()) {
     throw core::InputError(where +
@@ -322,16 +325,26 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(const datasets::Dataset& ds, const
   core::GraphBuilder b;
   RobotSourceNode& robot_source =
       b.Add<RobotSourceNode>(robot, robot.front().stamp - g->start, *g->playback);
-  DatasetCameraNode& camera = b.Add<DatasetCameraNode>(
-      ds, where, frames.empty() ? Duration{0} : frames.front().stamp - g->start, *g->playback);
+  core::OutputPort<core::ImageFrame>* image = nullptr;
+  if (camera_source) {
+    camera_options.width_px = cam.width_px;
+    camera_options.height_px = cam.height_px;
+    camera_options.poll_period = kControlPeriod;
+    g->camera_source =
+        &b.Add<perception::CameraSourceNode>(std::move(camera_source), camera_options);
+    image = &g->camera_source->image;
+  } else {
+    g->camera = &b.Add<DatasetCameraNode>(
+        ds, where, frames.empty() ? Duration{0} : frames.front().stamp - g->start, *g->playback);
+    image = &g->camera->image;
+  }
   PerceptionChain chain =
-      AddPerceptionChain(b, s, camera.image, robot_source.robot_state, frames.size() + 1);
+      AddPerceptionChain(b, s, *image, robot_source.robot_state, frames.size() + 1);
   FixtureNode& fixture = AddFixture(b, s, chain);
   WrenchLogNode& log = b.Add<WrenchLogNode>(robot.size());
   b.Connect(fixture.command, log.command);
   g->graph.emplace(std::move(b).Build());
   g->robot = &robot_source;
-  g->camera = &camera;
   g->localiser = chain.localiser;
   g->chain = std::move(chain);
   g->fixture = &fixture;
@@ -398,7 +411,8 @@ CubesatReplayResult Collect(const datasets::Dataset& ds, ReplayGraph& g, Duratio
                               static_cast<double>(static_cast<int>(d.status)), visible,
                               d.visible_fraction, e_lat, e_yaw});
   }
-  out.frames_sent = g.camera->sent();
+  out.frames_sent =
+      g.camera ? g.camera->sent() : static_cast<std::size_t>(g.camera_source->Report().frames_sent);
   out.wrench_rows = std::move(g.log->rows());
   for (auto& row : out.wrench_rows) row[0] -= core::ToSeconds(shift);
   out.max_force_n = g.log->max_force_n();
@@ -429,8 +443,11 @@ CubesatSourceLiveResult RunCubesatLiveFromDataset(const datasets::Dataset& ds,
                                                   const std::string& where,
                                                   const CubesatScenario& tuning,
                                                   const CubesatSourceLiveOptions& options) {
-  const std::unique_ptr<ReplayGraph> g = BuildReplayGraph(ds, where, tuning);
   const core::SteadyClock clock;
+  std::shared_ptr<perception::CameraSource> camera;
+  if (options.open_camera) camera = options.open_camera(clock);
+  const std::unique_ptr<ReplayGraph> g =
+      BuildReplayGraph(ds, where, tuning, std::move(camera), options.camera);
   core::LiveOptions lo;
   lo.trigger_queue_capacity = 512;  // the 1 kHz robot states ride out a slow detection
   core::LiveScheduler scheduler(*g->graph, clock, lo);
@@ -461,6 +478,7 @@ CubesatSourceLiveResult RunCubesatLiveFromDataset(const datasets::Dataset& ds,
   result.replay.recording_s =
       core::ToSeconds(ds.robot()[std::max<std::size_t>(g->robot->sent(), 1) - 1].stamp - g->start);
   result.replay.wall_time_s = result.report.elapsed_s;
+  if (g->camera_source) result.camera = g->camera_source->Report();
   return result;
 }
 

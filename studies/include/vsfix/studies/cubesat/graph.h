@@ -33,6 +33,7 @@
 #include "vsfix/core/transform.h"
 #include "vsfix/datasets/dataset.h"
 #include "vsfix/fixtures/arbitrator.h"
+#include "vsfix/perception/camera_source_node.h"
 #include "vsfix/perception/connector.h"
 #include "vsfix/sim/cubesat_scene.h"
 #include "vsfix/sim/cubesat_world.h"
@@ -528,6 +529,11 @@ struct CubesatLiveOptions {
   std::function<bool()> stop_requested;  ///< polled each status period (e.g. SIGINT seen)
   /// Called each status period from the calling thread (may be empty).
   std::function<void(const CubesatLiveStatus&, const core::LiveReport&)> on_status;
+  /// Set: the camera is this one (a video, image sequence or device) in place of the simulator's
+  /// renderer, opened on the run's clock; the world, operator and arm stay simulated. Its images
+  /// must be of the scenario's camera (scene.camera: size, intrinsics, lens).
+  std::function<std::unique_ptr<perception::CameraSource>(const core::SteadyClock&)> open_camera;
+  perception::CameraSourceNodeOptions camera;  ///< its watchdog (the size is the scenario's)
 };
 
 struct CubesatLiveResult {
@@ -535,6 +541,7 @@ struct CubesatLiveResult {
   core::LiveReport report;   ///< per-node rates, period errors, process times, drops
   CubesatLiveStatus status;  ///< the last status
   bool interrupted = false;  ///< stopped by stop_requested
+  std::optional<perception::CameraSourceReport> camera;  ///< with open_camera: what it did
 };
 
 /// The same graph as RunCubesatTrial on the wall clock through core::LiveScheduler (one thread per

@@ -15,6 +15,8 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -82,6 +84,10 @@ struct CubesatSourceLiveOptions {
   double status_period_s = 0.25;
   std::function<bool()> stop_requested;  ///< polled each status period (e.g. SIGINT seen)
   std::function<void(const CubesatSourceStatus&, const core::LiveReport&)> on_status;
+  /// Set: the camera is this one in place of the recording's frames (the robot states are still
+  /// the recording's), opened on the run's clock; its images must be of the recording's camera.
+  std::function<std::unique_ptr<perception::CameraSource>(const core::SteadyClock&)> open_camera;
+  perception::CameraSourceNodeOptions camera;  ///< its watchdog (the size is the recording's)
 };
 
 struct CubesatSourceLiveResult {
@@ -89,6 +95,7 @@ struct CubesatSourceLiveResult {
   core::LiveReport report;     ///< per-node rates, period errors, process times, drops
   CubesatSourceStatus status;  ///< the last status
   bool interrupted = false;
+  std::optional<perception::CameraSourceReport> camera;  ///< with open_camera: what it did
 };
 
 /// Replays `dataset` (a CubeSat recording; `where` names it in errors) with the detector,
