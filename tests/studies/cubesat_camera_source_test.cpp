@@ -154,8 +154,8 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
       "camera %s: %lld frames sent, %lld late, stalled at %.2f s (last frame %.2f s); "
       "%d detections, lateral RMS %.4f mm; largest force step %.4f N per tick\n",
       c.source.c_str(), static_cast<long long>(c.frames_sent),
-      static_cast<long long>(c.dropped_late), c.stalled_at_s, last_frame_s, lateral.count,
-      lateral.Rms() * 1e3, r.replay.wrench.max_force_step_n);
+      static_cast<long long>(c.dropped_late), c.stalled_at_s, last_frame_s,
+      static_cast<int>(lateral.count), lateral.Rms() * 1e3, r.replay.wrench.max_force_step_n);
   EXPECT_EQ(r.replay.wrench.nonfinite, 0);
   EXPECT_LT(r.replay.wrench.max_force_step_n, 0.1);
   stalling->Release();
