@@ -15,7 +15,7 @@ target_compile_options(vsfix_apps_commands PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(vsfix_apps_commands PRIVATE
                            VSFIX_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 
-add_executable(vsfix main.cpp)
+add_executable(vsfix main.cpp cli_live.cpp)
 target_link_libraries(vsfix PRIVATE vsfix_apps_commands vsfix::core CLI11::CLI11)
 target_compile_options(vsfix PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(vsfix PRIVATE VSFIX_VERSION="${PROJECT_VERSION}")

@@ -94,6 +94,8 @@ struct CubesatLiveCommandOptions {
   /// simulated plant and camera.
   std::string source;
   double fps = 0.0;         ///< a video or image sequence: its delivery rate (0 = its own)
+  bool display = false;     ///< the live display (a window on the X display)
+  std::string screenshot;   ///< with display: the window's last frame as a PNG at the end
   double duration_s = 0.0;  ///< > 0 bounds the run (wall seconds); 0 = until the trial ends
   std::string json;
 };

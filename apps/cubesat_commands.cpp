@@ -28,6 +28,7 @@
 #include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/perception/camera_source.h"
+#include "vsfix/studies/cubesat/display.h"
 #include "vsfix/studies/cubesat/graph.h"
 #include "vsfix/studies/cubesat/replay.h"
 #include "vsfix/studies/statistics.h"
@@ -181,10 +182,16 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
                            "': live --source plays CubeSat recordings (scenario: cubesat)");
   }
   const CubesatScenario tuning = LoadCubesatScenarioFile(options.scenario, options.set);
+  std::unique_ptr<CubesatDisplay> display;
+  if (options.display) {
+    display = std::make_unique<CubesatDisplay>(CubesatReplayScenario(*ds, dir, tuning),
+                                               "vsfix live --source " + options.source);
+  }
   const bool tty = isatty(fileno(stderr));
   const StopSignalScope stop({SIGINT});
   CubesatSourceLiveOptions lo;
   lo.duration_s = options.duration_s;
+  if (display) lo.on_frame = [&](const CubesatDisplayFrame& f) { display->Show(f); };
   lo.stop_requested = [] { return StopRequested(); };
   int calls = 0;
   lo.on_status = [&](const CubesatSourceStatus& st, const core::LiveReport& rep) {
@@ -223,8 +230,18 @@ int RunLiveFromSource(const CubesatLiveCommandOptions& options) {
   fig.Set("fixture.peak_force_n", p.max_force_n);
   ReportCubesatWrenchAndFaults(tuning, p.wrench, p.faults, std::cout, fig);
   PrintLiveNodes(r.report, fig);
+  if (display && !options.screenshot.empty()) {
+    display->Screenshot(options.screenshot);
+    std::cout << "screenshot       " << options.screenshot << "\n";
+  }
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;
+}
+
+void CheckDisplayOptions(const CubesatLiveCommandOptions& options) {
+  if (!options.screenshot.empty() && !options.display) {
+    throw core::InputError("--screenshot " + options.screenshot + ": only with --display");
+  }
 }
 
 // What a camera outside the simulator did: printed and set in `fig` (camera.*).
@@ -254,6 +271,7 @@ std::string LiveSourcePath(const std::string& source) {
 }
 
 int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
+  CheckDisplayOptions(options);
   const bool camera = perception::IsCameraSourceSpec(options.source);
   if (!options.source.empty() && !camera) return RunLiveFromSource(options);
   if (options.fps > 0 && !camera) {
@@ -273,8 +291,11 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   const bool tty = isatty(fileno(stderr));
   std::optional<StopSignalScope> stop;
   stop.emplace(std::initializer_list<int>{SIGINT});
+  std::unique_ptr<CubesatDisplay> display;
+  if (options.display) display = std::make_unique<CubesatDisplay>(s, "vsfix live");
   apps::CubesatLiveOptions lo;
   lo.duration_s = options.duration_s;
+  if (display) lo.on_frame = [&](const CubesatDisplayFrame& f) { display->Show(f); };
   if (camera) {
     const perception::CameraSourceSpec spec = perception::ParseCameraSourceSpec(options.source);
     perception::CameraSourceOptions co;
@@ -334,6 +355,10 @@ int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   if (r.camera) PrintCamera(*r.camera, fig);
   PrintLiveNodes(r.report, fig);
   if (writer) std::cout << "recorded         " << options.record << "\n";
+  if (display && !options.screenshot.empty()) {
+    display->Screenshot(options.screenshot);
+    std::cout << "screenshot       " << options.screenshot << "\n";
+  }
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;
 }

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "cli_options.h"
 #include "commands.h"
 #include "stop_signal.h"
 #include "vsfix/core/error.h"
@@ -210,29 +211,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"png", "pgm"}));
   run_cmd->add_option("--json", run.json, "also write the figures to this JSON file");
   CubesatLiveCommandOptions live;
-  auto* live_cmd = app.add_subcommand(
-      "live", "The CubeSat graph on the wall clock (threads per rate group); Ctrl-C ends it");
-  live_cmd->add_option("scenario", live.scenario,
-                       "scenario YAML (default: scenarios/cubesat.yaml)");
-  live_cmd->add_option("--set", live.set, "override a scenario value: key.path=value (repeatable)");
-  live_cmd->add_option("--record", live.record,
-                       "write a v1 dataset into this (new or empty) folder");
-  live_cmd->add_option(
-      "--source", live.source,
-      "[dataset:]DIR: play this CubeSat recording as the camera and robot source at its recorded "
-      "rate, instead of the simulator; video:FILE, images:PATTERN (printf, e.g. "
-      "frames/cam0_%06d.png) or v4l2:/dev/videoN: this camera in place of the simulator's "
-      "renderer (the arm and operator stay simulated; the scenario's camera.* are its intrinsics; "
-      "1 s without a frame ends the vision path)");
-  live_cmd->add_option("--fps", live.fps, "video / images: deliver at this rate (default: its own)")
-      ->check(CLI::Range(0.1, 1000.0));
-  live_cmd
-      ->add_option("--record-images", live.record_images,
-                   "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
-      ->check(CLI::IsMember({"png", "pgm"}));
-  live_cmd->add_option("--duration", live.duration_s, "stop after this many wall seconds")
-      ->check(CLI::NonNegativeNumber);
-  live_cmd->add_option("--json", live.json, "also write the summary figures to this JSON file");
+  CLI::App* live_cmd = AddLiveCommand(app, live);
   EvalAprilTagOptions eval_apriltag;
   auto* eval_cmd = app.add_subcommand("eval", "Accuracy of a perception step against ground truth");
   eval_cmd->require_subcommand(1);
@@ -347,6 +326,7 @@ int main(int argc, char** argv) {
                 experiment_taskboard.out,
                 run.json,
                 live.json,
+                live.screenshot,
                 experiment_registration.json,
                 eval_apriltag.json,
                 eval_stereo.json,

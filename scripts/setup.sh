@@ -14,6 +14,7 @@ PACKAGES=(
   libocct-visualization-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib
+  xvfb
 )
 
 scripts/install_packages.sh "${PACKAGES[@]}"

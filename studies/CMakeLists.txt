@@ -8,7 +8,9 @@ vsfix_add_module(studies
     src/parallel_trials.cpp
     src/plotting.cpp
     src/statistics.cpp
+    src/visp_window.cpp
     src/cubesat/arbitration.cpp
+    src/cubesat/display.cpp
     src/cubesat/graph.cpp
     src/cubesat/scenario.cpp
     src/cubesat/nodes.cpp
@@ -28,7 +30,11 @@ vsfix_add_module(studies
     src/taskboard/recording.cpp
   PUBLIC_DEPS vsfix::core vsfix::datasets vsfix::fixtures vsfix::perception vsfix::registration
               vsfix::servo vsfix::sim vsfix::cad
-  PRIVATE_DEPS opencv_imgproc apriltag::apriltag)
+  PRIVATE_DEPS opencv_imgproc opencv_calib3d opencv_imgcodecs apriltag::apriltag
+               vsfix::thirdparty::visp)
+# ViSP 3.5's headers name constructors with template-ids (vpArray2D<Type>()), which C++20 forbids:
+# the live display's window (the one studies file that includes them) is compiled as C++17.
+set_source_files_properties(src/visp_window.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
 target_compile_definitions(vsfix_studies PRIVATE
                            VSFIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            VSFIX_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")

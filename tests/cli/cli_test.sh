@@ -165,6 +165,15 @@ last_err() { tail -1 "$TMP/err" | grep -q "$1"; }
 check "undecodable frame: our line names it" last_err "$img: cannot read image"
 check "live --source meeting that frame exits 2 (was std::terminate)" run 2 live --source "$TMP/cs_corrupt"
 check "live --source undecodable frame: our line names it" last_err "$img: cannot read image"
+# live --display: without an X display, one line (the window itself: studies_cubesat_display_test)
+no_x_display() {
+  env -u DISPLAY "$VSFIX" live --display --duration 1 >"$TMP/out" 2>"$TMP/err"
+  [ $? -eq 2 ]
+}
+check "live --display without X exits 2" no_x_display
+check "live --display without X: one line" one_line_err "no X display (DISPLAY is not set)"
+check "live --screenshot without --display exits 2" run 2 live --screenshot "$TMP/shot.png"
+check "--screenshot without --display: one line" one_line_err "only with --display"
 # live --source CAMERA: a camera in place of the simulator's renderer (here the recording's images)
 check "live --source dataset:DIR" run 0 live --source "dataset:$TMP/cs" --duration 1
 check "live --source images:PATTERN" run 0 live --source "images:$TMP/cs/images/left/%06d.png" \

@@ -35,3 +35,6 @@ vsfix_add_test(studies_apriltag_lens_test SOURCES apriltag_lens_test.cpp LIBS vs
                LABEL accuracy)
 vsfix_add_test(studies_cubesat_camera_source_test SOURCES cubesat_camera_source_test.cpp
                LIBS vsfix::studies LABEL integration)
+# Starts an Xvfb of its own when DISPLAY is unset.
+vsfix_add_test(studies_cubesat_display_test SOURCES cubesat_display_test.cpp
+               LIBS vsfix::studies opencv_imgcodecs LABEL integration)

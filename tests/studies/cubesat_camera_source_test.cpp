@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <filesystem>
@@ -135,11 +136,14 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
   // The vision fixture acts before the stall; from the localiser's camera watchdog on (its
   // timeout after the last frame) and the arbitrator's ramp, the trajectory fixture guides alone
   // to the end.
-  double min_beta_before = 1.0;
+  double min_beta_before = 1.0, max_beta_step = 0.0;
   int after = 0;
   const double last_frame_s = (delivered - 1) * frame_period_s;
-  for (const std::vector<double>& row : r.replay.wrench_rows) {
+  for (std::size_t i = 0; i < r.replay.wrench_rows.size(); ++i) {
+    const std::vector<double>& row = r.replay.wrench_rows[i];
     const double t = row[0], beta_pb = row[1];
+    if (i > 0)
+      max_beta_step = std::max(max_beta_step, std::abs(beta_pb - r.replay.wrench_rows[i - 1][1]));
     if (t < last_frame_s) min_beta_before = std::min(min_beta_before, beta_pb);
     if (t > last_frame_s + s.camera_timeout_s + 1.0 / kBetaRatePerS + 0.05) {
       ++after;
@@ -148,16 +152,20 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
   }
   EXPECT_LT(min_beta_before, 0.1);
   EXPECT_GT(after, 100);  // > 1 s of the trajectory fixture after the stall
-  // The hand-over, ramped, adds no step to the arm's own: the two fixtures differ by ~0.3 N here,
-  // 2 / s of which per 1 ms tick is < 1 mN; the recorded motion's largest step is ~0.03 N.
+  // The hand-over is the arbitrator's ramp, not a jump: the rows are 10 fixture ticks apart, in
+  // which beta moves by at most 2 / s x 10 ms. (The force's own step per tick is not asserted:
+  // on the wall clock a late 1 kHz thread skips ticks, and the arm's motion over them is the
+  // recorded one, ~0.03 N per ms.)
   std::printf(
       "camera %s: %lld frames sent, %lld late, stalled at %.2f s (last frame %.2f s); "
-      "%d detections, lateral RMS %.4f mm; largest force step %.4f N per tick\n",
+      "%d detections, lateral RMS %.4f mm; largest beta step %.4f per 10 ticks, largest force "
+      "step %.4f N per tick\n",
       c.source.c_str(), static_cast<long long>(c.frames_sent),
       static_cast<long long>(c.dropped_late), c.stalled_at_s, last_frame_s,
-      static_cast<int>(lateral.count), lateral.Rms() * 1e3, r.replay.wrench.max_force_step_n);
+      static_cast<int>(lateral.count), lateral.Rms() * 1e3, max_beta_step,
+      r.replay.wrench.max_force_step_n);
   EXPECT_EQ(r.replay.wrench.nonfinite, 0);
-  EXPECT_LT(r.replay.wrench.max_force_step_n, 0.1);
+  EXPECT_LE(max_beta_step, kBetaRatePerS * 10 * 1e-3 + 1e-9);
   stalling->Release();
 }
 

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "chain.h"
+#include "display_tap.h"
 #include "vsfix/core/clock.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/graph.h"
@@ -416,13 +417,15 @@ struct CubesatGraph {
   perception::CameraSourceNode* camera_source = nullptr;  // a camera outside it
   LocaliserNode* localiser = nullptr;
   RobotRecorderNode* robot_recorder = nullptr;
+  DisplayTapNode* display_tap = nullptr;
 };
 
-/// With `camera_source`, its node is the camera in place of the renderer (live only).
+/// With `camera_source`, its node is the camera in place of the renderer (live only); with
+/// `display_tap`, the live display's tap is added.
 std::unique_ptr<CubesatGraph> BuildCubesatGraph(
     const CubesatScenario& s, datasets::DatasetWriter* recorder,
     std::shared_ptr<perception::CameraSource> camera_source = nullptr,
-    perception::CameraSourceNodeOptions camera_options = {}) {
+    perception::CameraSourceNodeOptions camera_options = {}, bool display_tap = false) {
   core::GraphBuilder b;
   WorldNode& world = b.Add<WorldNode>(s);
   CameraNode* camera = nullptr;
@@ -452,6 +455,8 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(
   b.Connect(world.robot_state, log.robot_state);
   b.Connect(world.status, log.world);
   b.Connect(chain.target_filter->out, log.target, kControlPeriod);
+  DisplayTapNode* tap =
+      display_tap ? &AddDisplayTap(b, s, *image, chain, fixture.command) : nullptr;
   std::unique_ptr<SharedWriter> writer;
   RobotRecorderNode* robot_recorder = nullptr;
   if (recorder) {
@@ -469,6 +474,7 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(
   g->camera_source = source;
   g->localiser = g->chain.localiser;
   g->robot_recorder = robot_recorder;
+  g->display_tap = tap;
   return g;
 }
 
@@ -548,8 +554,8 @@ CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWrit
   const core::SteadyClock clock;
   std::shared_ptr<perception::CameraSource> camera;
   if (options.open_camera) camera = options.open_camera(clock);
-  const std::unique_ptr<CubesatGraph> g =
-      BuildCubesatGraph(s, recorder, std::move(camera), options.camera);
+  const std::unique_ptr<CubesatGraph> g = BuildCubesatGraph(
+      s, recorder, std::move(camera), options.camera, static_cast<bool>(options.on_frame));
   core::LiveOptions lo;
   // The frame recorder encodes a PNG per frame (tens of ms) and holds the recording's lock
   // meanwhile: deep trigger queues ride that out instead of dropping 1 kHz robot samples or
@@ -559,9 +565,18 @@ CubesatLiveResult RunCubesatLive(const CubesatScenario& s, datasets::DatasetWrit
   CubesatLiveResult result;
   scheduler.Start();
   const Stamp t0 = clock.Now();
-  const auto period = std::chrono::duration<double>(options.status_period_s);
+  const double period_s = options.on_frame
+                              ? std::min(options.status_period_s, options.display_period_s)
+                              : options.status_period_s;
+  const auto period = std::chrono::duration<double>(period_s);
+  CubesatDisplayFrame frame;
+  std::uint64_t frame_seen = 0;
+  Stamp next_status = t0;
   while (true) {
     std::this_thread::sleep_for(period);
+    if (g->display_tap && g->display_tap->Take(frame, frame_seen)) options.on_frame(frame);
+    if (clock.Now() < next_status) continue;
+    next_status = clock.Now() + core::DurationFromSeconds(options.status_period_s);
     result.status = g->log->status();
     if (options.on_status) options.on_status(result.status, scheduler.Report());
     if (g->world->done() || scheduler.failed()) break;

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "chain.h"
+#include "display_tap.h"
 #include "vsfix/core/clock.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/live.h"
@@ -20,6 +21,7 @@
 #include "vsfix/core/replay.h"
 #include "vsfix/core/transform.h"
 #include "vsfix/datasets/prefetch.h"
+#include "vsfix/studies/cubesat/display.h"
 
 namespace vsfix::studies {
 namespace {
@@ -221,12 +223,14 @@ struct ReplayGraph {
   LocaliserNode* localiser = nullptr;
   FixtureNode* fixture = nullptr;
   WrenchLogNode* log = nullptr;
+  DisplayTapNode* display_tap = nullptr;
 };
 
-std::unique_ptr<ReplayGraph> BuildReplayGraph(
-    const datasets::Dataset& ds, const std::string& where, const CubesatScenario& tuning,
-    std::shared_ptr<perception::CameraSource> camera_source = nullptr,
-    perception::CameraSourceNodeOptions camera_options = {}) {
+}  // namespace
+
+CubesatScenario CubesatReplayScenario(const datasets::Dataset& ds, const std::string& where,
+                                      const CubesatScenario& tuning,
+                                      std::vector<std::string>* warnings_out) {
   const datasets::DatasetInfo& info = ds.info();
   if (ds.robot().empty()) {
     throw core::InputError(where +
@@ -293,6 +297,19 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(
   size("height_m", s.scene.connector_height_m);
   SubsystemModelOf(s.scene).connector.Validate();
 
+  if (warnings_out) *warnings_out = std::move(warnings);
+  return s;
+}
+
+namespace {
+
+std::unique_ptr<ReplayGraph> BuildReplayGraph(
+    const datasets::Dataset& ds, const std::string& where, const CubesatScenario& tuning,
+    std::shared_ptr<perception::CameraSource> camera_source = nullptr,
+    perception::CameraSourceNodeOptions camera_options = {}, bool display_tap = false) {
+  std::vector<std::string> warnings;
+  const CubesatScenario s = CubesatReplayScenario(ds, where, tuning, &warnings);
+  const datasets::CameraInfo& cam = ds.info().cameras[0];
   const auto& robot = ds.robot();
   const auto& frames = ds.frames();
   // Frames without a robot pose around them get no expected-pose gate and no pose at their
@@ -343,6 +360,7 @@ std::unique_ptr<ReplayGraph> BuildReplayGraph(
   FixtureNode& fixture = AddFixture(b, s, chain);
   WrenchLogNode& log = b.Add<WrenchLogNode>(robot.size());
   b.Connect(fixture.command, log.command);
+  if (display_tap) g->display_tap = &AddDisplayTap(b, s, *image, chain, fixture.command);
   g->graph.emplace(std::move(b).Build());
   g->robot = &robot_source;
   g->localiser = chain.localiser;
@@ -446,18 +464,27 @@ CubesatSourceLiveResult RunCubesatLiveFromDataset(const datasets::Dataset& ds,
   const core::SteadyClock clock;
   std::shared_ptr<perception::CameraSource> camera;
   if (options.open_camera) camera = options.open_camera(clock);
-  const std::unique_ptr<ReplayGraph> g =
-      BuildReplayGraph(ds, where, tuning, std::move(camera), options.camera);
+  const std::unique_ptr<ReplayGraph> g = BuildReplayGraph(
+      ds, where, tuning, std::move(camera), options.camera, static_cast<bool>(options.on_frame));
   core::LiveOptions lo;
   lo.trigger_queue_capacity = 512;  // the 1 kHz robot states ride out a slow detection
   core::LiveScheduler scheduler(*g->graph, clock, lo);
   CubesatSourceLiveResult result;
   const Stamp t0 = clock.Now();
   scheduler.Start();
-  const auto period = std::chrono::duration<double>(options.status_period_s);
+  const double period_s = options.on_frame
+                              ? std::min(options.status_period_s, options.display_period_s)
+                              : options.status_period_s;
+  const auto period = std::chrono::duration<double>(period_s);
   const double recording_s = core::ToSeconds(ds.robot().back().stamp - g->start);
+  CubesatDisplayFrame frame;
+  std::uint64_t frame_seen = 0;
+  Stamp next_status = t0;
   while (true) {
     std::this_thread::sleep_for(period);
+    if (g->display_tap && g->display_tap->Take(frame, frame_seen)) options.on_frame(frame);
+    if (clock.Now() < next_status) continue;
+    next_status = clock.Now() + core::DurationFromSeconds(options.status_period_s);
     result.status = g->fixture->status();
     result.status.time_s = std::min(core::ToSeconds(clock.Now() - t0), recording_s);
     result.status.done = g->robot->done();

@@ -510,6 +510,8 @@ CubesatRunResult RunCubesatTrial(const CubesatScenario& scenario,
 /// The dataset.yaml content of a recording of `scenario`.
 datasets::DatasetInfo CubesatDatasetInfo(const CubesatScenario& scenario);
 
+struct CubesatDisplayFrame;  // display.h
+
 /// What a live display shows of the trial (copied under a lock the trial log only try-locks).
 struct CubesatLiveStatus {
   double time_s = 0.0;          ///< simulated trial time (1 ms per world tick run)
@@ -534,6 +536,10 @@ struct CubesatLiveOptions {
   /// must be of the scenario's camera (scene.camera: size, intrinsics, lens).
   std::function<std::unique_ptr<perception::CameraSource>(const core::SteadyClock&)> open_camera;
   perception::CameraSourceNodeOptions camera;  ///< its watchdog (the size is the scenario's)
+  /// Set: called from the calling thread with each new camera frame and what the pipeline made
+  /// of it (at most every display_period_s; a frame not yet taken is replaced by the next).
+  std::function<void(const CubesatDisplayFrame&)> on_frame;
+  double display_period_s = 1.0 / 30.0;
 };
 
 struct CubesatLiveResult {

@@ -88,6 +88,9 @@ struct CubesatSourceLiveOptions {
   /// the recording's), opened on the run's clock; its images must be of the recording's camera.
   std::function<std::unique_ptr<perception::CameraSource>(const core::SteadyClock&)> open_camera;
   perception::CameraSourceNodeOptions camera;  ///< its watchdog (the size is the recording's)
+  /// As CubesatLiveOptions::on_frame (the live display).
+  std::function<void(const CubesatDisplayFrame&)> on_frame;
+  double display_period_s = 1.0 / 30.0;
 };
 
 struct CubesatSourceLiveResult {
@@ -97,6 +100,13 @@ struct CubesatSourceLiveResult {
   bool interrupted = false;
   std::optional<perception::CameraSourceReport> camera;  ///< with open_camera: what it did
 };
+
+/// The scenario a replay of `dataset` runs with: the detector, tracker, latency and fixture gains
+/// of `tuning`; the geometry, camera, condition and seed of the recording. What the recording
+/// lacks (and the scenario's value assumed) goes into `warnings`. Errors as ReplayCubesat.
+CubesatScenario CubesatReplayScenario(const datasets::Dataset& dataset, const std::string& where,
+                                      const CubesatScenario& tuning,
+                                      std::vector<std::string>* warnings = nullptr);
 
 /// Replays `dataset` (a CubeSat recording; `where` names it in errors) with the detector,
 /// tracker, latency and fixture gains of `tuning`, and the geometry, camera, condition and seed

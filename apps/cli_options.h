@@ -1,0 +1,17 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// Subcommands whose flags live outside main.cpp (it stays a dispatcher of readable length).
+
+#include "commands.h"
+
+namespace CLI {
+class App;
+}
+
+namespace vsfix::apps {
+
+/// Adds `vsfix live` and its flags, bound to `live`.
+CLI::App* AddLiveCommand(CLI::App& app, CubesatLiveCommandOptions& live);
+
+}  // namespace vsfix::apps
