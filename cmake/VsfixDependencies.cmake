@@ -10,8 +10,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Ceres REQUIRED)
 
 # ViSP's config exports its libraries as variables; wrap them in one imported target.
-# visual_features + vs: servo/ (vpServo on point features).
-find_package(VISP REQUIRED COMPONENTS core vision detection visual_features vs)
+# visual_features + vs: servo/ (vpServo on point features); gui: the live display (vpDisplayX).
+find_package(VISP REQUIRED COMPONENTS core vision detection visual_features vs gui)
 if(NOT TARGET vsfix_thirdparty_visp)
   add_library(vsfix_thirdparty_visp INTERFACE)
   target_include_directories(vsfix_thirdparty_visp SYSTEM INTERFACE ${VISP_INCLUDE_DIRS})
