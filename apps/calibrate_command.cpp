@@ -19,6 +19,7 @@
 #include "vsfix/perception/apriltag.h"
 #include "vsfix/perception/chessboard.h"
 #include "vsfix/registration/calibration.h"
+#include "vsfix/registration/calibration_file.h"
 
 namespace vsfix::apps {
 
@@ -174,6 +175,22 @@ int RunIntrinsics(const CalibrateOptions& o) {
   fig.Set("full.p2", full.distortion[3]);
   fig.Set("full.k3", full.distortion[4]);
   fig.Set("views", static_cast<std::int64_t>(corners.size()));
+  if (!o.out.empty()) {
+    registration::CalibrationFile c;
+    c.from = o.dir;
+    c.width_px = size.width;
+    c.height_px = size.height;
+    c.fx_px = full.K(0, 0);
+    c.fy_px = full.K(1, 1);
+    c.cx_px = full.K(0, 2);
+    c.cy_px = full.K(1, 2);
+    for (int i = 0; i < 5; ++i) c.distortion[i] = full.distortion[i];
+    c.reprojection_rms_px = full.reprojection_rms_px;
+    c.views = static_cast<int>(corners.size());
+    registration::WriteCalibrationFile(o.out, c);
+    std::cout << "wrote            " << o.out << " (OpenCV 5 terms; camera.calibration of a "
+              << "scenario reads it)\n";
+  }
   if (!o.json.empty()) fig.WriteJson(o.json);
   return kExitOk;
 }
@@ -226,6 +243,7 @@ int RunHandEye(const CalibrateOptions& o) {
   std::vector<Eigen::Isometry3d> X_RE, X_CO;
   std::vector<std::vector<Eigen::Vector2d>> corners;
   int images = 0;
+  cv::Size size;
   perception::AprilTagDetectorConfig tag_config;  // tag36h11, the library's defaults
   const perception::AprilTagDetector detector(tag_config);
   for (const fs::path& f : Images(dir, std::regex(R"(.*image-(\d+)\.png)"))) {
@@ -239,6 +257,7 @@ int RunHandEye(const CalibrateOptions& o) {
                              " beside it");
     }
     const cv::Mat image = ReadImage(f);
+    if (size.area() == 0) size = image.size();
     std::vector<Eigen::Vector2d> view;
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     if (target.eye_to_hand) {
@@ -354,6 +373,25 @@ int RunHandEye(const CalibrateOptions& o) {
   fig.Set("visp.residual.translation_rms_m", visp.residuals.translation_rms_m);
   fig.Set("visp.residual.reprojection_rms_px", visp_rms_px);
   fig.Set("views", static_cast<std::int64_t>(corners.size()));
+  if (!o.out.empty()) {
+    registration::CalibrationFile c;
+    c.from = o.dir;
+    c.width_px = size.width;
+    c.height_px = size.height;
+    c.fx_px = K(0, 0);
+    c.fy_px = K(1, 1);
+    c.cx_px = K(0, 2);
+    c.cy_px = K(1, 2);
+    c.reprojection_rms_px = refined.reprojection_rms_px;
+    c.views = static_cast<int>(corners.size());
+    c.hand_eye = target.eye_to_hand ? "eye_to_hand" : "eye_in_hand";
+    c.SetX(refined.X_EC);
+    c.residual_rotation_mean_rad = refined.residuals.rotation_mean_rad;
+    c.residual_translation_mean_m = refined.residuals.translation_mean_m;
+    registration::WriteCalibrationFile(o.out, c);
+    std::cout << "wrote            " << o.out << " (" << x_name << ", Ceres refinement; "
+              << "the camera of " << camera.filename().string() << ")\n";
+  }
   if (!o.json.empty()) fig.WriteJson(o.json);
   return kExitOk;
 }

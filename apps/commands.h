@@ -129,6 +129,7 @@ struct CalibrateOptions {
   int cols = 9, rows = 6;  ///< inner corners (a folder's chessboard-data.txt overrides)
   double square_m = 0.025;
   std::string json;
+  std::string out;  ///< the calibration file (registration/calibration_file.h) when non-empty
 };
 int RunCalibrate(const CalibrateOptions& options);
 

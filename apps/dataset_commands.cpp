@@ -18,6 +18,7 @@
 #include "vsfix/datasets/validate.h"
 #include "vsfix/datasets/visp_apriltag.h"
 #include "vsfix/datasets/writer.h"
+#include "vsfix/registration/calibration_file.h"
 
 namespace vsfix::apps {
 namespace {
@@ -105,7 +106,37 @@ int RunInfo(const InfoOptions& options) {
   return kExitOk;
 }
 
+// `vsfix validate FILE` of a calibration file: its problem (the first) or what it holds.
+int ValidateCalibration(const ValidateOptions& options) {
+  std::string problem;
+  registration::CalibrationFile c;
+  try {
+    c = registration::ReadCalibrationFile(options.dataset);
+  } catch (const core::InputError& e) {
+    problem = e.what();
+  }
+  if (problem.empty()) {
+    std::cout << options.dataset << ": valid calibration file (format v" << c.version
+              << "): camera " << c.width_px << "x" << c.height_px << ", fx "
+              << core::ShortestNumber(c.fx_px) << " px, reprojection RMS "
+              << core::ShortestNumber(c.reprojection_rms_px) << " px over " << c.views
+              << " views; hand-eye " << c.hand_eye << "\n";
+  } else {
+    std::cout << problem << "\n" << options.dataset << ": 1 problem\n";
+  }
+  if (!options.json.empty()) {
+    core::Figures f;
+    f.Set("valid", problem.empty());
+    f.Set("kind", std::string("calibration"));
+    f.Set("problem_count", problem.empty() ? 0 : 1);
+    f.Set("problems", problem.empty() ? std::vector<std::string>{} : std::vector{problem});
+    f.WriteJson(options.json);
+  }
+  return problem.empty() ? kExitOk : kExitFailed;
+}
+
 int RunValidate(const ValidateOptions& options) {
+  if (registration::IsCalibrationFile(options.dataset)) return ValidateCalibration(options);
   RequireFolder(options.dataset);
   datasets::ValidateOptions vo;
   vo.decode_images = !options.shallow;

@@ -63,7 +63,10 @@ int main(int argc, char** argv) {
   ValidateOptions validate;
   auto* validate_cmd =
       app.add_subcommand("validate", "Check a dataset and list every problem with file and line");
-  validate_cmd->add_option("DIR", validate.dataset, "dataset folder (format v1)")->required();
+  validate_cmd
+      ->add_option("PATH", validate.dataset,
+                   "dataset folder (format v1), or a calibration file (vsfix calibrate --out)")
+      ->required();
   validate_cmd->add_flag("--shallow", validate.shallow,
                          "check PNG signatures and sizes only instead of decoding every image");
   validate_cmd->add_option("--json", validate.json, "also write the result to this JSON file");
@@ -158,6 +161,8 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_option("--square", calibrate.square_m, "square size (m, default 0.025)")
       ->check(CLI::PositiveNumber);
   calibrate_cmd->add_option("--json", calibrate.json, "also write the figures to this JSON file");
+  calibrate_cmd->add_option("--out", calibrate.out,
+                            "write the calibration file a scenario reads (camera.calibration)");
   DesignOptions design;
   auto* design_cmd = app.add_subcommand(
       "design",
@@ -327,6 +332,7 @@ int main(int argc, char** argv) {
                 run.json,
                 live.json,
                 live.screenshot,
+                calibrate.out,
                 experiment_registration.json,
                 eval_apriltag.json,
                 eval_stereo.json,

@@ -4,6 +4,7 @@ vsfix_add_module(registration
   SOURCES
     src/bspline_fit.cpp
     src/calibration.cpp
+    src/calibration_file.cpp
     src/camera.cpp
     src/ceres_window_registration.cpp
     src/dlt.cpp

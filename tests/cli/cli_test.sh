@@ -335,6 +335,25 @@ else
   echo "skip: eval stereo range warning (../shared/datasets/middlebury/cones not found)"
 fi
 
+# calibrate --out: the calibration file, validated, and a CubeSat scenario reading it
+CHESS="$(dirname "$0")/../../../shared/datasets/visp-intrinsic/data-chessboard"
+if [ -d "$CHESS" ]; then
+  check "calibrate intrinsics --out" run 0 calibrate intrinsics "$CHESS" --out "$TMP/cal.yaml"
+  check "calibrate --out says where" out_has "wrote .*cal.yaml"
+  check "validate a calibration file" run 0 validate "$TMP/cal.yaml" --json "$TMP/cal_v.json"
+  check "validate says it is a calibration" out_has "valid calibration file (format v1): camera 640x480"
+  check "a scenario reads the calibration" run 0 run --set "camera.calibration=$TMP/cal.yaml" \
+    --json "$TMP/cal_run.json"
+  check "the calibrated camera sees the connector" [ "$(json_int "$TMP/cal_run.json" detections)" -gt 10 ]
+  sed 's/^  fx_px: .*/  fx_px: -3/' "$TMP/cal.yaml" >"$TMP/cal_bad.yaml"
+  check "validate a bad calibration exits 1" run 1 validate "$TMP/cal_bad.yaml"
+  check "bad calibration: the key and line" out_has "cal_bad.yaml:9: camera.fx_px must be > 0"
+  check "a scenario with a bad calibration exits 2" run 2 run --set "camera.calibration=$TMP/cal_bad.yaml"
+  check "bad calibration in a scenario: one line" one_line_err "camera.fx_px must be > 0"
+else
+  echo "skip: calibrate --out ($CHESS not found)"
+fi
+
 # experiment micron with the vision fixture (shortened tasks, 1 trial), --record, then validate and
 # replay the recorded vein trial: deterministic, with the accuracy keys.
 MICRON_SET=(--set tasks.hold_still_s=2 --set tasks.vein_length_m=4e-3 --set tasks.circle_turns=1

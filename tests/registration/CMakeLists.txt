@@ -16,3 +16,5 @@ vsfix_add_test(registration_calibration_test SOURCES calibration_test.cpp
                LIBS vsfix::registration LABEL unit)
 vsfix_add_test(registration_calibration_realdata_test SOURCES calibration_realdata_test.cpp
                LIBS vsfix::registration vsfix::perception opencv_imgcodecs LABEL realdata)
+vsfix_add_test(registration_calibration_file_test SOURCES calibration_file_test.cpp
+               LIBS vsfix::registration LABEL unit)

@@ -38,3 +38,5 @@ vsfix_add_test(studies_cubesat_camera_source_test SOURCES cubesat_camera_source_
 # Starts an Xvfb of its own when DISPLAY is unset.
 vsfix_add_test(studies_cubesat_display_test SOURCES cubesat_display_test.cpp
                LIBS vsfix::studies opencv_imgcodecs LABEL integration)
+vsfix_add_test(studies_cubesat_calibration_test SOURCES cubesat_calibration_test.cpp
+               LIBS vsfix::studies LABEL unit)

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <signal.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -17,12 +18,15 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "vsfix/core/error.h"
 #include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/studies/cubesat/display.h"
 #include "vsfix/studies/cubesat/replay.h"
+
+extern char** environ;  // unistd.h declares it with _GNU_SOURCE only
 
 namespace vsfix::studies {
 namespace {
@@ -39,14 +43,18 @@ class XServer : public ::testing::Environment {
     // processes at once get two servers.
     int fds[2];
     if (::pipe(fds) != 0) return;
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::close(fds[0]);
-      const std::string fd = std::to_string(fds[1]);
-      ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1280x1024x24",
-               "-nolisten", "tcp", static_cast<char*>(nullptr));
-      ::_exit(127);
-    }
+    // An argument vector, no shell (tests/architecture/check_no_shell.cmake).
+    const std::string fd = std::to_string(fds[1]);
+    std::vector<std::string> args = {"Xvfb", "-displayfd",   fd,          "-screen",
+                                     "0",    "1280x1024x24", "-nolisten", "tcp"};
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addclose(&actions, fds[0]);
+    if (::posix_spawnp(&pid_, "Xvfb", &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&actions);
     ::close(fds[1]);
     std::string number;
     pollfd p{fds[0], POLLIN, 0};
@@ -58,7 +66,9 @@ class XServer : public ::testing::Environment {
       pid_ = -1;
       return;
     }
-    ::setenv("DISPLAY", (":" + number).c_str(), 1);
+    std::string display = ":";
+    display += number;
+    ::setenv("DISPLAY", display.c_str(), 1);
   }
   void TearDown() override {
     if (pid_ > 0) {

@@ -3,12 +3,14 @@
 // and the dataset.yaml of a recording of it.
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "vsfix/core/error.h"
 #include "vsfix/core/schema.h"
 #include "vsfix/fixtures/wrench_limiter.h"
+#include "vsfix/registration/calibration_file.h"
 #include "vsfix/studies/cubesat/graph.h"
 
 namespace vsfix::studies {
@@ -68,6 +70,23 @@ sim::TeleopOperatorConfig CubesatParticipant(const CubesatScenario& s) {
 
 void CubesatScenario::Finalize() {
   core::CheckSchema(*this, "cubesat");
+  std::optional<Isometry3d> X_TpC_calibrated;
+  if (!camera_calibration.empty()) {
+    const registration::CalibrationFile c = registration::ReadCalibrationFile(camera_calibration);
+    scene.camera.width_px = c.width_px;
+    scene.camera.height_px = c.height_px;
+    scene.camera.fx_px = c.fx_px;
+    scene.camera.fy_px = c.fy_px;
+    scene.camera.cx_px = c.cx_px;
+    scene.camera.cy_px = c.cy_px;
+    scene.camera.distortion = c.distortion;
+    if (c.hand_eye == "eye_to_hand") {
+      throw core::InputError("cubesat.camera.calibration: " + camera_calibration +
+                             " is an eye-to-hand calibration; the CubeSat's camera is in the "
+                             "hand (eye_in_hand, eMc)");
+    }
+    if (c.hand_eye == "eye_in_hand") X_TpC_calibrated = c.X();
+  }
   bool found = false;
   for (const CubesatPerturbation& p : CubesatPerturbations()) {
     if (perturbation == p.name) {
@@ -124,8 +143,14 @@ void CubesatScenario::Finalize() {
   // One geometry: the camera on the tool is where the scene has it relative to the in-hand
   // connector (X_TC = X_TS0 F X_CS_nominal^-1, X_TS0 the designed grasp), and the true in-hand
   // connector carries the in-hand displacement the perception must find.
+  // A calibrated camera pose (eMc on T') comes first instead: the in-hand connector is then seen
+  // where the designed grasp puts it from that camera (X_CS = X_TC^-1 X_TS0 F).
   const Isometry3d F = FlipX();
   const Isometry3d X_TS0 = sim::ImpedanceArmConfig{}.X_TS;
+  if (X_TpC_calibrated) {
+    loop.arm.X_TC = F * *X_TpC_calibrated;  // F is its own inverse
+    scene.X_CS_nominal = loop.arm.X_TC.inverse() * X_TS0 * F;
+  }
   loop.arm.X_TC = X_TS0 * F * scene.X_CS_nominal.inverse();
   scene.X_TC = loop.arm.X_TC;
   loop.arm.X_TS = loop.arm.X_TC * sim::ApplyInHandOffset(scene.X_CS_nominal, in_hand) * F;

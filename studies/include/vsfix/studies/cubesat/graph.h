@@ -284,6 +284,9 @@ struct CubesatWrenchStats {
 struct CubesatScenario {
   CubesatCondition condition = CubesatCondition::kVisionCorrected;
   std::string perturbation = "centre";
+  /// A calibration file (registration/calibration_file.h): its camera replaces camera.width_px
+  /// ... camera.distortion, and an eye-in-hand result the in-hand camera's pose on T'.
+  std::string camera_calibration;
   std::uint64_t seed = 1;  ///< participant and operator noise; renderer and latency seeds too
   /// How the participants differ, vary from trial to trial and learn (sim::DrawParticipant,
   /// sim::DrawTrialOperator); the seed picks the participant, so trial k of every condition is
@@ -339,6 +342,9 @@ struct CubesatScenario {
     a.Field("timeout_s", loop.timeout_s, core::AboveUpTo(0.0, 3600.0),
             "a trial ends unmated after this long (s)");
     a.Section("camera", [&](auto& c) {
+      c.Field("calibration", camera_calibration,
+              "a `vsfix calibrate ... --out` file: its camera replaces width_px .. distortion, "
+              "its eye-in-hand eMc the camera's pose on the tool T' (empty: none)");
       c.Field("rate_hz", camera_rate_hz, core::AboveUpTo(0.0, 200.0), "in-hand camera rate (Hz)");
       c.Field("width_px", scene.camera.width_px, core::In(1, 16384), "image width (px)");
       c.Field("height_px", scene.camera.height_px, core::In(1, 16384), "image height (px)");

@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// The calibration file `vsfix calibrate ... --out FILE` writes and the scenarios read
+// (`camera.calibration: FILE` of the CubeSat's scenario), documented in docs/calibration-file.md.
+// A YAML read through the same schema machinery as the scenarios: unknown keys, values out of
+// range and a wrong format are refused naming the file and the key.
+
+#include <Eigen/Core>
+#include <string>
+
+#include "vsfix/core/schema.h"
+#include "vsfix/core/transform.h"
+
+namespace vsfix::registration {
+
+inline constexpr const char* kCalibrationFormat = "vsfix-calibration";
+inline constexpr int kCalibrationVersion = 1;
+
+struct CalibrationFile {
+  std::string format = kCalibrationFormat;
+  int version = kCalibrationVersion;
+  std::string from;  ///< what it was measured from (the images' folder)
+  // The camera's intrinsics, OpenCV's model.
+  int width_px = 0;
+  int height_px = 0;
+  double fx_px = 0.0, fy_px = 0.0, cx_px = 0.0, cy_px = 0.0;
+  Eigen::Matrix<double, 5, 1> distortion = Eigen::Matrix<double, 5, 1>::Zero();  ///< k1 k2 p1 p2 k3
+  double reprojection_rms_px = 0.0;
+  int views = 0;
+  // The camera on the robot: "none", "eye_in_hand" (X = eMc, the camera C in the robot's tool
+  // frame E, the frame its robot states report) or "eye_to_hand" (X = rMc, the camera in the
+  // robot's base).
+  std::string hand_eye = "none";
+  Eigen::Vector3d translation_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rotation_thetau_rad = Eigen::Vector3d::Zero();  ///< theta-u (ViSP's)
+  double residual_rotation_mean_rad = 0.0;
+  double residual_translation_mean_m = 0.0;
+
+  /// X of `hand_eye` (eMc or rMc).
+  core::Isometry3d X() const;
+  void SetX(const core::Isometry3d& X);
+  bool has_hand_eye() const { return hand_eye != "none"; }
+
+  template <class A>
+  void Serialize(A& a) {
+    a.Field("format", format, "always vsfix-calibration");
+    a.Field("version", version, core::In(1, 1), "format version");
+    a.Field("from", from, "what it was measured from");
+    a.Section("camera", [&](auto& c) {
+      c.Field("width_px", width_px, core::In(1, 16384), "image width (px)");
+      c.Field("height_px", height_px, core::In(1, 16384), "image height (px)");
+      c.Field("fx_px", fx_px, core::Positive(), "focal length x (px)");
+      c.Field("fy_px", fy_px, core::Positive(), "focal length y (px)");
+      c.Field("cx_px", cx_px, core::Finite(), "principal point x (px)");
+      c.Field("cy_px", cy_px, core::Finite(), "principal point y (px)");
+      c.Field("distortion", distortion, core::In(-10.0, 10.0),
+              "k1 k2 p1 p2 k3 (OpenCV's radial-tangential model)");
+      c.Field("reprojection_rms_px", reprojection_rms_px, core::NonNegative(),
+              "of the board's corners over the views (px)");
+      c.Field("views", views, core::In(0, 100000), "images the board was found in");
+    });
+    a.Section("hand_eye", [&](auto& c) {
+      c.Field("kind", hand_eye, "none, eye_in_hand (eMc) or eye_to_hand (rMc)");
+      c.Field("translation_m", translation_m, core::In(-100.0, 100.0), "of X (m)");
+      c.Field("rotation_thetau_rad", rotation_thetau_rad, core::In(-4.0, 4.0),
+              "of X, theta-u (rad)");
+      c.Field("residual_rotation_mean_rad", residual_rotation_mean_rad, core::NonNegative(),
+              "of the target's constant pose over the views (rad)");
+      c.Field("residual_translation_mean_m", residual_translation_mean_m, core::NonNegative(),
+              "of the target's constant pose over the views (m)");
+    });
+  }
+  /// Checks what the schema's ranges cannot: the format, a camera, the kind. Throws
+  /// core::InputError naming the key.
+  void Finalize();
+};
+
+/// Reads and checks `path`. Throws core::InputError naming the file and the key.
+CalibrationFile ReadCalibrationFile(const std::string& path);
+
+/// Writes `c` to `path` (staged and renamed), numbers in their shortest exact form.
+void WriteCalibrationFile(const std::string& path, const CalibrationFile& c);
+
+/// True when `path` is a regular file whose YAML says `format: vsfix-calibration`.
+bool IsCalibrationFile(const std::string& path);
+
+}  // namespace vsfix::registration
