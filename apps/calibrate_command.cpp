@@ -96,9 +96,22 @@ void SetPose(core::Figures& fig, const std::string& key, const core::Vector6d& p
 int RunIntrinsics(const CalibrateOptions& o) {
   const fs::path dir(o.dir);
   if (!fs::is_directory(dir)) throw core::InputError(o.dir + ": not a folder");
-  const registration::BoardGeometry board = BoardOf(dir, o);
+  const bool tags = o.target == "apriltag";
+  const registration::BoardGeometry board =
+      tags ? registration::BoardGeometry{o.cols, o.rows, o.square_m} : BoardOf(dir, o);
+  perception::AprilTagGrid grid;
+  grid.cols = o.cols;
+  grid.rows = o.rows;
+  grid.tag_size_m = o.square_m;
+  grid.gap_m = o.gap_m;
+  grid.first_id = o.first_id;
+  if (tags) grid.Validate();
+  const perception::AprilTagDetector detector(perception::AprilTagDetectorConfig{});
   const std::vector<fs::path> files =
       Images(dir, std::regex(R"(.*\.(png|jpg|jpeg|pgm|bmp))", std::regex::icase));
+  // Per view: the target's points and where they were seen (a chessboard: all its corners; an
+  // AprilTag grid: the corners of the tags found, so a view may show part of the board).
+  std::vector<std::vector<Eigen::Vector3d>> object;
   std::vector<std::vector<Eigen::Vector2d>> corners;
   cv::Size size;
   int missed = 0;
@@ -107,31 +120,50 @@ int RunIntrinsics(const CalibrateOptions& o) {
     if (size.area() == 0) size = image.size();
     if (image.size() != size)
       throw core::InputError(f.string() + ": not the size of the first image");
-    const auto c = perception::DetectChessboard(image, board.cols, board.rows);
-    if (c) {
+    if (tags) {
+      const perception::AprilTagGridView view =
+          perception::DetectAprilTagGrid(image, grid, detector);
+      if (view.tags > 0) {
+        object.push_back(view.board_points);
+        corners.push_back(view.image_points);
+        continue;
+      }
+    } else if (const auto c = perception::DetectChessboard(image, board.cols, board.rows)) {
+      object.push_back(board.Points());
       corners.push_back(*c);
-    } else {
-      ++missed;
-      std::cerr << "calibrate: no " << board.cols << " x " << board.rows << " board in "
-                << f.filename().string() << "\n";
+      continue;
     }
+    ++missed;
+    std::cerr << "calibrate: no " << (tags ? "tag of the " : "") << board.cols << " x "
+              << board.rows << (tags ? " AprilTag grid" : " board") << " in "
+              << f.filename().string() << "\n";
   }
   if (corners.size() < 3) {
     throw core::InputError(o.dir + ": the board was found in " + std::to_string(corners.size()) +
                            " images; calibration needs >= 3");
   }
   using registration::DistortionModel;
-  const auto pinhole = registration::CalibrateIntrinsics(corners, board, size.width, size.height,
-                                                         DistortionModel::kNone);
-  const auto radial = registration::CalibrateIntrinsics(corners, board, size.width, size.height,
-                                                        DistortionModel::kRadialK1);
-  const auto full = registration::CalibrateIntrinsics(corners, board, size.width, size.height,
-                                                      DistortionModel::kFull);
-  const bool visp_data = FolderName(dir) == "data-chessboard";
+  const auto calibrate = [&](DistortionModel model) {
+    return registration::CalibrateIntrinsicsFromPoints(object, corners, size.width, size.height,
+                                                       model);
+  };
+  const auto pinhole = calibrate(DistortionModel::kNone);
+  const auto radial = calibrate(DistortionModel::kRadialK1);
+  const auto full = calibrate(DistortionModel::kFull);
+  const bool visp_data = !tags && FolderName(dir) == "data-chessboard";
   std::cout << "intrinsics from " << corners.size() << " of " << files.size() << " images ("
-            << size.width << " x " << size.height << "), board " << board.cols << " x "
-            << board.rows << " corners, " << board.square_m * 1e3 << " mm squares\n"
-            << std::left << std::setw(30) << "model" << std::right << std::setw(10) << "px"
+            << size.width << " x " << size.height << "), ";
+  if (tags) {
+    std::size_t points = 0;
+    for (const auto& v : corners) points += v.size();
+    std::cout << "AprilTag 36h11 grid " << grid.cols << " x " << grid.rows << " of "
+              << grid.tag_size_m * 1e3 << " mm, " << grid.gap_m * 1e3 << " mm apart, ids from "
+              << grid.first_id << ", " << points / 4 << " tags seen\n";
+  } else {
+    std::cout << "board " << board.cols << " x " << board.rows << " corners, "
+              << board.square_m * 1e3 << " mm squares\n";
+  }
+  std::cout << std::left << std::setw(30) << "model" << std::right << std::setw(10) << "px"
             << std::setw(10) << "py" << std::setw(10) << "u0" << std::setw(10) << "v0"
             << std::setw(10) << "k1" << std::setw(10) << "RMS px"
             << "\n";
@@ -400,7 +432,14 @@ int RunHandEye(const CalibrateOptions& o) {
 
 int RunCalibrate(const CalibrateOptions& options) {
   if (options.kind == "intrinsics") return RunIntrinsics(options);
-  if (options.kind == "hand-eye") return RunHandEye(options);
+  if (options.kind == "hand-eye") {
+    if (options.target != "chessboard") {
+      throw core::InputError("--target " + options.target +
+                             ": intrinsics only (hand-eye reads the folder's own target: "
+                             "chessboard-data.txt or apriltag-data.txt)");
+    }
+    return RunHandEye(options);
+  }
   throw core::InputError("calibrate: unknown kind '" + options.kind + "' (intrinsics, hand-eye)");
 }
 

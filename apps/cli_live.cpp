@@ -21,8 +21,10 @@ CLI::App* AddLiveCommand(CLI::App& app, CubesatLiveCommandOptions& live) {
       "frames/cam0_%06d.png) or v4l2:/dev/videoN: this camera in place of the simulator's "
       "renderer (the arm and operator stay simulated; the scenario's camera.* are its intrinsics; "
       "1 s without a frame ends the vision path)");
-  live_cmd->add_option("--fps", live.fps, "video / images: deliver at this rate (default: its own)")
-      ->check(CLI::Range(0.1, 1000.0));
+  live_cmd
+      ->add_option("--fps", live.fps,
+                   "video / images: deliver at this rate, 10-1000 Hz (default: its own)")
+      ->check(CLI::Range(10.0, 1000.0));
   live_cmd->add_flag("--display", live.display,
                      "a window over the camera image: the detected connector and its frame, the "
                      "twin's and the corrected target, the weights, the fixture force (ViSP's "

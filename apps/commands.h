@@ -126,8 +126,13 @@ int RunExperimentRegistration(const ExperimentRegistrationOptions& options);
 struct CalibrateOptions {
   std::string kind;  ///< "intrinsics" or "hand-eye"
   std::string dir;
-  int cols = 9, rows = 6;  ///< inner corners (a folder's chessboard-data.txt overrides)
+  /// intrinsics: "chessboard" or "apriltag" (a grid of tag36h11 tags: cols x rows tags of
+  /// square_m, gap_m apart, ids from first_id; perception::AprilTagGrid)
+  std::string target = "chessboard";
+  int cols = 9, rows = 6;  ///< inner corners (a folder's chessboard-data.txt overrides) or tags
   double square_m = 0.025;
+  double gap_m = 0.01;
+  int first_id = 0;
   std::string json;
   std::string out;  ///< the calibration file (registration/calibration_file.h) when non-empty
 };

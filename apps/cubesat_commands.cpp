@@ -273,10 +273,10 @@ std::string LiveSourcePath(const std::string& source) {
 int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   CheckDisplayOptions(options);
   const bool camera = perception::IsCameraSourceSpec(options.source);
-  if (!options.source.empty() && !camera) return RunLiveFromSource(options);
   if (options.fps > 0 && !camera) {
     throw core::InputError("--fps: only with a video or an image sequence as --source");
   }
+  if (!options.source.empty() && !camera) return RunLiveFromSource(options);
   const CubesatScenario s = LoadCubesatScenarioFile(options.scenario, options.set);
   std::unique_ptr<datasets::DatasetWriter> writer;
   if (camera && !options.record.empty()) {

@@ -158,8 +158,20 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(2, 100));
   calibrate_cmd->add_option("--rows", calibrate.rows, "inner corners per column (default 6)")
       ->check(CLI::Range(2, 100));
-  calibrate_cmd->add_option("--square", calibrate.square_m, "square size (m, default 0.025)")
+  calibrate_cmd
+      ->add_option("--square", calibrate.square_m,
+                   "square size, or an AprilTag's size (m, default 0.025)")
       ->check(CLI::PositiveNumber);
+  calibrate_cmd
+      ->add_option("--target", calibrate.target,
+                   "intrinsics: chessboard (default) or apriltag (a grid of tag36h11: --cols x "
+                   "--rows tags of --square, --gap apart, ids from --first-id)")
+      ->check(CLI::IsMember({"chessboard", "apriltag"}));
+  calibrate_cmd
+      ->add_option("--gap", calibrate.gap_m, "apriltag: gap between tags (m, default 0.01)")
+      ->check(CLI::NonNegativeNumber);
+  calibrate_cmd->add_option("--first-id", calibrate.first_id, "apriltag: the first tag's id")
+      ->check(CLI::Range(0, 999999));
   calibrate_cmd->add_option("--json", calibrate.json, "also write the figures to this JSON file");
   calibrate_cmd->add_option("--out", calibrate.out,
                             "write the calibration file a scenario reads (camera.calibration)");

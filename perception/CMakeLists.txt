@@ -3,6 +3,7 @@ vsfix_add_module(perception
   SOURCES
     src/apriltag_corners.cpp
     src/apriltag_detector.cpp
+    src/apriltag_grid.cpp
     src/apriltag_pose.cpp
     src/apriltag_visp.cpp
     src/camera_source.cpp

@@ -86,7 +86,12 @@ class SequenceSource final : public CameraSource {
     const std::string file = SequenceFile(spec_.path, next_);
     if (!IsFile(file)) return CameraRead::kEnd;
     pacer_.Wait(clock_);
-    const cv::Mat raw = cv::imread(file, cv::IMREAD_UNCHANGED);
+    cv::Mat raw;
+    try {
+      raw = cv::imread(file, cv::IMREAD_UNCHANGED);
+    } catch (const cv::Exception&) {  // a codec's own refusal: a bad frame like any other
+      raw.release();
+    }
     frame.stamp = clock_.Now();
     frame.index = index_++;
     frame.camera = 0;
@@ -107,6 +112,7 @@ class SequenceSource final : public CameraSource {
     std::snprintf(rate, sizeof(rate), "%.4g", fps_);
     return spec_.text + " (" + rate + " Hz)";
   }
+  double period_s() const override { return 1.0 / fps_; }
 
  private:
   CameraSourceSpec spec_;
@@ -184,6 +190,7 @@ class CaptureSource final : public CameraSource {
     }
     return d + ")";
   }
+  double period_s() const override { return rate_hz_ > 0 ? 1.0 / rate_hz_ : 0.0; }
 
  private:
   // V4L2 drivers stamp each buffer (uvcvideo: at the start of the frame's transfer) on

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "vsfix/perception/camera_source_node.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -29,7 +30,9 @@ struct CameraSourceNode::Shared {
   bool wrong_size_said = false;
 
   void Run() {
+    std::optional<core::ImageFrame> replaced;  // freed outside the lock the 1 kHz poll takes
     while (!stop.load()) {
+      replaced.reset();
       core::ImageFrame frame;
       std::string problem;
       CameraRead read = CameraRead::kEnd;
@@ -68,6 +71,7 @@ struct CameraSourceNode::Shared {
       }
       ++report.frames_read;
       if (mailbox) ++report.dropped_late;
+      mailbox.swap(replaced);
       mailbox = std::move(frame);
     }
     exited.store(true);
@@ -92,7 +96,8 @@ CameraSourceNode::~CameraSourceNode() {
   shared_->stop.store(true);
   // A reader between frames sees `stop` within a frame period; one blocked in a device that
   // stalled may never return: it is let go (it holds `shared_`), not waited on.
-  for (int i = 0; i < 50 && !shared_->exited.load(); ++i) {
+  const int polls = static_cast<int>(std::max(0.5, 2.0 * shared_->source->period_s()) / 0.01);
+  for (int i = 0; i < polls && !shared_->exited.load(); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (shared_->exited.load()) {
@@ -146,6 +151,10 @@ void CameraSourceNode::Process(const core::TickContext& ctx) {
   }
   if (!frame) return;
   last_frame_ = ctx.now;
+  {
+    const std::lock_guard lock(shared_->mutex);
+    shared_->report.last_frame_at_s = core::ToSeconds(ctx.now - start_);
+  }
   // A stamp after the poll that sends it is the reader's clock running ahead: keep causality.
   if (frame->stamp > ctx.now) frame->stamp = ctx.now;
   image.Send(*frame);

@@ -135,17 +135,44 @@ std::vector<Eigen::Vector3d> BoardGeometry::Points() const {
 IntrinsicsResult CalibrateIntrinsics(const std::vector<std::vector<Eigen::Vector2d>>& corners,
                                      const BoardGeometry& board, int width_px, int height_px,
                                      DistortionModel model) {
-  if (corners.size() < 3) core::FailField("calibrate intrinsics views", ">= 3", corners.size());
-  if (width_px <= 0 || height_px <= 0)
-    core::FailField("calibrate intrinsics width_px", "> 0", width_px);
   const std::size_t n = static_cast<std::size_t>(board.cols * board.rows);
-  std::vector<std::vector<cv::Point3f>> object;
-  std::vector<std::vector<cv::Point2f>> image;
+  const std::vector<Eigen::Vector3d> points = board.Points();
+  std::vector<std::vector<Eigen::Vector3d>> object;
   for (const auto& view : corners) {
     if (view.size() != n)
       core::FailField("calibrate intrinsics corners per view", "cols x rows", view.size());
-    object.push_back(CvBoard(board));
-    image.push_back(CvCorners(view));
+    object.push_back(points);
+  }
+  return CalibrateIntrinsicsFromPoints(object, corners, width_px, height_px, model);
+}
+
+IntrinsicsResult CalibrateIntrinsicsFromPoints(
+    const std::vector<std::vector<Eigen::Vector3d>>& object_points,
+    const std::vector<std::vector<Eigen::Vector2d>>& image_points, int width_px, int height_px,
+    DistortionModel model) {
+  if (image_points.size() < 3) {
+    core::FailField("calibrate intrinsics views", ">= 3", image_points.size());
+  }
+  if (width_px <= 0 || height_px <= 0)
+    core::FailField("calibrate intrinsics width_px", "> 0", width_px);
+  if (object_points.size() != image_points.size()) {
+    core::FailField("calibrate intrinsics object views", "one per image view",
+                    object_points.size());
+  }
+  std::vector<std::vector<cv::Point3f>> object;
+  std::vector<std::vector<cv::Point2f>> image;
+  for (std::size_t v = 0; v < image_points.size(); ++v) {
+    if (object_points[v].size() != image_points[v].size() || image_points[v].size() < 4) {
+      core::FailField("calibrate intrinsics points in view " + std::to_string(v),
+                      ">= 4, as many object as image points", image_points[v].size());
+    }
+    std::vector<cv::Point3f> o;
+    for (const Eigen::Vector3d& p : object_points[v]) {
+      o.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                     static_cast<float>(p.z()));
+    }
+    object.push_back(std::move(o));
+    image.push_back(CvCorners(image_points[v]));
   }
   cv::Mat K = cv::Mat::eye(3, 3, CV_64F), dist = cv::Mat::zeros(5, 1, CV_64F);
   std::vector<cv::Mat> rvecs, tvecs;
@@ -163,7 +190,7 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<std::vector<Eigen::Vector
   for (int i = 0; i < 5; ++i) out.distortion[i] = dist.at<double>(i);
   for (std::size_t i = 0; i < rvecs.size(); ++i)
     out.X_CO.push_back(FromRvecTvec(rvecs[i], tvecs[i]));
-  out.views = static_cast<int>(corners.size());
+  out.views = static_cast<int>(image_points.size());
   return out;
 }
 

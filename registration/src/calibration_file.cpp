@@ -3,6 +3,7 @@
 
 #include <Eigen/Geometry>
 #include <charconv>
+#include <cmath>
 #include <filesystem>
 #include <sstream>
 
@@ -25,6 +26,10 @@ std::string Quoted(const std::string& text) {
   for (const char ch : text) {
     if (ch == '\n') {
       out += "\\n";
+      continue;
+    }
+    if (ch == '\t') {
+      out += "\\t";
       continue;
     }
     if (static_cast<unsigned char>(ch) < 0x20) continue;  // no other control characters
@@ -64,7 +69,8 @@ void CalibrationFile::Finalize() {
     throw core::InputError("format must be " + std::string(kCalibrationFormat) + ", got '" +
                            format + "'");
   }
-  if (width_px == 0 || height_px == 0 || fx_px == 0.0 || fy_px == 0.0) {
+  if (width_px == 0 || height_px == 0 || fx_px == 0.0 || fy_px == 0.0 || std::isnan(cx_px) ||
+      std::isnan(cy_px)) {
     throw core::InputError(
         "camera: width_px, height_px, fx_px, fy_px, cx_px and cy_px are required (a calibration "
         "file always holds the camera it was made with)");
@@ -81,6 +87,13 @@ CalibrationFile ReadCalibrationFile(const std::string& path) {
 }
 
 void WriteCalibrationFile(const std::string& path, const CalibrationFile& c) {
+  // What is written must read back: the same checks before anything is staged.
+  CalibrationFile checked = c;
+  try {
+    checked.Finalize();
+  } catch (const core::InputError& e) {
+    throw core::InputError(path + ": not written: " + e.what());
+  }
   std::ostringstream y;
   y << "# vsfix calibration (docs/calibration-file.md); a CubeSat scenario reads it with\n"
     << "# camera.calibration: THIS_FILE\n"

@@ -14,3 +14,7 @@ vsfix_add_test(perception_slide_target_test SOURCES slide_target_test.cpp
                LIBS vsfix::perception vsfix::sim LABEL accuracy)
 vsfix_add_test(perception_camera_source_test SOURCES camera_source_test.cpp
                LIBS vsfix::perception opencv_imgcodecs opencv_imgproc opencv_videoio LABEL unit)
+# Also runs `vsfix calibrate intrinsics --target apriltag` on the views it draws.
+vsfix_add_test(perception_apriltag_grid_test SOURCES apriltag_grid_test.cpp
+               LIBS vsfix::perception vsfix::registration vsfix_apps_commands apriltag::apriltag
+                    opencv_imgproc opencv_imgcodecs opencv_calib3d LABEL accuracy)

@@ -266,8 +266,9 @@ TEST(CameraSourceNode, ACameraThatFallsSilentEndsTheVisionPathAndIsNotWaitedOn) 
   EXPECT_EQ(out_of_order, 0);  // a late frame is replaced by a newer one, never sent after it
   EXPECT_GE(report.stalled_at_s, 0.2 + 0.3 - 0.05);
   ASSERT_EQ(report.lines.size(), 1u);
-  EXPECT_NE(report.lines[0].find("stalling test camera: no frame for 0.3"), std::string::npos)
+  EXPECT_NE(report.lines[0].find("stalling test camera: no frame for "), std::string::npos)
       << report.lines[0];
+  EXPECT_NE(report.lines[0].find("the vision path ends here"), std::string::npos);
   source->Release();  // the reader that was let go ends
 }
 

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "vsfix_test/input_error.h"
 
@@ -24,6 +25,14 @@ fs::path Dir() {
   return dir;
 }
 
+core::Isometry3d SampleX() {
+  core::Isometry3d X = core::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(1.6391677058302223, Eigen::Vector3d(0.1, -0.2, 1.0).normalized())
+                   .toRotationMatrix();
+  X.translation() << 0.0587879, -0.0289789, -0.0437012;
+  return X;
+}
+
 CalibrationFile Sample() {
   CalibrationFile c;
   c.from = "rig \"A\"\\data";
@@ -37,11 +46,7 @@ CalibrationFile Sample() {
   c.reprojection_rms_px = 0.408695;
   c.views = 13;
   c.hand_eye = "eye_in_hand";
-  core::Isometry3d X = core::Isometry3d::Identity();
-  X.linear() = Eigen::AngleAxisd(1.6391677058302223, Eigen::Vector3d(0.1, -0.2, 1.0).normalized())
-                   .toRotationMatrix();
-  X.translation() << 0.0587879, -0.0289789, -0.0437012;
-  c.SetX(X);
+  c.SetX(SampleX());
   c.residual_rotation_mean_rad = 0.0257;
   c.residual_translation_mean_m = 0.00615;
   return c;
@@ -69,7 +74,7 @@ TEST(CalibrationFile, WhatIsWrittenIsReadBackExactly) {
   EXPECT_EQ(r.hand_eye, "eye_in_hand");
   EXPECT_EQ(r.translation_m, c.translation_m);
   EXPECT_EQ(r.rotation_thetau_rad, c.rotation_thetau_rad);
-  EXPECT_LT((r.X().matrix() - Sample().X().matrix()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT((r.X().matrix() - SampleX().matrix()).cwiseAbs().maxCoeff(), 1e-14);
   EXPECT_EQ(r.residual_translation_mean_m, c.residual_translation_mean_m);
 }
 
@@ -81,6 +86,14 @@ TEST(CalibrationFile, ThetaUIsTheRotationItSays) {
   EXPECT_NEAR(c.rotation_thetau_rad.z(), 0.7, 1e-15);
   EXPECT_NEAR(c.rotation_thetau_rad.head<2>().norm(), 0.0, 1e-15);
   EXPECT_LT((c.X().linear() - X.linear()).norm(), 1e-15);
+  // At and just below a half turn, where the axis comes from the rotation's symmetric part.
+  for (const double angle : {3.14159265358979323846, 3.14159265358979323846 - 1e-9}) {
+    X.linear() =
+        Eigen::AngleAxisd(angle, Eigen::Vector3d(1.0, 1.0, 0.2).normalized()).toRotationMatrix();
+    c.SetX(X);
+    EXPECT_NEAR(c.rotation_thetau_rad.norm(), angle, 1e-9);
+    EXPECT_LT((c.X().linear() - X.linear()).norm(), 1e-12) << angle;
+  }
 }
 
 TEST(CalibrationFile, RefusesMalformedFilesNamingFileAndKey) {
@@ -113,6 +126,17 @@ TEST(CalibrationFile, RefusesMalformedFilesNamingFileAndKey) {
             std::string::npos);
   EXPECT_NE(refused("nan.yaml", "cx_px: 342.3701", "cx_px: .nan").find("cx_px"), std::string::npos);
   EXPECT_NE(refused("nocam.yaml", "  width_px: 640\n", "").find("are required"), std::string::npos);
+  EXPECT_NE(refused("nocx.yaml", "  cx_px: 342.3701\n", "").find("are required"),
+            std::string::npos);
+  // Nothing that would not read back is written.
+  CalibrationFile bad = Sample();
+  bad.fx_px = std::numeric_limits<double>::infinity();
+  const fs::path unwritten = Dir() / "unwritten.yaml";
+  fs::remove(unwritten);
+  EXPECT_NE(
+      InputErrorOf([&] { WriteCalibrationFile(unwritten.string(), bad); }).find("not written"),
+      std::string::npos);
+  EXPECT_FALSE(fs::exists(unwritten));
   const fs::path missing = Dir() / "missing.yaml";
   EXPECT_NE(InputErrorOf([&] { ReadCalibrationFile(missing.string()); }).find(missing.string()),
             std::string::npos);

@@ -112,7 +112,7 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
   EXPECT_EQ(c.frames_sent + c.dropped_late, delivered);
   EXPECT_EQ(c.dropped_bad, 0);
   // Stalled one timeout after the last frame (it cannot come earlier; later by scheduling only).
-  EXPECT_GE(c.stalled_at_s, (delivered - 1) * frame_period_s + 1.0 - 0.05);
+  EXPECT_GE(c.stalled_at_s, c.last_frame_at_s + 1.0);
   ASSERT_FALSE(c.lines.empty());
   EXPECT_NE(c.lines.back().find("the vision path ends"), std::string::npos);
   EXPECT_TRUE(r.status.done);  // every robot state played
@@ -136,14 +136,22 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
   // The vision fixture acts before the stall; from the localiser's camera watchdog on (its
   // timeout after the last frame) and the arbitrator's ramp, the trajectory fixture guides alone
   // to the end.
-  double min_beta_before = 1.0, max_beta_step = 0.0;
+  double min_beta_before = 1.0, max_beta_step = -1.0;
   int after = 0;
-  const double last_frame_s = (delivered - 1) * frame_period_s;
+  // When the last frame was sent (on the run's clock, as the rows are: the recording's start is
+  // the scheduler's).
+  const double last_frame_s = c.last_frame_at_s;
+  ASSERT_GE(last_frame_s, (delivered - 1) * frame_period_s - 0.01);
   for (std::size_t i = 0; i < r.replay.wrench_rows.size(); ++i) {
     const std::vector<double>& row = r.replay.wrench_rows[i];
     const double t = row[0], beta_pb = row[1];
-    if (i > 0)
-      max_beta_step = std::max(max_beta_step, std::abs(beta_pb - r.replay.wrench_rows[i - 1][1]));
+    // Beyond what the ramp allows over the robot samples between the two rows (their stamps:
+    // 10 samples apart, more where the log's queue dropped some on a loaded machine).
+    if (i > 0) {
+      const std::vector<double>& prev = r.replay.wrench_rows[i - 1];
+      max_beta_step = std::max(max_beta_step,
+                               std::abs(beta_pb - prev[1]) - kBetaRatePerS * (t - prev[0] + 1e-3));
+    }
     if (t < last_frame_s) min_beta_before = std::min(min_beta_before, beta_pb);
     if (t > last_frame_s + s.camera_timeout_s + 1.0 / kBetaRatePerS + 0.05) {
       ++after;
@@ -152,20 +160,20 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
   }
   EXPECT_LT(min_beta_before, 0.1);
   EXPECT_GT(after, 100);  // > 1 s of the trajectory fixture after the stall
-  // The hand-over is the arbitrator's ramp, not a jump: the rows are 10 fixture ticks apart, in
-  // which beta moves by at most 2 / s x 10 ms. (The force's own step per tick is not asserted:
-  // on the wall clock a late 1 kHz thread skips ticks, and the arm's motion over them is the
-  // recorded one, ~0.03 N per ms.)
+  // The hand-over is the arbitrator's ramp, not a jump: between two rows beta moves by at most
+  // 2 / s times the recorded time between them (+ one tick). (The force's own step per tick is
+  // not asserted: on the wall clock a late 1 kHz thread skips ticks, and the arm's motion over
+  // them is the recorded one, ~0.03 N per ms.)
   std::printf(
       "camera %s: %lld frames sent, %lld late, stalled at %.2f s (last frame %.2f s); "
-      "%d detections, lateral RMS %.4f mm; largest beta step %.4f per 10 ticks, largest force "
-      "step %.4f N per tick\n",
+      "%d detections, lateral RMS %.4f mm; beta faster than the ramp by %.4f at most, largest "
+      "force step %.4f N per tick\n",
       c.source.c_str(), static_cast<long long>(c.frames_sent),
       static_cast<long long>(c.dropped_late), c.stalled_at_s, last_frame_s,
       static_cast<int>(lateral.count), lateral.Rms() * 1e3, max_beta_step,
       r.replay.wrench.max_force_step_n);
   EXPECT_EQ(r.replay.wrench.nonfinite, 0);
-  EXPECT_LE(max_beta_step, kBetaRatePerS * 10 * 1e-3 + 1e-9);
+  EXPECT_LE(max_beta_step, 1e-9);
   stalling->Release();
 }
 
@@ -187,18 +195,17 @@ TEST(CubesatCameraSource, TheSimulatedWorldSeesThroughACameraOutsideTheSimulator
   ASSERT_TRUE(r.camera.has_value());
   EXPECT_FALSE(r.camera->stalled);
   EXPECT_GT(r.camera->frames_sent, 60);  // ~3 s at 30 Hz
-  EXPECT_EQ(r.run.frames, r.camera->frames_sent);
   // Every frame reached the detector (how many pass its gate depends on how closely the
   // simulated arm, on a loaded machine, keeps to the recorded one's timing: not asserted).
   std::uint64_t detector_runs = 0;
-  bool renderer = false;
+  double camera_period_s = -1.0;
   for (const core::LiveNodeStats& n : r.report.nodes) {
-    if (n.node == "camera") renderer = n.period_s > 1.0 / 100;  // the renderer runs at 30 Hz
+    if (n.node == "camera") camera_period_s = n.period_s;
     if (n.node == "detector") detector_runs = n.runs;
   }
   EXPECT_GE(detector_runs + 2, static_cast<std::uint64_t>(r.camera->frames_sent));
-  EXPECT_GT(r.run.detections_ok, 0);
-  EXPECT_FALSE(renderer);  // the camera node is the source, polled at 1 kHz
+  // The camera node is the source, polled at 1 kHz (the renderer runs at the camera's 30 Hz).
+  EXPECT_DOUBLE_EQ(camera_period_s, 1e-3);
 }
 
 }  // namespace

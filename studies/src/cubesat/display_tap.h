@@ -2,10 +2,12 @@
 #pragma once
 
 // The live display's tap on the CubeSat graphs: a sink run on each detection that pairs it with
-// its image and the latest robot state, target and fixture command, and leaves the result for the
-// display's thread (which alone talks to the X server). It never waits on the display: a frame
-// the display is still copying is skipped.
+// the image it was made from (kept by a ring of the last frames) and the robot state, target and
+// fixture command of when it came out, and leaves the result for the display's thread (which alone
+// talks to the X server). It never waits on the display: a frame the display is still copying is
+// skipped.
 
+#include <array>
 #include <cstdint>
 #include <mutex>
 
@@ -14,11 +16,45 @@
 
 namespace vsfix::studies::internal {
 
+/// The last few camera frames, by index: the tap pairs a detection with the image it was made
+/// from even when the detector takes longer than a frame period.
+class ImageRing {
+ public:
+  void Put(const core::ImageFrame& f) {
+    const std::lock_guard lock(mutex_);
+    slots_[static_cast<std::size_t>(f.index) % slots_.size()] = f;
+  }
+  bool Find(std::int64_t index, core::ImageFrame& out) const {
+    const std::lock_guard lock(mutex_);
+    const core::ImageFrame& f = slots_[static_cast<std::size_t>(index) % slots_.size()];
+    if (f.index != index || f.left.empty()) return false;
+    out = f;
+    return true;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::array<core::ImageFrame, 8> slots_;
+};
+
+/// Keeps every camera frame in the ring (a sink on the image edge).
+class ImageRingNode final : public core::Node {
+ public:
+  explicit ImageRingNode(ImageRing& ring)
+      : core::Node("display_images"), image(DeclareInput<core::ImageFrame>("image")), ring_(ring) {
+    RunOnInput(image);
+  }
+  void Process(const core::TickContext&) override { ring_.Put(image.value()); }
+  core::InputPort<core::ImageFrame>& image;
+
+ private:
+  ImageRing& ring_;
+};
+
 class DisplayTapNode final : public core::Node {
  public:
   explicit DisplayTapNode(const CubesatScenario& s)
       : core::Node("display_tap"),
-        image(DeclareInput<core::ImageFrame>("image")),
         measurement(DeclareInput<ConnectorMeasurement>("measurement")),
         robot_state(DeclareInput<core::RobotState>("robot_state")),
         target(DeclareInput<core::TargetPose>("target")),
@@ -27,12 +63,11 @@ class DisplayTapNode final : public core::Node {
     RunOnInput(measurement);
   }
   void Process(const core::TickContext&) override {
-    if (!image.has_value()) return;
     const ConnectorMeasurement& m = measurement.value();
     std::unique_lock lock(mutex_, std::try_to_lock);
     if (!lock.owns_lock()) return;
-    frame_.image = image.value();
-    frame_.has_detection = m.frame_index == frame_.image.index;
+    if (!ring_.Find(m.frame_index, frame_.image)) return;  // an image long gone: not drawn
+    frame_.has_detection = true;
     frame_.detection = m.detection;
     frame_.has_pose = robot_state.has_value();
     if (frame_.has_pose) frame_.X_WC = robot_state.value().X_WT * X_TpC_;
@@ -54,7 +89,8 @@ class DisplayTapNode final : public core::Node {
     return true;
   }
 
-  core::InputPort<core::ImageFrame>& image;
+  ImageRing& ring() { return ring_; }
+
   core::InputPort<ConnectorMeasurement>& measurement;
   core::InputPort<core::RobotState>& robot_state;
   core::InputPort<core::TargetPose>& target;
@@ -62,6 +98,7 @@ class DisplayTapNode final : public core::Node {
 
  private:
   Isometry3d X_TpC_;
+  ImageRing ring_;
   std::mutex mutex_;
   CubesatDisplayFrame frame_;
   std::uint64_t sequence_ = 0;
@@ -73,7 +110,7 @@ inline DisplayTapNode& AddDisplayTap(core::GraphBuilder& b, const CubesatScenari
                                      const PerceptionChain& chain,
                                      core::OutputPort<FixtureCommand>& command) {
   DisplayTapNode& tap = b.Add<DisplayTapNode>(s);
-  b.Connect(image, tap.image);
+  b.Connect(image, b.Add<ImageRingNode>(tap.ring()).image);
   b.Connect(chain.detector->measurement, tap.measurement);
   b.Connect(*chain.robot_state, tap.robot_state);
   b.Connect(*chain.target, tap.target);

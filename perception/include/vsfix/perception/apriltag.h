@@ -179,3 +179,35 @@ std::vector<VispTagDetection> DetectTagsWithVisp(const cv::Mat& gray, const std:
                                                  double size_m, const Eigen::Matrix3d& K);
 
 }  // namespace vsfix::perception
+
+namespace vsfix::perception {
+
+/// A calibration target of AprilTags in a grid (as Kalibr's and ViSP's AprilTag boards): `cols` x
+/// `rows` tags of `tag_size_m` (the black border square's edge) `gap_m` apart, ids `first_id` +
+/// row * cols + col, row 0 at the board's y = 0. Board frame: x along a row, y along a column, z
+/// out of the printed face; tag (col, row) is centred at ((col + 1/2) pitch, (row + 1/2) pitch)
+/// with pitch = tag_size_m + gap_m, each tag's axes the board's (printed upright).
+struct AprilTagGrid {
+  int cols = 6;
+  int rows = 4;
+  double tag_size_m = 0.04;
+  double gap_m = 0.01;
+  int first_id = 0;
+  /// Throws core::InputError naming the field when a value is out of range.
+  void Validate() const;
+  /// Corner k (TagDetection's order) of tag `id` in the board frame; false for an id not on it.
+  bool Corners(int id, std::array<Eigen::Vector3d, 4>& out) const;
+};
+
+/// The board's corners found in one image: 3D (board frame) and 2D (OpenCV's pixels: the top-left
+/// pixel's centre at (0, 0)) in pairs, four per tag of the board detected; tags not of the board
+/// are left out.
+struct AprilTagGridView {
+  std::vector<Eigen::Vector3d> board_points;
+  std::vector<Eigen::Vector2d> image_points;
+  int tags = 0;
+};
+AprilTagGridView DetectAprilTagGrid(const cv::Mat& gray, const AprilTagGrid& grid,
+                                    const AprilTagDetector& detector);
+
+}  // namespace vsfix::perception

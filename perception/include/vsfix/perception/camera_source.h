@@ -54,6 +54,8 @@ class CameraSource {
   virtual CameraRead Read(core::ImageFrame& frame, std::string& problem) = 0;
   /// "video:FILE (640x480, 30 Hz)" and the like.
   virtual std::string Describe() const = 0;
+  /// The delivery period of a paced file (s); 0 for a device, which delivers at its own rate.
+  virtual double period_s() const { return 0.0; }
 };
 
 /// Opens `spec`. Throws core::InputError, one line naming the file or device, when it is missing

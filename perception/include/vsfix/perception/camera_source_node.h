@@ -31,6 +31,7 @@ struct CameraSourceReport {
   bool ended = false;              ///< the file or sequence ended
   bool stalled = false;            ///< the watchdog ended the vision path
   double stalled_at_s = 0.0;       ///< when, in seconds after the node's start
+  double last_frame_at_s = -1.0;   ///< when the last frame was sent (after the start; -1: none)
   std::vector<std::string> lines;  ///< what went wrong, one line each (the first of each kind)
 };
 

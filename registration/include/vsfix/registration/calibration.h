@@ -44,6 +44,15 @@ IntrinsicsResult CalibrateIntrinsics(const std::vector<std::vector<Eigen::Vector
                                      const BoardGeometry& board, int width_px, int height_px,
                                      DistortionModel model);
 
+/// cv::calibrateCamera on explicit correspondences: per view, the target's points (its own frame,
+/// planar at z = 0) and where they were seen (OpenCV's pixels: the top-left pixel's centre is
+/// (0, 0)); views may hold different points (a target seen in part, as an AprilTag board). Throws
+/// core::InputError for fewer than 3 views, or a view with fewer than 4 or unpaired points.
+IntrinsicsResult CalibrateIntrinsicsFromPoints(
+    const std::vector<std::vector<Eigen::Vector3d>>& object_points,
+    const std::vector<std::vector<Eigen::Vector2d>>& image_points, int width_px, int height_px,
+    DistortionModel model);
+
 /// The board's pose in one view from its corners and a pinhole K (cv::solvePnP, iterative).
 Eigen::Isometry3d BoardPose(const std::vector<Eigen::Vector2d>& corners, const BoardGeometry& board,
                             const Eigen::Matrix3d& K);

@@ -7,6 +7,7 @@
 // range and a wrong format are refused naming the file and the key.
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 
 #include "vsfix/core/schema.h"
@@ -24,7 +25,9 @@ struct CalibrationFile {
   // The camera's intrinsics, OpenCV's model.
   int width_px = 0;
   int height_px = 0;
-  double fx_px = 0.0, fy_px = 0.0, cx_px = 0.0, cy_px = 0.0;
+  double fx_px = 0.0, fy_px = 0.0;
+  double cx_px = std::numeric_limits<double>::quiet_NaN();  ///< NaN until read: required
+  double cy_px = std::numeric_limits<double>::quiet_NaN();
   Eigen::Matrix<double, 5, 1> distortion = Eigen::Matrix<double, 5, 1>::Zero();  ///< k1 k2 p1 p2 k3
   double reprojection_rms_px = 0.0;
   int views = 0;

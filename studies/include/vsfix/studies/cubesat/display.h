@@ -28,8 +28,10 @@ struct CubesatDisplayFrame {
   core::ImageFrame image;
   bool has_detection = false;  ///< `detection` is this image's
   perception::ConnectorDetection detection;
-  bool has_pose = false;                                 ///< `X_WC` is known
-  core::Isometry3d X_WC = core::Isometry3d::Identity();  ///< the camera at the exposure
+  bool has_pose = false;  ///< `X_WC` is known
+  /// The camera when the detection came out (the robot state then: a detection's latency, a few
+  /// ms, after the exposure).
+  core::Isometry3d X_WC = core::Isometry3d::Identity();
   core::TargetPose target;  ///< the fixture's target (low-passed, world)
   double beta_pb = 1.0;     ///< the trajectory fixture's weight (beta_VS = 1 - it)
   double d_m = 0.0;         ///< approach distance of eq. (8)
