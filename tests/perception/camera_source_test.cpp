@@ -231,6 +231,33 @@ class CountingSink final : public core::Node {
   std::int64_t next_ = 0;
 };
 
+// The camera node and a sink on the live scheduler until the watchdog says stalled (at most
+// 1.5 s); the graph is gone when it returns, the camera's reader possibly still blocked.
+struct NodeRun {
+  CameraSourceReport report;
+  int received = 0;
+  int out_of_order = 0;
+};
+NodeRun RunUntilStalled(std::shared_ptr<CameraSource> source,
+                        const CameraSourceNodeOptions& options, const core::SteadyClock& clock) {
+  NodeRun run;
+  core::GraphBuilder b;
+  auto& camera = b.Add<CameraSourceNode>(std::move(source), options);
+  auto& sink = b.Add<CountingSink>();
+  b.Connect(camera.image, sink.image);
+  core::Graph graph = std::move(b).Build();
+  core::LiveScheduler scheduler(graph, clock);
+  scheduler.Start();
+  for (int i = 0; i < 150 && !camera.Report().stalled; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  scheduler.Stop();
+  run.report = camera.Report();
+  run.received = sink.received_.load();
+  run.out_of_order = sink.out_of_order_;
+  return run;
+}
+
 TEST(CameraSourceNode, ACameraThatFallsSilentEndsTheVisionPathAndIsNotWaitedOn) {
   const core::SteadyClock clock;
   auto source = std::make_shared<StallingSource>(20, clock);
@@ -238,33 +265,18 @@ TEST(CameraSourceNode, ACameraThatFallsSilentEndsTheVisionPathAndIsNotWaitedOn) 
   options.width_px = 64;
   options.height_px = 48;
   options.stall_timeout = core::DurationFromSeconds(0.3);
-  CameraSourceReport report;
-  int received = 0, out_of_order = 0;
-  {
-    core::GraphBuilder b;
-    auto& camera = b.Add<CameraSourceNode>(source, options);
-    auto& sink = b.Add<CountingSink>();
-    b.Connect(camera.image, sink.image);
-    core::Graph graph = std::move(b).Build();
-    core::LiveScheduler scheduler(graph, clock);
-    scheduler.Start();
-    // 20 frames in ~0.2 s, then the 0.3 s watchdog: stalled well within 1.5 s.
-    for (int i = 0; i < 150 && !camera.Report().stalled; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    scheduler.Stop();
-    report = camera.Report();
-    received = sink.received_.load();
-    out_of_order = sink.out_of_order_;
-  }  // the node goes with its reader still blocked
+  // 20 frames in ~0.2 s, then the 0.3 s watchdog; the node goes with its reader still blocked.
+  const NodeRun run = RunUntilStalled(source, options, clock);
+  const CameraSourceReport& report = run.report;
   EXPECT_TRUE(source->blocked());
   EXPECT_TRUE(report.stalled);
   EXPECT_FALSE(report.ended);
   EXPECT_EQ(report.frames_read, 20);
   EXPECT_EQ(report.frames_sent + report.dropped_late, 20);
-  EXPECT_EQ(received, report.frames_sent);
-  EXPECT_EQ(out_of_order, 0);  // a late frame is replaced by a newer one, never sent after it
-  EXPECT_GE(report.stalled_at_s, 0.2 + 0.3 - 0.05);
+  EXPECT_EQ(run.received, report.frames_sent);
+  EXPECT_EQ(run.out_of_order, 0);  // a late frame is replaced by a newer one, never sent after it
+  EXPECT_GE(report.stalled_at_s, report.last_frame_at_s + 0.3);
+  EXPECT_GE(report.last_frame_at_s, 0.2 - 0.05);
   ASSERT_EQ(report.lines.size(), 1u);
   EXPECT_NE(report.lines[0].find("stalling test camera: no frame for "), std::string::npos)
       << report.lines[0];
@@ -279,22 +291,9 @@ TEST(CameraSourceNode, FramesOfAnotherSizeAreDroppedAndSaidOnce) {
   options.width_px = 640;  // the test camera gives 64x48
   options.height_px = 480;
   options.first_frame_timeout = core::DurationFromSeconds(0.3);
-  CameraSourceReport report;
-  {
-    core::GraphBuilder b;
-    auto& camera = b.Add<CameraSourceNode>(source, options);
-    auto& sink = b.Add<CountingSink>();
-    b.Connect(camera.image, sink.image);
-    core::Graph graph = std::move(b).Build();
-    core::LiveScheduler scheduler(graph, clock);
-    scheduler.Start();
-    for (int i = 0; i < 150 && !camera.Report().stalled; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    scheduler.Stop();
-    report = camera.Report();
-    EXPECT_EQ(sink.received_.load(), 0);
-  }
+  const NodeRun run = RunUntilStalled(source, options, clock);
+  const CameraSourceReport& report = run.report;
+  EXPECT_EQ(run.received, 0);
   EXPECT_EQ(report.dropped_bad, 5);
   EXPECT_EQ(report.frames_sent, 0);
   EXPECT_TRUE(report.stalled);  // no usable frame within the first-frame timeout
