@@ -13,5 +13,9 @@ namespace vsfix::apps {
 
 /// Adds `vsfix live` and its flags, bound to `live`.
 CLI::App* AddLiveCommand(CLI::App& app, CubesatLiveCommandOptions& live);
+/// Adds `vsfix calibrate` and its flags, bound to `calibrate`.
+CLI::App* AddCalibrateCommand(CLI::App& app, CalibrateOptions& calibrate);
+/// Adds `vsfix merge`, bound to `merge`.
+CLI::App* AddMergeCommand(CLI::App& app, MergeOptions& merge);
 
 }  // namespace vsfix::apps

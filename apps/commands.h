@@ -51,6 +51,9 @@ struct ExperimentOptions {
   /// cubesat: the binary vs the quality arbitration rule under degraded vision instead of 000's
   /// protocol (studies/cubesat/arbitration.h).
   bool compare_arbitration = false;
+  /// taskboard: "i/n" runs only every n-th trial from the i-th and writes them to `out` as a shard
+  /// for `vsfix merge` (experiment_shard.h).
+  std::string shard;
 };
 int RunExperimentMicron(const ExperimentOptions& options);
 
@@ -137,6 +140,15 @@ struct CalibrateOptions {
   std::string out;  ///< the calibration file (registration/calibration_file.h) when non-empty
 };
 int RunCalibrate(const CalibrateOptions& options);
+
+/// `vsfix merge DIR...`: the shards of one experiment (`experiment taskboard --shard i/n --out
+/// DIR`) read back and reported as the unsharded run reports.
+struct MergeOptions {
+  std::vector<std::string> dirs;
+  std::string out;  ///< folder for traces and plots (default out/<experiment>)
+  std::string json;
+};
+int RunMerge(const MergeOptions& options);
 
 /// `vsfix design MODEL.step`: fixture proposals from a STEP assembly (cad/), picked into a
 /// fixture file.

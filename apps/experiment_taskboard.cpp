@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "experiment_shard.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/core/report.h"
 #include "vsfix/studies/plotting.h"
@@ -25,8 +26,23 @@ int RunExperimentTaskboard(const ExperimentOptions& options) {
   TaskboardScenario scenario = LoadTaskboardScenarioFile(options.scenario, options.set);
   if (options.trials > 0) scenario.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/taskboard") : fs::path(options.out);
-  const TaskboardStudy study = RunTaskboardStudy(scenario);
+  if (!options.shard.empty()) {
+    const auto [i, n] = ParseShard(options.shard);
+    const TaskboardStudy study = RunTaskboardStudy(scenario, i, n);
+    const fs::path file = WriteTaskboardShard(out_dir, study, i, n, options.scenario, options.set);
+    std::size_t ran = 0;
+    for (const char r : study.ran) ran += r ? 1 : 0;
+    std::cout << "taskboard shard " << i << "/" << n << ": " << ran << " of " << study.jobs.size()
+              << " trials in " << std::fixed << std::setprecision(1) << study.wall_time_s
+              << " s, written to " << file.string() << " (`vsfix merge` the shards' folders)\n";
+    return kExitOk;
+  }
+  return ReportTaskboardStudy(RunTaskboardStudy(scenario), out_dir, options.json);
+}
 
+int ReportTaskboardStudy(const TaskboardStudy& study, const fs::path& out_dir,
+                         const std::string& json) {
+  const TaskboardScenario& scenario = study.scenario;
   core::Figures fig;
   std::cout << "Task board (paper 001): " << scenario.trials << " simulated participants x "
             << "with / without fixtures x round trip " << scenario.round_trips_ms.transpose()
@@ -115,7 +131,7 @@ int RunExperimentTaskboard(const ExperimentOptions& options) {
         Csv(rows, "x_m,y_m,z_m"));
   }
   std::cout << RunPlotScript("plot_taskboard.py", out_dir) << "\n";
-  if (!options.json.empty()) fig.WriteJson(options.json);
+  if (!json.empty()) fig.WriteJson(json);
   return kExitOk;
 }
 

@@ -116,6 +116,9 @@ int main(int argc, char** argv) {
       "Paper 001: the task board's 5-step sequence with / without CAD fixtures at 0 / 100 / 250 "
       "ms round trip");
   AddStudyOptions(*experiment_taskboard_cmd, experiment_taskboard);
+  experiment_taskboard_cmd->add_option(
+      "--shard", experiment_taskboard.shard,
+      "i/n: run every n-th trial from the i-th and write it to --out for `vsfix merge`");
   ExperimentOptions experiment_passivity;
   experiment_passivity.name = "passivity";
   auto* experiment_passivity_cmd = experiment_cmd->add_subcommand(
@@ -142,39 +145,9 @@ int main(int argc, char** argv) {
   experiment_registration_cmd->add_option("--json", experiment_registration.json,
                                           "also write the figures to this JSON file");
   CalibrateOptions calibrate;
-  auto* calibrate_cmd =
-      app.add_subcommand("calibrate",
-                         "Calibrate a camera (intrinsics) or a camera on a robot (hand-eye) from "
-                         "chessboard images");
-  calibrate_cmd->add_option("KIND", calibrate.kind, "intrinsics or hand-eye")
-      ->required()
-      ->check(CLI::IsMember({"intrinsics", "hand-eye"}));
-  calibrate_cmd
-      ->add_option("DIR", calibrate.dir,
-                   "images (hand-eye: ViSP's layout, *image-N.png + *pose_rPe_N.yaml + "
-                   "franka_camera.xml)")
-      ->required();
-  calibrate_cmd->add_option("--cols", calibrate.cols, "inner corners per row (default 9)")
-      ->check(CLI::Range(2, 100));
-  calibrate_cmd->add_option("--rows", calibrate.rows, "inner corners per column (default 6)")
-      ->check(CLI::Range(2, 100));
-  calibrate_cmd
-      ->add_option("--square", calibrate.square_m,
-                   "square size, or an AprilTag's size (m, default 0.025)")
-      ->check(CLI::PositiveNumber);
-  calibrate_cmd
-      ->add_option("--target", calibrate.target,
-                   "intrinsics: chessboard (default) or apriltag (a grid of tag36h11: --cols x "
-                   "--rows tags of --square, --gap apart, ids from --first-id)")
-      ->check(CLI::IsMember({"chessboard", "apriltag"}));
-  calibrate_cmd
-      ->add_option("--gap", calibrate.gap_m, "apriltag: gap between tags (m, default 0.01)")
-      ->check(CLI::NonNegativeNumber);
-  calibrate_cmd->add_option("--first-id", calibrate.first_id, "apriltag: the first tag's id")
-      ->check(CLI::Range(0, 999999));
-  calibrate_cmd->add_option("--json", calibrate.json, "also write the figures to this JSON file");
-  calibrate_cmd->add_option("--out", calibrate.out,
-                            "write the calibration file a scenario reads (camera.calibration)");
+  CLI::App* calibrate_cmd = AddCalibrateCommand(app, calibrate);
+  MergeOptions merge;
+  CLI::App* merge_cmd = AddMergeCommand(app, merge);
   DesignOptions design;
   auto* design_cmd = app.add_subcommand(
       "design",
@@ -304,6 +277,7 @@ int main(int argc, char** argv) {
   }
 
   try {
+    for (const std::string& d : merge.dirs) vsfix::core::ProtectInput(d);
     GuardPaths({info.dataset,
                 validate.dataset,
                 import.source,
@@ -345,6 +319,8 @@ int main(int argc, char** argv) {
                 live.json,
                 live.screenshot,
                 calibrate.out,
+                merge.json,
+                merge.out,
                 experiment_registration.json,
                 eval_apriltag.json,
                 eval_stereo.json,
@@ -371,6 +347,7 @@ int main(int argc, char** argv) {
     if (*run_cmd) return RunRun(run);
     if (*keys_cmd) return RunKeys(keys);
     if (*calibrate_cmd) return RunCalibrate(calibrate);
+    if (*merge_cmd) return RunMerge(merge);
     if (*design_cmd) return RunDesign(design);
     if (*live_cmd) return RunCubesatLiveCommand(live);
     if (*experiment_registration_cmd) return RunExperimentRegistration(experiment_registration);

@@ -335,6 +335,32 @@ else
   echo "skip: eval stereo range warning (../shared/datasets/middlebury/cones not found)"
 fi
 
+# experiment taskboard --shard i/n + merge: the same figures as the unsharded run
+check "experiment taskboard unsharded" run 0 experiment taskboard --trials 2 --out "$TMP/tb_full" \
+  --json "$TMP/tb_full.json"
+for i in 0 1 2; do
+  check "experiment taskboard shard $i/3" run 0 experiment taskboard --trials 2 --shard "$i/3" \
+    --out "$TMP/tb_s$i"
+done
+check "merge the three shards" run 0 merge "$TMP/tb_s0" "$TMP/tb_s1" "$TMP/tb_s2" \
+  --out "$TMP/tb_merged" --json "$TMP/tb_merged.json"
+same_but_wall_time() {
+  python3 -c "import json,sys
+a,b=(json.load(open(f)) for f in sys.argv[1:3])
+for d in (a,b): d.pop('wall_time_s',None)
+sys.exit(0 if a==b else 1)" "$1" "$2"
+}
+check "merged figures are the unsharded run's" same_but_wall_time "$TMP/tb_full.json" "$TMP/tb_merged.json"
+check "merged trials.csv is the unsharded run's" cmp -s "$TMP/tb_full/trials.csv" "$TMP/tb_merged/trials.csv"
+check "merge with a shard missing exits 2" run 2 merge "$TMP/tb_s0" "$TMP/tb_s1"
+check "missing shard: one line" one_line_err "shard 2 of 3 is missing"
+check "merge with a shard twice exits 2" run 2 merge "$TMP/tb_s0" "$TMP/tb_s1" "$TMP/tb_s2" "$TMP/tb_s2"
+check "shard twice: one line" one_line_err "given twice"
+check "a shard of another scenario" run 0 experiment taskboard --trials 3 --shard 2/3 --out "$TMP/tb_t2"
+check "merge of different scenarios exits 2" run 2 merge "$TMP/tb_s0" "$TMP/tb_s1" "$TMP/tb_t2"
+check "different scenarios: one line" one_line_err "ran another scenario"
+check "--shard out of range exits 2" run 2 experiment taskboard --shard 3/3 --out "$TMP/tb_x"
+
 # calibrate --out: the calibration file, validated, and a CubeSat scenario reading it
 CHESS="$(dirname "$0")/../../../shared/datasets/visp-intrinsic/data-chessboard"
 if [ -d "$CHESS" ]; then

@@ -525,21 +525,37 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
   return result;
 }
 
-TaskboardStudy RunTaskboardStudy(const TaskboardScenario& s) {
-  TaskboardStudy study;
-  study.scenario = s;
+std::vector<TaskboardJob> TaskboardJobs(const TaskboardScenario& s) {
+  std::vector<TaskboardJob> jobs;
   for (int f = 0; f < 2; ++f) {
     for (int d = 0; d < 3; ++d) {
-      for (int p = 0; p < s.trials; ++p) study.jobs.push_back({f == 1, d, p});
+      for (int p = 0; p < s.trials; ++p) jobs.push_back({f == 1, d, p});
     }
   }
+  return jobs;
+}
+
+TaskboardStudy RunTaskboardStudy(const TaskboardScenario& s, int shard, int shards) {
+  if (shards < 1 || shard < 0 || shard >= shards) {
+    throw core::InputError("taskboard shard " + std::to_string(shard) + "/" +
+                           std::to_string(shards) + ": expected 0 <= i < n");
+  }
+  TaskboardStudy study;
+  study.scenario = s;
+  study.jobs = TaskboardJobs(s);
   study.results.resize(study.jobs.size());
-  study.wall_time_s =
-      RunTrialsInParallel(study.jobs.size(), s.threads, "taskboard", [&](std::size_t j) {
-        const TaskboardJob& job = study.jobs[j];
-        study.results[j] =
-            RunTaskboardTrial(s, job.with_fixtures, s.round_trips_ms[job.delay], job.participant);
-      });
+  study.ran.assign(study.jobs.size(), 0);
+  std::vector<std::size_t> mine;
+  for (std::size_t j = 0; j < study.jobs.size(); ++j) {
+    if (static_cast<int>(j % static_cast<std::size_t>(shards)) == shard) mine.push_back(j);
+  }
+  study.wall_time_s = RunTrialsInParallel(mine.size(), s.threads, "taskboard", [&](std::size_t k) {
+    const std::size_t j = mine[k];
+    const TaskboardJob& job = study.jobs[j];
+    study.results[j] =
+        RunTaskboardTrial(s, job.with_fixtures, s.round_trips_ms[job.delay], job.participant);
+    study.ran[j] = 1;
+  });
   return study;
 }
 

@@ -231,8 +231,15 @@ struct TaskboardStudy {
   TaskboardScenario scenario;
   std::vector<TaskboardJob> jobs;
   std::vector<TaskboardTrialResult> results;
+  std::vector<char> ran;  ///< by job: 1 when this run computed it (a shard runs some)
   double wall_time_s = 0.0;
 };
-TaskboardStudy RunTaskboardStudy(const TaskboardScenario& s);
+/// Every job, or with `shards` > 1 only the jobs j with j % shards == shard (the others keep
+/// default results and ran[j] = 0): a shard of the study, for running it across machines. A
+/// trial depends only on the scenario and its job, so the shards' results are the unsharded
+/// run's.
+TaskboardStudy RunTaskboardStudy(const TaskboardScenario& s, int shard = 0, int shards = 1);
+/// The study's trials in their order: with / without fixtures x round trips x participants.
+std::vector<TaskboardJob> TaskboardJobs(const TaskboardScenario& s);
 
 }  // namespace vsfix::studies

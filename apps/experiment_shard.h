@@ -1,0 +1,36 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// Experiments across machines: `vsfix experiment taskboard --shard i/n --out DIR` runs every n-th
+// trial from the i-th and writes DIR/shard-I-of-N.json; `vsfix merge DIR...` reads the n shards
+// back and reports them as the unsharded run does. A shard holds the scenario it ran (every
+// schema key with its value, and the fixture file's FNV-1a hash), so shards of different
+// scenarios are refused, as is a shard missing or given twice. Doubles are written with 17
+// significant digits: the merged figures are the unsharded run's to the bit.
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "vsfix/studies/taskboard/study.h"
+
+namespace vsfix::apps {
+
+/// "i/n" with 0 <= i < n <= 10000. Throws core::InputError naming --shard.
+std::pair<int, int> ParseShard(const std::string& text);
+
+/// Writes the trials `study` ran (study.ran) to `dir`/shard-I-of-N.json (staged and renamed);
+/// returns the file.
+/// `scenario_file` and `set` are what the scenario was loaded from (a merge loads it again and
+/// checks it is the same).
+std::filesystem::path WriteTaskboardShard(const std::filesystem::path& dir,
+                                          const studies::TaskboardStudy& study, int shard,
+                                          int shards, const std::string& scenario_file,
+                                          const std::vector<std::string>& set);
+
+/// The report of `vsfix experiment taskboard` (table, JSON, traces and plots in `out_dir`).
+int ReportTaskboardStudy(const studies::TaskboardStudy& study, const std::filesystem::path& out_dir,
+                         const std::string& json);
+
+}  // namespace vsfix::apps
