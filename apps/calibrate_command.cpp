@@ -123,7 +123,7 @@ int RunIntrinsics(const CalibrateOptions& o) {
     if (tags) {
       const perception::AprilTagGridView view =
           perception::DetectAprilTagGrid(image, grid, detector);
-      if (view.tags > 0) {
+      if (view.tags >= perception::kAprilTagGridMinTagsPerView) {
         object.push_back(view.board_points);
         corners.push_back(view.image_points);
         continue;
@@ -134,8 +134,8 @@ int RunIntrinsics(const CalibrateOptions& o) {
       continue;
     }
     ++missed;
-    std::cerr << "calibrate: no " << (tags ? "tag of the " : "") << board.cols << " x "
-              << board.rows << (tags ? " AprilTag grid" : " board") << " in "
+    std::cerr << "calibrate: " << (tags ? "fewer than 4 tags of the " : "no ") << board.cols
+              << " x " << board.rows << (tags ? " AprilTag grid" : " board") << " in "
               << f.filename().string() << "\n";
   }
   if (corners.size() < 3) {

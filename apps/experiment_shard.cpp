@@ -3,6 +3,8 @@
 #include "experiment_shard.h"
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cstdint>
 #include <iostream>
 #include <map>
@@ -39,12 +41,67 @@ std::string Fnv1a(const std::string& bytes) {
   return text;
 }
 
-// What a shard ran: every schema key with its value (but the thread count, which results do not
-// depend on), and the fixture file's hash.
+// The shortest text that reads back to the same double.
+std::string Exact(double v) {
+  char text[32];
+  const auto r = std::to_chars(text, text + sizeof(text), v);
+  return std::string(text, r.ptr);
+}
+
+// Lists a schema's keys with their values exactly (core::SchemaLister rounds numbers for
+// people to read; a fingerprint must not).
+class ExactLister {
+ public:
+  explicit ExactLister(std::vector<std::string>& out, std::string prefix = "")
+      : out_(out), prefix_(std::move(prefix)) {}
+  void Field(const char* key, const double& v, const core::Bounds&, const char* = "") {
+    Add(key, Exact(v));
+  }
+  template <class T, std::enable_if_t<core::internal::kIsInteger<T>, int> = 0>
+  void Field(const char* key, const T& v, const core::Bounds&, const char* = "") {
+    Add(key, std::to_string(v));
+  }
+  void Field(const char* key, const bool& v, const char* = "") { Add(key, v ? "true" : "false"); }
+  void Field(const char* key, const std::string& v, const char* = "") { Add(key, v); }
+  template <int N>
+  void Field(const char* key, const Eigen::Matrix<double, N, 1>& v, const core::Bounds&,
+             const char* = "") {
+    std::string text;
+    for (int i = 0; i < N; ++i) {
+      if (i) text += ' ';
+      text += Exact(v[i]);
+    }
+    Add(key, text);
+  }
+  template <class E>
+  void Field(const char* key, const E& v, std::initializer_list<core::Choice<E>> choices,
+             const char* = "") {
+    for (const core::Choice<E>& c : choices) {
+      if (c.value == v) Add(key, c.name);
+    }
+  }
+  template <class F>
+  void Section(const char* key, F&& fields) {
+    ExactLister sub(out_, Path(key));
+    fields(sub);
+  }
+
+ private:
+  void Add(const char* key, const std::string& value) { out_.push_back(Path(key) + "=" + value); }
+  std::string Path(const char* key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
+  std::vector<std::string>& out_;
+  std::string prefix_;
+};
+
+// What a shard ran: every schema key with its exact value (but the thread count, which results
+// do not depend on), and the fixture file's hash.
 std::vector<std::string> Fingerprint(const TaskboardScenario& s) {
+  std::vector<std::string> keys;
+  ExactLister lister(keys);
+  const_cast<TaskboardScenario&>(s).Serialize(lister);  // the lister only reads
   std::vector<std::string> out;
-  for (const core::SchemaKey& k : core::ListSchema(s)) {
-    if (k.key != "threads") out.push_back(k.key + "=" + k.value);
+  for (const std::string& k : keys) {
+    if (k.rfind("threads=", 0) != 0) out.push_back(k);
   }
   out.push_back("fixture_file_fnv1a=" + Fnv1a(core::ReadFile(s.fixtures_path)));
   return out;
@@ -62,6 +119,36 @@ json TrialJson(std::size_t index, const TaskboardTrialResult& r) {
           {"handle_slips", r.handle_slips},
           {"max_jam_n", r.max_jam_n},
           {"follower_B", std::move(path)}};
+}
+
+// An integer key in [lo, hi] (a JSON integer, not a float that would be truncated).
+long long GetInt(const nlohmann::json& j, const char* key, const std::string& where, long long lo,
+                 long long hi) {
+  if (!j.is_object() || !j.contains(key)) throw core::InputError(where + ": " + key + ": missing");
+  const nlohmann::json& v = j.at(key);
+  if (!v.is_number_integer()) {
+    throw core::InputError(where + ": " + key + ": expected an integer, got " + v.dump());
+  }
+  const long long n = v.is_number_unsigned() && v.get<unsigned long long>() > (1ull << 62)
+                          ? hi + 1
+                          : v.get<long long>();
+  if (n < lo || n > hi) {
+    throw core::InputError(where + ": " + key + ": expected " + std::to_string(lo) + " to " +
+                           std::to_string(hi) + ", got " + v.dump());
+  }
+  return n;
+}
+
+// An array key (of exactly `n` elements when n > 0).
+const nlohmann::json& GetArray(const nlohmann::json& j, const char* key, const std::string& where,
+                               std::size_t n) {
+  if (!j.is_object() || !j.contains(key)) throw core::InputError(where + ": " + key + ": missing");
+  const nlohmann::json& v = j.at(key);
+  if (!v.is_array() || (n > 0 && v.size() != n)) {
+    throw core::InputError(where + ": " + key + ": expected an array" +
+                           (n > 0 ? " of " + std::to_string(n) : std::string()));
+  }
+  return v;
 }
 
 // One key of a shard's JSON, with its JSON path in the message when it is missing or of another
@@ -94,11 +181,11 @@ Shard ReadShard(const fs::path& file) {
   json j;
   try {
     j = json::parse(core::ReadFile(file));
-  } catch (const json::parse_error& e) {
-    throw core::InputError(where + ": not JSON (" + e.what() + ")");
+  } catch (const json::exception& e) {  // a syntax error, a number out of range, ...
+    throw core::InputError(where + ": not a JSON document vsfix can read (" + e.what() + ")");
   }
   if (Get<std::string>(j, "format", where) != kFormat ||
-      Get<int>(j, "version", where) != kVersion) {
+      GetInt(j, "version", where, 0, 1000) != kVersion) {
     throw core::InputError(where + ": format/version: expected " + kFormat + " version " +
                            std::to_string(kVersion));
   }
@@ -108,18 +195,14 @@ Shard ReadShard(const fs::path& file) {
   }
   Shard s;
   s.file = file;
-  s.shard = Get<int>(j, "shard", where);
-  s.shards = Get<int>(j, "shards", where);
+  s.shards = static_cast<int>(GetInt(j, "shards", where, 1, 10000));
+  s.shard = static_cast<int>(GetInt(j, "shard", where, 0, s.shards - 1));
   s.scenario_file = Get<std::string>(j, "scenario_file", where);
   s.set = Get<std::vector<std::string>>(j, "set", where);
-  s.trials = Get<int>(j, "trials", where);
+  s.trials = static_cast<int>(GetInt(j, "trials", where, 1, 100000));
   s.fingerprint = Get<std::vector<std::string>>(j, "fingerprint", where);
   s.wall_time_s = Get<double>(j, "wall_time_s", where);
-  s.trials_json = Get<json>(j, "results", where);
-  if (s.shards < 1 || s.shard < 0 || s.shard >= s.shards || !s.trials_json.is_array()) {
-    throw core::InputError(where + ": shard " + std::to_string(s.shard) + "/" +
-                           std::to_string(s.shards) + ": expected 0 <= i < n and results[]");
-  }
+  s.trials_json = GetArray(j, "results", where, 0);
   return s;
 }
 
@@ -150,7 +233,8 @@ fs::path WriteTaskboardShard(const fs::path& dir, const TaskboardStudy& study, i
                     {"experiment", "taskboard"},
                     {"shard", shard},
                     {"shards", shards},
-                    {"scenario_file", scenario_file},
+                    {"scenario_file",
+                     scenario_file.empty() ? scenario_file : fs::absolute(scenario_file).string()},
                     {"set", set},
                     {"trials", study.scenario.trials},
                     {"fingerprint", Fingerprint(study.scenario)},
@@ -158,7 +242,13 @@ fs::path WriteTaskboardShard(const fs::path& dir, const TaskboardStudy& study, i
                     {"results", std::move(results)}};
   const fs::path file =
       dir / ("shard-" + std::to_string(shard) + "-of-" + std::to_string(shards) + ".json");
-  core::WriteFileAtomic(file, out.dump(1) + "\n");  // nlohmann writes doubles round-trip exact
+  std::string text;
+  try {
+    text = out.dump(1) + "\n";          // nlohmann writes doubles round-trip exact
+  } catch (const json::exception& e) {  // text that is not UTF-8 (a scenario path, a --set)
+    throw core::InputError(file.string() + ": not written: " + e.what());
+  }
+  core::WriteFileAtomic(file, text);
   return file;
 }
 
@@ -217,25 +307,35 @@ int RunMerge(const MergeOptions& options) {
   std::vector<char> got(study.jobs.size(), 0);
   for (const Shard& s : shards) {
     study.wall_time_s += s.wall_time_s;
-    for (const json& t : s.trials_json) {
-      const std::string where = s.file.string() + ": results[]";
-      const std::size_t j = Get<std::size_t>(t, "index", where);
-      if (j >= study.jobs.size() || got[j] ||
-          static_cast<int>(j % static_cast<std::size_t>(s.shards)) != s.shard) {
+    for (std::size_t k = 0; k < s.trials_json.size(); ++k) {
+      const json& t = s.trials_json[k];
+      const std::string where = s.file.string() + ": results[" + std::to_string(k) + "]";
+      const auto j = static_cast<std::size_t>(
+          GetInt(t, "index", where, 0, static_cast<long long>(study.jobs.size()) - 1));
+      if (got[j] || static_cast<int>(j % static_cast<std::size_t>(s.shards)) != s.shard) {
         throw core::InputError(where + ".index " + std::to_string(j) +
                                ": not a trial of this shard, or given twice");
       }
       got[j] = 1;
       TaskboardTrialResult& r = study.results[j];
+      GetArray(t, "success", where, r.success.size());
+      GetArray(t, "task_time_s", where, r.task_time_s.size());
       r.success = Get<decltype(r.success)>(t, "success", where);
       r.task_time_s = Get<decltype(r.task_time_s)>(t, "task_time_s", where);
       r.time_s = Get<double>(t, "time_s", where);
       r.distance_m = Get<double>(t, "distance_m", where);
       r.board_pose_error_m = Get<double>(t, "board_pose_error_m", where);
-      r.handle_slips = Get<int>(t, "handle_slips", where);
+      r.handle_slips = static_cast<int>(GetInt(t, "handle_slips", where, 0, 1000000));
       r.max_jam_n = Get<double>(t, "max_jam_n", where);
-      for (const auto& p : Get<std::vector<std::array<float, 3>>>(t, "follower_B", where)) {
-        r.follower_B.emplace_back(p[0], p[1], p[2]);
+      const json& path = GetArray(t, "follower_B", where, 0);
+      for (std::size_t q = 0; q < path.size(); ++q) {
+        const std::string at = where + ".follower_B[" + std::to_string(q) + "]";
+        if (!path[q].is_array() || path[q].size() != 3 || !path[q][0].is_number() ||
+            !path[q][1].is_number() || !path[q][2].is_number()) {
+          throw core::InputError(at + ": expected [x, y, z]");
+        }
+        r.follower_B.emplace_back(path[q][0].get<float>(), path[q][1].get<float>(),
+                                  path[q][2].get<float>());
       }
     }
   }

@@ -11,6 +11,7 @@
 
 #include "commands.h"
 #include "experiment_shard.h"
+#include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/core/report.h"
 #include "vsfix/studies/plotting.h"
@@ -28,6 +29,12 @@ int RunExperimentTaskboard(const ExperimentOptions& options) {
   const fs::path out_dir = options.out.empty() ? fs::path("out/taskboard") : fs::path(options.out);
   if (!options.shard.empty()) {
     const auto [i, n] = ParseShard(options.shard);
+    if (!options.json.empty()) {
+      throw core::InputError(
+          "--json " + options.json +
+          ": not with --shard (a shard has no figures; `vsfix merge` writes them)");
+    }
+    if (options.out.empty()) throw core::InputError("--shard: needs --out DIR for the shard");
     const TaskboardStudy study = RunTaskboardStudy(scenario, i, n);
     const fs::path file = WriteTaskboardShard(out_dir, study, i, n, options.scenario, options.set);
     std::size_t ran = 0;

@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
+#include <algorithm>
 #include <string>
 
 #include "vsfix/core/error.h"
@@ -31,8 +32,14 @@ AprilTagGridView DetectAprilTagGrid(const cv::Mat& gray, const AprilTagGrid& gri
   grid.Validate();
   AprilTagGridView view;
   std::array<Eigen::Vector3d, 4> corners;
-  for (const TagDetection& t : detector.Detect(gray)) {
+  const std::vector<TagDetection> tags = detector.Detect(gray);
+  for (const TagDetection& t : tags) {
     if (!grid.Corners(t.id, corners)) continue;
+    // An id seen twice (a reflection, a second board) says neither is the board's: both left out.
+    if (std::count_if(tags.begin(), tags.end(),
+                      [&](const TagDetection& o) { return o.id == t.id; }) > 1) {
+      continue;
+    }
     ++view.tags;
     for (int i = 0; i < 4; ++i) {
       view.board_points.push_back(corners[static_cast<std::size_t>(i)]);

@@ -96,7 +96,8 @@ CameraSourceNode::~CameraSourceNode() {
   shared_->stop.store(true);
   // A reader between frames sees `stop` within a frame period; one blocked in a device that
   // stalled may never return: it is let go (it holds `shared_`), not waited on.
-  const int polls = static_cast<int>(std::max(0.5, 2.0 * shared_->source->period_s()) / 0.01);
+  const int polls =
+      static_cast<int>(std::clamp(2.0 * shared_->source->period_s(), 0.5, 2.0) / 0.01);
   for (int i = 0; i < polls && !shared_->exited.load(); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -147,14 +148,13 @@ void CameraSourceNode::Process(const core::TickContext& ctx) {
       }
       return;
     }
-    if (frame) ++shared_->report.frames_sent;
+    if (frame) {
+      ++shared_->report.frames_sent;
+      shared_->report.last_frame_at_s = core::ToSeconds(ctx.now - start_);
+    }
   }
   if (!frame) return;
   last_frame_ = ctx.now;
-  {
-    const std::lock_guard lock(shared_->mutex);
-    shared_->report.last_frame_at_s = core::ToSeconds(ctx.now - start_);
-  }
   // A stamp after the poll that sends it is the reader's clock running ahead: keep causality.
   if (frame->stamp > ctx.now) frame->stamp = ctx.now;
   image.Send(*frame);

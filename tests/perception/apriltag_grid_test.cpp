@@ -159,6 +159,7 @@ TEST(AprilTagGrid, IntrinsicsFromTheBoardRecoverTheLensThatDrewIt) {
   std::vector<std::vector<Eigen::Vector2d>> image;
   std::vector<double> truth_error_px;
   std::vector<cv::Mat> frames;
+  Eigen::Vector2d mean_error_px = Eigen::Vector2d::Zero();  // signed, summed over corners
   int partial = 0;
   for (int view = 0; view < 24; ++view) {
     // The board 0.30-0.50 m away, turned up to 40 deg about x and y and 20 deg about z, its
@@ -178,7 +179,7 @@ TEST(AprilTagGrid, IntrinsicsFromTheBoardRecoverTheLensThatDrewIt) {
     frames.push_back(frame);
     const AprilTagGridView seen = DetectAprilTagGrid(frame, grid, detector);
     if (seen.tags < 24) ++partial;
-    if (seen.tags < 4) continue;
+    if (seen.tags < kAprilTagGridMinTagsPerView) continue;  // as the command
     // The corners against where the lens puts the true ones.
     std::vector<cv::Point3d> p_C;
     for (const Eigen::Vector3d& p : seen.board_points) {
@@ -190,6 +191,8 @@ TEST(AprilTagGrid, IntrinsicsFromTheBoardRecoverTheLensThatDrewIt) {
     for (std::size_t k = 0; k < uv.size(); ++k) {
       truth_error_px.push_back(
           std::hypot(uv[k].x - seen.image_points[k].x(), uv[k].y - seen.image_points[k].y()));
+      mean_error_px +=
+          Eigen::Vector2d(seen.image_points[k].x() - uv[k].x, seen.image_points[k].y() - uv[k].y);
     }
     object.push_back(seen.board_points);
     image.push_back(seen.image_points);
@@ -208,6 +211,11 @@ TEST(AprilTagGrid, IntrinsicsFromTheBoardRecoverTheLensThatDrewIt) {
       lens.fy, r.K(0, 2), lens.cx, r.K(1, 2), lens.cy, r.distortion[0], lens.k1, r.distortion[1],
       lens.k2, r.reprojection_rms_px);
   EXPECT_GT(partial, 0);  // views that cut tags off are used too
+  // The library's half pixel is taken out: the corners are not shifted on either axis (a wrong
+  // convention would shift them all by 0.5 px).
+  mean_error_px /= static_cast<double>(truth_error_px.size());
+  std::printf("mean signed corner error: %.3f, %.3f px\n", mean_error_px.x(), mean_error_px.y());
+  EXPECT_LT(mean_error_px.cwiseAbs().maxCoeff(), 0.1);
   // The detector fits straight lines to edges the lens curves, seen tilted: its corners are off
   // by a few tenths of a pixel (0.40 px RMS here; 0.18 px on 12 less tilted views in the
   // centre). The calibration then lands within that scale of the lens: a pixel at most.

@@ -276,7 +276,7 @@ TEST(CameraSourceNode, ACameraThatFallsSilentEndsTheVisionPathAndIsNotWaitedOn) 
   EXPECT_EQ(run.received, report.frames_sent);
   EXPECT_EQ(run.out_of_order, 0);  // a late frame is replaced by a newer one, never sent after it
   EXPECT_GE(report.stalled_at_s, report.last_frame_at_s + 0.3);
-  EXPECT_GE(report.last_frame_at_s, 0.2 - 0.05);
+  EXPECT_GE(report.last_frame_at_s, 0.1);  // 20 frames 10 ms apart, from before the first poll
   ASSERT_EQ(report.lines.size(), 1u);
   EXPECT_NE(report.lines[0].find("stalling test camera: no frame for "), std::string::npos)
       << report.lines[0];

@@ -141,7 +141,8 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
   // When the last frame was sent (on the run's clock, as the rows are: the recording's start is
   // the scheduler's).
   const double last_frame_s = c.last_frame_at_s;
-  ASSERT_GE(last_frame_s, (delivered - 1) * frame_period_s - 0.01);
+  // (The reader starts with the graph, a little before the node's first poll.)
+  ASSERT_GE(last_frame_s, (delivered - 1) * frame_period_s - frame_period_s - 0.1);
   for (std::size_t i = 0; i < r.replay.wrench_rows.size(); ++i) {
     const std::vector<double>& row = r.replay.wrench_rows[i];
     const double t = row[0], beta_pb = row[1];
@@ -198,14 +199,18 @@ TEST(CubesatCameraSource, TheSimulatedWorldSeesThroughACameraOutsideTheSimulator
   // Every frame reached the detector (how many pass its gate depends on how closely the
   // simulated arm, on a loaded machine, keeps to the recorded one's timing: not asserted).
   std::uint64_t detector_runs = 0;
-  double camera_period_s = -1.0;
+  double camera_period_s = -1.0, camera_rate_hz = 0.0;
   for (const core::LiveNodeStats& n : r.report.nodes) {
-    if (n.node == "camera") camera_period_s = n.period_s;
+    if (n.node == "camera") {
+      camera_period_s = n.period_s;
+      camera_rate_hz = n.achieved_rate_hz;
+    }
     if (n.node == "detector") detector_runs = n.runs;
   }
   EXPECT_GE(detector_runs + 2, static_cast<std::uint64_t>(r.camera->frames_sent));
   // The camera node is the source, polled at 1 kHz (the renderer runs at the camera's 30 Hz).
   EXPECT_DOUBLE_EQ(camera_period_s, 1e-3);
+  EXPECT_GT(camera_rate_hz, 500.0);
 }
 
 }  // namespace

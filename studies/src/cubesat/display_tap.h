@@ -24,6 +24,17 @@ class ImageRing {
     const std::lock_guard lock(mutex_);
     slots_[static_cast<std::size_t>(f.index) % slots_.size()] = f;
   }
+  /// The newest frame kept (false before any).
+  bool Newest(core::ImageFrame& out) const {
+    const std::lock_guard lock(mutex_);
+    const core::ImageFrame* best = nullptr;
+    for (const core::ImageFrame& f : slots_) {
+      if (!f.left.empty() && (!best || f.index > best->index)) best = &f;
+    }
+    if (!best) return false;
+    out = *best;
+    return true;
+  }
   bool Find(std::int64_t index, core::ImageFrame& out) const {
     const std::lock_guard lock(mutex_);
     const core::ImageFrame& f = slots_[static_cast<std::size_t>(index) % slots_.size()];
@@ -66,8 +77,10 @@ class DisplayTapNode final : public core::Node {
     const ConnectorMeasurement& m = measurement.value();
     std::unique_lock lock(mutex_, std::try_to_lock);
     if (!lock.owns_lock()) return;
-    if (!ring_.Find(m.frame_index, frame_.image)) return;  // an image long gone: not drawn
-    frame_.has_detection = true;
+    // The detection's own image; when it is gone (a fast camera, a slow detector) or not yet kept,
+    // the newest one, drawn without the detection.
+    frame_.has_detection = ring_.Find(m.frame_index, frame_.image);
+    if (!frame_.has_detection && !ring_.Newest(frame_.image)) return;
     frame_.detection = m.detection;
     frame_.has_pose = robot_state.has_value();
     if (frame_.has_pose) frame_.X_WC = robot_state.value().X_WT * X_TpC_;

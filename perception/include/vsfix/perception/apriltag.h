@@ -200,8 +200,8 @@ struct AprilTagGrid {
 };
 
 /// The board's corners found in one image: 3D (board frame) and 2D (OpenCV's pixels: the top-left
-/// pixel's centre at (0, 0)) in pairs, four per tag of the board detected; tags not of the board
-/// are left out.
+/// pixel's centre at (0, 0)) in pairs, four per tag of the board detected; tags not of the board,
+/// and ids seen twice, are left out.
 struct AprilTagGridView {
   std::vector<Eigen::Vector3d> board_points;
   std::vector<Eigen::Vector2d> image_points;
@@ -209,5 +209,8 @@ struct AprilTagGridView {
 };
 AprilTagGridView DetectAprilTagGrid(const cv::Mat& gray, const AprilTagGrid& grid,
                                     const AprilTagDetector& detector);
+/// Views with fewer tags than this are not used for calibration (4 tags: 16 points, a plane's
+/// homography well over-determined for the intrinsics' share of it).
+inline constexpr int kAprilTagGridMinTagsPerView = 4;
 
 }  // namespace vsfix::perception

@@ -54,7 +54,7 @@ class CameraSource {
   virtual CameraRead Read(core::ImageFrame& frame, std::string& problem) = 0;
   /// "video:FILE (640x480, 30 Hz)" and the like.
   virtual std::string Describe() const = 0;
-  /// The delivery period of a paced file (s); 0 for a device, which delivers at its own rate.
+  /// The delivery period (s): a paced file's, a device's nominal one; 0 when unknown.
   virtual double period_s() const { return 0.0; }
 };
 
