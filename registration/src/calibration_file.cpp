@@ -48,6 +48,17 @@ std::string List(const Eigen::Matrix<double, N, 1>& v) {
 
 }  // namespace
 
+void CalibrationFile::SetCamera(int width, int height, const Eigen::Matrix3d& K,
+                                const Eigen::Matrix<double, 5, 1>& lens) {
+  width_px = width;
+  height_px = height;
+  fx_px = K(0, 0);
+  fy_px = K(1, 1);
+  cx_px = K(0, 2);
+  cy_px = K(1, 2);
+  distortion = lens;
+}
+
 core::Isometry3d CalibrationFile::X() const {
   core::Isometry3d X = core::Isometry3d::Identity();
   const double angle = rotation_thetau_rad.norm();

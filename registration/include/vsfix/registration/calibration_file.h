@@ -40,6 +40,9 @@ struct CalibrationFile {
   double residual_rotation_mean_rad = 0.0;
   double residual_translation_mean_m = 0.0;
 
+  /// The camera part: size, K's focal lengths and principal point, the lens.
+  void SetCamera(int width, int height, const Eigen::Matrix3d& K,
+                 const Eigen::Matrix<double, 5, 1>& lens);
   /// X of `hand_eye` (eMc or rMc).
   core::Isometry3d X() const;
   void SetX(const core::Isometry3d& X);
