@@ -31,6 +31,7 @@
 #include <system_error>
 
 #include "occt_common.h"
+#include "step_names.h"
 #include "vsfix/cad/cad_model.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
@@ -180,6 +181,8 @@ CadModel ReadStep(const std::filesystem::path& path) {
     throw core::InputError(file + ": no such STEP file");
   }
   core::ProtectInput(path);
+  // OpenCascade's reader takes the path; the text is read once more here for the names' check.
+  internal::CheckStepInstanceNames(core::ReadFile(path), file);
   CadModel model;
   model.source = file;
   try {

@@ -20,12 +20,15 @@
 #include "vsfix/cad/proposals.h"
 #include "vsfix/cad/task_board.h"
 #include "vsfix/core/error.h"
+#include "vsfix/core/file_io.h"
 
 namespace vsfix::cad {
 namespace {
 
 // STEP stores lengths as decimal text in mm; 1e-6 m is the issue's bound for the proposals.
 constexpr double kTolM = 1e-6;
+// cad/src/step_names.h: kMaxStepListDepth (a private header of the library).
+constexpr int kDeepestList = 64;
 
 class TaskBoardStep : public ::testing::Test {
  protected:
@@ -221,6 +224,82 @@ INSTANTIATE_TEST_SUITE_P(
       std::replace(name.begin(), name.end(), '-', '_');
       return name;
     });
+
+// The instance names are checked before OpenCascade reads the file (cad/src/step_names.h): a
+// name defined twice or a dangling reference sends OpenCascade's resolver into a scan of the
+// whole file per reference (more than 20 s on a mutated board under the fuzzer), and a name past
+// INT32_MAX wraps into its internal SCOPE / sub-list codes.
+TEST_F(TaskBoardStep, RefusesBrokenInstanceNamesNamingTheLine) {
+  const std::string good = core::ReadFile(dir_ / "board.step");
+  auto line_of = [&](std::size_t pos) {
+    return 1 + static_cast<int>(std::count(good.begin(), good.begin() + pos, '\n'));
+  };
+  const std::size_t def20 = good.find("\n#20 =") + 1;
+  const std::size_t def21 = good.find("\n#21 =") + 1;
+  const std::size_t ref2 = good.find(",#2);");
+  const std::size_t data = good.find("DATA;") + 5;
+  ASSERT_NE(def20, std::string::npos + 1);
+  ASSERT_NE(def21, std::string::npos + 1);
+  ASSERT_NE(ref2, std::string::npos);
+  ASSERT_NE(data, std::string::npos + 5);
+  struct Case {
+    const char* name;
+    std::string text;
+    std::string expected;
+  };
+  auto replaced = [&](std::size_t pos, std::size_t len, const std::string& with) {
+    std::string t = good;
+    return t.replace(pos, len, with);
+  };
+  auto nested = [&](int levels) {
+    return replaced(
+        data, 0, "\n#999999 = X(" + std::string(levels - 1, '(') + std::string(levels, ')') + ";");
+  };
+  const std::vector<Case> cases = {
+      {"twice", replaced(def21, 3, "#20"),
+       "line " + std::to_string(line_of(def21)) + ": entity #20 is defined again (first at line " +
+           std::to_string(line_of(def20)) + ")"},
+      {"dangling", replaced(ref2, 3, ",#999999"),
+       "line " + std::to_string(line_of(ref2)) + ": #999999 is referenced but never defined"},
+      {"wraps", replaced(def20, 3, "#4294967295"),
+       "line " + std::to_string(line_of(def20)) +
+           ": entity instance name #4294967295 is not in 1 .. 2147483647"},
+      {"zero", replaced(def20, 3, "#0"), "entity instance name #0 is not in 1 .. 2147483647"},
+      {"string", good + "'", "a string opened here is not closed"},
+      {"comment", replaced(data, 0, "/* "), "a comment opened here is not closed"},
+      {"close", replaced(data, 0, ")"), "')' closes no '('"},
+      {"open", replaced(data, 0, "\n#999999 = X((1);"),
+       "the statement ends with the '(' of line " + std::to_string(line_of(data) + 1) +
+           " still open"},
+      {"deep", nested(kDeepestList + 1), "lists nested deeper than 64 levels"},
+  };
+  for (const Case& c : cases) {
+    const auto path = dir_ / (std::string("board-") + c.name + ".step");
+    core::WriteFileAtomic(path, c.text);
+    try {
+      ReadStep(path);
+      ADD_FAILURE() << c.name << ": read";
+    } catch (const core::InputError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.rfind(path.string() + ": line ", 0), 0u) << c.name << ": " << what;
+      EXPECT_NE(what.find(c.expected), std::string::npos) << c.name << ": " << what;
+      EXPECT_EQ(what.find('\n'), std::string::npos) << c.name << ": one line";
+    }
+  }
+  // What only looks like names, lists or statement ends inside strings and comments is not one;
+  // and 64 levels of lists are allowed.
+  std::string quoted = good;
+  const std::size_t product = quoted.find("PRODUCT('task_board'");
+  ASSERT_NE(product, std::string::npos);
+  quoted.replace(product + 8, 12, "'task ''#31337;( board'");
+  quoted.insert(quoted.find("DATA;") + 5, "\n/* #31337 = ) ; ' */");
+  const auto quoted_path = dir_ / "board-quoted.step";
+  core::WriteFileAtomic(quoted_path, quoted);
+  EXPECT_EQ(ReadStep(quoted_path).parts.size(), model_->parts.size());
+  const auto deep_path = dir_ / "board-deep-enough.step";
+  core::WriteFileAtomic(deep_path, nested(kDeepestList));
+  EXPECT_EQ(ReadStep(deep_path).parts.size(), model_->parts.size());
+}
 
 TEST(ReadStep, RefusesASolidWithNoUsableFace) {
   const auto dir =
