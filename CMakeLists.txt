@@ -49,6 +49,7 @@ add_subdirectory(servo)
 add_subdirectory(sim)
 add_subdirectory(datasets)
 add_subdirectory(cad)
+add_subdirectory(transport)
 add_subdirectory(studies)
 add_subdirectory(apps)
 

@@ -53,6 +53,15 @@ if(NOT TARGET vsfix_thirdparty_occt)
   add_library(vsfix::thirdparty::occt ALIAS vsfix_thirdparty_occt)
 endif()
 
+# Eclipse Cyclone DDS (Debian cyclonedds-dev, C API; idlc from cyclonedds-tools) for transport/:
+# graph edges carried between processes. Its CMake config brings idlc_generate().
+find_package(CycloneDDS REQUIRED)
+if(NOT TARGET vsfix_thirdparty_dds)
+  add_library(vsfix_thirdparty_dds INTERFACE)
+  target_link_libraries(vsfix_thirdparty_dds INTERFACE CycloneDDS::ddsc)
+  add_library(vsfix::thirdparty::dds ALIAS vsfix_thirdparty_dds)
+endif()
+
 if(VSFIX_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

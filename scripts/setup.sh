@@ -15,6 +15,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-matplotlib
   xvfb
+  cyclonedds-dev cyclonedds-tools
 )
 
 scripts/install_packages.sh "${PACKAGES[@]}"

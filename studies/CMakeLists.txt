@@ -16,6 +16,7 @@ vsfix_add_module(studies
     src/cubesat/nodes.cpp
     src/cubesat/protocol.cpp
     src/cubesat/replay.cpp
+    src/cubesat/split.cpp
     src/hydraulic/study.cpp
     src/hydraulic/recording.cpp
     src/micron/graph.cpp
@@ -29,7 +30,7 @@ vsfix_add_module(studies
     src/taskboard/study.cpp
     src/taskboard/recording.cpp
   PUBLIC_DEPS vsfix::core vsfix::datasets vsfix::fixtures vsfix::perception vsfix::registration
-              vsfix::servo vsfix::sim vsfix::cad
+              vsfix::servo vsfix::sim vsfix::cad vsfix::transport
   PRIVATE_DEPS opencv_imgproc opencv_calib3d opencv_imgcodecs apriltag::apriltag
                vsfix::thirdparty::visp)
 # ViSP 3.5's headers name constructors with template-ids (vpArray2D<Type>()), which C++20 forbids:

@@ -32,6 +32,7 @@ add_subdirectory(registration)
 add_subdirectory(sim)
 add_subdirectory(servo)
 add_subdirectory(studies)
+add_subdirectory(transport)
 add_subdirectory(perception)
 
 # End-to-end command-line checks (exit codes, one-line errors, validate on corrupted real data).

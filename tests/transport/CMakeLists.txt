@@ -1,0 +1,2 @@
+# tests of the transport module (DDS on the loopback interface, within one process)
+vsfix_add_test(transport_dds_test SOURCES dds_test.cpp LIBS vsfix::transport LABEL integration)

@@ -1,0 +1,141 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#include "vsfix/transport/dds.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <thread>
+
+#include "vsfix/core/error.h"
+
+namespace vsfix::transport {
+namespace {
+
+// ctest runs each test in its own process, two at a time: each gets its own domain and topics.
+DdsOptions TestDomain() {
+  DdsOptions o;
+  o.domain_id = 100 + static_cast<int>(::getpid() % 100);
+  return o;
+}
+std::string TestTopic(const char* name) {
+  return std::string("rt/vsfix/test/") + std::to_string(::getpid()) + "/" + name;
+}
+
+/// Writes `make(i)` until the reader has taken `count` samples (discovery is asynchronous: the
+/// first writes may go nowhere); at most 10 s of writing.
+template <class T, class Make, class Check>
+int WriteUntilTaken(Writer<T>& w, Reader<T>& r, int count, Make make, Check check) {
+  int taken = 0;
+  T got;
+  for (int i = 0; i < 10000 && taken < count; ++i) {
+    w.Write(make(i));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    while (r.Take(got)) {
+      check(got);
+      ++taken;
+    }
+  }
+  return taken;
+}
+
+core::Isometry3d SomePose(int i) {
+  core::Isometry3d X = core::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(0.1 * i + 0.3, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+  X.translation() = Eigen::Vector3d(0.1 * i, -0.25, 1e-3 * i);
+  return X;
+}
+
+TEST(Dds, ATargetArrivesWithItsStampPoseAndCovarianceAcrossClocks) {
+  Participant p(TestDomain());
+  EXPECT_FALSE(p.from_environment() && std::getenv("CYCLONEDDS_URI") == nullptr);
+  // Two run clocks started 20 ms apart, as in two processes: the reader sees the writer's stamps
+  // on its own clock, 20 ms earlier.
+  const core::SteadyClock writer_clock;
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const core::SteadyClock reader_clock;
+  const core::Duration offset =
+      reader_clock.ToTimePoint(core::Stamp{0}) - writer_clock.ToTimePoint(core::Stamp{0});
+  ASSERT_GT(offset.count(), 0);
+  Writer<core::TargetPose> w(p, TestTopic("target"), writer_clock);
+  Reader<core::TargetPose> r(p, TestTopic("target"), reader_clock);
+  auto make = [](int i) {
+    core::TargetPose t;
+    t.stamp = core::Stamp{1'000'000'000 + 33'333'333LL * i};
+    t.object_id = 7;
+    t.valid = i % 2 == 0;
+    t.X_WB = SomePose(i);
+    for (int k = 0; k < 36; ++k) t.covariance(k / 6, k % 6) = 1e-6 * (k + 1) * (i + 1);
+    t.quality = 0.5;
+    return t;
+  };
+  int checked = 0;
+  const int taken = WriteUntilTaken(w, r, 50, make, [&](const core::TargetPose& got) {
+    // The sample's own index from its stamp (the first writes may have gone before discovery).
+    const std::int64_t i = (got.stamp.ns + offset.count() - 1'000'000'000) / 33'333'333;
+    const core::TargetPose want = make(static_cast<int>(i));
+    EXPECT_EQ(got.stamp.ns, want.stamp.ns - offset.count());
+    EXPECT_EQ(got.valid, want.valid);
+    EXPECT_EQ(got.object_id, 7);
+    EXPECT_TRUE(got.X_WB.isApprox(want.X_WB, 1e-12)) << i;
+    EXPECT_EQ(got.covariance, want.covariance);
+    EXPECT_EQ(got.quality, 0.5);
+    ++checked;
+  });
+  ASSERT_GE(taken, 50) << "targets did not arrive on the loopback interface";
+  const EdgeStats s = r.Stats();
+  EXPECT_EQ(s.received, static_cast<std::uint64_t>(taken));
+  EXPECT_EQ(s.bad, 0u);
+  EXPECT_GE(s.latency_p99_s, s.latency_p50_s);
+  EXPECT_GT(s.latency_p50_s, 0.0);
+  EXPECT_EQ(checked, taken);
+  std::printf("loopback target: p50 %.3f ms, p99 %.3f ms over %llu samples (1 ms polls)\n",
+              1e3 * s.latency_p50_s, 1e3 * s.latency_p99_s,
+              static_cast<unsigned long long>(s.received));
+}
+
+TEST(Dds, LostRestartedAndMalformedSamplesAreCounted) {
+  Participant p(TestDomain());
+  const core::SteadyClock clock;
+  Reader<StampedPose> r(p, TestTopic("in_hand"), clock);
+  {
+    Writer<StampedPose> w(p, TestTopic("in_hand"), clock);
+    auto make = [](int i) { return StampedPose{core::Stamp{i * 1000LL}, true, SomePose(i)}; };
+    ASSERT_GE(WriteUntilTaken(w, r, 5, make, [](const StampedPose&) {}), 5);
+    // A pose that is not one is refused by the reader, not handed on.
+    StampedPose nan{core::Stamp{0}, true, SomePose(0)};
+    nan.X.translation().x() = std::numeric_limits<double>::quiet_NaN();
+    const EdgeStats before = r.Stats();
+    StampedPose got;
+    for (int i = 0; i < 200 && r.Stats().bad == 0; ++i) {
+      w.Write(nan);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      while (r.Take(got)) ADD_FAILURE() << "a NaN pose was taken";
+    }
+    EXPECT_GE(r.Stats().bad, 1u);
+    EXPECT_EQ(r.Stats().received, before.received);
+  }
+  // A writer that starts again (a restarted process) begins a new sequence: a restart, no loss.
+  Writer<StampedPose> again(p, TestTopic("in_hand"), clock);
+  auto make = [](int i) { return StampedPose{core::Stamp{i * 1000LL}, false, SomePose(i)}; };
+  ASSERT_GE(WriteUntilTaken(again, r, 5, make, [](const StampedPose& s) { EXPECT_FALSE(s.valid); }),
+            5);
+  EXPECT_EQ(r.Stats().restarts, 1u);
+}
+
+TEST(Dds, ADomainOutOfRangeIsOneLine) {
+  DdsOptions o;
+  o.domain_id = 233;
+  try {
+    Participant p(o);
+    ADD_FAILURE() << "domain 233 accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_STREQ(e.what(), "dds domain 233: expected 0 .. 232");
+  }
+}
+
+}  // namespace
+}  // namespace vsfix::transport
