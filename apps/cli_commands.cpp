@@ -38,6 +38,17 @@ CLI::App* AddLiveCommand(CLI::App& app, CubesatLiveCommandOptions& live) {
   live_cmd->add_option("--duration", live.duration_s, "stop after this many wall seconds")
       ->check(CLI::NonNegativeNumber);
   live_cmd->add_option("--json", live.json, "also write the summary figures to this JSON file");
+  live_cmd
+      ->add_option("--role", live.role,
+                   "vision or controller: run this half of the graph and meet the other half, "
+                   "in another process or on another machine, over DDS (docs/dds.md): the "
+                   "controller runs the world, fixture and coupling at 1 kHz, the vision process "
+                   "the camera, detector and localiser")
+      ->check(CLI::IsMember({"vision", "controller"}));
+  live_cmd
+      ->add_option("--domain", live.domain,
+                   "with --role: the DDS domain both halves join, 0-232 (default 0)")
+      ->check(CLI::Range(0, 232));
   return live_cmd;
 }
 

@@ -101,7 +101,13 @@ struct CubesatLiveCommandOptions {
   std::string screenshot;   ///< with display: the window's last frame as a PNG at the end
   double duration_s = 0.0;  ///< > 0 bounds the run (wall seconds); 0 = until the trial ends
   std::string json;
+  /// vision | controller: this process runs that half of the graph, the other half another
+  /// process, over DDS (studies/cubesat/split.h); empty = the whole graph here.
+  std::string role;
+  int domain = 0;  ///< the DDS domain of the two halves
 };
+/// `vsfix live --role ...` (RunCubesatLiveCommand dispatches to it).
+int RunCubesatSplitCommand(const CubesatLiveCommandOptions& options);
 int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options);
 /// The file, folder or device a `live --source` names (for the input-path guard).
 std::string LiveSourcePath(const std::string& source);

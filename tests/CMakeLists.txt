@@ -41,6 +41,13 @@ add_test(NAME cli.end_to_end
           ${CMAKE_CURRENT_BINARY_DIR}/tmp/cli ${VSFIX_VISP_IMAGES})
 set_tests_properties(cli.end_to_end PROPERTIES LABELS integration)
 
+# The vision / controller split: two processes over DDS on the loopback interface, the vision one
+# killed and restarted (about 17 s of wall time: the trial runs in real time).
+add_test(NAME cli.dds_split
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dds_split_test.sh $<TARGET_FILE:vsfix>
+          ${CMAKE_CURRENT_BINARY_DIR}/tmp/dds_split)
+set_tests_properties(cli.dds_split PROPERTIES LABELS integration TIMEOUT 120)
+
 # The scenario key list in docs/ is the schema's own (vsfix keys STUDY --markdown).
 add_test(NAME docs.scenario_keys
   COMMAND ${CMAKE_COMMAND} -DVSFIX=$<TARGET_FILE:vsfix> -DROOT=${PROJECT_SOURCE_DIR}

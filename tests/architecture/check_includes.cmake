@@ -9,20 +9,21 @@ set(allowed_servo "servo;core;fixtures")
 set(allowed_sim "sim;core;fixtures;servo")
 set(allowed_datasets "datasets;core")
 set(allowed_cad "cad;core;fixtures")
+set(allowed_transport "transport;core")
 set(allowed_studies 
-  "studies;core;fixtures;registration;perception;servo;sim;datasets;cad")
+  "studies;core;fixtures;registration;perception;servo;sim;datasets;cad;transport")
 set(allowed_apps 
-  "studies;core;fixtures;registration;perception;servo;sim;datasets;cad")
+  "studies;core;fixtures;registration;perception;servo;sim;datasets;cad;transport")
 # Heavy third-party headers that must stay out of public headers.
 # OpenCascade's headers have no folder prefix: every one ends in .hxx.
-set(heavy "pcl/;visp3/;ceres/;opencv2/imgproc;opencv2/calib3d;opencv2/imgcodecs;apriltag;[A-Za-z_]+\\.hxx")
+set(heavy "dds/;vsfix_msgs.h;pcl/;visp3/;ceres/;opencv2/imgproc;opencv2/calib3d;opencv2/imgcodecs;apriltag;[A-Za-z_]+\\.hxx")
 
 set(violations "")
 # The command line's own headers (apps/*.h, included by quoted name): nothing below apps/ may
 # include them (tests may: they run the commands).
 file(GLOB app_headers RELATIVE "${ROOT}/apps" "${ROOT}/apps/*.h")
 
-foreach(module core fixtures registration perception servo sim datasets cad studies apps)
+foreach(module core fixtures registration perception servo sim datasets cad transport studies apps)
   file(GLOB_RECURSE sources "${ROOT}/${module}/*.h" "${ROOT}/${module}/*.cpp")
   foreach(src ${sources})
     file(STRINGS "${src}" includes REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"]vsfix/")

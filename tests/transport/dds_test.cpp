@@ -126,6 +126,46 @@ TEST(Dds, LostRestartedAndMalformedSamplesAreCounted) {
   EXPECT_EQ(r.Stats().restarts, 1u);
 }
 
+TEST(Dds, ARobotStateArrivesWithItsTwistAndWrench) {
+  Participant p(TestDomain());
+  const core::SteadyClock clock;
+  Writer<core::RobotState> w(p, TestTopic("robot_state"), clock);
+  Reader<core::RobotState> r(p, TestTopic("robot_state"), clock);
+  auto make = [](int i) {
+    core::RobotState s;
+    s.stamp = core::Stamp{1'000'000LL * (i + 1)};
+    s.X_WT = SomePose(i);
+    s.V_WT_W << 0.1, 0.2, 0.3 * i, -1.0, 2.0, 1e-3;
+    s.w_T << 1.0, -2.0, 3.0, 4.0 * i, 5.0, -6.0;
+    return s;
+  };
+  const int taken = WriteUntilTaken(w, r, 20, make, [&](const core::RobotState& got) {
+    const int i = static_cast<int>(got.stamp.ns / 1'000'000LL) - 1;
+    const core::RobotState want = make(i);
+    EXPECT_TRUE(got.X_WT.isApprox(want.X_WT, 1e-12)) << i;
+    EXPECT_EQ(got.V_WT_W, want.V_WT_W);
+    EXPECT_EQ(got.w_T, want.w_T);
+    EXPECT_EQ(got.q.size(), 0);
+  });
+  EXPECT_GE(taken, 20) << "robot states did not arrive; refused " << r.Stats().bad;
+}
+
+TEST(Dds, TheSimulatorsTruthArrivesWithBothPoses) {
+  Participant p(TestDomain());
+  const core::SteadyClock clock;
+  Writer<SimTruth> w(p, TestTopic("truth"), clock);
+  Reader<SimTruth> r(p, TestTopic("truth"), clock);
+  auto make = [](int i) {
+    return SimTruth{core::Stamp{1'000'000LL * (i + 1)}, SomePose(i), SomePose(i + 17)};
+  };
+  const int taken = WriteUntilTaken(w, r, 20, make, [&](const SimTruth& got) {
+    const int i = static_cast<int>(got.stamp.ns / 1'000'000LL) - 1;
+    EXPECT_TRUE(got.X_WT.isApprox(make(i).X_WT, 1e-12)) << i;
+    EXPECT_TRUE(got.X_WBp.isApprox(make(i).X_WBp, 1e-12)) << i;
+  });
+  EXPECT_GE(taken, 20) << "truth did not arrive; refused " << r.Stats().bad;
+}
+
 TEST(Dds, ADomainOutOfRangeIsOneLine) {
   DdsOptions o;
   o.domain_id = 233;

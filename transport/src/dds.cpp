@@ -79,8 +79,6 @@ bool FromWire(const geometry_msgs_msg_dds__Pose_& p, core::Isometry3d& X) {
   X.translation() = t;
   return true;
 }
-geometry_msgs_msg_dds__Vector3_ ToWire3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-Eigen::Vector3d FromWire3(const geometry_msgs_msg_dds__Vector3_& v) { return {v.x, v.y, v.z}; }
 
 // Our message <-> its wire type. Encode never fails; Decode refuses what is not a message.
 template <class T>
@@ -95,15 +93,17 @@ struct WireOf<core::RobotState> {
   static void Encode(const core::RobotState& m, std::int64_t epoch, Type& w) {
     w.stamp = ToWire(m.stamp, epoch);
     w.pose = ToWire(m.X_WT);
-    w.twist.angular = ToWire3(m.V_WT_W.head<3>());
-    w.twist.linear = ToWire3(m.V_WT_W.tail<3>());
-    w.wrench.torque = ToWire3(m.w_T.head<3>());
-    w.wrench.force = ToWire3(m.w_T.tail<3>());
+    for (int i = 0; i < 6; ++i) {
+      w.twist[i] = m.V_WT_W[i];
+      w.wrench[i] = m.w_T[i];
+    }
   }
   static bool Decode(const Type& w, std::int64_t epoch, core::RobotState& m) {
     m.stamp = FromWire(w.stamp, epoch);
-    m.V_WT_W << FromWire3(w.twist.angular), FromWire3(w.twist.linear);
-    m.w_T << FromWire3(w.wrench.torque), FromWire3(w.wrench.force);
+    for (int i = 0; i < 6; ++i) {
+      m.V_WT_W[i] = w.twist[i];
+      m.w_T[i] = w.wrench[i];
+    }
     m.q.resize(0);
     return FromWire(w.pose, m.X_WT) && m.V_WT_W.allFinite() && m.w_T.allFinite();
   }

@@ -1,1 +1,243 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
+// The CubeSat live graph in two processes over DDS (split.h): the graph of graph.cpp with its
+// vision edges cut, each end a transport node.
+#include "vsfix/studies/cubesat/split.h"
+
+#include <chrono>
+#include <memory>
+#include <thread>
+
+#include "chain.h"
+#include "loop_nodes.h"
+#include "vsfix/core/error.h"
+#include "vsfix/core/live.h"
+#include "vsfix/core/rate_transition.h"
+#include "vsfix/transport/nodes.h"
+
+namespace vsfix::studies {
+
+const char* ToString(CubesatRole role) {
+  return role == CubesatRole::kVision ? "vision" : "controller";
+}
+
+namespace {
+
+using namespace internal;
+
+// The subscribers poll half a control period after the 1 kHz group's tick, on a thread of their
+// own: the world's thread never calls into DDS.
+constexpr Duration kPollOffset{500'000};
+
+transport::SimTruth TruthToWire(const SceneTruth& t) { return {t.stamp, t.X_WT, t.X_WBp}; }
+SceneTruth TruthFromWire(const transport::SimTruth& t) { return {t.stamp, t.X_WT, t.X_WBp}; }
+transport::StampedPose InHandToWire(const InHandEstimate& e) {
+  return {e.stamp, e.found, e.X_TpSp};
+}
+InHandEstimate InHandFromWire(const transport::StampedPose& p) { return {p.stamp, p.valid, p.X}; }
+/// What the localiser sends when its camera watchdog fires: the target lost, now.
+core::TargetPose TargetLost(const core::TargetPose&, Stamp now) {
+  core::TargetPose lost;
+  lost.stamp = now;
+  return lost;
+}
+
+double Seconds(const core::SteadyClock& clock) { return clock.Now().seconds(); }
+
+CubesatSplitResult RunController(const CubesatScenario& s, const CubesatSplitOptions& o) {
+  const core::SteadyClock clock;
+  transport::Participant dds(o.dds);
+  core::GraphBuilder b;
+  WorldNode& world = b.Add<WorldNode>(s);
+  auto& target_sub = b.Add<transport::SubscribeNode<core::TargetPose>>(
+      "target_subscriber", dds, transport::kTargetTopic, clock, kControlPeriod, kPollOffset);
+  target_sub.SetSilence(core::DurationFromSeconds(s.camera_timeout_s), &TargetLost);
+  auto& in_hand_sub = b.Add<transport::SubscribeNode<InHandEstimate, transport::StampedPose>>(
+      "in_hand_subscriber", dds, transport::kInHandTopic, clock, kControlPeriod, kPollOffset,
+      &InHandFromWire);
+  // The part of the perception chain on this side: the 30 Hz -> 1 kHz target low-pass and the
+  // in-hand estimate's hold, as AddPerceptionChain adds them.
+  PerceptionChain chain;
+  chain.target_filter = &b.Add<core::LowPassNode<core::TargetPose>>("target_filter", kControlPeriod,
+                                                                    s.target_lowpass_tau_s);
+  chain.in_hand_hold = &b.Add<core::HoldNode<InHandEstimate>>("in_hand_hold", kControlPeriod);
+  chain.robot_state = &world.robot_state;
+  chain.target = &chain.target_filter->out;
+  b.Connect(target_sub.out, chain.target_filter->in);
+  b.Connect(in_hand_sub.out, chain.in_hand_hold->in);
+  FixtureNode& fixture =
+      AddFixture(b, s, chain, kControlPeriod, world.world().sensors().X_WT * FlipX());
+  ControllerNode& controller = b.Add<ControllerNode>(s);
+  b.Connect(world.sensors, controller.sensors);
+  b.Connect(fixture.command, controller.fixture);
+  b.Connect(controller.command, world.command, kControlPeriod);
+  TrialLogNode& log = b.Add<TrialLogNode>(s);
+  b.Connect(fixture.command, log.command);
+  b.Connect(world.robot_state, log.robot_state);
+  b.Connect(world.status, log.world);
+  b.Connect(chain.target_filter->out, log.target, kControlPeriod);
+  auto& state_pub = b.Add<transport::PublishNode<core::RobotState>>(
+      "robot_state_publisher", dds, transport::kRobotStateTopic, clock);
+  b.Connect(world.robot_state, state_pub.in);
+  auto& truth_pub = b.Add<transport::PublishNode<SceneTruth, transport::SimTruth>>(
+      "truth_publisher", dds, transport::kSimTruthTopic, clock, &TruthToWire);
+  b.Connect(world.truth, truth_pub.in);
+  core::Graph graph = std::move(b).Build();
+
+  core::LiveOptions lo;
+  lo.trigger_queue_capacity = 64;
+  core::LiveScheduler scheduler(graph, clock, lo);
+  CubesatSplitResult result;
+  result.role = CubesatRole::kController;
+  scheduler.Start();
+  const auto period = std::chrono::duration<double>(o.live.status_period_s);
+  while (true) {
+    std::this_thread::sleep_for(period);
+    result.live.status = log.status();
+    if (o.live.on_status) o.live.on_status(result.live.status, scheduler.Report());
+    if (world.done() || scheduler.failed()) break;
+    if (o.live.duration_s > 0 && Seconds(clock) >= o.live.duration_s) break;
+    if (o.live.stop_requested && o.live.stop_requested()) {
+      result.live.interrupted = true;
+      break;
+    }
+  }
+  scheduler.Stop();
+  CubesatRunResult& r = result.live.run;
+  r.wall_time_s = Seconds(clock);
+  r.trial = world.world().result();
+  r.trial.wall_time_s = r.wall_time_s;
+  r.speed_x_realtime = r.wall_time_s > 0 ? r.trial.duration_s / r.wall_time_s : 0.0;
+  r.trial.speed_x_realtime = r.speed_x_realtime;
+  r.trace = log.trace();
+  r.max_wrench_step_n = log.max_wrench_step_n();
+  r.wrench = log.stats().wrench;
+  log.stats().AddTo(r.faults);
+  r.X_WB_true_scene = world.world().X_WB_true() * FlipX();
+  result.live.status = log.status();
+  result.live.report = scheduler.Report();
+  result.edges = {target_sub.Stats(), in_hand_sub.Stats()};
+  result.target_silences = target_sub.silences();
+  bool seen_valid = false, lost = false;
+  for (const CubesatTraceSample& t : r.trace) {
+    if (t.target_valid && lost) ++result.target_recoveries;
+    lost = seen_valid && !t.target_valid;
+    seen_valid = seen_valid || t.target_valid;
+  }
+  return result;
+}
+
+CubesatSplitResult RunVision(const CubesatScenario& s, const CubesatSplitOptions& o,
+                             const std::function<void(const CubesatVisionStatus&)>& on_status) {
+  const core::SteadyClock clock;
+  transport::Participant dds(o.dds);
+  core::GraphBuilder b;
+  auto& state_sub = b.Add<transport::SubscribeNode<core::RobotState>>(
+      "robot_state_subscriber", dds, transport::kRobotStateTopic, clock, kControlPeriod);
+  transport::SubscribeNode<SceneTruth, transport::SimTruth>* truth_sub = nullptr;
+  CameraNode* camera = nullptr;
+  perception::CameraSourceNode* source = nullptr;
+  core::OutputPort<core::ImageFrame>* image = nullptr;
+  if (o.live.open_camera) {
+    perception::CameraSourceNodeOptions co = o.live.camera;
+    co.width_px = s.scene.camera.width_px;
+    co.height_px = s.scene.camera.height_px;
+    co.poll_period = kControlPeriod;
+    source = &b.Add<perception::CameraSourceNode>(
+        std::shared_ptr<perception::CameraSource>(o.live.open_camera(clock)), co);
+    image = &source->image;
+  } else {
+    truth_sub = &b.Add<transport::SubscribeNode<SceneTruth, transport::SimTruth>>(
+        "truth_subscriber", dds, transport::kSimTruthTopic, clock, kControlPeriod, Duration{0},
+        &TruthFromWire);
+    camera = &b.Add<CameraNode>(s);
+    b.Connect(truth_sub->out, camera->truth);
+    image = &camera->image;
+  }
+  DetectorNode& detector = b.Add<DetectorNode>(s);
+  LocaliserNode& localiser = b.Add<LocaliserNode>(s);
+  b.Connect(*image, detector.image);
+  b.Connect(state_sub.out, detector.robot_state);
+  b.Connect(detector.measurement, localiser.measurement);
+  b.Connect(state_sub.out, localiser.robot_state);
+  auto& target_pub = b.Add<transport::PublishNode<core::TargetPose>>(
+      "target_publisher", dds, transport::kTargetTopic, clock);
+  b.Connect(localiser.target, target_pub.in);
+  auto& in_hand_pub = b.Add<transport::PublishNode<InHandEstimate, transport::StampedPose>>(
+      "in_hand_publisher", dds, transport::kInHandTopic, clock, &InHandToWire);
+  b.Connect(detector.in_hand, in_hand_pub.in);
+  core::Graph graph = std::move(b).Build();
+
+  core::LiveOptions lo;
+  lo.trigger_queue_capacity = 64;
+  core::LiveScheduler scheduler(graph, clock, lo);
+  CubesatSplitResult result;
+  result.role = CubesatRole::kVision;
+  auto status = [&] {
+    CubesatVisionStatus v;
+    v.time_s = Seconds(clock);
+    v.robot_states = state_sub.Stats().received;
+    v.frames = camera ? static_cast<std::uint64_t>(camera->frames()) : source->Report().frames_sent;
+    v.targets_sent = target_pub.writer().written();
+    v.detections_ok = localiser.detections_ok();
+    return v;
+  };
+  scheduler.Start();
+  const auto period = std::chrono::duration<double>(o.live.status_period_s);
+  std::string error;
+  while (true) {
+    std::this_thread::sleep_for(period);
+    result.vision = status();
+    if (on_status) on_status(result.vision);
+    if (scheduler.failed()) break;
+    const transport::EdgeStats states = state_sub.Stats();
+    const double now_s = Seconds(clock);
+    if (states.received == 0 && now_s > o.vision_wait_s) {
+      error = "cubesat vision: no robot state on " + std::string(transport::kRobotStateTopic) +
+              " (DDS domain " + std::to_string(o.dds.domain_id) + ") after " +
+              std::to_string(static_cast<int>(o.vision_wait_s)) +
+              " s: is the controller (vsfix live --role controller) running?";
+      break;
+    }
+    if (states.received > 0 && now_s - states.last_s > o.vision_idle_timeout_s) {
+      result.controller_gone = true;
+      break;
+    }
+    if (o.live.duration_s > 0 && now_s >= o.live.duration_s) break;
+    if (o.live.stop_requested && o.live.stop_requested()) {
+      result.live.interrupted = true;
+      break;
+    }
+  }
+  scheduler.Stop();
+  if (!error.empty()) throw core::InputError(error);
+  result.vision = status();
+  CubesatRunResult& r = result.live.run;
+  r.wall_time_s = Seconds(clock);
+  r.frames = static_cast<int>(result.vision.frames);
+  r.detections_ok = localiser.detections_ok();
+  r.target_latency_s = localiser.latencies();
+  r.detections = localiser.log();
+  result.live.report = scheduler.Report();
+  result.edges = {state_sub.Stats()};
+  if (truth_sub) result.edges.push_back(truth_sub->Stats());
+  if (source) result.live.camera = source->Report();
+  return result;
+}
+
+}  // namespace
+
+CubesatSplitResult RunCubesatSplit(
+    const CubesatScenario& s, const CubesatSplitOptions& o,
+    const std::function<void(const CubesatVisionStatus&)>& on_vision) {
+  if (s.faults.Any()) {
+    throw core::InputError(
+        "cubesat: the fault.* injectors sit on the edges a vision / controller split cuts; run "
+        "without --role to inject them");
+  }
+  if (o.role == CubesatRole::kController && o.live.open_camera) {
+    throw core::InputError("cubesat: a camera belongs to the vision process (--role vision)");
+  }
+  return o.role == CubesatRole::kController ? RunController(s, o) : RunVision(s, o, on_vision);
+}
+
+}  // namespace vsfix::studies
