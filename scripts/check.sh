@@ -53,8 +53,10 @@ fi
 
 SUPP="$PWD/tests/sanitizers"
 # -O1 with line tables: the sanitizers' usual setting (fast enough, exact stack traces); asserts on.
-CHECK_FLAGS=(-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DVSFIX_BUILD_BENCH=OFF)
+# C for the DDS types idlc generates (transport/), with the same compiler and sanitizers.
+CHECK_FLAGS=(-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=RelWithDebInfo
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only"
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" -DVSFIX_BUILD_BENCH=OFF)
 
 if [ "$mode" = tsan ] || [ "$mode" = all ] || [ "$mode" = ci ]; then
   TSAN_DIR=${VSFIX_TSAN_BUILD_DIR:-build-tsan}
