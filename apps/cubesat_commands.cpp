@@ -198,6 +198,7 @@ std::string LiveSourcePath(const std::string& source) {
 
 int RunCubesatLiveCommand(const CubesatLiveCommandOptions& options) {
   if (!options.role.empty()) return RunCubesatSplitCommand(options);
+  if (options.domain != 0) throw core::InputError("--domain: only with --role");
   CheckDisplayOptions(options);
   const bool camera = perception::IsCameraSourceSpec(options.source);
   if (options.fps > 0 && !camera) {

@@ -67,6 +67,9 @@ int RunCubesatSplitCommand(const CubesatLiveCommandOptions& options) {
     if (given) throw core::InputError(std::string(flag) + ": not with --role (run without it)");
   }
   const bool camera = perception::IsCameraSourceSpec(options.source);
+  if (options.fps > 0 && !camera) {
+    throw core::InputError("--fps: only with a video or an image sequence as --source");
+  }
   if (!options.source.empty() && (!camera || so.role == CubesatRole::kController)) {
     throw core::InputError("--source " + options.source +
                            ": with --role, only the vision process takes a camera (video:, "
@@ -125,15 +128,17 @@ int RunCubesatSplitCommand(const CubesatLiveCommandOptions& options) {
               << "\n"
               << "trial            " << (r.live.status.done ? t.duration_s : r.live.status.time_s)
               << " s simulated, phase " << r.live.status.phase << "; vision silent > "
-              << s.camera_timeout_s << " s: " << r.target_silences
-              << " times (the trajectory fixture guided on), target back " << r.target_recoveries
+              << s.camera_timeout_s << " s: " << r.target_silences << " times, fell back to the "
+              << "trajectory fixture " << r.vision_fallbacks
+              << " times, visual-servoing fixture back " << r.vision_resumptions
               << " times; largest hand-over step " << std::setprecision(4)
               << r.live.run.max_wrench_step_n << " N per tick\n";
     fig.Set("trial_done", r.live.status.done);
     fig.Set("success", t.success);
     fig.Set("duration_s", t.duration_s);
     fig.Set("vision_silences", static_cast<std::int64_t>(r.target_silences));
-    fig.Set("vision_recoveries", static_cast<std::int64_t>(r.target_recoveries));
+    fig.Set("vision_fallbacks", static_cast<std::int64_t>(r.vision_fallbacks));
+    fig.Set("vision_resumptions", static_cast<std::int64_t>(r.vision_resumptions));
     fig.Set("fixture.max_handover_step_n", r.live.run.max_wrench_step_n);
     ReportCubesatWrenchAndFaults(s, r.live.run.wrench, r.live.run.faults, std::cout, fig);
   } else {

@@ -94,6 +94,9 @@ if [ "$mode" != fuzz ]; then
   # - cli.end_to_end runs ~190 vsfix processes (13 min under ASan on 2 cores, and its timing
   #   checks of `live` do not hold at sanitizer speed); the command line's input paths are fuzzed
   #   above (cli) and every library path it calls has its own test here;
+  # - cli.dds_split runs the CubeSat trial in two processes in real time and kills one at a
+  #   moment of the approach: at sanitizer speed the 1 kHz loop does not hold (the transport's
+  #   own tests run here);
   # - BSplineSurface.ProjectionPropertiesRandomSurfacesOfDegree1To4 fails in this clang build: for
   #   3 of its random queries the projection ends in a local minimum 4-84 um farther than the
   #   brute-force best (GCC's arithmetic happens to avoid them). A known defect of the projection's
@@ -101,7 +104,7 @@ if [ "$mode" != fuzz ]; then
   # - the MicronVision tests (stereo rendering, SGBM and tracking over whole trials): 4-5 min
   #   each under ASan, over half of the sanitized suite's time; the Micron graph tests run here,
   #   the vision-in-the-loop trials under ASan with `scripts/check.sh sanitize-all`.
-  local_exclude='^(cli\.end_to_end|BSplineSurface\.ProjectionPropertiesRandomSurfacesOfDegree1To4'
+  local_exclude='^(cli\.end_to_end|cli\.dds_split|BSplineSurface\.ProjectionPropertiesRandomSurfacesOfDegree1To4'
   [ "$mode" = sanitize-all ] || local_exclude+='|MicronVision\..*'
   labels=()
   [ "$mode" = ci ] && labels=(-LE '^(integration|accuracy)$')

@@ -17,8 +17,32 @@ namespace {
 
 constexpr std::uint64_t kMaxName = 2147483647;  // INT32_MAX: what atoi returns unharmed
 
-bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f'; }
 bool IsDigit(char c) { return c >= '0' && c <= '9'; }
+
+/// Whether a quote before text[from] closes a string for OpenCascade's lexer (StepFile/step.lex:
+/// the quote followed by [ \n\r]* and ',' or ')').
+bool ClosesString(std::string_view text, std::size_t from) {
+  for (std::size_t k = from; k < text.size(); ++k) {
+    const char c = text[k];
+    if (c == ',' || c == ')') return true;
+    if (c != ' ' && c != '\n' && c != '\r') return false;
+  }
+  return false;
+}
+
+/// Whether text[i] starts OpenCascade's end keyword "END-ISO[0-9-]*;" (any case), after which
+/// its lexer skips everything; the length of the keyword, or 0.
+std::size_t EndKeyword(std::string_view text, std::size_t i) {
+  constexpr std::string_view kEnd = "END-ISO";
+  if (text.size() - i < kEnd.size()) return 0;
+  for (std::size_t k = 0; k < kEnd.size(); ++k) {
+    const char c = text[i + k];
+    if ((c >= 'a' && c <= 'z' ? static_cast<char>(c - 32) : c) != kEnd[k]) return 0;
+  }
+  std::size_t k = i + kEnd.size();
+  while (k < text.size() && (IsDigit(text[k]) || text[k] == '-')) ++k;
+  return k < text.size() && text[k] == ';' ? k + 1 - i : 0;
+}
 
 struct Reference {
   std::uint32_t name;
@@ -50,11 +74,10 @@ void CheckStepInstanceNames(std::string_view text, const std::string& file) {
       while (true) {
         if (i >= n) fail(start, "a string opened here is not closed");
         if (text[i] == '\n') ++line;
-        if (text[i] == '\'') {
-          if (i + 1 < n && text[i + 1] == '\'') {
-            i += 2;  // '' is a quote inside the string
-            continue;
-          }
+        // OpenCascade's rule, not the standard's (which reads '' as a quote inside): a quote
+        // ends the string only when blanks and line ends, then ',' or ')', follow it. Where the
+        // two differ ('x'') or 'it's'), OpenCascade's is the one that decides what it reads.
+        if (text[i] == '\'' && ClosesString(text, i + 1)) {
           ++i;
           break;
         }
@@ -72,6 +95,8 @@ void CheckStepInstanceNames(std::string_view text, const std::string& file) {
         if (text[i] == '\n') ++line;
         ++i;
       }
+    } else if ((c == 'E' || c == 'e') && EndKeyword(text, i) > 0) {
+      break;  // OpenCascade reads nothing after the end of the exchange structure
     } else if (c == '(') {
       if (depth == 0) open_line = line;
       if (++depth > kMaxStepListDepth) {
@@ -103,10 +128,10 @@ void CheckStepInstanceNames(std::string_view text, const std::string& file) {
         fail(line, "entity instance name " + std::string(written) + (j - i > 24 ? "..." : "") +
                        " is not in 1 .. 2147483647");
       }
-      // The name is defined when '=' follows it at statement level (blanks and line ends between).
+      // The name is defined when '=' follows it at statement level, with only blanks and tabs
+      // between (OpenCascade's rule: on another line it is a reference).
       std::size_t k = j;
-      int k_lines = 0;
-      while (k < n && IsSpace(text[k])) k_lines += text[k++] == '\n' ? 1 : 0;
+      while (k < n && (text[k] == ' ' || text[k] == '\t')) ++k;
       const auto id = static_cast<std::uint32_t>(name);
       if (depth == 0 && k < n && text[k] == '=') {
         const auto [it, inserted] = defined.emplace(id, line);
@@ -120,7 +145,6 @@ void CheckStepInstanceNames(std::string_view text, const std::string& file) {
         references.push_back({id, line});
       }
       i = k;
-      line += k_lines;
     } else {
       ++i;
     }

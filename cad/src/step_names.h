@@ -10,7 +10,8 @@
 namespace vsfix::cad::internal {
 
 /// Throws core::InputError "FILE: line L: WHAT" for the first of these in `text` (a Part 21
-/// exchange structure; strings and comments skipped):
+/// exchange structure; strings, comments and what follows END-ISO-10303-21; skipped, each as
+/// OpenCascade's lexer reads it, so that the names checked are the names it resolves):
 /// - an instance name that is not 1 .. 2147483647 (OpenCascade converts it with atoi: a larger one
 ///   wraps into the negative numbers it uses internally for SCOPE, ENDSCOPE and sub-lists);
 /// - a name defined twice;

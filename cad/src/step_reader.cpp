@@ -28,6 +28,7 @@
 #include <gp_Cylinder.hxx>
 #include <gp_Pln.hxx>
 #include <gp_Torus.hxx>
+#include <sstream>
 #include <system_error>
 
 #include "occt_common.h"
@@ -181,8 +182,9 @@ CadModel ReadStep(const std::filesystem::path& path) {
     throw core::InputError(file + ": no such STEP file");
   }
   core::ProtectInput(path);
-  // OpenCascade's reader takes the path; the text is read once more here for the names' check.
-  internal::CheckStepInstanceNames(core::ReadFile(path), file);
+  // Read once: OpenCascade parses the very bytes the names' check passed.
+  const std::string text = core::ReadFile(path);
+  internal::CheckStepInstanceNames(text, file);
   CadModel model;
   model.source = file;
   try {
@@ -213,7 +215,8 @@ CadModel ReadStep(const std::filesystem::path& path) {
       // Its own remedy turns the signal into a Standard_Failure thrown here (caught below).
       const internal::ScopedOcctSignals signals;
       OCC_CATCH_SIGNALS
-      read = reader.ReadFile(file.c_str());
+      std::istringstream stream(text);
+      read = reader.ChangeReader().ReadStream(file.c_str(), stream);
       if (read == IFSelect_RetDone) transferred = reader.Transfer(doc);
     }
     if (read != IFSelect_RetDone) {

@@ -265,13 +265,22 @@ TEST_F(TaskBoardStep, RefusesBrokenInstanceNamesNamingTheLine) {
        "line " + std::to_string(line_of(def20)) +
            ": entity instance name #4294967295 is not in 1 .. 2147483647"},
       {"zero", replaced(def20, 3, "#0"), "entity instance name #0 is not in 1 .. 2147483647"},
-      {"string", good + "'", "a string opened here is not closed"},
+      {"string", replaced(good.rfind("ENDSEC;"), 0, "#999999 = X('abc;\n"),
+       "a string opened here is not closed"},
       {"comment", replaced(data, 0, "/* "), "a comment opened here is not closed"},
       {"close", replaced(data, 0, ")"), "')' closes no '('"},
       {"open", replaced(data, 0, "\n#999999 = X((1);"),
        "the statement ends with the '(' of line " + std::to_string(line_of(data) + 1) +
            " still open"},
       {"deep", nested(kDeepestList + 1), "lists nested deeper than 64 levels"},
+      // OpenCascade ends a string at a quote before ',' or ')', so 'x'') is a string "x'" and
+      // a ')': the definitions after it are its to resolve (the standard would read on in the
+      // string to the next lone quote, and miss the second #999998).
+      {"occ_string",
+       replaced(data, 0,
+                "\n#999997 = X('x'');\n#999998 = X(#999997);\n#999998 = X(#999997);\n#999996 = "
+                "X('y'');"),
+       "entity #999998 is defined again"},
   };
   for (const Case& c : cases) {
     const auto path = dir_ / (std::string("board-") + c.name + ".step");
@@ -296,6 +305,10 @@ TEST_F(TaskBoardStep, RefusesBrokenInstanceNamesNamingTheLine) {
   const auto quoted_path = dir_ / "board-quoted.step";
   core::WriteFileAtomic(quoted_path, quoted);
   EXPECT_EQ(ReadStep(quoted_path).parts.size(), model_->parts.size());
+  // After the end keyword OpenCascade reads nothing: neither does the check.
+  const auto tail_path = dir_ / "board-tail.step";
+  core::WriteFileAtomic(tail_path, good + "#1 = X('unclosed;\n#1 = Y(#424242;\n");
+  EXPECT_EQ(ReadStep(tail_path).parts.size(), model_->parts.size());
   const auto deep_path = dir_ / "board-deep-enough.step";
   core::WriteFileAtomic(deep_path, nested(kDeepestList));
   EXPECT_EQ(ReadStep(deep_path).parts.size(), model_->parts.size());

@@ -137,7 +137,7 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
   // timeout after the last frame) and the arbitrator's ramp, the trajectory fixture guides alone
   // to the end.
   double min_beta_before = 1.0, max_beta_step = -1.0;
-  int after = 0;
+  double after_from_s = -1.0, after_to_s = -1.0;  // recorded time the trajectory fixture guided
   // When the last frame was sent (on the run's clock, as the rows are: the recording's start is
   // the scheduler's).
   const double last_frame_s = c.last_frame_at_s;
@@ -155,12 +155,15 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
     }
     if (t < last_frame_s) min_beta_before = std::min(min_beta_before, beta_pb);
     if (t > last_frame_s + s.camera_timeout_s + 1.0 / kBetaRatePerS + 0.05) {
-      ++after;
+      if (after_from_s < 0) after_from_s = t;
+      after_to_s = t;
       EXPECT_EQ(beta_pb, 1.0) << "at " << t << " s";
     }
   }
   EXPECT_LT(min_beta_before, 0.1);
-  EXPECT_GT(after, 100);  // > 1 s of the trajectory fixture after the stall
+  // > 1 s of the trajectory fixture after the stall, in recorded time (a loaded machine logs
+  // fewer rows over it: the 1 kHz thread skips ticks).
+  EXPECT_GT(after_to_s - after_from_s, 1.0);
   // The hand-over is the arbitrator's ramp, not a jump: between two rows beta moves by at most
   // 2 / s times the recorded time between them (+ one tick). (The force's own step per tick is
   // not asserted: on the wall clock a late 1 kHz thread skips ticks, and the arm's motion over

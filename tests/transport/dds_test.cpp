@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <string>
 #include <thread>
@@ -51,7 +52,9 @@ core::Isometry3d SomePose(int i) {
 
 TEST(Dds, ATargetArrivesWithItsStampPoseAndCovarianceAcrossClocks) {
   Participant p(TestDomain());
-  EXPECT_FALSE(p.from_environment() && std::getenv("CYCLONEDDS_URI") == nullptr);
+  if (std::getenv("CYCLONEDDS_URI") == nullptr) {
+    EXPECT_FALSE(p.from_environment());
+  }
   // Two run clocks started 20 ms apart, as in two processes: the reader sees the writer's stamps
   // on its own clock, 20 ms earlier.
   const core::SteadyClock writer_clock;
@@ -85,7 +88,9 @@ TEST(Dds, ATargetArrivesWithItsStampPoseAndCovarianceAcrossClocks) {
     EXPECT_EQ(got.quality, 0.5);
     ++checked;
   });
-  ASSERT_GE(taken, 50) << "targets did not arrive on the loopback interface";
+  // One participant: Cyclone delivers within the process (the two-process path is
+  // tests/cli/dds_split_test.sh's).
+  ASSERT_GE(taken, 50) << "targets did not arrive";
   const EdgeStats s = r.Stats();
   EXPECT_EQ(s.received, static_cast<std::uint64_t>(taken));
   EXPECT_EQ(s.bad, 0u);
@@ -124,6 +129,18 @@ TEST(Dds, LostRestartedAndMalformedSamplesAreCounted) {
   ASSERT_GE(WriteUntilTaken(again, r, 5, make, [](const StampedPose& s) { EXPECT_FALSE(s.valid); }),
             5);
   EXPECT_EQ(r.Stats().restarts, 1u);
+  // Neither the refused samples nor the restart were losses.
+  EXPECT_EQ(r.Stats().lost, 0u);
+  // 100 samples written while nobody takes: the reader keeps the newest 64, and the 36 it
+  // dropped show as a gap in the writer's numbers.
+  StampedPose got;
+  while (r.Take(got)) {
+  }
+  for (int i = 0; i < 100; ++i) again.Write(make(i));
+  int kept = 0;
+  while (r.Take(got)) ++kept;
+  EXPECT_EQ(kept, 64);
+  EXPECT_EQ(r.Stats().lost, 36u);
 }
 
 TEST(Dds, ARobotStateArrivesWithItsTwistAndWrench) {
@@ -164,6 +181,24 @@ TEST(Dds, TheSimulatorsTruthArrivesWithBothPoses) {
     EXPECT_TRUE(got.X_WBp.isApprox(make(i).X_WBp, 1e-12)) << i;
   });
   EXPECT_GE(taken, 20) << "truth did not arrive; refused " << r.Stats().bad;
+}
+
+TEST(Dds, OneConfigurationPerDomainAndProcess) {
+  if (std::getenv("CYCLONEDDS_URI") != nullptr) {
+    GTEST_SKIP() << "CYCLONEDDS_URI is set: both participants would take Cyclone's configuration";
+  }
+  Participant loopback(TestDomain());
+  DdsOptions cyclones = TestDomain();
+  cyclones.loopback_only = false;
+  try {
+    Participant other(cyclones);
+    ADD_FAILURE() << "a second configuration joined the same domain";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("already joined by this process with the loopback "
+                                         "configuration"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Dds, ADomainOutOfRangeIsOneLine) {

@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -38,7 +39,12 @@ std::string DdsError(dds_return_t rc) { return dds_strretcode(rc); }
 // process; deleting it deletes every participant in it).
 struct DomainRegistry {
   std::mutex mutex;
-  std::map<int, std::pair<dds_entity_t, int>> domains;  // id -> (domain, participants)
+  struct Domain {
+    dds_entity_t handle = 0;  // 0: Cyclone's own, from CYCLONEDDS_URI
+    int participants = 0;
+    bool from_environment = false;
+  };
+  std::map<int, Domain> domains;
 };
 DomainRegistry& Domains() {
   static DomainRegistry registry;
@@ -52,14 +58,25 @@ std::int64_t EpochNs(const core::SteadyClock& clock) {
 }
 
 builtin_interfaces_msg_dds__Time_ ToWire(core::Stamp stamp, std::int64_t epoch_ns) {
-  const std::int64_t ns = stamp.ns + epoch_ns;  // CLOCK_MONOTONIC: >= 0
+  // CLOCK_MONOTONIC, floored to whole seconds: nanosec stays in [0, 1e9) for any stamp.
+  const std::int64_t ns = stamp.ns + epoch_ns;
+  std::int64_t sec = ns / 1'000'000'000;
+  std::int64_t rest = ns % 1'000'000'000;
+  if (rest < 0) {
+    rest += 1'000'000'000;
+    --sec;
+  }
   builtin_interfaces_msg_dds__Time_ t;
-  t.sec = static_cast<std::int32_t>(ns / 1'000'000'000);
-  t.nanosec = static_cast<std::uint32_t>(ns % 1'000'000'000);
+  t.sec = static_cast<std::int32_t>(sec);
+  t.nanosec = static_cast<std::uint32_t>(rest);
   return t;
 }
-core::Stamp FromWire(const builtin_interfaces_msg_dds__Time_& t, std::int64_t epoch_ns) {
-  return core::Stamp{std::int64_t{t.sec} * 1'000'000'000 + std::int64_t{t.nanosec} - epoch_ns};
+/// False for a time that is not one (nanosec >= 1e9, as another publisher might send).
+bool FromWire(const builtin_interfaces_msg_dds__Time_& t, std::int64_t epoch_ns,
+              core::Stamp& stamp) {
+  if (t.nanosec >= 1'000'000'000u) return false;
+  stamp = core::Stamp{std::int64_t{t.sec} * 1'000'000'000 + std::int64_t{t.nanosec} - epoch_ns};
+  return true;
 }
 
 geometry_msgs_msg_dds__Pose_ ToWire(const core::Isometry3d& X) {
@@ -99,7 +116,7 @@ struct WireOf<core::RobotState> {
     }
   }
   static bool Decode(const Type& w, std::int64_t epoch, core::RobotState& m) {
-    m.stamp = FromWire(w.stamp, epoch);
+    if (!FromWire(w.stamp, epoch, m.stamp)) return false;
     for (int i = 0; i < 6; ++i) {
       m.V_WT_W[i] = w.twist[i];
       m.w_T[i] = w.wrench[i];
@@ -126,7 +143,7 @@ struct WireOf<core::TargetPose> {
     w.quality = m.quality;
   }
   static bool Decode(const Type& w, std::int64_t epoch, core::TargetPose& m) {
-    m.stamp = FromWire(w.stamp, epoch);
+    if (!FromWire(w.stamp, epoch, m.stamp)) return false;
     m.object_id = w.object_id;
     m.valid = w.valid;
     for (int r = 0; r < 6; ++r) {
@@ -150,7 +167,7 @@ struct WireOf<StampedPose> {
     w.pose = ToWire(m.X);
   }
   static bool Decode(const Type& w, std::int64_t epoch, StampedPose& m) {
-    m.stamp = FromWire(w.stamp, epoch);
+    if (!FromWire(w.stamp, epoch, m.stamp)) return false;
     m.valid = w.valid;
     return FromWire(w.pose, m.X);
   }
@@ -166,7 +183,7 @@ struct WireOf<SimTruth> {
     w.target = ToWire(m.X_WBp);
   }
   static bool Decode(const Type& w, std::int64_t epoch, SimTruth& m) {
-    m.stamp = FromWire(w.stamp, epoch);
+    if (!FromWire(w.stamp, epoch, m.stamp)) return false;
     return FromWire(w.tool, m.X_WT) && FromWire(w.target, m.X_WBp);
   }
 };
@@ -203,21 +220,30 @@ Participant::Participant(const DdsOptions& options) : impl_(std::make_unique<Imp
                                DdsError(domain) + ")");
       }
     }
-    it = reg.domains.emplace(options.domain_id, std::make_pair(domain, 0)).first;
+    it = reg.domains
+             .emplace(options.domain_id, DomainRegistry::Domain{domain, 0, impl_->from_environment})
+             .first;
+  } else if (it->second.from_environment != impl_->from_environment) {
+    // One configuration per domain and process (Cyclone's rule): say so rather than join the
+    // other one's.
+    throw core::InputError("dds domain " + std::to_string(options.domain_id) +
+                           ": already joined by this process with " +
+                           (it->second.from_environment ? "CYCLONEDDS_URI's configuration"
+                                                        : "the loopback configuration"));
   }
   impl_->participant =
       dds_create_participant(static_cast<dds_domainid_t>(options.domain_id), nullptr, nullptr);
   if (impl_->participant < 0) {
     std::string why = DdsError(impl_->participant);
-    if (it->second.second == 0) {
-      if (it->second.first > 0) dds_delete(it->second.first);
+    if (it->second.participants == 0) {
+      if (it->second.handle > 0) dds_delete(it->second.handle);
       reg.domains.erase(it);
     }
     throw core::InputError("dds domain " + std::to_string(options.domain_id) +
                            ": no participant (" + why +
                            (impl_->from_environment ? "; check CYCLONEDDS_URI" : "") + ")");
   }
-  ++it->second.second;
+  ++it->second.participants;
 }
 
 Participant::~Participant() {
@@ -225,8 +251,8 @@ Participant::~Participant() {
   DomainRegistry& reg = Domains();
   const std::lock_guard lock(reg.mutex);
   auto it = reg.domains.find(impl_->domain_id);
-  if (it != reg.domains.end() && --it->second.second == 0) {
-    if (it->second.first > 0) dds_delete(it->second.first);
+  if (it != reg.domains.end() && --it->second.participants == 0) {
+    if (it->second.handle > 0) dds_delete(it->second.handle);
     reg.domains.erase(it);
   }
 }
@@ -313,14 +339,34 @@ struct Reader<T>::Impl {
   std::int64_t epoch_ns = 0;
   const core::SteadyClock* clock = nullptr;
   typename WireOf<T>::Type wire{};
+  T decoded{};
   // Written by the taking thread only; read by Stats() from another (relaxed: figures of a
   // running reader are approximate, exact once taking has stopped).
   std::atomic<std::uint64_t> received{0}, lost{0}, restarts{0}, bad{0};
   std::atomic<std::int64_t> first_ns{-1}, last_ns{-1};
   std::vector<std::atomic<double>> latency_s;  // ring of the newest window samples
   std::atomic<std::uint64_t> latency_count{0};
-  dds_instance_handle_t publication = 0;
-  std::uint32_t last_seq = 0;
+  // The last sequence number of each publisher seen (a few: the live one and the ones a restart
+  // replaced; the oldest entry makes room).
+  struct Publisher {
+    dds_instance_handle_t handle = 0;
+    std::uint32_t last_seq = 0;
+  };
+  std::array<Publisher, 8> publishers{};
+  std::size_t next_publisher = 0;
+  /// Counts a loss (a gap in the publisher's numbers) or a new publisher (a restart, unless it is
+  /// the first one) for a sample.
+  void Count(dds_instance_handle_t handle, std::uint32_t seq) {
+    for (Publisher& p : publishers) {
+      if (p.handle != handle) continue;
+      if (seq > p.last_seq + 1) lost.fetch_add(seq - p.last_seq - 1, std::memory_order_relaxed);
+      p.last_seq = seq;
+      return;
+    }
+    if (next_publisher > 0) restarts.fetch_add(1, std::memory_order_relaxed);
+    publishers[next_publisher % publishers.size()] = {handle, seq};
+    ++next_publisher;
+  }
 };
 
 template <class T>
@@ -354,21 +400,13 @@ bool Reader<T>::Take(T& out) {
     dds_sample_info_t info;
     if (dds_take(m.reader, &sample, &info, 1, 1) <= 0) return false;
     if (!info.valid_data) continue;  // a writer that went away, not a sample
-    if (!WireOf<T>::Decode(m.wire, m.epoch_ns, out)) {
+    // Counted before decoding, so that a refused sample is not also a gap.
+    m.Count(info.publication_handle, m.wire.seq);
+    if (!WireOf<T>::Decode(m.wire, m.epoch_ns, m.decoded)) {
       m.bad.fetch_add(1, std::memory_order_relaxed);
       continue;
     }
-    // Sequence numbers per publisher: a new publication is a (re)started writer.
-    if (m.received.load(std::memory_order_relaxed) > 0 &&
-        info.publication_handle == m.publication) {
-      if (m.wire.seq > m.last_seq + 1) {
-        m.lost.fetch_add(m.wire.seq - m.last_seq - 1, std::memory_order_relaxed);
-      }
-    } else if (m.received.load(std::memory_order_relaxed) > 0) {
-      m.restarts.fetch_add(1, std::memory_order_relaxed);
-    }
-    m.publication = info.publication_handle;
-    m.last_seq = m.wire.seq;
+    out = m.decoded;  // only a sample that is one
     const double latency = static_cast<double>(dds_time() - info.source_timestamp) * 1e-9;
     const std::uint64_t k = m.latency_count.fetch_add(1, std::memory_order_relaxed);
     m.latency_s[k % m.latency_s.size()].store(latency, std::memory_order_relaxed);

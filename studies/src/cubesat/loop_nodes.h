@@ -263,10 +263,12 @@ class CameraNode final : public core::Node {
         t.X_WT, t.X_WBp, in_hand_, t.stamp, seed_ + static_cast<std::uint64_t>(index_),
         ConditionsAt(t.stamp), f.left);
     ++index_;
+    frames_.store(index_, std::memory_order_relaxed);
     image.Send(f);
     recorded.Send(RecordedFrame{f, truth_of_frame});
   }
-  int frames() const { return static_cast<int>(index_); }
+  /// Safe to read while the graph runs (a live status line).
+  int frames() const { return static_cast<int>(frames_.load(std::memory_order_relaxed)); }
 
   core::InputPort<SceneTruth>& truth;
   core::OutputPort<core::ImageFrame>& image;
@@ -308,6 +310,7 @@ class CameraNode final : public core::Node {
   sim::InHandOffset in_hand_;
   std::uint64_t seed_;
   std::int64_t index_ = 0;
+  std::atomic<std::int64_t> frames_{0};
   Stamp last_stamp_{-1};
 };
 

@@ -8,6 +8,7 @@
 // Frames: all in the insertion convention (T', S', B'; see graph.h): robot states carry X_WT'.
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -301,7 +302,7 @@ class LocaliserNode final : public core::Node {
     }
     double detection_quality = 0.0;
     if (detection.status == core::DetectionStatus::kOk) {
-      ++detections_ok_;
+      detections_ok_.fetch_add(1, std::memory_order_relaxed);
       if (latencies_.size() < latencies_.capacity()) {
         latencies_.push_back(core::ToSeconds(ctx.now - m.stamp));
       }
@@ -343,7 +344,8 @@ class LocaliserNode final : public core::Node {
       log_.push_back(d);
     }
   }
-  int detections_ok() const { return detections_ok_; }
+  /// Safe to read while the graph runs (a live status line).
+  int detections_ok() const { return detections_ok_.load(std::memory_order_relaxed); }
   /// The share of the connector the detection's fitted sides span: the fitted rectangle's height
   /// over the part's aspect ratio times its width (at most 1). A side rebuilt behind the in-hand
   /// mask (000's hiding as the connectors mate) is placed at the part's aspect ratio, so it counts
@@ -417,7 +419,7 @@ class LocaliserNode final : public core::Node {
   std::int64_t lost_ns_ = 0;
   int camera_losses_ = 0;
   int nan_rejected_ = 0;
-  int detections_ok_ = 0;
+  std::atomic<int> detections_ok_{0};
   std::vector<double> latencies_;
   std::vector<CubesatDetectionSample> log_;
 };

@@ -25,7 +25,7 @@ namespace {
 using namespace internal;
 
 // The subscribers poll half a control period after the 1 kHz group's tick, on a thread of their
-// own: the world's thread never calls into DDS.
+// own: neither the world's thread nor a camera's 1 kHz poll calls into DDS.
 constexpr Duration kPollOffset{500'000};
 
 transport::SimTruth TruthToWire(const SceneTruth& t) { return {t.stamp, t.X_WT, t.X_WBp}; }
@@ -42,6 +42,47 @@ core::TargetPose TargetLost(const core::TargetPose&, Stamp now) {
 }
 
 double Seconds(const core::SteadyClock& clock) { return clock.Now().seconds(); }
+
+/// What the fixture did around each silence of the target topic (controller, 1 kHz, after the
+/// fixture): the weights reaching the trajectory fixture alone (beta_PB = 1) after a silence is a
+/// fall-back; the visual-servoing fixture acting again after that (beta_PB < 1), a resumption.
+class HandOverMonitorNode final : public core::Node {
+ public:
+  explicit HandOverMonitorNode(const transport::SubscribeNode<core::TargetPose>& target)
+      : core::Node("handover_monitor"),
+        command(DeclareInput<FixtureCommand>("command")),
+        target_(target) {
+    RunPeriodically(kControlPeriod);
+  }
+  void Process(const core::TickContext&) override {
+    if (!command.has_value()) return;
+    const int silences = target_.silences();
+    if (silences > silences_seen_) {
+      silences_seen_ = silences;
+      state_ = State::kSilent;
+    }
+    const double beta_pb = command.value().beta_pb;
+    if (state_ == State::kSilent && beta_pb >= 1.0) {
+      state_ = State::kFellBack;
+      fallbacks_.fetch_add(1, std::memory_order_relaxed);
+    } else if (state_ == State::kFellBack && beta_pb < 1.0) {
+      state_ = State::kGuided;
+      resumptions_.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+  int fallbacks() const { return fallbacks_.load(std::memory_order_relaxed); }
+  int resumptions() const { return resumptions_.load(std::memory_order_relaxed); }
+
+  core::InputPort<FixtureCommand>& command;
+
+ private:
+  enum class State { kGuided, kSilent, kFellBack };
+  const transport::SubscribeNode<core::TargetPose>& target_;
+  int silences_seen_ = 0;
+  State state_ = State::kGuided;
+  std::atomic<int> fallbacks_{0};
+  std::atomic<int> resumptions_{0};
+};
 
 CubesatSplitResult RunController(const CubesatScenario& s, const CubesatSplitOptions& o) {
   const core::SteadyClock clock;
@@ -75,6 +116,8 @@ CubesatSplitResult RunController(const CubesatScenario& s, const CubesatSplitOpt
   b.Connect(world.robot_state, log.robot_state);
   b.Connect(world.status, log.world);
   b.Connect(chain.target_filter->out, log.target, kControlPeriod);
+  HandOverMonitorNode& monitor = b.Add<HandOverMonitorNode>(target_sub);
+  b.Connect(fixture.command, monitor.command);
   auto& state_pub = b.Add<transport::PublishNode<core::RobotState>>(
       "robot_state_publisher", dds, transport::kRobotStateTopic, clock);
   b.Connect(world.robot_state, state_pub.in);
@@ -117,12 +160,8 @@ CubesatSplitResult RunController(const CubesatScenario& s, const CubesatSplitOpt
   result.live.report = scheduler.Report();
   result.edges = {target_sub.Stats(), in_hand_sub.Stats()};
   result.target_silences = target_sub.silences();
-  bool seen_valid = false, lost = false;
-  for (const CubesatTraceSample& t : r.trace) {
-    if (t.target_valid && lost) ++result.target_recoveries;
-    lost = seen_valid && !t.target_valid;
-    seen_valid = seen_valid || t.target_valid;
-  }
+  result.vision_fallbacks = monitor.fallbacks();
+  result.vision_resumptions = monitor.resumptions();
   return result;
 }
 
@@ -132,7 +171,8 @@ CubesatSplitResult RunVision(const CubesatScenario& s, const CubesatSplitOptions
   transport::Participant dds(o.dds);
   core::GraphBuilder b;
   auto& state_sub = b.Add<transport::SubscribeNode<core::RobotState>>(
-      "robot_state_subscriber", dds, transport::kRobotStateTopic, clock, kControlPeriod);
+      "robot_state_subscriber", dds, transport::kRobotStateTopic, clock, kControlPeriod,
+      kPollOffset);
   transport::SubscribeNode<SceneTruth, transport::SimTruth>* truth_sub = nullptr;
   CameraNode* camera = nullptr;
   perception::CameraSourceNode* source = nullptr;
@@ -147,7 +187,7 @@ CubesatSplitResult RunVision(const CubesatScenario& s, const CubesatSplitOptions
     image = &source->image;
   } else {
     truth_sub = &b.Add<transport::SubscribeNode<SceneTruth, transport::SimTruth>>(
-        "truth_subscriber", dds, transport::kSimTruthTopic, clock, kControlPeriod, Duration{0},
+        "truth_subscriber", dds, transport::kSimTruthTopic, clock, kControlPeriod, kPollOffset,
         &TruthFromWire);
     camera = &b.Add<CameraNode>(s);
     b.Connect(truth_sub->out, camera->truth);

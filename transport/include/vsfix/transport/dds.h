@@ -77,8 +77,8 @@ class Participant {
 struct EdgeStats {
   std::string topic;
   std::uint64_t received = 0;  ///< samples taken
-  std::uint64_t lost = 0;      ///< gaps in the publishers' sequence numbers
-  std::uint64_t restarts = 0;  ///< a sequence that started again (a publisher restarted)
+  std::uint64_t lost = 0;      ///< gaps in each publisher's sequence numbers
+  std::uint64_t restarts = 0;  ///< publishers after the first (a restarted or a second writer)
   std::uint64_t bad =
       0;  ///< samples refused: a non-finite or non-unit pose, a quality out of [0, 1]
   double first_s = -1.0;  ///< reader's run clock at the first / last sample (s; -1: none)
@@ -121,9 +121,11 @@ class Reader {
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
   /// The oldest sample not taken yet into `out` (stamp in this process's run clock); false when
-  /// none is waiting. No allocation in our code.
+  /// none is waiting (`out` untouched; a malformed sample is counted and skipped). No allocation
+  /// in our code.
   bool Take(T& out);
-  /// Thread-safe against Take() (a lock Take holds only while it counts).
+  /// Callable from another thread while one thread takes (relaxed atomic counters: a running
+  /// reader's figures are approximate, exact once taking has stopped).
   EdgeStats Stats() const;
 
  private:

@@ -61,9 +61,11 @@ struct CubesatSplitResult {
   std::vector<transport::EdgeStats> edges;
   /// Controller: times the target topic fell silent for longer than vision.camera_timeout_s.
   int target_silences = 0;
-  /// Controller: times the fixture's target became valid again after it had been lost (a vision
-  /// process that came back), from the trial's 10 ms trace.
-  int target_recoveries = 0;
+  /// Controller: after a silence, times the weights reached the trajectory fixture alone
+  /// (beta_PB = 1), and times the visual-servoing fixture acted again after that (beta_PB < 1:
+  /// a restarted vision process's target taken up).
+  int vision_fallbacks = 0;
+  int vision_resumptions = 0;
   /// Vision: ended because the controller's robot states stopped.
   bool controller_gone = false;
 };
