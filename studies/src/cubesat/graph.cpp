@@ -69,18 +69,7 @@ std::unique_ptr<CubesatGraph> BuildCubesatGraph(
     image = &camera->image;
   }
   PerceptionChain chain = AddPerceptionChain(b, s, *image, world.robot_state);
-  FixtureNode& fixture =
-      AddFixture(b, s, chain, kControlPeriod, world.world().sensors().X_WT * FlipX());
-  ControllerNode& controller = b.Add<ControllerNode>(s);
-  b.Connect(world.sensors, controller.sensors);
-  b.Connect(fixture.command, controller.fixture);
-  // The closing edge: the command computed from tick k's sensors acts during tick k + 1.
-  b.Connect(controller.command, world.command, kControlPeriod);
-  TrialLogNode& log = b.Add<TrialLogNode>(s);
-  b.Connect(fixture.command, log.command);
-  b.Connect(world.robot_state, log.robot_state);
-  b.Connect(world.status, log.world);
-  b.Connect(chain.target_filter->out, log.target, kControlPeriod);
+  const auto [fixture, log] = AddClosedLoop(b, s, chain, world);
   DisplayTapNode* tap =
       display_tap ? &AddDisplayTap(b, s, *image, chain, fixture.command) : nullptr;
   std::unique_ptr<SharedWriter> writer;

@@ -393,4 +393,27 @@ class FrameRecorderNode final : public core::Node {
   SharedWriter& out_;
 };
 
+/// The loop both closed-loop graphs (graph.cpp, split.cpp) close around the world: the fixture on
+/// the chain's target, the controller (000 eq. (2)-(3)) and the trial log, in this node order.
+struct ClosedLoop {
+  FixtureNode& fixture;
+  TrialLogNode& log;
+};
+inline ClosedLoop AddClosedLoop(core::GraphBuilder& b, const CubesatScenario& s,
+                                const PerceptionChain& chain, WorldNode& world) {
+  FixtureNode& fixture =
+      AddFixture(b, s, chain, kControlPeriod, world.world().sensors().X_WT * FlipX());
+  ControllerNode& controller = b.Add<ControllerNode>(s);
+  b.Connect(world.sensors, controller.sensors);
+  b.Connect(fixture.command, controller.fixture);
+  // The closing edge: the command computed from tick k's sensors acts during tick k + 1.
+  b.Connect(controller.command, world.command, kControlPeriod);
+  TrialLogNode& log = b.Add<TrialLogNode>(s);
+  b.Connect(fixture.command, log.command);
+  b.Connect(world.robot_state, log.robot_state);
+  b.Connect(world.status, log.world);
+  b.Connect(chain.target_filter->out, log.target, kControlPeriod);
+  return {fixture, log};
+}
+
 }  // namespace vsfix::studies::internal

@@ -105,17 +105,7 @@ CubesatSplitResult RunController(const CubesatScenario& s, const CubesatSplitOpt
   chain.target = &chain.target_filter->out;
   b.Connect(target_sub.out, chain.target_filter->in);
   b.Connect(in_hand_sub.out, chain.in_hand_hold->in);
-  FixtureNode& fixture =
-      AddFixture(b, s, chain, kControlPeriod, world.world().sensors().X_WT * FlipX());
-  ControllerNode& controller = b.Add<ControllerNode>(s);
-  b.Connect(world.sensors, controller.sensors);
-  b.Connect(fixture.command, controller.fixture);
-  b.Connect(controller.command, world.command, kControlPeriod);
-  TrialLogNode& log = b.Add<TrialLogNode>(s);
-  b.Connect(fixture.command, log.command);
-  b.Connect(world.robot_state, log.robot_state);
-  b.Connect(world.status, log.world);
-  b.Connect(chain.target_filter->out, log.target, kControlPeriod);
+  const auto [fixture, log] = AddClosedLoop(b, s, chain, world);
   HandOverMonitorNode& monitor = b.Add<HandOverMonitorNode>(target_sub);
   b.Connect(fixture.command, monitor.command);
   auto& state_pub = b.Add<transport::PublishNode<core::RobotState>>(
