@@ -92,11 +92,12 @@ CLI::App* AddCalibrateCommand(CLI::App& app, CalibrateOptions& calibrate) {
 CLI::App* AddMergeCommand(CLI::App& app, MergeOptions& merge) {
   CLI::App* merge_cmd = app.add_subcommand(
       "merge",
-      "Report the shards of an experiment (`experiment taskboard --shard i/n --out DIR`) "
+      "Report the shards of an experiment (`experiment taskboard|cubesat --shard i/n --out DIR`) "
       "as the unsharded run: the same figures");
   merge_cmd->add_option("DIR", merge.dirs, "the shards' folders (each holds shard-I-of-N.json)")
       ->required();
-  merge_cmd->add_option("--out", merge.out, "folder for traces and plots (default out/taskboard)");
+  merge_cmd->add_option("--out", merge.out,
+                        "folder for traces and plots (default out/taskboard or out/cubesat)");
   merge_cmd->add_option("--json", merge.json, "also write the figures to this JSON file");
   return merge_cmd;
 }

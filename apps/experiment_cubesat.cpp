@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include "commands.h"
+#include "experiment_shard.h"
+#include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/core/report.h"
 #include "vsfix/studies/cubesat/protocol.h"
@@ -87,12 +89,39 @@ void PrintTableOneBesideThePaper(const CubesatStudy& study, core::Figures& fig) 
 }  // namespace
 
 int RunExperimentCubesat(const ExperimentOptions& options) {
-  if (options.compare_arbitration) return RunArbitrationComparison(options);
+  if (options.compare_arbitration) {
+    if (!options.shard.empty()) {
+      throw core::InputError("--shard: not with --compare-arbitration (000's protocol only)");
+    }
+    return RunArbitrationComparison(options);
+  }
   CubesatScenario base = LoadCubesatScenarioFile(options.scenario, options.set);
   if (options.trials > 0) base.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/cubesat") : fs::path(options.out);
+  if (!options.shard.empty()) {
+    const auto [i, n] = ParseShard(options.shard);
+    if (!options.json.empty()) {
+      throw core::InputError(
+          "--json " + options.json +
+          ": not with --shard (a shard has no figures; `vsfix merge` writes them)");
+    }
+    if (options.out.empty()) throw core::InputError("--shard: needs --out DIR for the shard");
+    const CubesatStudy study = RunCubesatStudy(base, i, n);
+    const fs::path file = WriteCubesatShard(out_dir, study, i, n, options.scenario, options.set);
+    std::size_t ran = 0;
+    for (const char r : study.ran) ran += r ? 1 : 0;
+    std::cout << "cubesat shard " << i << "/" << n << ": " << ran << " of " << study.jobs.size()
+              << " trials in " << std::fixed << std::setprecision(1) << study.wall_time_s
+              << " s, written to " << file.string() << " (`vsfix merge` the shards' folders)\n";
+    return kExitOk;
+  }
+  return ReportCubesatStudy(RunCubesatStudy(base), out_dir, options.json);
+}
+
+int ReportCubesatStudy(const CubesatStudy& study, const fs::path& out_dir,
+                       const std::string& json) {
+  const CubesatScenario& base = study.base;
   const auto& perturbations = CubesatPerturbations();
-  const CubesatStudy study = RunCubesatStudy(base);
 
   core::Figures fig;
   std::cout << std::fixed << std::setprecision(1)
@@ -201,7 +230,7 @@ int RunExperimentCubesat(const ExperimentOptions& options) {
                             "condition,perturbation,trial,success,completion_time_s,force_mean_n,"
                             "force_peak_n,torque_mean_nm"));
   std::cout << RunPlotScript("plot_cubesat.py", out_dir) << "\n";
-  if (!options.json.empty()) fig.WriteJson(options.json);
+  if (!json.empty()) fig.WriteJson(json);
   return kExitOk;
 }
 

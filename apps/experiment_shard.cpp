@@ -13,6 +13,7 @@
 #include <set>
 
 #include "commands.h"
+#include "shard_io.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/core/schema.h"
@@ -22,88 +23,18 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using shard::Get;
+using shard::GetArray;
+using shard::GetInt;
+using shard::Shard;
 using studies::TaskboardScenario;
 using studies::TaskboardStudy;
 using studies::TaskboardTrialResult;
 
-constexpr const char* kFormat = "vsfix-shard";
-constexpr int kVersion = 1;
-
-// FNV-1a, 64 bits: the fixture file a scenario names is part of what a shard ran.
-std::string Fnv1a(const std::string& bytes) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (const unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char text[24];
-  std::snprintf(text, sizeof(text), "%016llx", static_cast<unsigned long long>(h));
-  return text;
-}
-
-// The shortest text that reads back to the same double.
-std::string Exact(double v) {
-  char text[32];
-  const auto r = std::to_chars(text, text + sizeof(text), v);
-  return std::string(text, r.ptr);
-}
-
-// Lists a schema's keys with their values exactly (core::SchemaLister rounds numbers for
-// people to read; a fingerprint must not).
-class ExactLister {
- public:
-  explicit ExactLister(std::vector<std::string>& out, std::string prefix = "")
-      : out_(out), prefix_(std::move(prefix)) {}
-  void Field(const char* key, const double& v, const core::Bounds&, const char* = "") {
-    Add(key, Exact(v));
-  }
-  template <class T, std::enable_if_t<core::internal::kIsInteger<T>, int> = 0>
-  void Field(const char* key, const T& v, const core::Bounds&, const char* = "") {
-    Add(key, std::to_string(v));
-  }
-  void Field(const char* key, const bool& v, const char* = "") { Add(key, v ? "true" : "false"); }
-  void Field(const char* key, const std::string& v, const char* = "") { Add(key, v); }
-  template <int N>
-  void Field(const char* key, const Eigen::Matrix<double, N, 1>& v, const core::Bounds&,
-             const char* = "") {
-    std::string text;
-    for (int i = 0; i < N; ++i) {
-      if (i) text += ' ';
-      text += Exact(v[i]);
-    }
-    Add(key, text);
-  }
-  template <class E>
-  void Field(const char* key, const E& v, std::initializer_list<core::Choice<E>> choices,
-             const char* = "") {
-    for (const core::Choice<E>& c : choices) {
-      if (c.value == v) Add(key, c.name);
-    }
-  }
-  template <class F>
-  void Section(const char* key, F&& fields) {
-    ExactLister sub(out_, Path(key));
-    fields(sub);
-  }
-
- private:
-  void Add(const char* key, const std::string& value) { out_.push_back(Path(key) + "=" + value); }
-  std::string Path(const char* key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
-  std::vector<std::string>& out_;
-  std::string prefix_;
-};
-
-// What a shard ran: every schema key with its exact value (but the thread count, which results
-// do not depend on), and the fixture file's hash.
+// What a shard ran: the scenario's keys and the fixture file's hash.
 std::vector<std::string> Fingerprint(const TaskboardScenario& s) {
-  std::vector<std::string> keys;
-  ExactLister lister(keys);
-  const_cast<TaskboardScenario&>(s).Serialize(lister);  // the lister only reads
-  std::vector<std::string> out;
-  for (const std::string& k : keys) {
-    if (k.rfind("threads=", 0) != 0) out.push_back(k);
-  }
-  out.push_back("fixture_file_fnv1a=" + Fnv1a(core::ReadFile(s.fixtures_path)));
+  std::vector<std::string> out = shard::SchemaFingerprint(s);
+  out.push_back("fixture_file_fnv1a=" + shard::Fnv1a(core::ReadFile(s.fixtures_path)));
   return out;
 }
 
@@ -119,91 +50,6 @@ json TrialJson(std::size_t index, const TaskboardTrialResult& r) {
           {"handle_slips", r.handle_slips},
           {"max_jam_n", r.max_jam_n},
           {"follower_B", std::move(path)}};
-}
-
-// An integer key in [lo, hi] (a JSON integer, not a float that would be truncated).
-long long GetInt(const nlohmann::json& j, const char* key, const std::string& where, long long lo,
-                 long long hi) {
-  if (!j.is_object() || !j.contains(key)) throw core::InputError(where + ": " + key + ": missing");
-  const nlohmann::json& v = j.at(key);
-  if (!v.is_number_integer()) {
-    throw core::InputError(where + ": " + key + ": expected an integer, got " + v.dump());
-  }
-  const long long n = v.is_number_unsigned() && v.get<unsigned long long>() > (1ull << 62)
-                          ? hi + 1
-                          : v.get<long long>();
-  if (n < lo || n > hi) {
-    throw core::InputError(where + ": " + key + ": expected " + std::to_string(lo) + " to " +
-                           std::to_string(hi) + ", got " + v.dump());
-  }
-  return n;
-}
-
-// An array key (of exactly `n` elements when n > 0).
-const nlohmann::json& GetArray(const nlohmann::json& j, const char* key, const std::string& where,
-                               std::size_t n) {
-  if (!j.is_object() || !j.contains(key)) throw core::InputError(where + ": " + key + ": missing");
-  const nlohmann::json& v = j.at(key);
-  if (!v.is_array() || (n > 0 && v.size() != n)) {
-    throw core::InputError(where + ": " + key + ": expected an array" +
-                           (n > 0 ? " of " + std::to_string(n) : std::string()));
-  }
-  return v;
-}
-
-// One key of a shard's JSON, with its JSON path in the message when it is missing or of another
-// type.
-template <class T>
-T Get(const json& j, const char* key, const std::string& where) {
-  if (!j.is_object() || !j.contains(key)) {
-    throw core::InputError(where + ": " + key + ": missing");
-  }
-  try {
-    return j.at(key).get<T>();
-  } catch (const json::exception&) {
-    throw core::InputError(where + ": " + key + ": not of the expected type");
-  }
-}
-
-struct Shard {
-  fs::path file;
-  int shard = 0, shards = 1;
-  std::string scenario_file;
-  std::vector<std::string> set;
-  int trials = 0;
-  std::vector<std::string> fingerprint;
-  double wall_time_s = 0.0;
-  json trials_json;
-};
-
-Shard ReadShard(const fs::path& file) {
-  const std::string where = file.string();
-  json j;
-  try {
-    j = json::parse(core::ReadFile(file));
-  } catch (const json::exception& e) {  // a syntax error, a number out of range, ...
-    throw core::InputError(where + ": not a JSON document vsfix can read (" + e.what() + ")");
-  }
-  if (Get<std::string>(j, "format", where) != kFormat ||
-      GetInt(j, "version", where, 0, 1000) != kVersion) {
-    throw core::InputError(where + ": format/version: expected " + kFormat + " version " +
-                           std::to_string(kVersion));
-  }
-  if (Get<std::string>(j, "experiment", where) != "taskboard") {
-    throw core::InputError(where + ": experiment: only taskboard shards are merged (got '" +
-                           j.at("experiment").dump() + "')");
-  }
-  Shard s;
-  s.file = file;
-  s.shards = static_cast<int>(GetInt(j, "shards", where, 1, 10000));
-  s.shard = static_cast<int>(GetInt(j, "shard", where, 0, s.shards - 1));
-  s.scenario_file = Get<std::string>(j, "scenario_file", where);
-  s.set = Get<std::vector<std::string>>(j, "set", where);
-  s.trials = static_cast<int>(GetInt(j, "trials", where, 1, 100000));
-  s.fingerprint = Get<std::vector<std::string>>(j, "fingerprint", where);
-  s.wall_time_s = Get<double>(j, "wall_time_s", where);
-  s.trials_json = GetArray(j, "results", where, 0);
-  return s;
 }
 
 }  // namespace
@@ -223,13 +69,12 @@ std::pair<int, int> ParseShard(const std::string& text) {
 fs::path WriteTaskboardShard(const fs::path& dir, const TaskboardStudy& study, int shard,
                              int shards, const std::string& scenario_file,
                              const std::vector<std::string>& set) {
-  core::CreateOutputFolder(dir);
   json results = json::array();
   for (std::size_t j = 0; j < study.jobs.size(); ++j) {
     if (study.ran[j]) results.push_back(TrialJson(j, study.results[j]));
   }
-  const json out = {{"format", kFormat},
-                    {"version", kVersion},
+  const json out = {{"format", shard::kFormat},
+                    {"version", shard::kVersion},
                     {"experiment", "taskboard"},
                     {"shard", shard},
                     {"shards", shards},
@@ -240,36 +85,19 @@ fs::path WriteTaskboardShard(const fs::path& dir, const TaskboardStudy& study, i
                     {"fingerprint", Fingerprint(study.scenario)},
                     {"wall_time_s", study.wall_time_s},
                     {"results", std::move(results)}};
-  const fs::path file =
-      dir / ("shard-" + std::to_string(shard) + "-of-" + std::to_string(shards) + ".json");
-  std::string text;
-  try {
-    text = out.dump(1) + "\n";          // nlohmann writes doubles round-trip exact
-  } catch (const json::exception& e) {  // text that is not UTF-8 (a scenario path, a --set)
-    throw core::InputError(file.string() + ": not written: " + e.what());
-  }
-  core::WriteFileAtomic(file, text);
-  return file;
+  return shard::WriteShardFile(dir, shard, shards, out);
 }
 
-int RunMerge(const MergeOptions& options) {
-  std::vector<Shard> shards;
-  for (const std::string& d : options.dirs) {
-    std::error_code ec;
-    if (!fs::is_directory(d, ec)) throw core::InputError(d + ": not a folder of shards");
-    std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(d)) {
-      if (std::regex_match(e.path().filename().string(), std::regex(R"(shard-\d+-of-\d+\.json)"))) {
-        files.push_back(e.path());
-      }
-    }
-    if (files.empty()) throw core::InputError(d + ": no shard-I-of-N.json in it");
-    std::sort(files.begin(), files.end());
-    for (const fs::path& f : files) shards.push_back(ReadShard(f));
-  }
+namespace shard {
+
+void CheckShardSet(const std::vector<Shard>& shards) {
   const Shard& first = shards.front();
   std::map<int, const Shard*> by_index;
   for (const Shard& s : shards) {
+    if (s.experiment != first.experiment) {
+      throw core::InputError(s.file.string() + ": a " + s.experiment + " shard, but " +
+                             first.file.string() + " is a " + first.experiment + " one");
+    }
     if (s.shards != first.shards) {
       throw core::InputError(s.file.string() + ": a shard of " + std::to_string(s.shards) +
                              ", but " + first.file.string() + " is one of " +
@@ -277,7 +105,7 @@ int RunMerge(const MergeOptions& options) {
     }
     if (s.fingerprint != first.fingerprint) {
       throw core::InputError(s.file.string() + ": ran another scenario than " +
-                             first.file.string() + " (scenario keys or fixture file differ)");
+                             first.file.string() + " (scenario keys or the files it names differ)");
     }
     if (!by_index.emplace(s.shard, &s).second) {
       throw core::InputError(s.file.string() + ": shard " + std::to_string(s.shard) +
@@ -291,6 +119,28 @@ int RunMerge(const MergeOptions& options) {
                              std::to_string(shards.size()) + " given)");
     }
   }
+}
+
+fs::path WriteShardFile(const fs::path& dir, int shard, int shards, const json& out) {
+  core::CreateOutputFolder(dir);
+  const fs::path file =
+      dir / ("shard-" + std::to_string(shard) + "-of-" + std::to_string(shards) + ".json");
+  std::string text;
+  try {
+    text = out.dump(1) + "\n";          // nlohmann writes doubles round-trip exact
+  } catch (const json::exception& e) {  // text that is not UTF-8 (a scenario path, a --set)
+    throw core::InputError(file.string() + ": not written: " + e.what());
+  }
+  core::WriteFileAtomic(file, text);
+  return file;
+}
+
+}  // namespace shard
+
+namespace {
+
+int MergeTaskboard(const std::vector<Shard>& shards, const MergeOptions& options) {
+  const Shard& first = shards.front();
   // The scenario again, from the same file and settings, must be the one the shards ran.
   TaskboardScenario scenario = studies::LoadTaskboardScenarioFile(first.scenario_file, first.set);
   scenario.trials = first.trials;
@@ -350,6 +200,28 @@ int RunMerge(const MergeOptions& options) {
             << study.jobs.size() << " trials; wall time below is the shards' sum)\n";
   const fs::path out = options.out.empty() ? fs::path("out/taskboard") : fs::path(options.out);
   return ReportTaskboardStudy(study, out, options.json);
+}
+
+}  // namespace
+
+int RunMerge(const MergeOptions& options) {
+  std::vector<Shard> shards;
+  for (const std::string& d : options.dirs) {
+    std::error_code ec;
+    if (!fs::is_directory(d, ec)) throw core::InputError(d + ": not a folder of shards");
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(d)) {
+      if (std::regex_match(e.path().filename().string(), std::regex(R"(shard-\d+-of-\d+\.json)"))) {
+        files.push_back(e.path());
+      }
+    }
+    if (files.empty()) throw core::InputError(d + ": no shard-I-of-N.json in it");
+    std::sort(files.begin(), files.end());
+    for (const fs::path& f : files) shards.push_back(shard::ReadShard(f));
+  }
+  shard::CheckShardSet(shards);
+  return shards.front().experiment == "cubesat" ? MergeCubesatShards(shards, options)
+                                                : MergeTaskboard(shards, options);
 }
 
 }  // namespace vsfix::apps

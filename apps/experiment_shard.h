@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
 
-// Experiments across machines: `vsfix experiment taskboard --shard i/n --out DIR` runs every n-th
-// trial from the i-th and writes DIR/shard-I-of-N.json; `vsfix merge DIR...` reads the n shards
-// back and reports them as the unsharded run does. A shard holds the scenario it ran (every
+// Experiments across machines: `vsfix experiment taskboard|cubesat --shard i/n --out DIR` runs
+// every n-th trial from the i-th and writes DIR/shard-I-of-N.json; `vsfix merge DIR...` reads the n
+// shards back and reports them as the unsharded run does. A shard holds the scenario it ran (every
 // schema key with its value, and the fixture file's FNV-1a hash), so shards of different
 // scenarios are refused, as is a shard missing or given twice. Doubles are written with 17
 // significant digits: the merged figures are the unsharded run's to the bit.
@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "vsfix/studies/cubesat/protocol.h"
 #include "vsfix/studies/taskboard/study.h"
 
 namespace vsfix::apps {
@@ -28,6 +29,17 @@ std::filesystem::path WriteTaskboardShard(const std::filesystem::path& dir,
                                           const studies::TaskboardStudy& study, int shard,
                                           int shards, const std::string& scenario_file,
                                           const std::vector<std::string>& set);
+
+/// The same for `vsfix experiment cubesat --shard i/n` (experiment_shard_cubesat.cpp): each trial's
+/// figures, the traces the report writes (trial 0, front) and the latency ablation's.
+std::filesystem::path WriteCubesatShard(const std::filesystem::path& dir,
+                                        const studies::CubesatStudy& study, int shard, int shards,
+                                        const std::string& scenario_file,
+                                        const std::vector<std::string>& set);
+
+/// The report of `vsfix experiment cubesat` (table beside 000's, JSON, traces and plots).
+int ReportCubesatStudy(const studies::CubesatStudy& study, const std::filesystem::path& out_dir,
+                       const std::string& json);
 
 /// The report of `vsfix experiment taskboard` (table, JSON, traces and plots in `out_dir`).
 int ReportTaskboardStudy(const studies::TaskboardStudy& study, const std::filesystem::path& out_dir,

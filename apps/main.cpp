@@ -103,6 +103,9 @@ int main(int argc, char** argv) {
   experiment_cubesat_cmd->add_flag(
       "--compare-arbitration", experiment_cubesat.compare_arbitration,
       "instead: the binary vs the vision-quality arbitration rule under vision faults");
+  experiment_cubesat_cmd->add_option(
+      "--shard", experiment_cubesat.shard,
+      "i/n: run every n-th trial from the i-th and write it to --out for `vsfix merge`");
   ExperimentOptions experiment_hydraulic;
   experiment_hydraulic.name = "hydraulic";
   auto* experiment_hydraulic_cmd = experiment_cmd->add_subcommand(

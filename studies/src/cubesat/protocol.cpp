@@ -78,32 +78,47 @@ int CubesatSessionTrial(std::uint64_t base_seed, int participant, std::size_t co
   return static_cast<int>(block * perturbations) + static_cast<int>(at) + 1;
 }
 
-CubesatStudy RunCubesatStudy(const CubesatScenario& base) {
-  CubesatStudy study;
-  study.base = base;
+std::vector<CubesatJob> CubesatJobs(const CubesatScenario& base) {
+  std::vector<CubesatJob> jobs;
   const auto& perturbations = CubesatPerturbations();
   constexpr std::size_t kConditions = std::size(kCubesatConditions);
   for (std::size_t c = 0; c < kConditions; ++c) {
     for (std::size_t p = 0; p < perturbations.size(); ++p) {
-      for (int i = 0; i < base.trials; ++i) study.jobs.push_back({c, p, i});
+      for (int i = 0; i < base.trials; ++i) jobs.push_back({c, p, i});
     }
   }
-  study.jobs.push_back({kVisionCorrected, 1, 0, true});  // ablation: front, trial 0, off
+  jobs.push_back({kVisionCorrected, 1, 0, true});  // ablation: front, trial 0, off
+  return jobs;
+}
+
+CubesatScenario CubesatJobScenario(const CubesatScenario& base, const CubesatJob& job) {
+  CubesatScenario s = base;
+  s.condition = kCubesatConditions[job.condition];
+  s.perturbation = CubesatPerturbations()[job.perturbation].name;
+  s.seed = base.seed + static_cast<std::uint64_t>(job.trial);
+  s.session_trial = CubesatSessionTrial(base.seed, job.trial, job.condition, job.perturbation);
+  s.latency_compensation = !job.ablation_off;
+  s.Finalize();
+  return s;
+}
+
+CubesatStudy RunCubesatStudy(const CubesatScenario& base, int shard, int shards) {
+  CubesatStudy study;
+  study.base = base;
+  study.jobs = CubesatJobs(base);
   study.results.resize(study.jobs.size());
+  study.ran.assign(study.jobs.size(), 0);
+  std::vector<std::size_t> mine;
+  for (std::size_t j = 0; j < study.jobs.size(); ++j) {
+    if (static_cast<int>(j % static_cast<std::size_t>(shards)) == shard) mine.push_back(j);
+  }
   study.wall_time_s = RunTrialsInParallel(
-      study.jobs.size(), base.threads, "cubesat",
-      [&](std::size_t j) {
-        const CubesatJob& job = study.jobs[j];
-        CubesatScenario s = base;
-        s.condition = kCubesatConditions[job.condition];
-        s.perturbation = perturbations[job.perturbation].name;
-        s.seed = base.seed + static_cast<std::uint64_t>(job.trial);
-        s.session_trial =
-            CubesatSessionTrial(base.seed, job.trial, job.condition, job.perturbation);
-        s.latency_compensation = !job.ablation_off;
-        s.Finalize();
-        study.results[j] = RunCubesatTrial(s);
+      mine.size(), base.threads, "cubesat",
+      [&](std::size_t k) {
+        const std::size_t j = mine[k];
+        study.results[j] = RunCubesatTrial(CubesatJobScenario(base, study.jobs[j]));
         study.results[j].trace.shrink_to_fit();
+        study.ran[j] = 1;
       },
       5);
   for (const auto& r : study.results) study.simulated_s += r.trial.duration_s;

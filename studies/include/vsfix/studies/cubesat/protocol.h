@@ -28,6 +28,7 @@ struct CubesatStudy {
   CubesatScenario base;
   std::vector<CubesatJob> jobs;
   std::vector<CubesatRunResult> results;  ///< by job
+  std::vector<char> ran;                  ///< by job: run here (all but a shard's others)
   double wall_time_s = 0.0;
   double simulated_s = 0.0;
 };
@@ -42,8 +43,15 @@ struct CubesatStudy {
 int CubesatSessionTrial(std::uint64_t base_seed, int participant, std::size_t condition,
                         std::size_t perturbation);
 
-/// Runs the protocol with `base` (its trials and threads), progress on stderr.
-CubesatStudy RunCubesatStudy(const CubesatScenario& base);
+/// The study's trials in their order: condition x perturbation x trial, then the ablation's.
+std::vector<CubesatJob> CubesatJobs(const CubesatScenario& base);
+
+/// The scenario of one job of the study on `base`.
+CubesatScenario CubesatJobScenario(const CubesatScenario& base, const CubesatJob& job);
+
+/// Runs the protocol with `base` (its trials and threads), progress on stderr. With `shards` > 1,
+/// only the jobs j with j % shards == shard (the others' results stay empty, `ran` says which).
+CubesatStudy RunCubesatStudy(const CubesatScenario& base, int shard = 0, int shards = 1);
 
 /// One cell's trials (condition x perturbation), the ablation trial excluded.
 struct CubesatCell {

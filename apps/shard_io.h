@@ -1,0 +1,207 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// The shard files of `vsfix experiment ... --shard i/n` (experiment_shard.h): their format, the
+// exact scenario fingerprint, and the checked reads of their JSON that both experiments' merges
+// use (experiment_shard.cpp: taskboard, experiment_shard_cubesat.cpp: cubesat).
+
+#include <charconv>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "vsfix/core/error.h"
+#include "vsfix/core/file_io.h"
+#include "vsfix/core/schema.h"
+
+namespace vsfix::apps::shard {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+inline constexpr const char* kFormat = "vsfix-shard";
+inline constexpr int kVersion = 1;
+
+// FNV-1a, 64 bits: the fixture file a scenario names is part of what a shard ran.
+inline std::string Fnv1a(const std::string& bytes) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char text[24];
+  std::snprintf(text, sizeof(text), "%016llx", static_cast<unsigned long long>(h));
+  return text;
+}
+
+// The shortest text that reads back to the same double.
+inline std::string Exact(double v) {
+  char text[32];
+  const auto r = std::to_chars(text, text + sizeof(text), v);
+  return std::string(text, r.ptr);
+}
+
+// Lists a schema's keys with their values exactly (core::SchemaLister rounds numbers for
+// people to read; a fingerprint must not).
+class ExactLister {
+ public:
+  explicit ExactLister(std::vector<std::string>& out, std::string prefix = "")
+      : out_(out), prefix_(std::move(prefix)) {}
+  void Field(const char* key, const double& v, const core::Bounds&, const char* = "") {
+    Add(key, Exact(v));
+  }
+  template <class T, std::enable_if_t<core::internal::kIsInteger<T>, int> = 0>
+  void Field(const char* key, const T& v, const core::Bounds&, const char* = "") {
+    Add(key, std::to_string(v));
+  }
+  void Field(const char* key, const bool& v, const char* = "") { Add(key, v ? "true" : "false"); }
+  void Field(const char* key, const std::string& v, const char* = "") { Add(key, v); }
+  template <int N>
+  void Field(const char* key, const Eigen::Matrix<double, N, 1>& v, const core::Bounds&,
+             const char* = "") {
+    std::string text;
+    for (int i = 0; i < N; ++i) {
+      if (i) text += ' ';
+      text += Exact(v[i]);
+    }
+    Add(key, text);
+  }
+  template <class E>
+  void Field(const char* key, const E& v, std::initializer_list<core::Choice<E>> choices,
+             const char* = "") {
+    for (const core::Choice<E>& c : choices) {
+      if (c.value == v) Add(key, c.name);
+    }
+  }
+  template <class F>
+  void Section(const char* key, F&& fields) {
+    ExactLister sub(out_, Path(key));
+    fields(sub);
+  }
+
+ private:
+  void Add(const char* key, const std::string& value) { out_.push_back(Path(key) + "=" + value); }
+  std::string Path(const char* key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
+  std::vector<std::string>& out_;
+  std::string prefix_;
+};
+
+/// What a shard ran: every schema key of `scenario` with its exact value, but the thread count
+/// (results do not depend on it).
+template <class Scenario>
+std::vector<std::string> SchemaFingerprint(const Scenario& scenario) {
+  std::vector<std::string> keys;
+  ExactLister lister(keys);
+  const_cast<Scenario&>(scenario).Serialize(lister);  // the lister only reads
+  std::vector<std::string> out;
+  for (const std::string& k : keys) {
+    if (k.rfind("threads=", 0) != 0) out.push_back(k);
+  }
+  return out;
+}
+
+// An integer key in [lo, hi] (a JSON integer, not a float that would be truncated).
+inline long long GetInt(const nlohmann::json& j, const char* key, const std::string& where,
+                        long long lo, long long hi) {
+  if (!j.is_object() || !j.contains(key)) throw core::InputError(where + ": " + key + ": missing");
+  const nlohmann::json& v = j.at(key);
+  if (!v.is_number_integer()) {
+    throw core::InputError(where + ": " + key + ": expected an integer, got " + v.dump());
+  }
+  const long long n = v.is_number_unsigned() && v.get<unsigned long long>() > (1ull << 62)
+                          ? hi + 1
+                          : v.get<long long>();
+  if (n < lo || n > hi) {
+    throw core::InputError(where + ": " + key + ": expected " + std::to_string(lo) + " to " +
+                           std::to_string(hi) + ", got " + v.dump());
+  }
+  return n;
+}
+
+// An array key (of exactly `n` elements when n > 0).
+inline const nlohmann::json& GetArray(const nlohmann::json& j, const char* key,
+                                      const std::string& where, std::size_t n) {
+  if (!j.is_object() || !j.contains(key)) throw core::InputError(where + ": " + key + ": missing");
+  const nlohmann::json& v = j.at(key);
+  if (!v.is_array() || (n > 0 && v.size() != n)) {
+    throw core::InputError(where + ": " + key + ": expected an array" +
+                           (n > 0 ? " of " + std::to_string(n) : std::string()));
+  }
+  return v;
+}
+
+// One key of a shard's JSON, with its JSON path in the message when it is missing or of another
+// type.
+template <class T>
+T Get(const json& j, const char* key, const std::string& where) {
+  if (!j.is_object() || !j.contains(key)) {
+    throw core::InputError(where + ": " + key + ": missing");
+  }
+  try {
+    return j.at(key).get<T>();
+  } catch (const json::exception&) {
+    throw core::InputError(where + ": " + key + ": not of the expected type");
+  }
+}
+
+/// One shard file as read (its results still JSON: the experiment's merge reads them).
+struct Shard {
+  fs::path file;
+  std::string experiment;
+  int shard = 0, shards = 1;
+  std::string scenario_file;
+  std::vector<std::string> set;
+  int trials = 0;
+  std::vector<std::string> fingerprint;
+  double wall_time_s = 0.0;
+  json trials_json;
+};
+
+inline Shard ReadShard(const fs::path& file) {
+  const std::string where = file.string();
+  json j;
+  try {
+    j = json::parse(core::ReadFile(file));
+  } catch (const json::exception& e) {  // a syntax error, a number out of range, ...
+    throw core::InputError(where + ": not a JSON document vsfix can read (" + e.what() + ")");
+  }
+  if (Get<std::string>(j, "format", where) != kFormat ||
+      GetInt(j, "version", where, 0, 1000) != kVersion) {
+    throw core::InputError(where + ": format/version: expected " + kFormat + " version " +
+                           std::to_string(kVersion));
+  }
+  Shard s;
+  s.experiment = Get<std::string>(j, "experiment", where);
+  if (s.experiment != "taskboard" && s.experiment != "cubesat") {
+    throw core::InputError(where + ": experiment: expected taskboard or cubesat, got '" +
+                           s.experiment + "'");
+  }
+  s.file = file;
+  s.shards = static_cast<int>(GetInt(j, "shards", where, 1, 10000));
+  s.shard = static_cast<int>(GetInt(j, "shard", where, 0, s.shards - 1));
+  s.scenario_file = Get<std::string>(j, "scenario_file", where);
+  s.set = Get<std::vector<std::string>>(j, "set", where);
+  s.trials = static_cast<int>(GetInt(j, "trials", where, 1, 100000));
+  s.fingerprint = Get<std::vector<std::string>>(j, "fingerprint", where);
+  s.wall_time_s = Get<double>(j, "wall_time_s", where);
+  s.trials_json = GetArray(j, "results", where, 0);
+  return s;
+}
+
+/// Checks that `shards` are the n shards of one run (same n, same fingerprint, each index once,
+/// none missing); throws core::InputError naming the file otherwise.
+void CheckShardSet(const std::vector<Shard>& shards);
+
+/// Writes `out` to `dir`/shard-I-of-N.json (staged and renamed); returns the file.
+fs::path WriteShardFile(const fs::path& dir, int shard, int shards, const json& out);
+
+}  // namespace vsfix::apps::shard
+
+namespace vsfix::apps {
+struct MergeOptions;
+/// `vsfix merge` of cubesat shards (experiment_shard_cubesat.cpp), after CheckShardSet.
+int MergeCubesatShards(const std::vector<shard::Shard>& shards, const MergeOptions& options);
+}  // namespace vsfix::apps
