@@ -6,6 +6,7 @@
 #include <array>
 #include <charconv>
 #include <cstdint>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -66,6 +67,27 @@ std::pair<int, int> ParseShard(const std::string& text) {
   return {i, n};
 }
 
+std::pair<int, int> ShardOfOptions(const std::string& shard, const std::string& out,
+                                   const std::string& json) {
+  const auto [i, n] = ParseShard(shard);
+  if (!json.empty()) {
+    throw core::InputError(
+        "--json " + json +
+        ": not with --shard (a shard has no figures; `vsfix merge` writes them)");
+  }
+  if (out.empty()) throw core::InputError("--shard: needs --out DIR for the shard");
+  return {i, n};
+}
+
+void PrintShardWritten(const char* experiment, int shard, int shards, const std::vector<char>& ran,
+                       double wall_time_s, const fs::path& file) {
+  std::size_t count = 0;
+  for (const char r : ran) count += r ? 1 : 0;
+  std::cout << experiment << " shard " << shard << "/" << shards << ": " << count << " of "
+            << ran.size() << " trials in " << std::fixed << std::setprecision(1) << wall_time_s
+            << " s, written to " << file.string() << " (`vsfix merge` the shards' folders)\n";
+}
+
 fs::path WriteTaskboardShard(const fs::path& dir, const TaskboardStudy& study, int shard,
                              int shards, const std::string& scenario_file,
                              const std::vector<std::string>& set) {
@@ -73,18 +95,9 @@ fs::path WriteTaskboardShard(const fs::path& dir, const TaskboardStudy& study, i
   for (std::size_t j = 0; j < study.jobs.size(); ++j) {
     if (study.ran[j]) results.push_back(TrialJson(j, study.results[j]));
   }
-  const json out = {{"format", shard::kFormat},
-                    {"version", shard::kVersion},
-                    {"experiment", "taskboard"},
-                    {"shard", shard},
-                    {"shards", shards},
-                    {"scenario_file",
-                     scenario_file.empty() ? scenario_file : fs::absolute(scenario_file).string()},
-                    {"set", set},
-                    {"trials", study.scenario.trials},
-                    {"fingerprint", Fingerprint(study.scenario)},
-                    {"wall_time_s", study.wall_time_s},
-                    {"results", std::move(results)}};
+  const json out =
+      shard::ShardDocument("taskboard", shard, shards, scenario_file, set, study.scenario.trials,
+                           Fingerprint(study.scenario), study.wall_time_s, std::move(results));
   return shard::WriteShardFile(dir, shard, shards, out);
 }
 
@@ -154,48 +167,29 @@ int MergeTaskboard(const std::vector<Shard>& shards, const MergeOptions& options
   study.jobs = studies::TaskboardJobs(scenario);
   study.results.resize(study.jobs.size());
   study.ran.assign(study.jobs.size(), 1);
-  std::vector<char> got(study.jobs.size(), 0);
-  for (const Shard& s : shards) {
-    study.wall_time_s += s.wall_time_s;
-    for (std::size_t k = 0; k < s.trials_json.size(); ++k) {
-      const json& t = s.trials_json[k];
-      const std::string where = s.file.string() + ": results[" + std::to_string(k) + "]";
-      const auto j = static_cast<std::size_t>(
-          GetInt(t, "index", where, 0, static_cast<long long>(study.jobs.size()) - 1));
-      if (got[j] || static_cast<int>(j % static_cast<std::size_t>(s.shards)) != s.shard) {
-        throw core::InputError(where + ".index " + std::to_string(j) +
-                               ": not a trial of this shard, or given twice");
-      }
-      got[j] = 1;
-      TaskboardTrialResult& r = study.results[j];
-      GetArray(t, "success", where, r.success.size());
-      GetArray(t, "task_time_s", where, r.task_time_s.size());
-      r.success = Get<decltype(r.success)>(t, "success", where);
-      r.task_time_s = Get<decltype(r.task_time_s)>(t, "task_time_s", where);
-      r.time_s = Get<double>(t, "time_s", where);
-      r.distance_m = Get<double>(t, "distance_m", where);
-      r.board_pose_error_m = Get<double>(t, "board_pose_error_m", where);
-      r.handle_slips = static_cast<int>(GetInt(t, "handle_slips", where, 0, 1000000));
-      r.max_jam_n = Get<double>(t, "max_jam_n", where);
-      const json& path = GetArray(t, "follower_B", where, 0);
-      for (std::size_t q = 0; q < path.size(); ++q) {
-        const std::string at = where + ".follower_B[" + std::to_string(q) + "]";
-        if (!path[q].is_array() || path[q].size() != 3 || !path[q][0].is_number() ||
-            !path[q][1].is_number() || !path[q][2].is_number()) {
-          throw core::InputError(at + ": expected [x, y, z]");
+  study.wall_time_s = shard::ReadTrials(
+      shards, study.jobs.size(), [&](std::size_t j, const json& t, const std::string& where) {
+        TaskboardTrialResult& r = study.results[j];
+        GetArray(t, "success", where, r.success.size());
+        GetArray(t, "task_time_s", where, r.task_time_s.size());
+        r.success = Get<decltype(r.success)>(t, "success", where);
+        r.task_time_s = Get<decltype(r.task_time_s)>(t, "task_time_s", where);
+        r.time_s = Get<double>(t, "time_s", where);
+        r.distance_m = Get<double>(t, "distance_m", where);
+        r.board_pose_error_m = Get<double>(t, "board_pose_error_m", where);
+        r.handle_slips = static_cast<int>(GetInt(t, "handle_slips", where, 0, 1000000));
+        r.max_jam_n = Get<double>(t, "max_jam_n", where);
+        const json& path = GetArray(t, "follower_B", where, 0);
+        for (std::size_t q = 0; q < path.size(); ++q) {
+          const std::string at = where + ".follower_B[" + std::to_string(q) + "]";
+          if (!path[q].is_array() || path[q].size() != 3 || !path[q][0].is_number() ||
+              !path[q][1].is_number() || !path[q][2].is_number()) {
+            throw core::InputError(at + ": expected [x, y, z]");
+          }
+          r.follower_B.emplace_back(path[q][0].get<float>(), path[q][1].get<float>(),
+                                    path[q][2].get<float>());
         }
-        r.follower_B.emplace_back(path[q][0].get<float>(), path[q][1].get<float>(),
-                                  path[q][2].get<float>());
-      }
-    }
-  }
-  for (std::size_t j = 0; j < got.size(); ++j) {
-    if (!got[j]) {
-      throw core::InputError("merge: trial " + std::to_string(j) + " is in no shard (shard " +
-                             std::to_string(j % static_cast<std::size_t>(first.shards)) +
-                             " lacks it)");
-    }
-  }
+      });
   std::cout << "merged " << shards.size() << " shards of " << first.shards << " ("
             << study.jobs.size() << " trials; wall time below is the shards' sum)\n";
   const fs::path out = options.out.empty() ? fs::path("out/taskboard") : fs::path(options.out);

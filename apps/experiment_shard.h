@@ -21,6 +21,15 @@ namespace vsfix::apps {
 /// "i/n" with 0 <= i < n <= 10000. Throws core::InputError naming --shard.
 std::pair<int, int> ParseShard(const std::string& text);
 
+/// `--shard` of `vsfix experiment NAME` as i/n, after refusing `--json` (a shard has no figures)
+/// and a missing `--out`. Throws core::InputError naming the flag.
+std::pair<int, int> ShardOfOptions(const std::string& shard, const std::string& out,
+                                   const std::string& json);
+
+/// The line a shard's run prints: what ran of the study and where it went.
+void PrintShardWritten(const char* experiment, int shard, int shards, const std::vector<char>& ran,
+                       double wall_time_s, const std::filesystem::path& file);
+
 /// Writes the trials `study` ran (study.ran) to `dir`/shard-I-of-N.json (staged and renamed);
 /// returns the file.
 /// `scenario_file` and `set` are what the scenario was loaded from (a merge loads it again and

@@ -156,18 +156,9 @@ fs::path WriteCubesatShard(const fs::path& dir, const CubesatStudy& study, int s
   for (std::size_t j = 0; j < study.jobs.size(); ++j) {
     if (study.ran[j]) results.push_back(TrialJson(j, study.jobs[j], study.results[j]));
   }
-  const json out = {{"format", shard::kFormat},
-                    {"version", shard::kVersion},
-                    {"experiment", "cubesat"},
-                    {"shard", shard},
-                    {"shards", shards},
-                    {"scenario_file",
-                     scenario_file.empty() ? scenario_file : fs::absolute(scenario_file).string()},
-                    {"set", set},
-                    {"trials", study.base.trials},
-                    {"fingerprint", Fingerprint(study.base)},
-                    {"wall_time_s", study.wall_time_s},
-                    {"results", std::move(results)}};
+  const json out =
+      shard::ShardDocument("cubesat", shard, shards, scenario_file, set, study.base.trials,
+                           Fingerprint(study.base), study.wall_time_s, std::move(results));
   return shard::WriteShardFile(dir, shard, shards, out);
 }
 
@@ -186,30 +177,11 @@ int MergeCubesatShards(const std::vector<Shard>& shards, const MergeOptions& opt
   study.jobs = studies::CubesatJobs(base);
   study.results.resize(study.jobs.size());
   study.ran.assign(study.jobs.size(), 1);
-  std::vector<char> got(study.jobs.size(), 0);
-  for (const Shard& s : shards) {
-    study.wall_time_s += s.wall_time_s;
-    for (std::size_t k = 0; k < s.trials_json.size(); ++k) {
-      const json& t = s.trials_json[k];
-      const std::string where = s.file.string() + ": results[" + std::to_string(k) + "]";
-      const auto j = static_cast<std::size_t>(
-          GetInt(t, "index", where, 0, static_cast<long long>(study.jobs.size()) - 1));
-      if (got[j] || static_cast<int>(j % static_cast<std::size_t>(s.shards)) != s.shard) {
-        throw core::InputError(where + ".index " + std::to_string(j) +
-                               ": not a trial of this shard, or given twice");
-      }
-      got[j] = 1;
-      ReadTrial(t, study.jobs[j], where, study.results[j]);
-      study.simulated_s += study.results[j].trial.duration_s;
-    }
-  }
-  for (std::size_t j = 0; j < got.size(); ++j) {
-    if (!got[j]) {
-      throw core::InputError("merge: trial " + std::to_string(j) + " is in no shard (shard " +
-                             std::to_string(j % static_cast<std::size_t>(first.shards)) +
-                             " lacks it)");
-    }
-  }
+  study.wall_time_s = shard::ReadTrials(
+      shards, study.jobs.size(), [&](std::size_t j, const json& t, const std::string& where) {
+        ReadTrial(t, study.jobs[j], where, study.results[j]);
+        study.simulated_s += study.results[j].trial.duration_s;
+      });
   std::cout << "merged " << shards.size() << " shards of " << first.shards << " ("
             << study.jobs.size() << " trials; wall time below is the shards' sum)\n";
   const fs::path out = options.out.empty() ? fs::path("out/cubesat") : fs::path(options.out);

@@ -28,20 +28,10 @@ int RunExperimentTaskboard(const ExperimentOptions& options) {
   if (options.trials > 0) scenario.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/taskboard") : fs::path(options.out);
   if (!options.shard.empty()) {
-    const auto [i, n] = ParseShard(options.shard);
-    if (!options.json.empty()) {
-      throw core::InputError(
-          "--json " + options.json +
-          ": not with --shard (a shard has no figures; `vsfix merge` writes them)");
-    }
-    if (options.out.empty()) throw core::InputError("--shard: needs --out DIR for the shard");
+    const auto [i, n] = ShardOfOptions(options.shard, options.out, options.json);
     const TaskboardStudy study = RunTaskboardStudy(scenario, i, n);
     const fs::path file = WriteTaskboardShard(out_dir, study, i, n, options.scenario, options.set);
-    std::size_t ran = 0;
-    for (const char r : study.ran) ran += r ? 1 : 0;
-    std::cout << "taskboard shard " << i << "/" << n << ": " << ran << " of " << study.jobs.size()
-              << " trials in " << std::fixed << std::setprecision(1) << study.wall_time_s
-              << " s, written to " << file.string() << " (`vsfix merge` the shards' folders)\n";
+    PrintShardWritten("taskboard", i, n, study.ran, study.wall_time_s, file);
     return kExitOk;
   }
   return ReportTaskboardStudy(RunTaskboardStudy(scenario), out_dir, options.json);

@@ -195,6 +195,58 @@ inline Shard ReadShard(const fs::path& file) {
 /// none missing); throws core::InputError naming the file otherwise.
 void CheckShardSet(const std::vector<Shard>& shards);
 
+/// Calls read(j, trial, where) for every trial of every shard (j its job index, `where` its JSON
+/// path for messages), after checking that j is one of that shard's jobs and not given before;
+/// then that each of the `jobs` jobs came. Returns the shards' summed wall time.
+template <class Read>
+double ReadTrials(const std::vector<Shard>& shards, std::size_t jobs, Read&& read) {
+  std::vector<char> got(jobs, 0);
+  double wall_time_s = 0.0;
+  for (const Shard& s : shards) {
+    wall_time_s += s.wall_time_s;
+    for (std::size_t k = 0; k < s.trials_json.size(); ++k) {
+      const json& t = s.trials_json[k];
+      const std::string where = s.file.string() + ": results[" + std::to_string(k) + "]";
+      const auto j =
+          static_cast<std::size_t>(GetInt(t, "index", where, 0, static_cast<long long>(jobs) - 1));
+      if (got[j] || static_cast<int>(j % static_cast<std::size_t>(s.shards)) != s.shard) {
+        throw core::InputError(where + ".index " + std::to_string(j) +
+                               ": not a trial of this shard, or given twice");
+      }
+      got[j] = 1;
+      read(j, t, where);
+    }
+  }
+  for (std::size_t j = 0; j < jobs; ++j) {
+    if (!got[j]) {
+      throw core::InputError("merge: trial " + std::to_string(j) + " is in no shard (shard " +
+                             std::to_string(j % static_cast<std::size_t>(shards.front().shards)) +
+                             " lacks it)");
+    }
+  }
+  return wall_time_s;
+}
+
+/// A shard's document: the format, what ran (the experiment, which shard of how many, the scenario
+/// file (absolute) and its --set values, the trials per cell, the fingerprint) and the results.
+inline json ShardDocument(const char* experiment, int shard, int shards,
+                          const std::string& scenario_file, const std::vector<std::string>& set,
+                          int trials, const std::vector<std::string>& fingerprint,
+                          double wall_time_s, json results) {
+  return {{"format", kFormat},
+          {"version", kVersion},
+          {"experiment", experiment},
+          {"shard", shard},
+          {"shards", shards},
+          {"scenario_file",
+           scenario_file.empty() ? scenario_file : fs::absolute(scenario_file).string()},
+          {"set", set},
+          {"trials", trials},
+          {"fingerprint", fingerprint},
+          {"wall_time_s", wall_time_s},
+          {"results", std::move(results)}};
+}
+
 /// Writes `out` to `dir`/shard-I-of-N.json (staged and renamed); returns the file.
 fs::path WriteShardFile(const fs::path& dir, int shard, int shards, const json& out);
 
