@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <iomanip>
 #include <iostream>
@@ -134,10 +135,36 @@ void CheckShardSet(const std::vector<Shard>& shards) {
   }
 }
 
+namespace {
+
+// The JSON path of the first number that is not finite (JSON would write it as null, which no
+// merge reads back), or "".
+std::string NonFinite(const json& j, const std::string& path) {
+  if (j.is_number_float() && !std::isfinite(j.get<double>())) return path.empty() ? "." : path;
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::string at = NonFinite(it.value(), path + "." + it.key());
+      if (!at.empty()) return at;
+    }
+  } else if (j.is_array()) {
+    for (std::size_t k = 0; k < j.size(); ++k) {
+      const std::string at = NonFinite(j[k], path + "[" + std::to_string(k) + "]");
+      if (!at.empty()) return at;
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
 fs::path WriteShardFile(const fs::path& dir, int shard, int shards, const json& out) {
   core::CreateOutputFolder(dir);
   const fs::path file =
       dir / ("shard-" + std::to_string(shard) + "-of-" + std::to_string(shards) + ".json");
+  if (const std::string at = NonFinite(out, ""); !at.empty()) {
+    throw core::InputError(file.string() + ": not written: " + at +
+                           " is not a finite number (a shard holds only what reads back)");
+  }
   std::string text;
   try {
     text = out.dump(1) + "\n";          // nlohmann writes doubles round-trip exact

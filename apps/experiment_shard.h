@@ -5,8 +5,8 @@
 // every n-th trial from the i-th and writes DIR/shard-I-of-N.json; `vsfix merge DIR...` reads the n
 // shards back and reports them as the unsharded run does. A shard holds the scenario it ran (every
 // schema key with its value, and the fixture file's FNV-1a hash), so shards of different
-// scenarios are refused, as is a shard missing or given twice. Doubles are written with 17
-// significant digits: the merged figures are the unsharded run's to the bit.
+// scenarios are refused, as is a shard missing or given twice. Doubles are written as the shortest
+// text that reads back to the same bits: the merged figures are the unsharded run's to the bit.
 
 #include <filesystem>
 #include <string>

@@ -102,14 +102,23 @@ std::vector<std::vector<double>> Rows(const json& t, const char* key, const std:
   return out;
 }
 
+// An array key of exactly n numbers.
+std::vector<double> Numbers(const json& t, const char* key, const std::string& where,
+                            std::size_t n) {
+  const json& v = GetArray(t, key, where, n);
+  for (const json& x : v) {
+    if (!x.is_number()) throw core::InputError(where + ": " + key + ": expected numbers");
+  }
+  return v.get<std::vector<double>>();
+}
+
 void ReadTrial(const json& t, const CubesatJob& job, const std::string& where,
                studies::CubesatRunResult& r) {
   sim::TrialResult& tr = r.trial;
   tr.success = Get<bool>(t, "success", where);
   tr.timed_out = Get<bool>(t, "timed_out", where);
   tr.lateral_error_m = Get<double>(t, "lateral_error_m", where);
-  const std::vector<double> angle =
-      GetArray(t, "angle_error_rad", where, 3).get<std::vector<double>>();
+  const std::vector<double> angle = Numbers(t, "angle_error_rad", where, 3);
   tr.angle_error_rad = Eigen::Vector3d(angle[0], angle[1], angle[2]);
   tr.angular_error_rad = Get<double>(t, "angular_error_rad", where);
   tr.completion_time_s = Get<double>(t, "completion_time_s", where);
@@ -143,7 +152,7 @@ void ReadTrial(const json& t, const CubesatJob& job, const std::string& where,
       s.beta_pb = row[9];
       r.trace.push_back(s);
     }
-    const std::vector<double> p = GetArray(t, "X_WB_true_p", where, 3).get<std::vector<double>>();
+    const std::vector<double> p = Numbers(t, "X_WB_true_p", where, 3);
     r.X_WB_true_scene.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
   }
 }

@@ -20,24 +20,30 @@ constexpr std::uint64_t kMaxName = 2147483647;  // INT32_MAX: what atoi returns 
 bool IsDigit(char c) { return c >= '0' && c <= '9'; }
 
 /// Whether a quote before text[from] closes a string for OpenCascade's lexer (StepFile/step.lex:
-/// the quote followed by [ \n\r]* and ',' or ')').
+/// the quote followed by [" "\n\r]* and ',' or ')': in that flex class the double quote is a
+/// character of its own, skipped like the blank).
 bool ClosesString(std::string_view text, std::size_t from) {
   for (std::size_t k = from; k < text.size(); ++k) {
     const char c = text[k];
     if (c == ',' || c == ')') return true;
-    if (c != ' ' && c != '\n' && c != '\r') return false;
+    if (c != ' ' && c != '"' && c != '\n' && c != '\r') return false;
   }
   return false;
 }
 
-/// Whether text[i] starts OpenCascade's end keyword "END-ISO[0-9-]*;" (any case), after which
-/// its lexer skips everything; the length of the keyword, or 0.
+/// Whether text[i] starts OpenCascade's end keyword "END-ISO[0-9-]*;", after which its lexer
+/// skips everything; the length of the keyword, or 0. Only as a token of its own (not inside a
+/// name such as XEND-ISO, which OpenCascade reads as XEND, -, ISO and goes on), and in capitals
+/// only: whether OpenCascade's lexer folds case differs between its versions, and reading on
+/// where it stops errs on the safe side.
 std::size_t EndKeyword(std::string_view text, std::size_t i) {
   constexpr std::string_view kEnd = "END-ISO";
-  if (text.size() - i < kEnd.size()) return 0;
-  for (std::size_t k = 0; k < kEnd.size(); ++k) {
-    const char c = text[i + k];
-    if ((c >= 'a' && c <= 'z' ? static_cast<char>(c - 32) : c) != kEnd[k]) return 0;
+  if (text.size() - i < kEnd.size() || text.substr(i, kEnd.size()) != kEnd) return 0;
+  if (i > 0) {
+    const char b = text[i - 1];
+    if ((b >= 'A' && b <= 'Z') || (b >= 'a' && b <= 'z') || IsDigit(b) || b == '_' || b == '!') {
+      return 0;
+    }
   }
   std::size_t k = i + kEnd.size();
   while (k < text.size() && (IsDigit(text[k]) || text[k] == '-')) ++k;
@@ -95,7 +101,7 @@ void CheckStepInstanceNames(std::string_view text, const std::string& file) {
         if (text[i] == '\n') ++line;
         ++i;
       }
-    } else if ((c == 'E' || c == 'e') && EndKeyword(text, i) > 0) {
+    } else if (c == 'E' && EndKeyword(text, i) > 0) {
       break;  // OpenCascade reads nothing after the end of the exchange structure
     } else if (c == '(') {
       if (depth == 0) open_line = line;

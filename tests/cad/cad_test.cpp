@@ -281,6 +281,12 @@ TEST_F(TaskBoardStep, RefusesBrokenInstanceNamesNamingTheLine) {
                 "\n#999997 = X('x'');\n#999998 = X(#999997);\n#999998 = X(#999997);\n#999996 = "
                 "X('y'');"),
        "entity #999998 is defined again"},
+      // A double quote between the closing quote and the ',' is skipped by OpenCascade too.
+      {"occ_dquote", replaced(data, 0, "\n#999997 = X('a'\", #999995, 'b');"),
+       "#999995 is referenced but never defined"},
+      // END-ISO inside a name is no end for OpenCascade: the check reads on.
+      {"end_in_name", replaced(data, 0, "\n#999997 = AEND-ISO-10303-21;\n#999996 = X(#999995);"),
+       "#999995 is referenced but never defined"},
   };
   for (const Case& c : cases) {
     const auto path = dir_ / (std::string("board-") + c.name + ".step");

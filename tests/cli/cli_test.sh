@@ -368,10 +368,10 @@ check "different scenarios: one line" one_line_err "ran another scenario"
 check "--shard out of range exits 2" run 2 experiment taskboard --shard 3/3 --out "$TMP/tb_x"
 
 # experiment cubesat --shard i/n + merge: the same figures, summary and force traces as unsharded
-check "experiment cubesat unsharded" run 0 experiment cubesat --trials 1 --out "$TMP/cs_full" \
+check "experiment cubesat unsharded" run 0 experiment cubesat --trials 2 --out "$TMP/cs_full" \
   --json "$TMP/cs_full.json"
 for i in 0 1; do
-  check "experiment cubesat shard $i/2" run 0 experiment cubesat --trials 1 --shard "$i/2" \
+  check "experiment cubesat shard $i/2" run 0 experiment cubesat --trials 2 --shard "$i/2" \
     --out "$TMP/cs_s$i"
 done
 check "merge the two cubesat shards" run 0 merge "$TMP/cs_s1" "$TMP/cs_s0" \
@@ -385,7 +385,10 @@ sys.exit(0 if a==b else 1)" "$1" "$2"
 }
 check "merged cubesat figures are the unsharded run's" same_but_timing "$TMP/cs_full.json" "$TMP/cs_merged.json"
 check "merged cubesat summary.csv is the unsharded run's" cmp -s "$TMP/cs_full/summary.csv" "$TMP/cs_merged/summary.csv"
-check "merged cubesat force traces are the unsharded run's" cmp -s "$TMP/cs_full/force_static.csv" "$TMP/cs_merged/force_static.csv"
+check "merged cubesat report has Table I (2 trials per cell)" python3 -c "import json,sys; sys.exit(0 if 'anova' in json.load(open('$TMP/cs_merged.json')) else 1)"
+for c in vision_corrected static rotational visp_servo; do
+  check "merged cubesat force trace $c is the unsharded run's" cmp -s "$TMP/cs_full/force_$c.csv" "$TMP/cs_merged/force_$c.csv"
+done
 check "merge of a cubesat and a taskboard shard exits 2" run 2 merge "$TMP/cs_s0" "$TMP/tb_s1"
 check "cubesat with taskboard: one line" one_line_err "is a cubesat one"
 check "cubesat --shard with --compare-arbitration exits 2" run 2 experiment cubesat --compare-arbitration --shard 0/2 --out "$TMP/cs_q"

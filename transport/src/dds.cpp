@@ -347,25 +347,35 @@ struct Reader<T>::Impl {
   std::vector<std::atomic<double>> latency_s;  // ring of the newest window samples
   std::atomic<std::uint64_t> latency_count{0};
   // The last sequence number of each publisher seen (a few: the live one and the ones a restart
-  // replaced; the oldest entry makes room).
+  // replaced; the one heard from longest ago makes room).
   struct Publisher {
     dds_instance_handle_t handle = 0;
     std::uint32_t last_seq = 0;
+    std::uint64_t heard = 0;  // when, in samples taken
   };
   std::array<Publisher, 8> publishers{};
-  std::size_t next_publisher = 0;
+  std::uint64_t samples = 0;
   /// Counts a loss (a gap in the publisher's numbers) or a new publisher (a restart, unless it is
-  /// the first one) for a sample.
+  /// the first one) for a sample. A number at or below the last one (a duplicate, out of order)
+  /// is no loss and does not move the last one back.
   void Count(dds_instance_handle_t handle, std::uint32_t seq) {
+    ++samples;
+    Publisher* oldest = &publishers[0];
     for (Publisher& p : publishers) {
-      if (p.handle != handle) continue;
-      if (seq > p.last_seq + 1) lost.fetch_add(seq - p.last_seq - 1, std::memory_order_relaxed);
-      p.last_seq = seq;
-      return;
+      if (p.heard > 0 && p.handle == handle) {
+        if (seq > p.last_seq) {
+          if (seq > p.last_seq + 1) {
+            lost.fetch_add(seq - p.last_seq - 1, std::memory_order_relaxed);
+          }
+          p.last_seq = seq;
+        }
+        p.heard = samples;
+        return;
+      }
+      if (p.heard < oldest->heard) oldest = &p;
     }
-    if (next_publisher > 0) restarts.fetch_add(1, std::memory_order_relaxed);
-    publishers[next_publisher % publishers.size()] = {handle, seq};
-    ++next_publisher;
+    if (samples > 1) restarts.fetch_add(1, std::memory_order_relaxed);
+    *oldest = {handle, seq, samples};
   }
 };
 

@@ -44,8 +44,11 @@ core::TargetPose TargetLost(const core::TargetPose&, Stamp now) {
 double Seconds(const core::SteadyClock& clock) { return clock.Now().seconds(); }
 
 /// What the fixture did around each silence of the target topic (controller, 1 kHz, after the
-/// fixture): the weights reaching the trajectory fixture alone (beta_PB = 1) after a silence is a
-/// fall-back; the visual-servoing fixture acting again after that (beta_PB < 1), a resumption.
+/// fixture). A fall-back: the visual-servoing fixture was acting (beta_PB < 1) when the topic fell
+/// silent, and the weights then reached the trajectory fixture alone (beta_PB = 1). A resumption:
+/// after a fall-back, the visual-servoing fixture acting again (a new target taken up). A silence
+/// that ends before the weights reach 1, or that comes while the trajectory fixture guides alone,
+/// is neither.
 class HandOverMonitorNode final : public core::Node {
  public:
   explicit HandOverMonitorNode(const transport::SubscribeNode<core::TargetPose>& target)
@@ -56,19 +59,31 @@ class HandOverMonitorNode final : public core::Node {
   }
   void Process(const core::TickContext&) override {
     if (!command.has_value()) return;
+    const double beta_pb = command.value().beta_pb;
     const int silences = target_.silences();
     if (silences > silences_seen_) {
       silences_seen_ = silences;
-      state_ = State::kSilent;
+      if (state_ == State::kGuided && last_beta_pb_ < 1.0) state_ = State::kFallingBack;
     }
-    const double beta_pb = command.value().beta_pb;
-    if (state_ == State::kSilent && beta_pb >= 1.0) {
-      state_ = State::kFellBack;
-      fallbacks_.fetch_add(1, std::memory_order_relaxed);
-    } else if (state_ == State::kFellBack && beta_pb < 1.0) {
-      state_ = State::kGuided;
-      resumptions_.fetch_add(1, std::memory_order_relaxed);
+    switch (state_) {
+      case State::kGuided:
+        break;
+      case State::kFallingBack:
+        if (beta_pb >= 1.0) {
+          state_ = State::kFellBack;
+          fallbacks_.fetch_add(1, std::memory_order_relaxed);
+        } else if (!target_.silent()) {
+          state_ = State::kGuided;  // back before the hand-over ended: a short outage
+        }
+        break;
+      case State::kFellBack:
+        if (beta_pb < 1.0) {
+          state_ = State::kGuided;
+          resumptions_.fetch_add(1, std::memory_order_relaxed);
+        }
+        break;
     }
+    last_beta_pb_ = beta_pb;
   }
   int fallbacks() const { return fallbacks_.load(std::memory_order_relaxed); }
   int resumptions() const { return resumptions_.load(std::memory_order_relaxed); }
@@ -76,9 +91,10 @@ class HandOverMonitorNode final : public core::Node {
   core::InputPort<FixtureCommand>& command;
 
  private:
-  enum class State { kGuided, kSilent, kFellBack };
+  enum class State { kGuided, kFallingBack, kFellBack };
   const transport::SubscribeNode<core::TargetPose>& target_;
   int silences_seen_ = 0;
+  double last_beta_pb_ = 1.0;
   State state_ = State::kGuided;
   std::atomic<int> fallbacks_{0};
   std::atomic<int> resumptions_{0};

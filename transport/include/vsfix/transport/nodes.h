@@ -81,10 +81,10 @@ class SubscribeNode final : public core::Node {
     if (any) {
       last_arrival_ = ctx.now;
       have_ = true;
-      silent_ = false;
-    } else if (have_ && !silent_ && silenced_ && silence_timeout_.count() > 0 &&
+      silent_.store(false, std::memory_order_relaxed);
+    } else if (have_ && !silent() && silenced_ && silence_timeout_.count() > 0 &&
                ctx.now - last_arrival_ > silence_timeout_) {
-      silent_ = true;
+      silent_.store(true, std::memory_order_relaxed);
       silences_.fetch_add(1, std::memory_order_relaxed);
       out.Send(silenced_(last_, ctx.now));
     }
@@ -92,6 +92,8 @@ class SubscribeNode final : public core::Node {
   EdgeStats Stats() const { return reader_.Stats(); }
   /// How many times the producer fell silent for longer than the timeout.
   int silences() const { return silences_.load(std::memory_order_relaxed); }
+  /// Whether it is silent now (readable from any thread).
+  bool silent() const { return silent_.load(std::memory_order_relaxed); }
 
   core::OutputPort<Local>& out;
 
@@ -102,7 +104,7 @@ class SubscribeNode final : public core::Node {
   Local last_{};
   core::Stamp last_arrival_;
   bool have_ = false;
-  bool silent_ = false;
+  std::atomic<bool> silent_{false};
   core::Duration silence_timeout_{0};
   Silenced silenced_ = nullptr;
   std::atomic<int> silences_{0};
