@@ -141,6 +141,11 @@ int RunCubesatSplitCommand(const CubesatLiveCommandOptions& options) {
     fig.Set("vision_resumptions", static_cast<std::int64_t>(r.vision_resumptions));
     fig.Set("fixture.max_handover_step_n", r.live.run.max_wrench_step_n);
     ReportCubesatWrenchAndFaults(s, r.live.run.wrench, r.live.run.faults, std::cout, fig);
+    if (s.fixtures.max_beta_rate_per_s <= 0.0) {
+      std::cout << "note             fixtures.max_beta_rate_per_s is 0 (000's eq. (8) as written): "
+                   "the weights jump when the vision process is lost; --set "
+                   "fixtures.max_beta_rate_per_s=2 ramps them (docs/dds.md)\n";
+    }
   } else {
     const CubesatVisionStatus& v = r.vision;
     std::cout << "cubesat live --role vision (DDS domain " << so.dds.domain_id
