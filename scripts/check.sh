@@ -61,7 +61,7 @@ CHECK_FLAGS=(-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD
 if [ "$mode" = tsan ] || [ "$mode" = all ] || [ "$mode" = ci ]; then
   TSAN_DIR=${VSFIX_TSAN_BUILD_DIR:-build-tsan}
   TSAN_TESTS=(core/core_live_test core/core_graph_test core/core_clock_test core/core_report_test
-    datasets/datasets_prefetch_test)
+    datasets/datasets_prefetch_test transport/transport_nodes_test)
   cmake -S . -B "$TSAN_DIR" "${CHECK_FLAGS[@]}" -DVSFIX_SANITIZE=thread \
     >"$TSAN_DIR.configure.log" 2>&1 || { cat "$TSAN_DIR.configure.log"; exit 1; }
   cmake --build "$TSAN_DIR" -j "$JOBS" --target "${TSAN_TESTS[@]##*/}"
