@@ -157,6 +157,11 @@ std::string NonFinite(const json& j, const std::string& path) {
 
 }  // namespace
 
+void PrintMerged(const std::vector<Shard>& shards, std::size_t jobs) {
+  std::cout << "merged " << shards.size() << " shards of " << shards.front().shards << " (" << jobs
+            << " trials; wall time below is the shards' sum)\n";
+}
+
 fs::path WriteShardFile(const fs::path& dir, int shard, int shards, const json& out) {
   core::CreateOutputFolder(dir);
   const fs::path file =
@@ -184,11 +189,7 @@ int MergeTaskboard(const std::vector<Shard>& shards, const MergeOptions& options
   // The scenario again, from the same file and settings, must be the one the shards ran.
   TaskboardScenario scenario = studies::LoadTaskboardScenarioFile(first.scenario_file, first.set);
   scenario.trials = first.trials;
-  if (Fingerprint(scenario) != first.fingerprint) {
-    throw core::InputError(first.scenario_file +
-                           ": is not the scenario the shards ran (it or its fixture file "
-                           "changed since)");
-  }
+  shard::CheckSameScenario(Fingerprint(scenario), first, "its fixture file");
   TaskboardStudy study;
   study.scenario = scenario;
   study.jobs = studies::TaskboardJobs(scenario);
@@ -217,8 +218,7 @@ int MergeTaskboard(const std::vector<Shard>& shards, const MergeOptions& options
                                     path[q][2].get<float>());
         }
       });
-  std::cout << "merged " << shards.size() << " shards of " << first.shards << " ("
-            << study.jobs.size() << " trials; wall time below is the shards' sum)\n";
+  shard::PrintMerged(shards, study.jobs.size());
   const fs::path out = options.out.empty() ? fs::path("out/taskboard") : fs::path(options.out);
   return ReportTaskboardStudy(study, out, options.json);
 }

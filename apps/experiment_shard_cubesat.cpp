@@ -176,11 +176,7 @@ int MergeCubesatShards(const std::vector<Shard>& shards, const MergeOptions& opt
   // The scenario again, from the same file and settings, must be the one the shards ran.
   CubesatScenario base = studies::LoadCubesatScenarioFile(first.scenario_file, first.set);
   base.trials = first.trials;
-  if (Fingerprint(base) != first.fingerprint) {
-    throw core::InputError(first.scenario_file +
-                           ": is not the scenario the shards ran (it or its calibration file "
-                           "changed since)");
-  }
+  shard::CheckSameScenario(Fingerprint(base), first, "its calibration file");
   CubesatStudy study;
   study.base = base;
   study.jobs = studies::CubesatJobs(base);
@@ -191,8 +187,7 @@ int MergeCubesatShards(const std::vector<Shard>& shards, const MergeOptions& opt
         ReadTrial(t, study.jobs[j], where, study.results[j]);
         study.simulated_s += study.results[j].trial.duration_s;
       });
-  std::cout << "merged " << shards.size() << " shards of " << first.shards << " ("
-            << study.jobs.size() << " trials; wall time below is the shards' sum)\n";
+  shard::PrintMerged(shards, study.jobs.size());
   const fs::path out = options.out.empty() ? fs::path("out/cubesat") : fs::path(options.out);
   return ReportCubesatStudy(study, out, options.json);
 }

@@ -5,7 +5,6 @@
 // exact scenario fingerprint, and the checked reads of their JSON that both experiments' merges
 // use (experiment_shard.cpp: taskboard, experiment_shard_cubesat.cpp: cubesat).
 
-#include <charconv>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +14,7 @@
 
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
+#include "vsfix/core/number_text.h"
 #include "vsfix/core/schema.h"
 
 namespace vsfix::apps::shard {
@@ -37,13 +37,6 @@ inline std::string Fnv1a(const std::string& bytes) {
   return text;
 }
 
-// The shortest text that reads back to the same double.
-inline std::string Exact(double v) {
-  char text[32];
-  const auto r = std::to_chars(text, text + sizeof(text), v);
-  return std::string(text, r.ptr);
-}
-
 // Lists a schema's keys with their values exactly (core::SchemaLister rounds numbers for
 // people to read; a fingerprint must not).
 class ExactLister {
@@ -51,7 +44,7 @@ class ExactLister {
   explicit ExactLister(std::vector<std::string>& out, std::string prefix = "")
       : out_(out), prefix_(std::move(prefix)) {}
   void Field(const char* key, const double& v, const core::Bounds&, const char* = "") {
-    Add(key, Exact(v));
+    Add(key, core::ExactNumber(v));
   }
   template <class T, std::enable_if_t<core::internal::kIsInteger<T>, int> = 0>
   void Field(const char* key, const T& v, const core::Bounds&, const char* = "") {
@@ -65,7 +58,7 @@ class ExactLister {
     std::string text;
     for (int i = 0; i < N; ++i) {
       if (i) text += ' ';
-      text += Exact(v[i]);
+      text += core::ExactNumber(v[i]);
     }
     Add(key, text);
   }
@@ -246,6 +239,19 @@ inline json ShardDocument(const char* experiment, int shard, int shards,
           {"wall_time_s", wall_time_s},
           {"results", std::move(results)}};
 }
+
+/// Refuses a scenario, loaded again from the first shard's file and --set values, whose
+/// fingerprint is not the shards' (`named`: the files the fingerprint hashes besides the YAML).
+inline void CheckSameScenario(const std::vector<std::string>& fingerprint, const Shard& first,
+                              const char* named) {
+  if (fingerprint != first.fingerprint) {
+    throw core::InputError(first.scenario_file + ": is not the scenario the shards ran (it or " +
+                           named + " changed since)");
+  }
+}
+
+/// The line a merge prints before its report.
+void PrintMerged(const std::vector<Shard>& shards, std::size_t jobs);
 
 /// Writes `out` to `dir`/shard-I-of-N.json (staged and renamed); returns the file.
 fs::path WriteShardFile(const fs::path& dir, int shard, int shards, const json& out);

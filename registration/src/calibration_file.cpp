@@ -2,23 +2,18 @@
 #include "vsfix/registration/calibration_file.h"
 
 #include <Eigen/Geometry>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
+#include "vsfix/core/number_text.h"
 
 namespace vsfix::registration {
 namespace {
 
-// The shortest text that reads back to the same double.
-std::string Num(double v) {
-  char text[32];
-  const auto r = std::to_chars(text, text + sizeof(text), v);
-  return std::string(text, r.ptr);
-}
+std::string Num(double v) { return core::ExactNumber(v); }
 
 // A YAML double-quoted scalar.
 std::string Quoted(const std::string& text) {

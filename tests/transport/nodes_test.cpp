@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "test_domain.h"
 #include "vsfix/core/live.h"
 
 // The transport nodes in a live graph (a thread per rate group) while another thread reads their
@@ -23,14 +24,8 @@ namespace {
 
 using std::chrono::milliseconds;
 
-DdsOptions TestDomain() {
-  DdsOptions o;
-  o.domain_id = 100 + static_cast<int>(::getpid() % 100);
-  return o;
-}
-std::string TestTopic(const char* name) {
-  return std::string("rt/vsfix/test/") + std::to_string(::getpid()) + "/" + name;
-}
+using testing::TestDomain;
+using testing::TestTopic;
 
 // A sink keeping what it is sent (triggered: every message, in order).
 class TargetSink final : public core::Node {

@@ -43,6 +43,34 @@ core::TargetPose TargetLost(const core::TargetPose&, Stamp now) {
 
 double Seconds(const core::SteadyClock& clock) { return clock.Now().seconds(); }
 
+/// Both halves' live options: trigger queues deep enough for 1 kHz samples behind a slow node.
+core::LiveOptions SplitLiveOptions() {
+  core::LiveOptions lo;
+  lo.trigger_queue_capacity = 64;
+  return lo;
+}
+
+/// Runs `scheduler` (started) until `done()` (called each status period, after the caller's
+/// status update in it) says so, the scheduler fails, the duration passes or a stop is asked;
+/// stops it. Returns whether it was the stop.
+template <class Done>
+bool RunUntilDone(core::LiveScheduler& scheduler, const core::SteadyClock& clock,
+                  const CubesatLiveOptions& o, Done&& done) {
+  const auto period = std::chrono::duration<double>(o.status_period_s);
+  bool stopped = false;
+  while (true) {
+    std::this_thread::sleep_for(period);
+    if (done() || scheduler.failed()) break;
+    if (o.duration_s > 0 && Seconds(clock) >= o.duration_s) break;
+    if (o.stop_requested && o.stop_requested()) {
+      stopped = true;
+      break;
+    }
+  }
+  scheduler.Stop();
+  return stopped;
+}
+
 /// What the fixture did around each silence of the target topic (controller, 1 kHz, after the
 /// fixture). A fall-back: the visual-servoing fixture was acting (beta_PB < 1) when the topic fell
 /// silent, and the weights then reached the trajectory fixture alone (beta_PB = 1). A resumption:
@@ -55,7 +83,8 @@ class HandOverMonitorNode final : public core::Node {
       : core::Node("handover_monitor"),
         command(DeclareInput<FixtureCommand>("command")),
         target_(target) {
-    RunPeriodically(kControlPeriod);
+    // With the subscribers, off the world's thread: a figure of the run, not part of the loop.
+    RunPeriodically(kControlPeriod, kPollOffset);
   }
   void Process(const core::TickContext&) override {
     if (!command.has_value()) return;
@@ -132,25 +161,15 @@ CubesatSplitResult RunController(const CubesatScenario& s, const CubesatSplitOpt
   b.Connect(world.truth, truth_pub.in);
   core::Graph graph = std::move(b).Build();
 
-  core::LiveOptions lo;
-  lo.trigger_queue_capacity = 64;
-  core::LiveScheduler scheduler(graph, clock, lo);
+  core::LiveScheduler scheduler(graph, clock, SplitLiveOptions());
   CubesatSplitResult result;
   result.role = CubesatRole::kController;
   scheduler.Start();
-  const auto period = std::chrono::duration<double>(o.live.status_period_s);
-  while (true) {
-    std::this_thread::sleep_for(period);
+  result.live.interrupted = RunUntilDone(scheduler, clock, o.live, [&] {
     result.live.status = log.status();
     if (o.live.on_status) o.live.on_status(result.live.status, scheduler.Report());
-    if (world.done() || scheduler.failed()) break;
-    if (o.live.duration_s > 0 && Seconds(clock) >= o.live.duration_s) break;
-    if (o.live.stop_requested && o.live.stop_requested()) {
-      result.live.interrupted = true;
-      break;
-    }
-  }
-  scheduler.Stop();
+    return world.done();
+  });
   CubesatRunResult& r = result.live.run;
   r.wall_time_s = Seconds(clock);
   r.trial = world.world().result();
@@ -213,9 +232,7 @@ CubesatSplitResult RunVision(const CubesatScenario& s, const CubesatSplitOptions
   b.Connect(detector.in_hand, in_hand_pub.in);
   core::Graph graph = std::move(b).Build();
 
-  core::LiveOptions lo;
-  lo.trigger_queue_capacity = 64;
-  core::LiveScheduler scheduler(graph, clock, lo);
+  core::LiveScheduler scheduler(graph, clock, SplitLiveOptions());
   CubesatSplitResult result;
   result.role = CubesatRole::kVision;
   auto status = [&] {
@@ -228,13 +245,10 @@ CubesatSplitResult RunVision(const CubesatScenario& s, const CubesatSplitOptions
     return v;
   };
   scheduler.Start();
-  const auto period = std::chrono::duration<double>(o.live.status_period_s);
   std::string error;
-  while (true) {
-    std::this_thread::sleep_for(period);
+  result.live.interrupted = RunUntilDone(scheduler, clock, o.live, [&] {
     result.vision = status();
     if (on_status) on_status(result.vision);
-    if (scheduler.failed()) break;
     const transport::EdgeStats states = state_sub.Stats();
     const double now_s = Seconds(clock);
     if (states.received == 0 && now_s > o.vision_wait_s) {
@@ -242,19 +256,11 @@ CubesatSplitResult RunVision(const CubesatScenario& s, const CubesatSplitOptions
               " (DDS domain " + std::to_string(o.dds.domain_id) + ") after " +
               std::to_string(static_cast<int>(o.vision_wait_s)) +
               " s: is the controller (vsfix live --role controller) running?";
-      break;
+      return true;
     }
-    if (states.received > 0 && now_s - states.last_s > o.vision_idle_timeout_s) {
-      result.controller_gone = true;
-      break;
-    }
-    if (o.live.duration_s > 0 && now_s >= o.live.duration_s) break;
-    if (o.live.stop_requested && o.live.stop_requested()) {
-      result.live.interrupted = true;
-      break;
-    }
-  }
-  scheduler.Stop();
+    result.controller_gone = states.received > 0 && now_s - states.last_s > o.vision_idle_timeout_s;
+    return result.controller_gone;
+  });
   if (!error.empty()) throw core::InputError(error);
   result.vision = status();
   CubesatRunResult& r = result.live.run;
