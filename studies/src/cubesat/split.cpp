@@ -150,7 +150,11 @@ CubesatSplitResult RunController(const CubesatScenario& s, const CubesatSplitOpt
   chain.target = &chain.target_filter->out;
   b.Connect(target_sub.out, chain.target_filter->in);
   b.Connect(in_hand_sub.out, chain.in_hand_hold->in);
-  const auto [fixture, log] = AddClosedLoop(b, s, chain, world);
+  // Named references, not a structured binding: clang 14 (the checking builds) cannot capture a
+  // binding in the lambda below.
+  const ClosedLoop loop = AddClosedLoop(b, s, chain, world);
+  FixtureNode& fixture = loop.fixture;
+  TrialLogNode& log = loop.log;
   HandOverMonitorNode& monitor = b.Add<HandOverMonitorNode>(target_sub);
   b.Connect(fixture.command, monitor.command);
   auto& state_pub = b.Add<transport::PublishNode<core::RobotState>>(
