@@ -59,6 +59,7 @@ inline void ReportCubesatWrenchAndFaults(const studies::CubesatScenario& s,
          << std::setprecision(3) << f.camera_lost_s << " s";
   }
   item(f.robot_state_stale_ticks, "stale robot-state ticks");
+  item(f.robot_states_late, "robot states the fixture reached late");
   item(f.target_jumps_rejected, "target jumps rejected");
   item(static_cast<long>(f.nonfinite_wrenches), "non-finite wrenches caught");
   out << "faults seen      " << (seen.tellp() > 0 ? seen.str() : std::string("none")) << "\n";
@@ -96,6 +97,7 @@ inline void ReportCubesatWrenchAndFaults(const studies::CubesatScenario& s,
   fig.Set("faults.camera_losses", f.camera_losses);
   fig.Set("faults.camera_lost_s", f.camera_lost_s);
   fig.Set("faults.robot_state_stale_ticks", f.robot_state_stale_ticks);
+  fig.Set("faults.robot_states_late", f.robot_states_late);
   fig.Set("faults.target_jumps_rejected", f.target_jumps_rejected);
   fig.Set("faults.nonfinite_wrenches", f.nonfinite_wrenches);
   fig.Set("faults.injected.frames_withheld", i.frames_withheld);

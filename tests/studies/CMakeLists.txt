@@ -40,3 +40,8 @@ vsfix_add_test(studies_cubesat_display_test SOURCES cubesat_display_test.cpp
                LIBS vsfix::studies opencv_imgcodecs LABEL integration)
 vsfix_add_test(studies_cubesat_calibration_test SOURCES cubesat_calibration_test.cpp
                LIBS vsfix::studies LABEL unit)
+# The fixture node itself (studies' internal nodes.h).
+vsfix_add_test(studies_cubesat_fixture_node_test SOURCES cubesat_fixture_node_test.cpp
+               LIBS vsfix::studies LABEL unit)
+target_include_directories(studies_cubesat_fixture_node_test PRIVATE
+                           ${PROJECT_SOURCE_DIR}/studies/src)

@@ -165,18 +165,22 @@ TEST(CubesatCameraSource, AStalledCameraEndsTheVisionPathAndTheTrajectoryFixture
   // fewer rows over it: the 1 kHz thread skips ticks).
   EXPECT_GT(after_to_s - after_from_s, 1.0);
   // The hand-over is the arbitrator's ramp, not a jump: between two rows beta moves by at most
-  // 2 / s times the recorded time between them (+ one tick). (The force's own step per tick is
-  // not asserted: on the wall clock a late 1 kHz thread skips ticks, and the arm's motion over
-  // them is the recorded one, ~0.03 N per ms.)
+  // 2 / s times the recorded time between them (+ one tick). The force steps by no more than
+  // 0.1 N per command (the bound on the fall-back; the fixture runs on every recorded
+  // state, in order, however late: 0.03 N measured with three busy loops on the 2 cores).
   std::printf(
       "camera %s: %lld frames sent, %lld late, stalled at %.2f s (last frame %.2f s); "
       "%d detections, lateral RMS %.4f mm; beta faster than the ramp by %.4f at most, largest "
-      "force step %.4f N per tick\n",
+      "force step %.4f N per tick; %d robot states reached the fixture late\n",
       c.source.c_str(), static_cast<long long>(c.frames_sent),
       static_cast<long long>(c.dropped_late), c.stalled_at_s, last_frame_s,
       static_cast<int>(lateral.count), lateral.Rms() * 1e3, max_beta_step,
-      r.replay.wrench.max_force_step_n);
+      r.replay.wrench.max_force_step_n, r.replay.faults.robot_states_late);
   EXPECT_EQ(r.replay.wrench.nonfinite, 0);
+  // A fixture behind its queue (a loaded machine) runs its law on the late states: never the
+  // fade-out of a stopped robot, whose chatter stepped beta by 1 and the force by 7 N per tick.
+  EXPECT_EQ(r.replay.faults.robot_state_stale_ticks, 0);
+  EXPECT_LE(r.replay.wrench.max_force_step_n, 0.1);
   EXPECT_LE(max_beta_step, 1e-9);
   stalling->Release();
 }

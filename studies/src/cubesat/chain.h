@@ -100,16 +100,19 @@ inline FixtureNode& AddFixture(core::GraphBuilder& b, const CubesatScenario& s,
 struct CommandStats {
   CubesatWrenchStats wrench;
   int robot_state_stale_ticks = 0;
+  int robot_states_late = 0;
   int target_jumps_rejected = 0;
   std::int64_t nonfinite_requests = 0;
   void Add(const FixtureCommand& c) {
     wrench.Add(c.w_Tp);
     robot_state_stale_ticks += c.robot_state_stale ? 1 : 0;
+    robot_states_late += c.robot_state_late ? 1 : 0;
     target_jumps_rejected += c.target_rejected ? 1 : 0;
     nonfinite_requests = c.nonfinite_requests;
   }
   void AddTo(CubesatFaultReport& r) const {
     r.robot_state_stale_ticks = robot_state_stale_ticks;
+    r.robot_states_late = robot_states_late;
     r.target_jumps_rejected = target_jumps_rejected;
     r.nonfinite_wrenches = nonfinite_requests;
   }

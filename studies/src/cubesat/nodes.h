@@ -79,6 +79,10 @@ struct FixtureCommand {
   /// wrench fades out), the target was refused by the plausibility gate.
   bool robot_state_stale = false;
   bool target_rejected = false;
+  /// Run on every robot state (a recording's): this state reached the fixture more than
+  /// fixtures.robot_state_timeout_s after its stamp (the fixture fell behind its input on the
+  /// wall clock; the law still ran on it, in order).
+  bool robot_state_late = false;
   /// Non-finite wrench requests the limiter has caught so far (never expected).
   std::int64_t nonfinite_requests = 0;
 };
@@ -444,8 +448,9 @@ class FixtureNode final : public core::Node {
                                                s.fixtures.max_torque_step_nm}),
         robot_state_timeout_(core::DurationFromSeconds(s.fixtures.robot_state_timeout_s)),
         target_gate_m_(s.fixtures.target_jump_gate_m),
-        X_WB_accepted_(s.X_WBp_twin) {
-    if (period > Duration{0}) {
+        X_WB_accepted_(s.X_WBp_twin),
+        periodic_(period > Duration{0}) {
+    if (periodic_) {
       RunPeriodically(period);
     } else {
       RunOnInput(robot_state);
@@ -457,12 +462,19 @@ class FixtureNode final : public core::Node {
   }
   void Process(const core::TickContext& ctx) override {
     if (!robot_state.has_value()) return;
-    if (ctx.now - robot_state.value().stamp > robot_state_timeout_) {
+    const bool old = ctx.now - robot_state.value().stamp > robot_state_timeout_;
+    if (periodic_ && old) {
       // A robot state that has stopped (by its age): the tool is no longer where the state says,
-      // so no fixture law can run on it; the wrench fades out at the limiter's slew limit.
-      FixtureCommand c;
+      // so no fixture law can run on it; the wrench fades out at the limiter's slew limit. The
+      // arbitration is held where it was (it did not run).
+      // (Only here: a node run on each state never runs when the states stop, and an old state
+      // it does run on is a fixture behind its queue on a loaded machine, not a stopped robot;
+      // fading out there and back made force steps of 7 N per tick.)
+      FixtureCommand c = last_;
       c.stamp = ctx.now;
       c.robot_state_stale = true;
+      c.robot_state_late = false;
+      c.target_rejected = false;
       c.w_Tp = limiter_.Update(core::Vector6d::Zero());
       c.nonfinite_requests = limiter_.nonfinite_requests();
       command.Send(c);
@@ -508,7 +520,9 @@ class FixtureNode final : public core::Node {
     FixtureCommand c = fixture_->Update(rs.stamp, rs.X_WT, rs.V_WT_W, X_TpSp_, t);
     c.w_Tp = limiter_.Update(c.w_Tp);
     c.target_rejected = rejected;
+    c.robot_state_late = old;
     c.nonfinite_requests = limiter_.nonfinite_requests();
+    last_ = c;
     command.Send(c);
     // The status for a live display: published without ever waiting on the reader.
     if (ticks_++ % 20 == 0) {
@@ -540,6 +554,8 @@ class FixtureNode final : public core::Node {
   Duration robot_state_timeout_;
   double target_gate_m_;
   Isometry3d X_WB_accepted_;  ///< the last target accepted (the twin's before the first)
+  bool periodic_;             ///< run at a period on the newest state (else on every state)
+  FixtureCommand last_;       ///< the last command the law made (a stale tick holds its weights)
   static constexpr double kReacquireS = 2.0;  ///< a jump that stays this long is a real move
   std::optional<core::Stamp> refused_since_;  ///< the first of the refused targets in a row
   Isometry3d X_WB_refused_;                   ///< where that first refused target was

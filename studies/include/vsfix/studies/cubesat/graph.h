@@ -246,13 +246,16 @@ struct CubesatFaultInjections {
 /// The faults the pipeline detected (each by its own check; see faults.h) and what the injectors
 /// did, for a run's report.
 struct CubesatFaultReport {
-  int frames_dropped = 0;               ///< detector: gaps in the frame indices
-  int frames_duplicate_rejected = 0;    ///< detector: a frame (index and stamp) seen again
-  int stamps_rejected = 0;              ///< detector: a new frame whose stamp does not increase
-  int nan_detections_rejected = 0;      ///< localiser: non-finite pose or visible fraction
-  int camera_losses = 0;                ///< localiser: camera silent > vision.camera_timeout_s
-  double camera_lost_s = 0.0;           ///< ... total time declared lost
-  int robot_state_stale_ticks = 0;      ///< fixture: ticks on a state > robot_state_timeout_s old
+  int frames_dropped = 0;             ///< detector: gaps in the frame indices
+  int frames_duplicate_rejected = 0;  ///< detector: a frame (index and stamp) seen again
+  int stamps_rejected = 0;            ///< detector: a new frame whose stamp does not increase
+  int nan_detections_rejected = 0;    ///< localiser: non-finite pose or visible fraction
+  int camera_losses = 0;              ///< localiser: camera silent > vision.camera_timeout_s
+  double camera_lost_s = 0.0;         ///< ... total time declared lost
+  int robot_state_stale_ticks = 0;    ///< fixture: ticks on a state > robot_state_timeout_s old
+  /// fixture run on every state (a recording's, live): states it reached more than
+  /// robot_state_timeout_s after their stamp (behind its input; not a fault of the data)
+  int robot_states_late = 0;
   int target_jumps_rejected = 0;        ///< fixture: targets beyond target_jump_gate_m
   std::int64_t nonfinite_wrenches = 0;  ///< fixture: non-finite wrenches caught by the limiter
   CubesatFaultInjections injected;
