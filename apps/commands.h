@@ -81,6 +81,8 @@ struct CubesatRunOptions {
   std::string record;                 ///< write a v1 dataset here when non-empty
   std::string record_images = "png";  ///< png | pgm (uncompressed netpbm, for fast replay)
   std::string json;
+  bool display = false;    ///< run micron: the microscope's display (vsfix live --display: CubeSat)
+  std::string screenshot;  ///< run micron --display: the window at the end, as a PNG
 };
 int RunCubesatRun(const CubesatRunOptions& options);
 
@@ -229,5 +231,7 @@ int RunRun(const CubesatRunOptions& options);
 int RunReplayTaskboard(const ReplayOptions& options);
 /// `vsfix run taskboard`: one trial of scenarios/taskboard.yaml (`run.*`), optionally recorded.
 int RunTaskboardRun(const CubesatRunOptions& options);
+/// `vsfix run micron`: one vein trial with the fixture from vision (apps/micron_run.cpp).
+int RunMicronRun(const CubesatRunOptions& options);
 
 }  // namespace vsfix::apps

@@ -189,13 +189,18 @@ int main(int argc, char** argv) {
       "run",
       "One closed-loop trial in simulated time, optionally recorded: the CubeSat (paper 000) or "
       "`run hydraulic` (paper 004; scenarios/hydraulic.yaml run.path / run.mode / "
-      "run.participant) or `run taskboard` (paper 001; scenarios/taskboard.yaml run.*)");
-  run_cmd->add_option(
-      "scenario", run.scenario,
-      "hydraulic, taskboard, or a CubeSat scenario YAML (default: scenarios/cubesat.yaml)");
+      "run.participant) or `run taskboard` (paper 001; scenarios/taskboard.yaml run.*) or "
+      "`run micron` (paper 003: a vein trial with the fixture from vision)");
+  run_cmd->add_option("scenario", run.scenario,
+                      "hydraulic, taskboard, micron, or a CubeSat scenario YAML (default: "
+                      "scenarios/cubesat.yaml)");
   run_cmd->add_option("--scenario", run.study_scenario,
-                      "run hydraulic / taskboard: their scenario YAML (default: "
-                      "scenarios/hydraulic.yaml / scenarios/taskboard.yaml)");
+                      "run hydraulic / taskboard / micron: their scenario YAML (default: "
+                      "scenarios/<study>.yaml)");
+  run_cmd->add_flag("--display", run.display,
+                    "run micron: show the microscope with the tip, the vein and 003's goal / null "
+                    "circles (X display; vsfix live --display for the CubeSat)");
+  run_cmd->add_option("--screenshot", run.screenshot, "run micron --display: PNG of the window");
   run_cmd->add_option("--set", run.set, "override a scenario value: key.path=value (repeatable)");
   run_cmd->add_option("--record", run.record, "write a v1 dataset into this (new or empty) folder");
   run_cmd

@@ -1,18 +1,24 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-// `vsfix run [hydraulic | taskboard | CUBESAT.yaml]`: dispatches on its argument to the study's
-// run (the CubeSat's takes the argument as its scenario YAML).
+// `vsfix run [hydraulic | taskboard | micron | CUBESAT.yaml]`: dispatches on its argument to the
+// study's run (the CubeSat's takes the argument as its scenario YAML).
 #include "commands.h"
 #include "vsfix/core/error.h"
 
 namespace vsfix::apps {
 
 int RunRun(const CubesatRunOptions& options) {
+  if (options.scenario == "micron") return RunMicronRun(options);
+  if (options.display || !options.screenshot.empty()) {
+    throw core::InputError(std::string(options.display ? "--display" : "--screenshot") +
+                           ": for run micron (the CubeSat's display is vsfix live --display)");
+  }
   if (options.scenario == "hydraulic") return RunHydraulicRun(options);
   if (options.scenario == "taskboard") return RunTaskboardRun(options);
   if (!options.study_scenario.empty()) {
-    throw core::InputError("--scenario " + options.study_scenario +
-                           ": for run hydraulic / taskboard; a CubeSat run takes its scenario "
-                           "YAML as the argument (vsfix run FILE.yaml)");
+    throw core::InputError(
+        "--scenario " + options.study_scenario +
+        ": for run hydraulic / taskboard / micron; a CubeSat run takes its scenario "
+        "YAML as the argument (vsfix run FILE.yaml)");
   }
   return RunCubesatRun(options);
 }

@@ -11,6 +11,7 @@ vsfix_add_module(studies
     src/visp_window.cpp
     src/cubesat/arbitration.cpp
     src/cubesat/display.cpp
+    src/micron/display.cpp
     src/cubesat/graph.cpp
     src/cubesat/scenario.cpp
     src/cubesat/nodes.cpp

@@ -16,8 +16,10 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <opencv2/imgcodecs.hpp>
 
 #include "vsfix/core/error.h"
+#include "vsfix/core/file_io.h"
 
 namespace vsfix::studies::internal {
 namespace {
@@ -116,6 +118,14 @@ cv::Mat VispWindow::Grab() const {
     for (int c = 0; c < out.cols; ++c) o[c] = cv::Vec3b(in[c].B, in[c].G, in[c].R);
   }
   return out;
+}
+
+void VispWindow::Screenshot(const std::string& path) const {
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", Grab(), png, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
+    throw core::InputError(path + ": could not encode the screenshot as PNG");
+  }
+  core::WriteFileAtomic(path, std::string(png.begin(), png.end()));
 }
 
 }  // namespace vsfix::studies::internal

@@ -43,6 +43,8 @@ class VispWindow {
   void Flush();
   /// The window's pixels as the X server holds them (BGR, 8 bits), overlays included.
   cv::Mat Grab() const;
+  /// Writes Grab() as a PNG (staged and renamed). Throws core::InputError naming the file.
+  void Screenshot(const std::string& path) const;
 
  private:
   struct Impl;

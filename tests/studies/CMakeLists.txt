@@ -45,3 +45,6 @@ vsfix_add_test(studies_cubesat_fixture_node_test SOURCES cubesat_fixture_node_te
                LIBS vsfix::studies LABEL unit)
 target_include_directories(studies_cubesat_fixture_node_test PRIVATE
                            ${PROJECT_SOURCE_DIR}/studies/src)
+# Starts an Xvfb of its own when DISPLAY is unset.
+vsfix_add_test(studies_micron_display_test SOURCES micron_display_test.cpp LIBS vsfix::studies
+               LABEL integration)

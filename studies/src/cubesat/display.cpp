@@ -4,11 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "../visp_window.h"
 #include "vsfix/core/error.h"
-#include "vsfix/core/file_io.h"
 
 namespace vsfix::studies {
 namespace {
@@ -135,12 +133,6 @@ void CubesatDisplay::Show(const CubesatDisplayFrame& f) {
 
 cv::Mat CubesatDisplay::Grab() const { return impl_->window.Grab(); }
 
-void CubesatDisplay::Screenshot(const std::string& path) const {
-  std::vector<unsigned char> png;
-  if (!cv::imencode(".png", Grab(), png, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
-    throw core::InputError(path + ": could not encode the screenshot as PNG");
-  }
-  core::WriteFileAtomic(path, std::string(png.begin(), png.end()));
-}
+void CubesatDisplay::Screenshot(const std::string& path) const { impl_->window.Screenshot(path); }
 
 }  // namespace vsfix::studies

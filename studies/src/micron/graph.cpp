@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 #include "stereo_undistorter.h"
@@ -669,6 +670,121 @@ class VeinTrackerNode final : public core::Node {
   std::uint64_t version_ = 0, sent_ = 0;
 };
 
+// The display's tap (studies/micron/display.h): on each tip observation, the frame it was made
+// from with the pipeline's state then: the registered left camera, the law's fixture, the null
+// position. Held to display_pace times the wall clock when asked (a person watching).
+class DisplayTapNode final : public core::Node {
+ public:
+  DisplayTapNode(const MicronVisionInput& vision, MicronCondition condition,
+                 const fixtures::CompoundFixture& initial)
+      : Node("display_tap"),
+        tip(DeclareInput<TipObservation>("tip")),
+        frame(DeclareInput<MicronFrame>("frame")),
+        cameras(DeclareInput<StereoCameras>("cameras", /*required=*/false)),
+        fixture(DeclareInput<FixtureUpdate>("fixture", /*required=*/false)),
+        estimate(DeclareInput<sim::MicronEstimate>("estimate")),
+        hand(DeclareInput<HandSample>("hand")),
+        on_frame_(vision.on_frame),
+        pace_(vision.display_pace),
+        standoff_m_(vision.config.standoff_m),
+        condition_(condition),
+        M_L_(vision.calibration.left.M),
+        fixture_(std::make_shared<const fixtures::CompoundFixture>(initial)) {
+    RunOnInput(tip);
+  }
+  void Process(const TickContext&) override {
+    const TipObservation& o = tip.value();
+    if (!frame.has_value() || frame.value().exposure != o.exposure) return;
+    const MicronFrame& f = frame.value();
+    if (cameras.has_value() && cameras.value().version != camera_version_) {
+      M_L_ = cameras.value().M_L;
+      camera_version_ = cameras.value().version;
+      vein_px_.clear();  // the same curve through the new camera
+    }
+    if (fixture.has_value() && fixture.value().fixture &&
+        fixture.value().version != fixture_version_) {
+      fixture_ = fixture.value().fixture;
+      fixture_version_ = fixture.value().version;
+      vein_px_.clear();
+    }
+    if (vein_px_.empty()) SampleVein();
+    MicronDisplayFrame d;
+    d.t_s = o.exposure.seconds();
+    d.index = f.index;
+    d.condition = condition_;
+    d.left = f.left;
+    d.tip_found = o.found;
+    d.tip_px = o.p_L;
+    d.vein_px = vein_px_;
+    d.camera_updates = camera_version_;
+    d.cues = condition_ == MicronCondition::kSoft || condition_ == MicronCondition::kHard;
+    d.null_W = estimate.value().null_position;
+    d.goal_W = NearestProjection(*fixture_, d.null_W).point;
+    d.goal_px = registration::Project(M_L_, d.goal_W);
+    d.null_px = registration::Project(M_L_, d.null_W);
+    // Pixels per metre laterally at the goal (mean of x and y), for the height cue.
+    constexpr double kProbeM = 1e-4;
+    const double px_per_m =
+        0.5 *
+        ((registration::Project(M_L_, d.goal_W + Eigen::Vector3d(kProbeM, 0, 0)) - d.goal_px)
+             .norm() +
+         (registration::Project(M_L_, d.goal_W + Eigen::Vector3d(0, kProbeM, 0)) - d.goal_px)
+             .norm()) /
+        kProbeM;
+    d.goal_radius_px = kMicronGoalRadiusPx;
+    d.null_radius_px = std::max(kMicronNullMinRadiusPx,
+                                kMicronGoalRadiusPx + (d.null_W.z() - d.goal_W.z()) * px_per_m);
+    d.tip_true_W = f.tip_true_W;
+    d.hand_true_W = hand.value().hand;
+    if (pace_ > 0.0) {
+      const auto now = std::chrono::steady_clock::now();
+      if (!started_) {
+        wall0_ = now - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                           std::chrono::duration<double>(d.t_s / pace_));
+        started_ = true;
+      }
+      std::this_thread::sleep_until(wall0_ +
+                                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>(d.t_s / pace_)));
+    }
+    on_frame_(d);
+  }
+
+  InputPort<TipObservation>& tip;
+  InputPort<MicronFrame>& frame;
+  InputPort<StereoCameras>& cameras;
+  InputPort<FixtureUpdate>& fixture;
+  InputPort<sim::MicronEstimate>& estimate;
+  InputPort<HandSample>& hand;
+
+ private:
+  // The law's curve lowered by the standoff (the vein as tracked), through the left camera.
+  void SampleVein() {
+    for (std::size_t i = 0; i < fixture_->Size(); ++i) {
+      const auto* curve = std::get_if<fixtures::BSplineCurve>(&fixture_->At(i));
+      if (curve == nullptr) continue;
+      constexpr int kSamples = 200;
+      for (int k = 0; k <= kSamples; ++k) {
+        const double u =
+            curve->MinParameter() + (curve->MaxParameter() - curve->MinParameter()) * k / kSamples;
+        const Eigen::Vector3d p = curve->Evaluate(u) - Eigen::Vector3d(0, 0, standoff_m_);
+        vein_px_.push_back(registration::Project(M_L_, p));
+      }
+    }
+  }
+
+  std::function<void(const MicronDisplayFrame&)> on_frame_;
+  double pace_;
+  double standoff_m_;
+  MicronCondition condition_;
+  registration::CameraMatrix M_L_;
+  std::shared_ptr<const fixtures::CompoundFixture> fixture_;
+  std::uint64_t camera_version_ = 0, fixture_version_ = 0;
+  std::vector<Eigen::Vector2d> vein_px_;
+  bool started_ = false;
+  std::chrono::steady_clock::time_point wall0_;
+};
+
 // Writes each frame (and the true tip) to a recording.
 class RecorderNode final : public core::Node {
  public:
@@ -887,6 +1003,15 @@ MicronTrialRun RunMicronTrial(const sim::MicronTask& task, MicronCondition condi
       w.AddFrame(image);
       auto& rec = b.Add<RecorderNode>(w, vc);
       b.Connect(camera.frame, rec.frame);
+    }
+    if (vision->on_frame) {
+      auto& tap = b.Add<DisplayTapNode>(*vision, condition, vein->initial());
+      b.Connect(tip.tip, tap.tip);
+      b.Connect(tracked, tap.frame);
+      b.Connect(reg.cameras, tap.cameras);
+      b.Connect(hold.out, tap.fixture);
+      b.Connect(kalman.estimate, tap.estimate);
+      b.Connect(op.hand, tap.hand);
     }
   }
 

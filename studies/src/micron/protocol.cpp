@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <mutex>
 #include <numbers>
 #include <random>
@@ -101,7 +102,7 @@ std::vector<std::vector<double>> MicronTargetPolyline(const sim::MicronTask& tas
   return rows;
 }
 
-MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
+MicronStudy PrepareMicronStudy(const MicronStudyConfig& config, bool with_scope) {
   MicronStudy study;
   study.config = config;
   // Tasks. The vein fixture: a B-spline fitted to noisy samples of the true vein (the vision path
@@ -167,6 +168,23 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
     tasks.push_back(std::move(gt_task));
     tasks.push_back(std::move(vision_task));
   }
+  study.tasks = std::move(tasks);
+  study.vision_trials = vision_trials;
+  study.fit_rms_m = fit_rms;
+  study.fit_max_m = fit_max;
+  study.reference_max_m = truth_curve_max;
+  study.scope = std::move(scope);
+  study.vein_truth = vein_truth;
+  study.truth_curve = truth_curve;
+  return study;
+}
+
+MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
+  MicronStudy study = PrepareMicronStudy(config, with_scope);
+  const std::vector<sim::MicronTask>& tasks = study.tasks;
+  const int vision_trials = study.vision_trials;
+  const sim::StereoMicroscope* scope = study.scope.get();
+  const std::vector<Eigen::Vector3d>& vein_truth = study.vein_truth;
   std::array<MicronVisionStats, 4> vision_stats;
   // One calibration per session (operator seed), shared by its conditions: 003 calibrates the
   // cameras before the trials, with a motion of the tool through the field of view.
@@ -206,7 +224,7 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
         const std::uint64_t seed = config.seed + static_cast<std::uint64_t>(job.trial);
         if (tasks[job.task].name == "vein_vision") {
           MicronVisionInput vision;
-          vision.scope = scope.get();
+          vision.scope = scope;
           vision.vein_truth_W = &vein_truth;
           vision.config = config.vision_config;
           vision.calibration = calibrations[static_cast<std::size_t>(job.trial)];
@@ -223,18 +241,10 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
         }
       });
 
-  study.tasks = std::move(tasks);
   study.jobs = std::move(jobs);
   study.results = std::move(results);
   study.vision_stats = vision_stats;
-  study.vision_trials = vision_trials;
   study.calibrations = std::move(calibrations);
-  study.fit_rms_m = fit_rms;
-  study.fit_max_m = fit_max;
-  study.reference_max_m = truth_curve_max;
-  study.scope = std::move(scope);
-  study.vein_truth = vein_truth;
-  study.truth_curve = truth_curve;
   return study;
 }
 
@@ -275,15 +285,19 @@ std::vector<MicronComparison> CompareMicronConditions(const MicronStudy& study) 
   return out;
 }
 
-MicronRecording RecordMicronVeinTrial(const MicronStudy& study, const std::string& dir) {
-  if (!study.scope) throw std::logic_error("RecordMicronVeinTrial: the study has no microscope");
+MicronVeinTrial RunMicronVeinTrial(const MicronStudy& study,
+                                   const MicronVeinTrialOptions& options) {
+  if (!study.scope) throw std::logic_error("RunMicronVeinTrial: the study has no microscope");
   const MicronStudyConfig& config = study.config;
   const auto r0 = std::chrono::steady_clock::now();
-  sim::MicronTask record_task = study.tasks[3];
-  record_task.name = "vein_vision";
-  record_task.fixture = fixtures::CompoundFixture({*study.truth_curve});
-  datasets::DatasetWriter writer(
-      dir, MicronDatasetInfo(*study.scope, config.vision_config, config.seed));
+  sim::MicronTask task = study.tasks[3];
+  task.name = "vein_vision";
+  task.fixture = fixtures::CompoundFixture({*study.truth_curve});
+  std::unique_ptr<datasets::DatasetWriter> writer;
+  if (!options.record_dir.empty()) {
+    writer = std::make_unique<datasets::DatasetWriter>(
+        options.record_dir, MicronDatasetInfo(*study.scope, config.vision_config, config.seed));
+  }
   MicronVisionInput vision;
   vision.scope = study.scope.get();
   vision.vein_truth_W = &study.vein_truth;
@@ -292,15 +306,31 @@ MicronRecording RecordMicronVeinTrial(const MicronStudy& study, const std::strin
                            ? CalibrateMicronCameras(*study.scope, config.vision_config,
                                                     config.trial.tool, config.seed)
                            : study.calibrations.front();
-  vision.recorder = &writer;
-  const sim::MicronTrialResult r = RunMicronTrial(record_task, MicronCondition::kHard,
-                                                  MicronTrialFor(config, 0), config.seed, &vision)
-                                       .result;
-  writer.Close();
-  MicronRecording out;
-  out.frames = writer.frames_written();
-  out.max_3d_m = r.max_3d_m;
+  vision.recorder = writer.get();
+  vision.on_frame = options.on_frame;
+  vision.display_pace = options.display_pace;
+  MicronTrialRun run =
+      RunMicronTrial(task, options.condition, MicronTrialFor(config, 0), config.seed, &vision);
+  MicronVeinTrial out;
+  if (writer) {
+    writer->Close();
+    out.frames_recorded = writer->frames_written();
+  }
+  out.result = std::move(run.result);
+  out.vision = std::move(run.vision);
+  out.calibration_truth_rms_px = vision.calibration.truth_rms_px;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+  return out;
+}
+
+MicronRecording RecordMicronVeinTrial(const MicronStudy& study, const std::string& dir) {
+  MicronVeinTrialOptions options;
+  options.record_dir = dir;
+  const MicronVeinTrial t = RunMicronVeinTrial(study, options);
+  MicronRecording out;
+  out.frames = t.frames_recorded;
+  out.max_3d_m = t.result.max_3d_m;
+  out.wall_time_s = t.wall_time_s;
   return out;
 }
 

@@ -19,12 +19,14 @@
 // tip-tracker and registration nodes (CalibrateMicronCameras), never from the simulator's.
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "vsfix/datasets/writer.h"
 #include "vsfix/registration/dlt.h"
 #include "vsfix/sim/micron_experiment.h"
 #include "vsfix/sim/stereo_microscope.h"
+#include "vsfix/studies/micron/display.h"
 #include "vsfix/studies/micron/vision.h"
 
 namespace vsfix::studies {
@@ -59,6 +61,12 @@ struct MicronVisionInput {
   /// row per point at stamp 0) and the unoccluded view as frame 0 at stamp 0; then each camera
   /// frame of trial time t as frame k + 1 at stamp t + camera period, with the true tip ("tip").
   datasets::DatasetWriter* recorder = nullptr;
+  /// The display's frames (studies/micron/display.h), one per frame the tip tracker has, called
+  /// on the thread that runs the trial. With `display_pace` > 0 the trial is held to that many
+  /// times the wall clock at each frame (1: as fast as the trial's own time), else it runs flat
+  /// out.
+  std::function<void(const MicronDisplayFrame&)> on_frame;
+  double display_pace = 0.0;
 };
 
 struct MicronTrialRun {

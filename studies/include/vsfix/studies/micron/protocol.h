@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -218,6 +219,9 @@ struct MicronStudy {
 /// Runs the study (progress on stderr). `with_scope` builds the stereo microscope even when the
 /// vision task is off (for RecordMicronVeinTrial).
 MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope = false);
+/// The study without its trials: tasks, the microscope (with `with_scope` or vision), the true
+/// vein and the reference spline (no calibrations, jobs or results).
+MicronStudy PrepareMicronStudy(const MicronStudyConfig& config, bool with_scope = false);
 
 /// 003 Table I's four tasks. vein_gt and vein_vision are scored against the true vein, not their
 /// own fixture, so they are not rows of 003's table (they are printed beside the vein row's
@@ -252,6 +256,24 @@ struct MicronRecording {
   double wall_time_s = 0.0;
 };
 MicronRecording RecordMicronVeinTrial(const MicronStudy& study, const std::string& dir);
+
+/// One vein-tracing trial (trial 0's operator) with the fixture from vision, scored against the
+/// true vein raised by the standoff: `vsfix run micron`. Calibrates the cameras first when the
+/// study has no calibration. Needs study.scope.
+struct MicronVeinTrialOptions {
+  sim::MicronCondition condition = sim::MicronCondition::kHard;
+  std::string record_dir;  ///< record it (as RecordMicronVeinTrial) when set
+  std::function<void(const MicronDisplayFrame&)> on_frame;  ///< the display's frames
+  double display_pace = 0.0;                                ///< see MicronVisionInput::display_pace
+};
+struct MicronVeinTrial {
+  sim::MicronTrialResult result;
+  MicronVisionStats vision;
+  double calibration_truth_rms_px = 0.0;  ///< MicronCalibration::truth_rms_px of its cameras
+  std::size_t frames_recorded = 0;
+  double wall_time_s = 0.0;
+};
+MicronVeinTrial RunMicronVeinTrial(const MicronStudy& study, const MicronVeinTrialOptions& options);
 
 /// Points of a task's fixture geometry in the x-y plane (columns part, x_m, y_m), for the plots.
 std::vector<std::vector<double>> MicronTargetPolyline(const sim::MicronTask& task);

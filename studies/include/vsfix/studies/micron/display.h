@@ -1,0 +1,77 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
+#pragma once
+
+// The Micron's display (issue 13; 003 section III-I, Fig. 6): the left microscope image the
+// trackers saw, drawn with ViSP's display (vpDisplayX) in a window on the X display, with
+//   - the tracked tip (magenta cross);
+//   - the vein spline as the vein tracker has it (cyan): the law's fixture lowered by the standoff;
+//   - 003's visual cues: the goal (green circle: the point of the fixture nearest the null
+//     position, where the fixture holds the tip) and the null position (blue circle: where the tip
+//     would be without Micron, the Kalman estimate of the handle). The distance between the centres
+//     is the error Micron is cancelling; the null circle's radius grows with the null position's
+//     height over the goal (003: "a growing radius represents upwards drift"), by the image length
+//     that height would have laterally at the goal;
+//   - the trial time, the lateral and vertical drift and the registration's camera updates, as
+//     text.
+// Everything 3D goes through the registered left camera (the DLT the registration keeps), never
+// the simulator's: the overlay is where the pipeline believes things are.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "vsfix/sim/micron_experiment.h"
+
+namespace vsfix::studies {
+
+/// One frame of the Micron's display, made by the trial graph's display tap when the tip tracker
+/// has the frame (the camera rate).
+struct MicronDisplayFrame {
+  double t_s = 0.0;  ///< trial time of the exposure
+  std::int64_t index = 0;
+  sim::MicronCondition condition = sim::MicronCondition::kHard;
+  cv::Mat left;  ///< the left image the trackers saw (BGR, 8 bits)
+  bool tip_found = false;
+  Eigen::Vector2d tip_px = Eigen::Vector2d::Zero();
+  std::vector<Eigen::Vector2d> vein_px;  ///< the tracked vein, sampled along the spline
+  /// 003's cues, with the law in the loop (soft, hard): goal and null position in W (m) and in
+  /// the image.
+  bool cues = false;
+  Eigen::Vector3d goal_W = Eigen::Vector3d::Zero(), null_W = Eigen::Vector3d::Zero();
+  Eigen::Vector2d goal_px = Eigen::Vector2d::Zero(), null_px = Eigen::Vector2d::Zero();
+  double goal_radius_px = 0.0, null_radius_px = 0.0;
+  std::uint64_t camera_updates = 0;  ///< registrations the display's camera has had
+  /// Truth, for tests and figures only (never drawn): the true tip and the handle's true position
+  /// (the true null position) at the exposure, the vein tracker's standoff.
+  Eigen::Vector3d tip_true_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d hand_true_W = Eigen::Vector3d::Zero();
+};
+
+/// The goal circle's radius (px; 003 gives no number). The null circle's is this plus the image
+/// length of the null position's height over the goal (negative below it), at least the minimum.
+inline constexpr double kMicronGoalRadiusPx = 12.0;
+inline constexpr double kMicronNullMinRadiusPx = 3.0;
+
+/// The window. Not thread-safe: one thread (the one that made it) draws.
+class MicronDisplay {
+ public:
+  /// Opens a `width` x `height` window. Throws core::InputError, one line, when there is no X
+  /// display.
+  MicronDisplay(int width_px, int height_px, const std::string& title = "vsfix run micron");
+  ~MicronDisplay();
+  /// Draws `frame` and shows it.
+  void Show(const MicronDisplayFrame& frame);
+  /// The window as the X server holds it (BGR), overlays included.
+  cv::Mat Grab() const;
+  /// Writes Grab() as a PNG (staged and renamed). Throws core::InputError naming the file.
+  void Screenshot(const std::string& path) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vsfix::studies
