@@ -26,12 +26,12 @@ int RunMicronRun(const CubesatRunOptions& options) {
     throw core::InputError("--screenshot " + options.screenshot + ": only with --display");
   }
   const MicronStudyConfig config = LoadMicronStudyFile(options.study_scenario, options.set);
-  const MicronStudy study = PrepareMicronStudy(config, /*with_scope=*/true);
-  std::unique_ptr<MicronDisplay> display;
+  std::unique_ptr<MicronDisplay> display;  // first: no X display is said before any work
   if (options.display) {
     display = std::make_unique<MicronDisplay>(config.microscope.width_px,
                                               config.microscope.height_px, "vsfix run micron");
   }
+  const MicronStudy study = PrepareMicronStudy(config, /*with_scope=*/true);
   MicronVeinTrialOptions o;
   o.record_dir = options.record;
   std::int64_t shown = 0;

@@ -174,6 +174,22 @@ check "live --display without X exits 2" no_x_display
 check "live --display without X: one line" one_line_err "no X display (DISPLAY is not set)"
 check "live --screenshot without --display exits 2" run 2 live --screenshot "$TMP/shot.png"
 check "--screenshot without --display: one line" one_line_err "only with --display"
+# run micron: one vein trial with the fixture from vision (its display: studies_micron_display_test)
+check "run --display is the Micron's (CubeSat: live --display) exits 2" run 2 run --display
+check "run --display: one line" one_line_err "for run micron"
+check "run micron --screenshot without --display exits 2" run 2 run micron --screenshot "$TMP/m.png"
+check "run micron --screenshot without --display: one line" one_line_err "only with --display"
+no_x_display_micron() {
+  env -u DISPLAY "$VSFIX" run micron --display >"$TMP/out" 2>"$TMP/err"
+  [ $? -eq 2 ]
+}
+check "run micron --display without X exits 2" no_x_display_micron
+check "run micron --display without X: one line" one_line_err "no X display (DISPLAY is not set)"
+check "run micron" run 0 run micron --json "$TMP/micron_run.json"
+check "run micron finds the tip in every frame" \
+  [ "$(json_int "$TMP/micron_run.json" tip_found)" -eq \
+    "$(json_int "$TMP/micron_run.json" tip_frames)" ]
+check "run micron summary" out_has "^error .*against the true vein"
 # live --source CAMERA: a camera in place of the simulator's renderer (here the recording's images)
 check "live --source dataset:DIR" run 0 live --source "dataset:$TMP/cs" --duration 1
 check "live --source images:PATTERN" run 0 live --source "images:$TMP/cs/images/left/%06d.png" \
