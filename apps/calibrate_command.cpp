@@ -230,6 +230,20 @@ int RunIntrinsics(const CalibrateOptions& o) {
 }  // namespace
 
 int RunCalibrate(const CalibrateOptions& options) {
+  if (options.kind == "micron") {
+    if (!options.dir.empty()) {
+      throw core::InputError("calibrate micron: takes no DIR (" + options.dir +
+                             "); it films the calibration motion of the scenario's microscope");
+    }
+    return RunCalibrateMicron(options);
+  }
+  if (!options.scenario.empty() || !options.set.empty()) {
+    throw core::InputError(std::string(options.scenario.empty() ? "--set" : "--scenario") +
+                           ": for calibrate micron only");
+  }
+  if (options.dir.empty()) {
+    throw core::InputError("calibrate " + options.kind + ": DIR (the images) is required");
+  }
   if (options.kind == "intrinsics") return RunIntrinsics(options);
   if (options.kind == "hand-eye") {
     if (options.target != "chessboard") {
@@ -239,7 +253,8 @@ int RunCalibrate(const CalibrateOptions& options) {
     }
     return calibrate_internal::RunHandEye(options);
   }
-  throw core::InputError("calibrate: unknown kind '" + options.kind + "' (intrinsics, hand-eye)");
+  throw core::InputError("calibrate: unknown kind '" + options.kind +
+                         "' (intrinsics, hand-eye, micron)");
 }
 
 }  // namespace vsfix::apps

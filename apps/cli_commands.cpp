@@ -56,15 +56,18 @@ CLI::App* AddCalibrateCommand(CLI::App& app, CalibrateOptions& calibrate) {
   CLI::App* calibrate_cmd =
       app.add_subcommand("calibrate",
                          "Calibrate a camera (intrinsics) or a camera on a robot (hand-eye) from "
-                         "chessboard images");
-  calibrate_cmd->add_option("KIND", calibrate.kind, "intrinsics or hand-eye")
+                         "chessboard images, or the Micron's stereo microscope (micron: the DLT "
+                         "pair of 003 II-B from its calibration motion)");
+  calibrate_cmd->add_option("KIND", calibrate.kind, "intrinsics, hand-eye or micron")
       ->required()
-      ->check(CLI::IsMember({"intrinsics", "hand-eye"}));
-  calibrate_cmd
-      ->add_option("DIR", calibrate.dir,
-                   "images (hand-eye: ViSP's layout, *image-N.png + *pose_rPe_N.yaml + "
-                   "franka_camera.xml)")
-      ->required();
+      ->check(CLI::IsMember({"intrinsics", "hand-eye", "micron"}));
+  calibrate_cmd->add_option("DIR", calibrate.dir,
+                            "images (intrinsics, hand-eye; hand-eye: ViSP's layout, *image-N.png + "
+                            "*pose_rPe_N.yaml + franka_camera.xml)");
+  calibrate_cmd->add_option("--scenario", calibrate.scenario,
+                            "micron: the scenario (default scenarios/micron.yaml)");
+  calibrate_cmd->add_option("--set", calibrate.set,
+                            "micron: override a scenario value: key.path=value (repeatable)");
   calibrate_cmd->add_option("--cols", calibrate.cols, "inner corners per row (default 9)")
       ->check(CLI::Range(2, 100));
   calibrate_cmd->add_option("--rows", calibrate.rows, "inner corners per column (default 6)")
@@ -85,7 +88,8 @@ CLI::App* AddCalibrateCommand(CLI::App& app, CalibrateOptions& calibrate) {
       ->check(CLI::Range(0, 999999));
   calibrate_cmd->add_option("--json", calibrate.json, "also write the figures to this JSON file");
   calibrate_cmd->add_option("--out", calibrate.out,
-                            "write the calibration file a scenario reads (camera.calibration)");
+                            "write the calibration file a scenario reads (camera.calibration; "
+                            "micron: vision.calibration)");
   return calibrate_cmd;
 }
 

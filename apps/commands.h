@@ -133,10 +133,13 @@ struct ExperimentRegistrationOptions {
 /// `vsfix experiment registration`: static DLT vs LMS vs the Ceres windows under focus drift.
 int RunExperimentRegistration(const ExperimentRegistrationOptions& options);
 
-/// `vsfix calibrate intrinsics|hand-eye DIR`: rig calibration from chessboard images.
+/// `vsfix calibrate intrinsics|hand-eye DIR`: rig calibration from chessboard images;
+/// `vsfix calibrate micron`: the microscope's stereo DLT pair from the calibration motion.
 struct CalibrateOptions {
-  std::string kind;  ///< "intrinsics" or "hand-eye"
-  std::string dir;
+  std::string kind;              ///< "intrinsics", "hand-eye" or "micron"
+  std::string dir;               ///< intrinsics, hand-eye: the images
+  std::string scenario;          ///< micron: scenarios/micron.yaml when empty
+  std::vector<std::string> set;  ///< micron: key.path=value overrides
   /// intrinsics: "chessboard" or "apriltag" (a grid of tag36h11 tags: cols x rows tags of
   /// square_m, gap_m apart, ids from first_id; perception::AprilTagGrid)
   std::string target = "chessboard";
@@ -148,6 +151,8 @@ struct CalibrateOptions {
   std::string out;  ///< the calibration file (registration/calibration_file.h) when non-empty
 };
 int RunCalibrate(const CalibrateOptions& options);
+/// `vsfix calibrate micron` (apps/calibrate_micron.cpp).
+int RunCalibrateMicron(const CalibrateOptions& options);
 
 /// `vsfix merge DIR...`: the shards of one experiment (`experiment taskboard --shard i/n --out
 /// DIR`) read back and reported as the unsharded run reports.

@@ -116,11 +116,20 @@ int ValidateCalibration(const ValidateOptions& options) {
     problem = e.what();
   }
   if (problem.empty()) {
-    std::cout << options.dataset << ": valid calibration file (format v" << c.version
-              << "): camera " << c.width_px << "x" << c.height_px << ", fx "
-              << core::ShortestNumber(c.fx_px) << " px, reprojection RMS "
-              << core::ShortestNumber(c.reprojection_rms_px) << " px over " << c.views
-              << " views; hand-eye " << c.hand_eye << "\n";
+    std::cout << options.dataset << ": valid calibration file (format v" << c.version << "): ";
+    if (c.has_camera()) {
+      std::cout << "camera " << c.width_px << "x" << c.height_px << ", fx "
+                << core::ShortestNumber(c.fx_px) << " px, reprojection RMS "
+                << core::ShortestNumber(c.reprojection_rms_px) << " px over " << c.views
+                << " views; hand-eye " << c.hand_eye << (c.has_stereo_dlt() ? "; " : "");
+    }
+    if (c.has_stereo_dlt()) {
+      std::cout << "stereo DLT pair " << c.stereo_width_px << "x" << c.stereo_height_px
+                << ", reprojection RMS " << core::ShortestNumber(c.left_rms_px) << " / "
+                << core::ShortestNumber(c.right_rms_px) << " px over " << c.correspondences
+                << " correspondences";
+    }
+    std::cout << "\n";
   } else {
     std::cout << problem << "\n" << options.dataset << ": 1 problem\n";
   }

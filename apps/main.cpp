@@ -326,6 +326,7 @@ int main(int argc, char** argv) {
                 run.json,
                 live.json,
                 live.screenshot,
+                run.screenshot,
                 calibrate.out,
                 merge.json,
                 merge.out,

@@ -88,6 +88,7 @@ vision:                        # task vein_vision: the vein fixture from the ste
   # Registration (003 II-B): before each session the tip moves through a box in the field of view
   # while filmed; a DLT per camera of the tracked tip against the tool's sensed tip, then updates.
   registration: lms            # static (the DLT) | lms (003 eq. 1) | ceres (window, 3x4) | intrinsics
+  calibration: ""              # a stereo DLT pair (vsfix calibrate micron --out F): no motion
   calibration_s: 4.0           # calibration motion (s)
   calibration_centre_m: [0.0, 0.0, 2.5e-3]
   calibration_half_extent_m: [4.0e-3, 3.0e-3, 1.5e-3]   # 3D: the DLT needs depth

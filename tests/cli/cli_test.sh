@@ -190,6 +190,22 @@ check "run micron finds the tip in every frame" \
   [ "$(json_int "$TMP/micron_run.json" tip_found)" -eq \
     "$(json_int "$TMP/micron_run.json" tip_frames)" ]
 check "run micron summary" out_has "^error .*against the true vein"
+# calibrate micron: the microscope's stereo DLT pair as a calibration file, read by vision.calibration
+check "calibrate micron --out" run 0 calibrate micron --out "$TMP/microscope.yaml"
+check "validate knows the microscope's file" run 0 validate "$TMP/microscope.yaml"
+check "validate: a stereo DLT pair" out_has "stereo DLT pair 1024x768"
+check "run micron from the file" run 0 run micron --set "vision.calibration=$TMP/microscope.yaml" \
+  --json "$TMP/micron_file.json"
+same_max_3d() {
+  [ "$(grep '"max_3d_m"' "$TMP/micron_run.json")" = "$(grep '"max_3d_m"' "$TMP/micron_file.json")" ]
+}
+check "the file's session is its motion's (same trial)" same_max_3d
+check "calibrate micron DIR exits 2" run 2 calibrate micron "$TMP"
+check "calibrate micron DIR: one line" one_line_err "takes no DIR"
+check "calibrate intrinsics without DIR exits 2" run 2 calibrate intrinsics
+check "calibrate intrinsics without DIR: one line" one_line_err "DIR (the images) is required"
+check "a CubeSat run refuses the microscope's file" run 2 run --set "camera.calibration=$TMP/microscope.yaml"
+check "the microscope's file for the CubeSat: one line" one_line_err "holds no camera section"
 # live --source CAMERA: a camera in place of the simulator's renderer (here the recording's images)
 check "live --source dataset:DIR" run 0 live --source "dataset:$TMP/cs" --duration 1
 check "live --source images:PATTERN" run 0 live --source "images:$TMP/cs/images/left/%06d.png" \

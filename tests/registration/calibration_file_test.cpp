@@ -11,6 +11,7 @@
 #include <fstream>
 #include <limits>
 
+#include "vsfix/registration/dlt.h"
 #include "vsfix_test/input_error.h"
 
 namespace vsfix::registration {
@@ -142,6 +143,85 @@ TEST(CalibrationFile, RefusesMalformedFilesNamingFileAndKey) {
             std::string::npos);
   EXPECT_FALSE(IsCalibrationFile(missing.string()));
   EXPECT_FALSE(IsCalibrationFile(Dir().string()));  // a folder
+}
+
+// A DLT of a camera looking down at a 5 mm box from 100 mm (exact correspondences).
+DltResult SampleDlt(double x_offset_m) {
+  CameraMatrix P;
+  P << 8000.0, 0.0, 512.0, 512.0 * 0.1, 0.0, 8000.0, 384.0, 384.0 * 0.1, 0.0, 0.0, 1.0, 0.1;
+  P.col(3) += P.col(0) * x_offset_m;
+  std::vector<Eigen::Vector2d> p;
+  std::vector<Eigen::Vector3d> X;
+  for (int i = 0; i < 27; ++i) {
+    const Eigen::Vector3d w(2.5e-3 * (i % 3 - 1), 2.5e-3 * ((i / 3) % 3 - 1),
+                            2.5e-3 * (i / 9 - 1) + 1e-4 * (i % 2));
+    X.push_back(w);
+    p.push_back(Project(P, w));
+  }
+  DltResult d = EstimateDlt(p, X);
+  EXPECT_EQ(d.status, DltStatus::kOk) << d.message;
+  return d;
+}
+
+TEST(CalibrationFile, AStereoDltPairIsReadBackExactlyAndChecked) {
+  const DltResult left = SampleDlt(0.0), right = SampleDlt(2e-3);
+  CalibrationFile c;
+  c.from = "calibration motion";
+  c.SetStereoDlt(1024, 768, left, right, 27);
+  const fs::path path = Dir() / "stereo.yaml";
+  WriteCalibrationFile(path.string(), c);
+  EXPECT_TRUE(IsCalibrationFile(path.string()));
+  const CalibrationFile r = ReadCalibrationFile(path.string());
+  EXPECT_FALSE(r.has_camera());
+  ASSERT_TRUE(r.has_stereo_dlt());
+  EXPECT_EQ(r.stereo_width_px, 1024);
+  EXPECT_EQ(r.stereo_height_px, 768);
+  EXPECT_EQ(r.correspondences, 27);
+  for (const auto& [read, made] : {std::pair{r.LeftDlt(), left}, std::pair{r.RightDlt(), right}}) {
+    EXPECT_EQ(read.M, made.M);  // to the bit
+    EXPECT_EQ(read.reprojection_rms_px, made.reprojection_rms_px);
+    EXPECT_EQ(read.normalisation.centre_px, made.normalisation.centre_px);
+    EXPECT_EQ(read.normalisation.scale_2d, made.normalisation.scale_2d);
+    EXPECT_EQ(read.normalisation.centre_W, made.normalisation.centre_W);
+    EXPECT_EQ(read.normalisation.scale_3d, made.normalisation.scale_3d);
+    EXPECT_TRUE(read.ok());
+  }
+  std::string text;
+  {
+    std::ifstream in(path);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto refused = [&](const char* name, const std::string& from, const std::string& to) {
+    const fs::path bad = Dir() / name;
+    std::string t = text;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    t.replace(at, from.size(), to);
+    Write(bad, t);
+    const std::string message = InputErrorOf([&] { ReadCalibrationFile(bad.string()); });
+    EXPECT_NE(message.find(bad.string()), std::string::npos) << message;
+    return message;
+  };
+  // A matrix that is not a DLT's normalised one, and one facing away (its negation).
+  const std::string left_key = "  left_M: [";
+  const std::size_t at = text.find(left_key) + left_key.size();
+  const std::string first = text.substr(at, text.find(',', at) - at);
+  EXPECT_NE(refused("norm.yaml", left_key + first, left_key + "0.5").find("stereo_dlt.left_M"),
+            std::string::npos);
+  CalibrationFile flipped = c;
+  flipped.left_M = -flipped.left_M;
+  EXPECT_NE(InputErrorOf([&] {
+              WriteCalibrationFile((Dir() / "flip.yaml").string(), flipped);
+            }).find("det(M(:,0:2)) > 0"),
+            std::string::npos);
+  EXPECT_NE(refused("size.yaml", "  height_px: 768\n", "").find("go together"), std::string::npos);
+  // Neither a camera nor a stereo pair.
+  const std::size_t section = text.find("stereo_dlt:");
+  Write(Dir() / "empty.yaml", text.substr(0, section));
+  EXPECT_NE(InputErrorOf([&] {
+              ReadCalibrationFile((Dir() / "empty.yaml").string());
+            }).find("are required"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -48,3 +48,5 @@ target_include_directories(studies_cubesat_fixture_node_test PRIVATE
 # Starts an Xvfb of its own when DISPLAY is unset.
 vsfix_add_test(studies_micron_display_test SOURCES micron_display_test.cpp LIBS vsfix::studies
                LABEL integration)
+vsfix_add_test(studies_micron_calibration_file_test SOURCES micron_calibration_file_test.cpp
+               LIBS vsfix::studies LABEL integration)

@@ -100,5 +100,18 @@ TEST(CubesatCalibration, AnEyeToHandFileIsRefused) {
             std::string::npos);
 }
 
+TEST(CubesatCalibration, AMicroscopesStereoPairAloneIsRefused) {
+  registration::DltResult dlt;  // a normalised camera facing the scene
+  dlt.M << 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0;
+  dlt.M /= dlt.M.norm();
+  registration::CalibrationFile c;
+  c.SetStereoDlt(640, 480, dlt, dlt, 10);
+  CubesatScenario s;
+  s.camera_calibration = Write("stereo_only.yaml", c).string();
+  const std::string message = test::InputErrorOf([&] { s.Finalize(); });
+  EXPECT_NE(message.find("holds no camera section"), std::string::npos) << message;
+  EXPECT_NE(message.find("stereo_only.yaml"), std::string::npos) << message;
+}
+
 }  // namespace
 }  // namespace vsfix::studies

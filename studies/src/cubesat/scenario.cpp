@@ -73,6 +73,11 @@ void CubesatScenario::Finalize() {
   std::optional<Isometry3d> X_TpC_calibrated;
   if (!camera_calibration.empty()) {
     const registration::CalibrationFile c = registration::ReadCalibrationFile(camera_calibration);
+    if (!c.has_camera()) {
+      throw core::InputError("cubesat.camera.calibration: " + camera_calibration +
+                             " holds no camera section, only a stereo DLT pair (a microscope's: "
+                             "the Micron's vision.calibration reads it)");
+    }
     scene.camera.width_px = c.width_px;
     scene.camera.height_px = c.height_px;
     scene.camera.fx_px = c.fx_px;

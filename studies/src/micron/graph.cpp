@@ -16,6 +16,7 @@
 #include "vsfix/core/replay.h"
 #include "vsfix/fixtures/position_law.h"
 #include "vsfix/fixtures/tremor_filter.h"
+#include "vsfix/registration/calibration_file.h"
 #include "vsfix/registration/drift_simulation.h"
 #include "vsfix/sim/micron.h"
 
@@ -906,6 +907,38 @@ MicronCalibration CalibrateMicronCameras(const sim::StereoMicroscope& scope,
   MicronVisionStats score;
   score.AddCameraError(out.left.M, out.right.M, scope.CameraMatrixLeft(), scope.CameraMatrixRight(),
                        reg.P_W());
+  out.truth_rms_px = score.camera_px.Rms();
+  return out;
+}
+
+MicronCalibration ReadMicronCalibration(const std::string& path, const sim::StereoMicroscope& scope,
+                                        const std::vector<Eigen::Vector3d>& score_points_W) {
+  const std::string key = "micron.vision.calibration: " + path;
+  registration::CalibrationFile file;
+  try {
+    file = registration::ReadCalibrationFile(path);
+  } catch (const core::InputError& e) {
+    throw core::InputError(std::string("micron.vision.calibration: ") + e.what());
+  }
+  if (!file.has_stereo_dlt()) {
+    throw core::InputError(key +
+                           " holds no stereo_dlt pair (a single camera's file: the CubeSat's "
+                           "camera.calibration; vsfix calibrate micron --out writes the pair)");
+  }
+  const sim::StereoMicroscopeConfig& c = scope.config();
+  if (file.stereo_width_px != c.width_px || file.stereo_height_px != c.height_px) {
+    throw core::InputError(key + ": its cameras are of " + std::to_string(file.stereo_width_px) +
+                           "x" + std::to_string(file.stereo_height_px) +
+                           " images, the microscope's are " + std::to_string(c.width_px) + "x" +
+                           std::to_string(c.height_px));
+  }
+  MicronCalibration out;
+  out.left = file.LeftDlt();
+  out.right = file.RightDlt();
+  out.correspondences = file.correspondences;
+  MicronVisionStats score;
+  score.AddCameraError(out.left.M, out.right.M, scope.CameraMatrixLeft(), scope.CameraMatrixRight(),
+                       score_points_W);
   out.truth_rms_px = score.camera_px.Rms();
   return out;
 }

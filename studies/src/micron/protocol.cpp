@@ -176,6 +176,13 @@ MicronStudy PrepareMicronStudy(const MicronStudyConfig& config, bool with_scope)
   study.scope = std::move(scope);
   study.vein_truth = vein_truth;
   study.truth_curve = truth_curve;
+  if (!config.vision_config.calibration.empty() && study.scope) {
+    // Scored, as the trials score their cameras, over every 20th point of the true vein.
+    std::vector<Eigen::Vector3d> points;
+    for (std::size_t i = 0; i < vein_truth.size(); i += 20) points.push_back(vein_truth[i]);
+    study.file_calibration =
+        ReadMicronCalibration(config.vision_config.calibration, *study.scope, points);
+  }
   return study;
 }
 
@@ -193,8 +200,11 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
     calibrations.resize(static_cast<std::size_t>(vision_trials));
     RunTrialsInParallel(
         calibrations.size(), config.threads, "micron calibration", [&](std::size_t i) {
-          calibrations[i] = CalibrateMicronCameras(*scope, config.vision_config, config.trial.tool,
-                                                   config.seed + static_cast<std::uint64_t>(i));
+          calibrations[i] =
+              study.file_calibration
+                  ? *study.file_calibration
+                  : CalibrateMicronCameras(*scope, config.vision_config, config.trial.tool,
+                                           config.seed + static_cast<std::uint64_t>(i));
         });
   }
 
@@ -302,10 +312,11 @@ MicronVeinTrial RunMicronVeinTrial(const MicronStudy& study,
   vision.scope = study.scope.get();
   vision.vein_truth_W = &study.vein_truth;
   vision.config = config.vision_config;
-  vision.calibration = study.calibrations.empty()
-                           ? CalibrateMicronCameras(*study.scope, config.vision_config,
-                                                    config.trial.tool, config.seed)
-                           : study.calibrations.front();
+  vision.calibration = !study.calibrations.empty() ? study.calibrations.front()
+                       : study.file_calibration
+                           ? *study.file_calibration
+                           : CalibrateMicronCameras(*study.scope, config.vision_config,
+                                                    config.trial.tool, config.seed);
   vision.recorder = writer.get();
   vision.on_frame = options.on_frame;
   vision.display_pace = options.display_pace;

@@ -2,7 +2,9 @@
 #pragma once
 
 // The calibration file `vsfix calibrate ... --out FILE` writes and the scenarios read
-// (`camera.calibration: FILE` of the CubeSat's scenario), documented in docs/calibration-file.md.
+// (`camera.calibration: FILE` of the CubeSat's scenario: one camera and its hand-eye pose;
+// `vision.calibration: FILE` of the Micron's: the stereo microscope's two DLT cameras), documented
+// in docs/calibration-file.md.
 // A YAML read through the same schema machinery as the scenarios: unknown keys, values out of
 // range and a wrong format are refused naming the file and the key.
 
@@ -12,6 +14,7 @@
 
 #include "vsfix/core/schema.h"
 #include "vsfix/core/transform.h"
+#include "vsfix/registration/dlt.h"
 
 namespace vsfix::registration {
 
@@ -39,6 +42,17 @@ struct CalibrationFile {
   Eigen::Vector3d rotation_thetau_rad = Eigen::Vector3d::Zero();  ///< theta-u (ViSP's)
   double residual_rotation_mean_rad = 0.0;
   double residual_translation_mean_m = 0.0;
+  // A stereo pair of projective cameras (the Micron's microscope, 003 II-B): each DLT's 3x4
+  // matrix (world m -> pixels, row-major, ||M||_F = 1) with the Hartley normalisation of its
+  // calibration points (centre_px x y, scale_2d, centre_W x y z, scale_3d), which the adaptive
+  // registrations work in. All zero: none.
+  int stereo_width_px = 0, stereo_height_px = 0;
+  Eigen::Matrix<double, 12, 1> left_M = Eigen::Matrix<double, 12, 1>::Zero();
+  Eigen::Matrix<double, 12, 1> right_M = Eigen::Matrix<double, 12, 1>::Zero();
+  Eigen::Matrix<double, 7, 1> left_normalisation = Eigen::Matrix<double, 7, 1>::Zero();
+  Eigen::Matrix<double, 7, 1> right_normalisation = Eigen::Matrix<double, 7, 1>::Zero();
+  double left_rms_px = 0.0, right_rms_px = 0.0;
+  int correspondences = 0;
 
   /// The camera part: size, K's focal lengths and principal point, the lens.
   void SetCamera(int width, int height, const Eigen::Matrix3d& K,
@@ -47,6 +61,15 @@ struct CalibrationFile {
   core::Isometry3d X() const;
   void SetX(const core::Isometry3d& X);
   bool has_hand_eye() const { return hand_eye != "none"; }
+  /// Whether the file holds the single camera (the `camera` section) / a stereo DLT pair.
+  bool has_camera() const { return width_px > 0; }
+  bool has_stereo_dlt() const { return stereo_width_px > 0; }
+  /// The stereo pair from two DLTs (status kOk) of `correspondences` points, and back (status kOk,
+  /// message empty).
+  void SetStereoDlt(int width, int height, const DltResult& left, const DltResult& right,
+                    int points);
+  DltResult LeftDlt() const;
+  DltResult RightDlt() const;
 
   template <class A>
   void Serialize(A& a) {
@@ -76,9 +99,24 @@ struct CalibrationFile {
       c.Field("residual_translation_mean_m", residual_translation_mean_m, core::NonNegative(),
               "of the target's constant pose over the views (m)");
     });
+    a.Section("stereo_dlt", [&](auto& c) {
+      c.Field("width_px", stereo_width_px, core::In(0, 16384), "both images' width (px)");
+      c.Field("height_px", stereo_height_px, core::In(0, 16384), "both images' height (px)");
+      c.Field("left_M", left_M, core::In(-1.0, 1.0),
+              "left camera, 3x4 row-major, world (m) to pixels, ||M||_F = 1");
+      c.Field("right_M", right_M, core::In(-1.0, 1.0), "right camera, as left_M");
+      c.Field("left_normalisation", left_normalisation, core::Finite(),
+              "centre_px x y, scale_2d (1/px), centre_W x y z (m), scale_3d (1/m)");
+      c.Field("right_normalisation", right_normalisation, core::Finite(), "as left_normalisation");
+      c.Field("left_rms_px", left_rms_px, core::NonNegative(),
+              "left DLT's reprojection RMS over the correspondences (px)");
+      c.Field("right_rms_px", right_rms_px, core::NonNegative(), "as left_rms_px");
+      c.Field("correspondences", correspondences, core::In(0, 100000000),
+              "tip positions seen in both images that the DLTs were fitted to");
+    });
   }
-  /// Checks what the schema's ranges cannot: the format, a camera, the kind. Throws
-  /// core::InputError naming the key.
+  /// Checks what the schema's ranges cannot: the format, a camera or a stereo pair (each whole),
+  /// the kind, each DLT normalised with det(M(:,0:2)) > 0. Throws core::InputError naming the key.
   void Finalize();
 };
 

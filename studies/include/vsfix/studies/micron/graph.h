@@ -51,6 +51,13 @@ MicronCalibration CalibrateMicronCameras(const sim::StereoMicroscope& scope,
                                          const MicronVisionConfig& config,
                                          const sim::MicronToolConfig& tool, std::uint64_t seed);
 
+/// The cameras of a calibration file (config.calibration: its stereo DLT pair), scored against
+/// the scope's true cameras over `score_points_W` (truth_rms_px; frames 0). Throws
+/// core::InputError naming micron.vision.calibration and the file when it has no stereo pair or
+/// its images are not the scope's size.
+MicronCalibration ReadMicronCalibration(const std::string& path, const sim::StereoMicroscope& scope,
+                                        const std::vector<Eigen::Vector3d>& score_points_W);
+
 /// What a trial with the fixture from vision needs besides the task.
 struct MicronVisionInput {
   const sim::StereoMicroscope* scope = nullptr;                ///< shared, read-only

@@ -153,6 +153,9 @@ struct MicronStudyConfig {
       c.Field("registration", v.registration, kMethods,
               "cameras after the calibration: static DLT, LMS (003 eq. 1), the Ceres window of "
               "the 3x4 matrix, or the Ceres window of the intrinsics (extrinsics fixed)");
+      c.Field("calibration", v.calibration,
+              "calibration file with the microscope's stereo DLT pair (vsfix calibrate micron "
+              "--out): the sessions start from it, no calibration motion (empty: the motion)");
       c.Field("calibration_s", v.calibration_s, core::AboveUpTo(0.0, 600.0),
               "calibration motion filmed before each session (s)");
       c.Field("calibration_centre_m", v.calibration_centre_m, core::Finite(),
@@ -206,6 +209,8 @@ struct MicronStudy {
   int vision_trials = 0;
   /// The registration's calibration of each vision trial's session (by trial index).
   std::vector<MicronCalibration> calibrations;
+  /// vision.calibration's cameras, when the scenario names a file (every session's).
+  std::optional<MicronCalibration> file_calibration;
   double wall_time_s = 0.0;
   double fit_rms_m = 0.0;  ///< vein fixture (fitted to noisy samples) vs the true vein
   double fit_max_m = 0.0;

@@ -53,6 +53,10 @@ struct MicronVisionConfig {
   /// tool's sensed tip gives both cameras (003: the vein task alone is too flat to calibrate on).
   MicronRegistration registration = MicronRegistration::kLms;
   double calibration_s = 4.0;
+  /// A calibration file with the microscope's stereo DLT pair (`vsfix calibrate micron --out`,
+  /// docs/calibration-file.md): every session starts from its cameras instead of filming a
+  /// calibration motion. Empty: the motion.
+  std::string calibration;
   Eigen::Vector3d calibration_centre_m = Eigen::Vector3d(0.0, 0.0, 2.5e-3);
   Eigen::Vector3d calibration_half_extent_m = Eigen::Vector3d(4e-3, 3e-3, 1.5e-3);
   /// The calibration's DLT. Its spread check is strict here (0.1, not the library's 1e-3): the
