@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "experiment_shard.h"
 #include "vsfix/core/config.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
@@ -23,16 +24,32 @@ using namespace vsfix::studies;
 namespace fs = std::filesystem;
 
 int RunExperimentMicron(const ExperimentOptions& options) {
-  MicronStudyConfig study = LoadMicronStudyFile(options.scenario, options.set);
-  if (options.trials > 0) study.trials = options.trials;
+  MicronStudyConfig config = LoadMicronStudyFile(options.scenario, options.set);
+  if (options.trials > 0) config.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/micron") : fs::path(options.out);
+  if (!options.shard.empty()) {
+    if (!options.record.empty()) {
+      throw core::InputError("--record " + options.record +
+                             ": not with --shard (record it in a run of its own)");
+    }
+    const auto [i, n] = ShardOfOptions(options.shard, options.out, options.json);
+    const MicronStudy study = RunMicronStudy(config, false, i, n);
+    const fs::path file = WriteMicronShard(out_dir, study, i, n, options.scenario, options.set);
+    PrintShardWritten("micron", i, n, study.ran, study.wall_time_s, file);
+    return kExitOk;
+  }
   if (!options.record.empty() && fs::exists(options.record) &&
       !(fs::is_directory(options.record) && fs::is_empty(options.record))) {
     throw core::InputError("--record " + options.record +
                            ": exists and is not an empty folder (the recording would not start)");
   }
+  return ReportMicronStudy(RunMicronStudy(config, !options.record.empty()), out_dir, options.json,
+                           options.record);
+}
 
-  const MicronStudy result = RunMicronStudy(study, !options.record.empty());
+int ReportMicronStudy(const MicronStudy& result, const fs::path& out_dir, const std::string& json,
+                      const std::string& record) {
+  const MicronStudyConfig& study = result.config;
   const std::vector<sim::MicronTask>& tasks = result.tasks;
   const std::vector<MicronJob>& jobs = result.jobs;
   const std::vector<sim::MicronTrialResult>& results = result.results;
@@ -261,11 +278,11 @@ int RunExperimentMicron(const ExperimentOptions& options) {
     fig.Set("vein_vision.camera_rate_hz", study.vision_config.camera_rate_hz);
     fig.Set("vein_vision.vein_rate_hz", study.vision_config.vein_rate_hz);
   }
-  if (!options.record.empty()) {
-    const MicronRecording rec = RecordMicronVeinTrial(result, options.record);
+  if (!record.empty()) {
+    const MicronRecording rec = RecordMicronVeinTrial(result, record);
     std::cout << "recorded " << rec.frames << " stereo frames of a hard-fixture "
-              << "vein trial (max 3D error " << rec.max_3d_m * 1e6 << " um) to " << options.record
-              << " in " << rec.wall_time_s << " s\n";
+              << "vein trial (max 3D error " << rec.max_3d_m * 1e6 << " um) to " << record << " in "
+              << rec.wall_time_s << " s\n";
     fig.Set("record.frames", static_cast<std::int64_t>(rec.frames));
   }
 
@@ -295,7 +312,7 @@ int RunExperimentMicron(const ExperimentOptions& options) {
                             "saturation_fraction"));
   const std::string plot_status = RunPlotScript("plot_micron.py", out_dir);
   std::cout << plot_status << "\n";
-  if (!options.json.empty()) fig.WriteJson(options.json);
+  if (!json.empty()) fig.WriteJson(json);
   return kExitOk;
 }
 

@@ -241,6 +241,7 @@ int RunMerge(const MergeOptions& options) {
     for (const fs::path& f : files) shards.push_back(shard::ReadShard(f));
   }
   shard::CheckShardSet(shards);
+  if (shards.front().experiment == "micron") return MergeMicronShards(shards, options);
   return shards.front().experiment == "cubesat" ? MergeCubesatShards(shards, options)
                                                 : MergeTaskboard(shards, options);
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "vsfix/studies/cubesat/protocol.h"
+#include "vsfix/studies/micron/protocol.h"
 #include "vsfix/studies/taskboard/study.h"
 
 namespace vsfix::apps {
@@ -45,6 +46,19 @@ std::filesystem::path WriteCubesatShard(const std::filesystem::path& dir,
                                         const studies::CubesatStudy& study, int shard, int shards,
                                         const std::string& scenario_file,
                                         const std::vector<std::string>& set);
+
+/// The same for `vsfix experiment micron --shard i/n` (experiment_shard_micron.cpp): each trial's
+/// figures (the traces of trial 0), the vision figures of the vein_vision trials and the
+/// calibrations of the sessions the shard ran.
+std::filesystem::path WriteMicronShard(const std::filesystem::path& dir,
+                                       const studies::MicronStudy& study, int shard, int shards,
+                                       const std::string& scenario_file,
+                                       const std::vector<std::string>& set);
+
+/// The report of `vsfix experiment micron` (the table beside 003's, JSON, traces and plots; with
+/// `record`, a vein trial recorded there).
+int ReportMicronStudy(const studies::MicronStudy& study, const std::filesystem::path& out_dir,
+                      const std::string& json, const std::string& record);
 
 /// The report of `vsfix experiment cubesat` (table beside 000's, JSON, traces and plots).
 int ReportCubesatStudy(const studies::CubesatStudy& study, const std::filesystem::path& out_dir,

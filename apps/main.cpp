@@ -45,6 +45,11 @@ void AddStudyOptions(CLI::App& cmd, vsfix::apps::ExperimentOptions& options) {
   cmd.add_option("--json", options.json, "also write the figures to this JSON file");
 }
 
+void AddShardOption(CLI::App& cmd, vsfix::apps::ExperimentOptions& options) {
+  cmd.add_option("--shard", options.shard,
+                 "i/n: run every n-th trial from the i-th and write it to --out for `vsfix merge`");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -95,6 +100,7 @@ int main(int argc, char** argv) {
   experiment_micron_cmd->add_option(
       "--record", experiment.record,
       "also record one vein-tracing trial (vision fixture, hard) as a v1 dataset in this folder");
+  AddShardOption(*experiment_micron_cmd, experiment);
   ExperimentOptions experiment_cubesat;
   experiment_cubesat.name = "cubesat";
   auto* experiment_cubesat_cmd = experiment_cmd->add_subcommand(
@@ -103,9 +109,7 @@ int main(int argc, char** argv) {
   experiment_cubesat_cmd->add_flag(
       "--compare-arbitration", experiment_cubesat.compare_arbitration,
       "instead: the binary vs the vision-quality arbitration rule under vision faults");
-  experiment_cubesat_cmd->add_option(
-      "--shard", experiment_cubesat.shard,
-      "i/n: run every n-th trial from the i-th and write it to --out for `vsfix merge`");
+  AddShardOption(*experiment_cubesat_cmd, experiment_cubesat);
   ExperimentOptions experiment_hydraulic;
   experiment_hydraulic.name = "hydraulic";
   auto* experiment_hydraulic_cmd = experiment_cmd->add_subcommand(
@@ -119,9 +123,7 @@ int main(int argc, char** argv) {
       "Paper 001: the task board's 5-step sequence with / without CAD fixtures at 0 / 100 / 250 "
       "ms round trip");
   AddStudyOptions(*experiment_taskboard_cmd, experiment_taskboard);
-  experiment_taskboard_cmd->add_option(
-      "--shard", experiment_taskboard.shard,
-      "i/n: run every n-th trial from the i-th and write it to --out for `vsfix merge`");
+  AddShardOption(*experiment_taskboard_cmd, experiment_taskboard);
   ExperimentOptions experiment_passivity;
   experiment_passivity.name = "passivity";
   auto* experiment_passivity_cmd = experiment_cmd->add_subcommand(

@@ -151,6 +151,7 @@ struct Shard {
   std::vector<std::string> fingerprint;
   double wall_time_s = 0.0;
   json trials_json;
+  json document;  ///< the whole file (an experiment's merge reads its own keys from it)
 };
 
 inline Shard ReadShard(const fs::path& file) {
@@ -168,8 +169,8 @@ inline Shard ReadShard(const fs::path& file) {
   }
   Shard s;
   s.experiment = Get<std::string>(j, "experiment", where);
-  if (s.experiment != "taskboard" && s.experiment != "cubesat") {
-    throw core::InputError(where + ": experiment: expected taskboard or cubesat, got '" +
+  if (s.experiment != "taskboard" && s.experiment != "cubesat" && s.experiment != "micron") {
+    throw core::InputError(where + ": experiment: expected taskboard, cubesat or micron, got '" +
                            s.experiment + "'");
   }
   s.file = file;
@@ -181,6 +182,7 @@ inline Shard ReadShard(const fs::path& file) {
   s.fingerprint = Get<std::vector<std::string>>(j, "fingerprint", where);
   s.wall_time_s = Get<double>(j, "wall_time_s", where);
   s.trials_json = GetArray(j, "results", where, 0);
+  s.document = std::move(j);
   return s;
 }
 
@@ -262,4 +264,6 @@ namespace vsfix::apps {
 struct MergeOptions;
 /// `vsfix merge` of cubesat shards (experiment_shard_cubesat.cpp), after CheckShardSet.
 int MergeCubesatShards(const std::vector<shard::Shard>& shards, const MergeOptions& options);
+/// `vsfix merge` of micron shards (experiment_shard_micron.cpp), after CheckShardSet.
+int MergeMicronShards(const std::vector<shard::Shard>& shards, const MergeOptions& options);
 }  // namespace vsfix::apps

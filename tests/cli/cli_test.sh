@@ -424,6 +424,24 @@ done
 check "merge of a cubesat and a taskboard shard exits 2" run 2 merge "$TMP/cs_s0" "$TMP/tb_s1"
 check "cubesat with taskboard: one line" one_line_err "is a cubesat one"
 check "cubesat --shard with --compare-arbitration exits 2" run 2 experiment cubesat --compare-arbitration --shard 0/2 --out "$TMP/cs_q"
+# experiment micron --shard i/n + merge: the same figures, summary and traces as unsharded
+check "experiment micron unsharded" run 0 experiment micron --trials 1 --out "$TMP/mi_full" \
+  --json "$TMP/mi_full.json"
+for i in 0 1; do
+  check "experiment micron shard $i/2" run 0 experiment micron --trials 1 --shard "$i/2" \
+    --out "$TMP/mi_s$i"
+done
+check "merge the two micron shards" run 0 merge "$TMP/mi_s1" "$TMP/mi_s0" \
+  --out "$TMP/mi_merged" --json "$TMP/mi_merged.json"
+check "merged micron figures are the unsharded run's" same_but_wall_time "$TMP/mi_full.json" "$TMP/mi_merged.json"
+check "merged micron summary.csv is the unsharded run's" cmp -s "$TMP/mi_full/summary.csv" "$TMP/mi_merged/summary.csv"
+for t in vein_vision_hard circle_soft; do
+  check "merged micron trace $t is the unsharded run's" cmp -s "$TMP/mi_full/trace_$t.csv" "$TMP/mi_merged/trace_$t.csv"
+done
+check "merge of a micron and a cubesat shard exits 2" run 2 merge "$TMP/mi_s0" "$TMP/cs_s1"
+check "micron with cubesat: one line" one_line_err "is a micron one"
+check "micron --shard with --record exits 2" run 2 experiment micron --shard 0/2 --out "$TMP/mi_q" --record "$TMP/mi_rec"
+check "micron --shard with --record: one line" one_line_err "not with --shard"
 
 # calibrate --out: the calibration file, validated, and a CubeSat scenario reading it
 CHESS="$(dirname "$0")/../../../shared/datasets/visp-intrinsic/data-chessboard"

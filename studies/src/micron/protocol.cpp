@@ -168,6 +168,23 @@ MicronStudy PrepareMicronStudy(const MicronStudyConfig& config, bool with_scope)
     tasks.push_back(std::move(gt_task));
     tasks.push_back(std::move(vision_task));
   }
+  // Jobs: every task x condition x trial (run on `threads` workers; results land by index).
+  std::vector<MicronJob> jobs;
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    const bool vision_pair = tasks[t].name == "vein_vision" || tasks[t].name == "vein_gt";
+    const int n = vision_pair ? vision_trials : config.trials;
+    for (std::size_t c = 0; c < 4; ++c) {
+      const bool law_in_loop = sim::kMicronConditions[c] == MicronCondition::kSoft ||
+                               sim::kMicronConditions[c] == MicronCondition::kHard;
+      if (tasks[t].name == "vein_vision" && !config.vision_all_conditions && !law_in_loop) continue;
+      for (int i = 0; i < n; ++i) jobs.push_back({t, c, i});
+    }
+  }
+  // The vision trials are the longest: start them first so that the two workers end together.
+  std::stable_partition(jobs.begin(), jobs.end(), [&](const MicronJob& job) {
+    return tasks[job.task].name == "vein_vision";
+  });
+  study.jobs = std::move(jobs);
   study.tasks = std::move(tasks);
   study.vision_trials = vision_trials;
   study.fit_rms_m = fit_rms;
@@ -186,48 +203,63 @@ MicronStudy PrepareMicronStudy(const MicronStudyConfig& config, bool with_scope)
   return study;
 }
 
-MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
+void MergeMicronVisionStats(MicronStudy& study) {
+  // In job order, whatever order the workers finished in: the sums are the same to the bit in
+  // every run and in a merge of shards.
+  study.vision_stats = {};
+  for (std::size_t j = 0; j < study.jobs.size() && j < study.job_vision.size(); ++j) {
+    if (study.tasks[study.jobs[j].task].name != "vein_vision") continue;
+    study.vision_stats[study.jobs[j].condition].Merge(study.job_vision[j]);
+  }
+}
+
+MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope, int shard,
+                           int shards) {
+  if (shards < 1 || shard < 0 || shard >= shards) {
+    throw std::logic_error("RunMicronStudy: shard out of range");
+  }
   MicronStudy study = PrepareMicronStudy(config, with_scope);
   const std::vector<sim::MicronTask>& tasks = study.tasks;
   const int vision_trials = study.vision_trials;
   const sim::StereoMicroscope* scope = study.scope.get();
   const std::vector<Eigen::Vector3d>& vein_truth = study.vein_truth;
-  std::array<MicronVisionStats, 4> vision_stats;
   // One calibration per session (operator seed), shared by its conditions: 003 calibrates the
   // cameras before the trials, with a motion of the tool through the field of view.
-  std::vector<MicronCalibration> calibrations;
-  if (config.vision) {
-    calibrations.resize(static_cast<std::size_t>(vision_trials));
-    RunTrialsInParallel(
-        calibrations.size(), config.threads, "micron calibration", [&](std::size_t i) {
-          calibrations[i] =
-              study.file_calibration
-                  ? *study.file_calibration
-                  : CalibrateMicronCameras(*scope, config.vision_config, config.trial.tool,
-                                           config.seed + static_cast<std::uint64_t>(i));
-        });
-  }
-
-  // Jobs: every task x condition x trial, run on `threads` workers; results land by index.
-  std::vector<MicronJob> jobs;
-  for (std::size_t t = 0; t < tasks.size(); ++t) {
-    const bool vision_pair = tasks[t].name == "vein_vision" || tasks[t].name == "vein_gt";
-    const int n = vision_pair ? vision_trials : config.trials;
-    for (std::size_t c = 0; c < 4; ++c) {
-      const bool law_in_loop = sim::kMicronConditions[c] == MicronCondition::kSoft ||
-                               sim::kMicronConditions[c] == MicronCondition::kHard;
-      if (tasks[t].name == "vein_vision" && !config.vision_all_conditions && !law_in_loop) continue;
-      for (int i = 0; i < n; ++i) jobs.push_back({t, c, i});
+  const std::vector<MicronJob>& jobs = study.jobs;
+  study.ran.assign(jobs.size(), 0);
+  std::vector<std::size_t> to_run;
+  std::vector<char> session_needed(static_cast<std::size_t>(std::max(vision_trials, 0)), 0);
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    if (static_cast<int>(j % static_cast<std::size_t>(shards)) != shard) continue;
+    study.ran[j] = 1;
+    to_run.push_back(j);
+    if (tasks[jobs[j].task].name == "vein_vision") {
+      session_needed[static_cast<std::size_t>(jobs[j].trial)] = 1;
     }
   }
-  // The vision trials are the longest: start them first so that the two workers end together.
-  std::stable_partition(jobs.begin(), jobs.end(), [&](const MicronJob& job) {
-    return tasks[job.task].name == "vein_vision";
-  });
+  std::vector<MicronCalibration> calibrations;
+  std::vector<std::size_t> sessions;
+  for (std::size_t i = 0; i < session_needed.size(); ++i) {
+    if (session_needed[i]) sessions.push_back(i);
+  }
+  if (config.vision) {
+    calibrations.resize(static_cast<std::size_t>(vision_trials));
+    RunTrialsInParallel(sessions.size(), config.threads, "micron calibration", [&](std::size_t k) {
+      const std::size_t i = sessions[k];
+      calibrations[i] =
+          study.file_calibration
+              ? *study.file_calibration
+              : CalibrateMicronCameras(*scope, config.vision_config, config.trial.tool,
+                                       config.seed + static_cast<std::uint64_t>(i));
+    });
+  }
+  study.calibrated_sessions = session_needed;
+
   std::vector<sim::MicronTrialResult> results(jobs.size());
-  std::mutex stats_mutex;
+  std::vector<MicronVisionStats> job_vision(jobs.size());
   study.wall_time_s =
-      RunTrialsInParallel(jobs.size(), config.threads, "micron", [&](std::size_t j) {
+      RunTrialsInParallel(to_run.size(), config.threads, "micron", [&](std::size_t k) {
+        const std::size_t j = to_run[k];
         const MicronJob& job = jobs[j];
         // The seed depends on the trial only, so every condition of a trial meets the same
         // operator.
@@ -242,8 +274,7 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
               RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
                              MicronTrialFor(config, job.trial), seed, &vision);
           results[j] = std::move(run.result);
-          std::lock_guard<std::mutex> lock(stats_mutex);
-          vision_stats[job.condition].Merge(run.vision);
+          job_vision[j] = std::move(run.vision);
         } else {
           results[j] = RunMicronTrial(tasks[job.task], sim::kMicronConditions[job.condition],
                                       MicronTrialFor(config, job.trial), seed)
@@ -251,10 +282,10 @@ MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope) {
         }
       });
 
-  study.jobs = std::move(jobs);
   study.results = std::move(results);
-  study.vision_stats = vision_stats;
+  study.job_vision = std::move(job_vision);
   study.calibrations = std::move(calibrations);
+  MergeMicronVisionStats(study);
   return study;
 }
 

@@ -205,10 +205,13 @@ struct MicronStudy {
   std::vector<sim::MicronTask> tasks;
   std::vector<MicronJob> jobs;
   std::vector<sim::MicronTrialResult> results;    ///< by job
+  std::vector<char> ran;                          ///< by job: run here (a shard runs some)
+  std::vector<MicronVisionStats> job_vision;      ///< by job (vein_vision jobs)
   std::array<MicronVisionStats, 4> vision_stats;  ///< vein_vision trials, by condition
   int vision_trials = 0;
   /// The registration's calibration of each vision trial's session (by trial index).
   std::vector<MicronCalibration> calibrations;
+  std::vector<char> calibrated_sessions;  ///< by session: calibrated here (a shard's some)
   /// vision.calibration's cameras, when the scenario names a file (every session's).
   std::optional<MicronCalibration> file_calibration;
   double wall_time_s = 0.0;
@@ -222,11 +225,15 @@ struct MicronStudy {
 };
 
 /// Runs the study (progress on stderr). `with_scope` builds the stereo microscope even when the
-/// vision task is off (for RecordMicronVeinTrial).
-MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope = false);
-/// The study without its trials: tasks, the microscope (with `with_scope` or vision), the true
-/// vein and the reference spline (no calibrations, jobs or results).
+/// vision task is off (for RecordMicronVeinTrial). With `shards` > 1, runs only the jobs j with
+/// j % shards == shard (and the calibrations of their sessions); study.ran says which.
+MicronStudy RunMicronStudy(const MicronStudyConfig& config, bool with_scope = false, int shard = 0,
+                           int shards = 1);
+/// The study without its trials: tasks, jobs, the microscope (with `with_scope` or vision), the
+/// true vein and the reference spline (no calibrations or results).
 MicronStudy PrepareMicronStudy(const MicronStudyConfig& config, bool with_scope = false);
+/// study.vision_stats from study.job_vision, merged in job order (a run's, or a merge's).
+void MergeMicronVisionStats(MicronStudy& study);
 
 /// 003 Table I's four tasks. vein_gt and vein_vision are scored against the true vein, not their
 /// own fixture, so they are not rows of 003's table (they are printed beside the vein row's
