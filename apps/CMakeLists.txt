@@ -3,7 +3,7 @@
 add_library(vsfix_apps_commands STATIC
   cubesat_commands.cpp cubesat_replay.cpp dataset_commands.cpp eval_apriltag.cpp eval_stereo.cpp
   calibrate_command.cpp calibrate_hand_eye.cpp design_command.cpp experiment_arbitration.cpp experiment_cubesat.cpp experiment_hydraulic.cpp
-  experiment_passivity.cpp experiment_shard.cpp experiment_shard_cubesat.cpp experiment_shard_micron.cpp experiment_taskboard.cpp experiment_micron.cpp experiment_registration.cpp keys_command.cpp
+  experiment_passivity.cpp experiment_shard.cpp experiment_shard_cubesat.cpp experiment_shard_micron.cpp experiment_shard_hydraulic.cpp experiment_taskboard.cpp experiment_micron.cpp experiment_registration.cpp keys_command.cpp
   hydraulic_run_replay.cpp taskboard_run_replay.cpp micron_run.cpp calibrate_micron.cpp replay.cpp run.cpp live_report.cpp cubesat_split_command.cpp
   replay_micron.cpp stop_signal.cpp)
 target_include_directories(vsfix_apps_commands PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

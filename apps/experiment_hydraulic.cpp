@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "experiment_shard.h"
 #include "vsfix/core/file_io.h"
 #include "vsfix/core/report.h"
 #include "vsfix/studies/hydraulic/study.h"
@@ -38,7 +39,19 @@ int RunExperimentHydraulic(const ExperimentOptions& options) {
   HydraulicScenario scenario = LoadHydraulicScenarioFile(options.scenario, options.set);
   if (options.trials > 0) scenario.trials = options.trials;
   const fs::path out_dir = options.out.empty() ? fs::path("out/hydraulic") : fs::path(options.out);
-  const HydraulicStudy study = RunHydraulicStudy(scenario);
+  if (!options.shard.empty()) {
+    const auto [i, n] = ShardOfOptions(options.shard, options.out, options.json);
+    const HydraulicStudy study = RunHydraulicStudy(scenario, i, n);
+    const fs::path file = WriteHydraulicShard(out_dir, study, i, n, options.scenario, options.set);
+    PrintShardWritten("hydraulic", i, n, study.ran, study.wall_time_s, file);
+    return kExitOk;
+  }
+  return ReportHydraulicStudy(RunHydraulicStudy(scenario), out_dir, options.json);
+}
+
+int ReportHydraulicStudy(const HydraulicStudy& study, const fs::path& out_dir,
+                         const std::string& json) {
+  const HydraulicScenario& scenario = study.scenario;
 
   constexpr std::size_t kPaths = std::size(kMaintenancePaths), kModes = std::size(kAugmentedModes);
   std::vector<Cell> cells(kPaths * kModes);
@@ -196,7 +209,7 @@ int RunExperimentHydraulic(const ExperimentOptions& options) {
                                                          "speed_m_per_s,time_s,master_error_max_m,"
                                                          "slave_error_mean_m,slave_error_max_m"));
   std::cout << RunPlotScript("plot_hydraulic.py", out_dir) << "\n";
-  if (!options.json.empty()) fig.WriteJson(options.json);
+  if (!json.empty()) fig.WriteJson(json);
   return kExitOk;
 }
 

@@ -242,6 +242,7 @@ int RunMerge(const MergeOptions& options) {
   }
   shard::CheckShardSet(shards);
   if (shards.front().experiment == "micron") return MergeMicronShards(shards, options);
+  if (shards.front().experiment == "hydraulic") return MergeHydraulicShards(shards, options);
   return shards.front().experiment == "cubesat" ? MergeCubesatShards(shards, options)
                                                 : MergeTaskboard(shards, options);
 }

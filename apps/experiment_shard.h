@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "vsfix/studies/cubesat/protocol.h"
+#include "vsfix/studies/hydraulic/study.h"
 #include "vsfix/studies/micron/protocol.h"
 #include "vsfix/studies/taskboard/study.h"
 
@@ -54,6 +55,17 @@ std::filesystem::path WriteMicronShard(const std::filesystem::path& dir,
                                        const studies::MicronStudy& study, int shard, int shards,
                                        const std::string& scenario_file,
                                        const std::vector<std::string>& set);
+
+/// The same for `vsfix experiment hydraulic --shard i/n` (experiment_shard_hydraulic.cpp): each
+/// trial's figures (participant 0's traces); shard 0 also the arm's steady-state error.
+std::filesystem::path WriteHydraulicShard(const std::filesystem::path& dir,
+                                          const studies::HydraulicStudy& study, int shard,
+                                          int shards, const std::string& scenario_file,
+                                          const std::vector<std::string>& set);
+
+/// The report of `vsfix experiment hydraulic` (the table beside 004's, JSON, traces and plots).
+int ReportHydraulicStudy(const studies::HydraulicStudy& study, const std::filesystem::path& out_dir,
+                         const std::string& json);
 
 /// The report of `vsfix experiment micron` (the table beside 003's, JSON, traces and plots; with
 /// `record`, a vein trial recorded there).

@@ -19,6 +19,8 @@ using nlohmann::json;
 using shard::Get;
 using shard::GetArray;
 using shard::GetInt;
+using shard::Numbers;
+using shard::Rows;
 using shard::Shard;
 using studies::CubesatJob;
 using studies::CubesatScenario;
@@ -81,35 +83,6 @@ json TrialJson(std::size_t index, const CubesatJob& job, const studies::CubesatR
     out["X_WB_true_p"] = {p.x(), p.y(), p.z()};
   }
   return out;
-}
-
-// The rows of a trace: arrays of `width` numbers (the JSON path of the first that is not).
-std::vector<std::vector<double>> Rows(const json& t, const char* key, const std::string& where,
-                                      std::size_t width) {
-  const json& rows = GetArray(t, key, where, 0);
-  std::vector<std::vector<double>> out;
-  out.reserve(rows.size());
-  for (std::size_t k = 0; k < rows.size(); ++k) {
-    const json& row = rows[k];
-    bool ok = row.is_array() && row.size() == width;
-    for (std::size_t c = 0; ok && c < width; ++c) ok = row[c].is_number();
-    if (!ok) {
-      throw core::InputError(where + "." + key + "[" + std::to_string(k) + "]: expected " +
-                             std::to_string(width) + " numbers");
-    }
-    out.push_back(row.get<std::vector<double>>());
-  }
-  return out;
-}
-
-// An array key of exactly n numbers.
-std::vector<double> Numbers(const json& t, const char* key, const std::string& where,
-                            std::size_t n) {
-  const json& v = GetArray(t, key, where, n);
-  for (const json& x : v) {
-    if (!x.is_number()) throw core::InputError(where + ": " + key + ": expected numbers");
-  }
-  return v.get<std::vector<double>>();
 }
 
 void ReadTrial(const json& t, const CubesatJob& job, const std::string& where,

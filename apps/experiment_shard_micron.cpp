@@ -19,6 +19,8 @@ using nlohmann::json;
 using shard::Get;
 using shard::GetArray;
 using shard::GetInt;
+using shard::Numbers;
+using shard::Rows;
 using shard::Shard;
 using studies::MicronStudy;
 using studies::MicronStudyConfig;
@@ -47,16 +49,6 @@ json VisionJson(const MicronVisionStats& v) {
           {"camera_px", ErrorStatsJson(v.camera_px)},
           {"registration_updates", v.registration_updates},
           {"residual_px", ErrorStatsJson(v.residual_px)}};
-}
-
-// An array key of exactly n numbers.
-std::vector<double> Numbers(const json& t, const char* key, const std::string& where,
-                            std::size_t n) {
-  const json& v = GetArray(t, key, where, n);
-  for (const json& x : v) {
-    if (!x.is_number()) throw core::InputError(where + ": " + key + ": expected numbers");
-  }
-  return v.get<std::vector<double>>();
 }
 
 // A count held as a double in a JSON array (exact up to 2^53).
@@ -142,10 +134,7 @@ void ReadTrial(const json& t, std::size_t index, const std::string& where, Micro
   r.hand_tremor_rms_m = Get<double>(t, "hand_tremor_rms_m", where);
   r.ticks = static_cast<std::size_t>(GetInt(t, "ticks", where, 0, 1ll << 53));
   if (study.jobs[index].trial == 0) {
-    const json& rows = GetArray(t, "trace", where, 0);
-    for (std::size_t k = 0; k < rows.size(); ++k) {
-      const std::vector<double> row =
-          Numbers(json{{"row", rows[k]}}, "row", where + ".trace[" + std::to_string(k) + "]", 4);
+    for (const std::vector<double>& row : Rows(t, "trace", where, 4)) {
       // Written from floats: each reads back to the float it was.
       r.tip_trace.emplace_back(static_cast<float>(row[0]), static_cast<float>(row[1]),
                                static_cast<float>(row[2]));

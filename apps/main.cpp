@@ -116,6 +116,7 @@ int main(int argc, char** argv) {
       "hydraulic",
       "Paper 004: 4 maintenance paths x vf / avf / conventional on a simulated hydraulic arm");
   AddStudyOptions(*experiment_hydraulic_cmd, experiment_hydraulic);
+  AddShardOption(*experiment_hydraulic_cmd, experiment_hydraulic);
   ExperimentOptions experiment_taskboard;
   experiment_taskboard.name = "taskboard";
   auto* experiment_taskboard_cmd = experiment_cmd->add_subcommand(

@@ -140,6 +140,35 @@ T Get(const json& j, const char* key, const std::string& where) {
   }
 }
 
+// An array key of exactly n numbers.
+inline std::vector<double> Numbers(const json& t, const char* key, const std::string& where,
+                                   std::size_t n) {
+  const json& v = GetArray(t, key, where, n);
+  for (const json& x : v) {
+    if (!x.is_number()) throw core::InputError(where + ": " + key + ": expected numbers");
+  }
+  return v.get<std::vector<double>>();
+}
+
+// The rows of a trace: arrays of `width` numbers (the JSON path of the first that is not).
+inline std::vector<std::vector<double>> Rows(const json& t, const char* key,
+                                             const std::string& where, std::size_t width) {
+  const json& rows = GetArray(t, key, where, 0);
+  std::vector<std::vector<double>> out;
+  out.reserve(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const json& row = rows[k];
+    bool ok = row.is_array() && row.size() == width;
+    for (std::size_t c = 0; ok && c < width; ++c) ok = row[c].is_number();
+    if (!ok) {
+      throw core::InputError(where + "." + key + "[" + std::to_string(k) + "]: expected " +
+                             std::to_string(width) + " numbers");
+    }
+    out.push_back(row.get<std::vector<double>>());
+  }
+  return out;
+}
+
 /// One shard file as read (its results still JSON: the experiment's merge reads them).
 struct Shard {
   fs::path file;
@@ -169,8 +198,10 @@ inline Shard ReadShard(const fs::path& file) {
   }
   Shard s;
   s.experiment = Get<std::string>(j, "experiment", where);
-  if (s.experiment != "taskboard" && s.experiment != "cubesat" && s.experiment != "micron") {
-    throw core::InputError(where + ": experiment: expected taskboard, cubesat or micron, got '" +
+  if (s.experiment != "taskboard" && s.experiment != "cubesat" && s.experiment != "micron" &&
+      s.experiment != "hydraulic") {
+    throw core::InputError(where +
+                           ": experiment: expected taskboard, cubesat, micron or hydraulic, got '" +
                            s.experiment + "'");
   }
   s.file = file;
@@ -247,8 +278,9 @@ inline json ShardDocument(const char* experiment, int shard, int shards,
 inline void CheckSameScenario(const std::vector<std::string>& fingerprint, const Shard& first,
                               const char* named) {
   if (fingerprint != first.fingerprint) {
-    throw core::InputError(first.scenario_file + ": is not the scenario the shards ran (it or " +
-                           named + " changed since)");
+    throw core::InputError(first.scenario_file + ": is not the scenario the shards ran (it" +
+                           (*named ? std::string(" or ") + named : std::string()) +
+                           " changed since)");
   }
 }
 
@@ -266,4 +298,6 @@ struct MergeOptions;
 int MergeCubesatShards(const std::vector<shard::Shard>& shards, const MergeOptions& options);
 /// `vsfix merge` of micron shards (experiment_shard_micron.cpp), after CheckShardSet.
 int MergeMicronShards(const std::vector<shard::Shard>& shards, const MergeOptions& options);
+/// `vsfix merge` of hydraulic shards (experiment_shard_hydraulic.cpp), after CheckShardSet.
+int MergeHydraulicShards(const std::vector<shard::Shard>& shards, const MergeOptions& options);
 }  // namespace vsfix::apps

@@ -440,6 +440,22 @@ for t in vein_vision_hard circle_soft; do
 done
 check "merge of a micron and a cubesat shard exits 2" run 2 merge "$TMP/mi_s0" "$TMP/cs_s1"
 check "micron with cubesat: one line" one_line_err "is a micron one"
+# experiment hydraulic --shard i/n + merge: the same figures, speed study and traces as unsharded
+check "experiment hydraulic unsharded" run 0 experiment hydraulic --trials 2 --out "$TMP/hy_full" \
+  --json "$TMP/hy_full.json"
+for i in 0 1 2; do
+  check "experiment hydraulic shard $i/3" run 0 experiment hydraulic --trials 2 --shard "$i/3" \
+    --out "$TMP/hy_s$i"
+done
+check "merge the three hydraulic shards" run 0 merge "$TMP/hy_s2" "$TMP/hy_s0" "$TMP/hy_s1" \
+  --out "$TMP/hy_merged" --json "$TMP/hy_merged.json"
+check "merged hydraulic figures are the unsharded run's" same_but_wall_time "$TMP/hy_full.json" "$TMP/hy_merged.json"
+check "merged hydraulic speed study is the unsharded run's" cmp -s "$TMP/hy_full/speed_study.csv" "$TMP/hy_merged/speed_study.csv"
+check "merged hydraulic trace is the unsharded run's" cmp -s "$TMP/hy_full/trace_square_avf.csv" "$TMP/hy_merged/trace_square_avf.csv"
+check "a hydraulic shard of other settings" run 0 experiment hydraulic --trials 2 --shard 1/3 \
+  --set fixture.q_vf=0.6 --set fixture.q_au=0.4 --out "$TMP/hy_other"
+check "merge of shards of two scenarios exits 2" run 2 merge "$TMP/hy_s0" "$TMP/hy_other" "$TMP/hy_s2"
+check "two scenarios: one line" one_line_err "ran another scenario than"
 check "micron --shard with --record exits 2" run 2 experiment micron --shard 0/2 --out "$TMP/mi_q" --record "$TMP/mi_rec"
 check "micron --shard with --record: one line" one_line_err "not with --shard"
 

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 #include "nodes.h"
 #include "vsfix/core/error.h"
@@ -175,24 +176,40 @@ Eigen::Vector3d HydraulicSteadyStateError(const HydraulicScenario& s, double ste
   return worst;
 }
 
-HydraulicStudy RunHydraulicStudy(const HydraulicScenario& s) {
-  HydraulicStudy study;
-  study.scenario = s;
+std::vector<HydraulicJob> HydraulicJobs(const HydraulicScenario& s) {
+  std::vector<HydraulicJob> jobs;
   for (std::size_t p = 0; p < std::size(kMaintenancePaths); ++p) {
     for (std::size_t m = 0; m < std::size(kAugmentedModes); ++m) {
-      for (int i = 0; i < s.trials; ++i) study.jobs.push_back({p, m, i, 0.0});
+      for (int i = 0; i < s.trials; ++i) jobs.push_back({p, m, i, 0.0});
     }
   }
-  for (int k = 0; k < 4; ++k) study.jobs.push_back({1, 0, 0, s.speed_study_m_per_s[k]});
+  for (int k = 0; k < 4; ++k) jobs.push_back({1, 0, 0, s.speed_study_m_per_s[k]});
+  return jobs;
+}
+
+HydraulicStudy RunHydraulicStudy(const HydraulicScenario& s, int shard, int shards) {
+  if (shards < 1 || shard < 0 || shard >= shards) {
+    throw std::logic_error("RunHydraulicStudy: shard out of range");
+  }
+  HydraulicStudy study;
+  study.scenario = s;
+  study.jobs = HydraulicJobs(s);
   study.results.resize(study.jobs.size());
+  study.ran.assign(study.jobs.size(), 0);
+  std::vector<std::size_t> to_run;
+  for (std::size_t j = 0; j < study.jobs.size(); ++j) {
+    if (static_cast<int>(j % static_cast<std::size_t>(shards)) != shard) continue;
+    study.ran[j] = 1;
+    to_run.push_back(j);
+  }
   study.wall_time_s =
-      RunTrialsInParallel(study.jobs.size(), s.threads, "hydraulic", [&](std::size_t j) {
-        const HydraulicJob& job = study.jobs[j];
-        study.results[j] =
+      RunTrialsInParallel(to_run.size(), s.threads, "hydraulic", [&](std::size_t k) {
+        const HydraulicJob& job = study.jobs[to_run[k]];
+        study.results[to_run[k]] =
             RunHydraulicTrial(s, kMaintenancePaths[job.path], kAugmentedModes[job.mode], job.trial,
                               job.speed_m_per_s);
       });
-  study.steady_state_error_m = HydraulicSteadyStateError(s);
+  if (shard == 0) study.steady_state_error_m = HydraulicSteadyStateError(s);
   return study;
 }
 

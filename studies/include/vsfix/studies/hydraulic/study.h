@@ -220,11 +220,16 @@ struct HydraulicStudy {
   HydraulicScenario scenario;
   std::vector<HydraulicJob> jobs;
   std::vector<HydraulicTrialResult> results;  ///< by job
+  std::vector<char> ran;                      ///< by job: run here (a shard runs some)
+  /// The arm's (HydraulicSteadyStateError): measured by the unsharded run and by shard 0.
   Eigen::Vector3d steady_state_error_m = Eigen::Vector3d::Zero();
   double wall_time_s = 0.0;
 };
 /// paths x modes x participants, then the speed study (vf, horizontal circle, participant 0 at
-/// each speed). Progress on stderr.
-HydraulicStudy RunHydraulicStudy(const HydraulicScenario& s);
+/// each speed).
+std::vector<HydraulicJob> HydraulicJobs(const HydraulicScenario& s);
+/// Runs the study's jobs (progress on stderr); with `shards` > 1 only the jobs j with
+/// j % shards == shard (study.ran says which).
+HydraulicStudy RunHydraulicStudy(const HydraulicScenario& s, int shard = 0, int shards = 1);
 
 }  // namespace vsfix::studies
