@@ -86,7 +86,9 @@ TEST(MicronDisplay, CuesLieWhereTheTrueTipVeinAndHandProject) {
   }
   MicronDisplay display(config.microscope.width_px, config.microscope.height_px);
   int checked = 0, tip_on_truth = 0, goal_drawn = 0, null_drawn = 0, foreign_frames = 0;
-  int null_above = 0, null_below = 0;
+  int without_cues = 0;
+  int null_above = 0, null_below = 0, goal_is_command = 0, height_cue_wrong = 0;
+  double stray_vein_max = 0.0;
   double null_error_max_m = 0.0;
   double vein_fraction_min = 1.0, goal_error_max_m = 0.0, null_centre_error_max_px = 0.0;
   MicronVeinTrialOptions options;
@@ -113,24 +115,54 @@ TEST(MicronDisplay, CuesLieWhereTheTrueTipVeinAndHandProject) {
       near += ColourNear(shot, registration::Project(P, study.vein_truth[i]), kVein, 3) ? 1 : 0;
     }
     vein_fraction_min = std::min(vein_fraction_min, static_cast<double>(near) / total);
+    // ... and no cyan away from it (3 px).
+    {
+      cv::Mat truth_mask = cv::Mat::zeros(shot.size(), CV_8U);
+      std::vector<cv::Point> line;
+      for (const Eigen::Vector3d& v : study.vein_truth) {
+        const Eigen::Vector2d q = registration::Project(P, v);
+        line.emplace_back(static_cast<int>(std::lround(q.x())),
+                          static_cast<int>(std::lround(q.y())));
+      }
+      cv::polylines(truth_mask, line, false, cv::Scalar(255), 1);
+      cv::dilate(truth_mask, truth_mask, cv::getStructuringElement(cv::MORPH_RECT, {7, 7}));
+      cv::Mat cyan;
+      cv::inRange(shot, kVein, kVein, cyan);
+      const double all = cv::countNonZero(cyan);
+      cv::Mat stray;
+      cv::bitwise_and(cyan, ~truth_mask, stray);
+      if (all > 0) stray_vein_max = std::max(stray_vein_max, cv::countNonZero(stray) / all);
+    }
     // The goal: on the true vein raised by the standoff, to the vein tracker's accuracy; drawn
     // where it projects through the true camera.
-    ASSERT_TRUE(f.cues);
+    if (!f.cues) {  // a frame before the law's first tick
+      ++without_cues;
+      return;
+    }
     goal_error_max_m = std::max(goal_error_max_m, DistanceToPolyline(raised, f.goal_W));
+    // The hard fixture's goal is where the law commands the tip (003 eq. (12), lambda 0).
+    goal_is_command += f.goal_W == f.tip_command_W ? 1 : 0;
     const Eigen::Vector2d goal_true_px = registration::Project(P, f.goal_W);
-    goal_drawn += CircleFraction(shot, goal_true_px, kMicronGoalRadiusPx, kGoal) >= 0.5 ? 1 : 0;
-    // The null position: the handle's true position, its radius from its true height over the
-    // goal at the true camera's scale.
-    const Eigen::Vector2d null_true_px = registration::Project(P, f.hand_true_W);
+    const double px_per_m = LateralPixelsPerMetre(P, f.goal_W);
+    goal_drawn +=
+        CircleFraction(shot, goal_true_px, kMicronCues.radius_m * px_per_m, kGoal) >= 0.5 ? 1 : 0;
+    // The null position: the handle's true position at the goal's height, its radius from its
+    // true height over the goal, at the true camera's scale.
+    const Eigen::Vector2d null_true_px = registration::Project(
+        P, Eigen::Vector3d(f.hand_true_W.x(), f.hand_true_W.y(), f.goal_W.z()));
     null_centre_error_max_px =
         std::max(null_centre_error_max_px, (f.null_px - null_true_px).norm());
     null_error_max_m = std::max(null_error_max_m, (f.null_W - f.hand_true_W).norm());
-    const double px_per_m =
-        (registration::Project(P, f.goal_W + Eigen::Vector3d(1e-4, 0, 0)) - goal_true_px).norm() /
-        1e-4;
-    const double dz = f.hand_true_W.z() - f.goal_W.z();
-    const double r_true = std::max(kMicronNullMinRadiusPx, kMicronGoalRadiusPx + dz * px_per_m);
-    null_drawn += CircleFraction(shot, null_true_px, r_true, kNull) >= 0.5 ? 1 : 0;
+    const fixtures::VisualCues truth =
+        fixtures::MakeVisualCues(f.goal_W, f.hand_true_W, kMicronCues);
+    null_drawn +=
+        CircleFraction(shot, null_true_px, truth.null_radius_m * px_per_m, kNull) >= 0.5 ? 1 : 0;
+    // The height cue: larger than the goal's circle above it, smaller below, within 0.2x - 3x.
+    const double dz = f.null_W.z() - f.goal_W.z();
+    const double ratio = f.null_radius_px / f.goal_radius_px;
+    const bool sized =
+        (dz > 0 ? ratio > 1.0 : ratio < 1.0) && ratio >= 0.2 - 1e-12 && ratio <= 3.0 + 1e-12;
+    height_cue_wrong += sized ? 0 : 1;
     (dz > 0 ? null_above : null_below) += 1;
     // Every other pixel is the microscope's image (grey).
     cv::Mat grey;
@@ -152,13 +184,18 @@ TEST(MicronDisplay, CuesLieWhereTheTrueTipVeinAndHandProject) {
       "the true vein (3 px) >= %.0f %% of it; goal <= %.1f um from the true raised vein, its "
       "circle where the true camera puts it %d; null centre <= %.2f px from the true handle, "
       "its circle %d (above the goal %d, below %d); vein fixture RMS %.1f um, max %.1f um; null "
-      "estimate <= %.1f um from the true handle; sensor noise %.1f um\n",
+      "estimate <= %.1f um from the true handle; sensor noise %.1f um; stray cyan <= %.2f %%\n",
       checked, tip_on_truth, vein_fraction_min * 100.0, goal_error_max_m * 1e6, goal_drawn,
       null_centre_error_max_px, null_drawn, null_above, null_below, t.vision.VeinRms() * 1e6,
-      t.vision.vein_max * 1e6, null_error_max_m * 1e6, config.trial.tool.sensor_noise_m * 1e6);
+      t.vision.vein_max * 1e6, null_error_max_m * 1e6, config.trial.tool.sensor_noise_m * 1e6,
+      stray_vein_max * 100.0);
   ASSERT_GT(checked, 50);
   EXPECT_GE(tip_on_truth, checked * 95 / 100);
   EXPECT_GE(vein_fraction_min, 0.9);
+  EXPECT_LE(stray_vein_max, 0.02);
+  EXPECT_LE(without_cues, 1);
+  EXPECT_EQ(goal_is_command + without_cues, checked);
+  EXPECT_EQ(height_cue_wrong, 0);
   // The goal is a point of a fixture the vein tracker made: no farther from the true vein than
   // the tracker's worst curve (scored over 200 samples of each).
   EXPECT_LE(goal_error_max_m, t.vision.vein_max + 1e-6);

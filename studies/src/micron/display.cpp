@@ -26,6 +26,15 @@ std::string Format(const char* fmt, double a, double b = 0.0, double c = 0.0) {
 
 }  // namespace
 
+double LateralPixelsPerMetre(const registration::CameraMatrix& M, const Eigen::Vector3d& P_W) {
+  constexpr double kProbeM = 1e-4;
+  const Eigen::Vector2d p = registration::Project(M, P_W);
+  return 0.5 *
+         ((registration::Project(M, P_W + Eigen::Vector3d(kProbeM, 0, 0)) - p).norm() +
+          (registration::Project(M, P_W + Eigen::Vector3d(0, kProbeM, 0)) - p).norm()) /
+         kProbeM;
+}
+
 struct MicronDisplay::Impl {
   internal::VispWindow window;
   cv::Mat grey;

@@ -38,6 +38,11 @@ struct HandSample {
 struct MicronCommand {
   Eigen::Vector3d P_T = Eigen::Vector3d::Zero();
   bool enabled = false;
+  /// With a fixture law in the loop (soft, hard): its goal P_G (003 eq. (10), the projection of
+  /// the filtered null position) and the null position P_N it had, for 003's visual cues.
+  bool law = false;
+  Eigen::Vector3d P_G = Eigen::Vector3d::Zero();
+  Eigen::Vector3d P_N = Eigen::Vector3d::Zero();
 };
 struct MicronFrame {
   core::Stamp exposure;
@@ -226,10 +231,15 @@ class LawNode final : public core::Node {
         out.enabled = true;
         break;
       case MicronCondition::kSoft:
-      case MicronCondition::kHard:
-        out.P_T = law_.Update(P_N).P_T;
+      case MicronCondition::kHard: {
+        const fixtures::PositionLawOutput o = law_.Update(P_N);
+        out.P_T = o.P_T;
         out.enabled = true;
+        out.law = true;
+        out.P_G = o.P_G;
+        out.P_N = P_N;
         break;
+      }
     }
     command.Send(out);
   }
@@ -683,7 +693,7 @@ class DisplayTapNode final : public core::Node {
         frame(DeclareInput<MicronFrame>("frame")),
         cameras(DeclareInput<StereoCameras>("cameras", /*required=*/false)),
         fixture(DeclareInput<FixtureUpdate>("fixture", /*required=*/false)),
-        estimate(DeclareInput<sim::MicronEstimate>("estimate")),
+        command(DeclareInput<MicronCommand>("command")),
         hand(DeclareInput<HandSample>("hand")),
         on_frame_(vision.on_frame),
         pace_(vision.display_pace),
@@ -718,23 +728,23 @@ class DisplayTapNode final : public core::Node {
     d.tip_px = o.p_L;
     d.vein_px = vein_px_;
     d.camera_updates = camera_version_;
-    d.cues = condition_ == MicronCondition::kSoft || condition_ == MicronCondition::kHard;
-    d.null_W = estimate.value().null_position;
-    d.goal_W = NearestProjection(*fixture_, d.null_W).point;
-    d.goal_px = registration::Project(M_L_, d.goal_W);
-    d.null_px = registration::Project(M_L_, d.null_W);
-    // Pixels per metre laterally at the goal (mean of x and y), for the height cue.
-    constexpr double kProbeM = 1e-4;
-    const double px_per_m =
-        0.5 *
-        ((registration::Project(M_L_, d.goal_W + Eigen::Vector3d(kProbeM, 0, 0)) - d.goal_px)
-             .norm() +
-         (registration::Project(M_L_, d.goal_W + Eigen::Vector3d(0, kProbeM, 0)) - d.goal_px)
-             .norm()) /
-        kProbeM;
-    d.goal_radius_px = kMicronGoalRadiusPx;
-    d.null_radius_px = std::max(kMicronNullMinRadiusPx,
-                                kMicronGoalRadiusPx + (d.null_W.z() - d.goal_W.z()) * px_per_m);
+    const MicronCommand& c = command.value();
+    d.cues = c.law;
+    d.tip_command_W = c.P_T;
+    if (d.cues) {
+      // 003 III-I's cues (fixtures::MakeVisualCues): the goal the law holds the tip to, and the
+      // null position with its height as the circle's radius. The null circle is drawn at the
+      // goal's height, so its centre moves with the lateral error only.
+      const fixtures::VisualCues cues = fixtures::MakeVisualCues(c.P_G, c.P_N, kMicronCues);
+      d.goal_W = cues.goal_position;
+      d.null_W = cues.null_position;
+      d.goal_px = registration::Project(M_L_, d.goal_W);
+      d.null_px =
+          registration::Project(M_L_, Eigen::Vector3d(d.null_W.x(), d.null_W.y(), d.goal_W.z()));
+      const double px_per_m = LateralPixelsPerMetre(M_L_, d.goal_W);
+      d.goal_radius_px = cues.goal_radius_m * px_per_m;
+      d.null_radius_px = cues.null_radius_m * px_per_m;
+    }
     d.tip_true_W = f.tip_true_W;
     d.hand_true_W = hand.value().hand;
     if (pace_ > 0.0) {
@@ -755,7 +765,7 @@ class DisplayTapNode final : public core::Node {
   InputPort<MicronFrame>& frame;
   InputPort<StereoCameras>& cameras;
   InputPort<FixtureUpdate>& fixture;
-  InputPort<sim::MicronEstimate>& estimate;
+  InputPort<MicronCommand>& command;
   InputPort<HandSample>& hand;
 
  private:
@@ -779,6 +789,8 @@ class DisplayTapNode final : public core::Node {
   double standoff_m_;
   MicronCondition condition_;
   registration::CameraMatrix M_L_;
+  // Shared with the fixture messages (the law's curve, copied once per new curve by the law;
+  // here only read to draw it).
   std::shared_ptr<const fixtures::CompoundFixture> fixture_;
   std::uint64_t camera_version_ = 0, fixture_version_ = 0;
   std::vector<Eigen::Vector2d> vein_px_;
@@ -1043,7 +1055,7 @@ MicronTrialRun RunMicronTrial(const sim::MicronTask& task, MicronCondition condi
       b.Connect(tracked, tap.frame);
       b.Connect(reg.cameras, tap.cameras);
       b.Connect(hold.out, tap.fixture);
-      b.Connect(kalman.estimate, tap.estimate);
+      b.Connect(law.command, tap.command);
       b.Connect(op.hand, tap.hand);
     }
   }

@@ -5,24 +5,25 @@
 // trackers saw, drawn with ViSP's display (vpDisplayX) in a window on the X display, with
 //   - the tracked tip (magenta cross);
 //   - the vein spline as the vein tracker has it (cyan): the law's fixture lowered by the standoff;
-//   - 003's visual cues: the goal (green circle: the point of the fixture nearest the null
-//     position, where the fixture holds the tip) and the null position (blue circle: where the tip
-//     would be without Micron, the Kalman estimate of the handle). The distance between the centres
-//     is the error Micron is cancelling; the null circle's radius grows with the null position's
-//     height over the goal (003: "a growing radius represents upwards drift"), by the image length
-//     that height would have laterally at the goal;
+//   - 003's visual cues (fixtures::MakeVisualCues): the goal (green circle at the law's P_G of
+//     eq. (10), where the fixture holds the tip) and the null position (blue circle: where the tip
+//     would be without Micron, the Kalman estimate of the handle), drawn at the goal's height so
+//     that the distance between the centres is the lateral error Micron is cancelling; the null
+//     circle's radius grows with the null position's height over the goal (003: "a growing
+//     radius represents upwards drift");
 //   - the trial time, the lateral and vertical drift and the registration's camera updates, as
 //     text.
 // Everything 3D goes through the registered left camera (the DLT the registration keeps), never
 // the simulator's: the overlay is where the pipeline believes things are.
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
+#include "vsfix/fixtures/position_law.h"
+#include "vsfix/registration/camera.h"
 #include "vsfix/sim/micron_experiment.h"
 
 namespace vsfix::studies {
@@ -40,6 +41,7 @@ struct MicronDisplayFrame {
   /// 003's cues, with the law in the loop (soft, hard): goal and null position in W (m) and in
   /// the image.
   bool cues = false;
+  Eigen::Vector3d tip_command_W = Eigen::Vector3d::Zero();  ///< the law's P_T (hard: = goal_W)
   Eigen::Vector3d goal_W = Eigen::Vector3d::Zero(), null_W = Eigen::Vector3d::Zero();
   Eigen::Vector2d goal_px = Eigen::Vector2d::Zero(), null_px = Eigen::Vector2d::Zero();
   double goal_radius_px = 0.0, null_radius_px = 0.0;
@@ -50,10 +52,13 @@ struct MicronDisplayFrame {
   Eigen::Vector3d hand_true_W = Eigen::Vector3d::Zero();
 };
 
-/// The goal circle's radius (px; 003 gives no number). The null circle's is this plus the image
-/// length of the null position's height over the goal (negative below it), at least the minimum.
-inline constexpr double kMicronGoalRadiusPx = 12.0;
-inline constexpr double kMicronNullMinRadiusPx = 3.0;
+/// The cues' sizes (003 gives none): a goal circle of 200 um radius; the null circle's is 200 um
+/// x (1 + height over the goal / 250 um), within 0.2x and 3x (fixtures::MakeVisualCues). Both are
+/// drawn at the image scale at the goal.
+inline const fixtures::VisualCueConfig kMicronCues{200e-6, 250e-6};
+
+/// Pixels per metre at `P_W` through the camera `M`, laterally (the mean over W's x and y).
+double LateralPixelsPerMetre(const registration::CameraMatrix& M, const Eigen::Vector3d& P_W);
 
 /// The window. Not thread-safe: one thread (the one that made it) draws.
 class MicronDisplay {
