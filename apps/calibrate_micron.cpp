@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "vsfix/core/error.h"
 #include "vsfix/core/report.h"
 #include "vsfix/registration/calibration_file.h"
 #include "vsfix/studies/micron/graph.h"
@@ -36,6 +37,13 @@ int RunCalibrateMicron(const CalibrateOptions& options) {
   fig.Set("right.reprojection_rms_px", c.right.reprojection_rms_px);
   fig.Set("truth_rms_px", c.truth_rms_px);
   if (!options.out.empty()) {
+    if (!c.left.ok() || !c.right.ok()) {
+      throw core::InputError(options.out + ": not written: the " +
+                             (c.left.ok() ? "right" : "left") +
+                             " DLT's refinement did not converge (" +
+                             (c.left.ok() ? c.right.message : c.left.message) +
+                             "); a longer or wider motion (vision.calibration_*) may help");
+    }
     registration::CalibrationFile file;
     file.from =
         "vsfix calibrate micron: " +

@@ -252,11 +252,17 @@ int ReportMicronStudy(const MicronStudy& result, const fs::path& out_dir, const 
     for (const MicronCalibration& c : result.calibrations) calibration_px += c.truth_rms_px;
     calibration_px /= std::max<std::size_t>(1, result.calibrations.size());
     const MicronCalibration& c0 = result.calibrations.front();
-    std::cout << "registration (" << RegistrationName(study.vision_config.registration)
-              << "): per session a " << study.vision_config.calibration_s
-              << " s calibration motion (" << c0.correspondences << "/" << c0.frames
-              << " frames with the tip in both images), DLT vs the true cameras " << calibration_px
-              << " px RMS (mean of " << result.calibrations.size()
+    std::cout << "registration (" << RegistrationName(study.vision_config.registration) << "): ";
+    if (study.vision_config.calibration.empty()) {
+      std::cout << "per session a " << study.vision_config.calibration_s
+                << " s calibration motion (" << c0.correspondences << "/" << c0.frames
+                << " frames with the tip in both images), DLT vs the true cameras ";
+    } else {
+      std::cout << "every session from the cameras of " << study.vision_config.calibration
+                << " (vision.calibration: " << c0.correspondences
+                << " correspondences, no motion filmed), vs the true cameras over the true vein ";
+    }
+    std::cout << calibration_px << " px RMS (mean of " << result.calibrations.size()
               << " sessions); during the trials vs the true cameras over the true vein: RMS "
               << all.camera_px.Rms() << " px, max " << all.camera_px.max << " px ("
               << all.registration_updates << " updates)\n";

@@ -4,7 +4,9 @@
 // for trial 0 its tip and error traces), for a vein_vision trial its vision figures (merged in
 // job order, as the unsharded run merges them), and the calibration figures of the sessions it
 // calibrated.
+#include <cmath>
 #include <iostream>
+#include <limits>
 
 #include "commands.h"
 #include "experiment_shard.h"
@@ -51,49 +53,67 @@ json VisionJson(const MicronVisionStats& v) {
           {"residual_px", ErrorStatsJson(v.residual_px)}};
 }
 
-// A count held as a double in a JSON array (exact up to 2^53).
+// A count held as a double in a JSON array: a whole number in [0, 1e12] (a million shards'
+// worth of them still sums without overflow).
 std::int64_t Count(double v, const std::string& where) {
-  if (!(v >= 0.0 && v <= 9007199254740992.0) ||
-      v != static_cast<double>(static_cast<long long>(v))) {
-    throw core::InputError(where + ": expected a count, got " + core::ExactNumber(v));
+  if (!(v >= 0.0 && v <= 1e12) || v != static_cast<double>(static_cast<long long>(v))) {
+    throw core::InputError(where + ": expected a count in 0 .. 1e12, got " + core::ExactNumber(v));
   }
   return static_cast<std::int64_t>(v);
+}
+
+// A sum of squares, a largest error, a time or an RMS: >= 0.
+double NonNegative(double v, const std::string& where) {
+  if (!(v >= 0.0)) throw core::InputError(where + ": expected >= 0, got " + core::ExactNumber(v));
+  return v;
+}
+
+// A value that was a float.
+float AsFloat(double v, const std::string& where) {
+  if (!(std::abs(v) <= std::numeric_limits<float>::max())) {
+    throw core::InputError(where + ": not a float's value: " + core::ExactNumber(v));
+  }
+  return static_cast<float>(v);
 }
 
 studies::ErrorStats ReadErrorStats(const json& t, const char* key, const std::string& where) {
   const std::vector<double> v = Numbers(t, key, where, 3);
   studies::ErrorStats e;
-  e.sum2 = v[0];
-  e.max = v[1];
-  e.count = Count(v[2], where + "." + key);
+  const std::string at = where + "." + key;
+  e.sum2 = NonNegative(v[0], at);
+  e.max = NonNegative(v[1], at);
+  e.count = Count(v[2], at);
   return e;
 }
 
 MicronVisionStats ReadVision(const json& t, const std::string& where) {
   MicronVisionStats v;
   std::vector<double> a = Numbers(t, "vein", where, 3);
-  v.vein_sum2 = a[0];
-  v.vein_max = a[1];
+  v.vein_sum2 = NonNegative(a[0], where + ".vein");
+  v.vein_max = NonNegative(a[1], where + ".vein");
   v.vein_samples = Count(a[2], where + ".vein");
   a = Numbers(t, "filled", where, 3);
-  v.filled_sum2 = a[0];
-  v.filled_max = a[1];
+  v.filled_sum2 = NonNegative(a[0], where + ".filled");
+  v.filled_max = NonNegative(a[1], where + ".filled");
   v.filled_samples = Count(a[2], where + ".filled");
   a = Numbers(t, "vein_counts", where, 3);
   v.vein_updates = Count(a[0], where + ".vein_counts");
   v.vein_filled = Count(a[1], where + ".vein_counts");
   v.vein_failed = Count(a[2], where + ".vein_counts");
   a = Numbers(t, "tip", where, 4);
-  v.tip_sum2 = a[0];
-  v.tip_max = a[1];
+  v.tip_sum2 = NonNegative(a[0], where + ".tip");
+  v.tip_max = NonNegative(a[1], where + ".tip");
   v.tip_frames = Count(a[2], where + ".tip");
   v.tip_found = Count(a[3], where + ".tip");
-  v.frames = GetInt(t, "frames", where, 0, 1ll << 53);
+  if (v.tip_found > v.tip_frames) {
+    throw core::InputError(where + ".tip: the tip found in more frames than there were");
+  }
+  v.frames = GetInt(t, "frames", where, 0, 1000000000000ll);
   a = Numbers(t, "seconds", where, 2);
-  v.vein_seconds = a[0];
-  v.render_seconds = a[1];
+  v.vein_seconds = NonNegative(a[0], where + ".seconds");
+  v.render_seconds = NonNegative(a[1], where + ".seconds");
   v.camera_px = ReadErrorStats(t, "camera_px", where);
-  v.registration_updates = GetInt(t, "registration_updates", where, 0, 1ll << 53);
+  v.registration_updates = GetInt(t, "registration_updates", where, 0, 1000000000000ll);
   v.residual_px = ReadErrorStats(t, "residual_px", where);
   return v;
 }
@@ -125,20 +145,26 @@ json TrialJson(std::size_t index, const MicronStudy& study) {
 
 void ReadTrial(const json& t, std::size_t index, const std::string& where, MicronStudy& study) {
   sim::MicronTrialResult& r = study.results[index];
-  r.rms_2d_m = Get<double>(t, "rms_2d_m", where);
-  r.rms_3d_m = Get<double>(t, "rms_3d_m", where);
-  r.max_2d_m = Get<double>(t, "max_2d_m", where);
-  r.max_3d_m = Get<double>(t, "max_3d_m", where);
-  r.rms_3d_sensed_m = Get<double>(t, "rms_3d_sensed_m", where);
-  r.saturation_fraction = Get<double>(t, "saturation_fraction", where);
-  r.hand_tremor_rms_m = Get<double>(t, "hand_tremor_rms_m", where);
+  const auto figure = [&](const char* key) {
+    return NonNegative(Get<double>(t, key, where), where + "." + key);
+  };
+  r.rms_2d_m = figure("rms_2d_m");
+  r.rms_3d_m = figure("rms_3d_m");
+  r.max_2d_m = figure("max_2d_m");
+  r.max_3d_m = figure("max_3d_m");
+  r.rms_3d_sensed_m = figure("rms_3d_sensed_m");
+  r.saturation_fraction = figure("saturation_fraction");
+  if (r.saturation_fraction > 1.0) {
+    throw core::InputError(where + ".saturation_fraction: expected 0 .. 1");
+  }
+  r.hand_tremor_rms_m = figure("hand_tremor_rms_m");
   r.ticks = static_cast<std::size_t>(GetInt(t, "ticks", where, 0, 1ll << 53));
   if (study.jobs[index].trial == 0) {
+    const std::string at = where + ".trace";
     for (const std::vector<double>& row : Rows(t, "trace", where, 4)) {
       // Written from floats: each reads back to the float it was.
-      r.tip_trace.emplace_back(static_cast<float>(row[0]), static_cast<float>(row[1]),
-                               static_cast<float>(row[2]));
-      r.error_trace_m.push_back(static_cast<float>(row[3]));
+      r.tip_trace.emplace_back(AsFloat(row[0], at), AsFloat(row[1], at), AsFloat(row[2], at));
+      r.error_trace_m.push_back(AsFloat(row[3], at));
     }
   }
   if (study.tasks[study.jobs[index].task].name == "vein_vision") {
@@ -195,10 +221,18 @@ int MergeMicronShards(const std::vector<Shard>& shards, const MergeOptions& opti
       const std::string at = where + "[" + std::to_string(k) + "]";
       const auto i = static_cast<std::size_t>(
           GetInt(list[k], "session", at, 0, static_cast<long long>(seen.size()) - 1));
-      studies::MicronCalibration& c = study.calibrations[i];
-      c.truth_rms_px = Get<double>(list[k], "truth_rms_px", at);
+      studies::MicronCalibration c;
+      c.truth_rms_px = NonNegative(Get<double>(list[k], "truth_rms_px", at), at);
       c.frames = static_cast<int>(GetInt(list[k], "frames", at, 0, 100000000));
       c.correspondences = static_cast<int>(GetInt(list[k], "correspondences", at, 0, 100000000));
+      studies::MicronCalibration& kept = study.calibrations[i];
+      if (seen[i] && (kept.truth_rms_px != c.truth_rms_px || kept.frames != c.frames ||
+                      kept.correspondences != c.correspondences)) {
+        throw core::InputError(at + ": session " + std::to_string(i) +
+                               "'s calibration differs from another shard's (a session calibrates "
+                               "the same way in every shard)");
+      }
+      kept = c;
       seen[i] = 1;
     }
   }

@@ -42,8 +42,11 @@ int RunMicronRun(const CubesatRunOptions& options) {
     };
     o.display_pace = 1.0;  // a person watches: the trial's time at the wall clock's
   }
-  std::cerr << "run micron: calibrating the cameras, then the vein trial"
-            << (display ? " (displayed at its own pace)" : "") << "\n";
+  std::cerr << "run micron: "
+            << (config.vision_config.calibration.empty()
+                    ? std::string("calibrating the cameras")
+                    : "the cameras of " + config.vision_config.calibration)
+            << ", then the vein trial" << (display ? " (displayed at its own pace)" : "") << "\n";
   const MicronVeinTrial t = RunMicronVeinTrial(study, o);
   const sim::MicronTrialResult& r = t.result;
   const MicronVisionStats& v = t.vision;

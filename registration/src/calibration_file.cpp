@@ -162,16 +162,21 @@ void CalibrationFile::Finalize() {
   if ((stereo_width_px == 0) != (stereo_height_px == 0)) {
     throw core::InputError("stereo_dlt: width_px and height_px go together");
   }
-  if (has_stereo_dlt()) {
-    CheckDlt("left", left_M, left_normalisation);
-    CheckDlt("right", right_M, right_normalisation);
-  }
   if (camera_given) {
     core::CheckSchema(*this, "");
   } else {  // a stereo pair alone: the camera section's ranges hold for its absence
     CalibrationFile placed = *this;
     placed.SetCamera(1, 1, Eigen::Matrix3d::Identity(), Eigen::Matrix<double, 5, 1>::Zero());
     core::CheckSchema(placed, "");
+  }
+  if (has_stereo_dlt()) {  // after the ranges: a NaN is named by its range, not by these
+    CheckDlt("left", left_M, left_normalisation);
+    CheckDlt("right", right_M, right_normalisation);
+  }
+  if (!camera_given && hand_eye != "none") {
+    throw core::InputError(
+        "hand_eye: needs the camera section (a stereo_dlt pair alone has no "
+        "hand-eye pose)");
   }
   if (hand_eye != "none" && hand_eye != "eye_in_hand" && hand_eye != "eye_to_hand") {
     throw core::InputError("hand_eye.kind must be none, eye_in_hand or eye_to_hand, got '" +

@@ -197,7 +197,8 @@ check "validate: a stereo DLT pair" out_has "stereo DLT pair 1024x768"
 check "run micron from the file" run 0 run micron --set "vision.calibration=$TMP/microscope.yaml" \
   --json "$TMP/micron_file.json"
 same_max_3d() {
-  [ "$(grep '"max_3d_m"' "$TMP/micron_run.json")" = "$(grep '"max_3d_m"' "$TMP/micron_file.json")" ]
+  a="$(grep '"max_3d_m"' "$TMP/micron_run.json")"
+  [ -n "$a" ] && [ "$a" = "$(grep '"max_3d_m"' "$TMP/micron_file.json")" ]
 }
 check "the file's session is its motion's (same trial)" same_max_3d
 check "calibrate micron DIR exits 2" run 2 calibrate micron "$TMP"
@@ -438,6 +439,13 @@ check "merged micron summary.csv is the unsharded run's" cmp -s "$TMP/mi_full/su
 for t in vein_vision_hard circle_soft; do
   check "merged micron trace $t is the unsharded run's" cmp -s "$TMP/mi_full/trace_$t.csv" "$TMP/mi_merged/trace_$t.csv"
 done
+mkdir -p "$TMP/mi_s1bad"
+sed '0,/"max_3d_m": [0-9.e+-]*/s//"max_3d_m": -1/' "$TMP/mi_s1/shard-1-of-2.json" >"$TMP/mi_s1bad/shard-1-of-2.json"
+check "merge of a micron shard with a negative error exits 2" run 2 merge "$TMP/mi_s0" "$TMP/mi_s1bad"
+check "negative error: one line naming the key" one_line_err "shard-1-of-2.json: results\[[0-9]*\].max_3d_m: expected >= 0"
+sed 's/"truth_rms_px": [0-9.e+-]*/"truth_rms_px": 0.5/' "$TMP/mi_s1/shard-1-of-2.json" >"$TMP/mi_s1bad/shard-1-of-2.json"
+check "merge of shards whose session calibrations differ exits 2" run 2 merge "$TMP/mi_s0" "$TMP/mi_s1bad"
+check "differing calibrations: one line" one_line_err "calibration differs from another shard"
 check "merge of a micron and a cubesat shard exits 2" run 2 merge "$TMP/mi_s0" "$TMP/cs_s1"
 check "micron with cubesat: one line" one_line_err "is a micron one"
 # experiment hydraulic --shard i/n + merge: the same figures, speed study and traces as unsharded
