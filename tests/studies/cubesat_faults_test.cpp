@@ -196,6 +196,18 @@ TEST(CubesatFaults, RobotStateThatStopsIsDetectedByItsAgeAndTheWrenchFadesOut) {
   const int fresh_ticks =
       static_cast<int>(std::lround(s.fixtures.robot_state_timeout_s / kControlPeriodS));
   EXPECT_EQ(f.robot_state_stale_ticks, f.injected.robot_states_frozen - fresh_ticks);
+  // While stale the arbitration did not run: the logged weights are held where they were.
+  double before = -1.0;
+  int held = 0, moved = 0;
+  const double stale_from = kFaultAtS + s.fixtures.robot_state_timeout_s + 2 * kControlPeriodS;
+  const double stale_to = kFaultAtS + s.faults.robot_state_stop_s - kControlPeriodS;
+  for (const CubesatTraceSample& t : r.trace) {
+    if (t.time_s < kFaultAtS) before = t.beta_pb;
+    if (t.time_s > stale_from && t.time_s < stale_to) (t.beta_pb == before ? held : moved) += 1;
+  }
+  ASSERT_GE(before, 0.0);
+  EXPECT_GT(held, 10);
+  EXPECT_EQ(moved, 0);
 }
 
 TEST(CubesatFaults, StampThatJumpsBackIsRejected) {
