@@ -35,9 +35,7 @@ using studies::TaskboardTrialResult;
 
 // What a shard ran: the scenario's keys and the fixture file's hash.
 std::vector<std::string> Fingerprint(const TaskboardScenario& s) {
-  std::vector<std::string> out = shard::SchemaFingerprint(s);
-  out.push_back("fixture_file_fnv1a=" + shard::Fnv1a(core::ReadFile(s.fixtures_path)));
-  return out;
+  return shard::FingerprintWithFile(s, "fixture_file_fnv1a", s.fixtures_path);
 }
 
 json TrialJson(std::size_t index, const TaskboardTrialResult& r) {

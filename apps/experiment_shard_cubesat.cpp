@@ -29,11 +29,7 @@ using studies::CubesatStudy;
 // What a shard ran: the scenario's keys and the calibration file it names (its camera replaces
 // camera.*).
 std::vector<std::string> Fingerprint(const CubesatScenario& s) {
-  std::vector<std::string> out = shard::SchemaFingerprint(s);
-  if (!s.camera_calibration.empty()) {
-    out.push_back("camera_calibration_fnv1a=" + shard::Fnv1a(core::ReadFile(s.camera_calibration)));
-  }
-  return out;
+  return shard::FingerprintWithFile(s, "camera_calibration_fnv1a", s.camera_calibration);
 }
 
 // The jobs whose traces the report reads: trial 0 at front (+5 mm) writes force_<cond>.csv; the

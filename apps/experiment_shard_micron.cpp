@@ -31,12 +31,7 @@ using studies::MicronVisionStats;
 // What a shard ran: the scenario's keys and the calibration file it names (its cameras start
 // every session).
 std::vector<std::string> Fingerprint(const MicronStudyConfig& c) {
-  std::vector<std::string> out = shard::SchemaFingerprint(c);
-  if (!c.vision_config.calibration.empty()) {
-    out.push_back("vision_calibration_fnv1a=" +
-                  shard::Fnv1a(core::ReadFile(c.vision_config.calibration)));
-  }
-  return out;
+  return shard::FingerprintWithFile(c, "vision_calibration_fnv1a", c.vision_config.calibration);
 }
 
 json ErrorStatsJson(const studies::ErrorStats& e) { return {e.sum2, e.max, e.count}; }

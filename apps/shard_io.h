@@ -96,6 +96,16 @@ std::vector<std::string> SchemaFingerprint(const Scenario& scenario) {
   return out;
 }
 
+/// SchemaFingerprint and, when `file` is named, `key`=its FNV-1a hash (a file the scenario reads:
+/// a fixture file, a calibration).
+template <class Scenario>
+std::vector<std::string> FingerprintWithFile(const Scenario& scenario, const char* key,
+                                             const std::string& file) {
+  std::vector<std::string> out = SchemaFingerprint(scenario);
+  if (!file.empty()) out.push_back(std::string(key) + "=" + Fnv1a(core::ReadFile(file)));
+  return out;
+}
+
 // An integer key in [lo, hi] (a JSON integer, not a float that would be truncated).
 inline long long GetInt(const nlohmann::json& j, const char* key, const std::string& where,
                         long long lo, long long hi) {
