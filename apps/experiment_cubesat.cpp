@@ -205,7 +205,7 @@ int ReportCubesatStudy(const CubesatStudy& study, const fs::path& out_dir,
                             static_cast<double>(job.perturbation), static_cast<double>(job.trial),
                             t.success ? 1.0 : 0.0, t.completion_time_s, t.force_mean_n,
                             t.force_peak_n, t.torque_mean_nm});
-    if (job.trial != 0 || job.perturbation != 1) continue;
+    if (!HasCubesatForceTrace(job)) continue;
     std::vector<std::vector<double>> rows;
     for (const sim::TraceSample& s : t.trace) {
       rows.push_back(

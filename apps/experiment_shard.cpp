@@ -3,22 +3,17 @@
 #include "experiment_shard.h"
 
 #include <algorithm>
-#include <array>
-#include <charconv>
 #include <cmath>
-#include <cstdint>
 #include <iomanip>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
-#include <set>
 
 #include "commands.h"
 #include "shard_io.h"
 #include "vsfix/core/error.h"
 #include "vsfix/core/file_io.h"
-#include "vsfix/core/schema.h"
 
 namespace vsfix::apps {
 namespace {
@@ -184,10 +179,8 @@ namespace {
 
 int MergeTaskboard(const std::vector<Shard>& shards, const MergeOptions& options) {
   const Shard& first = shards.front();
-  // The scenario again, from the same file and settings, must be the one the shards ran.
-  TaskboardScenario scenario = studies::LoadTaskboardScenarioFile(first.scenario_file, first.set);
-  scenario.trials = first.trials;
-  shard::CheckSameScenario(Fingerprint(scenario), first, "its fixture file");
+  const TaskboardScenario scenario = shard::ScenarioOfShards(
+      first, studies::LoadTaskboardScenarioFile, Fingerprint, "its fixture file");
   TaskboardStudy study;
   study.scenario = scenario;
   study.jobs = studies::TaskboardJobs(scenario);
@@ -238,11 +231,22 @@ int RunMerge(const MergeOptions& options) {
     std::sort(files.begin(), files.end());
     for (const fs::path& f : files) shards.push_back(shard::ReadShard(f));
   }
+  // The experiments a merge knows (each shard names its own; CheckShardSet: all the same).
+  using Merge = int (*)(const std::vector<Shard>&, const MergeOptions&);
+  static const std::map<std::string, Merge> kMerges = {{"cubesat", MergeCubesatShards},
+                                                       {"hydraulic", MergeHydraulicShards},
+                                                       {"micron", MergeMicronShards},
+                                                       {"taskboard", MergeTaskboard}};
+  for (const Shard& s : shards) {
+    if (kMerges.count(s.experiment) == 0) {
+      throw core::InputError(
+          s.file.string() +
+          ": experiment: expected cubesat, hydraulic, micron or taskboard, got '" + s.experiment +
+          "'");
+    }
+  }
   shard::CheckShardSet(shards);
-  if (shards.front().experiment == "micron") return MergeMicronShards(shards, options);
-  if (shards.front().experiment == "hydraulic") return MergeHydraulicShards(shards, options);
-  return shards.front().experiment == "cubesat" ? MergeCubesatShards(shards, options)
-                                                : MergeTaskboard(shards, options);
+  return kMerges.at(shards.front().experiment)(shards, options);
 }
 
 }  // namespace vsfix::apps

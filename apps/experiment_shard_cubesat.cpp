@@ -4,12 +4,10 @@
 // trial's figures and hand-over step, the hand force trace of trial 0 at +5 mm (the
 // force_<condition>.csv files), and for the latency ablation's two trials the target trace
 // MeasureStability reads.
-#include <iostream>
 
 #include "commands.h"
 #include "experiment_shard.h"
 #include "shard_io.h"
-#include "vsfix/core/error.h"
 
 namespace vsfix::apps {
 namespace {
@@ -17,7 +15,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using shard::Get;
-using shard::GetArray;
 using shard::GetInt;
 using shard::Numbers;
 using shard::Rows;
@@ -30,15 +27,6 @@ using studies::CubesatStudy;
 // camera.*).
 std::vector<std::string> Fingerprint(const CubesatScenario& s) {
   return shard::FingerprintWithFile(s, "camera_calibration_fnv1a", s.camera_calibration);
-}
-
-// The jobs whose traces the report reads: trial 0 at front (+5 mm) writes force_<cond>.csv; the
-// first of them (vision_corrected) and the ablation trial are the latency ablation.
-bool HasForceTrace(const CubesatJob& job) {
-  return !job.ablation_off && job.trial == 0 && job.perturbation == 1;
-}
-bool IsAblation(const CubesatJob& job) {
-  return job.ablation_off || (HasForceTrace(job) && job.condition == 0);
 }
 
 json TrialJson(std::size_t index, const CubesatJob& job, const studies::CubesatRunResult& r) {
@@ -59,7 +47,7 @@ json TrialJson(std::size_t index, const CubesatJob& job, const studies::CubesatR
       {"feedback_force_mean_n", t.feedback_force_mean_n},
       {"attempts", t.attempts},
       {"max_wrench_step_n", r.max_wrench_step_n}};
-  if (HasForceTrace(job)) {
+  if (studies::HasCubesatForceTrace(job)) {
     json trace = json::array();
     for (const sim::TraceSample& s : t.trace) {
       trace.push_back(
@@ -67,7 +55,7 @@ json TrialJson(std::size_t index, const CubesatJob& job, const studies::CubesatR
     }
     out["force_trace"] = std::move(trace);
   }
-  if (IsAblation(job)) {
+  if (studies::IsCubesatLatencyAblation(job)) {
     json trace = json::array();
     for (const studies::CubesatTraceSample& s : r.trace) {
       trace.push_back({s.time_s, s.target_valid ? 1 : 0, s.target_p_W.x(), s.target_p_W.y(),
@@ -99,7 +87,7 @@ void ReadTrial(const json& t, const CubesatJob& job, const std::string& where,
   tr.feedback_force_mean_n = Get<double>(t, "feedback_force_mean_n", where);
   tr.attempts = static_cast<int>(GetInt(t, "attempts", where, 0, 1000000));
   r.max_wrench_step_n = Get<double>(t, "max_wrench_step_n", where);
-  if (HasForceTrace(job)) {
+  if (studies::HasCubesatForceTrace(job)) {
     for (const std::vector<double>& row : Rows(t, "force_trace", where, 5)) {
       sim::TraceSample s;
       s.time_s = row[0];
@@ -110,7 +98,7 @@ void ReadTrial(const json& t, const CubesatJob& job, const std::string& where,
       tr.trace.push_back(s);
     }
   }
-  if (IsAblation(job)) {
+  if (studies::IsCubesatLatencyAblation(job)) {
     for (const std::vector<double>& row : Rows(t, "target_trace", where, 10)) {
       studies::CubesatTraceSample s;
       s.time_s = row[0];
@@ -142,10 +130,8 @@ fs::path WriteCubesatShard(const fs::path& dir, const CubesatStudy& study, int s
 
 int MergeCubesatShards(const std::vector<Shard>& shards, const MergeOptions& options) {
   const Shard& first = shards.front();
-  // The scenario again, from the same file and settings, must be the one the shards ran.
-  CubesatScenario base = studies::LoadCubesatScenarioFile(first.scenario_file, first.set);
-  base.trials = first.trials;
-  shard::CheckSameScenario(Fingerprint(base), first, "its calibration file");
+  const CubesatScenario base = shard::ScenarioOfShards(first, studies::LoadCubesatScenarioFile,
+                                                       Fingerprint, "its calibration file");
   CubesatStudy study;
   study.base = base;
   study.jobs = studies::CubesatJobs(base);

@@ -98,10 +98,9 @@ fs::path WriteHydraulicShard(const fs::path& dir, const HydraulicStudy& study, i
 
 int MergeHydraulicShards(const std::vector<Shard>& shards, const MergeOptions& options) {
   const Shard& first = shards.front();
-  studies::HydraulicScenario scenario =
-      studies::LoadHydraulicScenarioFile(first.scenario_file, first.set);
-  scenario.trials = first.trials;
-  shard::CheckSameScenario(shard::SchemaFingerprint(scenario), first, "");
+  const studies::HydraulicScenario scenario =
+      shard::ScenarioOfShards(first, studies::LoadHydraulicScenarioFile,
+                              shard::SchemaFingerprint<studies::HydraulicScenario>, "");
   HydraulicStudy study;
   study.scenario = scenario;
   study.jobs = studies::HydraulicJobs(scenario);

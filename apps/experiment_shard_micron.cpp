@@ -83,15 +83,15 @@ studies::ErrorStats ReadErrorStats(const json& t, const char* key, const std::st
 
 MicronVisionStats ReadVision(const json& t, const std::string& where) {
   MicronVisionStats v;
-  std::vector<double> a = Numbers(t, "vein", where, 3);
-  v.vein_sum2 = NonNegative(a[0], where + ".vein");
-  v.vein_max = NonNegative(a[1], where + ".vein");
-  v.vein_samples = Count(a[2], where + ".vein");
-  a = Numbers(t, "filled", where, 3);
-  v.filled_sum2 = NonNegative(a[0], where + ".filled");
-  v.filled_max = NonNegative(a[1], where + ".filled");
-  v.filled_samples = Count(a[2], where + ".filled");
-  a = Numbers(t, "vein_counts", where, 3);
+  const studies::ErrorStats vein = ReadErrorStats(t, "vein", where);  // the same triple
+  v.vein_sum2 = vein.sum2;
+  v.vein_max = vein.max;
+  v.vein_samples = vein.count;
+  const studies::ErrorStats filled = ReadErrorStats(t, "filled", where);
+  v.filled_sum2 = filled.sum2;
+  v.filled_max = filled.max;
+  v.filled_samples = filled.count;
+  std::vector<double> a = Numbers(t, "vein_counts", where, 3);
   v.vein_updates = Count(a[0], where + ".vein_counts");
   v.vein_filled = Count(a[1], where + ".vein_counts");
   v.vein_failed = Count(a[2], where + ".vein_counts");
@@ -193,9 +193,8 @@ fs::path WriteMicronShard(const fs::path& dir, const MicronStudy& study, int sha
 
 int MergeMicronShards(const std::vector<Shard>& shards, const MergeOptions& options) {
   const Shard& first = shards.front();
-  MicronStudyConfig config = studies::LoadMicronStudyFile(first.scenario_file, first.set);
-  config.trials = first.trials;
-  shard::CheckSameScenario(Fingerprint(config), first, "its calibration file");
+  const MicronStudyConfig config = shard::ScenarioOfShards(first, studies::LoadMicronStudyFile,
+                                                           Fingerprint, "its calibration file");
   MicronStudy study = studies::PrepareMicronStudy(config);
   study.results.resize(study.jobs.size());
   study.job_vision.resize(study.jobs.size());

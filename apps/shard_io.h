@@ -189,8 +189,7 @@ struct Shard {
   int trials = 0;
   std::vector<std::string> fingerprint;
   double wall_time_s = 0.0;
-  json trials_json;
-  json document;  ///< the whole file (an experiment's merge reads its own keys from it)
+  json document;  ///< the whole file: "results" (checked an array) and the experiment's own keys
 };
 
 inline Shard ReadShard(const fs::path& file) {
@@ -207,13 +206,7 @@ inline Shard ReadShard(const fs::path& file) {
                            std::to_string(kVersion));
   }
   Shard s;
-  s.experiment = Get<std::string>(j, "experiment", where);
-  if (s.experiment != "taskboard" && s.experiment != "cubesat" && s.experiment != "micron" &&
-      s.experiment != "hydraulic") {
-    throw core::InputError(where +
-                           ": experiment: expected taskboard, cubesat, micron or hydraulic, got '" +
-                           s.experiment + "'");
-  }
+  s.experiment = Get<std::string>(j, "experiment", where);  // checked by the merge's table
   s.file = file;
   s.shards = static_cast<int>(GetInt(j, "shards", where, 1, 10000));
   s.shard = static_cast<int>(GetInt(j, "shard", where, 0, s.shards - 1));
@@ -222,7 +215,7 @@ inline Shard ReadShard(const fs::path& file) {
   s.trials = static_cast<int>(GetInt(j, "trials", where, 1, 100000));
   s.fingerprint = Get<std::vector<std::string>>(j, "fingerprint", where);
   s.wall_time_s = Get<double>(j, "wall_time_s", where);
-  s.trials_json = GetArray(j, "results", where, 0);
+  GetArray(j, "results", where, 0);
   s.document = std::move(j);
   return s;
 }
@@ -240,8 +233,9 @@ double ReadTrials(const std::vector<Shard>& shards, std::size_t jobs, Read&& rea
   double wall_time_s = 0.0;
   for (const Shard& s : shards) {
     wall_time_s += s.wall_time_s;
-    for (std::size_t k = 0; k < s.trials_json.size(); ++k) {
-      const json& t = s.trials_json[k];
+    const json& results = s.document.at("results");
+    for (std::size_t k = 0; k < results.size(); ++k) {
+      const json& t = results[k];
       const std::string where = s.file.string() + ": results[" + std::to_string(k) + "]";
       const auto j =
           static_cast<std::size_t>(GetInt(t, "index", where, 0, static_cast<long long>(jobs) - 1));
@@ -288,10 +282,22 @@ inline json ShardDocument(const char* experiment, int shard, int shards,
 inline void CheckSameScenario(const std::vector<std::string>& fingerprint, const Shard& first,
                               const char* named) {
   if (fingerprint != first.fingerprint) {
-    throw core::InputError(first.scenario_file + ": is not the scenario the shards ran (it" +
-                           (*named ? std::string(" or ") + named : std::string()) +
-                           " changed since)");
+    throw core::InputError(
+        (first.scenario_file.empty() ? std::string("the default scenario") : first.scenario_file) +
+        ": is not the scenario " + first.file.string() + " and its shards ran (it" +
+        (*named ? std::string(" or ") + named : std::string()) + " changed since)");
   }
+}
+
+/// The scenario the shards ran, loaded again from the first shard's file and --set values with
+/// its trial count, after refusing one whose fingerprint (`fingerprint(scenario)`) is not theirs.
+template <class Load, class Fingerprint>
+auto ScenarioOfShards(const Shard& first, Load&& load, Fingerprint&& fingerprint,
+                      const char* named) {
+  auto scenario = load(first.scenario_file, first.set);
+  scenario.trials = first.trials;
+  CheckSameScenario(fingerprint(scenario), first, named);
+  return scenario;
 }
 
 /// The line a merge prints before its report.

@@ -32,22 +32,22 @@ bool ClosesString(std::string_view text, std::size_t from) {
 }
 
 /// Whether text[i] starts OpenCascade's end keyword "END-ISO[0-9-]*;", after which its lexer
-/// skips everything; the length of the keyword, or 0. Only as a token of its own (not inside a
+/// skips everything. Only as a token of its own (not inside a
 /// name such as XEND-ISO, which OpenCascade reads as XEND, -, ISO and goes on), and in capitals
 /// only: whether OpenCascade's lexer folds case differs between its versions, and reading on
 /// where it stops errs on the safe side.
-std::size_t EndKeyword(std::string_view text, std::size_t i) {
+bool EndKeyword(std::string_view text, std::size_t i) {
   constexpr std::string_view kEnd = "END-ISO";
-  if (text.size() - i < kEnd.size() || text.substr(i, kEnd.size()) != kEnd) return 0;
+  if (text.substr(i, kEnd.size()) != kEnd) return false;
   if (i > 0) {
     const char b = text[i - 1];
     if ((b >= 'A' && b <= 'Z') || (b >= 'a' && b <= 'z') || IsDigit(b) || b == '_' || b == '!') {
-      return 0;
+      return false;
     }
   }
   std::size_t k = i + kEnd.size();
   while (k < text.size() && (IsDigit(text[k]) || text[k] == '-')) ++k;
-  return k < text.size() && text[k] == ';' ? k + 1 - i : 0;
+  return k < text.size() && text[k] == ';';
 }
 
 struct Reference {
@@ -101,7 +101,7 @@ void CheckStepInstanceNames(std::string_view text, const std::string& file) {
         if (text[i] == '\n') ++line;
         ++i;
       }
-    } else if (c == 'E' && EndKeyword(text, i) > 0) {
+    } else if (c == 'E' && EndKeyword(text, i)) {
       break;  // OpenCascade reads nothing after the end of the exchange structure
     } else if (c == '(') {
       if (depth == 0) open_line = line;

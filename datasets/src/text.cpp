@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "text.h"
 
-#include <array>
 #include <charconv>
 #include <fstream>
 #include <iterator>
@@ -9,6 +8,7 @@
 #include <sstream>
 
 #include "vsfix/core/file_io.h"
+#include "vsfix/core/number_text.h"
 
 namespace vsfix::datasets::internal {
 
@@ -54,12 +54,7 @@ std::optional<std::uint64_t> ParseUint64(std::string_view s) {
   return v;
 }
 
-std::string FormatDouble(double v) {
-  std::array<char, 64> buf{};
-  const auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  if (ec != std::errc()) return "nan";  // cannot happen with 64 chars
-  return std::string(buf.data(), end);
-}
+std::string FormatDouble(double v) { return core::ExactNumber(v); }
 
 std::vector<Line> SplitLines(std::string_view text) {
   std::vector<Line> lines;

@@ -15,21 +15,21 @@
 #include <thread>
 #include <vector>
 
+#include "display_test.h"
 #include "vsfix/core/error.h"
 #include "vsfix/datasets/reader.h"
 #include "vsfix/datasets/writer.h"
 #include "vsfix/studies/cubesat/display.h"
 #include "vsfix/studies/cubesat/replay.h"
-#include "x_server.h"
 
 namespace vsfix::studies {
 namespace {
 
 namespace fs = std::filesystem;
 
+using vsfix::testing::Bgr;
+using vsfix::testing::ColourNear;
 using vsfix::testing::HaveDisplay;
-
-cv::Vec3b Bgr(unsigned char r, unsigned char g, unsigned char b) { return cv::Vec3b(b, g, r); }
 
 // Fraction of points sampled along the closed polygon `corners` that have a pixel of `colour`
 // within `radius_px`.
@@ -41,33 +41,17 @@ double FractionNear(const cv::Mat& shot, const std::vector<Eigen::Vector2d>& cor
     for (int i = 1; i < 20; ++i) {  // not the corners themselves, where edges cross
       const Eigen::Vector2d p = a + (b - a) * (i / 20.0);
       ++total;
-      bool found = false;
-      for (int dv = -radius_px; dv <= radius_px && !found; ++dv) {
-        for (int du = -radius_px; du <= radius_px && !found; ++du) {
-          const int u = static_cast<int>(std::lround(p.x())) + du;
-          const int v = static_cast<int>(std::lround(p.y())) + dv;
-          if (u < 0 || v < 0 || u >= shot.cols || v >= shot.rows) continue;
-          found = shot.at<cv::Vec3b>(v, u) == colour;
-        }
-      }
-      near += found ? 1 : 0;
+      near += ColourNear(shot, p, colour, radius_px) ? 1 : 0;
     }
   }
   return total ? static_cast<double>(near) / total : 0.0;
 }
 
 TEST(CubesatDisplay, WithoutAnXDisplayItSaysSoInOneLine) {
-  const std::string saved = HaveDisplay() ? std::getenv("DISPLAY") : "";
-  ::unsetenv("DISPLAY");
   CubesatScenario s;
   s.Finalize();
-  std::string message;
-  try {
-    CubesatDisplay display(s);
-  } catch (const core::InputError& e) {
-    message = e.what();
-  }
-  if (!saved.empty()) ::setenv("DISPLAY", saved.c_str(), 1);
+  const std::string message =
+      vsfix::testing::MessageWithoutDisplay([&] { CubesatDisplay display(s); });
   EXPECT_NE(message.find("--display: no X display (DISPLAY is not set)"), std::string::npos)
       << message;
   EXPECT_EQ(message.find('\n'), std::string::npos);

@@ -12,32 +12,21 @@
 #include <string>
 #include <vector>
 
+#include "display_test.h"
 #include "vsfix/core/error.h"
 #include "vsfix/registration/camera.h"
 #include "vsfix/studies/micron/display.h"
 #include "vsfix/studies/micron/protocol.h"
-#include "x_server.h"
 
 namespace vsfix::studies {
 namespace {
 
+using vsfix::testing::Bgr;
+using vsfix::testing::ColourNear;
 using vsfix::testing::HaveDisplay;
 
-cv::Vec3b Bgr(unsigned char r, unsigned char g, unsigned char b) { return cv::Vec3b(b, g, r); }
 const cv::Vec3b kTip = Bgr(255, 0, 255), kVein = Bgr(0, 255, 255), kGoal = Bgr(0, 255, 0),
                 kNull = Bgr(0, 0, 255), kText = Bgr(255, 255, 255);
-
-bool ColourNear(const cv::Mat& shot, const Eigen::Vector2d& p, cv::Vec3b colour, int radius_px) {
-  for (int dv = -radius_px; dv <= radius_px; ++dv) {
-    for (int du = -radius_px; du <= radius_px; ++du) {
-      const int u = static_cast<int>(std::lround(p.x())) + du;
-      const int v = static_cast<int>(std::lround(p.y())) + dv;
-      if (u < 0 || v < 0 || u >= shot.cols || v >= shot.rows) continue;
-      if (shot.at<cv::Vec3b>(v, u) == colour) return true;
-    }
-  }
-  return false;
-}
 
 // Fraction of 72 points of the circle (centre, radius) with a pixel of `colour` within 2 px.
 double CircleFraction(const cv::Mat& shot, const Eigen::Vector2d& centre, double radius_px,
@@ -53,20 +42,9 @@ double CircleFraction(const cv::Mat& shot, const Eigen::Vector2d& centre, double
   return near / 72.0;
 }
 
-double DistanceToPolyline(const std::vector<Eigen::Vector3d>& line, const Eigen::Vector3d& p) {
-  return studies::DistanceToPolyline(line, p);
-}
-
 TEST(MicronDisplay, WithoutAnXDisplayItSaysSoInOneLine) {
-  const std::string saved = HaveDisplay() ? std::getenv("DISPLAY") : "";
-  ::unsetenv("DISPLAY");
-  std::string message;
-  try {
-    MicronDisplay display(320, 240);
-  } catch (const core::InputError& e) {
-    message = e.what();
-  }
-  if (!saved.empty()) ::setenv("DISPLAY", saved.c_str(), 1);
+  const std::string message =
+      vsfix::testing::MessageWithoutDisplay([] { MicronDisplay display(320, 240); });
   EXPECT_NE(message.find("--display: no X display (DISPLAY is not set)"), std::string::npos)
       << message;
   EXPECT_EQ(message.find('\n'), std::string::npos);

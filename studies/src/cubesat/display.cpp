@@ -6,7 +6,6 @@
 #include <opencv2/calib3d.hpp>
 
 #include "../visp_window.h"
-#include "vsfix/core/error.h"
 
 namespace vsfix::studies {
 namespace {

@@ -255,20 +255,20 @@ class CameraNode final : public core::Node {
     last_stamp_ = t.stamp;
     // The exposure is the instant of the newest true pose (at most one control period before
     // this run), so the image and its stamp describe the same instant.
+    const std::int64_t index = index_.load(std::memory_order_relaxed);  // only this thread writes
     core::ImageFrame f;
     f.stamp = t.stamp;
-    f.index = index_;
-    if (index_ == 0) origin_ = t.stamp;
-    const sim::CubesatGroundTruth truth_of_frame = scene_.RenderInto(
-        t.X_WT, t.X_WBp, in_hand_, t.stamp, seed_ + static_cast<std::uint64_t>(index_),
-        ConditionsAt(t.stamp), f.left);
-    ++index_;
-    frames_.store(index_, std::memory_order_relaxed);
+    f.index = index;
+    if (index == 0) origin_ = t.stamp;
+    const sim::CubesatGroundTruth truth_of_frame =
+        scene_.RenderInto(t.X_WT, t.X_WBp, in_hand_, t.stamp,
+                          seed_ + static_cast<std::uint64_t>(index), ConditionsAt(t.stamp), f.left);
+    index_.store(index + 1, std::memory_order_relaxed);
     image.Send(f);
     recorded.Send(RecordedFrame{f, truth_of_frame});
   }
   /// Safe to read while the graph runs (a live status line).
-  int frames() const { return static_cast<int>(frames_.load(std::memory_order_relaxed)); }
+  int frames() const { return static_cast<int>(index_.load(std::memory_order_relaxed)); }
 
   core::InputPort<SceneTruth>& truth;
   core::OutputPort<core::ImageFrame>& image;
@@ -309,8 +309,7 @@ class CameraNode final : public core::Node {
   Stamp origin_;
   sim::InHandOffset in_hand_;
   std::uint64_t seed_;
-  std::int64_t index_ = 0;
-  std::atomic<std::int64_t> frames_{0};
+  std::atomic<std::int64_t> index_{0};  ///< frames rendered (the next frame's index)
   Stamp last_stamp_{-1};
 };
 

@@ -448,9 +448,8 @@ class FixtureNode final : public core::Node {
                                                s.fixtures.max_torque_step_nm}),
         robot_state_timeout_(core::DurationFromSeconds(s.fixtures.robot_state_timeout_s)),
         target_gate_m_(s.fixtures.target_jump_gate_m),
-        X_WB_accepted_(s.X_WBp_twin),
-        periodic_(period > Duration{0}) {
-    if (periodic_) {
+        X_WB_accepted_(s.X_WBp_twin) {
+    if (period > Duration{0}) {
       RunPeriodically(period);
     } else {
       RunOnInput(robot_state);
@@ -463,7 +462,7 @@ class FixtureNode final : public core::Node {
   void Process(const core::TickContext& ctx) override {
     if (!robot_state.has_value()) return;
     const bool old = ctx.now - robot_state.value().stamp > robot_state_timeout_;
-    if (periodic_ && old) {
+    if (activation() == core::Activation::kPeriodic && old) {
       // A robot state that has stopped (by its age): the tool is no longer where the state says,
       // so no fixture law can run on it; the wrench fades out at the limiter's slew limit. The
       // arbitration is held where it was (it did not run).
@@ -554,7 +553,6 @@ class FixtureNode final : public core::Node {
   Duration robot_state_timeout_;
   double target_gate_m_;
   Isometry3d X_WB_accepted_;  ///< the last target accepted (the twin's before the first)
-  bool periodic_;             ///< run at a period on the newest state (else on every state)
   FixtureCommand last_;       ///< the last command the law made (a stale tick holds its weights)
   static constexpr double kReacquireS = 2.0;  ///< a jump that stays this long is a real move
   std::optional<core::Stamp> refused_since_;  ///< the first of the refused targets in a row

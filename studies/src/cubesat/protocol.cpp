@@ -91,6 +91,17 @@ std::vector<CubesatJob> CubesatJobs(const CubesatScenario& base) {
   return jobs;
 }
 
+bool HasCubesatForceTrace(const CubesatJob& job) {
+  return !job.ablation_off && job.trial == 0 && job.perturbation == 1;
+}
+
+bool IsCubesatLatencyAblation(const CubesatJob& job) {
+  return job.ablation_off || (HasCubesatForceTrace(job) && job.condition == kVisionCorrected);
+}
+
+namespace {
+
+// The scenario of one job of the study on `base`.
 CubesatScenario CubesatJobScenario(const CubesatScenario& base, const CubesatJob& job) {
   CubesatScenario s = base;
   s.condition = kCubesatConditions[job.condition];
@@ -101,6 +112,8 @@ CubesatScenario CubesatJobScenario(const CubesatScenario& base, const CubesatJob
   s.Finalize();
   return s;
 }
+
+}  // namespace
 
 CubesatStudy RunCubesatStudy(const CubesatScenario& base, int shard, int shards) {
   CubesatStudy study;
@@ -196,10 +209,7 @@ CubesatAblation CubesatLatencyAblation(const CubesatStudy& study) {
   std::size_t j_on = 0;
   for (std::size_t j = 0; j < study.jobs.size(); ++j) {
     const CubesatJob& job = study.jobs[j];
-    if (!job.ablation_off && job.condition == kVisionCorrected && job.perturbation == 1 &&
-        job.trial == 0) {
-      j_on = j;
-    }
+    if (IsCubesatLatencyAblation(job) && !job.ablation_off) j_on = j;
   }
   return {MeasureStability(study.results[j_on]), MeasureStability(study.results.back())};
 }

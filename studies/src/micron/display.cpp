@@ -5,7 +5,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include "../visp_window.h"
-#include "vsfix/core/error.h"
 
 namespace vsfix::studies {
 namespace {

@@ -46,8 +46,12 @@ int CubesatSessionTrial(std::uint64_t base_seed, int participant, std::size_t co
 /// The study's trials in their order: condition x perturbation x trial, then the ablation's.
 std::vector<CubesatJob> CubesatJobs(const CubesatScenario& base);
 
-/// The scenario of one job of the study on `base`.
-CubesatScenario CubesatJobScenario(const CubesatScenario& base, const CubesatJob& job);
+/// The job whose hand force trace the report writes (force_<condition>.csv): trial 0 at front
+/// (+5 mm), latency compensation on.
+bool HasCubesatForceTrace(const CubesatJob& job);
+/// The latency ablation's two trials: vision_corrected's force-trace job and the one without
+/// latency compensation.
+bool IsCubesatLatencyAblation(const CubesatJob& job);
 
 /// Runs the protocol with `base` (its trials and threads), progress on stderr. With `shards` > 1,
 /// only the jobs j with j % shards == shard (the others' results stay empty, `ran` says which).

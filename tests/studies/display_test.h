@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #pragma once
-// An X server for a display test: the one DISPLAY names, or an Xvfb of the test's own (Debian
-// package xvfb), started as a gtest environment and stopped at the end.
+// What the display tests share: an X server (the one DISPLAY names, or an Xvfb of the test's own,
+// Debian package xvfb, started as a gtest environment and stopped at the end), the message a
+// window gives without one, and the pixel checks on a grabbed window.
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <signal.h>
@@ -9,9 +10,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <Eigen/Core>
+#include <cmath>
 #include <cstdlib>
+#include <functional>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
+
+#include "vsfix/core/error.h"
 
 extern char** environ;  // unistd.h declares it with _GNU_SOURCE only
 
@@ -70,6 +77,38 @@ inline const auto* const kXServer = ::testing::AddGlobalTestEnvironment(new XSer
 inline bool HaveDisplay() {
   const char* d = std::getenv("DISPLAY");
   return d != nullptr && *d != '\0';
+}
+
+/// The core::InputError `open` (a window's constructor) throws with DISPLAY unset ("" if none).
+inline std::string MessageWithoutDisplay(const std::function<void()>& open) {
+  const std::string saved = HaveDisplay() ? std::getenv("DISPLAY") : "";
+  ::unsetenv("DISPLAY");
+  std::string message;
+  try {
+    open();
+  } catch (const core::InputError& e) {
+    message = e.what();
+  }
+  if (!saved.empty()) ::setenv("DISPLAY", saved.c_str(), 1);
+  return message;
+}
+
+inline cv::Vec3b Bgr(unsigned char r, unsigned char g, unsigned char b) {
+  return cv::Vec3b(b, g, r);
+}
+
+/// Whether a pixel of `colour` lies within `radius_px` (a square) of `p` in `shot` (BGR).
+inline bool ColourNear(const cv::Mat& shot, const Eigen::Vector2d& p, cv::Vec3b colour,
+                       int radius_px) {
+  for (int dv = -radius_px; dv <= radius_px; ++dv) {
+    for (int du = -radius_px; du <= radius_px; ++du) {
+      const int u = static_cast<int>(std::lround(p.x())) + du;
+      const int v = static_cast<int>(std::lround(p.y())) + dv;
+      if (u < 0 || v < 0 || u >= shot.cols || v >= shot.rows) continue;
+      if (shot.at<cv::Vec3b>(v, u) == colour) return true;
+    }
+  }
+  return false;
 }
 
 }  // namespace vsfix::testing
