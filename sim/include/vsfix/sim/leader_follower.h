@@ -179,8 +179,62 @@ struct LeaderFollowerState {
   double channel_energy_j = 0.0;
 };
 
-/// The simulation. Reset() places both arms at rest; Step() advances one tick (allocation-free,
-/// never throws).
+/// The leader's half of a tick: its passivity controller turns the newest follower packet's
+/// force into F_r, it sends (v_L, x_L, E_L_in, R_L) as they were at the start of the tick, then
+/// integrates the hand's spring-damper, its friction, F_r and F_VF. Writes the leader's fields of
+/// a LeaderFollowerState (x_leader_m, v_leader_m_per_s, f_hand_n, leader). Allocation-free.
+class LeaderArm {
+ public:
+  /// `config` must be valid (LeaderFollowerConfig::Validate).
+  explicit LeaderArm(const LeaderFollowerConfig& config);
+  /// At rest at x_m, the passivity controller reset.
+  void Reset(const Eigen::Vector3d& x_m, LeaderFollowerState& s);
+  /// One tick; `from_follower` is the newest packet held (value-initialised before the first).
+  /// Returns the packet to send.
+  LeaderPacket Step(const FollowerPacket& from_follower, const LeaderFollowerInput& input,
+                    LeaderFollowerState& s);
+
+ private:
+  LeaderFollowerConfig config_;
+  double dt_;
+  servo::LeaderPassivity pc_;
+};
+
+/// The follower's half of a tick: the sensor measures the environment's force F_e (plus noise),
+/// its passivity controller turns the newest leader packet's velocity (plus drift compensation)
+/// into v_c, x_cmd integrates v_c, the impedance integrates, and it sends (F_e, E_F_in, R_F, x_F)
+/// with x_F after the tick. Writes the follower's fields of a LeaderFollowerState
+/// (x_follower_m, v_follower_m_per_s, x_command_m, f_environment_n, f_measured_n, follower).
+/// Allocation-free.
+class FollowerArm {
+ public:
+  /// `config` must be valid (LeaderFollowerConfig::Validate).
+  explicit FollowerArm(const LeaderFollowerConfig& config);
+  /// At rest at x_m with the command there, the passivity controller reset, the noise reseeded.
+  void Reset(const Eigen::Vector3d& x_m, LeaderFollowerState& s);
+  /// One tick. `from_leader` is the newest leader packet held and `received` whether one has
+  /// arrived (before it there is no leader position to pull to); `f_environment_n` the contact
+  /// force on the follower at its state at the start of the tick.
+  FollowerPacket Step(const LeaderPacket& from_leader, bool received,
+                      const Eigen::Vector3d& f_environment_n, LeaderFollowerState& s);
+
+ private:
+  LeaderFollowerConfig config_;
+  double dt_;
+  double damping_n_s_per_m_;
+  servo::FollowerPassivity pc_;
+  std::mt19937_64 noise_rng_;
+  std::normal_distribution<double> noise_;
+};
+
+/// The tick's bookkeeping once both halves have run: the tick count and time, the drift and the
+/// channel's stored energy.
+void FinishLeaderFollowerTick(double period_s, LeaderFollowerState& s);
+
+/// The simulation: a LeaderArm and a FollowerArm over two DelayChannels, the environment in one
+/// object. Reset() places both arms at rest; Step() advances one tick (allocation-free, never
+/// throws). The task board study runs the same two arms as graph nodes with the delay on the
+/// graph's edges (studies/src/taskboard/trial.cpp).
 class LeaderFollowerSim {
  public:
   /// Throws core::InputError for an invalid config or a null environment.
@@ -200,14 +254,11 @@ class LeaderFollowerSim {
  private:
   LeaderFollowerConfig config_;
   double dt_;
-  double follower_damping_n_s_per_m_;
   std::unique_ptr<Environment> environment_;
   servo::DelayChannel<LeaderPacket> forward_;
   servo::DelayChannel<FollowerPacket> backward_;
-  servo::LeaderPassivity leader_pc_;
-  servo::FollowerPassivity follower_pc_;
-  std::mt19937_64 noise_rng_;
-  std::normal_distribution<double> noise_;
+  LeaderArm leader_;
+  FollowerArm follower_;
   LeaderFollowerState state_;
 };
 
