@@ -93,6 +93,36 @@ CLI::App* AddCalibrateCommand(CLI::App& app, CalibrateOptions& calibrate) {
   return calibrate_cmd;
 }
 
+CLI::App* AddDesignCommand(CLI::App& app, DesignOptions& design) {
+  CLI::App* design_cmd = app.add_subcommand(
+      "design",
+      "Paper 001: propose attraction fixtures from a STEP assembly (OpenCascade) and write the "
+      "picked ones as a fixture file");
+  design_cmd->add_option("MODEL", design.model, "STEP file (AP203 / AP214 / AP242)")->required();
+  design_cmd->add_flag("--write-board", design.write_board,
+                       "first build the project's task board and write it to MODEL");
+  design_cmd->add_option("--pick", design.picks,
+                         "steps of proposal ids: ids joined by '+', steps separated by ','");
+  design_cmd->add_option("--out", design.out, "fixture file (JSON) for the picked steps");
+  design_cmd->add_option("--finger", design.finger_thickness_m, "finger thickness b (m, 0.02)")
+      ->check(CLI::PositiveNumber);
+  design_cmd->add_option("--clearance", design.clearance_m, "clearance s (m, 0.01)")
+      ->check(CLI::NonNegativeNumber);
+  design_cmd->add_option("--c", design.c_n, "force constant C (N, 4)")
+      ->check(CLI::NonNegativeNumber);
+  design_cmd
+      ->add_option("--door-angle", design.door_open_rad,
+                   "the door step ends above this hinge angle (rad, 1.0)")
+      ->check(CLI::Range(0.01, 3.2));
+  design_cmd
+      ->add_option("--wall-stiffness", design.wall_stiffness_n_per_m,
+                   "stiffness of the guard over the board (N/m, 5000)")
+      ->check(CLI::Range(1.0, 1e6));
+  design_cmd->add_flag("--no-walls", design.no_walls,
+                       "write the picked steps without the guard over the board");
+  return design_cmd;
+}
+
 CLI::App* AddMergeCommand(CLI::App& app, MergeOptions& merge) {
   CLI::App* merge_cmd = app.add_subcommand(
       "merge",

@@ -17,5 +17,7 @@ CLI::App* AddLiveCommand(CLI::App& app, CubesatLiveCommandOptions& live);
 CLI::App* AddCalibrateCommand(CLI::App& app, CalibrateOptions& calibrate);
 /// Adds `vsfix merge`, bound to `merge`.
 CLI::App* AddMergeCommand(CLI::App& app, MergeOptions& merge);
+/// `vsfix design`'s options.
+CLI::App* AddDesignCommand(CLI::App& app, DesignOptions& design);
 
 }  // namespace vsfix::apps

@@ -171,6 +171,8 @@ struct DesignOptions {
   std::string picks;         ///< "0,2+3,4": steps of proposal ids
   std::string out;           ///< fixture file (JSON) for the picked steps
   double finger_thickness_m = 0.02, clearance_m = 0.01, c_n = 4.0, door_open_rad = 1.0;
+  double wall_stiffness_n_per_m = 5000.0;
+  bool no_walls = false;  ///< write the steps without the guard (ProposeWalls)
 };
 int RunDesign(const DesignOptions& options);
 

@@ -24,6 +24,7 @@ int RunDesign(const DesignOptions& o) {
   rules.clearance_m = o.clearance_m;
   rules.c_n = o.c_n;
   rules.door_open_rad = o.door_open_rad;
+  rules.wall_stiffness_n_per_m = o.wall_stiffness_n_per_m;
   rules.Validate();
   if (!o.out.empty() && o.picks.empty()) {
     throw core::InputError("--out needs --pick: say which proposals make the steps");
@@ -51,17 +52,21 @@ int RunDesign(const DesignOptions& o) {
                            "hinge) and no part has a bore; nothing to propose");
   }
   std::cout << cad::ProposalTable(proposals);
+  const auto walls = cad::ProposeWalls(model, rules);
+  std::cout << "\nwalls" << (o.no_walls ? " (not written: --no-walls)" : "") << ":\n"
+            << cad::WallTable(walls);
   if (o.write_board) {
     const auto checks = cad::CheckTaskBoardProposals(board, rules, proposals);
-    double worst = 0.0;
+    double worst = cad::CheckTaskBoardWalls(board, rules, walls);
     for (const auto& c : checks) worst = std::max(worst, c.error_m);
     std::cout << "\nagainst the board's design: " << checks.size()
-              << " Table I proposals, largest deviation " << std::scientific << std::setprecision(2)
-              << worst << " m (goal 1e-6 m)\n"
+              << " Table I proposals and the guard, largest deviation " << std::scientific
+              << std::setprecision(2) << worst << " m (goal 1e-6 m)\n"
               << std::defaultfloat;
   }
   if (!o.picks.empty()) {
-    const fixtures::FixtureSequenceSpec spec = cad::SequenceFromPicks(proposals, o.picks);
+    fixtures::FixtureSequenceSpec spec = cad::SequenceFromPicks(proposals, o.picks);
+    if (!o.no_walls) spec.walls = walls;
     std::cout << "\nsequence of " << spec.steps.size() << " steps:\n";
     for (std::size_t i = 0; i < spec.steps.size(); ++i) {
       std::cout << "  " << i + 1 << ". " << spec.steps[i].name << " (ends on "

@@ -155,26 +155,7 @@ int main(int argc, char** argv) {
   MergeOptions merge;
   CLI::App* merge_cmd = AddMergeCommand(app, merge);
   DesignOptions design;
-  auto* design_cmd = app.add_subcommand(
-      "design",
-      "Paper 001: propose attraction fixtures from a STEP assembly (OpenCascade) and write the "
-      "picked ones as a fixture file");
-  design_cmd->add_option("MODEL", design.model, "STEP file (AP203 / AP214 / AP242)")->required();
-  design_cmd->add_flag("--write-board", design.write_board,
-                       "first build the project's task board and write it to MODEL");
-  design_cmd->add_option("--pick", design.picks,
-                         "steps of proposal ids: ids joined by '+', steps separated by ','");
-  design_cmd->add_option("--out", design.out, "fixture file (JSON) for the picked steps");
-  design_cmd->add_option("--finger", design.finger_thickness_m, "finger thickness b (m, 0.02)")
-      ->check(CLI::PositiveNumber);
-  design_cmd->add_option("--clearance", design.clearance_m, "clearance s (m, 0.01)")
-      ->check(CLI::NonNegativeNumber);
-  design_cmd->add_option("--c", design.c_n, "force constant C (N, 4)")
-      ->check(CLI::NonNegativeNumber);
-  design_cmd
-      ->add_option("--door-angle", design.door_open_rad,
-                   "the door step ends above this hinge angle (rad, 1.0)")
-      ->check(CLI::Range(0.01, 3.2));
+  CLI::App* design_cmd = AddDesignCommand(app, design);
   KeysOptions keys;
   auto* keys_cmd = app.add_subcommand(
       "keys", "List a study's scenario keys: type, range, value and meaning (from its schema)");

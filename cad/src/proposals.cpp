@@ -88,7 +88,9 @@ std::string Mm(double m) {
 }
 
 std::string MmVec(const Eigen::Vector3d& v) {
-  return "(" + Mm(v.x()) + ", " + Mm(v.y()) + ", " + Mm(v.z()) + ")";
+  std::ostringstream os;
+  os << "(" << Mm(v.x()) << ", " << Mm(v.y()) << ", " << Mm(v.z()) << ")";
+  return os.str();
 }
 
 WallOpening OpeningAbout(const Eigen::Vector3d& point, const Eigen::Vector3d& axis, double r) {
@@ -203,13 +205,17 @@ std::vector<Proposal> ProposeFixtures(const CadModel& model, const ProposalRules
       const Eigen::Vector3d q = handle->centroid_m - pin->centre_m;
       const Eigen::Vector3d centre = pin->centre_m + q.dot(pin->axis) * pin->axis;
       const StepEvent opened{StepEventKind::kDoorAngleAbove, 0, rules.door_open_rad};
+      // The walls open about the knob's axis: the fingers reach it there, and the knob rises
+      // out of the guard within the first degrees of the arc.
+      const WallOpening at_knob = OpeningAbout(knob->centre_m, knob->axis, t_h + half_b);
       add(ProposalTask::kGraspHandle, *handle,
           AttractionFixture::Sphere(handle->centroid_m, {t_h, t_h + half_b, rules.c_n}), opened,
-          "sphere on the handle's centroid, r_VF = t_H = " + Mm(t_h) + " mm, r_A = t_H + b/2", {});
+          "sphere on the handle's centroid, r_VF = t_H = " + Mm(t_h) + " mm, r_A = t_H + b/2",
+          {at_knob});
       add(ProposalTask::kPullDoor, *handle,
           AttractionFixture::Torus(centre, pin->axis, d_h, {t_h, t_h + half_b, rules.c_n}), opened,
           "torus about the hinge axis, R = d_H = " + Mm(d_h) + " mm, r_VF = t_H, r_A = t_H + b/2",
-          {});
+          {at_knob});
       used.push_back(handle);
       used.push_back(hinge);
     }
@@ -231,6 +237,48 @@ std::vector<Proposal> ProposeFixtures(const CadModel& model, const ProposalRules
     }
   }
   return out;
+}
+
+std::vector<fixtures::ForbiddenRegion> ProposeWalls(const CadModel& model,
+                                                    const ProposalRules& rules) {
+  rules.Validate();
+  const Part* base = nullptr;
+  auto footprint = [](const Part& p) {
+    return (p.max_m.x() - p.min_m.x()) * (p.max_m.y() - p.min_m.y());
+  };
+  for (const Part& p : model.parts) {
+    if (Named(p, "base")) {
+      base = &p;
+      break;
+    }
+    if (!base || footprint(p) > footprint(*base)) base = &p;
+  }
+  if (!base) return {};
+  double top = base->max_m.z();
+  bool buttons = false;
+  for (const Part& p : model.parts) {
+    if (!Named(p, "button")) continue;
+    top = buttons ? std::max(top, p.max_m.z()) : p.max_m.z();
+    buttons = true;
+  }
+  const Eigen::Vector3d low = base->min_m;
+  const Eigen::Vector3d high(base->max_m.x(), base->max_m.y(), top + rules.clearance_m);
+  return {
+      fixtures::ForbiddenRegion::InsideBox(fixtures::Box(low, high), rules.wall_stiffness_n_per_m)};
+}
+
+std::string WallTable(const std::vector<fixtures::ForbiddenRegion>& walls) {
+  std::ostringstream os;
+  for (const fixtures::ForbiddenRegion& w : walls) {
+    os << std::left << std::setw(12) << fixtures::ForbiddenShapeName(w.Shape());
+    if (const auto* box = std::get_if<fixtures::Box>(&w.Geometry())) {
+      os << "from " << MmVec(box->PoseWB() * box->MinB()) << " to "
+         << MmVec(box->PoseWB() * box->MaxB()) << " mm";
+    }
+    os << ", k = " << w.Stiffness() << " N/m: the board up to the buttons' tops + s, open only "
+       << "where the active step opens it\n";
+  }
+  return os.str();
 }
 
 fixtures::FixtureSequenceSpec SequenceFromPicks(const std::vector<Proposal>& proposals,

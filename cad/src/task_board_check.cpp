@@ -39,6 +39,24 @@ double Error(const Expected& e, const Proposal& p) {
 
 }  // namespace
 
+double CheckTaskBoardWalls(const TaskBoardDesign& d, const ProposalRules& rules,
+                           const std::vector<fixtures::ForbiddenRegion>& walls) {
+  const fixtures::Box* box =
+      walls.size() == 1 ? std::get_if<fixtures::Box>(&walls[0].Geometry()) : nullptr;
+  if (box == nullptr) {
+    std::string what = "task board check: expected one box wall (the guard), got ";
+    what += std::to_string(walls.size());
+    throw core::InputError(what + " walls");
+  }
+  const Eigen::Vector3d low(0.0, 0.0, -d.thickness_m);
+  const Eigen::Vector3d high(d.length_m, d.width_m, d.button_height_m + rules.clearance_m);
+  if (walls[0].Stiffness() != rules.wall_stiffness_n_per_m) {
+    throw core::InputError("task board check: the guard's stiffness is not the rules'");
+  }
+  return std::max((box->PoseWB() * box->MinB() - low).norm(),
+                  (box->PoseWB() * box->MaxB() - high).norm());
+}
+
 std::vector<ProposalCheck> CheckTaskBoardProposals(const TaskBoardDesign& d,
                                                    const ProposalRules& rules,
                                                    const std::vector<Proposal>& proposals) {

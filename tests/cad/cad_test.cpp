@@ -174,6 +174,38 @@ TEST_F(TaskBoardStep, EveryTableOneProposalIsWithinAMicrometreOfTheDesign) {
   for (const ProposalCheck& c : checks) EXPECT_LT(c.error_m, kTolM) << c.what;
 }
 
+TEST_F(TaskBoardStep, TheGuardCoversTheBoardUpToTheButtonsPlusTheClearance) {
+  // Against the design's numbers: the base plate's box up to the buttons' tops + s.
+  const auto walls = ProposeWalls(*model_, rules_);
+  EXPECT_LT(CheckTaskBoardWalls(design_, rules_, walls), kTolM);
+  ASSERT_EQ(walls.size(), 1u);
+  EXPECT_EQ(walls[0].Stiffness(), rules_.wall_stiffness_n_per_m);
+  // Closed over the red button while the blue one's step is open; open at the blue one.
+  const fixtures::WallOpening& blue = Find(ProposalTask::kPressButton, "button_blue").openings[0];
+  const Eigen::Vector3d red_face(design_.button_red_xy_m.x(), design_.button_red_xy_m.y(),
+                                 design_.button_height_m);
+  const Eigen::Vector3d blue_face(design_.button_blue_xy_m.x(), design_.button_blue_xy_m.y(),
+                                  design_.button_height_m);
+  const std::vector<fixtures::WallOpening> open = {blue};
+  EXPECT_NEAR(walls[0].Evaluate(red_face, open).force_n.z(),
+              rules_.wall_stiffness_n_per_m * rules_.clearance_m, 1e-9);
+  EXPECT_EQ(walls[0].Evaluate(blue_face, open).force_n.norm(), 0.0);
+  // The door's steps open it about the knob, which is below the guard's top.
+  const Eigen::Vector3d knob(design_.handle_xy_m.x(), design_.handle_xy_m.y(),
+                             design_.door_thickness_m + 0.5 * design_.handle_height_m);
+  for (ProposalTask t : {ProposalTask::kGraspHandle, ProposalTask::kPullDoor}) {
+    const auto& openings = Find(t, "handle").openings;
+    ASSERT_EQ(openings.size(), 1u);
+    EXPECT_GT(walls[0].Evaluate(knob).force_n.norm(), 1.0);
+    EXPECT_EQ(walls[0].Evaluate(knob, openings).force_n.norm(), 0.0);
+  }
+  // Other rules, another guard.
+  ProposalRules high = rules_;
+  high.clearance_m = 0.03;
+  EXPECT_LT(CheckTaskBoardWalls(design_, high, ProposeWalls(*model_, high)), kTolM);
+  EXPECT_GT(CheckTaskBoardWalls(design_, high, walls), 0.019);
+}
+
 TEST_F(TaskBoardStep, ProposalsFollowTheRulesWhenTheyChange) {
   ProposalRules wide = rules_;
   wide.finger_thickness_m = 0.04;

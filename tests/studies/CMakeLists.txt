@@ -27,6 +27,8 @@ vsfix_add_test(studies_board_vision_test SOURCES board_vision_test.cpp LIBS vsfi
                LABEL accuracy)
 vsfix_add_test(studies_taskboard_study_test SOURCES taskboard_study_test.cpp LIBS vsfix::studies
                LABEL integration)
+vsfix_add_test(studies_taskboard_walls_test SOURCES taskboard_walls_test.cpp LIBS vsfix::studies
+               LABEL unit)
 vsfix_add_test(studies_registration_study_test SOURCES registration_study_test.cpp
                LIBS vsfix::studies LABEL accuracy)
 vsfix_add_test(studies_cubesat_arbitration_test SOURCES cubesat_arbitration_test.cpp

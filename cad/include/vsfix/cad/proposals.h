@@ -42,6 +42,10 @@ struct ProposalRules {
   double clearance_m = 0.01;         ///< s, how far above its seat the peg must be lifted
   double c_n = 4.0;                  ///< C of every proposal (001: 4 N)
   double door_open_rad = 1.0;        ///< the door step ends when the hinge angle exceeds this
+  /// k of the guard's wall (ProposeWalls), rendered on the leader: a few kN/m, stiff against the
+  /// operator's hand (400 N/m): a hand pressing 7 cm past its aim (28 N) goes in by 5.6 mm at
+  /// 5 kN/m, well short of a button under a guard 10 mm above it.
+  double wall_stiffness_n_per_m = 5000.0;
 
   /// Throws core::InputError naming the field.
   void Validate() const;
@@ -53,6 +57,8 @@ struct ProposalRules {
     a.Field("c_n", c_n, core::NonNegative(), "C of eq. 2 (N)");
     a.Field("door_open_rad", door_open_rad, core::AboveUpTo(0.0, 3.2),
             "door step ends above (rad)");
+    a.Field("wall_stiffness_n_per_m", wall_stiffness_n_per_m, core::AboveUpTo(0.0, 1e6),
+            "the guard's wall stiffness (N/m)");
   }
 };
 
@@ -77,7 +83,7 @@ struct Proposal {
   fixtures::AttractionFixture fixture;  ///< in the model frame M
   fixtures::StepEvent event;            ///< the event that ends a step made of it
   std::string rule;                     ///< which Table I rule, with the feature values used
-  /// Where a step made of it opens the walls (the button's, plug's or port's axis).
+  /// Where a step made of it opens the walls (the button's, plug's, port's or knob's axis).
   std::vector<fixtures::WallOpening> openings;
 };
 
@@ -87,11 +93,23 @@ std::vector<Proposal> ProposeFixtures(const CadModel& model, const ProposalRules
 /// A fixture sequence from picks: `picks` lists steps separated by ',' and, within a step, proposal
 /// ids joined by '+' (e.g. "0,2+3,4,6+7,1": press, remove plug, insert, open door, press). Each
 /// step is named after its proposals' tasks and ends on the last proposal's event; a step with a
-/// button, plug or port proposal opens the walls about that axis (radius r_A, 2 mm blend). The
-/// spec has no walls and is in frame "model": add the board's walls and place it before use.
+/// button, plug, port or handle proposal opens the walls about that axis (radius r_A, 2 mm blend).
+/// The spec has no walls (ProposeWalls) and is in frame "model": place it before use.
 /// Throws core::InputError naming the pick that is malformed or not a proposal id.
 fixtures::FixtureSequenceSpec SequenceFromPicks(const std::vector<Proposal>& proposals,
                                                 const std::string& picks);
+
+/// The walls of a fixture file: a guard over the board, the inside of an axis-aligned box over
+/// the footprint of the part named "base" (else of the part with the largest footprint), from its
+/// bottom to the highest top of the buttons (or the base's top without buttons) plus the
+/// clearance s, with stiffness `wall_stiffness_n_per_m`. The follower stays out of it except
+/// where the active step opens it (its proposals' openings), so it cannot press a button or
+/// touch the board away from the active target. Empty for a model without parts.
+std::vector<fixtures::ForbiddenRegion> ProposeWalls(const CadModel& model,
+                                                    const ProposalRules& rules);
+
+/// One line per wall: shape, extents (mm), stiffness, what it guards.
+std::string WallTable(const std::vector<fixtures::ForbiddenRegion>& walls);
 
 /// One line per proposal: id, task, part, primitive, centre / axis (mm), radii (mm), rule.
 std::string ProposalTable(const std::vector<Proposal>& proposals);

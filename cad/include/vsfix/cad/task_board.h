@@ -63,6 +63,12 @@ struct ProposalCheck {
   double error_m = 0.0;  ///< max |proposed - designed| over its points and radii
 };
 
+/// The largest deviation (m) of the walls from the guard the design implies (ProposeWalls: the
+/// base plate's box up to the buttons' height + s). Throws core::InputError when `walls` is not
+/// that one box.
+double CheckTaskBoardWalls(const TaskBoardDesign& design, const ProposalRules& rules,
+                           const std::vector<fixtures::ForbiddenRegion>& walls);
+
 /// The proposals 001 Table I gives for `design` under `rules`, each compared with the proposal of
 /// the same task and part in `proposals`. Throws core::InputError when one is missing.
 std::vector<ProposalCheck> CheckTaskBoardProposals(const TaskBoardDesign& design,
