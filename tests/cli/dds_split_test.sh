@@ -70,6 +70,7 @@ checks = [
     ("the killed vision process was seen as silent", c["vision_silences"] >= 1),
     ("the fixture fell back to the trajectory fixture", c["vision_fallbacks"] >= 1),
     ("the restarted one is a new publisher", target["restarts"] >= 1),
+    ("a restart is no second writer", target["interleaved"] <= 20),
     ("and the visual-servoing fixture took its target up", c["vision_resumptions"] >= 1),
     ("the fall-back and the return stepped <= 0.1 N per tick", c["fixture"]["max_handover_step_n"] <= 0.1),
     ("every tick's force step <= 0.1 N", c["fixture"]["max_force_step_n"] <= 0.1),
@@ -84,3 +85,19 @@ for name, ok in checks:
 print("dds split: %d checks, %d failed" % (len(checks), len(bad)))
 sys.exit(1 if bad else 0)
 PY
+
+# Two controllers on one domain: the vision process would mix their robots' states; it stops in
+# one line naming the topic and the domain, exit 2.
+DOMAIN=$((1 + ($$ + 50) % 101))
+"$VSFIX" live --role controller --domain "$DOMAIN" --duration 20 >/dev/null 2>&1 &
+controller=$!
+"$VSFIX" live --role controller --domain "$DOMAIN" --duration 20 >/dev/null 2>&1 &
+second=$!
+"$VSFIX" live --role vision --domain "$DOMAIN" --duration 20 >"$TMP/vision3.out" 2>"$TMP/vision3.err"
+rc=$?
+kill "$controller" "$second" 2>/dev/null
+wait "$controller" "$second" 2>/dev/null
+[ "$rc" = 2 ] || { tail -5 "$TMP/vision3.err"; fail "two controllers: the vision process exited $rc, not 2"; }
+grep -q "two controllers publish on rt/vsfix/robot_state in DDS domain $DOMAIN" "$TMP/vision3.err" ||
+  { cat "$TMP/vision3.err"; fail "two controllers: no line naming the topic and domain"; }
+echo "ok     two controllers on one domain: $(grep -m1 'two controllers' "$TMP/vision3.err")"

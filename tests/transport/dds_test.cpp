@@ -122,6 +122,7 @@ TEST(Dds, LostRestartedAndMalformedSamplesAreCounted) {
   ASSERT_GE(WriteUntilTaken(again, r, 5, make, [](const StampedPose& s) { EXPECT_FALSE(s.valid); }),
             5);
   EXPECT_EQ(r.Stats().restarts, 1u);
+  EXPECT_EQ(r.Stats().interleaved, 0u);
   // Neither the refused samples nor the restart were losses.
   EXPECT_EQ(r.Stats().lost, 0u);
   // 100 samples written while nobody takes: the reader keeps the newest 64, and the 36 it
@@ -134,6 +135,26 @@ TEST(Dds, LostRestartedAndMalformedSamplesAreCounted) {
   while (r.Take(got)) ++kept;
   EXPECT_EQ(kept, 64);
   EXPECT_EQ(r.Stats().lost, 36u);
+}
+
+TEST(Dds, TwoWritersPublishingAtOnceInterleave) {
+  // Two controllers on one domain: their samples alternate at the reader (what the split's
+  // processes refuse), unlike a restart's.
+  Participant p(TestDomain());
+  const core::SteadyClock clock;
+  Reader<StampedPose> r(p, TestTopic("two"), clock);
+  Writer<StampedPose> a(p, TestTopic("two"), clock), b(p, TestTopic("two"), clock);
+  auto make = [](int i) { return StampedPose{core::Stamp{i * 1000LL}, true, SomePose(i)}; };
+  StampedPose got;
+  int taken = 0;
+  for (int i = 0; i < 10000 && (taken < 40 || r.Stats().interleaved < 10); ++i) {
+    a.Write(make(i));
+    b.Write(make(i));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    while (r.Take(got)) ++taken;
+  }
+  EXPECT_GE(r.Stats().interleaved, 10u);
+  EXPECT_EQ(r.Stats().restarts, 1u);  // the second writer, once
 }
 
 TEST(Dds, ARobotStateArrivesWithItsTwistAndWrench) {

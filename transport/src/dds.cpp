@@ -342,7 +342,7 @@ struct Reader<T>::Impl {
   T decoded{};
   // Written by the taking thread only; read by Stats() from another (relaxed: figures of a
   // running reader are approximate, exact once taking has stopped).
-  std::atomic<std::uint64_t> received{0}, lost{0}, restarts{0}, bad{0};
+  std::atomic<std::uint64_t> received{0}, lost{0}, restarts{0}, bad{0}, interleaved{0};
   std::atomic<std::int64_t> first_ns{-1}, last_ns{-1};
   std::vector<std::atomic<double>> latency_s;  // ring of the newest window samples
   std::atomic<std::uint64_t> latency_count{0};
@@ -355,14 +355,18 @@ struct Reader<T>::Impl {
   };
   std::array<Publisher, 8> publishers{};
   std::uint64_t samples = 0;
+  dds_instance_handle_t last_handle = 0;  // the publisher of the last sample
   /// Counts a loss (a gap in the publisher's numbers) or a new publisher (a restart, unless it is
   /// the first one) for a sample. A number at or below the last one (a duplicate, out of order)
   /// is no loss and does not move the last one back.
   void Count(dds_instance_handle_t handle, std::uint32_t seq) {
     ++samples;
+    const bool switched = samples > 1 && handle != last_handle;
+    last_handle = handle;
     Publisher* oldest = &publishers[0];
     for (Publisher& p : publishers) {
       if (p.heard > 0 && p.handle == handle) {
+        if (switched) interleaved.fetch_add(1, std::memory_order_relaxed);
         if (seq > p.last_seq) {
           if (seq > p.last_seq + 1) {
             lost.fetch_add(seq - p.last_seq - 1, std::memory_order_relaxed);
@@ -438,6 +442,7 @@ EdgeStats Reader<T>::Stats() const {
   s.received = m.received.load(std::memory_order_relaxed);
   s.lost = m.lost.load(std::memory_order_relaxed);
   s.restarts = m.restarts.load(std::memory_order_relaxed);
+  s.interleaved = m.interleaved.load(std::memory_order_relaxed);
   s.bad = m.bad.load(std::memory_order_relaxed);
   const std::int64_t first = m.first_ns.load(std::memory_order_relaxed);
   const std::int64_t last = m.last_ns.load(std::memory_order_relaxed);

@@ -117,9 +117,14 @@ cv::Mat RenderBoardView(const BoardCameraConfig& cam, const Eigen::Isometry3d& X
 }
 
 BoardPoseEstimate EstimateBoardPose(const BoardCameraConfig& cam, const cv::Mat& image) {
-  perception::AprilTagDetectorConfig config;
-  config.family = "tag36h11";
-  const perception::AprilTagDetector detector(config);
+  // One detector per thread, built once: building tag36h11's decode table is the largest single
+  // cost of a task board trial otherwise (a profile: 15 % of the study). Detecting is
+  // deterministic, so which detector a trial gets changes nothing.
+  static thread_local const perception::AprilTagDetector detector([] {
+    perception::AprilTagDetectorConfig config;
+    config.family = "tag36h11";
+    return config;
+  }());
   BoardPoseEstimate out;
   for (const perception::TagDetection& d : detector.Detect(image)) {
     if (d.id != cam.tag_id) continue;

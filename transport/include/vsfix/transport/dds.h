@@ -79,6 +79,10 @@ struct EdgeStats {
   std::uint64_t received = 0;  ///< samples taken
   std::uint64_t lost = 0;      ///< gaps in each publisher's sequence numbers
   std::uint64_t restarts = 0;  ///< publishers after the first (a restarted or a second writer)
+  /// Samples from a publisher other than the one heard last that had been heard before: two
+  /// writers publishing at once (a second controller or vision process on the domain). A restart
+  /// does not interleave: the old writer has stopped (at most its last samples in flight).
+  std::uint64_t interleaved = 0;
   std::uint64_t bad =
       0;  ///< samples refused: a non-finite or non-unit pose, a quality out of [0, 1]
   double first_s = -1.0;  ///< reader's run clock at the first / last sample (s; -1: none)
