@@ -83,8 +83,15 @@ struct CubesatRunOptions {
   std::string json;
   bool display = false;    ///< run micron: the microscope's display (vsfix live --display: CubeSat)
   std::string screenshot;  ///< run micron --display: the window at the end, as a PNG
+  /// run taskboard: "leader" or "follower" runs that half of the trial on the wall clock, the
+  /// other half in another process over DDS (studies/taskboard/split.h); empty = simulated time.
+  std::string role;
+  int domain = 0;           ///< with role: the DDS domain both halves join
+  double duration_s = 0.0;  ///< with role: stop after this many wall seconds (0 = the trial)
 };
 int RunCubesatRun(const CubesatRunOptions& options);
+/// `vsfix run taskboard --role leader|follower`.
+int RunTaskboardSplitCommand(const CubesatRunOptions& options);
 
 /// `vsfix live [SCENARIO]`: the same graph on the wall clock (core::LiveScheduler), a status line
 /// on stderr, a summary of rates and timing at the end (SIGINT ends it cleanly).

@@ -23,34 +23,6 @@ namespace {
 
 using namespace vsfix::studies;
 
-// "rt/vsfix/sim/truth" -> "sim_truth": the JSON key of an edge.
-std::string EdgeKey(const std::string& topic) {
-  std::string k = topic.rfind("rt/vsfix/", 0) == 0 ? topic.substr(9) : topic;
-  for (char& c : k) c = c == '/' ? '_' : c;
-  return k;
-}
-
-void PrintEdges(const std::vector<transport::EdgeStats>& edges, core::Figures& fig) {
-  for (const transport::EdgeStats& e : edges) {
-    std::cout << std::fixed << std::setprecision(1) << "dds " << std::left << std::setw(21)
-              << e.topic << std::right << " " << e.received << " samples at " << e.rate_hz
-              << " Hz, lost " << e.lost << ", publisher restarts " << e.restarts << ", interleaved "
-              << e.interleaved << ", refused " << e.bad << "; write -> take p50 "
-              << std::setprecision(3) << e.latency_p50_s * 1e3 << " ms, p99 "
-              << e.latency_p99_s * 1e3 << " ms, max " << e.latency_max_s * 1e3 << " ms\n";
-    const std::string k = "dds." + EdgeKey(e.topic) + ".";
-    fig.Set(k + "received", static_cast<std::int64_t>(e.received));
-    fig.Set(k + "rate_hz", e.rate_hz);
-    fig.Set(k + "lost", static_cast<std::int64_t>(e.lost));
-    fig.Set(k + "restarts", static_cast<std::int64_t>(e.restarts));
-    fig.Set(k + "interleaved", static_cast<std::int64_t>(e.interleaved));
-    fig.Set(k + "refused", static_cast<std::int64_t>(e.bad));
-    fig.Set(k + "latency_p50_s", e.latency_p50_s);
-    fig.Set(k + "latency_p99_s", e.latency_p99_s);
-    fig.Set(k + "latency_max_s", e.latency_max_s);
-  }
-}
-
 }  // namespace
 
 int RunCubesatSplitCommand(const CubesatLiveCommandOptions& options) {
@@ -166,7 +138,7 @@ int RunCubesatSplitCommand(const CubesatLiveCommandOptions& options) {
     fig.Set("latency.target_p50_s", Median(r.live.run.target_latency_s));
     if (r.live.camera) PrintCamera(*r.live.camera, fig);
   }
-  PrintEdges(r.edges, fig);
+  PrintDdsEdges(r.edges, fig);
   PrintLiveNodes(r.live.report, fig);
   if (!options.json.empty()) fig.WriteJson(options.json);
   return kExitOk;

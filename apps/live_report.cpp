@@ -84,4 +84,36 @@ void PrintCamera(const perception::CameraSourceReport& c, core::Figures& fig) {
   fig.Set("camera.ended", c.ended);
 }
 
+namespace {
+
+// "rt/vsfix/sim/truth" -> "sim_truth": the JSON key of an edge.
+std::string EdgeKey(const std::string& topic) {
+  std::string k = topic.rfind("rt/vsfix/", 0) == 0 ? topic.substr(9) : topic;
+  for (char& c : k) c = c == '/' ? '_' : c;
+  return k;
+}
+
+}  // namespace
+
+void PrintDdsEdges(const std::vector<transport::EdgeStats>& edges, core::Figures& fig) {
+  for (const transport::EdgeStats& e : edges) {
+    std::cout << std::fixed << std::setprecision(1) << "dds " << std::left << std::setw(21)
+              << e.topic << std::right << " " << e.received << " samples at " << e.rate_hz
+              << " Hz, lost " << e.lost << ", publisher restarts " << e.restarts << ", interleaved "
+              << e.interleaved << ", refused " << e.bad << "; write -> take p50 "
+              << std::setprecision(3) << e.latency_p50_s * 1e3 << " ms, p99 "
+              << e.latency_p99_s * 1e3 << " ms, max " << e.latency_max_s * 1e3 << " ms\n";
+    const std::string k = "dds." + EdgeKey(e.topic) + ".";
+    fig.Set(k + "received", static_cast<std::int64_t>(e.received));
+    fig.Set(k + "rate_hz", e.rate_hz);
+    fig.Set(k + "lost", static_cast<std::int64_t>(e.lost));
+    fig.Set(k + "restarts", static_cast<std::int64_t>(e.restarts));
+    fig.Set(k + "interleaved", static_cast<std::int64_t>(e.interleaved));
+    fig.Set(k + "refused", static_cast<std::int64_t>(e.bad));
+    fig.Set(k + "latency_p50_s", e.latency_p50_s);
+    fig.Set(k + "latency_p99_s", e.latency_p99_s);
+    fig.Set(k + "latency_max_s", e.latency_max_s);
+  }
+}
+
 }  // namespace vsfix::apps

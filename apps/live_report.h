@@ -5,10 +5,12 @@
 // the DDS split): the per-node table, the status line, the camera's counts.
 
 #include <string>
+#include <vector>
 
 #include "vsfix/core/live.h"
 #include "vsfix/core/report.h"
 #include "vsfix/perception/camera_source_node.h"
+#include "vsfix/transport/dds.h"
 
 namespace vsfix::apps {
 
@@ -20,6 +22,9 @@ void PrintLiveNodes(const core::LiveReport& report, core::Figures& fig);
 double LiveRate(const core::LiveReport& report, const char* node);
 /// Prints a status line on stderr: refreshed on a terminal, one line in four otherwise (a log).
 void PrintStatusLine(bool tty, int& calls, const std::string& line);
+/// The DDS edges a split process took: printed ("dds <topic> ...") and set in `fig`
+/// (dds.<edge>.*, docs/json-keys.md).
+void PrintDdsEdges(const std::vector<transport::EdgeStats>& edges, core::Figures& fig);
 /// What a camera outside the simulator did: printed and set in `fig` (camera.*).
 void PrintCamera(const perception::CameraSourceReport& c, core::Figures& fig);
 

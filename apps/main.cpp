@@ -192,6 +192,10 @@ int main(int argc, char** argv) {
                    "png (default, compact) or pgm (uncompressed netpbm: fast replay)")
       ->check(CLI::IsMember({"png", "pgm"}));
   run_cmd->add_option("--json", run.json, "also write the figures to this JSON file");
+  run_cmd->add_option("--role", run.role, "run taskboard: this half over DDS, on the wall clock")
+      ->check(CLI::IsMember({"leader", "follower"}));
+  run_cmd->add_option("--domain", run.domain, "with --role: the DDS domain, 0-232 (default 0)");
+  run_cmd->add_option("--duration", run.duration_s, "with --role: stop after this many seconds");
   CubesatLiveCommandOptions live;
   CLI::App* live_cmd = AddLiveCommand(app, live);
   EvalAprilTagOptions eval_apriltag;

@@ -30,6 +30,7 @@ vsfix_add_module(studies
     src/taskboard/passivity.cpp
     src/taskboard/study.cpp
     src/taskboard/trial.cpp
+    src/taskboard/split.cpp
     src/taskboard/recording.cpp
   PUBLIC_DEPS vsfix::core vsfix::datasets vsfix::fixtures vsfix::perception vsfix::registration
               vsfix::servo vsfix::sim vsfix::cad vsfix::transport

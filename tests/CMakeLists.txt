@@ -47,6 +47,10 @@ add_test(NAME cli.dds_split
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/dds_split_test.sh $<TARGET_FILE:vsfix>
           ${CMAKE_CURRENT_BINARY_DIR}/tmp/dds_split)
 set_tests_properties(cli.dds_split PROPERTIES LABELS integration TIMEOUT 120)
+add_test(NAME cli.taskboard_split
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/taskboard_split_test.sh $<TARGET_FILE:vsfix>
+          ${CMAKE_CURRENT_BINARY_DIR}/tmp/taskboard_split)
+set_tests_properties(cli.taskboard_split PROPERTIES LABELS integration TIMEOUT 180)
 
 # The scenario key list in docs/ is the schema's own (vsfix keys STUDY --markdown).
 add_test(NAME docs.scenario_keys

@@ -188,6 +188,26 @@ struct WireOf<SimTruth> {
   }
 };
 
+template <>
+struct WireOf<Packet> {
+  using Type = vsfix_msgs_msg_dds__Packet_;
+  static const dds_topic_descriptor_t* Descriptor() { return &vsfix_msgs_msg_dds__Packet__desc; }
+  static void Encode(const Packet& m, std::int64_t epoch, Type& w) {
+    w.stamp = ToWire(m.stamp, epoch);
+    w.size = std::min<std::uint32_t>(m.size, kPacketValues);
+    for (std::size_t i = 0; i < kPacketValues; ++i) w.values[i] = i < w.size ? m.values[i] : 0.0;
+  }
+  static bool Decode(const Type& w, std::int64_t epoch, Packet& m) {
+    if (!FromWire(w.stamp, epoch, m.stamp) || w.size > kPacketValues) return false;
+    m.size = w.size;
+    for (std::size_t i = 0; i < kPacketValues; ++i) {
+      m.values[i] = i < w.size ? w.values[i] : 0.0;
+      if (!std::isfinite(m.values[i])) return false;
+    }
+    return true;
+  }
+};
+
 dds_entity_t MakeTopic(Participant& p, const dds_topic_descriptor_t* descriptor,
                        const std::string& name);
 
@@ -469,13 +489,25 @@ EdgeStats Reader<T>::Stats() const {
   return s;
 }
 
+std::string TwoWritersError(const EdgeStats& edge, int domain_id, const std::string& study,
+                            const std::string& who, const std::string& role) {
+  if (edge.interleaved <= kMaxInterleaved) return {};
+  std::string e = study + ": two " + who + " publish on " + edge.topic + " in DDS domain ";
+  e += std::to_string(domain_id) + " at once (" + std::to_string(edge.interleaved) +
+       " samples interleaved): run one per domain (--domain N, or ROS_DOMAIN_ID) or stop the "
+       "other --role ";
+  return e + role;
+}
+
 template class Writer<core::RobotState>;
 template class Writer<core::TargetPose>;
 template class Writer<StampedPose>;
 template class Writer<SimTruth>;
+template class Writer<Packet>;
 template class Reader<core::RobotState>;
 template class Reader<core::TargetPose>;
 template class Reader<StampedPose>;
 template class Reader<SimTruth>;
+template class Reader<Packet>;
 
 }  // namespace vsfix::transport

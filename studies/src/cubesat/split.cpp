@@ -43,20 +43,6 @@ core::TargetPose TargetLost(const core::TargetPose&, Stamp now) {
 
 double Seconds(const core::SteadyClock& clock) { return clock.Now().seconds(); }
 
-/// The error when `edge`'s samples interleave from two writers (kSplitMaxInterleaved), else "".
-std::string TwoWritersError(const transport::EdgeStats& edge, const transport::DdsOptions& dds,
-                            const char* who, const char* role) {
-  if (edge.interleaved <= kSplitMaxInterleaved) return {};
-  std::string e = "cubesat: two ";
-  e += who;
-  e += " publish on " + edge.topic + " in DDS domain " + std::to_string(dds.domain_id) +
-       " at once (" + std::to_string(edge.interleaved) +
-       " samples interleaved): run one per domain (--domain N, or ROS_DOMAIN_ID) or stop the "
-       "other --role ";
-  e += role;
-  return e;
-}
-
 /// Both halves' live options: trigger queues deep enough for 1 kHz samples behind a slow node.
 core::LiveOptions SplitLiveOptions() {
   core::LiveOptions lo;
@@ -187,7 +173,8 @@ CubesatSplitResult RunController(const CubesatScenario& s, const CubesatSplitOpt
   result.live.interrupted = RunUntilDone(scheduler, clock, o.live, [&] {
     result.live.status = log.status();
     if (o.live.on_status) o.live.on_status(result.live.status, scheduler.Report());
-    error = TwoWritersError(target_sub.Stats(), o.dds, "vision processes", "vision");
+    error = transport::TwoWritersError(target_sub.Stats(), o.dds.domain_id, "cubesat",
+                                       "vision processes", "vision");
     return world.done() || !error.empty();
   });
   if (!error.empty()) throw core::InputError(error);
@@ -279,7 +266,8 @@ CubesatSplitResult RunVision(const CubesatScenario& s, const CubesatSplitOptions
               " s: is the controller (vsfix live --role controller) running?";
       return true;
     }
-    error = TwoWritersError(states, o.dds, "controllers", "controller");
+    error =
+        transport::TwoWritersError(states, o.dds.domain_id, "cubesat", "controllers", "controller");
     if (!error.empty()) return true;
     result.controller_gone = states.received > 0 && now_s - states.last_s > o.vision_idle_timeout_s;
     return result.controller_gone;

@@ -14,6 +14,7 @@
 //
 // No DDS header here: the C API and the generated types stay in transport/src.
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -39,11 +40,25 @@ struct SimTruth {
   core::Isometry3d X_WBp = core::Isometry3d::Identity();  ///< true target B' (insertion convention)
 };
 
+/// vsfix_msgs/Packet: a control loop's packet of up to kPacketValues doubles (the first `size`
+/// count; a reader refuses a size past the capacity or a non-finite value).
+inline constexpr std::size_t kPacketValues = 32;
+struct Packet {
+  core::Stamp stamp;
+  std::uint32_t size = 0;
+  std::array<double, kPacketValues> values{};
+};
+
 /// The topics vsfix uses (ROS 2 names: "rt/" + the topic).
 inline constexpr const char* kRobotStateTopic = "rt/vsfix/robot_state";
 inline constexpr const char* kTargetTopic = "rt/vsfix/target";
 inline constexpr const char* kInHandTopic = "rt/vsfix/in_hand";
 inline constexpr const char* kSimTruthTopic = "rt/vsfix/sim/truth";
+/// The task board's teleoperator split at its network (studies/taskboard/split.h).
+inline constexpr const char* kTeleopLeaderTopic = "rt/vsfix/teleop/leader";
+inline constexpr const char* kTeleopFollowerTopic = "rt/vsfix/teleop/follower";
+inline constexpr const char* kTeleopGripperTopic = "rt/vsfix/teleop/gripper";
+inline constexpr const char* kTeleopBoardTopic = "rt/vsfix/teleop/board";
 
 struct DdsOptions {
   /// DDS domain (ROS_DOMAIN_ID); 0 .. 232, Cyclone's range for its port mapping.
@@ -95,7 +110,19 @@ struct EdgeStats {
   double latency_max_s = 0.0;
 };
 
-/// Publishes messages of T (core::RobotState, core::TargetPose, StampedPose or SimTruth) on
+/// Samples of a topic's two writers interleaving past which a process of a split takes it for a
+/// second process of the other role on its domain (a restarted writer's old samples in flight
+/// interleave a few at most).
+inline constexpr std::uint64_t kMaxInterleaved = 20;
+
+/// "" while `edge` has interleaved at most kMaxInterleaved samples; else the one line a split
+/// process stops with: "<study>: two <who> publish on <topic> in DDS domain <domain> at once (N
+/// samples interleaved): run one per domain (--domain N, or ROS_DOMAIN_ID) or stop the other
+/// --role <role>".
+std::string TwoWritersError(const EdgeStats& edge, int domain_id, const std::string& study,
+                            const std::string& who, const std::string& role);
+
+/// Publishes messages of T (core::RobotState, core::TargetPose, StampedPose, SimTruth or Packet) on
 /// `topic`: best effort, keep last, as a sensor stream. Write() does not allocate in our code and
 /// never throws (a sample Cyclone refuses is counted in failed()).
 template <class T>

@@ -70,16 +70,11 @@ struct CubesatSplitResult {
   bool controller_gone = false;
 };
 
-/// Samples of a topic's two writers interleaving, past which a split process takes it for a second
-/// controller (or vision process) on its domain and stops (a restarted writer's old samples in
-/// flight interleave a few at most).
-inline constexpr std::uint64_t kSplitMaxInterleaved = 20;
-
 /// Runs this process's half. Throws core::InputError for a scenario with fault injectors (they sit
 /// on edges that are cut here; run without a role), a DDS domain that cannot be joined, (vision)
 /// no robot state within vision_wait_s, or a second process of the other role's kind publishing
-/// on the domain at the same time (its samples interleave with the first's: two controllers would
-/// mix their robots' states, two vision processes their targets).
+/// on the domain at the same time (transport::TwoWritersError: two controllers would mix their
+/// robots' states, two vision processes their targets).
 CubesatSplitResult RunCubesatSplit(
     const CubesatScenario& scenario, const CubesatSplitOptions& options,
     const std::function<void(const CubesatVisionStatus&)>& on_vision_status = {});
