@@ -195,7 +195,8 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--role", run.role, "run taskboard: this half over DDS, on the wall clock")
       ->check(CLI::IsMember({"leader", "follower"}));
   run_cmd->add_option("--domain", run.domain, "with --role: the DDS domain, 0-232 (default 0)");
-  run_cmd->add_option("--duration", run.duration_s, "with --role: stop after this many seconds");
+  run_cmd->add_option("--duration", run.duration_s, "with --role: stop after this many seconds")
+      ->check(CLI::NonNegativeNumber);
   CubesatLiveCommandOptions live;
   CLI::App* live_cmd = AddLiveCommand(app, live);
   EvalAprilTagOptions eval_apriltag;

@@ -7,6 +7,15 @@
 namespace vsfix::apps {
 
 int RunRun(const CubesatRunOptions& options) {
+  const bool split = !options.role.empty() || options.domain != 0 || options.duration_s != 0.0;
+  if (split && options.scenario != "taskboard") {
+    throw core::InputError(
+        "--role, --domain, --duration: for run taskboard (the CubeSat's split is vsfix live "
+        "--role)");
+  }
+  if (split && options.role.empty()) {
+    throw core::InputError("--domain, --duration: only with --role leader|follower");
+  }
   if (options.scenario == "micron") return RunMicronRun(options);
   if (options.display || !options.screenshot.empty()) {
     throw core::InputError(std::string(options.display ? "--display" : "--screenshot") +

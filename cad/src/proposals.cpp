@@ -310,7 +310,15 @@ fixtures::FixtureSequenceSpec SequenceFromPicks(const std::vector<Proposal>& pro
       last = &proposals[static_cast<std::size_t>(id)];
       step.name += std::string(step.name.empty() ? "" : " + ") + ProposalTaskName(last->task);
       step.fixtures.push_back(last->fixture);
-      step.openings.insert(step.openings.end(), last->openings.begin(), last->openings.end());
+      // A step of two proposals about one axis (the knob's grasp and pull) opens it once.
+      for (const WallOpening& o : last->openings) {
+        const bool known =
+            std::any_of(step.openings.begin(), step.openings.end(), [&](const auto& w) {
+              return w.point_m == o.point_m && w.axis == o.axis && w.radius_m == o.radius_m &&
+                     w.blend_m == o.blend_m;
+            });
+        if (!known) step.openings.push_back(o);
+      }
     }
     if (!last) throw core::InputError("--pick: an empty step in \"" + picks + "\"");
     step.advance = last->event;

@@ -7,6 +7,7 @@
 #include <memory>
 #include <thread>
 
+#include "../live_split.h"
 #include "chain.h"
 #include "loop_nodes.h"
 #include "vsfix/core/error.h"
@@ -41,35 +42,8 @@ core::TargetPose TargetLost(const core::TargetPose&, Stamp now) {
   return lost;
 }
 
-double Seconds(const core::SteadyClock& clock) { return clock.Now().seconds(); }
-
-/// Both halves' live options: trigger queues deep enough for 1 kHz samples behind a slow node.
-core::LiveOptions SplitLiveOptions() {
-  core::LiveOptions lo;
-  lo.trigger_queue_capacity = 64;
-  return lo;
-}
-
-/// Runs `scheduler` (started) until `done()` (called each status period, after the caller's
-/// status update in it) says so, the scheduler fails, the duration passes or a stop is asked;
-/// stops it. Returns whether it was the stop.
-template <class Done>
-bool RunUntilDone(core::LiveScheduler& scheduler, const core::SteadyClock& clock,
-                  const CubesatLiveOptions& o, Done&& done) {
-  const auto period = std::chrono::duration<double>(o.status_period_s);
-  bool stopped = false;
-  while (true) {
-    std::this_thread::sleep_for(period);
-    if (done() || scheduler.failed()) break;
-    if (o.duration_s > 0 && Seconds(clock) >= o.duration_s) break;
-    if (o.stop_requested && o.stop_requested()) {
-      stopped = true;
-      break;
-    }
-  }
-  scheduler.Stop();
-  return stopped;
-}
+using live_split::RunUntilDone;
+using live_split::Seconds;
 
 /// What the fixture did around each silence of the target topic (controller, 1 kHz, after the
 /// fixture). A fall-back: the visual-servoing fixture was acting (beta_PB < 1) when the topic fell
@@ -165,7 +139,7 @@ CubesatSplitResult RunController(const CubesatScenario& s, const CubesatSplitOpt
   b.Connect(world.truth, truth_pub.in);
   core::Graph graph = std::move(b).Build();
 
-  core::LiveScheduler scheduler(graph, clock, SplitLiveOptions());
+  core::LiveScheduler scheduler(graph, clock, live_split::Options());
   CubesatSplitResult result;
   result.role = CubesatRole::kController;
   scheduler.Start();
@@ -240,7 +214,7 @@ CubesatSplitResult RunVision(const CubesatScenario& s, const CubesatSplitOptions
   b.Connect(detector.in_hand, in_hand_pub.in);
   core::Graph graph = std::move(b).Build();
 
-  core::LiveScheduler scheduler(graph, clock, SplitLiveOptions());
+  core::LiveScheduler scheduler(graph, clock, live_split::Options());
   CubesatSplitResult result;
   result.role = CubesatRole::kVision;
   auto status = [&] {

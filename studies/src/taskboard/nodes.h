@@ -137,8 +137,9 @@ struct TrialSetup {
   sim::LeaderFollowerConfig teleop;
 };
 /// Throws core::InputError when the camera does not see the tag or the teleoperator is invalid.
+/// Without `see_board` the scene camera is not rendered nor the tag detected (X_RB_seen = X_RB).
 TrialSetup PrepareTrial(const TaskboardScenario& s, bool with_fixtures, double round_trip_ms,
-                        int participant);
+                        int participant, bool see_board = true);
 
 inline BoardView ViewOf(const sim::TaskBoard& board) {
   return {board.state(), board.GripCentre(), board.HandlePosition()};
@@ -222,6 +223,7 @@ class OperatorNode final : public core::Node {
         X_RB_(X_RB),
         with_fixtures_(with_fixtures),
         dt_(1.0 / rate_hz),
+        period_ns_(core::PeriodOfRate(rate_hz).count()),
         rng_(seed),
         initial_(initial),
         settle_ticks_(static_cast<std::size_t>(std::llround(0.1 / dt_))),
@@ -232,6 +234,7 @@ class OperatorNode final : public core::Node {
         arc_end_rad_(s.door_open_rad + 0.2),  // the operator pulls a little beyond "open"
         arc_speed_rad_s_(op.speed_m_per_s / model_.HandleRadius()) {
     RunPeriodically(core::PeriodOfRate(rate_hz));
+    plan_.reserve(8);  // a task's plan has at most 6 moves: no allocation at 1 kHz
     hand_.x_m = hand_.aim_m = s.start_m;
     PlanTask(0, initial_);
   }
@@ -246,14 +249,21 @@ class OperatorNode final : public core::Node {
 
   /// All five tasks ended (readable from any thread).
   bool done() const { return done_.load(std::memory_order_acquire); }
+  /// Ticks from the operator's first to the one that ended the last task, inclusive (after
+  /// done()).
+  std::int64_t done_ticks() const { return done() ? done_ticks_ : 0; }
   /// The task under way (kTaskboardTasks once done; readable from any thread).
   int task() const { return task_now_.load(std::memory_order_relaxed); }
   const TaskboardTrialResult& result() const { return result_; }
 
-  void Process(const TickContext&) override {
-    const double t = static_cast<double>(k_++) * dt_;
-    if (video.received() > video_seen_) {  // one image per tick once the video runs
-      video_seen_ = video.received();
+  void Process(const TickContext& ctx) override {
+    // The tick from the run's time, not a count of runs: a live run that skipped ticks keeps
+    // the operator's times (reaction, waits, time-outs) in wall time.
+    const std::int64_t tick = ctx.now.ns / period_ns_;
+    if (k_ < 0) k_ = tick;
+    const std::int64_t k = tick - k_;
+    const double t = static_cast<double>(k) * dt_;
+    if (video.has_value()) {  // the screen's image at every tick once the video runs
       ring_[ring_head_] = video.value().x_follower_m;
       ring_head_ = (ring_head_ + 1) % ring_.size();
     }
@@ -339,7 +349,10 @@ class OperatorNode final : public core::Node {
     hand_out.Send({hand_.x_m, hand_.v_m_per_s});
     status.Send({gripper_, skips, task_});
     task_now_.store(task_, std::memory_order_relaxed);
-    if (task_ >= kTaskboardTasks) done_.store(true, std::memory_order_release);
+    if (task_ >= kTaskboardTasks) {
+      done_ticks_ = k + 1;
+      done_.store(true, std::memory_order_release);
+    }
   }
 
   InputPort<FixtureTick>& fixture;
@@ -518,6 +531,7 @@ class OperatorNode final : public core::Node {
   Eigen::Isometry3d X_RB_;
   bool with_fixtures_;
   double dt_;
+  std::int64_t period_ns_;
   std::mt19937_64 rng_;
   std::normal_distribution<double> unit_{0.0, 1.0};
   BoardView initial_;
@@ -525,7 +539,6 @@ class OperatorNode final : public core::Node {
   std::size_t extra_video_ticks_;
   std::vector<Eigen::Vector3d> ring_;  // the last settle + extra + 1 images of the follower
   std::size_t ring_head_ = 0;          // where the next image goes
-  std::uint64_t video_seen_ = 0;
   double door_open_rad_;
   double tool_above_tip_;
   double arc_end_rad_;
@@ -543,7 +556,8 @@ class OperatorNode final : public core::Node {
   Eigen::Vector3d press_dir_ = Eigen::Vector3d::Zero();
   std::array<bool, kTaskboardTasks> event_seen_{};
   double arc_angle_ = 0.0;
-  std::size_t k_ = 0;
+  std::int64_t k_ = -1;  // the first run's tick (from its time)
+  std::int64_t done_ticks_ = 0;
   std::atomic<bool> done_{false};
   std::atomic<int> task_now_{0};
   TaskboardTrialResult result_;
@@ -586,49 +600,51 @@ class LeaderNode final : public core::Node {
   sim::LeaderFollowerState s_;  // the leader's fields
 };
 
-// What a network adds to the delay of its edge: jitter (uniform, [0, 2 jitter] on top of the
-// edge's delay - jitter) and losses, held without reordering (servo::DelayChannel on ticks). A
-// pass-through without either. Runs every tick after its sender's packets arrive. With
-// `whole_delay` (live, where edges carry no delay) it also holds the packets for the nominal
-// delay: an emulated network on top of the real one.
+// The network's packets (servo::DelayChannel on ticks: delay, jitter, losses, no reordering). In
+// replay its input edge carries the least delay a packet can have (EdgeTicks), so a packet sent at
+// tick j reaches it at j + edge and is handed on at j + round((delay + jitter u) / dt), as the
+// channel alone would; a pass-through without jitter or losses. Live, where edges carry no delay,
+// edge_ticks is 0 and it holds the packets for the whole delay: an emulated network on top of the
+// real one. Runs every tick after its sender's packets arrive.
 template <class Packet>
 class LinkNode final : public core::Node {
  public:
   LinkNode(const std::string& name, const servo::DelayChannelConfig& network, double rate_hz,
-           const std::string& prefix, bool whole_delay = false)
+           const std::string& prefix, std::int64_t edge_ticks)
       : Node(name),
         in(DeclareInput<Packet>("in", false)),
         out(DeclareOutput<Packet>("out")),
-        channel_(whole_delay ? network : Extra(network), 1.0 / rate_hz, prefix) {
+        channel_(network, 1.0 / rate_hz, prefix),
+        period_ns_(core::PeriodOfRate(rate_hz).count()),
+        edge_ticks_(edge_ticks) {
     RunPeriodically(core::PeriodOfRate(rate_hz));
   }
-  /// The delay the edge into the link carries: the nominal delay less the jitter, in ticks.
-  static std::int64_t EdgeTicks(const servo::DelayChannelConfig& network, double rate_hz) {
-    const double dt = 1.0 / rate_hz;
-    return std::llround(network.delay_s / dt) - std::llround(network.jitter_s / dt);
+  /// The least delay of a packet, round((delay - jitter) / dt) ticks, and at least `min_ticks`:
+  /// the delay of the edge into the link in replay.
+  static std::int64_t EdgeTicks(const servo::DelayChannelConfig& network, double rate_hz,
+                                std::int64_t min_ticks) {
+    const double dt = 1.0 / rate_hz;  // the channel's period, the same arithmetic as its draws
+    return std::max<std::int64_t>(min_ticks,
+                                  std::llround((network.delay_s - network.jitter_s) / dt));
   }
-  void Process(const TickContext&) override {
+  void Process(const TickContext& ctx) override {
+    const std::int64_t k = ctx.now.ns / period_ns_;
     if (in.received() > in_seen_) {
       in_seen_ = in.received();
-      channel_.Send(k_, in.value());
+      channel_.Send(k - edge_ticks_, in.value());  // the sender's tick
     }
-    const servo::Delivery<Packet>& d = channel_.Receive(k_);
+    const servo::Delivery<Packet>& d = channel_.Receive(k);
     if (d.fresh) out.Send(d.packet);
-    ++k_;
   }
 
   InputPort<Packet>& in;
   OutputPort<Packet>& out;
 
  private:
-  static servo::DelayChannelConfig Extra(const servo::DelayChannelConfig& network) {
-    servo::DelayChannelConfig c = network;
-    c.delay_s = network.jitter_s;
-    return c;
-  }
   servo::DelayChannel<Packet> channel_;
+  std::int64_t period_ns_;
+  std::int64_t edge_ticks_;
   std::uint64_t in_seen_ = 0;
-  std::int64_t k_ = 0;
 };
 
 // The follower arm: the newest leader packet and the board's contact force in, its packet and
@@ -679,7 +695,8 @@ class BoardNode final : public core::Node {
   }
   const sim::TaskBoard& board() const { return board_; }
   void Process(const TickContext&) override {
-    board_.SetGripperClosed(gripper.value().gripper_closed);
+    // Open until the operator's first command (a live follower starts before its leader).
+    board_.SetGripperClosed(gripper.has_value() && gripper.value().gripper_closed);
     contact.Send(follower.has_value()
                      ? board_.Force(follower.value().x_m, follower.value().v_m_per_s)
                      : board_.Force(start_m_, Eigen::Vector3d::Zero()));
@@ -700,8 +717,9 @@ class BoardNode final : public core::Node {
 // recorder, the tick's row of the `leader` stream and the follower's point.
 class LogNode final : public core::Node {
  public:
+  /// `max_ticks`: the most a trial runs (the path's points are reserved for it).
   LogNode(const TaskboardScenario& s, const Eigen::Isometry3d& X_BR, double rate_hz,
-          datasets::DatasetWriter* recorder, TaskboardTrialResult& result)
+          std::int64_t max_ticks, datasets::DatasetWriter* recorder, TaskboardTrialResult& result)
       : Node("log"),
         fixture(DeclareInput<FixtureTick>("fixture")),
         status(DeclareInput<OperatorStatus>("status")),
@@ -714,8 +732,13 @@ class LogNode final : public core::Node {
         result_(result),
         last_x_F_(s.start_m) {
     RunPeriodically(period_);
+    result_.follower_B.reserve(static_cast<std::size_t>(max_ticks / trace_every_ + 1));
   }
   void Process(const TickContext&) override {
+    // The tick that ended the last task is the trial's last (a live run goes on until its driver
+    // sees it).
+    if (finished_) return;
+    finished_ = status.value().task >= kTaskboardTasks;
     const FixtureTick& fx = fixture.value();
     const Eigen::Vector3d& x_F = follower.has_value() ? follower.value().x_follower_m : last_x_F_;
     if (recorder_ != nullptr) {
@@ -766,6 +789,7 @@ class LogNode final : public core::Node {
   TaskboardTrialResult& result_;
   Eigen::Vector3d last_x_F_;
   std::int64_t k_ = 0;
+  bool finished_ = false;
 };
 
 }  // namespace vsfix::studies::taskboard_graph

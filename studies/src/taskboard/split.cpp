@@ -8,6 +8,7 @@
 #include <cmath>
 #include <thread>
 
+#include "../live_split.h"
 #include "nodes.h"
 #include "vsfix/core/error.h"
 #include "vsfix/transport/nodes.h"
@@ -38,10 +39,18 @@ class Packer {
   Packet& p_;
 };
 
-// Reads in order; a packet shorter than its layout (another build) reads zeros past its end.
+// Reads in order. A packet of another size than its layout (another build's) is refused: the
+// node that takes it throws, and the scheduler stops the run with that line.
 class Unpacker {
  public:
-  explicit Unpacker(const Packet& p) : p_(p) {}
+  Unpacker(const Packet& p, std::uint32_t size, const char* topic) : p_(p) {
+    if (p.size != size) {
+      std::string e = "taskboard: a packet of ";
+      e += std::to_string(p.size) + " values on " + topic + ", expected " + std::to_string(size) +
+           " (both processes must run the same build)";
+      throw core::InputError(e);
+    }
+  }
   double Get() { return i_ < p_.size ? p_.values[i_++] : 0.0; }
   Eigen::Vector3d Get3() {
     Eigen::Vector3d v;
@@ -65,7 +74,7 @@ Packet PackLeader(const sim::LeaderPacket& m) {
   return p;
 }
 sim::LeaderPacket UnpackLeader(const Packet& p) {
-  Unpacker r(p);
+  Unpacker r(p, 8, transport::kTeleopLeaderTopic);
   sim::LeaderPacket m;
   m.v_leader_m_per_s = r.Get3();
   m.x_leader_m = r.Get3();
@@ -85,7 +94,7 @@ Packet PackFollower(const sim::FollowerPacket& m) {
   return p;
 }
 sim::FollowerPacket UnpackFollower(const Packet& p) {
-  Unpacker r(p);
+  Unpacker r(p, 8, transport::kTeleopFollowerTopic);
   sim::FollowerPacket m;
   m.f_measured_n = r.Get3();
   m.e_in_j = r.Get();
@@ -104,7 +113,7 @@ Packet PackStatus(const OperatorStatus& m) {
   return p;
 }
 OperatorStatus UnpackStatus(const Packet& p) {
-  Unpacker r(p);
+  Unpacker r(p, 3, transport::kTeleopGripperTopic);
   OperatorStatus m;
   m.gripper_closed = r.Get() > 0.5;
   m.key_presses = static_cast<int>(std::lround(r.Get()));
@@ -134,7 +143,7 @@ Packet PackBoard(const BoardView& m) {
   return p;
 }
 BoardView UnpackBoard(const Packet& p) {
-  Unpacker r(p);
+  Unpacker r(p, 22, transport::kTeleopBoardTopic);
   BoardView m;
   sim::TaskBoardState& s = m.state;
   for (bool& b : s.button_pressed) b = r.Get() > 0.5;
@@ -154,32 +163,8 @@ BoardView UnpackBoard(const Packet& p) {
 
 // ---- the two processes --------------------------------------------------------------------------
 
-double Seconds(const core::SteadyClock& clock) { return clock.Now().seconds(); }
-
-core::LiveOptions SplitLiveOptions() {
-  core::LiveOptions lo;
-  lo.trigger_queue_capacity = 64;  // 1 kHz packets behind a slow publisher
-  return lo;
-}
-
-/// Runs `scheduler` (started) until done() says so, a node failed, the duration passed or a stop
-/// was asked; stops it. Returns whether it was the stop.
-template <class Done>
-bool RunUntilDone(core::LiveScheduler& scheduler, const core::SteadyClock& clock,
-                  const TaskboardSplitOptions& o, Done&& done) {
-  bool stopped = false;
-  while (true) {
-    std::this_thread::sleep_for(std::chrono::duration<double>(o.status_period_s));
-    if (done() || scheduler.failed()) break;
-    if (o.duration_s > 0 && Seconds(clock) >= o.duration_s) break;
-    if (o.stop_requested && o.stop_requested()) {
-      stopped = true;
-      break;
-    }
-  }
-  scheduler.Stop();
-  return stopped;
-}
+using live_split::RunUntilDone;
+using live_split::Seconds;
 
 TaskboardSplitResult RunLeader(const TaskboardScenario& s, const TaskboardSplitOptions& o) {
   const bool with_fixtures = s.run_with_fixtures;
@@ -202,7 +187,11 @@ TaskboardSplitResult RunLeader(const TaskboardScenario& s, const TaskboardSplitO
             std::to_string(static_cast<int>(o.wait_s)) +
             " s: is the follower (vsfix run taskboard --role follower) running?");
       }
-      if (o.stop_requested && o.stop_requested()) break;
+      if (o.stop_requested && o.stop_requested()) {
+        TaskboardSplitResult stopped;
+        stopped.interrupted = true;
+        return stopped;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
   }
@@ -224,14 +213,16 @@ TaskboardSplitResult RunLeader(const TaskboardScenario& s, const TaskboardSplitO
       "board_subscriber", dds, transport::kTeleopBoardTopic, clock, tick, core::Duration{0},
       &UnpackBoard);
   auto& link_bwd = b.Add<LinkNode<sim::FollowerPacket>>("link_bwd", teleop.backward, rate,
-                                                        "leader_follower.backward", true);
+                                                        "leader_follower.backward", 0);
   auto& fixture =
       b.Add<FixtureNode>(s, fixtures::Transformed(s.fixtures_B, setup.X_RB_seen, "robot"),
                          with_fixtures, initial, rate);
   auto& op_node = b.Add<OperatorNode>(s, setup.op, setup.physics, setup.X_RB, initial,
                                       with_fixtures, rate, setup.seed, video_ticks);
   auto& leader = b.Add<LeaderNode>(teleop, s.start_m);
-  auto& log = b.Add<LogNode>(s, setup.X_RB.inverse(), rate, nullptr, result.trial);
+  const double max_s = kTaskboardTasks * setup.op.task_timeout_s + 10.0;
+  auto& log = b.Add<LogNode>(s, setup.X_RB.inverse(), rate, static_cast<std::int64_t>(max_s * rate),
+                             nullptr, result.trial);
   auto& leader_pub = b.Add<transport::PublishNode<sim::LeaderPacket, Packet>>(
       "leader_publisher", dds, transport::kTeleopLeaderTopic, clock, &PackLeader);
   auto& gripper_pub = b.Add<transport::PublishNode<OperatorStatus, Packet>>(
@@ -242,8 +233,9 @@ TaskboardSplitResult RunLeader(const TaskboardScenario& s, const TaskboardSplitO
   b.Connect(fixture.out, op_node.fixture);
   b.Connect(fixture.out, leader.fixture);
   b.Connect(op_node.hand_out, leader.hand);
-  // Edges that read the start of the tick: their delay is replay's (ignored live, where the
-  // consumer runs before the producer in the tick).
+  // Edges that read the start of the tick: their delay is replay's, ignored live, where the
+  // consumer runs before the producer in the tick anyway. (link_bwd -> fixtures above runs the
+  // other way: live, the fixtures see this tick's packet, one tick fresher than in replay.)
   b.Connect(leader.state, fixture.leader, tick);
   b.Connect(op_node.status, fixture.keys, tick);
   b.Connect(leader.state, op_node.leader, tick);
@@ -258,8 +250,7 @@ TaskboardSplitResult RunLeader(const TaskboardScenario& s, const TaskboardSplitO
   b.Connect(board_sub.out, log.board);
   core::Graph graph = std::move(b).Build();
 
-  core::LiveScheduler scheduler(graph, clock, SplitLiveOptions());
-  const double max_s = kTaskboardTasks * setup.op.task_timeout_s + 10.0;
+  core::LiveScheduler scheduler(graph, clock, live_split::Options());
   scheduler.Start();
   const double started_s = Seconds(clock);
   std::string error;
@@ -270,6 +261,13 @@ TaskboardSplitResult RunLeader(const TaskboardScenario& s, const TaskboardSplitO
     }
     error =
         transport::TwoWritersError(follower, o.dds.domain_id, "taskboard", "followers", "follower");
+    const double now_s = Seconds(clock);
+    const bool silent = follower.received > 0 ? now_s - follower.last_s > o.idle_timeout_s
+                                              : now_s - started_s > o.wait_s;
+    if (error.empty() && silent) {
+      error = "taskboard leader: no follower packet on " + follower.topic + " for over " +
+              std::to_string(static_cast<int>(o.idle_timeout_s)) + " s: the follower ended";
+    }
     return op_node.done() || !error.empty() || Seconds(clock) - started_s > max_s;
   });
   if (!error.empty()) throw core::InputError(error);
@@ -278,14 +276,17 @@ TaskboardSplitResult RunLeader(const TaskboardScenario& s, const TaskboardSplitO
   const TaskboardTrialResult& by_operator = op_node.result();
   result.trial.success = by_operator.success;
   result.trial.task_time_s = by_operator.task_time_s;
-  result.trial.time_s = result.report.elapsed_s;
+  // The ticks up to the last task's end (the nodes ran on until the status loop saw it).
+  result.trial.time_s =
+      result.completed ? static_cast<double>(op_node.done_ticks()) / rate : result.report.elapsed_s;
   result.edges = {follower_sub.Stats(), board_sub.Stats()};
   return result;
 }
 
 TaskboardSplitResult RunFollower(const TaskboardScenario& s, const TaskboardSplitOptions& o) {
+  // The follower needs the board and the teleoperator, not the board's pose from the camera.
   const TrialSetup setup =
-      PrepareTrial(s, s.run_with_fixtures, s.run_round_trip_ms, s.run_participant);
+      PrepareTrial(s, s.run_with_fixtures, s.run_round_trip_ms, s.run_participant, false);
   const sim::LeaderFollowerConfig& teleop = setup.teleop;
   const double rate = teleop.rate_hz;
   const core::Duration tick = core::PeriodOfRate(rate);
@@ -300,7 +301,7 @@ TaskboardSplitResult RunFollower(const TaskboardScenario& s, const TaskboardSpli
       "gripper_subscriber", dds, transport::kTeleopGripperTopic, clock, tick, core::Duration{0},
       &UnpackStatus);
   auto& link_fwd = b.Add<LinkNode<sim::LeaderPacket>>("link_fwd", teleop.forward, rate,
-                                                      "leader_follower.forward", true);
+                                                      "leader_follower.forward", 0);
   auto& board = b.Add<BoardNode>(setup.physics, setup.X_RB, rate, s.start_m);
   auto& follower = b.Add<FollowerNode>(teleop, s.start_m);
   auto& follower_pub = b.Add<transport::PublishNode<sim::FollowerPacket, Packet>>(
@@ -316,7 +317,7 @@ TaskboardSplitResult RunFollower(const TaskboardScenario& s, const TaskboardSpli
   b.Connect(board.view, board_pub.in);
   core::Graph graph = std::move(b).Build();
 
-  core::LiveScheduler scheduler(graph, clock, SplitLiveOptions());
+  core::LiveScheduler scheduler(graph, clock, live_split::Options());
   TaskboardSplitResult result;
   result.role = TaskboardRole::kFollower;
   scheduler.Start();

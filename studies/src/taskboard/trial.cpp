@@ -1,23 +1,21 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 //
 // One task board trial as a dataflow graph (DESIGN.md section 3), run by the ReplayScheduler at
-// the control rate:
+// the control rate. The edges:
 //
-//   fixtures --force--> operator --hand--> leader --packet--[one-way delay]--> link_fwd -->
-//   follower
-//      ^   \__________________________________^                                              |
-//      |                                                                                     |
-//      +--(1 tick)-- leader state, link_bwd, board view, keys      board <--(1 tick)-- follower
-//      state
-//                                                                    |--force--> follower
-//   leader <-- link_bwd <--[one-way delay, at least 1 tick]-- follower packet
-//   operator <--[one-way delay + video latency + 1 tick]-- follower state (the video)
-//   log <-- fixtures, operator, follower, board (the recording and the trial's figures)
+//   fixtures -> operator, leader            the fixture force, this tick
+//   operator -> leader, board               the hand, the gripper, this tick
+//   leader -> link_fwd -> follower          the leader's packets, over the forward delay
+//   follower -> link_bwd -> leader          the follower's packets, over the backward delay
+//   board -> follower                       the contact force, this tick
+//   follower -> operator                    the video: one-way delay + camera latency + 1 tick
+//   leader, link_bwd, board, operator       (state, known follower point, view, keys) -> fixtures
+//   leader, board -> operator               and follower -> board: over one tick
+//   fixtures, operator, follower, board     -> log (the recording and the trial's figures)
 //
-// The network delay is the delay of the two packet edges (leader -> link_fwd, follower ->
-// link_bwd); the link nodes add what a real network adds on top of it (jitter and losses) and
-// are pass-throughs without them. What reads a state "from the start of the tick" reads it over
-// a one-tick edge.
+// The packet edges carry the least delay a packet can have; the link nodes draw the rest (jitter,
+// losses) and are pass-throughs without them. What reads a state "from the start of the tick"
+// reads it over a one-tick edge.
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -32,7 +30,7 @@ using namespace taskboard_graph;
 namespace taskboard_graph {
 
 TrialSetup PrepareTrial(const TaskboardScenario& s, bool with_fixtures, double round_trip_ms,
-                        int participant) {
+                        int participant, bool see_board) {
   TrialSetup t;
   t.op = Participant(s, participant);
   t.seed = s.seed * 1000003 + static_cast<std::uint64_t>(participant) * 104729 +
@@ -41,6 +39,11 @@ TrialSetup PrepareTrial(const TaskboardScenario& s, bool with_fixtures, double r
   const cad::TaskBoardDesign design;
   t.physics = BoardPhysicsOf(design, s.board);
   t.X_RB = BoardPose(s);
+  t.X_RB_seen = t.X_RB;
+  t.teleop = s.teleop;
+  t.teleop.SetRoundTrip(round_trip_ms * 1e-3);
+  t.teleop.Validate();
+  if (!see_board) return t;
   t.scene_view = RenderBoardView(s.camera, t.X_RB, t.seed);
   const BoardPoseEstimate seen_board = EstimateBoardPose(s.camera, t.scene_view);
   if (!seen_board.found) {
@@ -53,9 +56,6 @@ TrialSetup PrepareTrial(const TaskboardScenario& s, bool with_fixtures, double r
       t.board_pose_error_m = std::max(t.board_pose_error_m, (t.X_RB_seen * p - t.X_RB * p).norm());
     }
   }
-  t.teleop = s.teleop;
-  t.teleop.SetRoundTrip(round_trip_ms * 1e-3);
-  t.teleop.Validate();
   return t;
 }
 
@@ -86,6 +86,14 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
   const double dt = 1.0 / rate;
   const Duration tick = core::PeriodOfRate(rate);
 
+  // The network: the one-way delays on the packet edges (each the least delay a packet can have;
+  // the links draw the rest). The follower's packets reach the leader a tick later at least:
+  // the old loop's leader ran first in a tick, so a packet sent at once arrived at the next.
+  const std::int64_t fwd_ticks = LinkNode<sim::LeaderPacket>::EdgeTicks(teleop.forward, rate, 0);
+  const std::int64_t bwd_ticks = LinkNode<sim::FollowerPacket>::EdgeTicks(teleop.backward, rate, 1);
+  const double max_s = kTaskboardTasks * op.task_timeout_s + 10.0;
+  const auto max_ticks = static_cast<std::int64_t>(max_s / dt);
+
   core::GraphBuilder b;
   auto& board = b.Add<BoardNode>(physics, X_RB, rate, s.start_m);
   const BoardView initial = ViewOf(board.board());
@@ -95,17 +103,12 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
   auto& op_node = b.Add<OperatorNode>(s, op, physics, X_RB, initial, with_fixtures, rate, seed);
   auto& leader = b.Add<LeaderNode>(teleop, s.start_m);
   auto& link_fwd = b.Add<LinkNode<sim::LeaderPacket>>("link_fwd", teleop.forward, rate,
-                                                      "leader_follower.forward");
+                                                      "leader_follower.forward", fwd_ticks);
   auto& follower = b.Add<FollowerNode>(teleop, s.start_m);
   auto& link_bwd = b.Add<LinkNode<sim::FollowerPacket>>("link_bwd", teleop.backward, rate,
-                                                        "leader_follower.backward");
-  auto& log = b.Add<LogNode>(s, X_RB.inverse(), rate, recorder, result);
+                                                        "leader_follower.backward", bwd_ticks);
+  auto& log = b.Add<LogNode>(s, X_RB.inverse(), rate, max_ticks, recorder, result);
 
-  // The network: the one-way delays on the packet edges. The follower's packets reach the leader
-  // at least a tick later (the leader runs first in a tick).
-  const std::int64_t fwd_ticks = LinkNode<sim::LeaderPacket>::EdgeTicks(teleop.forward, rate);
-  const std::int64_t bwd_ticks =
-      std::max<std::int64_t>(1, LinkNode<sim::FollowerPacket>::EdgeTicks(teleop.backward, rate));
   b.Connect(leader.packet, link_fwd.in, fwd_ticks * tick);
   b.Connect(link_fwd.out, follower.from_leader);
   b.Connect(follower.packet, link_bwd.in, bwd_ticks * tick);
@@ -134,8 +137,6 @@ TaskboardTrialResult RunTaskboardTrial(const TaskboardScenario& s, bool with_fix
   core::Graph graph = std::move(b).Build();
 
   core::ReplayScheduler scheduler(graph);
-  const double max_s = kTaskboardTasks * op.task_timeout_s + 10.0;
-  const auto max_ticks = static_cast<std::int64_t>(max_s / dt);
   std::int64_t k = 0;
   for (; k < max_ticks && !op_node.done(); ++k) {
     scheduler.RunUntil(core::Stamp::FromNanoseconds(k * tick.count()));

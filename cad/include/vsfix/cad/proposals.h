@@ -43,8 +43,9 @@ struct ProposalRules {
   double c_n = 4.0;                  ///< C of every proposal (001: 4 N)
   double door_open_rad = 1.0;        ///< the door step ends when the hinge angle exceeds this
   /// k of the guard's wall (ProposeWalls), rendered on the leader: a few kN/m, stiff against the
-  /// operator's hand (400 N/m): a hand pressing 7 cm past its aim (28 N) goes in by 5.6 mm at
-  /// 5 kN/m, well short of a button under a guard 10 mm above it.
+  /// operator's hand (400 N/m). A hand aiming 7 cm past a button's face under a guard 10 mm above
+  /// it pushes with at most 400 N/m x 8 cm = 32 N: 6.4 mm into the guard at 5 kN/m, short of the
+  /// button.
   double wall_stiffness_n_per_m = 5000.0;
 
   /// Throws core::InputError naming the field.
@@ -102,9 +103,11 @@ fixtures::FixtureSequenceSpec SequenceFromPicks(const std::vector<Proposal>& pro
 /// The walls of a fixture file: a guard over the board, the inside of an axis-aligned box over
 /// the footprint of the part named "base" (else of the part with the largest footprint), from its
 /// bottom to the highest top of the buttons (or the base's top without buttons) plus the
-/// clearance s, with stiffness `wall_stiffness_n_per_m`. The follower stays out of it except
-/// where the active step opens it (its proposals' openings), so it cannot press a button or
-/// touch the board away from the active target. Empty for a model without parts.
+/// clearance s, with stiffness `wall_stiffness_n_per_m`. It acts on the tool point: that stays
+/// out of it except where the active step opens it (its proposals' openings), so the tool does
+/// not press an inactive button nor touch the plate away from the target. What the tool holds
+/// (a plug's peg, 3 cm under the tool point) is not guarded, nor is what stands above the guard
+/// (the knob's top, the plug). Empty for a model without parts.
 std::vector<fixtures::ForbiddenRegion> ProposeWalls(const CadModel& model,
                                                     const ProposalRules& rules);
 
