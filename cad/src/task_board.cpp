@@ -171,6 +171,12 @@ void WriteTaskBoardStep(const TaskBoardDesign& d, const std::filesystem::path& p
                            (e.GetMessageString() ? e.GetMessageString() : "unknown error"));
   }
   std::error_code ec;
+  if (const std::string kind = core::NonRegularFileKind(path);
+      !kind.empty() && kind != "missing" && kind != "a dangling symlink") {
+    std::filesystem::remove(tmp);
+    throw core::InputError(path.string() + ": is " + kind +
+                           ", not a file the STEP board can replace");
+  }
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::filesystem::remove(tmp);

@@ -89,8 +89,54 @@ void CreateOutputFolder(const fs::path& dir) {
   }
 }
 
+namespace {
+const char* ModeKind(mode_t mode) {
+  return S_ISREG(mode)    ? ""
+         : S_ISDIR(mode)  ? "a folder"
+         : S_ISCHR(mode)  ? "a character device"
+         : S_ISBLK(mode)  ? "a block device"
+         : S_ISFIFO(mode) ? "a FIFO"
+                          : "a socket";
+}
+
+// Writes `content` into what is at `path` without replacing it (a character device such as
+// /dev/null or /dev/stdout, a FIFO): a rename over it would replace the device or the pipe by a
+// regular file. A FIFO without a reader is refused, not waited on.
+void WriteInPlace(const std::filesystem::path& path, const std::string& content) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) {
+    throw InputError(path.string() + ": cannot write (" + std::strerror(errno) +
+                     (errno == ENXIO ? ": a FIFO nobody reads" : "") + ")");
+  }
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  std::size_t written = 0;
+  while (written < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      throw InputError(path.string() + ": write failed (" + std::strerror(err) + ")");
+    }
+    written += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+}
+
+}  // namespace
+
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& content) {
   CheckOutputPath(path);
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)) {
+      WriteInPlace(path, content);
+      return;
+    }
+    throw InputError(path.string() + ": cannot write over " + ModeKind(st.st_mode) +
+                     " (give a file's path)");
+  }
   const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) {
@@ -124,17 +170,6 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& conte
     throw InputError(path.string() + ": rename failed (" + std::strerror(err) + ")");
   }
 }
-
-namespace {
-const char* ModeKind(mode_t mode) {
-  return S_ISREG(mode)    ? ""
-         : S_ISDIR(mode)  ? "a folder"
-         : S_ISCHR(mode)  ? "a character device"
-         : S_ISBLK(mode)  ? "a block device"
-         : S_ISFIFO(mode) ? "a FIFO"
-                          : "a socket";
-}
-}  // namespace
 
 std::string NonRegularFileKind(const std::filesystem::path& path) {
   struct stat st {};

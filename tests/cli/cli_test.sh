@@ -546,6 +546,13 @@ check "experiment passivity" run 0 experiment passivity --out "$TMP/passivity" \
   --json "$TMP/passivity.json"
 check "passivity: TDPA-ER rows" out_has "tdpa_er"
 check "passivity json: issue keys" grep -q '"drift_m"' "$TMP/passivity.json"
+# A device given as the output is written into, not replaced by a file (as root that would break
+# /dev/null for the whole machine); a folder is refused in one line.
+check "--json /dev/null" run 0 experiment passivity --out "$TMP/passivity_null" --json /dev/null
+check "/dev/null is still a character device" test -c /dev/null
+check "--json a folder exits 2" run 2 experiment passivity --out "$TMP/passivity_dir" \
+  --json "$TMP"
+check "--json a folder: one line" one_line_err "cannot write over a folder"
 check "passivity: bad key exits 2" run 2 experiment passivity --set hand.pushes=0
 check "passivity bad key: one line naming it" one_line_err "hand.pushes"
 

@@ -2,10 +2,14 @@
 #include "vsfix/core/report.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -216,6 +220,42 @@ TEST(WriteFileAtomic, AConcurrentReaderSeesTheOldOrTheNewFileNeverAPart) {
   EXPECT_EQ(torn.load(), 0) << "of " << reads.load() << " reads";
   EXPECT_EQ(ReadFile(path), a);  // the last write (i = kWrites - 1 is odd)
   EXPECT_EQ(FilesIn(dir), (std::vector<std::string>{"figures.json"}));
+}
+
+TEST(WriteFileAtomic, WritesIntoADeviceOrAFifoAndNeverReplacesIt) {
+  // `--json /dev/null` must not turn /dev/null into a regular file (a rename over it would: as
+  // root, for every later user of the machine).
+  WriteFileAtomic("/dev/null", "{}\n");
+  EXPECT_EQ(NonRegularFileKind("/dev/null"), "a character device");
+  // A FIFO with a reader: written in place, still a FIFO, the reader gets the content.
+  const std::filesystem::path dir = vsfix::test::ScratchDir("report_fifo");
+  const std::filesystem::path fifo = dir / "figures.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string got;
+  std::thread reader([&] {
+    std::ifstream in(fifo);
+    got.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  });
+  // The reader's open may come after the write's: retry the refused write until it has one.
+  bool written = false;
+  for (int i = 0; i < 2000 && !written; ++i) {
+    try {
+      WriteFileAtomic(fifo, "{\"a\": 1}\n");
+      written = true;
+    } catch (const InputError& e) {
+      ASSERT_NE(std::string(e.what()).find("a FIFO nobody reads"), std::string::npos) << e.what();
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  }
+  reader.join();
+  EXPECT_TRUE(written);
+  EXPECT_EQ(got, "{\"a\": 1}\n");
+  EXPECT_EQ(NonRegularFileKind(fifo), "a FIFO");
+  // A folder is refused in one line, and left as it was.
+  const std::string folder = test::InputErrorOf([&] { WriteFileAtomic(dir, "x"); });
+  EXPECT_NE(folder.find(dir.string() + ": cannot write over a folder"), std::string::npos)
+      << folder;
+  EXPECT_TRUE(std::filesystem::is_directory(dir));
 }
 
 }  // namespace
