@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // The vsfix command-line tool: parses flags and dispatches to apps/commands.h. Nothing else here.
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <exception>
 #include <filesystem>
 #include <iostream>
@@ -54,6 +55,9 @@ void AddShardOption(CLI::App& cmd, vsfix::apps::ExperimentOptions& options) {
 
 int main(int argc, char** argv) {
   using namespace vsfix::apps;
+  // A closed pipe (`vsfix ... --json /dev/stdout | head -c1`) is a write error with one line,
+  // not a silent death by SIGPIPE.
+  std::signal(SIGPIPE, SIG_IGN);
   CLI::App app{"vsfix: vision-guided virtual fixtures (perception, registration, fixtures, servo)",
                "vsfix"};
   app.set_version_flag("--version", std::string("vsfix ") + VSFIX_VERSION);

@@ -293,11 +293,16 @@ def main():
         print(f"FINDING case {r['case']} ({r['class']}, {r['file']}, vsfix {r['command']}): "
               f"{r['verdict']} exit {r['exit']}: {r['stderr'].strip()[-200:]} {r['kept']}")
     if args.json:
-        tmp = args.json + ".partial"
-        with open(tmp, "w") as f:
-            json.dump({"cases": args.cases, "seed": args.seed, "table": table,
-                       "findings": findings}, f, indent=1)
-        os.replace(tmp, args.json)
+        report = {"cases": args.cases, "seed": args.seed, "table": table, "findings": findings}
+        if os.path.exists(args.json) and not os.path.isfile(args.json):
+            # A device or a pipe (/dev/null, /dev/stdout): written into, never replaced.
+            with open(args.json, "w") as f:
+                json.dump(report, f, indent=1)
+        else:
+            tmp = args.json + ".partial"
+            with open(tmp, "w") as f:
+                json.dump(report, f, indent=1)
+            os.replace(tmp, args.json)
     sys.exit(1 if findings else 0)
 
 

@@ -3,11 +3,15 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <iostream>
 #include <mutex>
 #include <sstream>
 #include <vector>
@@ -63,7 +67,28 @@ void ProtectInput(const fs::path& path) {
   inputs.paths.push_back(std::move(p));
 }
 
+namespace {
+
+// The process's standard output or error named as a path (/dev/stdout, /dev/fd/1,
+// /proc/self/fd/2, ...): its descriptor, else -1. Written there directly, after what the process
+// printed: reopening it would start a redirected file again from its beginning, and replacing
+// the file would lose what was printed.
+int StandardStream(const std::filesystem::path& path) {
+  const std::string p = path.lexically_normal().string();
+  for (int fd : {1, 2}) {
+    const std::string n = std::to_string(fd);
+    if (p == "/dev/fd/" + n || p == "/proc/self/fd/" + n ||
+        p == (fd == 1 ? "/dev/stdout" : "/dev/stderr")) {
+      return fd;
+    }
+  }
+  return -1;
+}
+
+}  // namespace
+
 void CheckOutputPath(const fs::path& out, const std::string& what, OutputKind kind) {
+  if (StandardStream(out) >= 0) return;  // no input is read from there
   std::error_code ec;
   const fs::path p = Resolved(out, ec);
   if (p.empty()) {
@@ -99,72 +124,120 @@ const char* ModeKind(mode_t mode) {
                           : "a socket";
 }
 
-// Writes `content` into what is at `path` without replacing it (a character device such as
-// /dev/null or /dev/stdout, a FIFO): a rename over it would replace the device or the pipe by a
-// regular file. A FIFO without a reader is refused, not waited on.
-void WriteInPlace(const std::filesystem::path& path, const std::string& content) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
-  if (fd < 0) {
-    throw InputError(path.string() + ": cannot write (" + std::strerror(errno) +
-                     (errno == ENXIO ? ": a FIFO nobody reads" : "") + ")");
-  }
-  const int flags = ::fcntl(fd, F_GETFL);
-  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+// Writes all of `content` to `fd`; false (errno set) when a write fails.
+bool WriteAll(int fd, const std::string& content) {
   std::size_t written = 0;
   while (written < content.size()) {
     const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
     if (n < 0) {
       if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      throw InputError(path.string() + ": write failed (" + std::strerror(err) + ")");
+      return false;
     }
     written += static_cast<std::size_t>(n);
   }
-  ::close(fd);
+  return true;
+}
+
+// Writes `content` into what is at `path` without replacing it: /dev/null, a terminal or a FIFO
+// with a reader (a rename over it would replace the device or the pipe by a regular file). Any
+// other device is refused: writing into one is no output (a watchdog, a serial port, memory).
+// A FIFO nobody reads is refused, not waited on.
+void WriteInPlace(const std::filesystem::path& path, const std::string& content, bool fifo) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY);
+  if (fd < 0) {
+    throw InputError(path.string() + ": cannot write (" + std::strerror(errno) +
+                     (errno == ENXIO && fifo ? ": a FIFO nobody reads" : "") + ")");
+  }
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  // What was opened, not what was looked at before (it may have been replaced since).
+  const bool ok = ::fstat(fd, &st) == 0 &&
+                  (S_ISFIFO(st.st_mode) ||
+                   (S_ISCHR(st.st_mode) && (st.st_rdev == makedev(1, 3) || ::isatty(fd))));
+  if (!ok) {
+    throw InputError(path.string() + ": is " +
+                     (S_ISREG(st.st_mode) ? std::string("a file now") : ModeKind(st.st_mode)) +
+                     "; vsfix writes into /dev/null, a terminal or a pipe only (give a file's "
+                     "path)");
+  }
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  if (!WriteAll(fd, content)) {
+    throw InputError(path.string() + ": write failed (" + std::strerror(errno) + ")");
+  }
+}
+
+// A temporary file beside `path` that nobody else made: created exclusively, never through a
+// symlink (a name taken, by another process or planted, is skipped). Returns its descriptor.
+int CreateTemporary(const std::filesystem::path& path, std::string& tmp) {
+  static std::atomic<unsigned> counter{0};
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    tmp = path.string() + ".tmp-" + std::to_string(::getpid()) + "-" +
+          std::to_string(counter.fetch_add(1));
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd >= 0 || errno != EEXIST) return fd;
+  }
+  errno = EEXIST;
+  return -1;
 }
 
 }  // namespace
 
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& content) {
   CheckOutputPath(path);
-  struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
-    if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)) {
-      WriteInPlace(path, content);
-      return;
+  if (const int fd = StandardStream(path); fd >= 0) {
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(nullptr);
+    if (!WriteAll(fd, content)) {
+      throw InputError(path.string() + ": write failed (" + std::strerror(errno) + ")");
     }
-    throw InputError(path.string() + ": cannot write over " + ModeKind(st.st_mode) +
-                     " (give a file's path)");
+    return;
   }
-  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  // A symlink names what is written: the file it points to is replaced (the link stays), a
+  // device or a pipe it points to is written into.
+  std::filesystem::path target = path;
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) {
+    if (!S_ISREG(st.st_mode)) {
+      if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)) {
+        WriteInPlace(path, content, S_ISFIFO(st.st_mode));
+        return;
+      }
+      throw InputError(path.string() + ": cannot write over " + ModeKind(st.st_mode) +
+                       " (give a file's path)");
+    }
+    std::error_code ec;
+    if (std::filesystem::is_symlink(std::filesystem::symlink_status(path, ec))) {
+      target = std::filesystem::canonical(path, ec);
+      if (ec) throw InputError(path.string() + ": cannot follow the link (" + ec.message() + ")");
+    }
+  }
+  const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : ".";
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) {
     throw InputError(path.string() + ": cannot write, folder " + dir.string() + " does not exist");
   }
-  const std::string tmp = path.string() + ".tmp-" + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  std::string tmp;
+  const int fd = CreateTemporary(target, tmp);
   if (fd < 0) {
     throw InputError(path.string() + ": cannot write (" + std::strerror(errno) + ")");
   }
-  std::size_t written = 0;
-  while (written < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw InputError(path.string() + ": write failed (" + std::strerror(err) + ")");
-    }
-    written += static_cast<std::size_t>(n);
+  if (!WriteAll(fd, content)) {
+    const int err = errno;
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw InputError(path.string() + ": write failed (" + std::strerror(err) + ")");
   }
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     const int err = errno;
     ::unlink(tmp.c_str());
     throw InputError(path.string() + ": write failed (" + std::strerror(err) + ")");
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (::rename(tmp.c_str(), target.c_str()) != 0) {
     const int err = errno;
     ::unlink(tmp.c_str());
     throw InputError(path.string() + ": rename failed (" + std::strerror(err) + ")");

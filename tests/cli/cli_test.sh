@@ -550,6 +550,13 @@ check "passivity json: issue keys" grep -q '"drift_m"' "$TMP/passivity.json"
 # /dev/null for the whole machine); a folder is refused in one line.
 check "--json /dev/null" run 0 experiment passivity --out "$TMP/passivity_null" --json /dev/null
 check "/dev/null is still a character device" test -c /dev/null
+check "--json /dev/stdout: after the table" run 0 experiment passivity --out "$TMP/passivity_out" \
+  --json /dev/stdout
+check "--json /dev/stdout: the JSON on stdout" out_has '"wall_time_s"'
+check "/dev/stdout is still a link" test -L /dev/stdout
+check "--json /dev/zero exits 2" run 2 experiment passivity --out "$TMP/passivity_zero" \
+  --json /dev/zero
+check "--json /dev/zero: one line" one_line_err "vsfix writes into /dev/null, a terminal or a pipe"
 check "--json a folder exits 2" run 2 experiment passivity --out "$TMP/passivity_dir" \
   --json "$TMP"
 check "--json a folder: one line" one_line_err "cannot write over a folder"

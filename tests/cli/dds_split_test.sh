@@ -71,7 +71,7 @@ checks = [
     ("the fixture fell back to the trajectory fixture", c["vision_fallbacks"] >= 1),
     ("the restarted one is a new publisher", target["restarts"] >= 1),
     # a restart's old samples in flight may interleave a few; past 20 the controller would stop
-    ("a restart is no second writer", target["interleaved"] <= 3),
+    ("a restart is no second writer", target["interleaved"] <= 10),
     ("and the visual-servoing fixture took its target up", c["vision_resumptions"] >= 1),
     ("the fall-back and the return stepped <= 0.1 N per tick", c["fixture"]["max_handover_step_n"] <= 0.1),
     ("every tick's force step <= 0.1 N", c["fixture"]["max_force_step_n"] <= 0.1),

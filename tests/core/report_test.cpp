@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 #include "vsfix/core/report.h"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -238,17 +240,23 @@ TEST(WriteFileAtomic, WritesIntoADeviceOrAFifoAndNeverReplacesIt) {
   });
   // The reader's open may come after the write's: retry the refused write until it has one.
   bool written = false;
-  for (int i = 0; i < 2000 && !written; ++i) {
+  std::string refused;
+  for (int i = 0; i < 5000 && !written; ++i) {
     try {
       WriteFileAtomic(fifo, "{\"a\": 1}\n");
       written = true;
     } catch (const InputError& e) {
-      ASSERT_NE(std::string(e.what()).find("a FIFO nobody reads"), std::string::npos) << e.what();
+      refused = e.what();
+      if (refused.find("a FIFO nobody reads") == std::string::npos) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
   }
+  if (!written) {  // release the reader's open, which waits for a writer
+    const int fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+    if (fd >= 0) ::close(fd);
+  }
   reader.join();
-  EXPECT_TRUE(written);
+  EXPECT_TRUE(written) << refused;
   EXPECT_EQ(got, "{\"a\": 1}\n");
   EXPECT_EQ(NonRegularFileKind(fifo), "a FIFO");
   // A folder is refused in one line, and left as it was.
@@ -256,6 +264,19 @@ TEST(WriteFileAtomic, WritesIntoADeviceOrAFifoAndNeverReplacesIt) {
   EXPECT_NE(folder.find(dir.string() + ": cannot write over a folder"), std::string::npos)
       << folder;
   EXPECT_TRUE(std::filesystem::is_directory(dir));
+  // Another device is no output: refused (as root, JSON into /dev/watchdog or /dev/mem would do
+  // harm), and left a device.
+  const std::string zero = test::InputErrorOf([&] { WriteFileAtomic("/dev/zero", "x"); });
+  EXPECT_NE(zero.find("/dev/zero: is a character device; vsfix writes into /dev/null, a terminal"),
+            std::string::npos)
+      << zero;
+  // A symlink to a file: the file is replaced, the link stays a link.
+  const std::filesystem::path file = dir / "real.json", link = dir / "link.json";
+  WriteFileAtomic(file, "old");
+  std::filesystem::create_symlink(file, link);
+  WriteFileAtomic(link, "new");
+  EXPECT_TRUE(std::filesystem::is_symlink(link));
+  EXPECT_EQ(ReadFile(file), "new");
 }
 
 }  // namespace

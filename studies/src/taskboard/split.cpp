@@ -253,8 +253,10 @@ TaskboardSplitResult RunLeader(const TaskboardScenario& s, const TaskboardSplitO
   core::LiveScheduler scheduler(graph, clock, live_split::Options());
   scheduler.Start();
   const double started_s = Seconds(clock);
+  TaskboardSplitOptions run = o;  // --duration counts from the trial's start, not the wait's
+  if (run.duration_s > 0) run.duration_s += started_s;
   std::string error;
-  result.interrupted = RunUntilDone(scheduler, clock, o, [&] {
+  result.interrupted = RunUntilDone(scheduler, clock, run, [&] {
     const transport::EdgeStats follower = follower_sub.Stats();
     if (o.on_status) {
       o.on_status({Seconds(clock) - started_s, op_node.task(), follower.received});
@@ -265,8 +267,9 @@ TaskboardSplitResult RunLeader(const TaskboardScenario& s, const TaskboardSplitO
     const bool silent = follower.received > 0 ? now_s - follower.last_s > o.idle_timeout_s
                                               : now_s - started_s > o.wait_s;
     if (error.empty() && silent) {
+      const double for_s = follower.received > 0 ? o.idle_timeout_s : o.wait_s;
       error = "taskboard leader: no follower packet on " + follower.topic + " for over " +
-              std::to_string(static_cast<int>(o.idle_timeout_s)) + " s: the follower ended";
+              std::to_string(static_cast<int>(for_s)) + " s: the follower ended";
     }
     return op_node.done() || !error.empty() || Seconds(clock) - started_s > max_s;
   });

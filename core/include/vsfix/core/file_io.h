@@ -9,11 +9,13 @@
 namespace vsfix::core {
 
 /// Writes `content` to `path` atomically: into a temporary file in the same folder, flushed, then
-/// renamed over `path`, so readers see the old file or the whole new one, never a part. What
-/// already is at `path` and is not a regular file is not replaced: a character device (/dev/null,
-/// /dev/stdout) or a FIFO with a reader is written in place; a folder, a block device, a socket
-/// or a FIFO nobody reads is refused. Throws InputError naming the path when the folder is
-/// missing or not writable, or for what is refused.
+/// renamed over `path`, so readers see the old file or the whole new one, never a part. The
+/// temporary file is created exclusively and never through a symlink. What is at `path` and is
+/// not a regular file is not replaced: the process's standard output or error (/dev/stdout,
+/// /dev/fd/2, ...) gets the content after what was printed; /dev/null, a terminal or a FIFO with
+/// a reader is written in place; a symlink to a file has that file replaced (the link stays);
+/// any other device, a folder, a socket or a FIFO nobody reads is refused. Throws InputError
+/// naming the path when the folder is missing or not writable, or for what is refused.
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& content);
 
 /// "" for a regular file (symlinks followed); otherwise what is there instead: "missing",

@@ -51,6 +51,7 @@ struct TaskboardSplitOptions {
   /// Follower: refuses to go on when no leader packet has come after this long.
   double wait_s = 30.0;
   /// Follower: ends when leader packets have come and none has for this long (the leader ended).
+  /// Leader: stops with an error when the follower's packets stop for this long.
   double idle_timeout_s = 2.0;
 };
 
