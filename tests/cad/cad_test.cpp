@@ -193,10 +193,10 @@ TEST_F(TaskBoardStep, TheGuardCoversTheBoardUpToTheButtonsPlusTheClearance) {
   // The door's steps open it about the knob, which is below the guard's top.
   const Eigen::Vector3d knob(design_.handle_xy_m.x(), design_.handle_xy_m.y(),
                              design_.door_thickness_m + 0.5 * design_.handle_height_m);
+  EXPECT_GT(walls[0].Evaluate(knob).force_n.norm(), 1.0);
   for (ProposalTask t : {ProposalTask::kGraspHandle, ProposalTask::kPullDoor}) {
     const auto& openings = Find(t, "handle").openings;
     ASSERT_EQ(openings.size(), 1u);
-    EXPECT_GT(walls[0].Evaluate(knob).force_n.norm(), 1.0);
     EXPECT_EQ(walls[0].Evaluate(knob, openings).force_n.norm(), 0.0);
   }
   // Other rules, another guard.

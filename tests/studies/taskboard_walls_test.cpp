@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <memory>
 
 #include "vsfix/cad/task_board.h"
@@ -91,6 +92,12 @@ TEST(TaskboardWalls, TheGuardKeepsTheFollowerOffTheInactiveButtonAndOpensAtTheAc
   EXPECT_GT(red.lowest_leader_z_B_m, guard_top_m - 1.1 * static_depth_m);
   EXPECT_GT(red.lowest_leader_z_B_m, button_top_m);
   EXPECT_GT(red.lowest_follower_z_B_m, button_top_m);
+  // The figures the README quotes.
+  std::cout << "red button, guard at " << guard_top_m * 1e3 << " mm: leader down to "
+            << red.lowest_leader_z_B_m * 1e3 << " mm ("
+            << (guard_top_m - red.lowest_leader_z_B_m) * 1e3 << " mm into the guard, static bound "
+            << static_depth_m * 1e3 << " mm), follower down to " << red.lowest_follower_z_B_m * 1e3
+            << " mm over the plate (face at " << button_top_m * 1e3 << " mm)\n";
 
   // At the active button the guard is open: the same push presses it, and the step's end with
   // the tool still on the button makes no wall force step (the opening is held until it leaves).

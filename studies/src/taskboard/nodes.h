@@ -248,12 +248,12 @@ class OperatorNode final : public core::Node {
   }
 
   /// All five tasks ended (readable from any thread).
-  bool done() const { return done_.load(std::memory_order_acquire); }
+  bool done() const { return task() >= kTaskboardTasks; }
   /// Ticks from the operator's first to the one that ended the last task, inclusive (after
   /// done()).
   std::int64_t done_ticks() const { return done() ? done_ticks_ : 0; }
   /// The task under way (kTaskboardTasks once done; readable from any thread).
-  int task() const { return task_now_.load(std::memory_order_relaxed); }
+  int task() const { return task_now_.load(std::memory_order_acquire); }
   const TaskboardTrialResult& result() const { return result_; }
 
   void Process(const TickContext& ctx) override {
@@ -348,11 +348,8 @@ class OperatorNode final : public core::Node {
     }
     hand_out.Send({hand_.x_m, hand_.v_m_per_s});
     status.Send({gripper_, skips, task_});
-    task_now_.store(task_, std::memory_order_relaxed);
-    if (task_ >= kTaskboardTasks) {
-      done_ticks_ = k + 1;
-      done_.store(true, std::memory_order_release);
-    }
+    if (task_ >= kTaskboardTasks) done_ticks_ = k + 1;  // published by the store below
+    task_now_.store(task_, std::memory_order_release);
   }
 
   InputPort<FixtureTick>& fixture;
@@ -558,8 +555,7 @@ class OperatorNode final : public core::Node {
   double arc_angle_ = 0.0;
   std::int64_t k_ = -1;  // the first run's tick (from its time)
   std::int64_t done_ticks_ = 0;
-  std::atomic<bool> done_{false};
-  std::atomic<int> task_now_{0};
+  std::atomic<int> task_now_{0};  // task_, for other threads
   TaskboardTrialResult result_;
 };
 
